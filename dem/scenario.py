@@ -1,0 +1,592 @@
+"""Scenario files: TOML validated on load into immutable, typed objects.
+
+A scenario describes one planar (2-D, unit depth) silo experiment: geometry, material,
+filling, tracer template, discharge, logging and numerics. Every key carries its SI unit in
+its name (``width_m``, ``time_step_s``, ``angle_of_repose_target_deg``); nothing is converted
+later. A key given in another unit (``width_mm``) is rejected with the name of the SI key.
+
+Coordinates follow ``SPEC.md`` section 2: ``x`` horizontal from the left wall (the silo spans
+``0 <= x <= width_m``), ``z`` vertical, up, 0 at the floor. Tracer offsets in the template are
+measured from the silo centre line (the thesis's seeding template is fixed to the silo, not to
+the outlet); the residence-time table converts them to offsets from the outlet axis.
+
+Errors are one line, ``ScenarioError: <file>: [section].key: <what was expected>``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+#: Random close packing of a polydisperse 2-D disk bed, used only to turn a fill height
+#: into a particle count (and back) before the simulation measures the real packing.
+PACKING_FRACTION_ESTIMATE = 0.82
+
+#: The thesis's seeding template (Sec. 3.2.3, Fig. 3.6): levels at z = 100..800 mm in a
+#: 870 mm fill, circles at r = 0, 60, ..., 300 mm in a 325 mm radius. Scaled to a scenario
+#: as fractions of the fill height and of the half width.
+THESIS_LEVEL_FRACTIONS = tuple(z / 870.0 for z in (100, 200, 300, 400, 500, 600, 700, 800))
+THESIS_OFFSET_FRACTIONS = tuple(r / 325.0 for r in (0, 60, 120, 180, 240, 300))
+
+OUTLET_POSITIONS = ("concentric", "half-eccentric", "fully-eccentric")
+
+
+class ScenarioError(ValueError):
+    """A scenario file is malformed or describes an impossible set-up."""
+
+
+# --------------------------------------------------------------------------- typed objects
+
+
+@dataclass(frozen=True)
+class Hopper:
+    """Straight hopper walls from the outlet edges up to the vertical walls.
+
+    half_angle_deg : hopper wall angle from the vertical [deg]
+    """
+
+    half_angle_deg: float
+
+
+@dataclass(frozen=True)
+class Geometry:
+    width_m: float
+    height_m: float
+    outlet_width_m: float
+    outlet_centre_m: float  #: x of the outlet centre line [m]
+    outlet_position: str  #: name given, or "custom"
+    wall_thickness_m: float
+    hopper: Hopper | None = None
+
+    @property
+    def outlet_left_m(self) -> float:
+        return self.outlet_centre_m - self.outlet_width_m / 2
+
+    @property
+    def outlet_right_m(self) -> float:
+        return self.outlet_centre_m + self.outlet_width_m / 2
+
+    def hopper_segments(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+        """Hopper walls as ((x0, z0), (x1, z1)) segments, from the outlet edges up to the walls."""
+        if self.hopper is None:
+            return []
+        t = math.tan(math.radians(self.hopper.half_angle_deg))
+        left_h = self.outlet_left_m / t
+        right_h = (self.width_m - self.outlet_right_m) / t
+        return [
+            ((self.outlet_left_m, 0.0), (0.0, left_h)),
+            ((self.outlet_right_m, 0.0), (self.width_m, right_h)),
+        ]
+
+
+@dataclass(frozen=True)
+class Material:
+    shape: str  #: "disk" or "polygon"
+    polygon_sides: int
+    diameter_m: float  #: mean particle diameter [m]
+    polydispersity: float  #: half-width of the uniform diameter spread, fraction of the mean [-]
+    density_kg_m3: float  #: solid density [kg/m^3]; mass per unit depth = density * area
+    friction: float  #: particle-particle Coulomb coefficient [-]
+    wall_friction: float  #: particle-wall Coulomb coefficient [-]
+    restitution: float  #: [-]
+    rolling_resistance: float  #: rolling-resistance coefficient mu_r [-]
+    angular_damping_per_s: float  #: [1/s]
+    angle_of_repose_target_deg: float  #: what the material is meant to give [deg]
+    note: str = ""
+
+    @property
+    def max_diameter_m(self) -> float:
+        return self.diameter_m * (1 + self.polydispersity)
+
+    @property
+    def mean_area_m2(self) -> float:
+        """Mean particle area for uniformly distributed diameters [m^2]."""
+        return math.pi * self.diameter_m**2 / 4 * (1 + self.polydispersity**2 / 3)
+
+
+@dataclass(frozen=True)
+class Filling:
+    method: str  #: "distributed" or "concentric"
+    fill_height_m: float | None
+    particle_count: int | None
+    settle_speed_m_per_s: float  #: settled when the rms particle speed falls below this [m/s]
+    settle_time_limit_s: float  #: [s]
+    pour_rate_particles_per_s: float  #: concentric pour only
+
+    def count_for(self, geometry: Geometry, material: Material) -> int:
+        """Particles needed for the fill height (or the count given)."""
+        if self.particle_count is not None:
+            return self.particle_count
+        area = geometry.width_m * self.fill_height_m - _hopper_dead_area(geometry, self.fill_height_m)
+        return int(round(area * PACKING_FRACTION_ESTIMATE / material.mean_area_m2))
+
+    def height_estimate_m(self, geometry: Geometry, material: Material) -> float:
+        if self.fill_height_m is not None:
+            return self.fill_height_m
+        area = self.particle_count * material.mean_area_m2 / PACKING_FRACTION_ESTIMATE
+        return area / geometry.width_m
+
+
+@dataclass(frozen=True)
+class Tracer:
+    level: int  #: 1-based level number, bottom first
+    number: int  #: 1-based number within the level, left to right
+    ring: int  #: 0 on the centre line, k for the k-th offset magnitude
+    z_m: float  #: nominal height [m]
+    x_m: float  #: nominal x from the left wall [m]
+
+    @property
+    def label(self) -> str:
+        return f"L{self.level}T{self.number:02d}"
+
+
+@dataclass(frozen=True)
+class TracerTemplate:
+    kind: str  #: "thesis" or "user"
+    levels_m: tuple[float, ...]
+    offsets_m: tuple[float, ...]  #: signed offsets from the silo centre line [m]
+
+    def tracers(self, geometry: Geometry) -> tuple[Tracer, ...]:
+        mags = sorted({round(abs(o), 12) for o in self.offsets_m})
+        out = []
+        for li, z in enumerate(self.levels_m, start=1):
+            for n, off in enumerate(sorted(self.offsets_m), start=1):
+                ring = mags.index(round(abs(off), 12))
+                out.append(Tracer(li, n, ring, z, geometry.width_m / 2 + off))
+        return tuple(out)
+
+
+@dataclass(frozen=True)
+class Feeder:
+    """A controlled discharge rate, piecewise linear in time since opening."""
+
+    times_s: tuple[float, ...]
+    rate_m2_per_s: tuple[float, ...]  #: planar area flux per unit depth [m^2/s]
+    source: str = ""
+
+    def rate_at(self, t_s: float) -> float:
+        import numpy as np
+
+        return float(np.interp(t_s, self.times_s, self.rate_m2_per_s))
+
+
+@dataclass(frozen=True)
+class Discharge:
+    stop_after_no_exit_s: float  #: flow has stopped when nothing left for this long [s]
+    time_limit_s: float  #: [s]
+    feeder: Feeder | None = None
+
+
+@dataclass(frozen=True)
+class Logging:
+    frame_rate_hz: float
+    particles: bool
+    fields: bool
+    field_cell_m: float  #: coarse-graining cell size [m]; 0 -> two mean diameters
+
+
+@dataclass(frozen=True)
+class Numerics:
+    time_step_s: float
+    solver_iterations: int
+    collision_slop_m: float  #: 0 -> 1 % of the mean diameter
+    seed: int
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    geometry: Geometry
+    material: Material
+    filling: Filling
+    tracers: TracerTemplate
+    discharge: Discharge
+    logging: Logging
+    numerics: Numerics
+    source: str = ""  #: the file it was read from
+
+    def with_seed(self, seed: int) -> "Scenario":
+        return dataclasses.replace(self, numerics=dataclasses.replace(self.numerics, seed=seed))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario (every default filled in) as plain data."""
+        return dataclasses.asdict(self)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    @property
+    def cell_m(self) -> float:
+        return self.logging.field_cell_m or 2 * self.material.diameter_m
+
+    @property
+    def slop_m(self) -> float:
+        return self.numerics.collision_slop_m or 0.01 * self.material.diameter_m
+
+
+# --------------------------------------------------------------------------- reading
+
+
+class _Section:
+    """Reads keys from one TOML table, remembering which were used."""
+
+    def __init__(self, where: str, name: str, table: Any):
+        self.where, self.name = where, name
+        if not isinstance(table, dict):
+            self.fail("", f"expected a table, got {type(table).__name__}")
+        self.table = table
+        self.used: set[str] = set()
+
+    def fail(self, key: str, what: str):
+        loc = f"[{self.name}].{key}" if key else f"[{self.name}]"
+        raise ScenarioError(f"{self.where}: {loc}: {what}")
+
+    def get(self, key: str, kind: type, default: Any = ..., *, positive=False, nonneg=False,
+            lo: float | None = None, hi: float | None = None, choices=None):
+        self.used.add(key)
+        if key not in self.table:
+            if default is ...:
+                self.fail(key, f"missing; expected {_kind_name(kind)}")
+            return default
+        value = self.table[key]
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if kind is int and isinstance(value, bool) or not isinstance(value, kind):
+            self.fail(key, f"expected {_kind_name(kind)}, got {value!r}")
+        if kind in (int, float):
+            if not math.isfinite(value):
+                self.fail(key, f"expected a finite number, got {value!r}")
+            if positive and value <= 0:
+                self.fail(key, f"expected a positive number, got {value!r}")
+            if nonneg and value < 0:
+                self.fail(key, f"expected a number >= 0, got {value!r}")
+            if lo is not None and value < lo or hi is not None and value > hi:
+                self.fail(key, f"expected a number in [{lo}, {hi}], got {value!r}")
+        if choices is not None and value not in choices:
+            self.fail(key, f"expected one of {', '.join(map(repr, choices))}, got {value!r}")
+        return value
+
+    def numbers(self, key: str, default: Any = ..., *, nonneg=False) -> tuple[float, ...] | Any:
+        self.used.add(key)
+        if key not in self.table:
+            if default is ...:
+                self.fail(key, "missing; expected a list of numbers")
+            return default
+        value = self.table[key]
+        if not isinstance(value, list) or not value or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        ):
+            self.fail(key, f"expected a non-empty list of numbers, got {value!r}")
+        if nonneg and any(v < 0 for v in value):
+            self.fail(key, f"expected numbers >= 0, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    def sub(self, key: str) -> "_Section | None":
+        self.used.add(key)
+        if key not in self.table:
+            return None
+        return _Section(self.where, f"{self.name}.{key}", self.table[key])
+
+    def done(self):
+        for key in self.table:
+            if key not in self.used:
+                self.fail(key, _unknown_key_hint(key, self.used))
+
+
+def _kind_name(kind: type) -> str:
+    return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}[kind]
+
+
+_UNIT_SUFFIXES = ("_mm", "_cm", "_km", "_ms", "_min", "_h", "_hr", "_rad", "_g_cm3", "_m", "_s",
+                  "_deg", "_hz", "_kg_m3", "_m2_per_s", "_per_s", "_m_per_s")
+
+
+def _unknown_key_hint(key: str, known: set[str]) -> str:
+    stem = key
+    for suf in sorted(_UNIT_SUFFIXES, key=len, reverse=True):
+        if key.endswith(suf):
+            stem = key[: -len(suf)]
+            break
+    same_stem = sorted(k for k in known if k != key and k.startswith(stem + "_") or k == stem)
+    if same_stem:
+        return f"unknown key (wrong unit?); expected {' or '.join(same_stem)} in SI units"
+    return f"unknown key; expected one of {', '.join(sorted(known))}"
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file.
+
+    Parameters
+    ----------
+    path : a file path, or the name of a shipped scenario (``"tiny"``,
+        ``"model-silo-concentric"``, ...).
+
+    Raises
+    ------
+    ScenarioError
+        One line naming the file, the key and what was expected.
+    """
+    p = Path(path)
+    if not p.suffix and not p.exists():
+        return load_builtin(str(path))
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file ({exc.strerror})") from None
+    return parse_scenario(text, where=str(path))
+
+
+def builtin_names() -> list[str]:
+    return sorted(f.name[:-5] for f in resources.files("silo_scenarios").iterdir()
+                  if f.name.endswith(".toml"))
+
+
+def builtin_text(name: str) -> str:
+    f = resources.files("silo_scenarios") / f"{name}.toml"
+    if not f.is_file():
+        raise ScenarioError(f"{name}: no such scenario file or shipped scenario; "
+                            f"expected a path or one of {', '.join(builtin_names())}")
+    return f.read_text()
+
+
+def load_builtin(name: str) -> Scenario:
+    return parse_scenario(builtin_text(name), where=f"{name}.toml")
+
+
+DEFAULT_SCENARIO = "model-silo-concentric"
+
+
+def default_scenario() -> Scenario:
+    """The embedded default: the thesis model silo, concentric outlet, planar."""
+    return load_builtin(DEFAULT_SCENARIO)
+
+
+def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{where}: not valid TOML ({exc})") from None
+    top = _Section(where, "", doc)
+    top.name = "top level"
+
+    s = top.sub("scenario") or top.fail("scenario", "missing table")
+    name = s.get("name", str)
+    description = s.get("description", str, "")
+    s.done()
+
+    geometry = _read_geometry(top.sub("geometry") or top.fail("geometry", "missing table"))
+    material = _read_material(top.sub("material") or top.fail("material", "missing table"))
+    filling = _read_filling(top.sub("filling") or top.fail("filling", "missing table"))
+    tracers = _read_tracers(top.sub("tracers"), where)
+    discharge = _read_discharge(top.sub("discharge"), where)
+    logging = _read_logging(top.sub("logging"), where)
+    numerics = _read_numerics(top.sub("numerics"), where)
+    top.done()
+
+    scen = Scenario(name, description, geometry, material, filling, tracers, discharge,
+                    logging, numerics, source=where)
+    return _resolve_and_check(scen, where)
+
+
+def _read_geometry(g: _Section) -> Geometry:
+    width = g.get("width_m", float, positive=True)
+    height = g.get("height_m", float, positive=True)
+    outlet_w = g.get("outlet_width_m", float, positive=True)
+    pos = g.get("outlet_position", str, "concentric")
+    centre = g.get("outlet_centre_m", float, None)
+    if centre is None:
+        if pos not in OUTLET_POSITIONS:
+            g.fail("outlet_position", f"expected one of {', '.join(OUTLET_POSITIONS)} "
+                   f"(or give outlet_centre_m), got {pos!r}")
+        centre = {"concentric": width / 2, "half-eccentric": width / 4 + outlet_w / 4,
+                  "fully-eccentric": outlet_w / 2}[pos]
+    else:
+        pos = "custom"
+    wall = g.get("wall_thickness_m", float, 0.0, nonneg=True)
+    hop = g.sub("hopper")
+    hopper = None
+    if hop is not None:
+        hopper = Hopper(hop.get("half_angle_deg", float, lo=1.0, hi=80.0))
+        hop.done()
+    g.done()
+    if outlet_w > width:
+        g.fail("outlet_width_m", f"expected at most width_m = {width} m, got {outlet_w} m")
+    if centre - outlet_w / 2 < -1e-12 or centre + outlet_w / 2 > width + 1e-12:
+        g.fail("outlet_centre_m", f"expected the outlet [{centre - outlet_w / 2:.4g}, "
+               f"{centre + outlet_w / 2:.4g}] m inside the floor [0, {width}] m")
+    return Geometry(width, height, outlet_w, centre, pos, wall, hopper)
+
+
+def _read_material(m: _Section) -> Material:
+    shape = m.get("shape", str, "disk", choices=("disk", "polygon"))
+    sides = m.get("polygon_sides", int, 6)
+    if shape == "polygon" and not 3 <= sides <= 12:
+        m.fail("polygon_sides", f"expected an integer in [3, 12], got {sides}")
+    mat = Material(
+        shape=shape,
+        polygon_sides=sides,
+        diameter_m=m.get("diameter_m", float, positive=True),
+        polydispersity=m.get("polydispersity", float, 0.0, lo=0.0, hi=0.9),
+        density_kg_m3=m.get("density_kg_m3", float, positive=True),
+        friction=m.get("friction", float, 0.5, nonneg=True),
+        wall_friction=m.get("wall_friction", float, 0.2, nonneg=True),
+        restitution=m.get("restitution", float, 0.1, lo=0.0, hi=1.0),
+        rolling_resistance=m.get("rolling_resistance", float, 0.0, nonneg=True),
+        angular_damping_per_s=m.get("angular_damping_per_s", float, 0.0, nonneg=True),
+        angle_of_repose_target_deg=m.get("angle_of_repose_target_deg", float, lo=0.0, hi=89.0),
+        note=m.get("note", str, ""),
+    )
+    m.done()
+    return mat
+
+
+def _read_filling(f: _Section) -> Filling:
+    method = f.get("method", str, "distributed", choices=("distributed", "concentric"))
+    height = f.get("fill_height_m", float, None, positive=True)
+    count = f.get("particle_count", int, None, positive=True)
+    if (height is None) == (count is None):
+        f.fail("fill_height_m", "expected exactly one of fill_height_m or particle_count")
+    fill = Filling(
+        method=method,
+        fill_height_m=height,
+        particle_count=count,
+        settle_speed_m_per_s=f.get("settle_speed_m_per_s", float, 0.005, positive=True),
+        settle_time_limit_s=f.get("settle_time_limit_s", float, 6.0, positive=True),
+        pour_rate_particles_per_s=f.get("pour_rate_particles_per_s", float, 2000.0, positive=True),
+    )
+    f.done()
+    return fill
+
+
+def _read_tracers(t: _Section | None, where: str) -> TracerTemplate:
+    if t is None:
+        return TracerTemplate("thesis", (), ())
+    kind = t.get("template", str, "thesis", choices=("thesis", "user"))
+    if kind == "user":
+        levels = t.numbers("levels_m", nonneg=True)
+        offsets = t.numbers("offsets_m")
+        if all(o >= 0 for o in offsets):  # mirror a half template to both sides
+            offsets = tuple(sorted({-o for o in offsets} | set(offsets)))
+        if len(set(offsets)) != len(offsets):
+            t.fail("offsets_m", "expected distinct offsets")
+    else:
+        levels, offsets = (), ()
+    t.done()
+    return TracerTemplate(kind, levels, offsets)
+
+
+def _read_discharge(d: _Section | None, where: str) -> Discharge:
+    if d is None:
+        d = _Section(where, "discharge", {})
+    stop = d.get("stop_after_no_exit_s", float, 2.0, positive=True)
+    limit = d.get("time_limit_s", float, 120.0, positive=True)
+    fd = d.sub("feeder")
+    feeder = None
+    if fd is not None:
+        times = fd.numbers("times_s", nonneg=True)
+        rates = fd.numbers("rate_m2_per_s", nonneg=True)
+        if len(times) != len(rates):
+            fd.fail("rate_m2_per_s", f"expected {len(times)} values (one per times_s), got {len(rates)}")
+        if any(b <= a for a, b in zip(times, times[1:])):
+            fd.fail("times_s", "expected strictly increasing times")
+        feeder = Feeder(times, rates, fd.get("source", str, ""))
+        fd.done()
+    d.done()
+    return Discharge(stop, limit, feeder)
+
+
+def _read_logging(lg: _Section | None, where: str) -> Logging:
+    if lg is None:
+        lg = _Section(where, "logging", {})
+    out = Logging(
+        frame_rate_hz=lg.get("frame_rate_hz", float, 10.0, positive=True),
+        particles=lg.get("particles", bool, True),
+        fields=lg.get("fields", bool, True),
+        field_cell_m=lg.get("field_cell_m", float, 0.0, nonneg=True),
+    )
+    lg.done()
+    return out
+
+
+def _read_numerics(n: _Section | None, where: str) -> Numerics:
+    if n is None:
+        n = _Section(where, "numerics", {})
+    out = Numerics(
+        time_step_s=n.get("time_step_s", float, 1e-3, positive=True),
+        solver_iterations=n.get("solver_iterations", int, 10, positive=True),
+        collision_slop_m=n.get("collision_slop_m", float, 0.0, nonneg=True),
+        seed=n.get("seed", int, 1, nonneg=True),
+    )
+    n.done()
+    return out
+
+
+def _hopper_dead_area(g: Geometry, up_to_m: float) -> float:
+    """Area below the hopper walls (not available to the solid) up to a height [m^2]."""
+    area = 0.0
+    for (x0, _), (x1, h) in g.hopper_segments():
+        run = abs(x1 - x0)
+        hh = min(h, up_to_m)
+        # triangle of base `run` at z=0 shrinking linearly to 0 at z=h, cut at hh
+        area += run * hh * (1 - hh / (2 * h))
+    return area
+
+
+def _resolve_and_check(s: Scenario, where: str) -> Scenario:
+    g, m, f = s.geometry, s.material, s.filling
+
+    def fail(loc: str, what: str):
+        raise ScenarioError(f"{where}: {loc}: {what}")
+
+    if g.outlet_width_m < 3 * m.diameter_m:
+        fail("[geometry].outlet_width_m", f"expected at least 3 particle diameters "
+             f"({3 * m.diameter_m:.4g} m), got {g.outlet_width_m} m")
+    if m.max_diameter_m > g.width_m / 4:
+        fail("[material].diameter_m", f"expected particles much smaller than the silo "
+             f"(largest {m.max_diameter_m:.4g} m > width/4)")
+    fill_h = f.height_estimate_m(g, m)
+    if fill_h > g.height_m:
+        key = "fill_height_m" if f.fill_height_m is not None else "particle_count"
+        fail(f"[filling].{key}", f"expected the fill (about {fill_h:.4g} m) below the walls "
+             f"(height_m = {g.height_m} m)")
+    if s.numerics.time_step_s > 0.05 * math.sqrt(m.diameter_m / 9.81) * 10:
+        fail("[numerics].time_step_s", f"expected a step well below the particle time scale "
+             f"sqrt(d/g) = {math.sqrt(m.diameter_m / 9.81):.3g} s, got {s.numerics.time_step_s} s")
+
+    tr = s.tracers
+    if tr.kind == "thesis":
+        tr = TracerTemplate(
+            "thesis",
+            tuple(round(fr * fill_h, 9) for fr in THESIS_LEVEL_FRACTIONS),
+            tuple(sorted({round(sgn * fr * g.width_m / 2, 9)
+                          for fr in THESIS_OFFSET_FRACTIONS for sgn in (-1, 1)})),
+        )
+    else:
+        for z in tr.levels_m:
+            if z > fill_h:
+                fail("[tracers].levels_m", f"expected levels inside the fill (below about "
+                     f"{fill_h:.4g} m), got {z} m")
+        for o in tr.offsets_m:
+            if abs(o) > g.width_m / 2 - m.diameter_m / 2:
+                fail("[tracers].offsets_m", f"expected offsets within the walls "
+                     f"(|offset| < {g.width_m / 2:.4g} m from the centre line), got {o} m")
+    if g.hopper is not None:
+        for tracer in tr.tracers(g):
+            for (x0, _), (x1, h) in g.hopper_segments():
+                # below the hopper wall line: outside the solid
+                frac = tracer.z_m / h if h > 0 else 1
+                if frac < 1:
+                    wall_x = x0 + (x1 - x0) * frac
+                    outside = tracer.x_m < wall_x if x1 < x0 else tracer.x_m > wall_x
+                    if outside:
+                        fail("[tracers]", f"expected every tracer inside the fill; "
+                             f"{tracer.label} at x = {tracer.x_m:.4g} m, z = {tracer.z_m:.4g} m "
+                             f"lies behind a hopper wall")
+    return dataclasses.replace(s, tracers=tr)

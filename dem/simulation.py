@@ -1,0 +1,516 @@
+"""The planar silo simulation: fill, settle, seed tracers, discharge, log the truth.
+
+``Simulation(scenario).run(out_path)`` copies the scenario, builds the pymunk space lazily
+and writes one MCAP log (contract: :mod:`silo_io.mcap_contract`). It is deterministic for a
+given scenario and seed on one machine: one ``numpy.random.Generator`` seeded from the
+scenario draws every random number, bodies are added in a fixed order, and pymunk is run
+single-threaded.
+
+Per step, one ``pymunk.batch`` read gives ids, positions, velocities and spins of all
+bodies; rolling resistance, angular damping, exit detection and the feeder all work on
+those numpy arrays (a Python loop over bodies costs about twice a step, SPEC section 5).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import platform
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+from scipy.spatial import cKDTree
+
+from silo_io import mcap_contract as C
+from silo_io.residence_table import ResidenceTable, geometry_dict
+from silo_io.run_log import RunLogWriter
+
+from . import truth
+from .progress import Progress
+from .scenario import PACKING_FRACTION_ESTIMATE, Scenario
+from .space import (add_particles, add_rolling_resistance, add_walls, new_space, particle_areas,
+                    wall_segments)
+
+_FIELDS = (pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
+           | pb.BodyFields.ANGULAR_VELOCITY)
+_SPIN = pb.BodyFields.ANGULAR_VELOCITY
+#: Spacing of the loose lattice the fill starts from, in largest diameters: loose enough
+#: that the collapsing column rearranges into a random packing rather than a crystal.
+LATTICE_PITCH = 1.35
+
+
+@dataclass
+class RunResult:
+    """What one run produced.
+
+    Attributes
+    ----------
+    summary : dict, the keys of ``summary.json`` (see :meth:`Simulation.run`)
+    table : ResidenceTable of the template tracers
+    exit_t_s, exit_id : every particle that left: exit time [s] since opening, particle id
+    x0_m, z0_m : (N,) every particle's position when the outlet opened [m]
+    """
+
+    summary: dict
+    table: ResidenceTable
+    exit_t_s: np.ndarray
+    exit_id: np.ndarray
+    x0_m: np.ndarray
+    z0_m: np.ndarray
+
+
+class _Bodies:
+    """The dynamic bodies and a cached map from pymunk's native body order to particle index."""
+
+    def __init__(self, space: pymunk.Space, bodies: list[pymunk.Body]):
+        self.space = space
+        self.bodies = bodies
+        ids = np.array([b.id for b in bodies], dtype=np.uint64)
+        self._order = np.argsort(ids)
+        self._sorted = ids[self._order]
+        self._buf = pb.Buffer()
+        self._spin_buf = pb.Buffer()
+        self._index: np.ndarray | None = None
+        self.alive = np.ones(len(bodies), bool)
+
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        """(particle index per record, -1 for the static body; float records x, z, vx, vz, w)."""
+        self._buf.clear()
+        pb.get_space_bodies(self.space, _FIELDS, self._buf)
+        rec = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, 5)
+        if self._index is None or len(self._index) != len(rec):
+            ids = np.frombuffer(self._buf.int_buf(), dtype=np.uintp).astype(np.uint64)
+            pos = np.clip(np.searchsorted(self._sorted, ids), 0, len(self._sorted) - 1)
+            self._index = np.where(self._sorted[pos] == ids, self._order[pos], -1)
+        return self._index, rec
+
+    def set_spin(self, omega: np.ndarray) -> None:
+        self._spin_buf.set_float_buf(np.ascontiguousarray(omega, dtype=np.float64))
+        pb.set_space_bodies(self.space, _SPIN, self._spin_buf)
+
+    def remove(self, particles: np.ndarray) -> None:
+        for i in particles.tolist():
+            b = self.bodies[i]
+            self.space.remove(b, *b.shapes, *b.constraints)
+            self.alive[i] = False
+        self._index = None  # removal reorders the native body array
+
+
+class Simulation:
+    """One run of a scenario.
+
+    Parameters
+    ----------
+    scenario : the validated scenario (copied; later changes to the caller's object do not
+        reach the run)
+    progress : show a progress bar (simulated time, particles left, ETA) on stderr
+    """
+
+    def __init__(self, scenario: Scenario, progress: bool = True,
+                 on_frame: Callable[[float, int], None] | None = None):
+        self.scenario = dataclasses.replace(scenario)
+        self.progress = progress
+        self.on_frame = on_frame
+        self.timing = {"step_s": 0.0, "fill_s": 0.0, "discharge_s": 0.0, "steps": 0}
+
+    # ------------------------------------------------------------------ filling
+
+    def _draw_particles(self, rng: np.random.Generator) -> np.ndarray:
+        s = self.scenario
+        n = s.filling.count_for(s.geometry, s.material)
+        m = s.material
+        return m.diameter_m / 2 * (1 + m.polydispersity * (2 * rng.random(n) - 1))
+
+    def _lattice(self, n: int, rng: np.random.Generator, x_lo: float, x_hi: float,
+                 z0: float) -> np.ndarray:
+        """Jittered lattice sites for ``n`` particles between ``x_lo`` and ``x_hi``, rows up from
+        ``z0``, skipping sites behind hopper walls."""
+        s = self.scenario
+        pitch = s.material.max_diameter_m * LATTICE_PITCH
+        ncol = max(1, int((x_hi - x_lo) / pitch - 0.5))
+        gap = (x_hi - x_lo - (ncol + 0.5) * pitch) / 2
+        sites = []
+        row = 0
+        hop = s.geometry.hopper_segments()
+        while len(sites) < n:
+            z = z0 + (row + 0.5) * pitch
+            shift = rng.uniform(0, pitch / 2)  # rows do not stack in columns
+            for c in range(ncol):
+                x = x_lo + gap + (c + 0.5) * pitch + shift
+                if all(_inside_hopper(seg, x, z, pitch / 2) for seg in hop):
+                    sites.append((x, z))
+            row += 1
+        sites = np.array(sites[:n])
+        jitter = (pitch - s.material.max_diameter_m) / 2
+        return sites + rng.uniform(-jitter, jitter, size=sites.shape)
+
+    def _fill(self, rng: np.random.Generator, progress: Progress) -> tuple[np.ndarray, np.ndarray]:
+        """Fill and settle; return settled positions (N, 2) and radii (N,)."""
+        s = self.scenario
+        g, m, f = s.geometry, s.material, s.filling
+        radii = self._draw_particles(rng)
+        n = len(radii)
+        pitch = m.max_diameter_m * LATTICE_PITCH
+        space = new_space(s, n)
+        dt = s.numerics.time_step_s
+        if f.method == "distributed":
+            # Uniform rain over the whole width: a loose column collapses onto the floor.
+            pos = self._lattice(n, rng, 0.0, g.width_m, 0.0)
+            top = max(g.height_m, float(pos[:, 1].max()) + pitch)
+            add_walls(space, g, m, top, with_gate=True)
+            order = np.arange(n)
+        else:
+            # Concentric pour: particles enter as a stream over the outlet axis.
+            band = min(g.width_m, max(4 * m.max_diameter_m, 2 * g.outlet_width_m))
+            x_c = min(max(g.width_m / 2, band / 2), g.width_m - band / 2)
+            spawn_z = g.height_m + 2 * pitch
+            pos = self._lattice(n, rng, x_c - band / 2, x_c + band / 2, spawn_z)
+            add_walls(space, g, m, float(pos[:, 1].max()) + pitch, with_gate=True)
+            order = np.arange(n)
+        angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
+        if f.method == "distributed":
+            bodies = add_particles(space, m, pos[order], radii[order], angles)
+            add_rolling_resistance(space, m, bodies, radii)
+        else:
+            bodies = []
+        handle = _Bodies(space, bodies)
+        t = 0.0
+        added = len(bodies)
+        per_row = max(1, int(round(band / pitch))) if f.method == "concentric" else 0
+        next_spawn = 0.0
+        t_min = 0.5 * math.sqrt(2 * max(g.height_m, 0.1) / 9.81)  # at least a fall time
+        while True:
+            if f.method == "concentric" and added < n and t >= next_spawn:
+                k = min(per_row, n - added)
+                sl = slice(added, added + k)
+                rows = pos[sl].copy()
+                rows[:, 1] = spawn_z + (rows[:, 1] - rows[:, 1].min())
+                new = add_particles(space, m, rows, radii[sl], None if angles is None else angles[sl])
+                add_rolling_resistance(space, m, new, radii[sl])
+                for b in new:
+                    b.velocity = (0.0, -1.0)
+                bodies.extend(new)
+                handle = _Bodies(space, bodies)
+                added += k
+                next_spawn += k / f.pour_rate_particles_per_s
+            t0 = time.perf_counter()
+            space.step(dt)
+            self.timing["step_s"] += time.perf_counter() - t0
+            self.timing["steps"] += 1
+            t += dt
+            idx, rec = handle.read()
+            self._damp_spin(handle, rec)
+            if self.timing["steps"] % 100 == 0:
+                live = idx >= 0
+                rms = math.sqrt(float(np.mean(rec[live, 2] ** 2 + rec[live, 3] ** 2)))
+                progress.fill(t, added, n, rms)
+                if added == n and t > t_min and rms < f.settle_speed_m_per_s:
+                    break
+                if t > f.settle_time_limit_s + (n / f.pour_rate_particles_per_s
+                                                if f.method == "concentric" else 0.0):
+                    break
+        idx, rec = handle.read()
+        settled = np.empty((n, 2))
+        live = idx >= 0
+        settled[idx[live]] = rec[live, :2]
+        self.settle_time_s = t
+        self.settle_rms_m_per_s = rms
+        return settled, radii
+
+    def _damp_spin(self, handle: _Bodies, rec: np.ndarray) -> None:
+        """Angular damping, ``omega <- omega exp(-c dt)`` on every body, vectorised."""
+        c = self.scenario.material.angular_damping_per_s
+        if c > 0:
+            handle.set_spin(rec[:, 4] * math.exp(-c * self.scenario.numerics.time_step_s))
+
+    # ------------------------------------------------------------------ tracers
+
+    def _seed_tracers(self, settled: np.ndarray, radii: np.ndarray) -> list[dict]:
+        """The particle nearest each template point becomes that tracer (if within a diameter)."""
+        s = self.scenario
+        tree = cKDTree(settled)
+        taken: set[int] = set()
+        out = []
+        for tr in s.tracers.tracers(s.geometry):
+            dist, cand = tree.query((tr.x_m, tr.z_m), k=6)
+            pick = next((int(c) for d_, c in zip(dist, cand) if int(c) not in taken), None)
+            ok = pick is not None and float(np.hypot(*(settled[pick] - (tr.x_m, tr.z_m)))) \
+                <= s.material.max_diameter_m
+            rec = {"label": tr.label, "level": tr.level, "tracer": tr.number, "ring": tr.ring,
+                   "z_m": tr.z_m, "x_m": tr.x_m,
+                   "offset_m": tr.x_m - s.geometry.outlet_centre_m,
+                   "id": pick if ok else None,
+                   "x0_m": float(settled[pick, 0]) if ok else None,
+                   "z0_m": float(settled[pick, 1]) if ok else None}
+            if ok:
+                taken.add(pick)
+            out.append(rec)
+        return out
+
+    # ------------------------------------------------------------------ discharge
+
+    def run(self, out_path, scenario_text: str | None = None) -> RunResult:
+        """Fill, settle, discharge and log to ``out_path`` (an .mcap file).
+
+        The summary has ``particles_filled``, ``particles_discharged``, ``particles_remaining``,
+        ``discharge_time_s`` (last exit), ``discharge_rate_particles_per_s`` and
+        ``discharge_rate_m2_per_s`` (steady rate over the middle 80 % of the exits, with
+        ``discharge_rate_r2``), ``angle_of_repose_deg`` (mean of the dead zones, with
+        ``angle_of_repose`` per side), ``fill_height_m``, ``packing_fraction_initial``,
+        ``dilation_mean``, ``kinematic_B`` (B(z) per row), ``wall_time_s``, ``sim_steps``,
+        ``step_time_fraction`` and timing per phase.
+        """
+        s = self.scenario
+        wall0 = time.perf_counter()
+        rng = np.random.default_rng(s.numerics.seed)
+        with RunLogWriter(out_path) as log, Progress(self.progress, s.name) as progress:
+            log.metadata(C.METADATA_SCENARIO, {
+                "scenario_json": s.to_json(), "seed": str(s.numerics.seed),
+                "versions": _versions(), "contract": C.CONTRACT_VERSION})
+            if scenario_text is not None:
+                log.attachment(C.ATTACHMENT_SCENARIO, "application/toml", scenario_text.encode())
+            t_fill = time.perf_counter()
+            settled, radii = self._fill(rng, progress)
+            self.timing["fill_s"] = time.perf_counter() - t_fill
+            result = self._discharge(log, progress, settled, radii)
+        result.summary["wall_time_s"] = time.perf_counter() - wall0
+        result.summary["step_time_fraction"] = self.timing["step_s"] / result.summary["wall_time_s"]
+        return result
+
+    def _discharge(self, log: RunLogWriter, progress: Progress, settled: np.ndarray,
+                   radii: np.ndarray) -> RunResult:
+        s = self.scenario
+        g, m, d = s.geometry, s.material, s.discharge
+        n = len(radii)
+        dt = s.numerics.time_step_s
+        areas = particle_areas(m, radii)
+        r_eq = np.sqrt(areas / np.pi)
+        fill_height = float(np.percentile(settled[:, 1] + radii, 99))
+        top = max(g.height_m, fill_height + 2 * m.max_diameter_m)
+        segs = wall_segments(g, g.height_m)
+        log.write_json(C.TOPIC_GEOMETRY, 0.0, {
+            "width_m": g.width_m, "height_m": g.height_m, "outlet_left_m": g.outlet_left_m,
+            "outlet_right_m": g.outlet_right_m, "outlet_centre_m": g.outlet_centre_m,
+            "outlet_width_m": g.outlet_width_m, "segments_m": segs,
+            "hopper_half_angle_deg": g.hopper.half_angle_deg if g.hopper else None})
+        log.write(C.TOPIC_SCENE, 0.0, C.encode_scene(segs))
+
+        # Rebuild the space from the settled bed (faster than the one that ran the fill).
+        space = new_space(s, n)
+        gate = add_walls(space, g, m, top, with_gate=d.feeder is not None)
+        bodies = add_particles(space, m, settled, radii)
+        add_rolling_resistance(space, m, bodies, radii)
+        handle = _Bodies(space, bodies)
+
+        tracers = self._seed_tracers(settled, radii)
+        log.write_json(C.TOPIC_TRACERS, 0.0, {"tracers": tracers})
+        tracer_of = {tr["id"]: tr["label"] for tr in tracers if tr["id"] is not None}
+
+        grid = truth.CellGrid(g.width_m, top, s.cell_m)
+        x0, z0 = settled[:, 0].copy(), settled[:, 1].copy()
+        exit_t = np.full(n, np.nan)
+        frame_every = max(1, int(round(1.0 / (s.logging.frame_rate_hz * dt))))
+        dead_est = _dead_zone_estimate(s, fill_height)
+        expected_out = max(1, n - dead_est)
+        feeder_done = 0.0
+        step = 0
+        t = 0.0
+        last_exit = 0.0
+        discharged_area = 0.0
+        phi0 = None
+        mean_fields: list[dict] = []
+        frame_discharged: list[int] = []
+        t_loop = time.perf_counter()
+        idx, rec = handle.read()
+        while True:
+            if step % frame_every == 0:
+                phi0 = self._frame(log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area,
+                                   phi0, mean_fields, frame_discharged)
+                left = int(handle.alive.sum())
+                progress.discharge(t, left, n - left, expected_out)
+                if self.on_frame is not None:
+                    self.on_frame(t, n - left)
+            if (t >= d.time_limit_s or not handle.alive.any()
+                    or (t - last_exit >= d.stop_after_no_exit_s and t >= d.stop_after_no_exit_s)):
+                break
+            t0 = time.perf_counter()
+            space.step(dt)
+            self.timing["step_s"] += time.perf_counter() - t0
+            self.timing["steps"] += 1
+            step += 1
+            t = step * dt
+            idx, rec = handle.read()
+            self._damp_spin(handle, rec)
+            live = idx >= 0
+            if d.feeder is None:
+                gone = idx[live & (rec[:, 1] < 0.0)]
+            else:
+                feeder_done += d.feeder.rate_at(t) * dt / m.mean_area_m2
+                gone = self._feed(idx, rec, feeder_done, n - int(handle.alive.sum()))
+            if len(gone):
+                gone = np.sort(gone)
+                exit_t[gone] = t
+                discharged_area += float(areas[gone].sum())
+                handle.remove(gone)
+                last_exit = t
+                log.write_json(C.TOPIC_EXITS, t, {
+                    "t_s": [t] * len(gone), "id": gone, "x0_m": x0[gone], "z0_m": z0[gone],
+                    "tracer": [tracer_of.get(int(i), "") for i in gone]})
+                idx, rec = handle.read()
+        self.timing["discharge_s"] = time.perf_counter() - t_loop
+        summary = self._finish(log, grid, t, idx, rec, r_eq, exit_t, areas, fill_height, phi0,
+                               mean_fields, frame_discharged, n)
+        table = _table(s, tracers, exit_t)
+        out = np.isfinite(exit_t)
+        order = np.argsort(exit_t[out], kind="stable")
+        return RunResult(summary, table, exit_t[out][order], np.nonzero(out)[0][order], x0, z0)
+
+    def _feed(self, idx, rec, target: float, done: int) -> np.ndarray:
+        """Controlled discharge: take the lowest particles resting on the gate, up to the
+        feeder's cumulative count (a backlog of at most one particle is carried)."""
+        want = int(math.floor(target)) - done
+        if want <= 0:
+            return np.array([], dtype=np.int64)
+        g, m = self.scenario.geometry, self.scenario.material
+        live = idx >= 0
+        zone = live & (rec[:, 0] > g.outlet_left_m) & (rec[:, 0] < g.outlet_right_m) \
+            & (rec[:, 1] < 1.5 * m.max_diameter_m)
+        cand = np.nonzero(zone)[0]
+        if len(cand) == 0:
+            return np.array([], dtype=np.int64)
+        pick = cand[np.argsort(rec[cand, 1], kind="stable")[:want]]
+        return idx[pick]
+
+    def _frame(self, log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area, phi0,
+               mean_fields, frame_discharged):
+        s = self.scenario
+        g, m = s.geometry, s.material
+        live = idx >= 0
+        p = idx[live]
+        x, z, vx, vz = rec[live, 0], rec[live, 1], rec[live, 2], rec[live, 3]
+        if s.logging.particles:
+            log.write(C.TOPIC_PARTICLES, t, C.encode_particles(t, x, z, vx, vz, r_eq[p], p))
+        displaced = np.hypot(x - x0[p], z - z0[p]) > m.diameter_m
+        fields = truth.coarse_grain(grid, x, z, vx, vz, r_eq[p], displaced)
+        if phi0 is None:
+            phi0 = truth.initial_packing_fraction(fields)
+        mean_fields.append({k: fields[k] for k in ("vx", "vz", "packing_fraction")})
+        n_out = int(np.isfinite(exit_t).sum())
+        frame_discharged.append(n_out)
+        if s.logging.fields:
+            log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields))
+        fcb = truth.fcb_truth(grid, fields, g.outlet_centre_m, m.diameter_m)
+        log.write_json(C.TOPIC_FCB, t, {"t_s": t, "z_m": grid.z_centres, "definitions": fcb})
+        xs, zs = truth.surface_profile(x, z, r_eq[p], g.width_m, m.diameter_m)
+        log.write_json(C.TOPIC_SURFACE, t, {"t_s": t, "x_m": xs, "z_m": zs})
+        dil = truth.dilation(fields, phi0, m.diameter_m)
+        log.write_json(C.TOPIC_DILATION, t, {"t_s": t, **dil})
+        ke = 0.5 * float(np.sum(m.density_kg_m3 * np.pi * r_eq[p] ** 2 * (vx**2 + vz**2)))
+        log.write_json(C.TOPIC_DISCHARGE, t, {
+            "t_s": t, "filled": len(x0), "discharged": n_out, "remaining": int(live.sum()),
+            "discharged_area_m2": discharged_area, "kinetic_energy_j_per_m": ke})
+        log.flush()
+        return phi0
+
+    def _finish(self, log, grid, t, idx, rec, r_eq, exit_t, areas, fill_height, phi0,
+                mean_fields, frame_discharged, n) -> dict:
+        s = self.scenario
+        g, m = s.geometry, s.material
+        live = idx >= 0
+        p = idx[live]
+        xs, zs = truth.surface_profile(rec[live, 0], rec[live, 1], r_eq[p], g.width_m, m.diameter_m)
+        repose = truth.repose_angles(xs, zs, g.outlet_left_m, g.outlet_right_m, g.width_m,
+                                     m.diameter_m)
+        out_t = exit_t[np.isfinite(exit_t)]
+        rate = truth.discharge_rate(out_t)
+        n_out = len(out_t)
+        # B(z) from the velocity field averaged over the steady part (10-80 % of the exits).
+        fd = np.array(frame_discharged)
+        steady = (fd >= 0.1 * n_out) & (fd <= 0.8 * n_out)
+        kin = {"z_m": [], "B_m": [], "stderr_m": [], "cells": []}
+        if steady.sum() >= 2:
+            sel = [mean_fields[i] for i in np.nonzero(steady)[0]]
+            pf = np.mean([f["packing_fraction"] for f in sel], axis=0)
+            w_ = np.array([f["packing_fraction"] for f in sel])
+            with np.errstate(invalid="ignore"):
+                vxm = np.nansum([f["vx"] * f["packing_fraction"] for f in sel], axis=0) / w_.sum(0)
+                vzm = np.nansum([f["vz"] * f["packing_fraction"] for f in sel], axis=0) / w_.sum(0)
+            kin = truth.kinematic_constant(grid, vxm, vzm, pf, m.diameter_m)
+        mean_area = float(np.mean(areas))
+        summary = {
+            "scenario": s.name, "seed": s.numerics.seed,
+            "particles_filled": n, "particles_discharged": n_out,
+            "particles_remaining": int(live.sum()),
+            "discharge_time_s": float(out_t.max()) if n_out else 0.0,
+            "simulated_time_s": t,
+            "discharge_rate_particles_per_s": rate["rate_per_s"],
+            "discharge_rate_m2_per_s": rate["rate_per_s"] * mean_area,
+            "discharge_rate_r2": rate["r2"],
+            "angle_of_repose_deg": repose["mean_deg"],
+            "angle_of_repose_target_deg": m.angle_of_repose_target_deg,
+            "angle_of_repose": repose,
+            "remaining_area_fraction": float(areas[p].sum() / areas.sum()),
+            "fill_height_m": fill_height,
+            "settle_time_s": self.settle_time_s,
+            "packing_fraction_initial": phi0,
+            "kinematic_B": kin,
+            "sim_steps": self.timing["steps"],
+            "fill_wall_time_s": self.timing["fill_s"],
+            "discharge_wall_time_s": self.timing["discharge_s"],
+            "step_wall_time_s": self.timing["step_s"],
+        }
+        log.write_json(C.TOPIC_SUMMARY, t, summary)
+        log.metadata(C.METADATA_SUMMARY, {"summary_json": C.encode_json(summary).decode()})
+        return summary
+
+
+def _inside_hopper(seg, x: float, z: float, margin: float) -> bool:
+    """True when (x, z) lies on the solid's side of a hopper wall, by at least ``margin``."""
+    (x0, z0), (x1, z1) = seg
+    if z >= z1:
+        return True
+    # the wall's x at height z; the solid is on the side of the outlet's far edge
+    xw = x0 + (x1 - x0) * (z - z0) / (z1 - z0)
+    cos = abs(z1 - z0) / math.hypot(x1 - x0, z1 - z0)
+    return x > xw + margin / cos if x1 < x0 else x < xw - margin / cos
+
+
+def _dead_zone_estimate(s: Scenario, fill_height: float) -> int:
+    """Particles expected to stay in a flat-bottomed silo: repose-angle triangles at each wall."""
+    g, m = s.geometry, s.material
+    if g.hopper is not None or s.discharge.feeder is not None:
+        return 0
+    tb = math.tan(math.radians(m.angle_of_repose_target_deg))
+    area = 0.0
+    for run in (g.outlet_left_m, g.width_m - g.outlet_right_m):
+        if run * tb <= fill_height:
+            area += run * run * tb / 2  # a full triangle against the wall
+        else:
+            area += run * fill_height - fill_height**2 / (2 * tb)  # cut off by the surface
+    return int(area * PACKING_FRACTION_ESTIMATE / m.mean_area_m2)
+
+
+def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray) -> ResidenceTable:
+    g = s.geometry
+    test = f"{s.name}-seed{s.numerics.seed}"
+    rows = [{"test": test, "level": tr["level"], "z_m": tr["z_m"], "offset_m": tr["offset_m"],
+             "tracer": tr["tracer"], "ring": tr["ring"],
+             "residence_s": None if tr["id"] is None or not np.isfinite(exit_t[tr["id"]])
+             else float(exit_t[tr["id"]])} for tr in tracers]
+    geom = geometry_dict("planar", width_m=g.width_m, height_m=g.height_m,
+                         outlet_centre_m=g.outlet_centre_m, outlet_width_m=g.outlet_width_m)
+    return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"silo run {s.name}"})
+
+
+def _versions() -> str:
+    import json
+
+    import numpy
+    import scipy
+
+    return json.dumps({"python": platform.python_version(), "pymunk": pymunk.version,
+                       "numpy": numpy.__version__, "scipy": scipy.__version__})

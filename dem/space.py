@@ -1,0 +1,150 @@
+"""Building the pymunk space: walls, floor, gate, hopper and particles.
+
+Measured choices (``docs/performance.md``): the spatial hash (cell = largest diameter)
+instead of the default bounding-box tree, the AVX2 solver (``SolverMode.AUTO``), a
+collision slop of 1 % of a diameter (pymunk's default 0.1 length units is ten diameters
+in metres), and a space rebuilt from the settled positions before the discharge (a space
+that has run since the fill steps markedly slower).
+
+Pymunk combines two shapes' friction and elasticity by multiplying them, so each particle
+shape carries ``sqrt(mu)`` and ``sqrt(e)``, and each wall ``mu_wall / sqrt(mu)``, ``sqrt(e)``:
+particle-particle contacts then get the scenario's ``friction`` and ``restitution``, and
+particle-wall contacts its ``wall_friction``.
+
+Walls are segments whose inner faces lie exactly on ``x = 0``, ``x = width`` and ``z = 0``
+(the segment centre lines sit half a wall thickness outside).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+
+from .scenario import Geometry, Material, Scenario
+
+#: Rounding radius of the wall segments [m] (pymunk segments are capsules).
+WALL_RADIUS_FACTOR = 0.25  # of the mean particle diameter
+
+
+def new_space(scenario: Scenario, n_particles: int) -> pymunk.Space:
+    s = pymunk.Space()
+    s.gravity = (0.0, -9.81)
+    s.iterations = scenario.numerics.solver_iterations
+    s.collision_slop = scenario.slop_m
+    s.use_spatial_hash(scenario.material.max_diameter_m, max(1000, 2 * n_particles))
+    s.solver_mode = pymunk.SolverMode.AUTO
+    return s
+
+
+def wall_segments(g: Geometry, top_m: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """Inner faces of the walls, floor (both sides of the outlet) and hopper, as segments."""
+    segs = [((0.0, 0.0), (0.0, top_m)), ((g.width_m, 0.0), (g.width_m, top_m))]
+    if g.outlet_left_m > 0:
+        segs.append(((0.0, 0.0), (g.outlet_left_m, 0.0)))
+    if g.outlet_right_m < g.width_m:
+        segs.append(((g.outlet_right_m, 0.0), (g.width_m, 0.0)))
+    segs.extend(g.hopper_segments())
+    return segs
+
+
+def _offset_outward(seg, r: float, g: Geometry):
+    """Shift a segment by ``r`` away from the solid so its capsule face lies on the line."""
+    (x0, z0), (x1, z1) = seg
+    dx, dz = x1 - x0, z1 - z0
+    L = math.hypot(dx, dz)
+    nx, nz = dz / L, -dx / L  # a unit normal
+    # the solid is on the side of the silo's middle, above the floor
+    mx, mz = g.width_m / 2 - (x0 + x1) / 2, g.height_m / 2 - (z0 + z1) / 2
+    if nx * mx + nz * mz > 0:
+        nx, nz = -nx, -nz
+    return (x0 + nx * r, z0 + nz * r), (x1 + nx * r, z1 + nz * r)
+
+
+def particle_coefficients(m: Material) -> tuple[float, float]:
+    """(friction, elasticity) of a particle shape; pymunk multiplies the pair's values."""
+    return math.sqrt(m.friction), math.sqrt(m.restitution)
+
+
+def wall_coefficients(m: Material) -> tuple[float, float]:
+    """(friction, elasticity) of a wall shape, so that particle x wall = the scenario's values."""
+    f = m.wall_friction / math.sqrt(m.friction) if m.friction > 0 else 0.0
+    return f, math.sqrt(m.restitution)
+
+
+def add_walls(space: pymunk.Space, g: Geometry, m: Material, top_m: float,
+              with_gate: bool) -> pymunk.Segment | None:
+    """Add the static walls; return the gate shape (closing the outlet) if asked."""
+    r = WALL_RADIUS_FACTOR * m.diameter_m
+    for seg in wall_segments(g, top_m):
+        a, b = _offset_outward(seg, r, g)
+        sh = pymunk.Segment(space.static_body, a, b, r)
+        sh.friction, sh.elasticity = wall_coefficients(m)
+        space.add(sh)
+    if not with_gate:
+        return None
+    gate = pymunk.Segment(space.static_body, (g.outlet_left_m - r, -r),
+                          (g.outlet_right_m + r, -r), r)
+    gate.friction, gate.elasticity = wall_coefficients(m)
+    space.add(gate)
+    return gate
+
+
+def particle_vertices(m: Material, radius: float, angle: float) -> list[tuple[float, float]]:
+    n = m.polygon_sides
+    return [(radius * math.cos(angle + 2 * math.pi * k / n),
+             radius * math.sin(angle + 2 * math.pi * k / n)) for k in range(n)]
+
+
+def particle_areas(m: Material, radii: np.ndarray) -> np.ndarray:
+    """Particle areas [m^2] (disk, or regular polygon of circumradius ``radius``)."""
+    if m.shape == "disk":
+        return np.pi * radii**2
+    n = m.polygon_sides
+    return 0.5 * n * radii**2 * math.sin(2 * math.pi / n)
+
+
+def add_particles(space: pymunk.Space, m: Material, positions: np.ndarray, radii: np.ndarray,
+                  angles: np.ndarray | None = None) -> list[pymunk.Body]:
+    """Add one dynamic body per particle, in index order; return the bodies."""
+    areas = particle_areas(m, radii)
+    bodies = []
+    for i in range(len(radii)):
+        r = float(radii[i])
+        mass = m.density_kg_m3 * float(areas[i])  # per unit depth [kg/m]
+        if m.shape == "disk":
+            body = pymunk.Body(mass, pymunk.moment_for_circle(mass, 0.0, r))
+            shape = pymunk.Circle(body, r)
+        else:
+            verts = particle_vertices(m, r, 0.0)
+            body = pymunk.Body(mass, pymunk.moment_for_poly(mass, verts))
+            shape = pymunk.Poly(body, verts)
+            if angles is not None:
+                body.angle = float(angles[i])
+        body.position = (float(positions[i, 0]), float(positions[i, 1]))
+        shape.friction, shape.elasticity = particle_coefficients(m)
+        space.add(body, shape)
+        bodies.append(body)
+    return bodies
+
+
+def add_rolling_resistance(space: pymunk.Space, m: Material, bodies: list[pymunk.Body],
+                           radii: np.ndarray) -> None:
+    """Rolling resistance as a torque-limited motor (rate 0) between each particle and the
+    static world, so it acts inside the contact solver.
+
+    The torque limit is ``mu_r R m g``: a constant-torque ("type A") rolling resistance with
+    the normal force taken as the particle's weight. Resisting spin after each step does
+    not work in an impulse solver: the friction impulses of the next step rebuild the
+    rolling (measured: heap angles unchanged). Contact forces in a heap exceed a particle's
+    weight, so ``mu_r`` here is larger than a contact-force-based coefficient for the same
+    heap; each scenario's value is calibrated against its target angle of repose
+    (``docs/calibration.md``).
+    """
+    if m.rolling_resistance <= 0:
+        return
+    for b, r in zip(bodies, radii.tolist()):
+        motor = pymunk.SimpleMotor(b, space.static_body, 0.0)
+        motor.max_force = m.rolling_resistance * r * b.mass * 9.81
+        space.add(motor)

@@ -1,0 +1,280 @@
+"""Ground truth of a planar silo flow from particle arrays (numpy only, no pymunk).
+
+Every function takes plain arrays in SI units (silo frame: ``x`` from the left wall, ``z`` up
+from the floor), so the same code serves the live simulation and a log read back later.
+
+Definitions (SPEC section 5)
+----------------------------
+Coarse graining
+    A regular grid of square cells of side ``cell_m`` (default two mean diameters). A
+    particle contributes its whole area to the cell holding its centre; the packing
+    fraction is the particle area in a cell over the cell area; velocities are area-weighted
+    means. Cells with packing fraction below :data:`OCCUPIED_FRACTION` are "empty" (above the
+    surface, or in the free-fall arch).
+Flow channel boundary, three definitions, one per row of cells
+    ``displacement``: more than half of the particles in the cell have moved more than one
+    mean diameter since the outlet opened; ``relative_speed``: speed above 1 % of the speed
+    of the cell on the outlet centre line in the same row; ``absolute_speed``: speed above one
+    mean diameter per second. From the outlet-axis cell the scan walks outwards on each side
+    to the first cell that is not flowing; the boundary is placed where the indicator crosses
+    its threshold, by linear interpolation between the two cell centres (at the wall when the
+    whole row flows). A row whose axis cell is empty or not flowing has no boundary (NaN).
+Dilation
+    ``psi = 1 - phi_flowing / phi_initial``, the thesis's (3.12) ``rho_flow = rho_b (1 - psi)``
+    with packing fractions in place of densities: ``phi_initial`` is the mean packing fraction
+    of the interior cells of the settled bed, ``phi_flowing`` that of the interior flowing
+    cells (absolute-speed definition) at the frame.
+Kinematic constant
+    ``u = B dw/dx`` with ``w = -vz`` the downward speed (Nedderman and Tuzun, 1979). Per row,
+    B is the least-squares slope through the origin of ``u`` on ``dw/dx`` over the flowing
+    cells of the time-averaged velocity field: ``B = sum(u g) / sum(g^2)`` with ``g = dw/dx``.
+Angle of repose
+    A straight line fitted (scipy.stats.linregress) to the final top-surface profile of each
+    dead zone, from one diameter beyond the outlet edge to two diameters from the wall.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+OCCUPIED_FRACTION = 0.25
+RELATIVE_SPEED_FRACTION = 0.01
+DISPLACED_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class CellGrid:
+    """Square cells covering ``0 <= x <= width_m``, ``0 <= z <= height_m``."""
+
+    width_m: float
+    height_m: float
+    cell_m: float
+
+    @property
+    def nx(self) -> int:
+        return max(1, int(round(self.width_m / self.cell_m)))
+
+    @property
+    def nz(self) -> int:
+        return max(1, int(math.ceil(self.height_m / self.cell_x)))
+
+    @property
+    def cell_x(self) -> float:
+        """Actual cell width [m] (the width is divided into whole cells)."""
+        return self.width_m / self.nx
+
+    @property
+    def x_centres(self) -> np.ndarray:
+        return (np.arange(self.nx) + 0.5) * self.cell_x
+
+    @property
+    def z_centres(self) -> np.ndarray:
+        return (np.arange(self.nz) + 0.5) * self.cell_x
+
+    def flat_index(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat cell index of each point and a mask of points inside the grid."""
+        j = np.floor(x / self.cell_x).astype(np.int64)
+        i = np.floor(z / self.cell_x).astype(np.int64)
+        ok = (i >= 0) & (i < self.nz) & (j >= 0) & (j < self.nx)
+        return i * self.nx + j, ok
+
+
+def coarse_grain(grid: CellGrid, x, z, vx, vz, radius, displaced=None) -> dict[str, np.ndarray]:
+    """Coarse-grained fields on ``grid``, arrays of shape (nz, nx), row 0 at the floor.
+
+    Returns ``vx``, ``vz`` [m/s] (area-weighted), ``packing_fraction`` [-],
+    ``displaced_fraction`` [-] (fraction of particles with ``displaced`` true; NaN in empty
+    cells) and ``count``. Points outside the grid are ignored.
+    """
+    idx, ok = grid.flat_index(np.asarray(x), np.asarray(z))
+    idx = idx[ok]
+    area = np.pi * np.asarray(radius)[ok] ** 2
+    n = grid.nx * grid.nz
+    a_sum = np.bincount(idx, weights=area, minlength=n)
+    count = np.bincount(idx, minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.bincount(idx, weights=area * np.asarray(vx)[ok], minlength=n) / a_sum
+        w = np.bincount(idx, weights=area * np.asarray(vz)[ok], minlength=n) / a_sum
+        if displaced is None:
+            dfrac = np.full(n, np.nan)
+        else:
+            dfrac = np.bincount(idx, weights=np.asarray(displaced)[ok].astype(float),
+                                minlength=n) / count
+    shape = (grid.nz, grid.nx)
+    return {"vx": u.reshape(shape), "vz": w.reshape(shape),
+            "packing_fraction": (a_sum / grid.cell_x**2).reshape(shape),
+            "displaced_fraction": dfrac.reshape(shape), "count": count.reshape(shape)}
+
+
+def surface_profile(x, z, radius, width_m: float, bin_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Top-surface height per column of width ``bin_m``: highest particle top [m], 0 if empty."""
+    nb = max(1, int(round(width_m / bin_m)))
+    edges_w = width_m / nb
+    j = np.clip(np.floor(np.asarray(x) / edges_w).astype(np.int64), 0, nb - 1)
+    top = np.zeros(nb)
+    np.maximum.at(top, j, np.asarray(z) + np.asarray(radius))
+    return (np.arange(nb) + 0.5) * edges_w, top
+
+
+def boundary_by_threshold(values: np.ndarray, threshold: np.ndarray | float, occupied: np.ndarray,
+                          x_centres: np.ndarray, axis_x: float, width_m: float
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """Left and right boundary x [m] per row of the region ``values > threshold`` that
+    contains the outlet axis (see the module docstring for the rule)."""
+    nz, nx = values.shape
+    thr = np.broadcast_to(np.asarray(threshold, float).reshape(-1, 1) if np.ndim(threshold)
+                          else np.full((nz, 1), float(threshold)), (nz, 1))
+    flowing = occupied & (values > thr)
+    j0 = int(np.argmin(np.abs(x_centres - axis_x)))  # the column on the outlet axis
+    left = np.full(nz, np.nan)
+    right = np.full(nz, np.nan)
+    for i in range(nz):
+        if not flowing[i, j0]:
+            continue
+        row, t = values[i], thr[i, 0]
+        j = j0
+        while j > 0 and flowing[i, j - 1]:
+            j -= 1
+        left[i] = 0.0 if j == 0 else _cross(x_centres[j - 1], x_centres[j], row[j - 1] if
+                                            occupied[i, j - 1] else 0.0, row[j], t)
+        j = j0
+        while j < nx - 1 and flowing[i, j + 1]:
+            j += 1
+        right[i] = width_m if j == nx - 1 else _cross(x_centres[j + 1], x_centres[j], row[j + 1]
+                                                      if occupied[i, j + 1] else 0.0, row[j], t)
+    return left, right
+
+
+def _cross(x_out: float, x_in: float, v_out: float, v_in: float, t: float) -> float:
+    """x where the indicator crosses ``t`` between a non-flowing and a flowing cell centre."""
+    if not np.isfinite(v_out):
+        v_out = 0.0
+    span = v_in - v_out
+    frac = 0.5 if span <= 0 else (v_in - t) / span
+    return x_in + (x_out - x_in) * float(np.clip(frac, 0.0, 1.0))
+
+
+def fcb_truth(grid: CellGrid, fields: dict[str, np.ndarray], axis_x: float,
+              diameter_m: float) -> dict[str, dict[str, np.ndarray]]:
+    """The FCB by the three definitions: ``{name: {"left_m", "right_m"}}`` per row."""
+    occ = fields["packing_fraction"] >= OCCUPIED_FRACTION
+    speed = np.hypot(np.nan_to_num(fields["vx"]), np.nan_to_num(fields["vz"]))
+    j0 = int(np.argmin(np.abs(grid.x_centres - axis_x)))
+    centre_speed = np.where(occ[:, j0], speed[:, j0], np.inf)
+    out = {}
+    for name, vals, thr in (
+        ("displacement", np.nan_to_num(fields["displaced_fraction"]), DISPLACED_FRACTION),
+        ("relative_speed", speed, RELATIVE_SPEED_FRACTION * centre_speed),
+        ("absolute_speed", speed, diameter_m / 1.0),
+    ):
+        left, right = boundary_by_threshold(vals, thr, occ, grid.x_centres, axis_x, grid.width_m)
+        out[name] = {"left_m": left, "right_m": right}
+    return out
+
+
+def interior_mask(fields: dict[str, np.ndarray]) -> np.ndarray:
+    """Cells that are full and whose four neighbours are full (away from surface and walls)."""
+    occ = fields["packing_fraction"] >= OCCUPIED_FRACTION
+    inner = occ.copy()
+    inner[0, :] = inner[-1, :] = False
+    inner[:, 0] = inner[:, -1] = False
+    inner[1:-1, 1:-1] &= occ[:-2, 1:-1] & occ[2:, 1:-1] & occ[1:-1, :-2] & occ[1:-1, 2:]
+    return inner
+
+
+def initial_packing_fraction(fields: dict[str, np.ndarray]) -> float:
+    """Mean packing fraction of the interior cells of the settled bed [-]."""
+    m = interior_mask(fields)
+    # the floor row is excluded too (wall ordering); interior_mask drops row 0 already
+    return float(np.mean(fields["packing_fraction"][m])) if m.any() else float("nan")
+
+
+def dilation(fields: dict[str, np.ndarray], phi_initial: float, diameter_m: float) -> dict:
+    """Packing fraction of the flowing zone and the dilation ``psi`` [-] at one frame."""
+    inner = interior_mask(fields)
+    speed = np.hypot(np.nan_to_num(fields["vx"]), np.nan_to_num(fields["vz"]))
+    flowing = inner & (speed > diameter_m / 1.0)
+    phi = fields["packing_fraction"]
+    phi_flow = float(np.mean(phi[flowing])) if flowing.sum() >= 3 else float("nan")
+    return {"packing_fraction_initial": phi_initial, "packing_fraction_flowing": phi_flow,
+            "dilation": 1 - phi_flow / phi_initial if np.isfinite(phi_flow) else float("nan"),
+            "flowing_cells": int(flowing.sum())}
+
+
+def kinematic_constant(grid: CellGrid, vx: np.ndarray, vz: np.ndarray, packing: np.ndarray,
+                       diameter_m: float, min_cells: int = 4) -> dict[str, np.ndarray]:
+    """B(z) from a (time-averaged) velocity field, by regressing ``u`` on ``dw/dx`` per row.
+
+    Returns ``z_m`` (row centres), ``B_m`` [m], ``stderr_m`` [m] and ``cells`` per row; NaN
+    where fewer than ``min_cells`` flowing cells with flowing neighbours carry a gradient.
+    """
+    w = -np.nan_to_num(vz)
+    u = np.nan_to_num(vx)
+    g = np.gradient(w, grid.cell_x, axis=1)
+    occ = packing >= OCCUPIED_FRACTION
+    speed = np.hypot(u, w)
+    flow = occ & (speed > diameter_m / 1.0)
+    use = flow.copy()
+    use[:, 0] = use[:, -1] = False
+    use[:, 1:-1] &= flow[:, :-2] & flow[:, 2:]
+    nz = grid.nz
+    B = np.full(nz, np.nan)
+    se = np.full(nz, np.nan)
+    n = use.sum(axis=1)
+    for i in range(nz):
+        if n[i] < min_cells:
+            continue
+        gi, ui = g[i, use[i]], u[i, use[i]]
+        den = float(np.sum(gi * gi))
+        if den <= 0:
+            continue
+        B[i] = float(np.sum(ui * gi)) / den
+        resid = ui - B[i] * gi
+        se[i] = math.sqrt(float(np.sum(resid**2)) / max(n[i] - 1, 1) / den)
+    return {"z_m": grid.z_centres, "B_m": B, "stderr_m": se, "cells": n}
+
+
+def repose_angles(x_surface: np.ndarray, z_surface: np.ndarray, outlet_left_m: float,
+                  outlet_right_m: float, width_m: float, diameter_m: float) -> dict:
+    """Angle of repose of each dead zone from the final surface profile [deg].
+
+    Returns ``left_deg``, ``right_deg`` (NaN where that side has no heap, e.g. the wall side
+    of a fully eccentric outlet), ``mean_deg`` and the fits' ``r2``.
+    """
+    out = {}
+    sides = (("left", (x_surface < outlet_left_m - diameter_m) & (x_surface > 2 * diameter_m)),
+             ("right", (x_surface > outlet_right_m + diameter_m)
+              & (x_surface < width_m - 2 * diameter_m)))
+    angles = []
+    for name, m in sides:
+        m = m & (z_surface > 1.5 * diameter_m)
+        if m.sum() >= 4:
+            fit = stats.linregress(x_surface[m], z_surface[m])
+            ang = math.degrees(math.atan(abs(fit.slope)))
+            out[f"{name}_deg"], out[f"{name}_r2"] = ang, fit.rvalue**2
+            angles.append(ang)
+        else:
+            out[f"{name}_deg"], out[f"{name}_r2"] = float("nan"), float("nan")
+    out["mean_deg"] = float(np.mean(angles)) if angles else float("nan")
+    return out
+
+
+def discharge_rate(exit_times_s: np.ndarray, lo: float = 0.1, hi: float = 0.9) -> dict:
+    """Steady discharge rate from exit times: linear fit of the exit count against time over
+    the exits between fractions ``lo`` and ``hi`` of all exits (the middle 80 % by default).
+
+    Returns ``rate_per_s`` [particles/s], ``r2`` and the fitted interval.
+    """
+    t = np.sort(np.asarray(exit_times_s, float))
+    n = len(t)
+    if n < 10:
+        return {"rate_per_s": float("nan"), "r2": float("nan"), "t_lo_s": float("nan"),
+                "t_hi_s": float("nan")}
+    a, b = int(lo * n), int(hi * n)
+    fit = stats.linregress(t[a:b], np.arange(a, b) + 1)
+    return {"rate_per_s": float(fit.slope), "r2": float(fit.rvalue**2), "t_lo_s": float(t[a]),
+            "t_hi_s": float(t[b - 1])}

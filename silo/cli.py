@@ -1,0 +1,164 @@
+"""The ``silo`` command (also ``python -m silo``).
+
+Subcommands
+-----------
+run        simulate a scenario (default: the model silo, concentric) and write run.mcap,
+           residence_times.csv and summary.json
+scenarios  list the shipped scenarios
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+class CliError(Exception):
+    """A bad command line; printed as one line with exit status 2."""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {v}")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a seed >= 0, got {v}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="silo", description="Silo-flow cross-validation testbed: "
+                                "DEM silo simulations with ground truth, and the thesis's "
+                                "residence-time inference methods.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    r = sub.add_parser("run", help="simulate a scenario and write its MCAP log, residence-time "
+                       "table and summary",
+                       description="Fill, settle, seed tracers, discharge and log the ground "
+                       "truth of one scenario. Writes DIR/run.mcap (run_seed<N>.mcap per repeat "
+                       "when --repeats > 1), DIR/residence_times.csv and DIR/summary.json.")
+    r.add_argument("scenario", nargs="?", default=None,
+                   help="a scenario TOML file, or the name of a shipped scenario "
+                        "(see 'silo scenarios'); default: model-silo-concentric")
+    r.add_argument("--out", default="out", metavar="DIR",
+                   help="output directory, created if needed (default: ./out)")
+    r.add_argument("--seed", type=_seed, default=None, metavar="N",
+                   help="random seed of the (first) run; default: the scenario's [numerics].seed")
+    r.add_argument("--repeats", type=_positive_int, default=1, metavar="K",
+                   help="repeated tests with independent fills, seeds N, N+1, ..., N+K-1, like "
+                        "the thesis's BDC1-3 (default: 1)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    sub.add_parser("scenarios", help="list the shipped scenarios")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            return cmd_run(args)
+        if args.command == "scenarios":
+            return cmd_scenarios()
+    except CliError as exc:
+        print(f"silo: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def cmd_scenarios() -> int:
+    from dem.scenario import builtin_names, load_builtin
+
+    for name in builtin_names():
+        print(f"{name:28s} {load_builtin(name).description}")
+    return 0
+
+
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
+def cmd_run(args) -> int:
+    from dem.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_text, load_scenario
+    from dem.simulation import Simulation
+    from silo_io.mcap_contract import jsonable
+    from silo_io.residence_table import ResidenceTable, write_table
+
+    name = args.scenario or DEFAULT_SCENARIO
+    try:
+        scenario = load_scenario(name)
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from None
+    path = Path(name)
+    text = path.read_text() if path.is_file() else builtin_text(name)
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f"--out {out}: cannot create directory ({exc.strerror})") from None
+    seed0 = scenario.numerics.seed if args.seed is None else args.seed
+    signal.signal(signal.SIGTERM, _sigterm)  # a terminated run closes its log cleanly
+    summaries, tables = [], []
+    for k in range(args.repeats):
+        seed = seed0 + k
+        scen = scenario.with_seed(seed)
+        mcap_path = out / ("run.mcap" if args.repeats == 1 else f"run_seed{seed}.mcap")
+        try:
+            result = Simulation(scen, progress=not args.quiet).run(mcap_path, scenario_text=text)
+        except KeyboardInterrupt:
+            print(f"silo: interrupted; {mcap_path} holds every frame and exit logged so far",
+                  file=sys.stderr)
+            return 130
+        result.summary["mcap"] = str(mcap_path)
+        summaries.append(result.summary)
+        tables.append(result.table)
+        # write after every repeat, so a crash later loses nothing already finished
+        write_table(ResidenceTable.concat(tables), out / "residence_times.csv")
+        (out / "summary.json").write_text(json.dumps(jsonable(_summary(summaries)), indent=2)
+                                          + "\n")
+    s = summaries[-1]
+    print(f"{scenario.name}: {s['particles_discharged']} of {s['particles_filled']} particles "
+          f"discharged in {s['discharge_time_s']:.1f} s simulated "
+          f"({s['discharge_rate_particles_per_s']:.0f} /s), repose {s['angle_of_repose_deg']:.1f} deg, "
+          f"wall time {s['wall_time_s']:.0f} s")
+    print(f"wrote {out}/summary.json, {out}/residence_times.csv and "
+          f"{', '.join(str(x['mcap']) for x in summaries)}")
+    return 0
+
+
+_MEAN_KEYS = ("particles_filled", "particles_discharged", "particles_remaining",
+              "discharge_time_s", "discharge_rate_particles_per_s", "discharge_rate_m2_per_s",
+              "angle_of_repose_deg", "wall_time_s", "sim_steps")
+
+
+def _summary(runs: list[dict]) -> dict:
+    """Top level: the mean over repeats of each headline number (the value itself for one
+    run); ``repeats``: every run's full summary."""
+    top = {k: float(np.nanmean([r[k] for r in runs])) for k in _MEAN_KEYS}
+    for k in ("particles_filled", "particles_discharged", "particles_remaining", "sim_steps"):
+        if len(runs) == 1:
+            top[k] = int(runs[0][k])
+    top["scenario"] = runs[0]["scenario"]
+    top["seeds"] = [r["seed"] for r in runs]
+    top["repeats"] = runs
+    return top
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,194 @@
+"""Writing and reading one run's MCAP log (the contract is :mod:`silo_io.mcap_contract`).
+
+The writer flushes a chunk at every frame, so a run that is killed leaves a file whose
+frames and exits up to the last frame can all be read back: :func:`read_run` reads a file
+without a footer record by record and stops at the first incomplete one (``complete`` is
+then ``False``). Reading needs neither pymunk nor the simulator.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+from . import mcap_contract as C
+
+
+class RunLogWriter:
+    """Writes the topics of the contract; one instance per run file.
+
+    Use as a context manager; :meth:`close` writes the summary section and footer.
+    """
+
+    def __init__(self, path: str | Path, *, chunk_size: int = 4 * 1024 * 1024):
+        self.path = Path(path)
+        self._file = open(self.path, "wb")
+        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer.start(profile="", library=f"silo-testbed contract {C.CONTRACT_VERSION}")
+        self._channels: dict[str, int] = {}
+        self._seq = 0
+        self.closed = False
+
+    def _channel(self, topic: str) -> int:
+        if topic not in self._channels:
+            if topic in C.PROTOBUF_TOPICS:
+                name, data = C.protobuf_schema(C.PROTOBUF_TOPICS[topic])
+                sid = self._writer.register_schema(name, "protobuf", data)
+                self._channels[topic] = self._writer.register_channel(topic, "protobuf", sid)
+            else:
+                name, data = C.json_schema(topic)
+                sid = self._writer.register_schema(name, "jsonschema", data)
+                self._channels[topic] = self._writer.register_channel(topic, "json", sid)
+        return self._channels[topic]
+
+    def write(self, topic: str, t_s: float, data: bytes) -> None:
+        ns = int(round(max(t_s, 0.0) * 1e9))
+        self._seq += 1
+        self._writer.add_message(self._channel(topic), log_time=ns, data=data, publish_time=ns,
+                                 sequence=self._seq)
+
+    def write_json(self, topic: str, t_s: float, payload: dict) -> None:
+        self.write(topic, t_s, C.encode_json(payload))
+
+    def metadata(self, name: str, values: dict[str, str]) -> None:
+        self._writer.add_metadata(name, {k: str(v) for k, v in values.items()})
+        self._writer.flush()
+
+    def attachment(self, name: str, media_type: str, data: bytes) -> None:
+        self._writer.add_attachment(0, 0, name, media_type, data)
+        self._writer.flush()
+
+    def flush(self) -> None:
+        """End the chunk in progress and push it to disk (called once per frame)."""
+        self._writer.flush()
+
+    def close(self) -> None:
+        if not self.closed:
+            self._writer.finish()
+            self._file.close()
+            self.closed = True
+
+    def __enter__(self) -> "RunLogWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+@dataclass
+class RunLog:
+    """Everything one run's MCAP holds, decoded to numpy.
+
+    Attributes
+    ----------
+    scenario : dict, the resolved scenario; ``seed``, ``versions`` from the same metadata
+    scenario_toml : str, the scenario file as given (attachment)
+    geometry : dict, ``/silo/geometry``
+    tracers : list of dict, ``/tracers``
+    exits : dict of arrays ``t_s, id, x0_m, z0_m`` and a list ``tracer`` (label or "")
+    frame_t_s : (n_frames,) times of the ``/particles`` frames [s]
+    particles : list of dicts of arrays, see :func:`silo_io.mcap_contract.decode_particles`
+    discharge, surface, fcb, dilation : lists of per-frame dicts
+    fields : list of dicts of 2-D arrays (:func:`silo_io.mcap_contract.decode_fields`)
+    summary : dict or None (None when the run did not finish)
+    complete : bool, False when the file ends without a footer (a killed run)
+    """
+
+    scenario: dict = field(default_factory=dict)
+    seed: int | None = None
+    versions: dict = field(default_factory=dict)
+    scenario_toml: str = ""
+    geometry: dict = field(default_factory=dict)
+    tracers: list = field(default_factory=list)
+    exits: dict = field(default_factory=dict)
+    particles: list = field(default_factory=list)
+    discharge: list = field(default_factory=list)
+    surface: list = field(default_factory=list)
+    fcb: list = field(default_factory=list)
+    dilation: list = field(default_factory=list)
+    fields: list = field(default_factory=list)
+    summary: dict | None = None
+    complete: bool = False
+
+    @property
+    def frame_t_s(self) -> np.ndarray:
+        return np.array([p["t_s"] for p in self.particles])
+
+
+def read_run(path: str | Path, *, particles: bool = True, fields: bool = True) -> RunLog:
+    """Read a run's MCAP, complete or cut short by a crash.
+
+    Parameters
+    ----------
+    particles, fields : decode the bulky per-frame topics (skip them for speed when only
+        exits and truth summaries are wanted)
+    """
+    log = RunLog()
+    exits: dict[str, list] = {"t_s": [], "id": [], "x0_m": [], "z0_m": [], "tracer": []}
+    channels: dict[int, str] = {}
+    with open(path, "rb") as f:
+        reader = StreamReader(f, record_size_limit=None)
+        try:
+            for rec in reader.records:
+                if isinstance(rec, Channel):
+                    channels[rec.id] = rec.topic
+                elif isinstance(rec, Message):
+                    _dispatch(log, exits, channels[rec.channel_id], rec.data, particles, fields)
+                elif isinstance(rec, Metadata):
+                    if rec.name == C.METADATA_SCENARIO:
+                        log.scenario = json.loads(rec.metadata["scenario_json"])
+                        log.seed = int(rec.metadata["seed"])
+                        log.versions = json.loads(rec.metadata.get("versions", "{}"))
+                    elif rec.name == C.METADATA_SUMMARY and log.summary is None:
+                        log.summary = json.loads(rec.metadata["summary_json"])
+                elif isinstance(rec, Attachment) and rec.name == C.ATTACHMENT_SCENARIO:
+                    log.scenario_toml = rec.data.decode()
+                elif isinstance(rec, Footer):
+                    log.complete = True
+        except (McapError, EOFError, struct.error, ValueError, OSError):
+            # A killed run: everything up to the last complete record has been kept.
+            log.complete = False
+    log.exits = {k: (np.array(v, dtype=np.int64 if k == "id" else float) if k != "tracer" else v)
+                 for k, v in exits.items()}
+    return log
+
+
+def _dispatch(log: RunLog, exits: dict, topic: str, data: bytes, particles: bool,
+              fields: bool) -> None:
+    if topic == C.TOPIC_PARTICLES:
+        if particles:
+            log.particles.append(C.decode_particles(data))
+    elif topic == C.TOPIC_FIELDS:
+        if fields:
+            log.fields.append(C.decode_fields(data))
+    elif topic == C.TOPIC_SCENE:
+        pass
+    else:
+        msg = C.decode_json(data)
+        if topic == C.TOPIC_EXITS:
+            for k in exits:
+                exits[k].extend(msg[k])
+        elif topic == C.TOPIC_GEOMETRY:
+            log.geometry = msg
+        elif topic == C.TOPIC_TRACERS:
+            log.tracers = msg["tracers"]
+        elif topic == C.TOPIC_DISCHARGE:
+            log.discharge.append(msg)
+        elif topic == C.TOPIC_SURFACE:
+            log.surface.append(msg)
+        elif topic == C.TOPIC_FCB:
+            log.fcb.append(msg)
+        elif topic == C.TOPIC_DILATION:
+            log.dilation.append(msg)
+        elif topic == C.TOPIC_SUMMARY:
+            log.summary = msg
