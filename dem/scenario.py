@@ -10,6 +10,10 @@ Coordinates follow ``SPEC.md`` section 2: ``x`` horizontal from the left wall (t
 measured from the silo centre line (the thesis's seeding template is fixed to the silo, not to
 the outlet); the residence-time table converts them to offsets from the outlet axis.
 
+Outlet positions by name: ``concentric`` (centre line), ``half-eccentric`` (eccentricity
+0.5: the outlet centre halfway between the centre line and its fully eccentric position) and
+``fully-eccentric`` (outlet edge at the left wall), as in the thesis's BDC, BDH and BDE tests.
+
 Errors are one line, ``ScenarioError: <file>: [section].key: <what was expected>``.
 """
 
@@ -167,7 +171,7 @@ class Feeder:
     """A controlled discharge rate, piecewise linear in time since opening."""
 
     times_s: tuple[float, ...]
-    rate_m2_per_s: tuple[float, ...]  #: planar area flux per unit depth [m^2/s]
+    rate_m2_per_s: tuple[float, ...]  #: bulk-solid area per unit depth per second [m^2/s]
     source: str = ""
 
     def rate_at(self, t_s: float) -> float:
@@ -245,7 +249,8 @@ class _Section:
         self.used: set[str] = set()
 
     def fail(self, key: str, what: str):
-        loc = f"[{self.name}].{key}" if key else f"[{self.name}]"
+        label = self.name or "top level"
+        loc = f"[{label}].{key}" if key else f"[{label}]"
         raise ScenarioError(f"{self.where}: {loc}: {what}")
 
     def get(self, key: str, kind: type, default: Any = ..., *, positive=False, nonneg=False,
@@ -292,7 +297,7 @@ class _Section:
         self.used.add(key)
         if key not in self.table:
             return None
-        return _Section(self.where, f"{self.name}.{key}", self.table[key])
+        return _Section(self.where, f"{self.name}.{key}" if self.name else key, self.table[key])
 
     def done(self):
         for key in self.table:
@@ -374,7 +379,6 @@ def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{where}: not valid TOML ({exc})") from None
     top = _Section(where, "", doc)
-    top.name = "top level"
 
     s = top.sub("scenario") or top.fail("scenario", "missing table")
     name = s.get("name", str)

@@ -349,7 +349,9 @@ class Simulation:
             if d.feeder is None:
                 gone = idx[live & (rec[:, 1] < 0.0)]
             else:
-                feeder_done += d.feeder.rate_at(t) * dt / m.mean_area_m2
+                # the feeder rate is bulk area; solid area = bulk x packing fraction
+                feeder_done += (d.feeder.rate_at(t) * dt * (phi0 or PACKING_FRACTION_ESTIMATE)
+                                / m.mean_area_m2)
                 gone = self._feed(idx, rec, feeder_done, n - int(handle.alive.sum()))
             if len(gone):
                 gone = np.sort(gone)

@@ -16,9 +16,9 @@ Flow channel boundary, three definitions, one per row of cells
     mean diameter since the outlet opened; ``relative_speed``: speed above 1 % of the speed
     of the cell on the outlet centre line in the same row; ``absolute_speed``: speed above one
     mean diameter per second. From the outlet-axis cell the scan walks outwards on each side
-    to the first cell that is not flowing; the boundary is placed where the indicator crosses
-    its threshold, by linear interpolation between the two cell centres (at the wall when the
-    whole row flows). A row whose axis cell is empty or not flowing has no boundary (NaN).
+    to the first cell that is not flowing; the boundary is the edge between the last flowing
+    and the first non-flowing cell (the wall when the whole row flows), so its resolution is
+    half a cell. A row whose axis cell is empty or not flowing has no boundary (NaN).
 Dilation
     ``psi = 1 - phi_flowing / phi_initial``, the thesis's (3.12) ``rho_flow = rho_b (1 - psi)``
     with packing fractions in place of densities: ``phi_initial`` is the mean packing fraction
@@ -130,32 +130,21 @@ def boundary_by_threshold(values: np.ndarray, threshold: np.ndarray | float, occ
                           else np.full((nz, 1), float(threshold)), (nz, 1))
     flowing = occupied & (values > thr)
     j0 = int(np.argmin(np.abs(x_centres - axis_x)))  # the column on the outlet axis
+    half = (x_centres[1] - x_centres[0]) / 2 if nx > 1 else width_m / 2
     left = np.full(nz, np.nan)
     right = np.full(nz, np.nan)
     for i in range(nz):
         if not flowing[i, j0]:
             continue
-        row, t = values[i], thr[i, 0]
         j = j0
         while j > 0 and flowing[i, j - 1]:
             j -= 1
-        left[i] = 0.0 if j == 0 else _cross(x_centres[j - 1], x_centres[j], row[j - 1] if
-                                            occupied[i, j - 1] else 0.0, row[j], t)
+        left[i] = x_centres[j] - half if j > 0 else 0.0
         j = j0
         while j < nx - 1 and flowing[i, j + 1]:
             j += 1
-        right[i] = width_m if j == nx - 1 else _cross(x_centres[j + 1], x_centres[j], row[j + 1]
-                                                      if occupied[i, j + 1] else 0.0, row[j], t)
+        right[i] = x_centres[j] + half if j < nx - 1 else width_m
     return left, right
-
-
-def _cross(x_out: float, x_in: float, v_out: float, v_in: float, t: float) -> float:
-    """x where the indicator crosses ``t`` between a non-flowing and a flowing cell centre."""
-    if not np.isfinite(v_out):
-        v_out = 0.0
-    span = v_in - v_out
-    frac = 0.5 if span <= 0 else (v_in - t) / span
-    return x_in + (x_out - x_in) * float(np.clip(frac, 0.0, 1.0))
 
 
 def fcb_truth(grid: CellGrid, fields: dict[str, np.ndarray], axis_x: float,

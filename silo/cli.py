@@ -147,10 +147,17 @@ _MEAN_KEYS = ("particles_filled", "particles_discharged", "particles_remaining",
               "angle_of_repose_deg", "wall_time_s", "sim_steps")
 
 
+def _mean(values: list) -> float:
+    """Mean of the finite values; NaN (not a warning) when there are none (e.g. no dead zone)."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    return float(v.mean()) if len(v) else float("nan")
+
+
 def _summary(runs: list[dict]) -> dict:
     """Top level: the mean over repeats of each headline number (the value itself for one
     run); ``repeats``: every run's full summary."""
-    top = {k: float(np.nanmean([r[k] for r in runs])) for k in _MEAN_KEYS}
+    top = {k: _mean([r[k] for r in runs]) for k in _MEAN_KEYS}
     for k in ("particles_filled", "particles_discharged", "particles_remaining", "sim_steps"):
         if len(runs) == 1:
             top[k] = int(runs[0][k])

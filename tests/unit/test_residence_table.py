@@ -1,0 +1,57 @@
+"""The residence-time table schema: write-then-read round trip and one-line errors."""
+
+import numpy as np
+import pytest
+
+from silo_io.residence_table import (ResidenceTable, TableError, geometry_dict, parse_table,
+                                     read_table, write_table)
+
+ROWS = [
+    {"test": "A", "level": 1, "z_m": 0.1, "offset_m": -0.06, "tracer": 1, "residence_s": 3.25, "ring": 1},
+    {"test": "A", "level": 1, "z_m": 0.1, "offset_m": 0.0, "tracer": 2, "residence_s": None, "ring": 0},
+    {"test": "B", "level": 2, "z_m": 0.2, "offset_m": 0.06, "tracer": 1, "residence_s": 0.0, "ring": None},
+]
+
+
+def test_round_trip(tmp_path):
+    t = ResidenceTable.from_rows(ROWS, geometry=geometry_dict("planar", width_m=0.65),
+                                 meta={"source": "unit test"})
+    write_table(t, tmp_path / "t.csv")
+    back = read_table(tmp_path / "t.csv")
+    assert back.geometry == {"kind": "planar", "width_m": 0.65}
+    assert back.meta["source"] == "unit test"
+    np.testing.assert_array_equal(back.test, t.test)
+    np.testing.assert_array_equal(back.level, [1, 1, 2])
+    np.testing.assert_allclose(back.offset_m, [-0.06, 0.0, 0.06])
+    # a tracer that never left is an empty cell, read back as NaN; zero stays zero
+    assert np.isnan(back.residence_s[1]) and back.residence_s[2] == 0.0
+    np.testing.assert_array_equal(back.ring, [1, 0, -1])
+    assert ",," in (tmp_path / "t.csv").read_text().splitlines()[3] or \
+        (tmp_path / "t.csv").read_text().splitlines()[3].count(",") == 6
+    assert back.tests == ["A", "B"] and len(back.for_test("A")) == 2
+
+
+HEADER = "test,level,z_m,offset_m,tracer,residence_s\n"
+
+
+@pytest.mark.parametrize("body,expect", [
+    ("A,1,0.1,0.0,1,abc\n", "row 2, column residence_s: expected float, got 'abc'"),
+    ("A,x,0.1,0.0,1,3\n", "row 2, column level: expected int, got 'x'"),
+    ("A,1,0.1,0.0,0,3\n", "row 2, column tracer: expected an integer >= 1"),
+    ("A,1,0.1,0.0,1,-3\n", "row 2, column residence_s: expected a time >= 0"),
+    ("A,1,0.1,0.0,1,3\nA,1,0.1,0.06,1,4\n", "row 3, column tracer: tracer 1 of test A level 1 already given in row 2"),
+    ("A,1,0.1,0.0,1\n", "row 2: expected 6 cells, got 5"),
+    ("A,1,,0.0,1,3\n", "row 2, column z_m: empty; expected float"),
+    ("A,1,0.1,nan,1,3\n", "row 2, column offset_m: expected a finite number"),
+])
+def test_bad_cells(body, expect):
+    with pytest.raises(TableError) as exc:
+        parse_table(HEADER + body, where="t.csv")
+    assert str(exc.value).startswith(f"t.csv: {expect}")
+
+
+def test_wrong_unit_and_missing_column():
+    with pytest.raises(TableError, match="t.csv: column z_mm: wrong unit; expected z_m"):
+        parse_table("test,level,z_mm,offset_m,tracer,residence_s\n", where="t.csv")
+    with pytest.raises(TableError, match="t.csv: header: missing column\\(s\\) residence_s"):
+        parse_table("test,level,z_m,offset_m,tracer\n", where="t.csv")
