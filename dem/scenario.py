@@ -258,6 +258,10 @@ class _Section:
         self.used.add(key)
         if key not in self.table:
             if default is ...:
+                stem = _stem(key)
+                for other in self.table:
+                    if other != key and _stem(other) == stem:  # the key, in another unit
+                        self.fail(other, f"wrong unit; expected {key} in SI units")
                 self.fail(key, f"missing; expected {_kind_name(kind)}")
             return default
         value = self.table[key]
@@ -313,12 +317,16 @@ _UNIT_SUFFIXES = ("_mm", "_cm", "_km", "_ms", "_min", "_h", "_hr", "_rad", "_g_c
                   "_deg", "_hz", "_kg_m3", "_m2_per_s", "_per_s", "_m_per_s")
 
 
-def _unknown_key_hint(key: str, known: set[str]) -> str:
-    stem = key
+def _stem(key: str) -> str:
+    """A key without its unit suffix: ``width_mm`` and ``width_m`` share ``width``."""
     for suf in sorted(_UNIT_SUFFIXES, key=len, reverse=True):
         if key.endswith(suf):
-            stem = key[: -len(suf)]
-            break
+            return key[: -len(suf)]
+    return key
+
+
+def _unknown_key_hint(key: str, known: set[str]) -> str:
+    stem = _stem(key)
     same_stem = sorted(k for k in known if k != key and k.startswith(stem + "_") or k == stem)
     if same_stem:
         return f"unknown key (wrong unit?); expected {' or '.join(same_stem)} in SI units"
