@@ -26,7 +26,7 @@ test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_dem.py --out docs/performance.md
+	$(BIN)/python benchmarks/bench_dem.py --out docs/performance_table.md
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
