@@ -15,7 +15,6 @@ import os
 import platform
 import re
 import sys
-import time
 from pathlib import Path
 
 from dem.scenario import builtin_text, default_scenario, parse_scenario

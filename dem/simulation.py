@@ -17,7 +17,7 @@ import dataclasses
 import math
 import platform
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -162,7 +162,6 @@ class Simulation:
             pos = self._lattice(n, rng, 0.0, g.width_m, 0.0)
             top = max(g.height_m, float(pos[:, 1].max()) + pitch)
             add_walls(space, g, m, top, with_gate=True)
-            order = np.arange(n)
         else:
             # Concentric pour: particles enter as a stream over the outlet axis.
             band = min(g.width_m, max(4 * m.max_diameter_m, 2 * g.outlet_width_m))
@@ -170,10 +169,9 @@ class Simulation:
             spawn_z = g.height_m + 2 * pitch
             pos = self._lattice(n, rng, x_c - band / 2, x_c + band / 2, spawn_z)
             add_walls(space, g, m, float(pos[:, 1].max()) + pitch, with_gate=True)
-            order = np.arange(n)
         angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
         if f.method == "distributed":
-            bodies = add_particles(space, m, pos[order], radii[order], angles)
+            bodies = add_particles(space, m, pos, radii, angles)
             add_rolling_resistance(space, m, bodies, radii)
         else:
             bodies = []
@@ -301,7 +299,7 @@ class Simulation:
 
         # Rebuild the space from the settled bed (faster than the one that ran the fill).
         space = new_space(s, n)
-        gate = add_walls(space, g, m, top, with_gate=d.feeder is not None)
+        add_walls(space, g, m, top, with_gate=d.feeder is not None)  # the gate stays for a feeder
         bodies = add_particles(space, m, settled, radii)
         add_rolling_resistance(space, m, bodies, radii)
         handle = _Bodies(space, bodies)
