@@ -324,8 +324,12 @@ class Simulation:
         frame_discharged: list[int] = []
         t_loop = time.perf_counter()
         idx, rec = handle.read()
+        stale = False  # rec predates the last removal
         while True:
             if step % frame_every == 0:
+                if stale:
+                    idx, rec = handle.read()
+                    stale = False
                 phi0 = self._frame(log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area,
                                    phi0, mean_fields, frame_discharged)
                 left = int(handle.alive.sum())
@@ -360,8 +364,10 @@ class Simulation:
                 log.write_json(C.TOPIC_EXITS, t, {
                     "t_s": [t] * len(gone), "id": gone, "x0_m": x0[gone], "z0_m": z0[gone],
                     "tracer": [tracer_of.get(int(i), "") for i in gone]})
-                idx, rec = handle.read()
+                stale = True
         self.timing["discharge_s"] = time.perf_counter() - t_loop
+        if stale:
+            idx, rec = handle.read()
         summary = self._finish(log, grid, t, idx, rec, r_eq, exit_t, areas, fill_height, phi0,
                                mean_fields, frame_discharged, n)
         table = _table(s, tracers, exit_t)

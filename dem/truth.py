@@ -29,8 +29,9 @@ Kinematic constant
     B is the least-squares slope through the origin of ``u`` on ``dw/dx`` over the flowing
     cells of the time-averaged velocity field: ``B = sum(u g) / sum(g^2)`` with ``g = dw/dx``.
 Angle of repose
-    A straight line fitted (scipy.stats.linregress) to the final top-surface profile of each
-    dead zone, from one diameter beyond the outlet edge to two diameters from the wall.
+    Of each dead zone, from the final top-surface profile: the line from the outlet edge to
+    the heap's height at the wall (headline), and a line fitted to the heap's surface
+    (:func:`repose_angles`).
 """
 
 from __future__ import annotations
@@ -231,23 +232,42 @@ def repose_angles(x_surface: np.ndarray, z_surface: np.ndarray, outlet_left_m: f
                   outlet_right_m: float, width_m: float, diameter_m: float) -> dict:
     """Angle of repose of each dead zone from the final surface profile [deg].
 
-    Returns ``left_deg``, ``right_deg`` (NaN where that side has no heap, e.g. the wall side
-    of a fully eccentric outlet), ``mean_deg`` and the fits' ``r2``.
+    Two measures per side:
+
+    ``<side>_deg`` (the headline)
+        toe to wall: the line from the outlet edge on the floor to the heap's height at the
+        wall, ``atan(h_w / (L - 2.5 d))``, with ``h_w`` the mean surface height between one
+        and four diameters from the wall and ``L`` the floor length from wall to outlet edge.
+        This is the thesis's dead zone (a triangle at the angle of repose from the outlet
+        edge to the wall, 3.9 and 5.2) and is not thrown by cliffs or plateaus on the heap.
+    ``<side>_fit_deg``
+        slope of a straight line fitted (scipy.stats.linregress) to the surface between one
+        diameter beyond the outlet edge and two diameters from the wall, with its ``r2``.
+
+    A side whose heap is lower than 1.5 diameters at the wall (no dead zone, e.g. a hopper or
+    the wall side of a fully eccentric outlet) gets NaN. ``mean_deg`` averages the sides.
     """
+    d = diameter_m
     out = {}
-    sides = (("left", (x_surface < outlet_left_m - diameter_m) & (x_surface > 2 * diameter_m)),
-             ("right", (x_surface > outlet_right_m + diameter_m)
-              & (x_surface < width_m - 2 * diameter_m)))
+    sides = (("left", outlet_left_m, (x_surface > d) & (x_surface < 4 * d),
+              (x_surface < outlet_left_m - d) & (x_surface > 2 * d)),
+             ("right", width_m - outlet_right_m,
+              (x_surface > width_m - 4 * d) & (x_surface < width_m - d),
+              (x_surface > outlet_right_m + d) & (x_surface < width_m - 2 * d)))
     angles = []
-    for name, m in sides:
-        m = m & (z_surface > 1.5 * diameter_m)
-        if m.sum() >= 4:
+    for name, run, at_wall, slope in sides:
+        h_wall = float(np.mean(z_surface[at_wall])) if at_wall.any() else 0.0
+        ok = run > 4 * d and h_wall >= 1.5 * d
+        out[f"{name}_deg"] = math.degrees(math.atan(h_wall / (run - 2.5 * d))) if ok else float("nan")
+        if ok:
+            angles.append(out[f"{name}_deg"])
+        m = slope & (z_surface > 1.5 * d)
+        if ok and m.sum() >= 4:
             fit = stats.linregress(x_surface[m], z_surface[m])
-            ang = math.degrees(math.atan(abs(fit.slope)))
-            out[f"{name}_deg"], out[f"{name}_r2"] = ang, fit.rvalue**2
-            angles.append(ang)
+            out[f"{name}_fit_deg"] = math.degrees(math.atan(abs(fit.slope)))
+            out[f"{name}_fit_r2"] = float(fit.rvalue**2)
         else:
-            out[f"{name}_deg"], out[f"{name}_r2"] = float("nan"), float("nan")
+            out[f"{name}_fit_deg"] = out[f"{name}_fit_r2"] = float("nan")
     out["mean_deg"] = float(np.mean(angles)) if angles else float("nan")
     return out
 

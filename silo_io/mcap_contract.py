@@ -129,7 +129,13 @@ def jsonable(value: Any) -> Any:
     if isinstance(value, (list, tuple)):
         return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
+        if value.dtype.kind in "iub":
+            return value.tolist()
+        a = np.asarray(value, dtype=float)
+        lst = a.tolist()
+        if np.isfinite(a).all():
+            return lst
+        return jsonable(lst)
     if isinstance(value, (np.floating, float)):
         v = float(value)
         return v if math.isfinite(v) else None

@@ -92,8 +92,17 @@ def test_repose_angle_of_manufactured_heaps():
     left = np.clip((0.27 - xs) * math.tan(beta), 0, None)
     right = np.clip((xs - 0.33) * math.tan(beta), 0, None)
     ang = truth.repose_angles(xs, left + right, 0.27, 0.33, 0.6, 0.01)
-    assert ang["left_deg"] == pytest.approx(32, abs=0.01)
-    assert ang["right_deg"] == pytest.approx(32, abs=0.01)
+    # both measures are exact on a straight heap (the wall band mean is the band-centre height)
+    for k in ("left_deg", "right_deg", "left_fit_deg", "right_fit_deg"):
+        assert ang[k] == pytest.approx(32, abs=0.01)
+    # a heap with a vertical cliff at the outlet edge and a plateau: the toe-to-wall angle is
+    # the triangle of the same height at the wall; the fit reads the plateau's slope
+    cliff = np.where(xs < 0.27, 0.10 + 0.05 * (0.27 - xs), 0.0)
+    ang = truth.repose_angles(xs, cliff, 0.27, 0.33, 0.6, 0.01)
+    h_wall = np.mean(cliff[(xs > 0.01) & (xs < 0.04)])
+    assert ang["left_deg"] == pytest.approx(math.degrees(math.atan(h_wall / (0.27 - 0.025))), abs=1e-9)
+    assert ang["left_fit_deg"] == pytest.approx(math.degrees(math.atan(0.05)), abs=0.01)
+    assert math.isnan(ang["right_deg"])  # no heap on the right
 
 
 def test_discharge_rate_linear():
