@@ -30,9 +30,10 @@ from typing import Any
 
 from .toml_section import ScenarioError, _Section
 
-#: Random close packing of a polydisperse 2-D disk bed, used only to turn a fill height
+#: Packing fraction of a settled bed (measured: 0.89-0.91 at 10 solver iterations, with mean
+#: overlaps of 4 % of a diameter), used only to turn a fill height
 #: into a particle count (and back) before the simulation measures the real packing.
-PACKING_FRACTION_ESTIMATE = 0.82
+PACKING_FRACTION_ESTIMATE = 0.89
 
 #: The thesis's seeding template (Sec. 3.2.3, Fig. 3.6): levels at z = 100..800 mm in a
 #: 870 mm fill, circles at r = 0, 60, ..., 300 mm in a 325 mm radius. Scaled to a scenario
@@ -374,7 +375,7 @@ def _read_filling(f: _Section) -> Filling:
         particle_count=count,
         settle_speed_m_per_s=f.get("settle_speed_m_per_s", float, 0.005, positive=True),
         settle_time_limit_s=f.get("settle_time_limit_s", float, 6.0, positive=True),
-        pour_rate_particles_per_s=f.get("pour_rate_particles_per_s", float, 2000.0, positive=True),
+        pour_rate_particles_per_s=f.get("pour_rate_particles_per_s", float, 500.0, positive=True),
     )
     f.done()
     return fill

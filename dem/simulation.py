@@ -41,6 +41,8 @@ _SPIN = pb.BodyFields.ANGULAR_VELOCITY
 #: Spacing of the loose lattice the fill starts from, in largest diameters: loose enough
 #: that the collapsing column rearranges into a random packing rather than a crystal.
 LATTICE_PITCH = 1.35
+#: Width of the concentric pour's spout, in largest diameters.
+POUR_SPOUT_DIAMETERS = 3
 
 
 @dataclass
@@ -163,12 +165,12 @@ class Simulation:
             top = max(g.height_m, float(pos[:, 1].max()) + pitch)
             add_walls(space, g, m, top, with_gate=True)
         else:
-            # Concentric pour: particles enter as a stream over the outlet axis.
-            band = min(g.width_m, max(4 * m.max_diameter_m, 2 * g.outlet_width_m))
+            # Concentric pour: a stream from a narrow spout over the silo's centre line.
+            band = min(g.width_m, POUR_SPOUT_DIAMETERS * m.max_diameter_m)  # a narrow spout
             x_c = min(max(g.width_m / 2, band / 2), g.width_m - band / 2)
             spawn_z = g.height_m + 2 * pitch
             pos = self._lattice(n, rng, x_c - band / 2, x_c + band / 2, spawn_z)
-            add_walls(space, g, m, float(pos[:, 1].max()) + pitch, with_gate=True)
+            add_walls(space, g, m, spawn_z + 4 * pitch, with_gate=True)
         angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
         if f.method == "distributed":
             bodies = add_particles(space, m, pos, radii, angles)

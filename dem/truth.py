@@ -236,8 +236,10 @@ def repose_angles(x_surface: np.ndarray, z_surface: np.ndarray, outlet_left_m: f
 
     ``<side>_deg`` (the headline)
         toe to wall: the line from the outlet edge on the floor to the heap's height at the
-        wall, ``atan(h_w / (L - 2.5 d))``, with ``h_w`` the mean surface height between one
-        and four diameters from the wall and ``L`` the floor length from wall to outlet edge.
+        wall, ``atan(h_w / (L - 3.5 d))``, with ``h_w`` the mean surface height between two
+        and five diameters from the wall (clear of the single columns of particles that
+        friction and rolling resistance can stand against a wall) and ``L`` the floor length
+        from the wall to the outlet edge.
         This is the thesis's dead zone (a triangle at the angle of repose from the outlet
         edge to the wall, 3.9 and 5.2) and is not thrown by cliffs or plateaus on the heap.
     ``<side>_fit_deg``
@@ -249,16 +251,16 @@ def repose_angles(x_surface: np.ndarray, z_surface: np.ndarray, outlet_left_m: f
     """
     d = diameter_m
     out = {}
-    sides = (("left", outlet_left_m, (x_surface > d) & (x_surface < 4 * d),
+    sides = (("left", outlet_left_m, (x_surface > 2 * d) & (x_surface < 5 * d),
               (x_surface < outlet_left_m - d) & (x_surface > 2 * d)),
              ("right", width_m - outlet_right_m,
-              (x_surface > width_m - 4 * d) & (x_surface < width_m - d),
+              (x_surface > width_m - 5 * d) & (x_surface < width_m - 2 * d),
               (x_surface > outlet_right_m + d) & (x_surface < width_m - 2 * d)))
     angles = []
     for name, run, at_wall, slope in sides:
         h_wall = float(np.mean(z_surface[at_wall])) if at_wall.any() else 0.0
-        ok = run > 4 * d and h_wall >= 1.5 * d
-        out[f"{name}_deg"] = math.degrees(math.atan(h_wall / (run - 2.5 * d))) if ok else float("nan")
+        ok = run > 6 * d and h_wall >= 1.5 * d
+        out[f"{name}_deg"] = math.degrees(math.atan(h_wall / (run - 3.5 * d))) if ok else float("nan")
         if ok:
             angles.append(out[f"{name}_deg"])
         m = slope & (z_surface > 1.5 * d)

@@ -78,18 +78,16 @@ def test_steady_discharge(tiny_run):
     assert r**2 >= 0.98
 
 
-@pytest.mark.xfail(reason="measured: the dead-zone angle of the tiny silo varies from 10 to 38 deg "
-                   "between fills (seeds 1-6 mean 31.1 deg, seeds 11-14 mean 22.3 deg); heaps only "
-                   "7-10 particles high end in cliffs and plateaus that a line fit does not "
-                   "capture. Calibration of rolling resistance is open, see docs/calibration.md",
-                   strict=False)
 def test_funnel_flow_dead_zone_at_target_repose():
-    """The flow stops and leaves a dead zone whose angle of repose, averaged over four
+    """The flow stops and leaves a dead zone whose angle of repose, averaged over six
     independent fills (the thesis's own repose angle is a mean of three measurements,
-    3.3.3), is within +-3 deg of the scenario's stated target."""
+    3.3.3), is within +-3 deg of the scenario's stated target.
+
+    The target was calibrated on 18 other fills (seeds 1-8, 11-16, 21-24: 33.5 +- 2.4 deg,
+    docs/calibration.md); the mean of six fills scatters by about 1.0 deg around it."""
     s = load_scenario("tiny")
     angles, remaining = [], []
-    for seed in (11, 12, 13, 14):
+    for seed in (31, 32, 33, 34, 35, 36):
         r = Simulation(s.with_seed(seed), progress=False).run(os.devnull)
         angles.append(r.summary["angle_of_repose_deg"])
         remaining.append(r.summary["remaining_area_fraction"])
@@ -136,3 +134,20 @@ def test_recovery_after_kill(tmp_path):
     exit_t = np.sort(log.exits["t_s"])
     for rec in log.discharge:
         assert rec["discharged"] == np.searchsorted(exit_t, rec["t_s"], side="right")
+
+
+def test_concentric_pour_builds_a_central_heap(tmp_path):
+    """A central pour leaves the settled surface higher on the centre line than at the walls
+    (a heap), where distributed filling leaves it level (issue 2 item 2, filling)."""
+    import dataclasses
+
+    s = load_scenario("tiny")
+    s = dataclasses.replace(s, filling=dataclasses.replace(s.filling, method="concentric"))
+    Simulation(s, progress=False).run(tmp_path / "c.mcap")
+    log = read_run(tmp_path / "c.mcap", particles=False, fields=False)
+    x, z = np.array(log.surface[0]["x_m"]), np.array(log.surface[0]["z_m"])
+    w, d = s.geometry.width_m, s.material.diameter_m
+    centre = z[np.abs(x - w / 2) < 0.1 * w].mean()
+    walls = z[(x < 3 * d) | (x > w - 3 * d)].mean()
+    assert centre > walls + d
+    assert log.discharge[0]["filled"] == s.filling.count_for(s.geometry, s.material)

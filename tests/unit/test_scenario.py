@@ -134,7 +134,7 @@ def test_outlet_positions():
     assert s.geometry.outlet_left_m == pytest.approx(0.0)
     s = parse_scenario(_with("geometry", "outlet_centre_m", "0.1"))
     assert s.geometry.outlet_centre_m == 0.1 and s.geometry.outlet_position == "custom"
-    assert "outlet_centre_m: expected the outlet" in _error(_with("geometry", "outlet_centre_m", "0.29"))
+    assert "outlet_centre_m: expected the outlet" in _error(_with("geometry", "outlet_centre_m", "0.38"))
 
 
 def test_hopper_tracer_behind_wall():

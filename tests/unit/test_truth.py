@@ -99,8 +99,8 @@ def test_repose_angle_of_manufactured_heaps():
     # the triangle of the same height at the wall; the fit reads the plateau's slope
     cliff = np.where(xs < 0.27, 0.10 + 0.05 * (0.27 - xs), 0.0)
     ang = truth.repose_angles(xs, cliff, 0.27, 0.33, 0.6, 0.01)
-    h_wall = np.mean(cliff[(xs > 0.01) & (xs < 0.04)])
-    assert ang["left_deg"] == pytest.approx(math.degrees(math.atan(h_wall / (0.27 - 0.025))), abs=1e-9)
+    h_wall = np.mean(cliff[(xs > 0.02) & (xs < 0.05)])
+    assert ang["left_deg"] == pytest.approx(math.degrees(math.atan(h_wall / (0.27 - 0.035))), abs=1e-9)
     assert ang["left_fit_deg"] == pytest.approx(math.degrees(math.atan(0.05)), abs=0.01)
     assert math.isnan(ang["right_deg"])  # no heap on the right
 
