@@ -50,8 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="simulate a scenario and write its MCAP log, residence-time "
                        "table and summary",
                        description="Fill, settle, seed tracers, discharge and log the ground "
-                       "truth of one scenario. Writes DIR/run.mcap (run_seed<N>.mcap per repeat "
-                       "when --repeats > 1), DIR/residence_times.csv and DIR/summary.json.")
+                       "truth of one scenario. Writes DIR/run.mcap and its overview figure "
+                       "DIR/run.png (run_seed<N>.mcap/.png per repeat when --repeats > 1), "
+                       "DIR/residence_times.csv and DIR/summary.json.")
     r.add_argument("scenario", nargs="?", default=None,
                    help="a scenario TOML file, or the name of a shipped scenario "
                         "(see 'silo scenarios'); default: model-silo-concentric")
@@ -125,6 +126,9 @@ def cmd_run(args) -> int:
                   file=sys.stderr)
             return 130
         result.summary["mcap"] = str(mcap_path)
+        from analysis.run_figures import plot_run
+
+        result.summary["figure"] = str(plot_run(mcap_path, mcap_path.with_suffix(".png")))
         summaries.append(result.summary)
         tables.append(result.table)
         # write after every repeat, so a crash later loses nothing already finished
@@ -136,8 +140,9 @@ def cmd_run(args) -> int:
           f"discharged in {s['discharge_time_s']:.1f} s simulated "
           f"({s['discharge_rate_particles_per_s']:.0f} /s), repose {s['angle_of_repose_deg']:.1f} deg, "
           f"wall time {s['wall_time_s']:.0f} s")
-    print(f"wrote {out}/summary.json, {out}/residence_times.csv and "
-          f"{', '.join(str(x['mcap']) for x in summaries)}")
+    print(f"wrote {out}/summary.json, {out}/residence_times.csv, "
+          f"{', '.join(str(x['mcap']) for x in summaries)} and "
+          f"{', '.join(str(x['figure']) for x in summaries)}")
     return 0
 
 

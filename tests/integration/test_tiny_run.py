@@ -30,6 +30,8 @@ def test_cli_writes_the_three_outputs(tiny_run):
     assert summary["particles_filled"] == summary["particles_discharged"] + summary["particles_remaining"]
     table = read_table(out / "residence_times.csv")
     assert len(table) == 88 and table.geometry["kind"] == "planar"
+    png = (out / "run.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000  # the overview figure
     # tracers in the dead zone never leave: empty cells, not numbers
     assert np.isnan(table.residence_s).any() and np.isfinite(table.residence_s).any()
 
