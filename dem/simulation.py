@@ -464,6 +464,8 @@ class Simulation:
             "remaining_area_fraction": float(areas[p].sum() / areas.sum()),
             "fill_height_m": fill_height,
             "settle_time_s": self.settle_time_s,
+            "settle_rms_speed_m_per_s": self.settle_rms_m_per_s,
+            "settled": bool(self.settle_rms_m_per_s < s.filling.settle_speed_m_per_s),
             "packing_fraction_initial": phi0,
             "kinematic_B": kin,
             "sim_steps": self.timing["steps"],
