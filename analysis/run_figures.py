@@ -109,7 +109,10 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     if s.get("discharge_rate_particles_per_s") and len(t) > 10:
         a, b = int(0.1 * len(t)), int(0.9 * len(t))
         rate = s["discharge_rate_particles_per_s"]
-        ax.plot(t[[a, b - 1]], a + 1 + rate * (t[[a, b - 1]] - t[a]), color="tab:orange", lw=2,
+        # the summary's fit (linear regression over the middle 80 % of the exits)
+        n = np.arange(a, b) + 1
+        icpt = float(np.mean(n) - rate * np.mean(t[a:b]))
+        ax.plot(t[[a, b - 1]], icpt + rate * t[[a, b - 1]], color="tab:orange", lw=2,
                 label=f"steady rate {rate:.0f} /s, R\u00b2 = {s.get('discharge_rate_r2', float('nan')):.4f}")
     ax.set_xlabel("time since opening [s]")
     ax.set_ylabel("particles discharged")
