@@ -354,9 +354,8 @@ class Simulation:
                 gone = idx[live & (rec[:, 1] < 0.0)]
             else:
                 # the feeder rate is bulk area; solid area = bulk x packing fraction
-                feeder_done += (d.feeder.rate_at(t) * dt * (phi0 or PACKING_FRACTION_ESTIMATE)
-                                / m.mean_area_m2)
-                gone = self._feed(idx, rec, feeder_done, n - int(handle.alive.sum()))
+                feeder_done += d.feeder.rate_at(t) * dt * (phi0 or PACKING_FRACTION_ESTIMATE)
+                gone = self._feed(idx, rec, feeder_done - discharged_area, areas)
             if len(gone):
                 gone = np.sort(gone)
                 exit_t[gone] = t
@@ -377,21 +376,25 @@ class Simulation:
         order = np.argsort(exit_t[out], kind="stable")
         return RunResult(summary, table, exit_t[out][order], np.nonzero(out)[0][order], x0, z0)
 
-    def _feed(self, idx, rec, target: float, done: int) -> np.ndarray:
-        """Controlled discharge: take the lowest particles resting on the gate, up to the
-        feeder's cumulative count (a backlog of at most one particle is carried)."""
-        want = int(math.floor(target)) - done
-        if want <= 0:
+    def _feed(self, idx, rec, owed_m2: float, areas: np.ndarray) -> np.ndarray:
+        """Controlled discharge: take the lowest particles resting on the gate while the solid
+        area owed to the feeder's cumulative target covers at least half of each.
+
+        Counting area rather than particles keeps the rate right although the lowest particles
+        on the gate are the smaller ones (their centres sit lower).
+        """
+        if owed_m2 <= 0:
             return np.array([], dtype=np.int64)
         g, m = self.scenario.geometry, self.scenario.material
         live = idx >= 0
         zone = live & (rec[:, 0] > g.outlet_left_m) & (rec[:, 0] < g.outlet_right_m) \
             & (rec[:, 1] < 1.5 * m.max_diameter_m)
-        cand = np.nonzero(zone)[0]
+        cand = idx[np.nonzero(zone)[0][np.argsort(rec[zone, 1], kind="stable")]]
         if len(cand) == 0:
             return np.array([], dtype=np.int64)
-        pick = cand[np.argsort(rec[cand, 1], kind="stable")[:want]]
-        return idx[pick]
+        # take particle k while the area before it plus half of it is still owed
+        before = np.concatenate([[0.0], np.cumsum(areas[cand])[:-1]])
+        return cand[before + areas[cand] / 2 <= owed_m2]
 
     def _frame(self, log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area, phi0,
                mean_fields, frame_discharged):

@@ -153,3 +153,25 @@ def test_concentric_pour_builds_a_central_heap(tmp_path):
     walls = z[(x < 3 * d) | (x > w - 3 * d)].mean()
     assert centre > walls + d
     assert log.discharge[0]["filled"] == s.filling.count_for(s.geometry, s.material)
+
+
+def test_feeder_sets_the_discharge_rate(tmp_path):
+    """With a feeder below the outlet's free-flow rate the bulk volume discharged follows the
+    integral of the prescribed rate q(t) (the full-scale test's varying rate, 6.4)."""
+    import dataclasses
+
+    from dem.scenario import Feeder
+
+    s = load_scenario("tiny")
+    feeder = Feeder(times_s=(0.0, 3.0), rate_m2_per_s=(0.004, 0.010))  # bulk area per second
+    s = dataclasses.replace(s, discharge=dataclasses.replace(s.discharge, feeder=feeder,
+                                                             time_limit_s=3.0))
+    Simulation(s, progress=False).run(tmp_path / "f.mcap")
+    log = read_run(tmp_path / "f.mcap", particles=False, fields=False)
+    phi0 = log.dilation[0]["packing_fraction_initial"]
+    for rec in log.discharge[10::10]:
+        t = rec["t_s"]
+        want = 0.004 * t + 0.5 * (0.010 - 0.004) / 3.0 * t * t  # integral of q
+        # one particle of backlog plus discreteness: within 5 % or two particle areas
+        got = rec["discharged_area_m2"] / phi0
+        assert got == pytest.approx(want, rel=0.05, abs=2 * 8.1e-5 / phi0)
