@@ -28,6 +28,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .toml_section import ScenarioError, _Section
 
 #: Packing fraction of a settled bed (measured: 0.89-0.91 at 10 solver iterations, with mean
@@ -174,8 +176,7 @@ class Feeder:
     source: str = ""
 
     def rate_at(self, t_s: float) -> float:
-        import numpy as np
-
+        """Feeder rate at ``t_s`` [s] since opening [m^2/s]; constant beyond the table's ends."""
         return float(np.interp(t_s, self.times_s, self.rate_m2_per_s))
 
 
