@@ -327,11 +327,23 @@ class Simulation:
         t_loop = time.perf_counter()
         idx, rec = handle.read()
         stale = False  # rec predates the last removal
+        pending: list[tuple[float, np.ndarray]] = []  # exits not yet logged
+
+        def log_exits() -> None:
+            """One /exits message for the exits since the last frame (flushed with the frame)."""
+            if pending:
+                ids = np.concatenate([g for _, g in pending])
+                log.write_json(C.TOPIC_EXITS, pending[-1][0], {
+                    "t_s": exit_t[ids], "id": ids, "x0_m": x0[ids], "z0_m": z0[ids],
+                    "tracer": [tracer_of.get(int(i), "") for i in ids]})
+                pending.clear()
+
         while True:
             if step % frame_every == 0:
                 if stale:
                     idx, rec = handle.read()
                     stale = False
+                log_exits()
                 phi0 = self._frame(log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area,
                                    phi0, mean_fields, frame_discharged)
                 left = int(handle.alive.sum())
@@ -362,10 +374,9 @@ class Simulation:
                 discharged_area += float(areas[gone].sum())
                 handle.remove(gone)
                 last_exit = t
-                log.write_json(C.TOPIC_EXITS, t, {
-                    "t_s": [t] * len(gone), "id": gone, "x0_m": x0[gone], "z0_m": z0[gone],
-                    "tracer": [tracer_of.get(int(i), "") for i in gone]})
+                pending.append((t, gone))
                 stale = True
+        log_exits()
         self.timing["discharge_s"] = time.perf_counter() - t_loop
         if stale:
             idx, rec = handle.read()

@@ -14,8 +14,8 @@ topic                      schema              content
 ``/tracers``               json                template tracers: label, level, number, nominal and
                                                actual initial position, particle id; once
 ``/particles``             foxglove.PointCloud per frame: x, y (= z), vx, vy (= vz), radius, id
-``/exits``                 json                per step with exits: ids, exit times, initial
-                                               positions, tracer labels
+``/exits``                 json                per frame: the exits since the last frame: ids,
+                                               exit times, initial positions, tracer labels
 ``/truth/discharge``       json                per frame: filled, discharged, remaining, area
 ``/truth/surface``         json                per frame: top-surface profile z(x)
 ``/truth/fcb``             json                per frame: FCB left/right x per row, 3 definitions
