@@ -1,0 +1,137 @@
+"""The thesis's tables, transcribed into ``analysis/data/thesis/`` and loaded in SI units.
+
+Each data file starts with ``#`` lines giving its source (table number, units, caption facts),
+how blank cells were treated and every correction made while transcribing (``# correction:``
+lines). A blank cell is a missing value, never zero.
+
+So far: Table 3.3 (BDC1-3 concentric residence times) and Table 3.4 (its ring statistics).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from importlib import resources
+
+import numpy as np
+
+from silo_io.residence_table import ResidenceTable, TableError, geometry_dict
+
+#: The model silo (Sec. 3.2.1.2): half cylinder of 650 mm diameter, semicircular 65 mm outlet.
+MODEL_SILO_RADIUS_M = 0.325
+MODEL_SILO_OUTLET_DIAMETER_M = 0.065
+#: Seeding levels every 100 mm (Sec. 3.4.1) and circle radii (Sec. 3.2.3, Fig. 3.6) [m].
+LEVEL_SPACING_M = 0.100
+CIRCLE_RADIUS_M = {5: 0.300, 4: 0.240, 3: 0.180, 2: 0.120, 1: 0.060, 0: 0.0}
+
+
+def circle_of(tracer: int) -> int:
+    """Circle number of a template tracer: 1-5 -> Circle 5, ..., 21-25 -> Circle 1, 26 -> 0."""
+    if not 1 <= tracer <= 26:
+        raise ValueError(f"tracer {tracer}: expected 1..26 (the seeding template, Fig. 3.6)")
+    return 0 if tracer == 26 else 5 - (tracer - 1) // 5
+
+
+def _data_path(name: str):
+    return resources.files("analysis") / "data" / "thesis" / name
+
+
+def read_data_file(name: str) -> tuple[list[str], list[dict[str, str]], list[int]]:
+    """(comment lines, rows as dicts of raw strings, the file line number of each row)."""
+    text = _data_path(name).read_text()
+    comments, body, linenos = [], [], []
+    for i, line in enumerate(text.splitlines(), start=1):
+        if line.startswith("#"):
+            comments.append(line[1:].strip())
+        elif line.strip():
+            body.append(line)
+            linenos.append(i)
+    reader = csv.DictReader(body)
+    rows = list(reader)
+    return comments, rows, linenos[1:]
+
+
+def _number(raw: str, name: str, lineno: int, column: str) -> float:
+    """A cell as a float, NaN when blank; a one-line error naming file, row and column."""
+    raw = raw.strip()
+    if raw == "":
+        return math.nan
+    try:
+        v = float(raw)
+    except ValueError:
+        raise TableError(f"{name}: row {lineno}, column {column}: expected a number or a blank, "
+                         f"got {raw!r}") from None
+    if not math.isfinite(v) or v < 0:
+        raise TableError(f"{name}: row {lineno}, column {column}: expected a time >= 0, got {raw!r}")
+    return v
+
+
+def load_table_3_3() -> ResidenceTable:
+    """Table 3.3: residence times of BDC1-3, one row per tracer with a recorded time.
+
+    Returns a :class:`ResidenceTable` in SI units (``z_m`` = 0.1 m x level, ``offset_m`` the
+    circle radius, ``ring`` the circle number, 0 at the centre) with the half-cylinder geometry.
+    Tracers with a blank cell are kept with ``residence_s`` NaN, except BDC3's unseeded slots.
+    """
+    name = "table_3_3_bdc.csv"
+    _, rows, linenos = read_data_file(name)
+    out, seen = [], set()
+    for row, lineno in zip(rows, linenos):
+        test = row["test"].strip()
+        level = int(_number(row["level"], name, lineno, "level"))
+        if (test, level) in seen:
+            raise TableError(f"{name}: row {lineno}, column level: test {test} level {level} "
+                             f"given twice")
+        seen.add((test, level))
+        for tracer in range(1, 27):
+            col = f"t{tracer:02d}"
+            t = _number(row[col], name, lineno, col)
+            seeded = test != "BDC3" or tracer == 26 or (tracer - 1) % 5 in (0, 2, 4)
+            if not seeded:
+                if not math.isnan(t):
+                    raise TableError(f"{name}: row {lineno}, column {col}: BDC3 seeded only the "
+                                     f"1st, 3rd and 5th tracer of each circle, got {row[col]!r}")
+                continue
+            ring = circle_of(tracer)
+            out.append({"test": test, "level": level, "z_m": LEVEL_SPACING_M * level,
+                        "offset_m": CIRCLE_RADIUS_M[ring], "tracer": tracer, "ring": ring,
+                        "residence_s": None if math.isnan(t) else t})
+    geom = geometry_dict("half-cylinder", radius_m=MODEL_SILO_RADIUS_M,
+                         outlet_diameter_m=MODEL_SILO_OUTLET_DIAMETER_M)
+    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": "Zhang (1997) Table 3.3"})
+
+
+def load_table_3_4() -> dict[tuple[int, str, int], float]:
+    """Table 3.4 as ``{(level, statistic, circle): value}``; statistic is ``stdev`` [s],
+    ``average`` [s] or ``cov`` [%]; blank cells are left out."""
+    name = "table_3_4_cov.csv"
+    _, rows, linenos = read_data_file(name)
+    out = {}
+    for row, lineno in zip(rows, linenos):
+        level = int(_number(row["level"], name, lineno, "level"))
+        stat = row["statistic"].strip()
+        if stat not in ("stdev", "average", "cov"):
+            raise TableError(f"{name}: row {lineno}, column statistic: expected stdev, average "
+                             f"or cov, got {stat!r}")
+        for c in range(1, 6):
+            v = _number(row[f"circle{c}"], name, lineno, f"circle{c}")
+            if not math.isnan(v):
+                out[(level, stat, c)] = v
+    return out
+
+
+def ring_statistics(table: ResidenceTable, ddof: int = 1) -> dict[tuple[int, str, int], float]:
+    """Per level and circle, pooled over every test: ``stdev`` [s], ``average`` [s] and
+    ``cov`` = 100 stdev / average [%], of the recorded residence times (blanks skipped)."""
+    out = {}
+    for level in np.unique(table.level):
+        for c in range(1, 6):
+            m = (table.level == level) & (table.ring == c) & np.isfinite(table.residence_s)
+            v = table.residence_s[m]
+            if len(v) < 2:
+                continue
+            sd, mean = float(np.std(v, ddof=ddof)), float(np.mean(v))
+            out[(int(level), "stdev", c)] = sd
+            out[(int(level), "average", c)] = mean
+            out[(int(level), "cov", c)] = 100 * sd / mean
+    return out
