@@ -1,0 +1,29 @@
+"""Inverted-V (two-band) FCB: Table 3.6 and a manufactured inverted V."""
+
+import numpy as np
+import pytest
+
+from analysis.fcb_inverted_v import classify, inverted_v
+from analysis.thesis_data import load_table_3_3
+
+TABLE_3_6_MM = (88.2, 141.2, 167.6, 176.5, 179.4)  # fully developed FCB, z = 100-500 mm
+
+
+def test_bdc_within_one_tracer_spacing_of_table_3_6():
+    """Issue 3: the inverted-V FCB for BDC within one tracer spacing (60 mm) of Table 3.6."""
+    r = inverted_v(load_table_3_3(), total_time_s=246.0)
+    fcb_mm = 1000 * r.fcb_m["radial"][:5]
+    assert np.all(np.abs(fcb_mm - np.array(TABLE_3_6_MM)) <= 60.0)
+    # the classification is an inverted V: core times rise with height, feeding times fall
+    assert r.core_line[1] > 0 > r.feed_line[1]
+
+
+def test_manufactured_inverted_v_recovered_exactly():
+    z = np.repeat([0.1, 0.2, 0.3, 0.4], 5)
+    x = np.tile([0.0, 0.05, 0.10, 0.15, 0.20], 4)
+    boundary = 0.06 + 0.1 * z  # channel half-width
+    core_true = x < boundary
+    t = np.where(core_true, 2 + 40 * z, 200 - 300 * z)
+    core, cl, fl = classify(z, t, x == 0, x == 0.20)
+    np.testing.assert_array_equal(core, core_true)
+    assert cl == pytest.approx((2.0, 40.0)) and fl == pytest.approx((200.0, -300.0))
