@@ -4,7 +4,8 @@ Each data file starts with ``#`` lines giving its source (table number, units, c
 how blank cells were treated and every correction made while transcribing (``# correction:``
 lines). A blank cell is a missing value, never zero.
 
-So far: Table 3.3 (BDC1-3 concentric residence times) and Table 3.4 (its ring statistics).
+So far: Table 3.3 (BDC1-3 concentric residence times), Table 3.4 (its ring statistics),
+Table 3.6 (measured FCB radii) and Table 3.8 (dilation, read by ``read_data_file``).
 """
 
 from __future__ import annotations
@@ -135,3 +136,13 @@ def ring_statistics(table: ResidenceTable, ddof: int = 1) -> dict[tuple[int, str
             out[(int(level), "average", c)] = mean
             out[(int(level), "cov", c)] = 100 * sd / mean
     return out
+
+
+def load_table_3_6() -> dict[str, np.ndarray]:
+    """Table 3.6: ``z_m`` and the fully developed FCB radius ``concentric_m``, and the
+    equivalent radius ``eccentric_m``, in metres (printed in mm)."""
+    name = "table_3_6_fcb.csv"
+    _, rows, linenos = read_data_file(name)
+    cols = {"z_m": "z_mm", "concentric_m": "concentric_mm", "eccentric_m": "eccentric_mm"}
+    return {k: np.array([_number(r[c], name, n, c) / 1000 for r, n in zip(rows, linenos)])
+            for k, c in cols.items()}

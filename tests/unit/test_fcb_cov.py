@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.fcb_cov import band_from_peak, cov_peak
-from analysis.thesis_data import load_table_3_3
+from analysis.thesis_data import load_table_3_3, load_table_3_6
 from silo_io.residence_table import ResidenceTable, geometry_dict
 
 
@@ -41,4 +41,4 @@ def test_concentric_level_1_band_contains_table_3_6():
     and contains Table 3.6's fully developed FCB radius at z = 100 mm (88.2 mm)."""
     r = cov_peak(load_table_3_3())
     assert r.peak_m["radial"][0] == pytest.approx(0.060)
-    assert r.band_lo_m["radial"][0] <= 0.0882 <= r.band_hi_m["radial"][0]
+    assert r.band_lo_m["radial"][0] <= load_table_3_6()["concentric_m"][0] <= r.band_hi_m["radial"][0]

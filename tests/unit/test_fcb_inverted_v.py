@@ -4,16 +4,16 @@ import numpy as np
 import pytest
 
 from analysis.fcb_inverted_v import classify, inverted_v
-from analysis.thesis_data import load_table_3_3
+from analysis.thesis_data import load_table_3_3, load_table_3_6
 
-TABLE_3_6_MM = (88.2, 141.2, 167.6, 176.5, 179.4)  # fully developed FCB, z = 100-500 mm
 
 
 def test_bdc_within_one_tracer_spacing_of_table_3_6():
     """Issue 3: the inverted-V FCB for BDC within one tracer spacing (60 mm) of Table 3.6."""
     r = inverted_v(load_table_3_3(), total_time_s=246.0)
-    fcb_mm = 1000 * r.fcb_m["radial"][:5]
-    assert np.all(np.abs(fcb_mm - np.array(TABLE_3_6_MM)) <= 60.0)
+    t36 = load_table_3_6()
+    np.testing.assert_allclose(t36["z_m"], r.z_m[:5])
+    assert np.all(np.abs(r.fcb_m["radial"][:5] - t36["concentric_m"]) <= 0.060)
     # the classification is an inverted V: core times rise with height, feeding times fall
     assert r.core_line[1] > 0 > r.feed_line[1]
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from analysis.fcb_jump import jump_rule
-from analysis.thesis_data import load_table_3_3
+from analysis.thesis_data import load_table_3_3, load_table_3_6
 from silo_io.residence_table import ResidenceTable, geometry_dict
 
 
@@ -16,7 +16,7 @@ def test_concentric_level_1_between_circles_1_and_2():
     assert r.outer_m["radial"][0] == pytest.approx(0.120)
     # Table 3.6's fully developed FCB radii (88.2, 141.2, 167.6, 176.5 mm at z = 100-400 mm)
     # lie inside the jump-rule intervals at every level where the rule answers
-    for k, table_3_6 in enumerate((0.0882, 0.1412, 0.1676, 0.1765)):
+    for k, table_3_6 in enumerate(load_table_3_6()["concentric_m"][:4]):
         assert r.inner_m["radial"][k] <= table_3_6 <= r.outer_m["radial"][k]
     # higher up no neighbours differ by a third of the discharge: no answer (as 3.5.3 says)
     assert r.no_answer["radial"] == [5, 6, 7, 8]
