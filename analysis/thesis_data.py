@@ -37,9 +37,13 @@ def _data_path(name: str):
     return resources.files("analysis") / "data" / "thesis" / name
 
 
-def read_data_file(name: str) -> tuple[list[str], list[dict[str, str]], list[int]]:
-    """(comment lines, rows as dicts of raw strings, the file line number of each row)."""
-    text = _data_path(name).read_text()
+def read_data_file(name: str, text: str | None = None
+                   ) -> tuple[list[str], list[dict[str, str]], list[int]]:
+    """(comment lines, rows as dicts of raw strings, the file line number of each row).
+
+    ``text`` replaces the shipped file's content (for checking edited copies)."""
+    if text is None:
+        text = _data_path(name).read_text()
     comments, body, linenos = [], [], []
     for i, line in enumerate(text.splitlines(), start=1):
         if line.startswith("#"):
@@ -67,7 +71,7 @@ def _number(raw: str, name: str, lineno: int, column: str) -> float:
     return v
 
 
-def load_table_3_3() -> ResidenceTable:
+def load_table_3_3(text: str | None = None) -> ResidenceTable:
     """Table 3.3: residence times of BDC1-3, one row per tracer with a recorded time.
 
     Returns a :class:`ResidenceTable` in SI units (``z_m`` = 0.1 m x level, ``offset_m`` the
@@ -75,7 +79,13 @@ def load_table_3_3() -> ResidenceTable:
     Tracers with a blank cell are kept with ``residence_s`` NaN, except BDC3's unseeded slots.
     """
     name = "table_3_3_bdc.csv"
-    _, rows, linenos = read_data_file(name)
+    _, rows, linenos = read_data_file(name, text)
+    expected = ["test", "level"] + [f"t{i:02d}" for i in range(1, 27)]
+    header = list(rows[0].keys()) if rows else []
+    if header != expected:
+        extra = [h for h in header if h not in expected]
+        raise TableError(f"{name}: header: expected columns test, level, t01..t26 (the template's "
+                         f"26 tracers, Fig. 3.6), got {', '.join(extra) or 'missing ones'}")
     out, seen = [], set()
     for row, lineno in zip(rows, linenos):
         test = row["test"].strip()
