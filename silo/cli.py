@@ -4,6 +4,7 @@ Subcommands
 -----------
 run        simulate a scenario (default: the model silo, concentric) and write run.mcap,
            residence_times.csv and summary.json
+thesis     the analyses on the thesis's own data: report.md, figures, report.json
 scenarios  list the shipped scenarios
 """
 
@@ -65,6 +66,14 @@ def build_parser() -> argparse.ArgumentParser:
                         "the thesis's BDC1-3 (default: 1)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
 
+    th = sub.add_parser("thesis", help="run the analyses on the thesis's own data and write the "
+                        "report (markdown, figures, JSON)",
+                        description="Chapter-3 analyses on the transcribed thesis tables, each "
+                        "number beside the thesis's. Writes DIR/report.md, its PNG figures and "
+                        "DIR/report.json.")
+    th.add_argument("--out", default="out/thesis", metavar="DIR",
+                    help="output directory, created if needed (default: ./out/thesis)")
+
     sub.add_parser("scenarios", help="list the shipped scenarios")
     return p
 
@@ -76,6 +85,11 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_run(args)
         if args.command == "scenarios":
             return cmd_scenarios()
+        if args.command == "thesis":
+            from analysis.thesis_report import run_thesis_report
+
+            print(f"wrote {run_thesis_report(args.out)}")
+            return 0
     except CliError as exc:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2

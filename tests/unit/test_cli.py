@@ -29,3 +29,17 @@ def test_help_explains_every_option():
     text = build_parser()._subparsers._group_actions[0].choices["run"].format_help()
     for opt in ("--out", "--seed", "--repeats", "--quiet", "scenario"):
         assert opt in text
+
+
+def test_thesis_report(tmp_path):
+    """`silo thesis` writes the report, its figures and a JSON of every number in it."""
+    import json
+
+    assert main(["thesis", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "Table 3.6" in report and "Table 3.8" in report
+    numbers = json.loads((tmp_path / "report.json").read_text())
+    assert len(numbers["table_3_4"]) == 114 and len(numbers["fcb"]) == 5
+    assert numbers["fcb"][0]["jump_rule_m"] == 0.09  # between Circles 1 and 2 (3.5.3)
+    for png in ("fcb_methods.png", "residence_vs_radius.png", "inverted_v.png"):
+        assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
