@@ -4,8 +4,9 @@ Each data file starts with ``#`` lines giving its source (table number, units, c
 how blank cells were treated and every correction made while transcribing (``# correction:``
 lines). A blank cell is a missing value, never zero.
 
-So far: Table 3.3 (BDC1-3 concentric residence times), Table 3.4 (its ring statistics),
-Table 3.6 (measured FCB radii) and Table 3.8 (dilation, read by ``read_data_file``).
+So far: Tables 3.3, 3.5 and 3.7 (residence times of the concentric, fully and half eccentric
+tests), 3.4 (ring statistics), 3.6 (measured FCB radii) and 3.8 (dilation, read by
+``read_data_file``).
 """
 
 from __future__ import annotations
@@ -71,14 +72,32 @@ def _number(raw: str, name: str, lineno: int, column: str) -> float:
     return v
 
 
-def load_table_3_3(text: str | None = None) -> ResidenceTable:
-    """Table 3.3: residence times of BDC1-3, one row per tracer with a recorded time.
+#: Assumed angles of the template's five radial lines (Fig. 3.6 is a figure; the text says only
+#: "5 such radial lines" on the half circle): tracer k of a circle at 45 (k - 1) degrees from the
+#: front-wall diameter, the 5th towards the eccentric outlets (their times are the shortest).
+TRACER_ANGLE_DEG = {k: 45.0 * (k - 1) for k in range(1, 6)}
+#: Outlet-centre distance from the silo axis [m]: fully eccentric = against the wall,
+#: R - D/2; half eccentric assumed at eccentricity 0.5, (R - D/2) / 2 (the text gives no number).
+OUTLET_OFFSET_M = {"concentric": 0.0,
+                   "fully-eccentric": MODEL_SILO_RADIUS_M - MODEL_SILO_OUTLET_DIAMETER_M / 2,
+                   "half-eccentric": (MODEL_SILO_RADIUS_M - MODEL_SILO_OUTLET_DIAMETER_M / 2) / 2}
 
-    Returns a :class:`ResidenceTable` in SI units (``z_m`` = 0.1 m x level, ``offset_m`` the
-    circle radius, ``ring`` the circle number, 0 at the centre) with the half-cylinder geometry.
-    Tracers with a blank cell are kept with ``residence_s`` NaN, except BDC3's unseeded slots.
-    """
-    name = "table_3_3_bdc.csv"
+
+def distance_from_outlet(tracer: int, outlet_offset_m: float) -> float:
+    """Horizontal distance [m] of a template tracer from the outlet axis (outlet on the radial
+    line of each circle's 5th tracer, at ``outlet_offset_m`` from the silo axis)."""
+    ring = circle_of(tracer)
+    r = CIRCLE_RADIUS_M[ring]
+    if ring == 0:
+        return outlet_offset_m
+    theta = math.radians(TRACER_ANGLE_DEG[(tracer - 1) % 5 + 1])
+    # outlet at angle 180 deg: |r e_theta - r_o e_180|
+    return math.sqrt(r * r + outlet_offset_m**2 + 2 * r * outlet_offset_m * math.cos(theta))
+
+
+def _load_wide(name: str, text: str | None, outlet: str, seeded=lambda test, tracer: True,
+               source: str = "") -> ResidenceTable:
+    """A wide residence-time file (test, level, t01..t26) as a long table in SI units."""
     _, rows, linenos = read_data_file(name, text)
     expected = ["test", "level"] + [f"t{i:02d}" for i in range(1, 27)]
     header = list(rows[0].keys()) if rows else []
@@ -86,6 +105,7 @@ def load_table_3_3(text: str | None = None) -> ResidenceTable:
         extra = [h for h in header if h not in expected]
         raise TableError(f"{name}: header: expected columns test, level, t01..t26 (the template's "
                          f"26 tracers, Fig. 3.6), got {', '.join(extra) or 'missing ones'}")
+    r_o = OUTLET_OFFSET_M[outlet]
     out, seen = [], set()
     for row, lineno in zip(rows, linenos):
         test = row["test"].strip()
@@ -97,19 +117,42 @@ def load_table_3_3(text: str | None = None) -> ResidenceTable:
         for tracer in range(1, 27):
             col = f"t{tracer:02d}"
             t = _number(row[col], name, lineno, col)
-            seeded = test != "BDC3" or tracer == 26 or (tracer - 1) % 5 in (0, 2, 4)
-            if not seeded:
+            if not seeded(test, tracer):
                 if not math.isnan(t):
-                    raise TableError(f"{name}: row {lineno}, column {col}: BDC3 seeded only the "
+                    raise TableError(f"{name}: row {lineno}, column {col}: {test} seeded only the "
                                      f"1st, 3rd and 5th tracer of each circle, got {row[col]!r}")
                 continue
-            ring = circle_of(tracer)
             out.append({"test": test, "level": level, "z_m": LEVEL_SPACING_M * level,
-                        "offset_m": CIRCLE_RADIUS_M[ring], "tracer": tracer, "ring": ring,
-                        "residence_s": None if math.isnan(t) else t})
+                        "offset_m": distance_from_outlet(tracer, r_o), "tracer": tracer,
+                        "ring": circle_of(tracer), "residence_s": None if math.isnan(t) else t})
     geom = geometry_dict("half-cylinder", radius_m=MODEL_SILO_RADIUS_M,
-                         outlet_diameter_m=MODEL_SILO_OUTLET_DIAMETER_M)
-    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": "Zhang (1997) Table 3.3"})
+                         outlet_diameter_m=MODEL_SILO_OUTLET_DIAMETER_M, outlet_offset_m=r_o)
+    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": source})
+
+
+def load_table_3_3(text: str | None = None) -> ResidenceTable:
+    """Table 3.3: residence times of BDC1-3 (concentric), one row per seeded tracer.
+
+    Returns a :class:`ResidenceTable` in SI units (``z_m`` = 0.1 m x level, ``offset_m`` the
+    distance from the outlet axis, here the circle radius, ``ring`` the circle number, 0 at the
+    centre) with the half-cylinder geometry. A blank cell is kept with ``residence_s`` NaN,
+    except BDC3's unseeded slots, which are left out.
+    """
+    def seeded(test, tracer):
+        return test != "BDC3" or tracer == 26 or (tracer - 1) % 5 in (0, 2, 4)
+
+    return _load_wide("table_3_3_bdc.csv", text, "concentric", seeded, "Zhang (1997) Table 3.3")
+
+
+def load_table_3_5(text: str | None = None) -> ResidenceTable:
+    """Table 3.5: BDE1-2 (fully eccentric); ``offset_m`` is the distance from the outlet axis
+    (template angles and outlet position: :data:`TRACER_ANGLE_DEG`, :data:`OUTLET_OFFSET_M`)."""
+    return _load_wide("table_3_5_bde.csv", text, "fully-eccentric", source="Zhang (1997) Table 3.5")
+
+
+def load_table_3_7(text: str | None = None) -> ResidenceTable:
+    """Table 3.7: BDH1-2 (half eccentric); offsets as in :func:`load_table_3_5`."""
+    return _load_wide("table_3_7_bdh.csv", text, "half-eccentric", source="Zhang (1997) Table 3.7")
 
 
 def load_table_3_4() -> dict[tuple[int, str, int], float]:

@@ -27,7 +27,8 @@ DOCUMENTED = {
 
 def test_table_3_3_shape_and_units():
     t = load_table_3_3()
-    assert t.geometry == {"kind": "half-cylinder", "radius_m": 0.325, "outlet_diameter_m": 0.065}
+    assert t.geometry == {"kind": "half-cylinder", "radius_m": 0.325, "outlet_diameter_m": 0.065,
+                          "outlet_offset_m": 0.0}
     # BDC1 and BDC2: 8 levels x 26 tracers; BDC3: 7 levels (no level-3 row) x 16 seeded tracers
     assert len(t.for_test("BDC1")) == 208 and len(t.for_test("BDC2")) == 208
     assert len(t.for_test("BDC3")) == 7 * 16
@@ -55,3 +56,25 @@ def test_table_3_4_recomputed_within_2_percent():
     covs = {k: v for k, v in ref.items() if k[1] == "cov"}
     assert np.mean(list(covs.values())) == pytest.approx(14.27, abs=0.01)
     assert np.mean([v for k, v in covs.items() if k[0] != 1]) == pytest.approx(13.2, abs=0.15)
+
+
+def test_eccentric_tables_and_their_corrections():
+    from analysis.thesis_data import distance_from_outlet, load_table_3_5, load_table_3_7
+
+    bde, bdh = load_table_3_5(), load_table_3_7()
+    assert len(bde) == len(bdh) == 2 * 8 * 26
+    # fully eccentric outlet against the wall (R - D/2 = 292.5 mm from the axis): Circle 5's
+    # 5th tracer sits 7.5 mm from the outlet axis, its 1st one across the silo, 592.5 mm
+    assert distance_from_outlet(5, 0.2925) == pytest.approx(0.0075)
+    assert distance_from_outlet(1, 0.2925) == pytest.approx(0.5925)
+    # BDH corrections (data file): BDH1 level 1's last value is the centre, t25 blank;
+    # BDH2 level 4 shifted left so t01 = 207 s
+    h1 = bdh.select((bdh.test == "BDH1") & (bdh.level == 1))
+    assert h1.residence_s[h1.tracer == 26][0] == 206 and np.isnan(h1.residence_s[h1.tracer == 25][0])
+    h2 = bdh.select((bdh.test == "BDH2") & (bdh.level == 4))
+    assert h2.residence_s[h2.tracer == 1][0] == 207 and h2.residence_s[h2.tracer == 26][0] == 112
+    # physical sense of the offsets: at level 4, BDE's residence time rises with the distance
+    # from the outlet along Circle 5 (tracers 5, 4, 3, 2, 1)
+    e = bde.select((bde.test == "BDE1") & (bde.level == 4) & (bde.ring == 5))
+    order = np.argsort(e.offset_m)
+    assert np.all(np.diff(e.residence_s[order]) > 0)
