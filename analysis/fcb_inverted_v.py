@@ -5,7 +5,8 @@ lower they start (time rising with height), feeding-zone tracers wait until the 
 surface reaches them (time falling with height). The thesis classified tracers by eye; the
 rule here is objective:
 
-1. The *core branch* is anchored on the centre-line tracers (offset 0): a straight line
+1. The *core branch* is anchored on the centre-line tracers (at each level the tracers
+   nearest the outlet axis: offset 0 for a concentric outlet): a straight line
    ``T = a_c + b_c z`` fitted to them (they are core by definition).
 2. The *feeding branch* starts as the line fitted to the outermost tracers' times.
 3. Every tracer is assigned to the branch whose line is nearer to its time at its height
@@ -76,7 +77,12 @@ def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
     """The inverted-V FCB of a residence-time table (tests pooled; any geometry)."""
     t = np.where(np.isfinite(table.residence_s), table.residence_s, total_time_s)
     dist = np.round(np.abs(table.offset_m), 9)
-    centre = dist == 0
+    # the anchor: at each level the tracers nearest the outlet axis (the centre line itself for
+    # a concentric outlet; the nearest radial-line tracers above an eccentric one)
+    centre = np.zeros(len(table), bool)
+    for lv in np.unique(table.level):
+        m = table.level == lv
+        centre |= m & (dist == dist[m].min())
     outer = dist == dist.max()
     core, cl, fl = classify(table.z_m, t, centre, outer)
     planar = table.geometry.get("kind") == "planar"

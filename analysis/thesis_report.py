@@ -25,8 +25,8 @@ from .dilation import dilation, flowing_bulk_density  # noqa: E402
 from .fcb_cov import cov_peak  # noqa: E402
 from .fcb_inverted_v import inverted_v  # noqa: E402
 from .fcb_jump import jump_rule  # noqa: E402
-from .thesis_data import (load_table_3_3, load_table_3_4, load_table_3_6,  # noqa: E402
-                          read_data_file, ring_statistics)
+from .thesis_data import (load_table_3_3, load_table_3_4, load_table_3_5,  # noqa: E402
+                          load_table_3_6, load_table_3_7, read_data_file, ring_statistics)
 
 #: Mean total discharge time of BDC1-3 (244, 249, 243 s, Table 3.3 caption), and 3.5.3's 246 s.
 BDC_TOTAL_TIME_S = 246.0
@@ -128,6 +128,26 @@ def run_thesis_report(out_dir: str | Path) -> Path:
     _fig_residence_vs_radius(t, out / "residence_vs_radius.png")
     _fig_inverted_v(t, iv, out / "inverted_v.png")
     md += ["", "![residence vs radius](residence_vs_radius.png) ![inverted V](inverted_v.png)"]
+
+    # eccentric tests: distances from the outlet axis (assumed template angles, docs)
+    md += ["", "## Eccentric tests: FCB as distance from the outlet axis", "",
+           "Table 3.6 gives an equivalent radius for the fully eccentric FCB; the methods give "
+           "distances from the outlet axis along the template's radial lines, so the comparison "
+           "is indicative. Half eccentric: no measured FCB in the thesis.", "",
+           "| test | z [mm] | Table 3.6 eccentric [mm] | jump rule | inverted V | CoV peak |",
+           "|---|---|---|---|---|---|"]
+    numbers["eccentric_fcb"] = []
+    for label, tab, T in (("BDE1-2", load_table_3_5(), 218.0), ("BDH1-2", load_table_3_7(), 232.5)):
+        j, v, c = jump_rule(tab, T), inverted_v(tab, T), cov_peak(tab)
+        for k, z in enumerate(j.z_m[:5]):
+            meas = t36["eccentric_m"][k] if label == "BDE1-2" else float("nan")
+            vals = [j.fcb_m["radial"][k], v.fcb_m["radial"][k], c.fcb_m["radial"][k]]
+            cells = ["-" if not math.isfinite(x) else f"{1000 * x:.0f}" for x in vals]
+            md.append(f"| {label} | {1000 * z:.0f} | "
+                      f"{'-' if not math.isfinite(meas) else f'{1000 * meas:.1f}'} | " + " | ".join(cells) + " |")
+            numbers["eccentric_fcb"].append({"tests": label, "z_m": z, "table_3_6_m": meas,
+                                             "jump_rule_m": vals[0], "inverted_v_m": vals[1],
+                                             "cov_peak_m": vals[2]})
 
     # dilation
     _, d_rows, _ = read_data_file("table_3_8_dilation.csv")
