@@ -29,6 +29,8 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
+from .tracer_groups import branch_masks, distances, level_heights
+
 
 @dataclass
 class CovPeakResult:
@@ -59,17 +61,15 @@ def band_from_peak(r: np.ndarray, c: np.ndarray, spacing: float) -> tuple[float,
 
 def cov_peak(table: ResidenceTable) -> CovPeakResult:
     """The CoV-peak FCB of a residence-time table pooled over its tests (any geometry)."""
-    planar = table.geometry.get("kind") == "planar"
-    branches = {"left": lambda o: o <= 0, "right": lambda o: o >= 0} if planar else \
-        {"radial": lambda o: o >= 0}
-    levels = np.unique(table.level)
-    out = CovPeakResult(z_m=np.array([table.z_m[table.level == lv][0] for lv in levels]))
-    for name, keep in branches.items():
+    levels, z = level_heights(table)
+    out = CovPeakResult(z_m=z)
+    dist_all = distances(table)
+    for name, side in branch_masks(table).items():
         centre, lo, hi, peak = (np.full(len(levels), np.nan) for _ in range(4))
         covs, missing = [], []
         for i, lv in enumerate(levels):
-            m = (table.level == lv) & keep(table.offset_m) & np.isfinite(table.residence_s)
-            dist = np.round(np.abs(table.offset_m[m]), 9)
+            m = (table.level == lv) & side & np.isfinite(table.residence_s)
+            dist = dist_all[m]
             r = np.unique(dist)
             c = np.full(len(r), np.nan)
             for j, d in enumerate(r):

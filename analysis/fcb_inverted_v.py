@@ -30,6 +30,8 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
+from .tracer_groups import branch_masks, distances, level_heights
+
 
 @dataclass
 class InvertedVResult:
@@ -76,7 +78,7 @@ def classify(z: np.ndarray, t: np.ndarray, centre: np.ndarray, outer: np.ndarray
 def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
     """The inverted-V FCB of a residence-time table (tests pooled; any geometry)."""
     t = np.where(np.isfinite(table.residence_s), table.residence_s, total_time_s)
-    dist = np.round(np.abs(table.offset_m), 9)
+    dist = distances(table)
     # the anchor: at each level the tracers nearest the outlet axis (the centre line itself for
     # a concentric outlet; the nearest radial-line tracers above an eccentric one)
     centre = np.zeros(len(table), bool)
@@ -85,13 +87,9 @@ def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
         centre |= m & (dist == dist[m].min())
     outer = dist == dist.max()
     core, cl, fl = classify(table.z_m, t, centre, outer)
-    planar = table.geometry.get("kind") == "planar"
-    branches = {"left": table.offset_m <= 0, "right": table.offset_m >= 0} if planar else \
-        {"radial": np.ones(len(table), bool)}
-    levels = np.unique(table.level)
-    out = InvertedVResult(z_m=np.array([table.z_m[table.level == lv][0] for lv in levels]),
-                          core=core, core_line=cl, feed_line=fl)
-    for name, side in branches.items():
+    levels, z = level_heights(table)
+    out = InvertedVResult(z_m=z, core=core, core_line=cl, feed_line=fl)
+    for name, side in branch_masks(table).items():
         inner, outer_d = np.full(len(levels), np.nan), np.full(len(levels), np.nan)
         missing = []
         for i, lv in enumerate(levels):

@@ -24,6 +24,8 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
+from .tracer_groups import branch_masks, distances, level_heights
+
 
 @dataclass
 class JumpRuleResult:
@@ -54,20 +56,17 @@ def jump_rule(table: ResidenceTable, total_time_s: float, fraction: float = 1 / 
     total_time_s : total discharge time [s]; never-left tracers count as this
     fraction : jump threshold as a fraction of ``total_time_s`` (thesis: 1/3)
     """
-    planar = table.geometry.get("kind") == "planar"
-    branches = {"left": lambda o: o <= 0, "right": lambda o: o >= 0} if planar else \
-        {"radial": lambda o: o >= 0}
-    levels = np.unique(table.level)
-    z = np.array([table.z_m[table.level == lv][0] for lv in levels])
+    levels, z = level_heights(table)
     out = JumpRuleResult(z_m=z)
     threshold = fraction * total_time_s
     t = np.where(np.isfinite(table.residence_s), table.residence_s, total_time_s)
-    for name, keep in branches.items():
+    dist_all = distances(table)
+    for name, side in branch_masks(table).items():
         inner, outer = np.full(len(levels), np.nan), np.full(len(levels), np.nan)
         missing = []
         for i, lv in enumerate(levels):
-            m = (table.level == lv) & keep(table.offset_m)
-            dist = np.round(np.abs(table.offset_m[m]), 9)
+            m = (table.level == lv) & side
+            dist = dist_all[m]
             d_sorted = np.unique(dist)
             means = np.array([t[m][dist == d].mean() for d in d_sorted])
             jumps = np.nonzero(np.abs(np.diff(means)) > threshold)[0]

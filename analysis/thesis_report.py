@@ -32,6 +32,18 @@ from .thesis_data import (load_table_3_3, load_table_3_4, load_table_3_5,  # noq
 BDC_TOTAL_TIME_S = 246.0
 
 
+def _finish(fig, ax, path: Path, xlabel: str, ylabel: str, title: str, grid: bool = True) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    if grid:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _fig_residence_vs_radius(t, path: Path) -> None:
     """In the manner of Fig. 3.11: mean residence time against radius, per level."""
     fig, ax = plt.subplots(figsize=(7, 5))
@@ -40,14 +52,8 @@ def _fig_residence_vs_radius(t, path: Path) -> None:
         r = np.unique(t.offset_m[m])
         ax.plot(1000 * r, [t.residence_s[m & (t.offset_m == x)].mean() for x in r], "o-",
                 label=f"level {lv} (z = {100 * lv} mm)")
-    ax.set_xlabel("radius r [mm]")
-    ax.set_ylabel("mean residence time [s]")
-    ax.set_title("BDC1-3: mean residence time against radius (cf. Fig. 3.11)")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, "radius r [mm]", "mean residence time [s]",
+            "BDC1-3: mean residence time against radius (cf. Fig. 3.11)")
 
 
 def _fig_inverted_v(t, res, path: Path) -> None:
@@ -59,13 +65,8 @@ def _fig_inverted_v(t, res, path: Path) -> None:
     z = np.linspace(0.05, 0.85, 10)
     ax.plot(1000 * z, res.core_line[0] + res.core_line[1] * z, "C0-")
     ax.plot(1000 * z, res.feed_line[0] + res.feed_line[1] * z, "C1-")
-    ax.set_xlabel("initial height z [mm]")
-    ax.set_ylabel("residence time [s] (never left: total time)")
-    ax.set_title("BDC1-3: inverted V (cf. Fig. 3.12)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, "initial height z [mm]", "residence time [s] (never left: total time)",
+            "BDC1-3: inverted V (cf. Fig. 3.12)", grid=False)
 
 
 def _fig_fcb(jr, iv, cp, t36, path: Path) -> None:
@@ -77,14 +78,7 @@ def _fig_fcb(jr, iv, cp, t36, path: Path) -> None:
     ax.plot(1000 * iv.fcb_m["radial"], z, "^--", label="inverted V")
     ax.errorbar(1000 * cp.fcb_m["radial"], z, xerr=30, fmt="d", capsize=3, label="CoV peak (60 mm band)")
     ax.set_xlim(0, 325)
-    ax.set_xlabel("FCB radius [mm]")
-    ax.set_ylabel("z [mm]")
-    ax.set_title("BDC1-3: fully developed FCB (cf. Fig. 3.15)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, ax, path, "FCB radius [mm]", "z [mm]", "BDC1-3: fully developed FCB (cf. Fig. 3.15)")
 
 
 def run_thesis_report(out_dir: str | Path) -> Path:
