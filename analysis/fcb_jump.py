@@ -24,7 +24,7 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
-from .tracer_groups import branch_masks, distances, level_heights
+from .tracer_groups import branch_masks, distances, level_heights, times_or_total
 
 
 @dataclass
@@ -59,7 +59,7 @@ def jump_rule(table: ResidenceTable, total_time_s: float, fraction: float = 1 / 
     levels, z = level_heights(table)
     out = JumpRuleResult(z_m=z)
     threshold = fraction * total_time_s
-    t = np.where(np.isfinite(table.residence_s), table.residence_s, total_time_s)
+    t = times_or_total(table, total_time_s)
     dist_all = distances(table)
     for name, side in branch_masks(table).items():
         inner, outer = np.full(len(levels), np.nan), np.full(len(levels), np.nan)

@@ -25,6 +25,7 @@ from .dilation import dilation, flowing_bulk_density  # noqa: E402
 from .fcb_cov import cov_peak  # noqa: E402
 from .fcb_inverted_v import inverted_v  # noqa: E402
 from .fcb_jump import jump_rule  # noqa: E402
+from .tracer_groups import times_or_total  # noqa: E402
 from .thesis_data import (load_table_3_3, load_table_3_4, load_table_3_5,  # noqa: E402
                           load_table_3_6, load_table_3_7, read_data_file, ring_statistics)
 
@@ -59,7 +60,7 @@ def _fig_residence_vs_radius(t, path: Path) -> None:
 def _fig_inverted_v(t, res, path: Path) -> None:
     """In the manner of Fig. 3.12: residence time against initial height, two bands."""
     fig, ax = plt.subplots(figsize=(7, 5))
-    tt = np.where(np.isfinite(t.residence_s), t.residence_s, BDC_TOTAL_TIME_S)
+    tt = times_or_total(t, BDC_TOTAL_TIME_S)
     ax.scatter(1000 * t.z_m[res.core], tt[res.core], s=10, label="core (classified)")
     ax.scatter(1000 * t.z_m[~res.core], tt[~res.core], s=10, label="feeding zone (classified)")
     z = np.linspace(0.05, 0.85, 10)

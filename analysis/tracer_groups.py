@@ -24,3 +24,9 @@ def level_heights(table: ResidenceTable) -> tuple[np.ndarray, np.ndarray]:
     """(levels, their heights z [m]) in ascending order."""
     levels = np.unique(table.level)
     return levels, np.array([table.z_m[table.level == lv][0] for lv in levels])
+
+
+def times_or_total(table: ResidenceTable, total_time_s: float) -> np.ndarray:
+    """Residence times [s] with never-left tracers (blank, NaN) counted as having stayed to the
+    end of the discharge, ``total_time_s``."""
+    return np.where(np.isfinite(table.residence_s), table.residence_s, total_time_s)

@@ -70,14 +70,22 @@ class _Bodies:
 
     def __init__(self, space: pymunk.Space, bodies: list[pymunk.Body]):
         self.space = space
-        self.bodies = bodies
-        ids = np.array([b.id for b in bodies], dtype=np.uint64)
-        self._order = np.argsort(ids)
-        self._sorted = ids[self._order]
+        self.bodies: list[pymunk.Body] = []
+        self._ids = np.empty(0, dtype=np.uint64)
         self._buf = pb.Buffer()
         self._spin_buf = pb.Buffer()
         self._index: np.ndarray | None = None
-        self.alive = np.ones(len(bodies), bool)
+        self.alive = np.empty(0, bool)
+        self.extend(bodies)
+
+    def extend(self, bodies: list[pymunk.Body]) -> None:
+        """Track bodies just added to the space (particle indices continue in order)."""
+        self.bodies.extend(bodies)
+        self._ids = np.concatenate([self._ids, np.array([b.id for b in bodies], dtype=np.uint64)])
+        self._order = np.argsort(self._ids)
+        self._sorted = self._ids[self._order]
+        self.alive = np.concatenate([self.alive, np.ones(len(bodies), bool)])
+        self._index = None
 
     def read(self) -> tuple[np.ndarray, np.ndarray]:
         """(particle index per record, -1 for the static body; float records x, z, vx, vz, w)."""
@@ -193,8 +201,7 @@ class Simulation:
                 add_rolling_resistance(space, m, new, radii[sl])
                 for b in new:
                     b.velocity = (0.0, -1.0)
-                bodies.extend(new)
-                handle = _Bodies(space, bodies)
+                handle.extend(new)
                 added += k
                 next_spawn += k / f.pour_rate_particles_per_s
             t0 = time.perf_counter()
@@ -327,13 +334,13 @@ class Simulation:
         t_loop = time.perf_counter()
         idx, rec = handle.read()
         stale = False  # rec predates the last removal
-        pending: list[tuple[float, np.ndarray]] = []  # exits not yet logged
+        pending: list[np.ndarray] = []  # ids of exits not yet logged
 
         def log_exits() -> None:
             """One /exits message for the exits since the last frame (flushed with the frame)."""
             if pending:
-                ids = np.concatenate([g for _, g in pending])
-                log.write_json(C.TOPIC_EXITS, pending[-1][0], {
+                ids = np.concatenate(pending)
+                log.write_json(C.TOPIC_EXITS, float(exit_t[ids].max()), {
                     "t_s": exit_t[ids], "id": ids, "x0_m": x0[ids], "z0_m": z0[ids],
                     "tracer": [tracer_of.get(int(i), "") for i in ids]})
                 pending.clear()
@@ -374,7 +381,7 @@ class Simulation:
                 discharged_area += float(areas[gone].sum())
                 handle.remove(gone)
                 last_exit = t
-                pending.append((t, gone))
+                pending.append(gone)
                 stale = True
         log_exits()
         self.timing["discharge_s"] = time.perf_counter() - t_loop
