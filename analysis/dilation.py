@@ -58,3 +58,31 @@ def dilation(q_exit: float, q_cone: float, q_flow: float) -> float:
 def flowing_bulk_density(bulk_density_kg_m3: float, psi: float) -> float:
     """(3.12): bulk density of the flowing solid [kg/m^3]."""
     return bulk_density_kg_m3 * (1 - psi)
+
+
+def dilation_from_profiles(geometry, q_exit_m3: float, fcb_z_m, fcb_m, surface_s_m, surface_z_m,
+                           initial_surface_z_m: float, fcb_right_m=None) -> dict:
+    """(3.8)-(3.11) from measured profiles at one instant, in any geometry.
+
+    Parameters
+    ----------
+    geometry : PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+    q_exit_m3 : volume discharged so far [m^3] (planar: [m^2] per unit depth), e.g. ``q t`` (3.9)
+    fcb_z_m, fcb_m : the FCB as heights [m] and its radius (axisymmetric) or left-branch offset
+        (planar, signed) [m] at each height; ``fcb_right_m`` the planar right branch (omitted:
+        symmetric, ``fcb_m`` then being the half width)
+    surface_s_m, surface_z_m : the top surface, offsets (radii) [m] and heights [m]
+    initial_surface_z_m : the level of the surface before discharge [m]
+
+    Returns
+    -------
+    dict with ``q_flow`` (volume inside the FCB, (3.8)), ``q_cone`` (volume displaced below the
+    initial surface), ``q_exit`` and ``psi`` ((3.11)), volumes in [m^3] (planar per unit depth).
+    """
+    if isinstance(geometry, PlanarGeometry):
+        q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m, fcb_right_m)
+    else:
+        q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m)
+    q_cone = geometry.displaced_volume(surface_s_m, surface_z_m, initial_surface_z_m)
+    return {"q_flow": q_flow, "q_cone": q_cone, "q_exit": q_exit_m3,
+            "psi": dilation(q_exit_m3, q_cone, q_flow)}

@@ -4,9 +4,9 @@ Each data file starts with ``#`` lines giving its source (table number, units, c
 how blank cells were treated and every correction made while transcribing (``# correction:``
 lines). A blank cell is a missing value, never zero.
 
-So far: Tables 3.3, 3.5 and 3.7 (residence times of the concentric, fully and half eccentric
+Here: Tables 3.3, 3.5 and 3.7 (residence times of the concentric, fully and half eccentric
 tests), 3.4 (ring statistics), 3.6 (measured FCB radii) and 3.8 (dilation, read by
-``read_data_file``).
+``read_data_file``). The other tables and the scalar facts: :mod:`analysis.thesis_tables`.
 """
 
 from __future__ import annotations
@@ -57,9 +57,10 @@ def read_data_file(name: str, text: str | None = None
     return comments, rows, linenos[1:]
 
 
-def _number(raw: str, name: str, lineno: int, column: str) -> float:
-    """A cell as a float, NaN when blank; a one-line error naming file, row and column."""
-    raw = raw.strip()
+def _number(raw: str, name: str, lineno: int, column: str, what: str = "a time") -> float:
+    """A cell as a float >= 0, NaN when blank; a one-line error naming file, row and column
+    (``what`` names the quantity in the message)."""
+    raw = (raw or "").strip()
     if raw == "":
         return math.nan
     try:
@@ -68,7 +69,7 @@ def _number(raw: str, name: str, lineno: int, column: str) -> float:
         raise TableError(f"{name}: row {lineno}, column {column}: expected a number or a blank, "
                          f"got {raw!r}") from None
     if not math.isfinite(v) or v < 0:
-        raise TableError(f"{name}: row {lineno}, column {column}: expected a time >= 0, got {raw!r}")
+        raise TableError(f"{name}: row {lineno}, column {column}: expected {what} >= 0, got {raw!r}")
     return v
 
 
@@ -199,3 +200,18 @@ def load_table_3_6() -> dict[str, np.ndarray]:
     cols = {"z_m": "z_mm", "concentric_m": "concentric_mm", "eccentric_m": "eccentric_mm"}
     return {k: np.array([_number(r[c], name, n, c) / 1000 for r, n in zip(rows, linenos)])
             for k, c in cols.items()}
+
+
+def front_wall_position(table: ResidenceTable) -> np.ndarray:
+    """Signed position [m] along the front-wall diameter of each template tracer on it (the 1st
+    radial line at +r, the 5th, towards the eccentric outlets, at -r; the centre at 0); NaN
+    for tracers off the wall."""
+    out = np.full(len(table), np.nan)
+    for i, tr in enumerate(table.tracer):
+        ring = circle_of(int(tr))
+        line = (int(tr) - 1) % 5 + 1
+        if ring == 0:
+            out[i] = 0.0
+        elif line in (1, 5):
+            out[i] = CIRCLE_RADIUS_M[ring] * (1 if line == 1 else -1)
+    return out

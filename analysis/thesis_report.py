@@ -1,163 +1,184 @@
-"""``silo thesis``: the chapter-3 analyses on the thesis's own data, each number beside the
-thesis's, written as markdown + PNG figures + a JSON of every number.
+"""``silo thesis``: every analysis of this package on the thesis's own data, each number beside
+the thesis's, written as ``report.md`` + PNG figures + ``report.json`` (every number).
 
-So far the concentric tests BDC1-3 (Tables 3.3, 3.4, 3.6, 3.8) and the discharge-rate
-comparison of 3.8; the eccentric, half-eccentric and full-scale datasets follow with their
-transcriptions (issue 3).
+Sections: the transcription self-checks (Tables 3.2, 3.4, 4.3, 5.2, 8.1, (6.3)); the three FCB
+methods on the concentric (BDC1-3), fully eccentric (BDE1-2), half eccentric (BDH1-2) and
+full-scale (PCB) data; dilation (Table 3.8); discharge-rate correlations (3.8).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from silo_io.mcap_contract import jsonable  # noqa: E402
-
-from . import discharge_rate as dr  # noqa: E402
-from .dilation import dilation, flowing_bulk_density  # noqa: E402
-from .fcb_cov import cov_peak  # noqa: E402
-from .fcb_inverted_v import inverted_v  # noqa: E402
-from .fcb_jump import jump_rule  # noqa: E402
-from .tracer_groups import times_or_total  # noqa: E402
-from .thesis_data import (load_table_3_3, load_table_3_4, load_table_3_5,  # noqa: E402
+from . import discharge_rate as dr
+from .dilation import dilation, flowing_bulk_density
+from .fcb_cov import cov_peak
+from .report_residence import dataset_section
+from .report_tools import Report, fmt
+from .thesis_checks import (compare_cells, pcb_volume_checks, recompute_table_4_3,
+                            recompute_table_8_1, table_3_2_from_3_1, table_5_2_from_5_1,
+                            table_8_1_as_cells)
+from .thesis_data import (front_wall_position, load_table_3_3, load_table_3_4, load_table_3_5,
                           load_table_3_6, load_table_3_7, read_data_file, ring_statistics)
+from .thesis_tables import load_table_4_2, load_table_4_3, load_table_8_1, thesis_facts
 
 #: Mean total discharge time of BDC1-3 (244, 249, 243 s, Table 3.3 caption), and 3.5.3's 246 s.
 BDC_TOTAL_TIME_S = 246.0
 
 
-def _finish(fig, ax, path: Path, xlabel: str, ylabel: str, title: str, grid: bool = True) -> None:
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.legend(fontsize=8)
-    if grid:
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+def _checks_section(rep: Report, bdc) -> None:
+    rep.section("Transcription self-checks",
+                "Each thesis summary recomputed from our transcription of its source table; "
+                "cells beyond 2 % are explained in `docs/thesis_data.md`.")
+    ref, ours = load_table_3_4(), ring_statistics(bdc, ddof=1)
+    rows = compare_cells(ref, ours)
+    off = [r for r in rows if not r["ok"]]
+    rep.numbers["table_3_4"] = [{"level": r["key"][0], "statistic": r["key"][1],
+                                 "circle": r["key"][2], "thesis": r["thesis"], "ours": r["ours"],
+                                 "diff_pct": r["diff_pct"]} for r in rows]
+    rep.md += [f"**Table 3.4 from Table 3.3:** {len(rows) - len(off)} of {len(rows)} cells "
+               "within 2 %. Cells differing by more:", ""]
+    rep.table(["level", "statistic", "circle", "thesis", "ours", "difference"],
+              [[*r["key"][:1], r["key"][1], r["key"][2], f"{r['thesis']:g}", fmt(r["ours"], ".2f"),
+                fmt(r["diff_pct"], "+.1f") + " %"] for r in off])
+
+    ours43, bound = recompute_table_4_3(load_table_4_2())
+    rows = compare_cells(load_table_4_3(), ours43)
+    rep.numbers["table_4_3"] = rows
+    off = [r for r in rows if not r["ok"]]
+    rep.md += [f"**Table 4.3 from Table 4.2:** {len(rows) - len(off)} of {len(rows)} cells "
+               "within 2 %. The others, with the largest change rounding Table 4.2 to 0.01 hr "
+               "can make:", ""]
+    rep.table(["level", "statistic", "ring", "thesis", "ours", "difference", "rounding bound [points]"],
+              [[r["key"][0], r["key"][1], r["key"][2], f"{r['thesis']:g}",
+                fmt(r["ours"] / (3600 if r["key"][1] == "average" else 1), ".3f"),
+                fmt(r["diff_pct"], "+.1f") + " %", fmt(bound.get(r["key"]), ".2f")] for r in off])
+
+    rows = compare_cells(table_8_1_as_cells(load_table_8_1()), recompute_table_8_1(bdc))
+    rep.numbers["table_8_1"] = rows
+    off = [r for r in rows if not r["ok"]]
+    rep.md += [f"**Table 8.1 from Table 3.3:** {len(rows) - len(off)} of {len(rows)} cells "
+               "within 2 %. Cells differing by more (ring 0 = centre, ring k at r = 60 k mm):", ""]
+    rep.table(["level", "ring", "thesis [s]", "ours [s]", "difference"],
+              [[r["key"][0], r["key"][1], f"{r['thesis']:g}", fmt(r["ours"], ".2f"),
+                fmt(r["diff_pct"], "+.1f") + " %"] for r in off])
+
+    for title, (printed, ours), scale in (("Table 3.2 from Table 3.1", table_3_2_from_3_1(), 1000),
+                                          ("Table 5.2 (k) from Table 5.1", table_5_2_from_5_1(), 1)):
+        rows = compare_cells(printed, ours)
+        rep.numbers[title] = rows
+        rep.md += [f"**{title}:**", ""]
+        rep.table(["cell", "thesis", "ours", "difference"],
+                  [[r["key"], fmt(r["thesis"], ".3g", 1 if "cov" in str(r["key"]) else scale),
+                    fmt(r["ours"], ".3g", 1 if "cov" in str(r["key"]) else scale),
+                    fmt(r["diff_pct"], "+.1f") + " %"] for r in rows])
+    rows = pcb_volume_checks()
+    rep.numbers["pcb_volume_checks"] = rows
+    rep.md += ["**Test PCB's remaining-volume polynomial (6.3) against the text:**", ""]
+    rep.table(["check", "text", "(6.3)/(6.4)", "difference"],
+              [[r["what"], fmt(r["thesis"], ".2f"), fmt(r["ours"], ".2f"),
+                fmt(r["diff_pct"], "+.1f") + " %"] for r in rows])
 
 
-def _fig_residence_vs_radius(t, path: Path) -> None:
-    """In the manner of Fig. 3.11: mean residence time against radius, per level."""
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for lv in np.unique(t.level):
-        m = (t.level == lv) & np.isfinite(t.residence_s)
-        r = np.unique(t.offset_m[m])
-        ax.plot(1000 * r, [t.residence_s[m & (t.offset_m == x)].mean() for x in r], "o-",
-                label=f"level {lv} (z = {100 * lv} mm)")
-    _finish(fig, ax, path, "radius r [mm]", "mean residence time [s]",
-            "BDC1-3: mean residence time against radius (cf. Fig. 3.11)")
-
-
-def _fig_inverted_v(t, res, path: Path) -> None:
-    """In the manner of Fig. 3.12: residence time against initial height, two bands."""
-    fig, ax = plt.subplots(figsize=(7, 5))
-    tt = times_or_total(t, BDC_TOTAL_TIME_S)
-    ax.scatter(1000 * t.z_m[res.core], tt[res.core], s=10, label="core (classified)")
-    ax.scatter(1000 * t.z_m[~res.core], tt[~res.core], s=10, label="feeding zone (classified)")
-    z = np.linspace(0.05, 0.85, 10)
-    ax.plot(1000 * z, res.core_line[0] + res.core_line[1] * z, "C0-")
-    ax.plot(1000 * z, res.feed_line[0] + res.feed_line[1] * z, "C1-")
-    _finish(fig, ax, path, "initial height z [mm]", "residence time [s] (never left: total time)",
-            "BDC1-3: inverted V (cf. Fig. 3.12)", grid=False)
-
-
-def _fig_fcb(jr, iv, cp, t36, path: Path) -> None:
-    """In the manner of Fig. 3.15: FCB by the three methods and the measured one."""
-    fig, ax = plt.subplots(figsize=(6, 6))
-    z = 1000 * jr.z_m
-    ax.plot(1000 * t36["concentric_m"], 1000 * t36["z_m"], "ks-", label="measured (Table 3.6)")
-    ax.plot(1000 * jr.fcb_m["radial"], z, "o--", label="jump rule")
-    ax.plot(1000 * iv.fcb_m["radial"], z, "^--", label="inverted V")
-    ax.errorbar(1000 * cp.fcb_m["radial"], z, xerr=30, fmt="d", capsize=3, label="CoV peak (60 mm band)")
-    ax.set_xlim(0, 325)
-    _finish(fig, ax, path, "FCB radius [mm]", "z [mm]", "BDC1-3: fully developed FCB (cf. Fig. 3.15)")
-
-
-def run_thesis_report(out_dir: str | Path) -> Path:
-    """Write ``report.md``, figures and ``report.json`` into ``out_dir``; returns report.md."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    t = load_table_3_3()
-    numbers: dict = {}
-    md = ["# Thesis data: chapter 3 analyses (concentric tests BDC1-3)", "",
-          "Every thesis value beside ours; sources and corrections: `docs/thesis_data.md`.", ""]
-
-    # Table 3.4 self-check
-    ref, ours = load_table_3_4(), ring_statistics(t, ddof=1)
-    rows = [(k, v, ours[k], 100 * (ours[k] - v) / v) for k, v in sorted(ref.items())]
-    off = [r for r in rows if abs(r[3]) > 2]
-    numbers["table_3_4"] = [{"level": k[0], "statistic": k[1], "circle": k[2], "thesis": v,
-                             "ours": o, "diff_pct": d} for k, v, o, d in rows]
-    md += ["## Table 3.4 recomputed from Table 3.3", "",
-           f"{len(rows) - len(off)} of {len(rows)} cells within 2 %. Cells differing by more:", "",
-           "| level | statistic | circle | thesis | ours | difference |", "|---|---|---|---|---|---|"]
-    md += [f"| {k[0]} | {k[1]} | {k[2]} | {v:g} | {o:.2f} | {d:+.1f} % |" for k, v, o, d in off]
-
-    # FCB
-    jr, iv, cp = jump_rule(t, BDC_TOTAL_TIME_S), inverted_v(t, BDC_TOTAL_TIME_S), cov_peak(t)
+def _model_silo_sections(rep: Report, bdc) -> None:
     t36 = load_table_3_6()
-    md += ["", "## Fully developed FCB against Table 3.6", "", "![FCB](fcb_methods.png)", "",
-           "| z [mm] | Table 3.6 [mm] | jump rule | diff | inverted V | diff | CoV peak | diff |",
-           "|---|---|---|---|---|---|---|---|"]
-    fcb_rows = []
-    for k, z in enumerate(t36["z_m"]):
-        vals = [jr.fcb_m["radial"][k], iv.fcb_m["radial"][k], cp.fcb_m["radial"][k]]
-        meas = t36["concentric_m"][k]
-        cells = []
-        for v in vals:
-            cells += ["-", "-"] if not math.isfinite(v) else [f"{1000 * v:.1f}", f"{1000 * (v - meas):+.1f}"]
-        md.append(f"| {1000 * z:.0f} | {1000 * meas:.1f} | " + " | ".join(cells) + " |")
-        fcb_rows.append({"z_m": z, "table_3_6_m": meas, "jump_rule_m": vals[0],
-                         "inverted_v_m": vals[1], "cov_peak_m": vals[2]})
-    numbers["fcb"] = fcb_rows
-    _fig_fcb(jr, iv, cp, t36, out / "fcb_methods.png")
-    _fig_residence_vs_radius(t, out / "residence_vs_radius.png")
-    _fig_inverted_v(t, iv, out / "inverted_v.png")
-    md += ["", "![residence vs radius](residence_vs_radius.png) ![inverted V](inverted_v.png)"]
+    rep.section("Concentric tests BDC1-3 (half cylinder): FCB against Table 3.6")
+    num = dataset_section(rep, "BDC", "BDC1-3", bdc, BDC_TOTAL_TIME_S,
+                          {"tests": "3.9", "radial": "3.11", "front": "3.9", "height": "3.12",
+                           "zones": "3.13", "cov": "3.14", "fcb": "3.15"},
+                          measured=(t36["z_m"], t36["concentric_m"]),
+                          measured_label="Table 3.6", front_wall=front_wall_position)
+    m = num["methods"]
+    rep.numbers["fcb"] = [{"z_m": t36["z_m"][k], "table_3_6_m": t36["concentric_m"][k],
+                           "jump_rule_m": m["jump rule"]["fcb_m"][k],
+                           "inverted_v_m": m["inverted V"]["fcb_m"][k],
+                           "cov_peak_m": m["CoV peak"]["fcb_m"][k]} for k in range(5)]
+    f = thesis_facts()["model_silo"]
+    rep.section("Fully eccentric tests BDE1-2",
+                "Distances from the outlet axis along the template's radial lines (assumed "
+                "angles, `docs/thesis_data.md`); Table 3.6 gives an *equivalent radius* of the "
+                "eccentric FCB, so the comparison is indicative.")
+    dataset_section(rep, "BDE", "BDE1-2", load_table_3_5(), float(np.mean(f["discharge_time_bde_s"])),
+                    {"tests": "3.22", "radial": "3.23", "front": "3.25", "height": "3.26",
+                     "zones": "3.27", "cov": "3.23", "fcb": "3.28"},
+                    measured=(t36["z_m"], t36["eccentric_m"]),
+                    measured_label="Table 3.6 eccentric", front_wall=front_wall_position)
+    rep.section("Half eccentric tests BDH1-2", "The thesis gives no measured FCB here.")
+    dataset_section(rep, "BDH", "BDH1-2", load_table_3_7(), float(np.mean(f["discharge_time_bdh_s"])),
+                    {"tests": "3.35", "radial": "3.36", "front": "3.38", "height": "3.39",
+                     "zones": "3.40", "cov": "3.36", "fcb": "3.41"},
+                    front_wall=front_wall_position)
 
-    # eccentric tests: distances from the outlet axis (assumed template angles, docs)
-    md += ["", "## Eccentric tests: FCB as distance from the outlet axis", "",
-           "Table 3.6 gives an equivalent radius for the fully eccentric FCB; the methods give "
-           "distances from the outlet axis along the template's radial lines, so the comparison "
-           "is indicative. Half eccentric: no measured FCB in the thesis.", "",
-           "| test | z [mm] | Table 3.6 eccentric [mm] | jump rule | inverted V | CoV peak |",
-           "|---|---|---|---|---|---|"]
-    numbers["eccentric_fcb"] = []
-    for label, tab, T in (("BDE1-2", load_table_3_5(), 218.0), ("BDH1-2", load_table_3_7(), 232.5)):
-        j, v, c = jump_rule(tab, T), inverted_v(tab, T), cov_peak(tab)
-        for k, z in enumerate(j.z_m[:5]):
-            meas = t36["eccentric_m"][k] if label == "BDE1-2" else float("nan")
-            vals = [j.fcb_m["radial"][k], v.fcb_m["radial"][k], c.fcb_m["radial"][k]]
-            cells = ["-" if not math.isfinite(x) else f"{1000 * x:.0f}" for x in vals]
-            md.append(f"| {label} | {1000 * z:.0f} | "
-                      f"{'-' if not math.isfinite(meas) else f'{1000 * meas:.1f}'} | " + " | ".join(cells) + " |")
-            numbers["eccentric_fcb"].append({"tests": label, "z_m": z, "table_3_6_m": meas,
-                                             "jump_rule_m": vals[0], "inverted_v_m": vals[1],
-                                             "cov_peak_m": vals[2]})
 
-    # dilation
+def _full_scale_section(rep: Report) -> None:
+    f = thesis_facts()["full_scale_silo"]
+    # An undetected PCB marker either stayed in the silo or left unseen beside another (4.4):
+    # it is no evidence of staying, so the methods use the detected markers only, as 4.5.2
+    # does (level 2's four centre markers were all missed, yet the centre left first).
+    full = load_table_4_2()
+    pcb = full.select(np.isfinite(full.residence_s))
+    rep.section("Full-scale test PCB (Chapter 4)",
+                "Level heights: Levels 3 and 5 from the text (2.60, 4.84 m), the others "
+                "assumed (`thesis_facts.toml`). Times in hours. Only the 161 detected markers "
+                "are used: an undetected one may have left unseen (4.4), so it is not counted "
+                "as having stayed.")
+    num = dataset_section(rep, "PCB", "Test PCB", pcb, f["discharge_time_s"],
+                          {"radial": "4.9", "height": "4.9", "zones": "4.11", "cov": "4.10",
+                           "fcb": "4.11"}, unit=1.0, unit_name="m", time_scale=3600.0,
+                          time_unit="hr")
+    # the thesis's reading (4.5.2.3): largest jumps between adjacent rings' mean times
+    means = {}
+    for lv in range(1, 8):
+        for ring in range(1, 6):
+            m = (pcb.level == lv) & (pcb.ring == ring) & np.isfinite(pcb.residence_s)
+            means[(lv, ring)] = pcb.residence_s[m].mean() / 3600 if m.any() else math.nan
+    thesis = {1: (2, 3, 3.28), 2: (3, 4, 2.22), 3: (3, 4, 1.93)}
+    rows, out = [], []
+    for lv, (a, b, jump) in thesis.items():
+        ours = means[(lv, b)] - means[(lv, a)]
+        out.append({"level": lv, "rings": (a, b), "thesis_hr": jump, "ours_hr": ours})
+        rows.append([lv, f"{a}-{b}", jump, fmt(ours, ".2f"), fmt(100 * (ours - jump) / jump, "+.1f") + " %"])
+    rep.md += ["Largest difference between adjacent rings' mean times (4.5.2.3):", ""]
+    rep.table(["level", "rings", "thesis [hr]", "ours [hr]", "difference"], rows)
+    jr = num["methods"]["jump rule"]
+    rep.numbers["pcb_jumps"] = out
+    peaks = cov_peak(pcb).peak_m["radial"]
+    rep.numbers["pcb_cov_peaks_m"] = peaks
+    rep.md += [f"Jump rule (one third of 3.5 hr): FCB between rings at levels "
+               f"{[lv for lv in range(1, 8) if lv not in jr['no_answer']]} (the thesis reads "
+               "levels 1-3 only, by the largest difference). CoV peaks (thesis: r = 0.921 m at "
+               "levels 4-6, no clear peak at 7): ours at "
+               + ", ".join(f"level {lv}: {p:.3f} m" for lv, p in zip(range(1, 8), peaks)), ""]
+
+
+def _dilation_and_rates(rep: Report) -> None:
     _, d_rows, _ = read_data_file("table_3_8_dilation.csv")
-    md += ["", "## Dilation (Table 3.8)", "", "| t [s] | thesis [%] | ours [%] |", "|---|---|---|"]
+    rep.section("Dilation (Table 3.8, 3.9)")
     dil = []
     for r in d_rows:
         p = 100 * dilation(float(r["q_exit_cm3"]), float(r["q_cone_cm3"]), float(r["q_flow_cm3"]))
         dil.append({"t_s": float(r["time_s"]), "thesis_pct": float(r["dilation_pct"]), "ours_pct": p})
-        md.append(f"| {r['time_s']} | {r['dilation_pct']} | {p:.1f} |")
+    rep.table(["t [s]", "thesis [%]", "ours [%]", "difference [points]"],
+              [[d["t_s"], d["thesis_pct"], fmt(d["ours_pct"]), fmt(d["ours_pct"] - d["thesis_pct"], "+.1f")]
+               for d in dil])
     rho = flowing_bulk_density(554.7, np.mean([x["ours_pct"] for x in dil]) / 100)
-    md += ["", f"Flowing bulk density from the mean dilation: {rho:.1f} kg/m^3 (thesis 456.5)."]
-    numbers["dilation"] = dil
+    rep.md += [f"Flowing bulk density from the mean dilation: {rho:.1f} kg/m^3 (thesis 456.5).", ""]
+    rep.numbers["dilation"] = dil
+    with rep.figure("dilation.png", "Dilation of the flowing solid against time (cf. Fig. 3.47)",
+                    size=(6, 4)) as (fig, ax):
+        ax.plot([d["t_s"] for d in dil], [d["thesis_pct"] for d in dil], "ks-", label="Table 3.8")
+        ax.plot([d["t_s"] for d in dil], [d["ours_pct"] for d in dil], "o--", label="ours (3.11)")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("dilation psi [%]")
+        ax.set_ylim(0, 25)
+        ax.legend()
 
-    # discharge rates
-    D, x, rs, beta, q = 0.065, 0.0033, 1060.0, 34.0, 4.97e-4
+    f = thesis_facts()["model_silo"]
+    D, x, rs, beta, q = f["outlet_diameter_m"], f["particle_size_m"], 1060.0, f["angle_of_repose_deg"], \
+        f["discharge_rate_concentric_m3_s"]
     rb = 0.52 * rs
     preds = {"Deming-Mehring (3.1)": dr.deming_mehring(D, x, rb, beta),
              "Fowler-Glastonbury (3.3)": dr.fowler_glastonbury(D, x, rb),
@@ -165,15 +186,32 @@ def run_thesis_report(out_dir: str | Path) -> Path:
              "Brown-Richards (3.5)": dr.brown_richards(D, x, rs),
              "Harmens (3.6)": dr.harmens(D, x, rs, beta),
              "Al-Din-Gunn (3.7), pi/4 for D/4": dr.al_din_gunn(D, x, rb) * math.pi / D}
-    md += ["", "## Discharge rate (3.8): predicted vs measured 4.97e-4 m^3/s", "",
-           "| correlation | predicted [m^3/s] | difference |", "|---|---|---|"]
-    numbers["discharge"] = {}
+    rep.section("Discharge rate (3.8): predicted against the measured 4.97e-4 m^3/s",
+                "Semicircular outlet: 80 % of half the circular-outlet rate (the thesis's rule); "
+                "x = 3.3 mm.")
+    rep.numbers["discharge"] = {}
     for name, W in preds.items():
         Q = dr.semicircle_volume_rate(W, rb)
-        numbers["discharge"][name] = {"predicted_m3_s": Q, "diff_pct": 100 * (Q - q) / q}
-        md.append(f"| {name} | {Q:.3e} | {100 * (Q - q) / q:+.1f} % |")
+        rep.numbers["discharge"][name] = {"predicted_m3_s": Q, "diff_pct": 100 * (Q - q) / q}
+    rep.table(["correlation", "predicted [m^3/s]", "difference"],
+              [[n, f"{v['predicted_m3_s']:.3e}", fmt(v["diff_pct"], "+.1f") + " %"]
+               for n, v in rep.numbers["discharge"].items()])
+    with rep.figure("discharge_rates.png", "Measured and predicted discharge rates (cf. Fig. 3.46)",
+                    size=(7, 4)) as (fig, ax):
+        names = list(rep.numbers["discharge"])
+        ax.barh(names, [1e4 * v["predicted_m3_s"] for v in rep.numbers["discharge"].values()])
+        ax.axvline(1e4 * q, color="k", ls="--", label="measured 4.97e-4 m^3/s")
+        ax.set_xlabel("volumetric discharge rate [1e-4 m^3/s]")
+        ax.legend(fontsize=8)
 
-    (out / "report.json").write_text(json.dumps(jsonable(numbers), indent=1) + "\n")
-    path = out / "report.md"
-    path.write_text("\n".join(md) + "\n")
-    return path
+
+def run_thesis_report(out_dir: str | Path) -> Path:
+    """Write ``report.md``, figures and ``report.json`` into ``out_dir``; returns report.md."""
+    rep = Report(out_dir, "Thesis data: every analysis beside the thesis's numbers")
+    rep.md += ["Sources, transcription choices and corrections: `docs/thesis_data.md`.", ""]
+    bdc = load_table_3_3()
+    _checks_section(rep, bdc)
+    _model_silo_sections(rep, bdc)
+    _full_scale_section(rep)
+    _dilation_and_rates(rep)
+    return rep.write()

@@ -125,7 +125,7 @@ def json_schema(topic: str) -> tuple[str, bytes]:
 def jsonable(value: Any) -> Any:
     """NaN and inf become null (JSON has neither); numpy values become Python ones."""
     if isinstance(value, dict):
-        return {k: jsonable(v) for k, v in value.items()}
+        return {str(k) if isinstance(k, np.str_) else k: jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
@@ -141,6 +141,10 @@ def jsonable(value: Any) -> Any:
         return v if math.isfinite(v) else None
     if isinstance(value, np.integer):
         return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.str_):
+        return str(value)
     return value
 
 

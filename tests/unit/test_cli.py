@@ -41,5 +41,12 @@ def test_thesis_report(tmp_path):
     numbers = json.loads((tmp_path / "report.json").read_text())
     assert len(numbers["table_3_4"]) == 114 and len(numbers["fcb"]) == 5
     assert numbers["fcb"][0]["jump_rule_m"] == 0.09  # between Circles 1 and 2 (3.5.3)
-    for png in ("fcb_methods.png", "residence_vs_radius.png", "inverted_v.png"):
+    # every dataset's figures (Figs 3.9-3.15, 3.22-3.28, 3.35-3.41, 4.9-4.11), each linked
+    for ds in ("bdc", "bde", "bdh", "pcb"):
+        for kind in ("radial", "inverted_v", "zones", "cov", "fcb"):
+            png = f"{ds}_{kind}.png"
+            assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG" and f"({png})" in report
+    for png in ("dilation.png", "discharge_rates.png", "bdc_tests.png", "bdc_front_wall.png"):
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
+    assert len(numbers["table_4_3"]) == 55 and len(numbers["table_8_1"]) == 46
+    assert set(numbers["datasets"]) == {"BDC", "BDE", "BDH", "PCB"}

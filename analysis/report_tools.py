@@ -1,0 +1,63 @@
+"""A markdown + PNG + JSON report under construction (the one stateful helper of the reports).
+
+``Report`` collects markdown lines and a JSON tree of every number, and writes figures next to
+the markdown; the science lives in the analysis modules, which never import this.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from contextlib import contextmanager
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from silo_io.mcap_contract import jsonable  # noqa: E402
+
+
+def fmt(value, spec: str = ".1f", scale: float = 1.0) -> str:
+    """``value * scale`` formatted, ``-`` for None/NaN."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return format(value * scale, spec)
+
+
+class Report:
+    """Markdown lines ``md``, numbers ``numbers`` (a dict tree), figures in ``out``."""
+
+    def __init__(self, out_dir: str | Path, title: str):
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.md: list[str] = [f"# {title}", ""]
+        self.numbers: dict = {}
+
+    def section(self, title: str, *text: str) -> None:
+        self.md += ["", f"## {title}", ""] + list(text) + ([""] if text else [])
+
+    def table(self, header: list[str], rows: list[list]) -> None:
+        self.md += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        self.md += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+        self.md.append("")
+
+    @contextmanager
+    def figure(self, name: str, caption: str, size=(7, 5), ncols: int = 1, nrows: int = 1,
+               **kw):
+        """``with report.figure("x.png", "caption") as (fig, ax): ...`` saves and links it."""
+        fig, ax = plt.subplots(nrows, ncols, figsize=size, squeeze=(ncols * nrows == 1), **kw)
+        try:
+            yield fig, ax
+            fig.tight_layout()
+            fig.savefig(self.out / name, dpi=100)
+        finally:
+            plt.close(fig)
+        self.md += [f"![{caption}]({name})", "", f"*{caption}*", ""]
+
+    def write(self, stem: str = "report") -> Path:
+        (self.out / f"{stem}.json").write_text(json.dumps(jsonable(self.numbers), indent=1) + "\n")
+        path = self.out / f"{stem}.md"
+        path.write_text("\n".join(self.md) + "\n")
+        return path
