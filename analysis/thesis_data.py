@@ -17,7 +17,7 @@ from importlib import resources
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable, TableError, geometry_dict
+from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
 
 #: The model silo (Sec. 3.2.1.2): half cylinder of 650 mm diameter, semicircular 65 mm outlet.
 MODEL_SILO_RADIUS_M = 0.325
@@ -96,6 +96,17 @@ def distance_from_outlet(tracer: int, outlet_offset_m: float) -> float:
     return math.sqrt(r * r + outlet_offset_m**2 + 2 * r * outlet_offset_m * math.cos(theta))
 
 
+#: what the thesis records beside each model-silo dataset (Sec. 3.2-3.8; thesis_facts.toml)
+EXPERIMENT = {
+    "concentric": dict(fill_height_m=0.870, discharge_rate_m3_s=4.97e-4, discharge_time_s=246.0,
+                       angle_of_repose_deg=34.0),
+    "fully-eccentric": dict(fill_height_m=0.870, discharge_rate_m3_s=5.32e-4,
+                            discharge_time_s=218.0, angle_of_repose_deg=34.0),
+    "half-eccentric": dict(fill_height_m=0.870, discharge_rate_m3_s=5.24e-4,
+                           discharge_time_s=232.5, angle_of_repose_deg=34.0),
+}
+
+
 def _load_wide(name: str, text: str | None, outlet: str, seeded=lambda test, tracer: True,
                source: str = "") -> ResidenceTable:
     """A wide residence-time file (test, level, t01..t26) as a long table in SI units."""
@@ -128,7 +139,8 @@ def _load_wide(name: str, text: str | None, outlet: str, seeded=lambda test, tra
                         "ring": circle_of(tracer), "residence_s": None if math.isnan(t) else t})
     geom = geometry_dict("half-cylinder", radius_m=MODEL_SILO_RADIUS_M,
                          outlet_diameter_m=MODEL_SILO_OUTLET_DIAMETER_M, outlet_offset_m=r_o)
-    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": source})
+    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": source},
+                                    experiment=experiment_dict(**EXPERIMENT[outlet]))
 
 
 def load_table_3_3(text: str | None = None) -> ResidenceTable:

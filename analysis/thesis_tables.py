@@ -16,7 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable, TableError, geometry_dict
+from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
 
 from .thesis_data import _data_path, _number, read_data_file
 
@@ -211,7 +211,14 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
                             "residence_s": t})
     geom = geometry_dict("axisymmetric", radius_m=facts["radius_m"],
                          outlet_diameter_m=facts["outlet_diameter_m"], outlet_offset_m=0.0)
-    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": "Zhang (1997) Table 4.2"})
+    # the rate varies ((6.3)-(6.4), pcb_discharge_rate_m3_s); the header carries its mean
+    mean_rate = float(pcb_remaining_volume_m3(0.0) - pcb_remaining_volume_m3(
+        facts["discharge_time_s"])) / facts["discharge_time_s"]
+    exp = experiment_dict(fill_height_m=facts["fill_height_m"], discharge_rate_m3_s=mean_rate,
+                          discharge_time_s=facts["discharge_time_s"],
+                          angle_of_repose_deg=facts["angle_of_repose_deg"])
+    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": "Zhang (1997) Table 4.2"},
+                                    experiment=exp)
 
 
 def load_table_4_3() -> dict[tuple[int, str, int], float]:

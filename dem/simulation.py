@@ -26,7 +26,7 @@ import pymunk.batch as pb
 from scipy.spatial import cKDTree
 
 from silo_io import mcap_contract as C
-from silo_io.residence_table import ResidenceTable, geometry_dict
+from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
 from silo_io.run_log import RunLogWriter
 
 from . import truth
@@ -389,7 +389,7 @@ class Simulation:
             idx, rec = handle.read()
         summary = self._finish(log, grid, t, idx, rec, r_eq, exit_t, areas, fill_height, phi0,
                                mean_fields, frame_discharged, n)
-        table = _table(s, tracers, exit_t)
+        table = _table(s, tracers, exit_t, summary)
         out = np.isfinite(exit_t)
         order = np.argsort(exit_t[out], kind="stable")
         return RunResult(summary, table, exit_t[out][order], np.nonzero(out)[0][order], x0, z0)
@@ -525,7 +525,11 @@ def _dead_zone_estimate(s: Scenario, fill_height: float) -> int:
     return int(area * PACKING_FRACTION_ESTIMATE / m.mean_area_m2)
 
 
-def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray) -> ResidenceTable:
+def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict) -> ResidenceTable:
+    """The synthetic experiment's residence times, with what an experimenter records beside
+    them: fill height, the bulk discharge rate (solid area rate over the fill's packing
+    fraction: the rate at rest packing, as a surface survey would give it), the discharge time
+    and the dead zone's angle."""
     g = s.geometry
     test = f"{s.name}-seed{s.numerics.seed}"
     rows = [{"test": test, "level": tr["level"], "z_m": tr["z_m"], "offset_m": tr["offset_m"],
@@ -534,7 +538,15 @@ def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray) -> ResidenceTab
              else float(exit_t[tr["id"]])} for tr in tracers]
     geom = geometry_dict("planar", width_m=g.width_m, height_m=g.height_m,
                          outlet_centre_m=g.outlet_centre_m, outlet_width_m=g.outlet_width_m)
-    return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"silo run {s.name}"})
+    phi = summary.get("packing_fraction_initial") or PACKING_FRACTION_ESTIMATE
+    values = {"fill_height_m": summary["fill_height_m"],
+              "discharge_rate_m3_s": summary["discharge_rate_m2_per_s"] / phi,
+              "discharge_time_s": summary["discharge_time_s"],
+              "angle_of_repose_deg": summary["angle_of_repose_deg"]}
+    exp = experiment_dict(**{k: v for k, v in values.items()
+                             if v is not None and np.isfinite(v)})
+    return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"silo run {s.name}"},
+                                    experiment=exp)
 
 
 def _versions() -> str:

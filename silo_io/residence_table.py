@@ -18,7 +18,9 @@ ring       int     optional: index of the offset magnitude (0 = centre line); th
 ========== ======= ==========================================================================
 
 A CSV file may start with ``# key: value`` lines: ``# geometry: {json}`` carries the geometry
-the offsets refer to (see :func:`geometry_dict`), ``# source:`` where the numbers came from.
+the offsets refer to (see :func:`geometry_dict`), ``# experiment: {json}`` what an
+experimenter records beside the times (see :func:`experiment_dict`), ``# source:`` where the
+numbers came from.
 Both writer and reader live here, so the thesis loader and ``silo run`` cannot drift apart.
 """
 
@@ -63,6 +65,7 @@ class ResidenceTable:
     ring : (n,) int, -1 where not applicable
     geometry : dict, see :func:`geometry_dict`
     meta : dict of further ``# key: value`` header lines
+    experiment : dict, see :func:`experiment_dict` (empty when not recorded)
     """
 
     test: np.ndarray
@@ -74,6 +77,7 @@ class ResidenceTable:
     ring: np.ndarray
     geometry: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    experiment: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.test)
@@ -84,14 +88,14 @@ class ResidenceTable:
 
     def select(self, mask: np.ndarray) -> "ResidenceTable":
         return ResidenceTable(*(getattr(self, c)[mask] for c in COLUMNS),
-                              geometry=self.geometry, meta=self.meta)
+                              geometry=self.geometry, meta=self.meta, experiment=self.experiment)
 
     def for_test(self, name: str) -> "ResidenceTable":
         return self.select(self.test == name)
 
     @classmethod
     def from_rows(cls, rows: Iterable[dict[str, Any]], geometry: dict | None = None,
-                  meta: dict | None = None) -> "ResidenceTable":
+                  meta: dict | None = None, experiment: dict | None = None) -> "ResidenceTable":
         rows = list(rows)
         cols = {}
         for c in COLUMNS:
@@ -104,14 +108,16 @@ class ResidenceTable:
                 cols[c] = np.array([str(v) for v in vals], dtype=object)
             else:
                 cols[c] = np.array(vals, dtype=_TYPES[c])
-        return cls(**cols, geometry=dict(geometry or {}), meta=dict(meta or {}))
+        return cls(**cols, geometry=dict(geometry or {}), meta=dict(meta or {}),
+                   experiment=dict(experiment or {}))
 
     @classmethod
     def concat(cls, tables: list["ResidenceTable"]) -> "ResidenceTable":
         if not tables:
             raise ValueError("no tables to concatenate")
         return cls(*(np.concatenate([getattr(t, c) for t in tables]) for c in COLUMNS),
-                   geometry=tables[0].geometry, meta=tables[0].meta)
+                   geometry=tables[0].geometry, meta=tables[0].meta,
+                   experiment=tables[0].experiment)
 
 
 def geometry_dict(kind: str, **values: float) -> dict:
@@ -124,6 +130,29 @@ def geometry_dict(kind: str, **values: float) -> dict:
     if kind not in ("planar", "axisymmetric", "half-cylinder"):
         raise ValueError(f"geometry kind: expected planar, axisymmetric or half-cylinder, got {kind!r}")
     return {"kind": kind, **values}
+
+
+#: keys of the experiment header, and what each holds
+EXPERIMENT_KEYS = {
+    "fill_height_m": "height of the level fill before discharge [m]",
+    "discharge_rate_m3_s": "mean volumetric discharge rate of the bulk at rest packing [m^3/s]; "
+                           "planar: per metre of depth [m^2/s]",
+    "discharge_time_s": "time from opening the outlet to the end of discharge [s]",
+    "angle_of_repose_deg": "angle of the top surface / dead zone [deg]",
+}
+
+
+def experiment_dict(**values: float) -> dict:
+    """The experiment header of a table: what was measured beside the residence times.
+
+    Keys (all optional, SI): see :data:`EXPERIMENT_KEYS`. A key outside them is an error.
+    """
+    for k, v in values.items():
+        if k not in EXPERIMENT_KEYS:
+            raise ValueError(f"experiment key {k!r}: expected one of {', '.join(EXPERIMENT_KEYS)}")
+        if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise ValueError(f"experiment {k}: expected a finite number >= 0, got {v!r}")
+    return {k: float(v) for k, v in values.items()}
 
 
 def _fmt(value: Any, column: str) -> str:
@@ -141,6 +170,8 @@ def write_table(table: ResidenceTable, path: str | Path) -> None:
     buf = io.StringIO()
     if table.geometry:
         buf.write(f"# geometry: {json.dumps(table.geometry, sort_keys=True)}\n")
+    if table.experiment:
+        buf.write(f"# experiment: {json.dumps(table.experiment, sort_keys=True)}\n")
     for k, v in table.meta.items():
         buf.write(f"# {k}: {v}\n")
     w = csv.writer(buf, lineterminator="\n")
@@ -175,12 +206,19 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
             body_start = i + 1
         else:
             break
-    geometry = {}
+    geometry, experiment = {}, {}
     if "geometry" in meta:
         try:
             geometry = json.loads(meta.pop("geometry"))
         except json.JSONDecodeError as exc:
             raise TableError(f"{where}: header 'geometry': expected JSON ({exc.msg})") from None
+    if "experiment" in meta:
+        try:
+            experiment = experiment_dict(**json.loads(meta.pop("experiment")))
+        except json.JSONDecodeError as exc:
+            raise TableError(f"{where}: header 'experiment': expected JSON ({exc.msg})") from None
+        except (ValueError, TypeError) as exc:
+            raise TableError(f"{where}: header {exc}") from None
     reader = csv.reader(lines[body_start:])
     try:
         header = [h.strip() for h in next(reader)]
@@ -213,7 +251,7 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
                              f"test {row['test']} level {row['level']} already given in row {seen[key]}")
         seen[key] = rowno
         rows.append(row)
-    return ResidenceTable.from_rows(rows, geometry=geometry, meta=meta)
+    return ResidenceTable.from_rows(rows, geometry=geometry, meta=meta, experiment=experiment)
 
 
 def _parse_cell(raw: str, column: str, where: str, rowno: int) -> Any:

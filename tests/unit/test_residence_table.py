@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from silo_io.residence_table import (ResidenceTable, TableError, geometry_dict, parse_table,
-                                     read_table, write_table)
+from silo_io.residence_table import (ResidenceTable, TableError, experiment_dict, geometry_dict,
+                                     parse_table, read_table, write_table)
 
 ROWS = [
     {"test": "A", "level": 1, "z_m": 0.1, "offset_m": -0.06, "tracer": 1, "residence_s": 3.25, "ring": 1},
@@ -15,10 +15,14 @@ ROWS = [
 
 def test_round_trip(tmp_path):
     t = ResidenceTable.from_rows(ROWS, geometry=geometry_dict("planar", width_m=0.65),
-                                 meta={"source": "unit test"})
+                                 meta={"source": "unit test"},
+                                 experiment=experiment_dict(fill_height_m=0.87,
+                                                            discharge_rate_m3_s=4.97e-4))
     write_table(t, tmp_path / "t.csv")
     back = read_table(tmp_path / "t.csv")
     assert back.geometry == {"kind": "planar", "width_m": 0.65}
+    assert back.experiment == {"fill_height_m": 0.87, "discharge_rate_m3_s": 4.97e-4}
+    assert back.select(back.level == 1).experiment == back.experiment
     assert back.meta["source"] == "unit test"
     np.testing.assert_array_equal(back.test, t.test)
     np.testing.assert_array_equal(back.level, [1, 1, 2])
@@ -55,3 +59,11 @@ def test_wrong_unit_and_missing_column():
         parse_table("test,level,z_mm,offset_m,tracer,residence_s\n", where="t.csv")
     with pytest.raises(TableError, match="t.csv: header: missing column\\(s\\) residence_s"):
         parse_table("test,level,z_m,offset_m,tracer\n", where="t.csv")
+
+
+def test_bad_experiment_header():
+    bad = '# experiment: {"fill_height_mm": 870}\n' + HEADER + "A,1,0.1,0.0,1,3\n"
+    with pytest.raises(TableError, match=r"<table>: header experiment key 'fill_height_mm': expected one of"):
+        parse_table(bad)
+    with pytest.raises(TableError, match=r"header 'experiment': expected JSON"):
+        parse_table("# experiment: {fill\n" + HEADER)
