@@ -150,7 +150,7 @@ def _mean_unit_speed(geometry) -> float:
 
 def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height_m: float,
             repose_deg: float, discharge: Discharge, rtol: float = 1e-5, tol: float = 1e-6,
-            paths: bool = False) -> Prediction:
+            paths: bool = False, surface: bool = True) -> Prediction:
     """Residence times (and optionally trajectories) of particles starting at offsets
     ``s0_m`` from the outlet axis and heights ``z0_m`` [m], by the engineering model.
 
@@ -164,6 +164,8 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
     discharge : :class:`Discharge` (rate, possibly varying, and end time)
     rtol : relative tolerance of the path integration (scipy.integrate.solve_ivp, RK45)
     tol : accuracy of the velocity series (:mod:`analysis.kinematic`)
+    paths : also return each trajectory
+    surface : False for the steady kinematic model alone (no crater, no top flow layer)
     """
     s_all, z_all = np.broadcast_arrays(np.atleast_1d(np.asarray(s0_m, float)),
                                        np.atleast_1d(np.asarray(z0_m, float)))
@@ -174,7 +176,7 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
     if len(pairs) < len(s_all):
         one = predict(geometry, pairs[:, 0], pairs[:, 1], B_m=B_m, top_layer_m=top_layer_m,
                       fill_height_m=fill_height_m, repose_deg=repose_deg, discharge=discharge,
-                      rtol=rtol, tol=tol, paths=paths)
+                      rtol=rtol, tol=tol, paths=paths, surface=surface)
         back = back.ravel()
         return Prediction(one.residence_s[back], one.caught[back], one.caught_at_s[back],
                           one.exit_volume[back],
@@ -190,6 +192,8 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
     eps = 1e-6 * H
 
     def capture(s, z, V):
+        if not surface:
+            return np.full(np.shape(z), -1.0)
         return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
 
     w_floor = 1e-9 * _mean_unit_speed(geometry)   # slower than this never leaves: cap 1/w

@@ -44,7 +44,9 @@ Accuracy: the number of series terms is chosen per call so that the omitted tail
 outlet, where the series would need more than ``N_MAX`` terms, the semi-infinite solution is
 used; its error there (the missing wall reflection) is below ``2 X exp(-X)`` of the mean
 speed, ``X = (R - r)^2/(4Bz)``, and it is used only where that bound is below ``tol``
-(``X >= 17.1`` for ``tol = 1e-6``).
+(``X >= 17.4`` for ``tol = 1e-6``). Low down beside the wall, where both the wall and the
+axis are that far in the same measure, the field is below ``tol`` of the mean speed and is
+taken as the outlet's Gaussian tail plus its reflection in the wall.
 """
 
 from __future__ import annotations
@@ -185,12 +187,21 @@ def axisymmetric_velocity(geometry: AxisymmetricGeometry, r_m, z_m, rate_m3_s: f
     R = geometry.radius_m
     q = rate_m3_s / geometry.fraction
     u, w = np.empty_like(r), np.empty_like(r)
-    near = np.maximum(R - r, 0.0) ** 2 / (4 * B_m * z) >= _x_tol(tol)
+    X_wall = np.maximum(R - r, 0.0) ** 2 / (4 * B_m * z)
+    X_axis = r**2 / (4 * B_m * z)
+    near = X_wall >= _x_tol(tol)                     # the wall is too far to matter
+    faint = ~near & (X_axis >= _x_tol(tol))          # low down by the wall: the field is ~0
     if near.any():
         u[near], w[near] = semi_infinite_velocity("axisymmetric", r[near], z[near], q, B_m)
-    if (~near).any():
-        n = _axi_terms(R, B_m, float(z[~near].min()), tol)
-        u[~near], w[~near] = _axi_series(r[~near], z[~near], q, B_m, R, n)
+    if faint.any():
+        # the outlet's Gaussian tail and its reflection in the wall, both below tol
+        u1, w1 = semi_infinite_velocity("axisymmetric", r[faint], z[faint], q, B_m)
+        u2, w2 = semi_infinite_velocity("axisymmetric", 2 * R - r[faint], z[faint], q, B_m)
+        u[faint], w[faint] = u1 - u2, w1 + w2
+    rest = ~near & ~faint
+    if rest.any():
+        n = _axi_terms(R, B_m, float(z[rest].min()), tol)
+        u[rest], w[rest] = _axi_series(r[rest], z[rest], q, B_m, R, n)
     return u, w
 
 
