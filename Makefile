@@ -27,6 +27,7 @@ test-slow: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_dem.py --out docs/performance_table.md
+	$(BIN)/python benchmarks/bench_analysis.py --out docs/performance_analysis.md
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -93,7 +93,7 @@ def _intervals(res: OptimizeResult, names: list[str], scale: np.ndarray | None =
 
 def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer: bool = True,
                           B0_m: float | None = None, top_layer0_m: float | None = None,
-                          rate=None, **model) -> tuple[dict, OptimizeResult]:
+                          rate=None, starts: int = 3, **model) -> tuple[dict, OptimizeResult]:
     """Fit ``B`` [m] (and ``h_t`` [m]) by least squares of the engineering model's residence
     times against the table's.
 
@@ -103,6 +103,9 @@ def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer
     geometry : geometry object (default: from the table's header)
     fit_top_layer : fit h_t too (else it stays at ``top_layer0_m``)
     B0_m, top_layer0_m : starting values (default: the centre-line B, and H / 8)
+    starts : with ``fit_top_layer``, the number of starting h_t (``top_layer0_m`` times 1/2, 1,
+        2, ...): the capture events make the objective piecewise smooth, with local minima;
+        the best of the starts is returned
     rate : discharge rate override (number or callable of t), e.g. (6.4)
     model : overrides of :func:`model_inputs` (``fill_height_m``, ``repose_deg``, ``discharge``)
 
@@ -126,21 +129,27 @@ def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer
 
     # parameters in units of their starting values keep the problem well scaled
     if fit_top_layer:
-        x0, names = np.array([1.0, 1.0]), ["B_m", "top_layer_m"]
-        scale = np.array([B0_m, h0])
+        names, scale = ["B_m", "top_layer_m"], np.array([B0_m, h0])
 
         def fun(x):
             return times(x[0] * B0_m, x[1] * h0) - data.residence_s
         bounds = ([1e-3, 0.0], [100.0, inputs["fill_height_m"] / h0])
+        x0s = [np.array([1.0, f]) for f in (1.0, 0.5, 2.0, 0.25, 4.0)[:max(starts, 1)]]
     else:
-        x0, names, scale = np.array([1.0]), ["B_m"], np.array([B0_m])
+        names, scale = ["B_m"], np.array([B0_m])
 
         def fun(x):
             return times(x[0] * B0_m, h0) - data.residence_s
         bounds = ([1e-3], [100.0])
-    res = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
-    if not res.success:
-        raise FitError(f"engineering-model fit did not converge: {res.message}")
+        x0s = [np.array([1.0])]
+    res = None
+    for x0 in x0s:
+        x0 = np.minimum(x0, np.asarray(bounds[1]) * 0.999)
+        r = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
+        if r.success and (res is None or r.cost < res.cost):
+            res = r
+    if res is None:
+        raise FitError(f"engineering-model fit did not converge: {r.message}")
     params = dict(zip(names, (res.x * scale).tolist()))
     params.setdefault("top_layer_m", h0)
     params |= _intervals(res, names, scale)

@@ -3,7 +3,8 @@ the thesis's, written as ``report.md`` + PNG figures + ``report.json`` (every nu
 
 Sections: the transcription self-checks (Tables 3.2, 3.4, 4.3, 5.2, 8.1, (6.3)); the three FCB
 methods on the concentric (BDC1-3), fully eccentric (BDE1-2), half eccentric (BDH1-2) and
-full-scale (PCB) data; dilation (Table 3.8); discharge-rate correlations (3.8).
+full-scale (PCB) data; dilation (Table 3.8); discharge-rate correlations (3.8); the engineering
+model of chapters 5-6 fitted to the model silo and to Test PCB.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import numpy as np
 from . import discharge_rate as dr
 from .dilation import dilation, flowing_bulk_density
 from .fcb_cov import cov_peak
+from .geometry import geometry_from_header
+from .report_kinematic import kinematic_section
 from .report_residence import dataset_section
 from .report_tools import Report, fmt
 from .thesis_checks import (compare_cells, pcb_volume_checks, recompute_table_4_3,
@@ -23,7 +26,8 @@ from .thesis_checks import (compare_cells, pcb_volume_checks, recompute_table_4_
                             table_8_1_as_cells)
 from .thesis_data import (front_wall_position, load_table_3_3, load_table_3_4, load_table_3_5,
                           load_table_3_6, load_table_3_7, read_data_file, ring_statistics)
-from .thesis_tables import load_table_4_2, load_table_4_3, load_table_8_1, thesis_facts
+from .thesis_tables import (load_table_4_2, load_table_4_3, load_table_8_1,
+                            pcb_discharge_rate_m3_s, thesis_facts)
 
 #: Mean total discharge time of BDC1-3 (244, 249, 243 s, Table 3.3 caption), and 3.5.3's 246 s.
 BDC_TOTAL_TIME_S = 246.0
@@ -205,6 +209,37 @@ def _dilation_and_rates(rep: Report) -> None:
         ax.legend(fontsize=8)
 
 
+def _engineering_model_sections(rep: Report, bdc) -> None:
+    ms, fs = thesis_facts()["model_silo"], thesis_facts()["full_scale_silo"]
+    t36 = load_table_3_6()
+    rep.section("Engineering model (Chapters 5-6): model silo, BDC1-3",
+                "The thesis chose B = 2 x 3.3 = 6.6 mm and h_t = 100 mm by comparing figures "
+                "(6.3); here B and h_t are fitted by least squares (`analysis/kinematic_fit.py`) "
+                "and the thesis's pair is scored by the same residual.")
+    kinematic_section(rep, "model_silo", "Model silo (BDC1-3)", bdc,
+                      geometry_from_header(bdc.geometry),
+                      thesis={"B_m": ms["kinematic_constant_m"], "top_layer_m": ms["top_layer_thickness_m"]},
+                      figs={"times": "6.4", "velocity": "6.7-6.8", "fcb": "6.9b", "paths": "6.10b",
+                            "sens": "6.11b-6.12b"},
+                      measured_fcb=(t36["z_m"], t36["concentric_m"]),
+                      sensitivity={"B_m": [0.0066, 0.0132], "top_layer_m": [0.05, 0.10]})
+    full = load_table_4_2()
+    pcb = full.select(np.isfinite(full.residence_s))
+    rep.section("Engineering model (Chapters 5-6): full-scale Test PCB",
+                "With the varying discharge rate (6.4) (`pcb_discharge_rate_m3_s`); level "
+                "heights as assumed in `thesis_facts.toml`. Times in hours.")
+    kinematic_section(rep, "full_scale", "Test PCB", pcb, geometry_from_header(pcb.geometry),
+                      thesis={"B_m": fs["kinematic_constant_m"], "top_layer_m": fs["top_layer_thickness_m"]},
+                      rate=pcb_discharge_rate_m3_s, time_scale=3600.0, time_unit="hr",
+                      figs={"times": "6.3", "velocity": "6.6, 6.8", "fcb": "6.9a", "paths": "6.10a",
+                            "sens": "6.11a-6.12a"},
+                      sensitivity={"B_m": [0.0258, 0.0516], "top_layer_m": [0.5, 1.0]})
+    k = rep.numbers["kinematic"]
+    rep.md += [f"R / B: {k['full_scale']['R_over_B']:.1f} (full scale) and "
+               f"{k['model_silo']['R_over_B']:.1f} (model silo) with our fitted B; the thesis's "
+               "40.7 and 49.2 are R / B for its chosen 51.6 and 6.6 mm (6.4.1).", ""]
+
+
 def run_thesis_report(out_dir: str | Path) -> Path:
     """Write ``report.md``, figures and ``report.json`` into ``out_dir``; returns report.md."""
     rep = Report(out_dir, "Thesis data: every analysis beside the thesis's numbers")
@@ -214,4 +249,5 @@ def run_thesis_report(out_dir: str | Path) -> Path:
     _model_silo_sections(rep, bdc)
     _full_scale_section(rep)
     _dilation_and_rates(rep)
+    _engineering_model_sections(rep, bdc)
     return rep.write()

@@ -50,3 +50,10 @@ def test_thesis_report(tmp_path):
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
     assert len(numbers["table_4_3"]) == 55 and len(numbers["table_8_1"]) == 46
     assert set(numbers["datasets"]) == {"BDC", "BDE", "BDH", "PCB"}
+    # chapters 5-6: the engineering model fitted to both thesis silos, thesis's pair scored
+    kin = numbers["kinematic"]
+    for key in ("model_silo", "full_scale"):
+        assert kin[key]["fits"]["B and h_t fitted"]["B_m"] > 0
+        assert kin[key]["thesis_params_rms_s"] > 0
+        for fig in ("model_vs_measured", "velocity", "model_fcb", "trajectories", "fcb_sensitivity"):
+            assert f"({key}_{fig}.png)" in report

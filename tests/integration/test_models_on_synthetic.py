@@ -1,0 +1,72 @@
+"""The chapter 3-6 methods run unchanged on planar tables written by ``silo run`` (issue 4 item
+6), for the concentric tiny scenario and an eccentric variant of it.
+
+What is asserted, and why these bounds: the fits converge and give a kinematic constant
+between 0.5 and 20 particle diameters (the DEM's measured B(z) in the model silo is 6-7 d,
+docs/performance.md, and granular B is 1.5-8 d in Table 5.2); the fitted engineering model's
+residence-time RMS is below a quarter of the discharge time (a model that knew nothing, a
+constant time, scores about a third).
+"""
+
+import numpy as np
+import pytest
+
+from analysis.engineering_model import predict
+from analysis.fcb_jump import jump_rule
+from analysis.geometry import geometry_from_header
+from analysis.kinematic_fcb import fcb_trajectory_type
+from analysis.kinematic_fit import centre_line_B, fit_engineering_model, model_inputs
+from dem.scenario import load_scenario, parse_scenario
+from dem.simulation import Simulation
+from silo_io.residence_table import read_table
+
+
+@pytest.fixture(scope="session")
+def eccentric_table(tmp_path_factory):
+    """The tiny scenario with its outlet against the left wall ("fully-eccentric")."""
+    from importlib import resources
+    text = (resources.files("silo_scenarios") / "tiny.toml").read_text()
+    text = text.replace('outlet_position = "concentric"', 'outlet_position = "fully-eccentric"')
+    text = text.replace('name = "tiny"', 'name = "tiny-eccentric"')
+    s = parse_scenario(text)
+    out = tmp_path_factory.mktemp("ecc")
+    res = Simulation(s).run(out / "run.mcap", text)
+    return res.table
+
+
+def _check(table):
+    g = geometry_from_header(table.geometry)
+    d = load_scenario("tiny").material.diameter_m
+    assert g.kind == "planar" and table.experiment["discharge_rate_m3_s"] > 0
+    cl, _ = centre_line_B(table, g)
+    params, res = fit_engineering_model(table, g)
+    assert res.success
+    assert 0.5 * d < params["B_m"] < 20 * d and 0.5 * d < cl["B_m"] < 20 * d
+    T = table.experiment["discharge_time_s"]
+    assert params["rms_s"] < 0.25 * T
+    ok = np.isfinite(table.residence_s)
+    naive = np.sqrt(np.mean((table.residence_s[ok] - table.residence_s[ok].mean()) ** 2))
+    assert params["rms_s"] < naive
+    inputs = model_inputs(table)
+    f = fcb_trajectory_type(g, np.unique(table.z_m), B_m=params["B_m"],
+                            top_layer_m=params["top_layer_m"], **inputs)
+    assert set(f) == {"left", "right"}
+    assert jump_rule(table, T).z_m.size == len(np.unique(table.level))
+    return params
+
+
+def test_concentric_planar_run(tiny_run):
+    out, _ = tiny_run
+    p = _check(read_table(out / "residence_times.csv"))
+    assert p["n"] > 20
+
+
+def test_eccentric_planar_run(eccentric_table):
+    g = geometry_from_header(eccentric_table.geometry)
+    assert g.outlet_centre_m < 0.1 * g.width_m          # the outlet is at the left wall
+    _check(eccentric_table)
+    # the model's paths converge on the eccentric outlet: a particle above it leaves first
+    inputs = model_inputs(eccentric_table)
+    z = float(np.unique(eccentric_table.z_m)[1])
+    p = predict(g, [0.0, 0.1, 0.2], [z] * 3, B_m=0.01, top_layer_m=0.02, **inputs)
+    assert p.residence_s[0] < p.residence_s[1] < p.residence_s[2]
