@@ -88,6 +88,11 @@ class StreamTubeFit:
     planar: bool = True
 
     @property
+    def converged(self) -> bool:
+        """True when the optimiser met its tolerances (not merely ran out of evaluations)."""
+        return bool(self.result.success)
+
+    @property
     def fcb_m(self) -> dict[str, np.ndarray]:
         """The fan's edges at each level: ``left``/``right`` (planar) or ``radial``."""
         if not self.planar:
@@ -168,7 +173,8 @@ def centre_line_B0(geometry, field: ResidenceField, rate: float) -> float:
 
 def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tubes: int = 8,
                      B0_m: float | None = None, flux_share: float = 1.0,
-                     stationary_s=None, smoothing: float = 0.3) -> StreamTubeFit:
+                     stationary_s=None, smoothing: float = 0.3,
+                     max_nfev: int = 2000) -> StreamTubeFit:
     """Fit a fan of ``n_tubes`` equal-flux stream tubes to a residence-time field.
 
     Parameters
@@ -183,6 +189,8 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
     flux_share : the share of the flow the fan holds, used only to shape the starting fan
     stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still (7.15)
     smoothing : weight of the streamlines' curvature penalty (0: none)
+    max_nfev : evaluation budget; a fit that runs out of it is returned with ``converged``
+        False (noisy synthetic data can leave a flat valley the optimiser crawls along)
     """
     z = np.asarray(field.z_m, float)
     K, J = len(z), int(n_tubes)
@@ -257,10 +265,11 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
                                np.maximum(lo_wall - lines[:, 0], 0.0)])
         return np.concatenate(r + [1e4 * over])
 
-    res = least_squares(resid, x0, x_scale="jac", xtol=1e-10, ftol=1e-10, max_nfev=200 * len(x0))
-    if not res.success:
-        raise StreamTubeError(f"stream-tube fit did not converge: {res.message}")
-    lines = lines_of(res.x)
+    res = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
+    if res.status < 0:
+        raise StreamTubeError(f"stream-tube fit failed: {res.message}")
+    # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
+    lines = np.clip(lines_of(res.x), lo_wall, hi_wall)
     A = _areas(geometry, lines)
     mid = middles(lines)
     return StreamTubeFit(z, lines, dpsi, dpsi[None, :] / A, mid, model(lines),

@@ -4,7 +4,8 @@ the thesis's, written as ``report.md`` + PNG figures + ``report.json`` (every nu
 Sections: the transcription self-checks (Tables 3.2, 3.4, 4.3, 5.2, 8.1, (6.3)); the three FCB
 methods on the concentric (BDC1-3), fully eccentric (BDE1-2), half eccentric (BDH1-2) and
 full-scale (PCB) data; dilation (Table 3.8); discharge-rate correlations (3.8); the engineering
-model of chapters 5-6 fitted to the model silo and to Test PCB.
+model of chapters 5-6 fitted to the model silo and to Test PCB; the inverse analysis of chapters
+7-8 on Table 8.1, by the thesis's single paths and by stream tubes.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from . import discharge_rate as dr
 from .dilation import dilation, flowing_bulk_density
 from .fcb_cov import cov_peak
 from .geometry import geometry_from_header
+from .report_inverse import inverse_section
 from .report_kinematic import kinematic_section
 from .report_residence import dataset_section
 from .report_tools import Report, fmt
@@ -250,4 +252,6 @@ def run_thesis_report(out_dir: str | Path) -> Path:
     _full_scale_section(rep)
     _dilation_and_rates(rep)
     _engineering_model_sections(rep, bdc)
+    B = rep.numbers["kinematic"]["model_silo"]["fits"]["B and h_t fitted"]["B_m"]
+    inverse_section(rep, B_kinematic_m=B)
     return rep.write()

@@ -62,6 +62,21 @@ def main(argv=None) -> int:
     pcb = full.select(np.isfinite(full.residence_s))
     t, _ = best(lambda: fit_engineering_model(pcb, rate=pcb_discharge_rate_m3_s), a.repeat)
     rows.append(("fit B and h_t to Test PCB, varying rate (6.4)", t, "-"))
+    # inverse analysis on Table 8.1 (issue 5 item 6)
+    from analysis.geometry import HalfCylinderGeometry
+    from analysis.inverse_single_path import fcb_at_time, fit_path
+    from analysis.residence_field import ResidenceField
+    from analysis.thesis_tables import load_inverse_table, load_table_8_1
+    t81 = load_table_8_1()
+    field = ResidenceField.from_grid(t81["z_m"], t81["r_m"], t81["residence_s"], 246.0)
+    half = HalfCylinderGeometry(0.325, 0.065)
+    zn = np.arange(7, 0, -1) / 10
+    t, _ = best(lambda: fit_path(half, field, 0.100, zn), a.repeat)
+    rows.append(("one path fit (start 100 mm at level 7, Table 8.1)", t, "< 0.2 s"))
+    trials = load_inverse_table("8.2")["r0_m"]
+    t, _ = best(lambda: fcb_at_time(half, field, zn, trials, q_exit_m3=4.97e-3, q_cone_m3=2.65e-3,
+                                    dilation=0.177, fill_height_m=0.87, repose_deg=34.0), a.repeat)
+    rows.append(("time-dependent FCB at 10 s: 6 trials and the constrained solve", t, "< 2 s"))
     lines = [f"Machine: {platform.processor() or platform.machine()}, Python "
              f"{platform.python_version()}; best of {a.repeat}.", "",
              "| task | wall time [s] | first (cold) run [s] | target |", "|---|---|---|---|"]

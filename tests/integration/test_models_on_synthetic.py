@@ -70,3 +70,27 @@ def test_eccentric_planar_run(eccentric_table):
     z = float(np.unique(eccentric_table.z_m)[1])
     p = predict(g, [0.0, 0.1, 0.2], [z] * 3, B_m=0.01, top_layer_m=0.02, **inputs)
     assert p.residence_s[0] < p.residence_s[1] < p.residence_s[2]
+
+
+def test_inverse_formulations_on_planar_runs(tiny_run, eccentric_table):
+    """Both inverse formulations run on planar `silo run` tables (issue 5): the stream-tube fan
+    converges with its edges inside the walls and carries the rate given; the single path fits
+    (its planar failure is the expected failure of tests/unit/test_inverse.py)."""
+    from analysis.inverse_single_path import fit_path
+    from analysis.inverse_stream_tubes import fit_stream_tubes
+    from analysis.residence_field import ResidenceField
+
+    out, _ = tiny_run
+    for table in (read_table(out / "residence_times.csv"), eccentric_table):
+        g = geometry_from_header(table.geometry)
+        T = table.experiment["discharge_time_s"]
+        field = ResidenceField.from_table(table, T, mode="jump")
+        q = table.experiment["discharge_rate_m3_s"]
+        fan = fit_stream_tubes(g, field, q, n_tubes=4)
+        lo, hi = g.wall_offsets_m
+        assert fan.converged and fan.flux.sum() == pytest.approx(q)
+        assert np.all(fan.streamlines_m >= lo - 1e-6) and np.all(fan.streamlines_m <= hi + 1e-6)
+        assert np.all(fan.speed_m_s > 0)
+        z = field.z_m[::-1]
+        p = fit_path(g, field, 0.5 * field.s_m[field.s_m > 0].min(), z[:-1] if len(z) > 2 else z)
+        assert np.isfinite(p.v_z0) and p.v_z0 > 0
