@@ -57,3 +57,10 @@ def test_thesis_report(tmp_path):
         assert kin[key]["thesis_params_rms_s"] > 0
         for fig in ("model_vs_measured", "velocity", "model_fcb", "trajectories", "fcb_sensitivity"):
             assert f"({key}_{fig}.png)" in report
+    # chapters 7-8: both FCBs, the level-6 influx check, the stream tubes
+    inv = numbers["inverse"]
+    assert inv["fcb_20s"]["to the outlet"]["chosen_r0_m"] == 0.15      # the thesis's 150 mm
+    assert 0 < inv["influx_jump"]["relative_difference"] < 0.1
+    for png in ("inverse_scan_10s", "inverse_fcb_20s", "inverse_velocity_level6", "inverse_fields",
+                "inverse_stream_tubes"):
+        assert f"({png}.png)" in report

@@ -132,3 +132,23 @@ def test_jump_preserving_field():
     assert lin.level_profile(0, s)[0] == pytest.approx(2.6 + 154.4 / 3, rel=1e-9)
     assert f.level_profile(0, s)[0] == pytest.approx(3.0, rel=1e-9)
     assert f.level_profile(0, s)[1] > 100.0
+
+
+def test_varying_rate_7_21():
+    """(7.21): with a rate q(t), moving times are discharged volume over the initial rate; a
+    constant rate leaves them unchanged, and q(t) = q0 (1 + t / T) maps a time t to
+    t + t^2 / 2T."""
+    from analysis.inverse_single_path import _measured
+    g = HalfCylinderGeometry(0.325, 0.0)
+    field = _field(g, 4.97e-4, np.linspace(0.0, 0.3, 13))
+    r = np.array([0.05, 0.04, 0.03, 0.0])
+    z = np.array([0.3, 0.2, 0.1, 0.0])
+    plain = _measured(field, r, z, 0.0, None)
+    same = _measured(field, r, z, 0.0, Discharge(4.97e-4, 5000.0))
+    np.testing.assert_allclose(same, plain, rtol=1e-9)
+    T = 1000.0
+    var = _measured(field, r, z, 0.0, Discharge(lambda t: 4.97e-4 * (1 + t / T), 5000.0))
+    T_nodes = np.concatenate([field.at_levels_z(r[:-1], z[:-1]), [0.0]])
+    V = T_nodes + T_nodes**2 / (2 * T)
+    # Discharge tabulates int q dt on 4001 times and interpolates linearly: 1e-4 relative
+    np.testing.assert_allclose(var, V[0] - V[1:], rtol=1e-4)
