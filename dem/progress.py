@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import sys
+import time
+from pathlib import Path
 
 from tqdm import tqdm
 
@@ -15,11 +18,26 @@ class Progress:
     should stop; the postfix shows simulated time and particles left.
     """
 
-    def __init__(self, enabled: bool, name: str):
+    def __init__(self, enabled: bool, name: str, status_path: str | Path | None = None):
         self.enabled = enabled and sys.stderr is not None
         self.name = name
         self._bar: tqdm | None = None
         self._phase = ""
+        # a small JSON beside the run, rewritten at most once a second: how a run on another
+        # process (a Dask worker) shows its progress to whoever started it
+        self.status_path = Path(status_path) if status_path else None
+        self._last_status = 0.0
+
+    def _status(self, **state) -> None:
+        if self.status_path is None:
+            return
+        now = time.monotonic()
+        if now - self._last_status < 1.0 and not state.get("final"):
+            return
+        self._last_status = now
+        tmp = self.status_path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"name": self.name, **state}))
+        tmp.replace(self.status_path)
 
     def _ensure(self, phase: str, total: int, unit: str) -> tqdm:
         if self._phase != phase:
@@ -31,6 +49,7 @@ class Progress:
         return self._bar
 
     def fill(self, t_s: float, added: int, total: int, rms_m_per_s: float) -> None:
+        self._status(phase="fill", t_s=t_s, done=added, total=total)
         if not self.enabled:
             return
         bar = self._ensure("fill", total, "particles")
@@ -38,6 +57,7 @@ class Progress:
         bar.update(added - bar.n)
 
     def discharge(self, t_s: float, left: int, out: int, expected_out: int) -> None:
+        self._status(phase="discharge", t_s=t_s, done=out, total=max(expected_out, out), left=left)
         if not self.enabled:
             return
         bar = self._ensure("discharge", max(expected_out, out), "particles")

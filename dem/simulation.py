@@ -18,6 +18,7 @@ import math
 import platform
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -26,7 +27,7 @@ import pymunk.batch as pb
 from scipy.spatial import cKDTree
 
 from silo_io import mcap_contract as C
-from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
 from silo_io.run_log import RunLogWriter
 
 from . import truth
@@ -118,13 +119,17 @@ class Simulation:
     scenario : the validated scenario (copied; later changes to the caller's object do not
         reach the run)
     progress : show a progress bar (simulated time, particles left, ETA) on stderr
+    status_path : also keep a small JSON of the progress there, rewritten once a second (how
+        a run on a Dask worker reports to ``silo validate``)
     """
 
     def __init__(self, scenario: Scenario, progress: bool = True,
-                 on_frame: Callable[[float, int], None] | None = None):
+                 on_frame: Callable[[float, int], None] | None = None,
+                 status_path: str | Path | None = None):
         self.scenario = dataclasses.replace(scenario)
         self.progress = progress
         self.on_frame = on_frame
+        self.status_path = status_path
         self.timing = {"step_s": 0.0, "fill_s": 0.0, "discharge_s": 0.0, "steps": 0}
 
     # ------------------------------------------------------------------ filling
@@ -274,7 +279,8 @@ class Simulation:
         s = self.scenario
         wall0 = time.perf_counter()
         rng = np.random.default_rng(s.numerics.seed)
-        with RunLogWriter(out_path) as log, Progress(self.progress, s.name) as progress:
+        with RunLogWriter(out_path) as log, \
+                Progress(self.progress, s.name, self.status_path) as progress:
             log.metadata(C.METADATA_SCENARIO, {
                 "scenario_json": s.to_json(), "seed": str(s.numerics.seed),
                 "versions": _versions(), "contract": C.CONTRACT_VERSION})
@@ -538,13 +544,7 @@ def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict) 
              else float(exit_t[tr["id"]])} for tr in tracers]
     geom = geometry_dict("planar", width_m=g.width_m, height_m=g.height_m,
                          outlet_centre_m=g.outlet_centre_m, outlet_width_m=g.outlet_width_m)
-    phi = summary.get("packing_fraction_initial") or PACKING_FRACTION_ESTIMATE
-    values = {"fill_height_m": summary["fill_height_m"],
-              "discharge_rate_m3_s": summary["discharge_rate_m2_per_s"] / phi,
-              "discharge_time_s": summary["discharge_time_s"],
-              "angle_of_repose_deg": summary["angle_of_repose_deg"]}
-    exp = experiment_dict(**{k: v for k, v in values.items()
-                             if v is not None and np.isfinite(v)})
+    exp = experiment_from_run_summary(summary, PACKING_FRACTION_ESTIMATE)
     return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"silo run {s.name}"},
                                     experiment=exp)
 

@@ -5,6 +5,7 @@ Subcommands
 run        simulate a scenario (default: the model silo, concentric) and write run.mcap,
            residence_times.csv and summary.json
 thesis     the analyses on the thesis's own data: report.md, figures, report.json
+validate   repeated synthetic experiments on Dask, every method scored against the truth
 scenarios  list the shipped scenarios
 """
 
@@ -39,6 +40,23 @@ def _whole_number(minimum: int, what: str):
 
 
 _positive_int = _whole_number(1, "a whole number")
+
+
+def _nonnegative_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text}")
+    return v
+
+
+def _fraction(text: str) -> float:
+    v = _nonnegative_float(text)
+    if v >= 1:
+        raise argparse.ArgumentTypeError(f"expected a fraction 0 <= F < 1, got {text}")
+    return v
 _seed = _whole_number(0, "a seed")
 
 
@@ -68,11 +86,41 @@ def build_parser() -> argparse.ArgumentParser:
 
     th = sub.add_parser("thesis", help="run the analyses on the thesis's own data and write the "
                         "report (markdown, figures, JSON)",
-                        description="Chapter-3 analyses on the transcribed thesis tables, each "
-                        "number beside the thesis's. Writes DIR/report.md, its PNG figures and "
-                        "DIR/report.json.")
+                        description="Every analysis (chapters 3-8) on the transcribed thesis "
+                        "tables, each number beside the thesis's. Writes DIR/report.md, its PNG "
+                        "figures and DIR/report.json.")
     th.add_argument("--out", default="out/thesis", metavar="DIR",
                     help="output directory, created if needed (default: ./out/thesis)")
+
+    v = sub.add_parser("validate", help="repeated synthetic experiments of a scenario on Dask, "
+                       "every method scored against the simulator's truth",
+                       description="Runs K independent fills of the scenario on a Dask cluster "
+                       "(finished runs in DIR/runs are reused), builds each synthetic "
+                       "experiment through the measurement model, runs every method, scores it "
+                       "against the truth, tries an adaptive template, and writes "
+                       "DIR/scorecard.md, its figures and DIR/scorecard.json.")
+    v.add_argument("scenario", nargs="?", default=None,
+                   help="built-in scenario name or TOML file (default: model-silo-concentric)")
+    v.add_argument("--repeats", type=_positive_int, default=2, metavar="K",
+                   help="independent fills, seeds seed, seed+1, ... (default: 2)")
+    v.add_argument("--out", default="out/validate", metavar="DIR",
+                   help="output directory (default: ./out/validate)")
+    v.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler (default: a LocalCluster, one worker per core)")
+    v.add_argument("--seed", type=_seed, default=None, metavar="N", help="first seed")
+    v.add_argument("--timing-sd", type=_nonnegative_float, default=0.0, metavar="S",
+                   help="measurement model: Gaussian timing error of each exit [s] (default 0)")
+    v.add_argument("--lost", type=_fraction, default=0.0, metavar="F",
+                   help="measurement model: share of markers lost at random (default 0)")
+    v.add_argument("--dead-zone", choices=("blank", "end_time"), default="blank",
+                   help="markers left in the silo: blank (default) or recorded at the end")
+    v.add_argument("--no-adaptive", action="store_true", help="skip the adaptive seeding")
+    v.add_argument("--all", action="store_true",
+                   help="validate every shipped scenario into DIR/<name>/ and write the "
+                   "combined scorecard to --docs")
+    v.add_argument("--docs", default=None, metavar="FILE",
+                   help="with --all: the combined markdown scorecard (e.g. docs/validation.md)")
+    v.add_argument("--quiet", action="store_true", help="no progress bars")
 
     sub.add_parser("scenarios", help="list the shipped scenarios")
     return p
@@ -90,10 +138,52 @@ def main(argv: list[str] | None = None) -> int:
 
             print(f"wrote {run_thesis_report(args.out)}")
             return 0
+        if args.command == "validate":
+            return cmd_validate(args)
     except CliError as exc:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def cmd_validate(args) -> int:
+    from analysis.synthetic import MeasurementModel
+    from dem.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
+    from silo.validation import validate, write_docs
+
+    model = MeasurementModel(args.timing_sd, args.lost, args.dead_zone)
+    names = builtin_names() if args.all else [args.scenario or DEFAULT_SCENARIO]
+    for name in names:
+        try:
+            load_scenario(name)
+        except ScenarioError as exc:
+            raise CliError(str(exc)) from None
+    out = Path(args.out)
+    reports = []
+    signal.signal(signal.SIGTERM, _sigterm)
+    failed = []
+    try:
+        for name in names:
+            dest = out / Path(name).stem if args.all else out
+            try:
+                path = validate(name, args.repeats, dest, scheduler=args.scheduler,
+                                measurement=model, seed0=args.seed, quiet=args.quiet,
+                                adaptive=not args.no_adaptive)
+            except Exception as exc:          # one scenario's failure must not lose the others
+                if not args.all:
+                    raise
+                failed.append((name, f"{type(exc).__name__}: {exc}"))
+                print(f"{name}: FAILED ({type(exc).__name__}: {exc})", file=sys.stderr)
+                continue
+            reports.append(path)
+            print(f"{name}: wrote {path}")
+    except KeyboardInterrupt:
+        print(f"silo: interrupted; finished runs in {out} are reused by the next `silo validate`",
+              file=sys.stderr)
+        return 130
+    if args.all and args.docs:
+        print(f"wrote {write_docs(reports, Path(args.docs), failed)}")
+    return 1 if failed else 0
 
 
 def cmd_scenarios() -> int:

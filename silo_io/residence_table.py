@@ -155,6 +155,20 @@ def experiment_dict(**values: float) -> dict:
     return {k: float(v) for k, v in values.items()}
 
 
+def experiment_from_run_summary(summary: dict, packing_fraction_default: float = 0.89) -> dict:
+    """The experiment header of a synthetic experiment from a run's summary: fill height, the
+    bulk discharge rate (solid area rate over the fill's packing fraction: the rate at rest
+    packing, as a surface survey gives it), the discharge time and the dead zone's angle.
+    Used by the simulator and by every synthetic table built from its log."""
+    phi = summary.get("packing_fraction_initial") or packing_fraction_default
+    values = {"fill_height_m": summary.get("fill_height_m"),
+              "discharge_rate_m3_s": (summary.get("discharge_rate_m2_per_s") or float("nan")) / phi,
+              "discharge_time_s": summary.get("discharge_time_s"),
+              "angle_of_repose_deg": summary.get("angle_of_repose_deg")}
+    return experiment_dict(**{k: v for k, v in values.items()
+                              if v is not None and math.isfinite(v)})
+
+
 def _fmt(value: Any, column: str) -> str:
     if column in _NULLABLE and (value is None or (isinstance(value, float) and math.isnan(value))
                                 or (column == "ring" and value == -1)):

@@ -123,13 +123,14 @@ class RunLog:
         return np.array([p["t_s"] for p in self.particles])
 
 
-def read_run(path: str | Path, *, particles: bool = True, fields: bool = True) -> RunLog:
+def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = True) -> RunLog:
     """Read a run's MCAP, complete or cut short by a crash.
 
     Parameters
     ----------
     particles, fields : decode the bulky per-frame topics (skip them for speed when only
-        exits and truth summaries are wanted)
+        exits and truth summaries are wanted); ``particles="first"`` keeps only the first
+        frame (the settled bed when the outlet opens)
     """
     log = RunLog()
     exits: dict[str, list] = {"t_s": [], "id": [], "x0_m": [], "z0_m": [], "tracer": []}
@@ -164,7 +165,7 @@ def read_run(path: str | Path, *, particles: bool = True, fields: bool = True) -
 def _dispatch(log: RunLog, exits: dict, topic: str, data: bytes, particles: bool,
               fields: bool) -> None:
     if topic == C.TOPIC_PARTICLES:
-        if particles:
+        if particles is True or (particles == "first" and not log.particles):
             log.particles.append(C.decode_particles(data))
     elif topic == C.TOPIC_FIELDS:
         if fields:

@@ -1,0 +1,204 @@
+"""The validation report of one scenario: the scorecard as markdown, PNG figures and JSON.
+
+Fields of ``scorecard.json``: ``scenario``, ``seeds``, ``measurement`` (the model applied),
+``timing`` (wall times, parallel efficiency), ``aggregate`` (means and spreads over the
+repeats, :func:`analysis.scorecard.aggregate`), ``runs`` (every run's scores), ``adaptive``
+(the adaptive template's FCB errors against the standard template's on the same runs).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from silo_io.mcap_contract import jsonable
+from silo_io.run_log import read_run
+
+from .report_tools import Report, fmt
+from .scorecard import aggregate
+from .truth_extract import _window_frames
+
+DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
+
+
+def _ms(st: dict, spec=".2f", scale=1.0) -> str:
+    if not st or not math.isfinite(st.get("mean", math.nan)):
+        return "-"
+    sd = st.get("sd", math.nan)
+    return fmt(st["mean"], spec, scale) + ("" if not math.isfinite(sd) else
+                                           " ± " + fmt(sd, spec.replace("+", ""), scale))
+
+
+def _strip(score: dict) -> dict:
+    """A run's scores without the tables (they are in the run directories)."""
+    return {k: v for k, v in score.items() if k != "table"}
+
+
+def parallel_efficiency(timing: dict, repeats: int) -> float:
+    """One run's mean wall time times the runs each worker must do in sequence, over the whole
+    validation's wall time (1 = perfect; the issue asks >= 0.8 for 2 repeats on 2 cores)."""
+    runs = [t for t in timing.get("run_wall_s", []) if t]
+    workers = timing.get("workers") or repeats
+    if not runs or not timing.get("wall_s"):
+        return math.nan
+    return float(np.mean(runs)) * math.ceil(repeats / min(workers, repeats)) / timing["wall_s"]
+
+
+def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
+                 adaptive: dict | None, measurement, timing: dict) -> Path:
+    """Write ``OUT/scorecard.md``, its figures and ``OUT/scorecard.json``; returns the .md."""
+    out = Path(out)
+    rep = Report(out, f"Validation scorecard: {scenario.name}")
+    agg = aggregate(scores)
+    d = scenario.material.diameter_m
+    eff = parallel_efficiency(timing, len(scores))
+    rep.md += [f"{scenario.description}. {len(scores)} repeated runs (seeds "
+               f"{', '.join(Path(r).name.rsplit('seed', 1)[-1] for r in run_dirs)}), particle "
+               f"diameter d = {d * 1000:.1f} mm, half width {scenario.geometry.width_m / 2:.3f} m. "
+               f"Measurement model: {asdict(measurement)}. Means ± standard deviation over the "
+               "repeats; the CoV peak is scored once, on the pooled repeats (as the thesis pooled "
+               "BDC1-3). Methods and truth: `analysis/scorecard.py`, `analysis/truth_extract.py`.", "",
+               f"Wall time {timing['wall_s']:.0f} s (simulation {timing['simulate_wall_s']:.0f} s; "
+               f"one run {fmt(np.mean([t for t in timing['run_wall_s'] if t]), '.0f')} s); "
+               f"parallel efficiency {fmt(eff, '.2f')}.", ""]
+    rep.section("FCB: RMS error over the levels against each truth definition",
+                "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
+                "'answered': the share of levels and sides with an estimate.")
+    rows = []
+    for m, defs in agg["fcb"].items():
+        for defn in DEFINITIONS:
+            st = defs[defn]
+            rows.append([m, defn, _ms(st["rms_d"], ".1f"), _ms(st["rms_half_width"], ".2f"),
+                         _ms(st["bias_d"], "+.1f"), _ms(st["answered"], ".2f")])
+    inv = agg.get("inverse_fcb", {})
+    for defn in DEFINITIONS:
+        if defn in inv:
+            rows.append(["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"])
+    rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
+    rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
+    rep.table(["quantity", "inferred", "truth", "error"], [
+        ["dilation psi (3.11), inverted-V FCB", _ms(agg["dilation_inferred"], ".3f"),
+         _ms(agg["dilation_truth"], ".3f"),
+         _ms(agg["dilation_error"], "+.3f")],
+        ["B, engineering-model fit [mm]", _ms(agg["B_fit_m"], ".1f", 1000), _ms(agg["B_truth_m"], ".1f", 1000),
+         _ms(agg["B_fit_rel_error"], "+.2f") + " (relative)"],
+        ["B, centre-line method [mm]", _ms(agg["B_centre_line_m"], ".1f", 1000), _ms(agg["B_truth_m"], ".1f", 1000),
+         _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)"],
+        ["engineering model, residence-time RMS [s]", _ms(agg["rms_s"], ".2f"), "-",
+         _ms(agg["rms_share"], ".2f") + " of the discharge time"],
+        ["stream tubes, speed at mid height (relative RMS)", "-", "-",
+         _ms(agg.get("inverse_speed_rel_rms", {}), ".2f")],
+        ["thesis's time-dependent FCB at two early times", "not scored", "-",
+         "needs an axisymmetric volume balance; single paths fail on planar flow"],
+    ])
+    if adaptive:
+        rep.section("Adaptive seeding",
+                    "Run 1 is the pilot: its inverted-V FCB places the same number of markers a "
+                    "level densely around it (`silo/validation.py: adaptive_points`). The other "
+                    "runs are read again at those points; the FCB methods' RMS errors [d] on the "
+                    "same runs, standard template against adaptive:")
+        std = aggregate([s for s in scores[1:]]) if len(scores) > 1 else agg
+        ad = {"fcb": {}}
+        for m in adaptive["scores"][0]["fcb"]:
+            if m.startswith("_"):
+                continue
+            ad["fcb"][m] = {defn: {k: _stats_of([a["fcb"][m][defn][k] for a in adaptive["scores"]])
+                                   for k in ("rms_d", "answered")} for defn in DEFINITIONS}
+        rows, gains = [], {}
+        for m in ad["fcb"]:
+            for defn in DEFINITIONS:
+                a, s = ad["fcb"][m][defn]["rms_d"], std["fcb"].get(m, {}).get(defn, {}).get("rms_d", {})
+                g = (1 - a["mean"] / s["mean"]) if s and s.get("mean") and math.isfinite(a["mean"]) else math.nan
+                gains[f"{m} / {defn}"] = g
+                rows.append([m, defn, _ms(s, ".1f"), _ms(std["fcb"][m][defn]["answered"], ".2f"),
+                             _ms(a, ".1f"), _ms(ad["fcb"][m][defn]["answered"], ".2f"),
+                             fmt(100 * g, "+.0f") + " %"])
+        rep.table(["method", "truth", "standard [d]", "answered", "adaptive [d]", "answered",
+                   "error reduced by"], rows)
+        rep.md += ["An RMS over few answered levels is not comparable with one over all of them: "
+                   "read the gain with the 'answered' columns. Dense markers make neighbours' "
+                   "times differ by less than a third of the discharge, so the jump rule often "
+                   "has no answer on an adaptive template; the CoV peak needs at least two "
+                   "adaptive runs to pool (three repeats).", ""]
+        adaptive_json = {"points_z_m": adaptive["points"][0], "points_offset_m": adaptive["points"][1],
+                         "standard": std["fcb"], "adaptive": ad["fcb"], "gain": gains}
+    else:
+        adaptive_json = None
+    _figures(rep, run_dirs[0], scores[0], d)
+    error_bar_figure(rep, agg)
+    rep.numbers = {"scenario": scenario.name, "measurement": asdict(measurement),
+                   "timing": timing | {"parallel_efficiency": eff}, "aggregate": agg,
+                   "runs": [_strip(s) for s in scores], "adaptive": adaptive_json}
+    path = rep.write("scorecard")
+    (out / "scorecard.json").write_text(json.dumps(jsonable(rep.numbers), indent=1) + "\n")
+    return path
+
+
+def _stats_of(values) -> dict:
+    v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
+    return {"mean": float(v.mean()) if len(v) else math.nan,
+            "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan, "n": int(len(v))}
+
+
+def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
+    log = read_run(Path(run_dir) / "run.mcap", particles=False, fields=True)
+    table = score["table"]
+    axis = log.geometry["outlet_centre_m"]
+    frames = [i for i in _window_frames(log) if i < len(log.fields)]
+    with rep.figure("fcb_over_flow.png", "Run 1: truth FCB (three definitions) and the inferred "
+                    "ones over the time-averaged speed field of the fully developed window",
+                    size=(7, 6)) as (fig, ax):
+        if frames:
+            f0 = log.fields[frames[0]]
+            speed = np.nanmean([np.hypot(log.fields[i]["vx"], log.fields[i]["vz"]) for i in frames], axis=0)
+            nz, nx = speed.shape
+            cell = f0["cell_m"]
+            im = ax.imshow(speed, origin="lower", extent=[-axis, nx * cell - axis, 0, nz * cell],
+                           cmap="viridis", aspect="auto")
+            fig.colorbar(im, ax=ax, label="speed [m/s]")
+        z = score["fcb"]["_z"]
+        for defn, st in zip(DEFINITIONS, ("w-", "w--", "w:")):
+            tr = score["fcb"]["_truth"][defn]
+            ax.plot(tr["left"], z, st, lw=1.5, label=f"truth: {defn}")
+            ax.plot(tr["right"], z, st, lw=1.5)
+        for (m, mk), col in zip((("jump rule", "o"), ("inverted V", "^"), ("CoV peak", "d")),
+                                ("C1", "C3", "C6")):
+            if m not in score["fcb"]:
+                continue
+            est = score["fcb"][m]["displacement"]["estimate_m"]
+            n = len(z)
+            ax.plot(-est[:n], z, mk, color=col, label=m)
+            ax.plot(est[n:2 * n], z, mk, color=col)
+        ax.set_xlabel("offset from the outlet axis [m]")
+        ax.set_ylabel("z [m]")
+        ax.legend(fontsize=7, loc="upper right")
+    with rep.figure("residence_field.png", "Run 1: the synthetic experiment's residence times, "
+                    "level by level", size=(7, 4.5)) as (fig, ax):
+        dist = table.offset_m
+        for lv in np.unique(table.level):
+            m = table.level == lv
+            o = np.argsort(dist[m])
+            ax.plot(dist[m][o], table.residence_s[m][o], "o-", ms=3,
+                    label=f"z = {table.z_m[m][0]:.2f} m")
+        ax.set_xlabel("offset from the outlet axis [m]")
+        ax.set_ylabel("residence time [s] (gaps: never left)")
+        ax.legend(fontsize=6)
+
+
+def error_bar_figure(rep: Report, agg: dict) -> None:
+    """FCB RMS error per method and truth definition, mean and spread over the repeats."""
+    methods = list(agg["fcb"])
+    with rep.figure("fcb_errors.png", "FCB RMS error per method against each truth definition "
+                    "(mean and standard deviation over the repeats)", size=(7, 4)) as (fig, ax):
+        x = np.arange(len(methods))
+        for k, defn in enumerate(DEFINITIONS):
+            m = [agg["fcb"][mm][defn]["rms_d"]["mean"] for mm in methods]
+            sd = [agg["fcb"][mm][defn]["rms_d"]["sd"] for mm in methods]
+            ax.bar(x + (k - 1) * 0.27, m, 0.27, yerr=np.nan_to_num(sd), capsize=3, label=defn)
+        ax.set_xticks(x, methods)
+        ax.set_ylabel("RMS error [particle diameters]")
+        ax.legend(fontsize=8)

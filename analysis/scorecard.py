@@ -1,0 +1,197 @@
+"""The scoreboard (SPEC section 8): every inference method on a synthetic experiment, scored
+against the simulator's truth, and ensembles' means and spreads.
+
+Per run (:func:`score_run`):
+
+- **FCB** by the jump rule, the inverted V (per run) and the CoV peak (pooled over the
+  repeats, as the thesis pooled BDC1-3): per level and side, the error ``|estimate| - |truth|``
+  (positive: the method puts the FCB too far out) against each truth definition, in particle
+  diameters and as a fraction of the half width; the RMS over the levels where both exist,
+  and the share of levels the method answers.
+- **Dilation** by (3.8)-(3.11) from the inverted-V FCB, the surface (the log's surface profile,
+  as a researcher would trace it through the wall) and ``Q_exit = q t``, at the middle of the
+  fully developed window, against the simulator's flowing-zone dilation.
+- **B** from the tracers (engineering-model fit, and the centre-line method) against the B the
+  simulator measured in its velocity field.
+- **Engineering model**: the RMS of its residence times [s], and as a share of the discharge.
+- **Inverse (stream tubes)**: the fan's edges against the truth FCB, and its speeds at a level
+  against the simulator's speed there (relative RMS).
+
+Not scored, and why: the thesis's time-dependent FCB (7.16)-(7.17) needs its volume balance in
+an axisymmetric geometry and its single paths fail on planar flow
+(``tests/unit/test_inverse.py``), so there is no early-time inverse FCB for planar runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from silo_io.residence_table import ResidenceTable
+from silo_io.run_log import RunLog
+
+from .dilation import dilation_from_profiles
+from .fcb_cov import cov_peak
+from .fcb_inverted_v import inverted_v
+from .fcb_jump import jump_rule
+from .geometry import geometry_from_header
+from .inverse_stream_tubes import StreamTubeError, fit_stream_tubes
+from .kinematic_fit import FitError, centre_line_B, fit_engineering_model
+from .residence_field import ResidenceField
+from .truth_extract import (B_truth, _window_frames, dilation_truth, fcb_truth_at_levels,
+                            speed_profile_truth)
+from .tracer_groups import level_heights
+
+
+def _branch_side(name: str) -> str:
+    return {"left": "left", "right": "right"}.get(name, "right")
+
+
+def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) -> dict:
+    """Errors of one method's result against every truth definition (module docstring)."""
+    out = {}
+    for defn, sides in truth.items():
+        errs, ests = [], []
+        for branch, est in result.fcb_m.items():
+            tr = sides[_branch_side(branch)]
+            errs.append(np.abs(est) - np.abs(tr))
+            ests.append(np.abs(est))
+        e = np.concatenate(errs)
+        ok = np.isfinite(e)
+        rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
+        out[defn] = {"error_m": e, "estimate_m": np.concatenate(ests), "rms_d": rms / d, "rms_half_width": rms / half_width,
+                     "bias_d": float(np.mean(e[ok])) / d if ok.any() else math.nan,
+                     "answered": float(np.mean(np.isfinite(np.concatenate(
+                         [v for v in result.fcb_m.values()]))))}
+    return out
+
+
+def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None
+                      ) -> dict:
+    """FCB errors of the three methods; the CoV peak on ``pooled`` (all repeats) if given."""
+    g = log.geometry
+    d = float((log.scenario.get("material") or {}).get("diameter_m") or g.get("diameter_m", 0.01))
+    half = g["width_m"] / 2
+    T = table.experiment.get("discharge_time_s") or float(np.nanmax(table.residence_s))
+    _, z = level_heights(table)
+    truth = fcb_truth_at_levels(log, z)
+    out = {"jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
+           "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half)}
+    if pooled is not None:
+        out["CoV peak"] = fcb_errors(cov_peak(pooled), truth, z, d, half)
+    out["_truth"] = truth
+    out["_z"] = z
+    return out
+
+
+def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
+    """Dilation (3.11) from the inverted-V FCB and the surface, against the truth."""
+    geom = geometry_from_header(table.geometry)
+    e = table.experiment
+    iv = inverted_v(table, e["discharge_time_s"])
+    frames = _window_frames(log)
+    k = int(frames[len(frames) // 2])
+    t = log.fcb[k]["t_s"]
+    surf = min(log.surface, key=lambda s: abs(s["t_s"] - t))
+    axis = log.geometry["outlet_centre_m"]
+    z = iv.z_m
+    left, right = iv.fcb_m.get("left"), iv.fcb_m.get("right")
+    ok = np.isfinite(left) & np.isfinite(right)
+    out = {"t_s": t, "truth": dilation_truth(log)}
+    if ok.sum() < 2:
+        return out | {"inferred": math.nan, "error": math.nan}
+    D = geom.outlet_width_m
+    zz = np.concatenate([[0.0], z[ok]])
+    # the methods give distances from the axis on each side; the left branch is at -distance
+    lo = np.concatenate([[-D / 2], -np.abs(left[ok])])
+    hi = np.concatenate([[D / 2], np.abs(right[ok])])
+    xs = np.asarray(surf["x_m"], float) - axis
+    zs = np.asarray(surf["z_m"], float)
+    good = np.isfinite(xs) & np.isfinite(zs)
+    try:
+        r = dilation_from_profiles(geom, e["discharge_rate_m3_s"] * t, zz, lo, xs[good], zs[good],
+                                   e["fill_height_m"], fcb_right_m=hi)
+    except ValueError:
+        return out | {"inferred": math.nan, "error": math.nan}
+    return out | {"inferred": r["psi"], "error": r["psi"] - out["truth"], **r}
+
+
+def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
+    """B from the tracers (fit and centre line) against the simulator's; the model's RMS."""
+    out = {"B_truth_m": B_truth(log)}
+    try:
+        p, _ = fit_engineering_model(table)
+        out |= {"B_fit_m": p["B_m"], "B_fit_ci95_m": p["B_m_ci95"], "top_layer_m": p["top_layer_m"],
+                "rms_s": p["rms_s"], "rms_share": p["rms_s"] / table.experiment["discharge_time_s"]}
+    except FitError as exc:
+        out |= {"B_fit_m": math.nan, "fit_error": str(exc)}
+    try:
+        c, _ = centre_line_B(table)
+        out["B_centre_line_m"] = c["B_m"]
+    except FitError as exc:
+        out |= {"B_centre_line_m": math.nan, "centre_line_error": str(exc)}
+    for k in ("B_fit_m", "B_centre_line_m"):
+        out[k.replace("_m", "_rel_error")] = out[k] / out["B_truth_m"] - 1 \
+            if math.isfinite(out.get(k, math.nan)) and out["B_truth_m"] > 0 else math.nan
+    return out
+
+
+def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
+    """The stream-tube fan against the truth FCB and speed profile (module docstring)."""
+    geom = geometry_from_header(table.geometry)
+    e = table.experiment
+    field = ResidenceField.from_table(table, e["discharge_time_s"], mode="jump")
+    try:
+        fan = fit_stream_tubes(geom, field, e["discharge_rate_m3_s"], n_tubes=n_tubes)
+    except StreamTubeError as exc:
+        return {"error": str(exc)}
+    d = float(log.scenario["material"]["diameter_m"])
+    truth = fcb_truth_at_levels(log, fan.z_m)
+    edges = fcb_errors(type("R", (), {"fcb_m": fan.fcb_m})(), truth, fan.z_m, d,
+                       log.geometry["width_m"] / 2)
+    k = len(fan.z_m) // 2
+    out = {"converged": fan.converged, "fcb": edges, "z_profile_m": float(fan.z_m[k]),
+           "speed_m_s": fan.speed_m_s[k], "mid_m": fan.mid_m[k]}
+    if log.fields:
+        w = speed_profile_truth(log, fan.z_m[k], fan.mid_m[k])
+        out["speed_truth_m_s"] = w
+        ok = w > 0
+        out["speed_rel_rms"] = float(np.sqrt(np.mean((fan.speed_m_s[k][ok] / w[ok] - 1) ** 2))) \
+            if ok.any() else math.nan
+    return out
+
+
+def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None) -> dict:
+    """Every score of one synthetic experiment (module docstring)."""
+    return {"fcb": score_fcb_methods(table, log, pooled), "dilation": score_dilation(table, log),
+            "kinematic": score_kinematic(table, log), "inverse": score_inverse(table, log)}
+
+
+def _stats(values) -> dict:
+    v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
+    return {"mean": float(v.mean()) if len(v) else math.nan,
+            "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan, "n": int(len(v))}
+
+
+def aggregate(scores: list[dict]) -> dict:
+    """Means and spreads over repeats of the headline numbers."""
+    out: dict = {"fcb": {}}
+    methods = [m for m in scores[0]["fcb"] if not m.startswith("_")]
+    for m in methods:
+        out["fcb"][m] = {}
+        for defn in scores[0]["fcb"][m]:
+            out["fcb"][m][defn] = {k: _stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
+                                   for k in ("rms_d", "rms_half_width", "bias_d", "answered")}
+    out["dilation_error"] = _stats([s["dilation"].get("error") for s in scores])
+    out["dilation_truth"] = _stats([s["dilation"].get("truth") for s in scores])
+    out["dilation_inferred"] = _stats([s["dilation"].get("inferred") for s in scores])
+    for k in ("B_truth_m", "B_fit_m", "B_centre_line_m", "B_fit_rel_error",
+              "B_centre_line_rel_error", "rms_s", "rms_share"):
+        out[k] = _stats([s["kinematic"].get(k) for s in scores])
+    inv = [s["inverse"] for s in scores if "fcb" in s["inverse"]]
+    if inv:
+        out["inverse_fcb"] = {defn: {"rms_d": _stats([i["fcb"][defn]["rms_d"] for i in inv])}
+                              for defn in inv[0]["fcb"]}
+        out["inverse_speed_rel_rms"] = _stats([i.get("speed_rel_rms") for i in inv])
+    return out

@@ -1,0 +1,95 @@
+"""The simulator's ground truth, read from a run's log (no pymunk), in the form the scorecard
+compares with: offsets from the outlet axis at the marker levels.
+
+Choices (documented for the scorecard):
+
+- **Fully developed FCB**: the time average, over the frames in which 20-60 % of the
+  particles that will leave have left, of each truth definition's boundary per side
+  (displacement, 1 % of the axis speed, one diameter per second; :mod:`dem.truth`), then
+  interpolated to the level heights. Before 20 % the channel is still growing; after 60 % the
+  surface has come down through the upper levels.
+- **FCB at a time**: the frame nearest that time.
+- **Dilation**: the mean of the frames' flowing-zone dilation over the same window.
+- **B measured**: the median over rows of the B(z) the simulator regressed from its
+  time-averaged field (summary ``kinematic_B``).
+- **Speed profile at a level**: the time average of the coarse-grained downward speed over
+  the window, at the row nearest the level.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from silo_io.run_log import RunLog
+
+WINDOW = (0.2, 0.6)
+
+
+def _window_frames(log: RunLog, window=WINDOW) -> np.ndarray:
+    """Indices of the /truth frames in the discharge window (by share of the final exits)."""
+    out = np.array([d["discharged"] for d in log.discharge], float)
+    total = out[-1] if len(out) else 0.0
+    if total <= 0:
+        return np.arange(0)
+    share = out / total
+    idx = np.nonzero((share >= window[0]) & (share <= window[1]))[0]
+    return idx if len(idx) else np.array([int(np.argmin(abs(share - np.mean(window))))])
+
+
+def fcb_truth_at_levels(log: RunLog, z_levels_m, frames=None) -> dict[str, dict[str, np.ndarray]]:
+    """``{definition: {"left": offsets, "right": offsets}}`` [m from the outlet axis] at the
+    levels, averaged over ``frames`` (default: the fully developed window)."""
+    frames = _window_frames(log) if frames is None else np.atleast_1d(frames)
+    axis = log.geometry["outlet_centre_m"]
+    z_levels = np.asarray(z_levels_m, float)
+    out = {}
+    for name in log.fcb[0]["definitions"]:
+        acc = {"left": [], "right": []}
+        for i in frames:
+            f = log.fcb[i]
+            z = np.asarray(f["z_m"], float)
+            for side, key in (("left", "left_m"), ("right", "right_m")):
+                v = np.asarray(f["definitions"][name][key], float) - axis
+                ok = np.isfinite(v)
+                acc[side].append(np.interp(z_levels, z[ok], v[ok], left=np.nan, right=np.nan)
+                                 if ok.sum() >= 2 else np.full(len(z_levels), np.nan))
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)   # levels no frame reaches: NaN
+            out[name] = {s: np.nanmean(np.array(a), axis=0) if a else np.full(len(z_levels), np.nan)
+                         for s, a in acc.items()}
+    return out
+
+
+def frame_at(log: RunLog, t_s: float) -> int:
+    return int(np.argmin([abs(f["t_s"] - t_s) for f in log.fcb]))
+
+
+def dilation_truth(log: RunLog) -> float:
+    """Mean flowing-zone dilation over the fully developed window [-]."""
+    vals = [log.dilation[i]["dilation"] for i in _window_frames(log)]
+    vals = [v for v in vals if v is not None and np.isfinite(v)]
+    return float(np.mean(vals)) if vals else float("nan")
+
+
+def B_truth(log: RunLog) -> float:
+    """The simulator's measured kinematic constant: median of its B(z) [m]."""
+    kin = (log.summary or {}).get("kinematic_B") or {}
+    B = np.array([np.nan if b is None else b for b in kin.get("B_m", [])], float)
+    return float(np.nanmedian(B)) if np.isfinite(B).any() else float("nan")
+
+
+def speed_profile_truth(log: RunLog, z_m: float, offsets_m) -> np.ndarray:
+    """Time-averaged downward speed [m/s] at ``offsets_m`` from the outlet axis on the field row
+    nearest ``z_m`` (fully developed window); needs the log read with fields."""
+    if not log.fields:
+        raise ValueError("run log: no /truth/fields frames (read it with fields=True)")
+    frames = [i for i in _window_frames(log) if i < len(log.fields)]
+    f0 = log.fields[frames[0]] if frames else log.fields[0]
+    cell = float(f0.get("cell_m", np.nan))
+    nz, nx = f0["vz"].shape
+    row = min(max(int(z_m / cell), 0), nz - 1)
+    w = np.nanmean([-log.fields[i]["vz"][row] for i in frames], axis=0)
+    x = (np.arange(nx) + 0.5) * cell - log.geometry["outlet_centre_m"]
+    return np.interp(np.asarray(offsets_m, float), x, np.nan_to_num(w))

@@ -1,0 +1,249 @@
+"""``silo validate``: repeated synthetic experiments on Dask, scored against the truth.
+
+1. K runs of a scenario (seeds ``seed0 .. seed0 + K - 1``: independent fills) go to a Dask
+   cluster: a ``LocalCluster`` with one single-threaded worker process per core by default
+   (pymunk holds the GIL), or the scheduler at ``--scheduler``. Each run lives in
+   ``OUT/runs/<key>/`` with ``key`` = the scenario's name, a hash of the resolved scenario and
+   the seed, so a finished run (its ``summary.json`` written last) is reused and an
+   interrupted validation resumes where it stopped.
+2. While they run, each worker keeps a ``status.json`` beside its run (phase, simulated time,
+   particles out, left); the client shows one bar per run and one overall.
+3. Each run's log gives the synthetic experiment (the scenario's template, through the
+   measurement model), which every method analyses; :mod:`analysis.scorecard` scores them,
+   the CoV peak on the pooled repeats.
+4. Adaptive seeding: the first run is the pilot. Its inverted-V FCB places, at each level, as
+   many markers as the standard template has, densely around the pilot's FCB; the other runs
+   are read again at those points and the FCB methods rescored (:func:`adaptive_points`).
+5. :mod:`analysis.report_validation` writes the scorecard (markdown, PNG, JSON).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from analysis.synthetic import MeasurementModel
+
+
+def run_key(scenario, seed: int) -> str:
+    """``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its seed)."""
+    from silo_io.mcap_contract import jsonable
+    s = scenario.with_seed(seed)
+    digest = hashlib.sha256(json.dumps(jsonable(asdict(s)), sort_keys=True).encode()).hexdigest()
+    return f"{s.name}-{digest[:10]}-seed{seed}"
+
+
+def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
+    """Run one repeat (on a worker) unless its finished outputs are there; returns run_dir."""
+    from dem.scenario import parse_scenario
+    from dem.simulation import Simulation
+    from silo_io.mcap_contract import jsonable
+    from silo_io.residence_table import write_table
+
+    d = Path(run_dir)
+    if (d / "summary.json").exists():
+        return run_dir
+    d.mkdir(parents=True, exist_ok=True)
+    scen = parse_scenario(scenario_text).with_seed(seed)
+    result = Simulation(scen, progress=False, status_path=d / "status.json").run(
+        d / "run.mcap", scenario_text=scenario_text)
+    write_table(result.table, d / "residence_times.csv")
+    # written last: its presence marks the run finished
+    (d / "summary.json").write_text(json.dumps(jsonable(result.summary), indent=1) + "\n")
+    (d / "status.json").write_text(json.dumps({"phase": "done"}))
+    return run_dir
+
+
+def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=None, log=None):
+    """One run's synthetic experiment: the markers at the template ``points`` (default: the
+    scenario's own), through the measurement model (seeded by the run's seed)."""
+    from analysis.synthetic import synthetic_table
+    from silo_io.residence_table import read_table
+    from silo_io.run_log import read_run
+
+    d = Path(run_dir)
+    log = log or read_run(d / "run.mcap", particles="first", fields=False)
+    if points is None:
+        std = read_table(d / "residence_times.csv")
+        points = (std.z_m, std.offset_m)
+    table = synthetic_table(log, points[0], points[1], test=d.name)
+    rng = np.random.default_rng(seed)
+    return measurement.apply(table, rng, table.experiment.get("discharge_time_s"))
+
+
+def score(run_dir: str, measurement: MeasurementModel, seed: int, points=None,
+          pooled_table=None) -> dict:
+    """Read one run, build its synthetic experiment, score every method (on a worker); with
+    ``points`` (an adaptive template) only the FCB methods."""
+    from analysis.scorecard import score_fcb_methods, score_run
+    from silo_io.run_log import read_run
+
+    log = read_run(Path(run_dir) / "run.mcap", particles="first", fields=True)
+    table = build_table(run_dir, measurement, seed, points, log)
+    if points is not None:
+        return {"table": table, "fcb": score_fcb_methods(table, log, pooled_table)}
+    return {"table": table, **score_run(table, log, pooled_table)}
+
+
+def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
+    """Template points dense around the pilot's inverted-V FCB: at each level the centre and,
+    per side, markers at the pilot's FCB +- 0.5, 1.5, ... fine spacings, the fine spacing a
+    third of the standard template's (never beyond the walls). Same number of markers a level
+    as the standard template."""
+    from analysis.fcb_inverted_v import inverted_v
+
+    T = pilot_table.experiment["discharge_time_s"]
+    iv = inverted_v(pilot_table, T)
+    levels = np.unique(pilot_table.level)
+    lo_wall = -geometry["outlet_centre_m"]
+    hi_wall = geometry["width_m"] - geometry["outlet_centre_m"]
+    zs, offs = [], []
+    for i, lv in enumerate(levels):
+        m = pilot_table.level == lv
+        z = float(pilot_table.z_m[m][0])
+        std = np.sort(np.unique(pilot_table.offset_m[m]))
+        n = per_level or len(std)
+        fine = float(np.median(np.diff(std))) / 3 if len(std) > 1 else 0.01
+        k = (n - 1) // 2
+        pts = [0.0]
+        for side, wall in (("left", lo_wall), ("right", hi_wall)):
+            f = iv.fcb_m.get(side, np.full(len(levels), np.nan))[i]
+            centre = abs(f) if np.isfinite(f) else abs(wall) / 2
+            sign = -1.0 if side == "left" else 1.0
+            cand = centre + fine * (np.arange(k) - (k - 1) / 2)
+            cand = np.clip(cand, fine / 2, abs(wall) - fine / 2)
+            pts += list(sign * cand)
+        pts = sorted(set(np.round(pts, 6)))[:n]
+        zs += [z] * len(pts)
+        offs += pts
+    return np.array(zs), np.array(offs)
+
+
+def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> None:
+    """Bars per run (from their status.json) and overall, until every future is done."""
+    from tqdm import tqdm
+    if quiet:
+        for f in futures:
+            f.result()
+        return
+    overall = tqdm(total=len(futures), desc="runs finished", position=0)
+    bars = {k: tqdm(total=1, desc=k[:40], position=i + 1, unit="particles")
+            for i, k in enumerate(run_dirs)}
+    pending = set(futures)
+    while pending:
+        for f in list(pending):
+            if f.done():
+                pending.discard(f)
+                f.result()                           # re-raise a worker's error here
+                overall.update(1)
+        for k, d in run_dirs.items():
+            st = Path(d) / "status.json"
+            try:
+                s = json.loads(st.read_text())
+            except (OSError, ValueError):
+                continue
+            b = bars[k]
+            if s.get("phase") == "done":
+                b.total, b.n = max(b.total, 1), max(b.total, 1)
+                b.set_postfix_str("done")
+            else:
+                b.total = max(int(s.get("total", 1)), 1)
+                b.n = int(s.get("done", 0))
+                b.set_postfix_str(f"{s.get('phase')} t={s.get('t_s', 0):.1f} s "
+                                  f"left={s.get('left', '-')}")
+            b.refresh()
+        time.sleep(0.5)
+    for b in bars.values():
+        b.close()
+    overall.close()
+
+
+def client_for(scheduler: str | None):
+    """A Dask client: the given scheduler, or a LocalCluster with one worker process per core."""
+    from dask.distributed import Client, LocalCluster
+    if scheduler:
+        return Client(scheduler), None
+    n = max(os.cpu_count() or 1, 1)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | None = None,
+             measurement: MeasurementModel = MeasurementModel(), seed0: int | None = None,
+             quiet: bool = False, adaptive: bool = True) -> Path:
+    """The whole validation of one scenario (module docstring); returns the report's path."""
+    from analysis.report_validation import write_report
+    from dem.scenario import builtin_text, load_scenario
+
+    scenario = load_scenario(scenario_name)
+    path = Path(scenario_name)
+    text = path.read_text() if path.is_file() else builtin_text(scenario_name)
+    seed0 = scenario.numerics.seed if seed0 is None else seed0
+    seeds = [seed0 + k for k in range(repeats)]
+    run_dirs = {run_key(scenario, s): str(out / "runs" / run_key(scenario, s)) for s in seeds}
+    t0 = time.perf_counter()
+    client, cluster = client_for(scheduler)
+    try:
+        futs = {client.submit(simulate, text, s, d, pure=False): k
+                for (k, d), s in zip(run_dirs.items(), seeds)}
+        _progress_loop(futs, run_dirs, quiet)
+        t_sim = time.perf_counter() - t0
+        # the standard template: each run scored; CoV on the pooled repeats
+        tables = client.gather([client.submit(build_table, d, measurement, s, pure=False)
+                                for d, s in zip(run_dirs.values(), seeds)])
+        from silo_io.residence_table import ResidenceTable
+        pooled = ResidenceTable.concat(tables)
+        scores = client.gather([client.submit(score, d, measurement, s, None, pooled, pure=False)
+                                for d, s in zip(run_dirs.values(), seeds)])
+        adaptive_scores = None
+        if adaptive and repeats >= 2:
+            pts = adaptive_points(scores[0]["table"], scores[0]["table"].geometry)
+            ad1 = client.gather([client.submit(build_table, d, measurement, s, pts, pure=False)
+                                 for d, s in zip(list(run_dirs.values())[1:], seeds[1:])])
+            pooled_ad = ResidenceTable.concat(ad1)
+            adaptive_scores = client.gather(
+                [client.submit(score, d, measurement, s, pts, pooled_ad, pure=False)
+                 for d, s in zip(list(run_dirs.values())[1:], seeds[1:])])
+            adaptive_scores = {"points": pts, "scores": adaptive_scores}
+        t_all = time.perf_counter() - t0
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    summaries = [json.loads((Path(d) / "summary.json").read_text()) for d in run_dirs.values()]
+    timing = {"wall_s": t_all, "simulate_wall_s": t_sim,
+              "run_wall_s": [s.get("wall_time_s") for s in summaries],
+              "workers": (os.cpu_count() if scheduler is None else None)}
+    return write_report(out, scenario, list(run_dirs.values()), scores, adaptive_scores,
+                        measurement, timing)
+
+
+def write_docs(reports: list[Path], path: Path, failed: list | None = None) -> Path:
+    """The combined scorecard of several scenarios (``docs/validation.md``): each scenario's
+    markdown, its figures linked relative to ``path``."""
+    import os.path
+    parts = ["# Validation scorecard of the shipped scenarios", "",
+             "Regenerate with `make validation` (`silo validate --all --docs docs/validation.md`). "
+             "Each section is one scenario's `scorecard.md`.", ""]
+    for name, why in failed or []:
+        parts += [f"**{name}: the validation failed** ({why}).", ""]
+    for rep in reports:
+        text = Path(rep).read_text().splitlines()
+        rel = os.path.relpath(Path(rep).parent, path.parent)
+        for line in text:
+            if line.startswith("# "):
+                line = "#" + line
+            elif line.startswith("## "):
+                line = "#" + line
+            line = line.replace("](", f"]({rel}/") if "![" in line else line
+            parts.append(line)
+        parts.append("")
+    path.write_text("\n".join(parts) + "\n")
+    return path
