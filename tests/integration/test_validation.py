@@ -1,0 +1,66 @@
+"""`silo validate` on the tiny scenario through a Dask LocalCluster (issue 6, item 6).
+
+Tolerances come from the tiny scenario's scorecard (2-3 repeats, seeds 1-3, measured during
+development; docs/validation.md has the current one), with margin for other seeds:
+
+| quantity | measured | asserted |
+|---|---|---|
+| inverted-V FCB, RMS against the displacement truth | 2.1-2.4 d | < 4 d |
+| jump-rule FCB, same | 2.7-2.8 d | < 4.5 d |
+| CoV-peak FCB (pooled), same | 5.1-6.9 d | < 9 d |
+| dilation by (3.11), absolute error | 0.02-0.05 | < 0.08 |
+| engineering model, residence-time RMS / discharge time | 0.08 | < 0.15 |
+| stream tubes, relative RMS of the mid-height speeds | 0.24 | < 0.4 |
+
+Known failure, marked: B from the tracers is 55-60 % below the B the simulator measures in
+its velocity field. The tiny bed flows almost everywhere and its measured B(z) grows with
+height (8 to 52 mm); one constant fitted to the times is not that B.
+"""
+
+import json
+
+import pytest
+
+from silo.validation import validate
+
+
+@pytest.fixture(scope="module")
+def scorecard(tmp_path_factory):
+    out = tmp_path_factory.mktemp("validate")
+    path = validate("tiny", 2, out, quiet=True)
+    return out, json.loads((out / "scorecard.json").read_text()), path
+
+
+def test_outputs_and_dask(scorecard):
+    out, card, md = scorecard
+    assert md.exists() and "FCB: RMS error" in md.read_text()
+    for png in ("fcb_over_flow.png", "residence_field.png", "fcb_errors.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+    assert len(card["runs"]) == 2 and card["timing"]["workers"] >= 1
+    assert card["adaptive"] is not None and len(card["adaptive"]["points_z_m"]) > 0
+
+
+def test_finished_runs_are_reused(scorecard):
+    out, card, _ = scorecard
+    runs = sorted((out / "runs").iterdir())
+    before = {r: (r / "run.mcap").stat().st_mtime for r in runs}
+    validate("tiny", 2, out, quiet=True, adaptive=False)
+    assert {r: (r / "run.mcap").stat().st_mtime for r in runs} == before
+
+
+def test_methods_recover_the_truth(scorecard):
+    _, card, _ = scorecard
+    a = card["aggregate"]
+    assert a["fcb"]["inverted V"]["displacement"]["rms_d"]["mean"] < 4
+    assert a["fcb"]["jump rule"]["displacement"]["rms_d"]["mean"] < 4.5
+    assert a["fcb"]["CoV peak"]["displacement"]["rms_d"]["mean"] < 9
+    assert abs(a["dilation_error"]["mean"]) < 0.08
+    assert a["rms_share"]["mean"] < 0.15
+    assert a["inverse_speed_rel_rms"]["mean"] < 0.4
+
+
+@pytest.mark.xfail(strict=True, reason="tiny bed: B(z) measured in the flow grows 8-52 mm with "
+                   "height; the one B fitted to the residence times is 55-60 % below its median")
+def test_B_from_tracers_matches_the_measured_B(scorecard):
+    _, card, _ = scorecard
+    assert abs(card["aggregate"]["B_fit_rel_error"]["mean"]) < 0.25
