@@ -8,7 +8,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-slow bench validation clean
+.PHONY: run test test-slow bench validation validation-full-scale clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,10 +21,16 @@ $(STAMP): $(BIN)/python pyproject.toml
 run: $(STAMP)
 	$(BIN)/silo validate --repeats 2 --out out/default
 
-# the scorecard of every shipped scenario, docs/validation.md (long: about an hour on 2 cores;
-# finished runs in out/validation/*/runs are reused)
+# the scorecard of the shipped scenarios, docs/validation.md (about 25 minutes on 2 cores;
+# finished runs in out/validation/*/runs are reused). The full-scale scenario (8,285 disks for
+# 150 s simulated, well over an hour a run on this machine) is left out here: `make
+# validation-full-scale` scores it on its own.
 validation: $(STAMP)
-	$(BIN)/silo validate --all --repeats 2 --out out/validation --docs docs/validation.md
+	$(BIN)/silo validate --all --exclude full-scale-concentric --repeats 2 --out out/validation \
+		--docs docs/validation.md
+
+validation-full-scale: $(STAMP)
+	$(BIN)/silo validate full-scale-concentric --repeats 2 --out out/validation/full-scale-concentric
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -122,8 +122,12 @@ def tube_volumes(geometry, z: np.ndarray, lines: np.ndarray, psi_frac: np.ndarra
     planar = isinstance(geometry, PlanarGeometry)
     if planar:
         # A^2 linear in z (a Gaussian widening over the outlet's width): int_0^z1 A dz
-        a0, a1 = np.minimum(A0, A[0] * (1 - 1e-9)), A[0]
-        bottom = z[0] * 2 / 3 * (a1**3 - a0**3) / (a1**2 - a0**2)
+        a0, a1 = np.minimum(A0, A[0]), A[0]
+        den = a1**2 - a0**2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = np.where(den > 1e-12 * np.maximum(a1**2, 1e-300),
+                             2 / 3 * (a1**3 - a0**3) / np.where(den > 0, den, 1.0), a1)
+        bottom = z[0] * ratio                      # -> a1 as a0 -> a1 (a tube as wide as its outlet share)
     else:
         bottom = z[0] * (A0 + A[0]) / 2
     steps = (z[1:] - z[:-1])[:, None] * (A[1:] + A[:-1]) / 2

@@ -43,8 +43,8 @@ def parallel_efficiency(timing: dict, repeats: int) -> float:
     validation's wall time (1 = perfect; the issue asks >= 0.8 for 2 repeats on 2 cores)."""
     runs = [t for t in timing.get("run_wall_s", []) if t]
     workers = timing.get("workers") or repeats
-    if not runs or not timing.get("wall_s"):
-        return math.nan
+    if not runs or not timing.get("wall_s") or timing.get("reused_runs"):
+        return math.nan                          # reused runs: nothing was run in parallel
     return float(np.mean(runs)) * math.ceil(repeats / min(workers, repeats)) / timing["wall_s"]
 
 
@@ -64,7 +64,9 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
                "BDC1-3). Methods and truth: `analysis/scorecard.py`, `analysis/truth_extract.py`.", "",
                f"Wall time {timing['wall_s']:.0f} s (simulation {timing['simulate_wall_s']:.0f} s; "
                f"one run {fmt(np.mean([t for t in timing['run_wall_s'] if t]), '.0f')} s); "
-               f"parallel efficiency {fmt(eff, '.2f')}.", ""]
+               + (f"parallel efficiency {fmt(eff, '.2f')}." if not timing.get("reused_runs") else
+                  f"{timing['reused_runs']} finished run(s) reused, so no parallel efficiency "
+                  "(`docs/performance.md` has the measured one)."), ""]
     rep.section("FCB: RMS error over the levels against each truth definition",
                 "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
                 "'answered': the share of levels and sides with an estimate.")
@@ -90,11 +92,17 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
          _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)"],
         ["engineering model, residence-time RMS [s]", _ms(agg["rms_s"], ".2f"), "-",
          _ms(agg["rms_share"], ".2f") + " of the discharge time"],
-        ["stream tubes, speed at mid height (relative RMS)", "-", "-",
+        ["stream tubes, speeds a third of the way up (RMS / peak truth speed)", "-", "-",
          _ms(agg.get("inverse_speed_rel_rms", {}), ".2f")],
-        ["thesis's time-dependent FCB at two early times", "not scored", "-",
-         "needs an axisymmetric volume balance; single paths fail on planar flow"],
     ])
+    early = agg.get("inverse_early", {})
+    if early:
+        rep.md += ["The thesis's time-dependent FCB (7.16)-(7.17), carried to planar data "
+                   "(`analysis/inverse_planar_fcb.py`), at two early times, RMS error [d] against "
+                   "the truth FCB of that moment:", ""]
+        rep.table(["time (share of the discharge)"] + list(DEFINITIONS) + ["runs"],
+                  [[k] + [_ms(v[defn]["rms_d"], ".1f") for defn in DEFINITIONS] + [v["runs"]]
+                   for k, v in early.items()])
     if adaptive:
         rep.section("Adaptive seeding",
                     "Run 1 is the pilot: its inverted-V FCB places the same number of markers a "

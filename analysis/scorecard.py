@@ -14,12 +14,16 @@ Per run (:func:`score_run`):
 - **B** from the tracers (engineering-model fit, and the centre-line method) against the B the
   simulator measured in its velocity field.
 - **Engineering model**: the RMS of its residence times [s], and as a share of the discharge.
-- **Inverse (stream tubes)**: the fan's edges against the truth FCB, and its speeds at a level
-  against the simulator's speed there (relative RMS).
+- **Inverse (stream tubes)**: the fan's edges against the truth FCB, and its speeds at mid
+  height against the simulator's speed there (RMS difference over the tubes, relative to the
+  truth's peak speed), a third of the way up the levels.
 
-Not scored, and why: the thesis's time-dependent FCB (7.16)-(7.17) needs its volume balance in
-an axisymmetric geometry and its single paths fail on planar flow
-(``tests/unit/test_inverse.py``), so there is no early-time inverse FCB for planar runs.
+- **Inverse (the thesis's time-dependent FCB)** at two early times, 5 % and 10 % of the
+  discharge (the thesis's 10 s and 20 s are 4 % and 8 % of 246 s), by its method carried to
+  planar data (:mod:`analysis.inverse_planar_fcb`): started on the highest level below the
+  crater's apex, ``Q_cone`` from the log's surface profile at that time, ``psi`` the dilation
+  inferred above (the truth's if that failed), against the truth FCB of the frame nearest that
+  time.
 """
 
 from __future__ import annotations
@@ -150,22 +154,76 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     truth = fcb_truth_at_levels(log, fan.z_m)
     edges = fcb_errors(type("R", (), {"fcb_m": fan.fcb_m})(), truth, fan.z_m, d,
                        log.geometry["width_m"] / 2)
-    k = len(fan.z_m) // 2
+    # the profile a third of the way up the levels: inside the bed through the whole window
+    # (higher levels may be reached by the falling surface at the walls)
+    k = len(fan.z_m) // 3
     out = {"converged": fan.converged, "fcb": edges, "z_profile_m": float(fan.z_m[k]),
            "speed_m_s": fan.speed_m_s[k], "mid_m": fan.mid_m[k]}
     if log.fields:
         w = speed_profile_truth(log, fan.z_m[k], fan.mid_m[k])
         out["speed_truth_m_s"] = w
-        ok = w > 0
-        out["speed_rel_rms"] = float(np.sqrt(np.mean((fan.speed_m_s[k][ok] / w[ok] - 1) ** 2))) \
-            if ok.any() else math.nan
+        # RMS difference over the tubes, relative to the truth's largest speed there (a ratio
+        # per tube would blow up in the slow outer tubes)
+        peak = float(np.max(w)) if len(w) else 0.0
+        out["speed_rel_rms"] = float(np.sqrt(np.mean((fan.speed_m_s[k] - w) ** 2))) / peak \
+            if peak > 0 else math.nan
+    return out
+
+
+def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
+                        shares=(0.05, 0.10)) -> dict:
+    """The thesis's time-dependent FCB at early times against the truth (module docstring)."""
+    from .inverse_planar_fcb import planar_fcb_at_time
+    from .inverse_single_path import InverseError
+    from .truth_extract import frame_at
+
+    geom = geometry_from_header(table.geometry)
+    e = table.experiment
+    if "angle_of_repose_deg" not in e:
+        return {"error": "no angle of repose recorded (no dead zone): the crater is undefined"}
+    T = e["discharge_time_s"]
+    field = ResidenceField.from_table(table, T)
+    d = float(log.scenario["material"]["diameter_m"])
+    axis = log.geometry["outlet_centre_m"]
+    out = {}
+    for share in shares:
+        t = share * T
+        surf = min(log.surface, key=lambda s_: abs(s_["t_s"] - t))
+        xs, zs = np.asarray(surf["x_m"], float) - axis, np.asarray(surf["z_m"], float)
+        ok = np.isfinite(xs) & np.isfinite(zs)
+        q_cone = geom.displaced_volume(xs[ok], zs[ok], e["fill_height_m"])
+        apex = float(np.min(zs[ok])) if ok.any() else e["fill_height_m"]
+        levels = field.z_m[field.z_m < apex - 1e-9]
+        key = f"{int(round(100 * share))}%"
+        if len(levels) < 2:
+            out[key] = {"t_s": t, "error": "fewer than two levels below the crater"}
+            continue
+        try:
+            fcb = planar_fcb_at_time(geom, field, levels[::-1], q_exit=e["discharge_rate_m3_s"] * t,
+                                     q_cone=q_cone, dilation=dilation,
+                                     fill_height_m=e["fill_height_m"],
+                                     repose_deg=e["angle_of_repose_deg"])
+        except InverseError as exc:
+            out[key] = {"t_s": t, "error": str(exc)}
+            continue
+        z = fcb.left.z_m[:-1]
+        truth = fcb_truth_at_levels(log, z, frames=[frame_at(log, t)])
+        res = type("R", (), {"fcb_m": {"left": np.abs(fcb.left.r_m[:-1]),
+                                       "right": np.abs(fcb.right.r_m[:-1])}})()
+        out[key] = {"t_s": t, "fraction": fcb.fraction, "dq": fcb.dq, "z_m": z,
+                    "fcb": fcb_errors(res, truth, z, d, log.geometry["width_m"] / 2)}
     return out
 
 
 def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None) -> dict:
     """Every score of one synthetic experiment (module docstring)."""
-    return {"fcb": score_fcb_methods(table, log, pooled), "dilation": score_dilation(table, log),
-            "kinematic": score_kinematic(table, log), "inverse": score_inverse(table, log)}
+    dil = score_dilation(table, log)
+    psi = dil.get("inferred")
+    if psi is None or not np.isfinite(psi) or psi <= 0:
+        psi = dil.get("truth", 0.0)
+    return {"fcb": score_fcb_methods(table, log, pooled), "dilation": dil,
+            "kinematic": score_kinematic(table, log), "inverse": score_inverse(table, log),
+            "inverse_early": score_inverse_early(table, log, float(np.nan_to_num(psi)))}
 
 
 def _stats(values) -> dict:
@@ -194,4 +252,11 @@ def aggregate(scores: list[dict]) -> dict:
         out["inverse_fcb"] = {defn: {"rms_d": _stats([i["fcb"][defn]["rms_d"] for i in inv])}
                               for defn in inv[0]["fcb"]}
         out["inverse_speed_rel_rms"] = _stats([i.get("speed_rel_rms") for i in inv])
+    early = [s.get("inverse_early", {}) for s in scores]
+    out["inverse_early"] = {}
+    for key in (k for k in (early[0] if early else {}) if isinstance(early[0][k], dict)):
+        ok = [e_[key] for e_ in early if "fcb" in e_.get(key, {})]
+        if ok:
+            out["inverse_early"][key] = {defn: {"rms_d": _stats([o["fcb"][defn]["rms_d"] for o in ok])}
+                                         for defn in ok[0]["fcb"]} | {"runs": len(ok)}
     return out

@@ -118,6 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--all", action="store_true",
                    help="validate every shipped scenario into DIR/<name>/ and write the "
                    "combined scorecard to --docs")
+    v.add_argument("--exclude", action="append", default=[], metavar="NAME",
+                   help="with --all: leave this scenario out (repeatable)")
     v.add_argument("--docs", default=None, metavar="FILE",
                    help="with --all: the combined markdown scorecard (e.g. docs/validation.md)")
     v.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -152,7 +154,8 @@ def cmd_validate(args) -> int:
     from silo.validation import validate, write_docs
 
     model = MeasurementModel(args.timing_sd, args.lost, args.dead_zone)
-    names = builtin_names() if args.all else [args.scenario or DEFAULT_SCENARIO]
+    names = [n for n in builtin_names() if n not in args.exclude] if args.all \
+        else [args.scenario or DEFAULT_SCENARIO]
     for name in names:
         try:
             load_scenario(name)
@@ -182,7 +185,7 @@ def cmd_validate(args) -> int:
               file=sys.stderr)
         return 130
     if args.all and args.docs:
-        print(f"wrote {write_docs(reports, Path(args.docs), failed)}")
+        print(f"wrote {write_docs(reports, Path(args.docs), failed, args.exclude)}")
     return 1 if failed else 0
 
 

@@ -48,7 +48,7 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
 
     d = Path(run_dir)
     if (d / "summary.json").exists():
-        return run_dir
+        return "reused"
     d.mkdir(parents=True, exist_ok=True)
     scen = parse_scenario(scenario_text).with_seed(seed)
     result = Simulation(scen, progress=False, status_path=d / "status.json").run(
@@ -57,7 +57,7 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
     # written last: its presence marks the run finished
     (d / "summary.json").write_text(json.dumps(jsonable(result.summary), indent=1) + "\n")
     (d / "status.json").write_text(json.dumps({"phase": "done"}))
-    return run_dir
+    return "simulated"
 
 
 def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=None, log=None):
@@ -125,13 +125,12 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
     return np.array(zs), np.array(offs)
 
 
-def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> None:
-    """Bars per run (from their status.json) and overall, until every future is done."""
+def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
+    """Bars per run (from their status.json) and overall, until every future is done; returns
+    each run's outcome ("simulated" or "reused")."""
     from tqdm import tqdm
     if quiet:
-        for f in futures:
-            f.result()
-        return
+        return [f.result() for f in futures]
     overall = tqdm(total=len(futures), desc="runs finished", position=0)
     bars = {k: tqdm(total=1, desc=k[:40], position=i + 1, unit="particles")
             for i, k in enumerate(run_dirs)}
@@ -162,6 +161,7 @@ def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> None:
     for b in bars.values():
         b.close()
     overall.close()
+    return [f.result() for f in futures]
 
 
 def client_for(scheduler: str | None):
@@ -193,7 +193,7 @@ def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | No
     try:
         futs = {client.submit(simulate, text, s, d, pure=False): k
                 for (k, d), s in zip(run_dirs.items(), seeds)}
-        _progress_loop(futs, run_dirs, quiet)
+        outcomes = _progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
         # the standard template: each run scored; CoV on the pooled repeats
         tables = client.gather([client.submit(build_table, d, measurement, s, pure=False)
@@ -218,25 +218,36 @@ def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | No
         if cluster is not None:
             cluster.close()
     summaries = [json.loads((Path(d) / "summary.json").read_text()) for d in run_dirs.values()]
-    timing = {"wall_s": t_all, "simulate_wall_s": t_sim,
+    timing = {"wall_s": t_all, "simulate_wall_s": t_sim, "reused_runs": outcomes.count("reused"),
               "run_wall_s": [s.get("wall_time_s") for s in summaries],
               "workers": (os.cpu_count() if scheduler is None else None)}
     return write_report(out, scenario, list(run_dirs.values()), scores, adaptive_scores,
                         measurement, timing)
 
 
-def write_docs(reports: list[Path], path: Path, failed: list | None = None) -> Path:
+def write_docs(reports: list[Path], path: Path, failed: list | None = None,
+               excluded: list | None = None) -> Path:
     """The combined scorecard of several scenarios (``docs/validation.md``): each scenario's
     markdown, its figures linked relative to ``path``."""
     import os.path
+    import shutil
+    figdir = path.parent / "validation"
     parts = ["# Validation scorecard of the shipped scenarios", "",
              "Regenerate with `make validation` (`silo validate --all --docs docs/validation.md`). "
              "Each section is one scenario's `scorecard.md`.", ""]
+    for name in excluded or []:
+        parts += [f"**{name}: left out of this run** (`--exclude`); its scorecard comes from "
+                  f"`silo validate {name} --repeats 2`.", ""]
     for name, why in failed or []:
         parts += [f"**{name}: the validation failed** ({why}).", ""]
     for rep in reports:
         text = Path(rep).read_text().splitlines()
-        rel = os.path.relpath(Path(rep).parent, path.parent)
+        # the figures are copied beside the docs (the run directories are not versioned)
+        dest = figdir / Path(rep).parent.name
+        dest.mkdir(parents=True, exist_ok=True)
+        for png in Path(rep).parent.glob("*.png"):
+            shutil.copy2(png, dest / png.name)
+        rel = os.path.relpath(dest, path.parent)
         for line in text:
             if line.startswith("# "):
                 line = "#" + line

@@ -10,7 +10,7 @@ development; docs/validation.md has the current one), with margin for other seed
 | CoV-peak FCB (pooled), same | 5.1-6.9 d | < 9 d |
 | dilation by (3.11), absolute error | 0.02-0.05 | < 0.08 |
 | engineering model, residence-time RMS / discharge time | 0.08 | < 0.15 |
-| stream tubes, relative RMS of the mid-height speeds | 0.24 | < 0.4 |
+| stream tubes, RMS of the speeds a third of the way up / peak truth speed | 0.14 | < 0.3 |
 
 Known failure, marked: B from the tracers is 55-60 % below the B the simulator measures in
 its velocity field. The tiny bed flows almost everywhere and its measured B(z) grows with
@@ -56,7 +56,7 @@ def test_methods_recover_the_truth(scorecard):
     assert a["fcb"]["CoV peak"]["displacement"]["rms_d"]["mean"] < 9
     assert abs(a["dilation_error"]["mean"]) < 0.08
     assert a["rms_share"]["mean"] < 0.15
-    assert a["inverse_speed_rel_rms"]["mean"] < 0.4
+    assert a["inverse_speed_rel_rms"]["mean"] < 0.3
 
 
 @pytest.mark.xfail(strict=True, reason="tiny bed: B(z) measured in the flow grows 8-52 mm with "

@@ -152,3 +152,22 @@ def test_varying_rate_7_21():
     V = T_nodes + T_nodes**2 / (2 * T)
     # Discharge tabulates int q dt on 4001 times and interpolates linearly: 1e-4 relative
     np.testing.assert_allclose(var, V[0] - V[1:], rtol=1e-4)
+
+
+def test_planar_fcb_volume_balance():
+    """The planar time-dependent FCB: the flow area of two vertical branches at +-c up to the
+    top node z0, closed to the crater's rims, is the rectangle 2 c z0 plus the region above (a
+    trapezoid to the rims, and the band up to H), by construction; and the balance picks the
+    trial whose dQ changes sign."""
+    from analysis.inverse_planar_fcb import planar_flow_volume
+    from analysis.inverse_single_path import PathFit
+    g = PlanarGeometry(0.6, 0.3, 0.0)
+    z = np.array([0.4, 0.2, 0.0])
+    c = 0.1
+    left = PathFit(np.array([-c, -c, -c]), z, 0.01, 0.0, None, None, None)
+    right = PathFit(np.array([c, c, c]), z, 0.01, 0.0, None, None, None)
+    H, beta = 0.6, 45.0
+    h_c = 0.1                                    # rims at +-0.1 m, at height 0.6 m
+    got = planar_flow_volume(g, left, right, H, h_c, beta)
+    # below z0: 2c x 0.4; z0 -> rim (0.4 -> 0.6) the width stays 2c (rims at +-c): 2c x 0.2
+    assert got == pytest.approx(2 * c * 0.6, rel=1e-9)
