@@ -19,7 +19,7 @@ from silo_io.mcap_contract import jsonable
 from silo_io.run_log import read_run
 
 from .report_tools import Report, fmt
-from .scorecard import aggregate
+from .scorecard import aggregate, stats
 from .truth_extract import _window_frames
 
 DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
@@ -114,7 +114,7 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
         for m in adaptive["scores"][0]["fcb"]:
             if m.startswith("_"):
                 continue
-            ad["fcb"][m] = {defn: {k: _stats_of([a["fcb"][m][defn][k] for a in adaptive["scores"]])
+            ad["fcb"][m] = {defn: {k: stats([a["fcb"][m][defn][k] for a in adaptive["scores"]])
                                    for k in ("rms_d", "answered")} for defn in DEFINITIONS}
         rows, gains = [], {}
         for m in ad["fcb"]:
@@ -144,12 +144,6 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
     path = rep.write("scorecard")
     (out / "scorecard.json").write_text(json.dumps(jsonable(rep.numbers), indent=1) + "\n")
     return path
-
-
-def _stats_of(values) -> dict:
-    v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
-    return {"mean": float(v.mean()) if len(v) else math.nan,
-            "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan, "n": int(len(v))}
 
 
 def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:

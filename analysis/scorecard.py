@@ -48,6 +48,14 @@ from .truth_extract import (B_truth, _window_frames, dilation_truth, fcb_truth_a
 from .tracer_groups import level_heights
 
 
+class BranchEstimates:
+    """Per-branch FCB estimates (``fcb_m``: branch -> offsets [m]) for :func:`fcb_errors`, for
+    results that are not one of the FCB methods' own (the stream-tube fan, a fitted path)."""
+
+    def __init__(self, fcb_m: dict):
+        self.fcb_m = fcb_m
+
+
 def _branch_side(name: str) -> str:
     return {"left": "left", "right": "right"}.get(name, "right")
 
@@ -152,8 +160,7 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
         return {"error": str(exc)}
     d = float(log.scenario["material"]["diameter_m"])
     truth = fcb_truth_at_levels(log, fan.z_m)
-    edges = fcb_errors(type("R", (), {"fcb_m": fan.fcb_m})(), truth, fan.z_m, d,
-                       log.geometry["width_m"] / 2)
+    edges = fcb_errors(BranchEstimates(fan.fcb_m), truth, fan.z_m, d, log.geometry["width_m"] / 2)
     # the profile a third of the way up the levels: inside the bed through the whole window
     # (higher levels may be reached by the falling surface at the walls)
     k = len(fan.z_m) // 3
@@ -208,8 +215,8 @@ def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
             continue
         z = fcb.left.z_m[:-1]
         truth = fcb_truth_at_levels(log, z, frames=[frame_at(log, t)])
-        res = type("R", (), {"fcb_m": {"left": np.abs(fcb.left.r_m[:-1]),
-                                       "right": np.abs(fcb.right.r_m[:-1])}})()
+        res = BranchEstimates({"left": np.abs(fcb.left.r_m[:-1]),
+                               "right": np.abs(fcb.right.r_m[:-1])})
         out[key] = {"t_s": t, "fraction": fcb.fraction, "dq": fcb.dq, "z_m": z,
                     "fcb": fcb_errors(res, truth, z, d, log.geometry["width_m"] / 2)}
     return out
@@ -224,6 +231,11 @@ def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None 
     return {"fcb": score_fcb_methods(table, log, pooled), "dilation": dil,
             "kinematic": score_kinematic(table, log), "inverse": score_inverse(table, log),
             "inverse_early": score_inverse_early(table, log, float(np.nan_to_num(psi)))}
+
+
+def stats(values) -> dict:
+    """``mean``, ``sd`` (sample) and ``n`` of the finite values (NaN where too few)."""
+    return _stats(values)
 
 
 def _stats(values) -> dict:
