@@ -171,7 +171,7 @@ def client_for(scheduler: str | None):
         return Client(scheduler), None
     n = max(os.cpu_count() or 1, 1)
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+                           dashboard_address=":0")   # any free port: no clash with another cluster
     return Client(cluster), cluster
 
 
