@@ -294,3 +294,15 @@ def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: fl
     q1 = (1 - dilation) * q_influx_m3_s
     return {"q_influx_m3_s": q_influx_m3_s, "q1_m3_s": q1,
             "relative_difference": abs(q1 - q_exit_m3_s) / q_exit_m3_s}
+
+
+def fully_developed_fcb(influx_by_time: dict, dilation: float, q_exit_m3_s: float,
+                        eps_q: float = 0.05) -> dict:
+    """(7.20): the first time whose influx through the chosen level, converted to the packed
+    state, is within ``eps_q`` of ``q_exit``: ``{"time_s", "checks"}`` (``time_s`` None when no
+    time qualifies). ``influx_by_time``: ``{T': q [m^3/s]}`` (7.18) inside that time's FCB.
+    The thesis does not state its ``eps_q``; 5 % is taken here (its 20 s check gave 3.4 %)."""
+    checks = {t: fully_developed_check(q, dilation, q_exit_m3_s)
+              for t, q in sorted(influx_by_time.items())}
+    first = next((t for t, c in checks.items() if c["relative_difference"] <= eps_q), None)
+    return {"time_s": first, "checks": checks, "eps_q": eps_q}

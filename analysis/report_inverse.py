@@ -9,8 +9,8 @@ import math
 import numpy as np
 
 from .geometry import HalfCylinderGeometry
-from .inverse_single_path import (InverseError, fcb_at_time, fully_developed_check, influx,
-                                  velocity_profile)
+from .inverse_single_path import (InverseError, fcb_at_time, fully_developed_check,
+                                  fully_developed_fcb, influx, velocity_profile)
 from .inverse_stream_tubes import StreamTubeError, fit_stream_tubes
 from .kinematic import velocity
 from .report_tools import Report, fmt
@@ -129,6 +129,19 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         except InverseError as exc:
             rep.md.append(f"velocity profile ({mode} field): {exc}")
     q_exit = ms["discharge_rate_concentric_m3_s"]
+    # (7.18)-(7.20): the influx through level 6 inside the 10 s and the 20 s FCB (10 s: the
+    # profile up to that FCB's level-6 radius), the first within eps_q is the fully developed
+    r6 = {}
+    for T in VOLUMES:
+        pick = numbers.get(f"fcb_{T}s", {}).get("to the outlet", {})
+        rr = pick.get("chosen_r_m")
+        if rr is not None:
+            top = 7 if T == 10 else 6
+            r6[T] = float(rr[top - 6])                  # the node at level 6
+    for mode, (v, _) in profiles.items():
+        flux = {T: influx(g, r0[r0 <= r + 1e-9], v[r0 <= r + 1e-9]) for T, r in r6.items()
+                if (r0 <= r + 1e-9).any()}
+        numbers[f"fully_developed_{mode}"] = fully_developed_fcb(flux, ms["dilation"], q_exit)
     rows = [["thesis (8.24)-(8.27)", "21.4 ... 7.7", "5.83e5", "4.80e5", "3.4 %"]]
     for mode, (v, _) in profiles.items():
         chk = fully_developed_check(influx(g, r0, v), ms["dilation"], q_exit)
@@ -140,6 +153,16 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
                "[mm/s], influx (8.25) and after dilation (8.26) [mm^3/s], difference from "
                "q_exit = 4.97e5 mm^3/s (8.27):", ""]
     rep.table(["", "v_z0 from the axis out", "q", "q_1 = (1 - psi) q", "|q_1 - q_exit| / q_exit"], rows)
+    for mode in profiles:
+        fd = numbers.get(f"fully_developed_{mode}")
+        if fd:
+            rep.md.append(f"Influx criterion (7.20), eps_q = {fd['eps_q']:.0%}, {mode} field: "
+                          + ", ".join(f"{t} s inside r = {1000 * r6[t]:.0f} mm: "
+                                      f"{100 * c['relative_difference']:.1f} %"
+                                      for t, c in fd["checks"].items())
+                          + (f"; fully developed at {fd['time_s']} s (thesis: 20 s)."
+                             if fd["time_s"] else "; no time qualifies (thesis: 20 s)."))
+    rep.md.append("")
     with rep.figure("inverse_velocity_level6.png", "Vertical velocity at level 6, 20 s (cf. Fig. "
                     "8.14a), with the kinematic field for comparison (cf. Fig. 8.15)",
                     size=(6, 4)) as (fig, ax):

@@ -171,3 +171,13 @@ def test_planar_fcb_volume_balance():
     got = planar_flow_volume(g, left, right, H, h_c, beta)
     # below z0: 2c x 0.4; z0 -> rim (0.4 -> 0.6) the width stays 2c (rims at +-c): 2c x 0.2
     assert got == pytest.approx(2 * c * 0.6, rel=1e-9)
+
+
+def test_fully_developed_by_influx():
+    """(7.20): the first time within eps_q of q_exit after (1 - psi); the thesis's own numbers
+    (8.25)-(8.27), q = 5.83e5 mm^3/s at 20 s, psi = 17.7 %, q_exit = 4.97e5: 3.4 %."""
+    from analysis.inverse_single_path import fully_developed_fcb
+    fd = fully_developed_fcb({10: 3.0e-4, 20: 5.83e-4}, 0.177, 4.97e-4)
+    assert fd["time_s"] == 20
+    assert fd["checks"][20]["relative_difference"] == pytest.approx(0.034, abs=0.001)
+    assert fully_developed_fcb({10: 3.0e-4}, 0.177, 4.97e-4)["time_s"] is None
