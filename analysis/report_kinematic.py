@@ -17,7 +17,7 @@ from .geometry import PlanarGeometry
 from .kinematic import velocity
 from .kinematic_fcb import fcb_centre_line_fraction, fcb_flux_streamline, fcb_trajectory_type
 from .kinematic_fit import FitError, centre_line_B, fit_engineering_model, model_inputs
-from .report_tools import Report, fmt
+from .report_tools import Report, finish_level_grid, fmt, level_grid
 from .tracer_groups import distances, level_heights
 
 
@@ -85,8 +85,7 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
     tag = key.lower()
 
     # Figs 6.3-6.4: predicted against measured, level by level
-    ncols = min(4, len(levels))
-    nrows = math.ceil(len(levels) / ncols)
+    ncols, nrows = level_grid(len(levels))
     wall = _wall(geometry)
     s_curve = np.linspace(0, wall * 0.999, 40)
     with rep.figure(f"{tag}_model_vs_measured.png", f"{label}: predicted and measured residence "
@@ -107,11 +106,8 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
                 ax.plot(L * s_curve, c[i] / time_scale, st,
                         label=f"{name}: B = {b * L:.3g} {Lu}, h_t = {hh:.2f} m")
             ax.set_title(f"level {lv} (z = {z[i]:.2f} m)", fontsize=8)
-        for ax in axes.flat[len(levels):]:
-            ax.axis("off")
-        axes.flat[0].legend(fontsize=6)
-        fig.supxlabel(f"distance from the outlet axis [{Lu}]")
-        fig.supylabel(f"residence time [{time_unit}]")
+        finish_level_grid(fig, axes, len(levels), f"distance from the outlet axis [{Lu}]",
+                          f"residence time [{time_unit}]", legend_size=6)
 
     # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as (6.5))
     q_mean = inputs["discharge"].volume_end / t_end

@@ -4,8 +4,6 @@ each beside a measured FCB when one is given."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from silo_io.residence_table import ResidenceTable
@@ -13,13 +11,8 @@ from silo_io.residence_table import ResidenceTable
 from .fcb_cov import cov_peak
 from .fcb_inverted_v import inverted_v
 from .fcb_jump import jump_rule
-from .report_tools import Report, fmt
+from .report_tools import Report, finish_level_grid, fmt, level_grid
 from .tracer_groups import distances, level_heights, times_or_total
-
-
-def _levels_grid(n: int) -> tuple[int, int]:
-    ncols = min(4, n)
-    return ncols, math.ceil(n / ncols)
 
 
 def _mean_curves(ax, table: ResidenceTable, x: np.ndarray, t: np.ndarray, levels, unit: float,
@@ -58,7 +51,7 @@ def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, to
     levels, z = level_heights(table)
     dist = distances(table)
     t_all = times_or_total(table, total_time_s) / time_scale
-    ncols, nrows = _levels_grid(len(levels))
+    ncols, nrows = level_grid(len(levels))
     tag = key.lower().replace(" ", "_")
     spec = ".0f" if unit_name == "mm" else ".3f"
 
@@ -74,11 +67,8 @@ def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, to
                     o = np.argsort(dist[m])
                     ax.plot(unit * dist[m][o], t_all[m][o], "o", ms=3, label=test)
                 ax.set_title(f"level {lv} (z = {fmt(z[i], '.2f')} m)", fontsize=8)
-            for ax in axes.flat[len(levels):]:
-                ax.axis("off")
-            axes.flat[0].legend(fontsize=7)
-            fig.supxlabel(f"distance from outlet axis [{unit_name}]")
-            fig.supylabel(f"residence time [{time_unit}] (never left: total)")
+            finish_level_grid(fig, axes, len(levels), f"distance from outlet axis [{unit_name}]",
+                              f"residence time [{time_unit}] (never left: total)")
 
     if "radial" in figs:
         with rep.figure(f"{tag}_radial.png", f"{label}: mean residence time against distance "

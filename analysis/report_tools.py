@@ -26,6 +26,21 @@ def fmt(value, spec: str = ".1f", scale: float = 1.0) -> str:
     return format(value * scale, spec)
 
 
+def level_grid(n: int) -> tuple[int, int]:
+    """(columns, rows) of a small-multiples figure with one panel per level, at most 4 across."""
+    ncols = min(4, n)
+    return ncols, math.ceil(n / ncols)
+
+
+def finish_level_grid(fig, axes, n_used: int, xlabel: str, ylabel: str, legend_size: int = 7) -> None:
+    """Hide the unused panels, put the legend on the first, label the whole figure."""
+    for ax in axes.flat[n_used:]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=legend_size)
+    fig.supxlabel(xlabel)
+    fig.supylabel(ylabel)
+
+
 class Report:
     """Markdown lines ``md``, numbers ``numbers`` (a dict tree), figures in ``out``."""
 

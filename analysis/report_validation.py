@@ -8,14 +8,12 @@ repeats, :func:`analysis.scorecard.aggregate`), ``runs`` (every run's scores), `
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
-from silo_io.mcap_contract import jsonable
 from silo_io.run_log import read_run
 
 from .report_tools import Report, fmt
@@ -141,9 +139,7 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
     rep.numbers = {"scenario": scenario.name, "measurement": asdict(measurement),
                    "timing": timing | {"parallel_efficiency": eff}, "aggregate": agg,
                    "runs": [_strip(s) for s in scores], "adaptive": adaptive_json}
-    path = rep.write("scorecard")
-    (out / "scorecard.json").write_text(json.dumps(jsonable(rep.numbers), indent=1) + "\n")
-    return path
+    return rep.write("scorecard")                # scorecard.md and scorecard.json
 
 
 def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:

@@ -56,6 +56,11 @@ class BranchEstimates:
         self.fcb_m = fcb_m
 
 
+def _diameter(log: RunLog) -> float:
+    """The scenario's particle diameter [m], the unit of the FCB errors."""
+    return float(log.scenario["material"]["diameter_m"])
+
+
 def _branch_side(name: str) -> str:
     return {"left": "left", "right": "right"}.get(name, "right")
 
@@ -83,7 +88,7 @@ def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable
                       ) -> dict:
     """FCB errors of the three methods; the CoV peak on ``pooled`` (all repeats) if given."""
     g = log.geometry
-    d = float((log.scenario.get("material") or {}).get("diameter_m") or g.get("diameter_m", 0.01))
+    d = _diameter(log)
     half = g["width_m"] / 2
     T = table.experiment.get("discharge_time_s") or float(np.nanmax(table.residence_s))
     _, z = level_heights(table)
@@ -158,7 +163,7 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
         fan = fit_stream_tubes(geom, field, e["discharge_rate_m3_s"], n_tubes=n_tubes)
     except StreamTubeError as exc:
         return {"error": str(exc)}
-    d = float(log.scenario["material"]["diameter_m"])
+    d = _diameter(log)
     truth = fcb_truth_at_levels(log, fan.z_m)
     edges = fcb_errors(BranchEstimates(fan.fcb_m), truth, fan.z_m, d, log.geometry["width_m"] / 2)
     # the profile a third of the way up the levels: inside the bed through the whole window
@@ -190,7 +195,7 @@ def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
         return {"error": "no angle of repose recorded (no dead zone): the crater is undefined"}
     T = e["discharge_time_s"]
     field = ResidenceField.from_table(table, T)
-    d = float(log.scenario["material"]["diameter_m"])
+    d = _diameter(log)
     axis = log.geometry["outlet_centre_m"]
     out = {}
     for share in shares:
@@ -235,10 +240,6 @@ def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None 
 
 def stats(values) -> dict:
     """``mean``, ``sd`` (sample) and ``n`` of the finite values (NaN where too few)."""
-    return _stats(values)
-
-
-def _stats(values) -> dict:
     v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
     return {"mean": float(v.mean()) if len(v) else math.nan,
             "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan, "n": int(len(v))}
@@ -251,24 +252,24 @@ def aggregate(scores: list[dict]) -> dict:
     for m in methods:
         out["fcb"][m] = {}
         for defn in scores[0]["fcb"][m]:
-            out["fcb"][m][defn] = {k: _stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
+            out["fcb"][m][defn] = {k: stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
                                    for k in ("rms_d", "rms_half_width", "bias_d", "answered")}
-    out["dilation_error"] = _stats([s["dilation"].get("error") for s in scores])
-    out["dilation_truth"] = _stats([s["dilation"].get("truth") for s in scores])
-    out["dilation_inferred"] = _stats([s["dilation"].get("inferred") for s in scores])
+    out["dilation_error"] = stats([s["dilation"].get("error") for s in scores])
+    out["dilation_truth"] = stats([s["dilation"].get("truth") for s in scores])
+    out["dilation_inferred"] = stats([s["dilation"].get("inferred") for s in scores])
     for k in ("B_truth_m", "B_fit_m", "B_centre_line_m", "B_fit_rel_error",
               "B_centre_line_rel_error", "rms_s", "rms_share"):
-        out[k] = _stats([s["kinematic"].get(k) for s in scores])
+        out[k] = stats([s["kinematic"].get(k) for s in scores])
     inv = [s["inverse"] for s in scores if "fcb" in s["inverse"]]
     if inv:
-        out["inverse_fcb"] = {defn: {"rms_d": _stats([i["fcb"][defn]["rms_d"] for i in inv])}
+        out["inverse_fcb"] = {defn: {"rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv])}
                               for defn in inv[0]["fcb"]}
-        out["inverse_speed_rel_rms"] = _stats([i.get("speed_rel_rms") for i in inv])
+        out["inverse_speed_rel_rms"] = stats([i.get("speed_rel_rms") for i in inv])
     early = [s.get("inverse_early", {}) for s in scores]
     out["inverse_early"] = {}
     for key in (k for k in (early[0] if early else {}) if isinstance(early[0][k], dict)):
         ok = [e_[key] for e_ in early if "fcb" in e_.get(key, {})]
         if ok:
-            out["inverse_early"][key] = {defn: {"rms_d": _stats([o["fcb"][defn]["rms_d"] for o in ok])}
+            out["inverse_early"][key] = {defn: {"rms_d": stats([o["fcb"][defn]["rms_d"] for o in ok])}
                                          for defn in ok[0]["fcb"]} | {"runs": len(ok)}
     return out
