@@ -39,7 +39,9 @@ from typing import Callable
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, solve_ivp
-from scipy.optimize import brentq
+from scipy.interpolate import BPoly
+from scipy.optimize import brentq, nnls
+from scipy.special import comb
 
 from .geometry import PlanarGeometry
 from .kinematic import velocity
@@ -88,6 +90,40 @@ class Discharge:
     def rate_at(self, t_s) -> np.ndarray:
         return np.asarray(self.rate(t_s), float) if callable(self.rate) else \
             np.full(np.shape(t_s), float(self.rate))
+
+    @classmethod
+    def from_record(cls, t_s, volume_m3, t_end_s: float, degree: int = 4) -> "Discharge":
+        """The discharge from a measured record of discharged volume against time.
+
+        The record (a load cell's, or the simulator's) is a staircase of single exits, so it is
+        smoothed, not interpolated: ``V(t)`` is fitted by least squares with a polynomial of
+        ``degree`` (default 4: the rate is a cubic in ``t``, the form of the thesis's (6.4)) in
+        Bernstein form on ``[0, t_end_s]`` with ``V(0) = 0`` and non-decreasing coefficients
+        (``scipy.optimize.nnls`` on their increments), so the rate is >= 0 everywhere by
+        construction. Samples after ``t_end_s`` are ignored.
+
+        Parameters
+        ----------
+        t_s : (n,) times since opening [s]
+        volume_m3 : (n,) bulk volume discharged by then [m^3; planar m^2 per metre]
+        t_end_s : end of discharge [s]
+        """
+        t = np.asarray(t_s, float)
+        v = np.asarray(volume_m3, float)
+        keep = (t >= 0) & (t <= t_end_s * (1 + 1e-12)) & np.isfinite(v)
+        t, v = t[keep], v[keep]
+        if len(t) < degree or t_end_s <= 0:
+            raise ValueError(f"discharge record: expected at least {degree} samples in "
+                             f"[0, {t_end_s}] s, got {len(t)}")
+        x = t / t_end_s
+        k = np.arange(degree + 1)
+        bern = comb(degree, k)[None, :] * x[:, None] ** k * (1 - x[:, None]) ** (degree - k)
+        # V = sum_j d_j S_j with S_j the tail sums of the Bernstein basis, d_j >= 0
+        tails = np.cumsum(bern[:, ::-1], axis=1)[:, ::-1][:, 1:]
+        d, _ = nnls(tails, v)
+        coef = np.concatenate([[0.0], np.cumsum(d)])
+        rate = BPoly(coef[:, None], [0.0, float(t_end_s)]).derivative()
+        return cls(lambda tt: np.maximum(rate(np.clip(tt, 0.0, t_end_s)), 0.0), float(t_end_s))
 
 
 class Crater:

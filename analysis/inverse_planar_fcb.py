@@ -65,15 +65,17 @@ class PlanarFCB:
 
 def planar_fcb_at_time(geometry, field: ResidenceField, z_nodes_m, *, q_exit: float,
                        q_cone: float, dilation: float, fill_height_m: float, repose_deg: float,
-                       fractions=np.linspace(0.1, 0.9, 7)) -> PlanarFCB:
-    """The planar FCB at one time by the thesis's method (module docstring)."""
+                       fractions=np.linspace(0.1, 0.9, 7), discharge=None) -> PlanarFCB:
+    """The planar FCB at one time by the thesis's method (module docstring). ``discharge``
+    (a :class:`~analysis.engineering_model.Discharge`): a varying rate, the path times then
+    taken by (7.21); ``None``: a constant rate."""
     lo, hi = geometry.wall_offsets_m
     h_c = float(Crater(geometry, repose_deg, fill_height_m).depth(q_cone))
     z = np.asarray(z_nodes_m, float)
 
     def solve(f):
-        left = fit_path(geometry, field, f * lo, z)
-        right = fit_path(geometry, field, f * hi, z)
+        left = fit_path(geometry, field, f * lo, z, discharge=discharge)
+        right = fit_path(geometry, field, f * hi, z, discharge=discharge)
         q_flow = planar_flow_volume(geometry, left, right, fill_height_m, h_c, repose_deg) - q_cone
         return left, right, 1 - (q_cone + dilation * q_flow) / q_exit
 

@@ -121,6 +121,10 @@ def _measured(field: ResidenceField, r, z, T_s: float, discharge: Discharge | No
     if discharge is None:
         return (T[0] - T_s) - T[1:]
     q0 = float(discharge.rate_at(0.0))
+    if not q0 > 0:
+        # a record that starts at rest (an outlet opening): any reference rate scales the
+        # equivalent times alike, so take the mean one
+        q0 = discharge.volume_end / discharge.t_end_s
     V = discharge.volume_at(np.concatenate([[T[0]], T[1:]]))
     return (V[0] - float(discharge.volume_at(T_s)) - V[1:]) / q0
 

@@ -45,15 +45,29 @@ class FitError(RuntimeError):
 
 def model_inputs(table: ResidenceTable, rate=None) -> dict:
     """The engineering model's inputs recorded with a table (its ``experiment`` header):
-    ``fill_height_m``, ``repose_deg`` and a :class:`Discharge` (``rate`` overrides the mean
-    rate, e.g. Test PCB's (6.4))."""
+    ``fill_height_m``, ``repose_deg`` and a :class:`Discharge`: ``rate`` if given (e.g. Test
+    PCB's (6.4)), else the header's discharge record when it has one (smoothed by
+    :meth:`Discharge.from_record`: a feeder's varying rate), else its mean rate."""
     e = table.experiment
     for key in ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg"):
         if key not in e:
             raise FitError(f"table experiment header: missing {key} (needed by the model)")
     return {"fill_height_m": e["fill_height_m"], "repose_deg": e["angle_of_repose_deg"],
-            "discharge": Discharge(e["discharge_rate_m3_s"] if rate is None else rate,
-                                   e["discharge_time_s"])}
+            "discharge": discharge_of(e, rate)}
+
+
+def discharge_of(experiment: dict, rate=None) -> Discharge:
+    """The discharge an experiment header describes (see :func:`model_inputs`)."""
+    T = experiment["discharge_time_s"]
+    if rate is not None:
+        return Discharge(rate, T)
+    rec = experiment.get("discharge_record")
+    if rec is not None:
+        try:
+            return Discharge.from_record(rec["t_s"], rec["volume_m3"], T)
+        except ValueError:
+            pass  # too short a record (a run of a few frames): the mean rate
+    return Discharge(experiment["discharge_rate_m3_s"], T)
 
 
 def _recorded(table: ResidenceTable, fill_height_m: float) -> ResidenceTable:

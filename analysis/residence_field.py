@@ -79,6 +79,17 @@ class ResidenceField:
     def with_mode(self, mode: str) -> "ResidenceField":
         return ResidenceField(self.z_m, self.s_m, self.T_s, self.total_time_s, mode, self.jump_fraction)
 
+    def steady_equivalent(self, discharge, rate_ref: float) -> "ResidenceField":
+        """The field in equivalent steady time: each time ``T`` mapped to ``V(T) / rate_ref``,
+        ``V`` the volume ``discharge`` (:class:`~analysis.engineering_model.Discharge`) had
+        discharged by ``T``. In a kinematic flow that scales with the rate this is the time the
+        marker would have taken at the constant rate ``rate_ref`` [m^3/s; planar m^2/s] (the
+        device of (7.21)), so steady methods apply to a varying-rate experiment."""
+        V = np.asarray(discharge.volume_at(np.nan_to_num(self.T_s, nan=0.0)), float)
+        T = np.where(np.isfinite(self.T_s), V / rate_ref, np.nan)
+        total = float(discharge.volume_at(self.total_time_s)) / rate_ref
+        return ResidenceField(self.z_m, self.s_m, T, total, self.mode, self.jump_fraction)
+
     def level_profile(self, k: int, s) -> np.ndarray:
         """Times at level ``k`` (index) and offsets ``s`` [m], by the field's mode."""
         s = np.asarray(s, float)

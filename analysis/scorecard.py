@@ -9,21 +9,28 @@ Per run (:func:`score_run`):
   diameters and as a fraction of the half width; the RMS over the levels where both exist,
   and the share of levels the method answers.
 - **Dilation** by (3.8)-(3.11) from the inverted-V FCB, the surface (the log's surface profile,
-  as a researcher would trace it through the wall) and ``Q_exit = q t``, at the middle of the
-  fully developed window, against the simulator's flowing-zone dilation.
+  as a researcher would trace it through the wall) and ``Q_exit``, the volume discharged by
+  then, at the middle of the fully developed window, against the simulator's flowing-zone
+  dilation.
 - **B** from the tracers (engineering-model fit, and the centre-line method) against the B the
   simulator measured in its velocity field.
 - **Engineering model**: the RMS of its residence times [s], and as a share of the discharge.
 - **Inverse (stream tubes)**: the fan's edges against the truth FCB, and its speeds at mid
   height against the simulator's speed there (RMS difference over the tubes, relative to the
-  truth's peak speed), a third of the way up the levels.
+  truth's peak speed), a third of the way up the levels. The fan is fitted to the field in
+  equivalent steady time at the window's mean rate (:meth:`ResidenceField.steady_equivalent`),
+  so its speeds are those of the flow in the window the truth averages.
 
 - **Inverse (the thesis's time-dependent FCB)** at two early times, 5 % and 10 % of the
   discharge (the thesis's 10 s and 20 s are 4 % and 8 % of 246 s), by its method carried to
   planar data (:mod:`analysis.inverse_planar_fcb`): started on the highest level below the
   crater's apex, ``Q_cone`` from the log's surface profile at that time, ``psi`` the dilation
-  inferred above (the truth's if that failed), against the truth FCB of the frame nearest that
-  time.
+  inferred above (the truth's if that failed), the path times by (7.21) from the discharge
+  record, against the truth FCB of the frame nearest that time.
+
+Wherever a rate enters, it is the synthetic experiment's discharge record (smoothed,
+:func:`analysis.kinematic_fit.discharge_of`), so a feeder's varying rate is handled as the
+thesis handled Test PCB's (6.4); tables without a record use the mean rate.
 """
 
 from __future__ import annotations
@@ -41,7 +48,7 @@ from .fcb_inverted_v import inverted_v
 from .fcb_jump import jump_rule
 from .geometry import geometry_from_header
 from .inverse_stream_tubes import StreamTubeError, fit_stream_tubes
-from .kinematic_fit import FitError, centre_line_B, fit_engineering_model
+from .kinematic_fit import FitError, centre_line_B, discharge_of, fit_engineering_model
 from .residence_field import ResidenceField
 from .truth_extract import (B_truth, _window_frames, dilation_truth, fcb_truth_at_levels,
                             speed_profile_truth)
@@ -127,7 +134,8 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
     zs = np.asarray(surf["z_m"], float)
     good = np.isfinite(xs) & np.isfinite(zs)
     try:
-        r = dilation_from_profiles(geom, e["discharge_rate_m3_s"] * t, zz, lo, xs[good], zs[good],
+        r = dilation_from_profiles(geom, float(discharge_of(e).volume_at(t)), zz, lo,
+                                   xs[good], zs[good],
                                    e["fill_height_m"], fcb_right_m=hi)
     except ValueError:
         return out | {"inferred": math.nan, "error": math.nan}
@@ -158,9 +166,15 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     """The stream-tube fan against the truth FCB and speed profile (module docstring)."""
     geom = geometry_from_header(table.geometry)
     e = table.experiment
+    discharge = discharge_of(e)
+    frames = _window_frames(log)
+    t0, t1 = log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"]
+    rate = float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0)) if t1 > t0 \
+        else float(discharge.rate_at(t0))
     field = ResidenceField.from_table(table, e["discharge_time_s"], mode="jump")
+    field = field.steady_equivalent(discharge, rate)
     try:
-        fan = fit_stream_tubes(geom, field, e["discharge_rate_m3_s"], n_tubes=n_tubes)
+        fan = fit_stream_tubes(geom, field, rate, n_tubes=n_tubes)
     except StreamTubeError as exc:
         return {"error": str(exc)}
     d = _diameter(log)
@@ -169,7 +183,8 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     # the profile a third of the way up the levels: inside the bed through the whole window
     # (higher levels may be reached by the falling surface at the walls)
     k = len(fan.z_m) // 3
-    out = {"converged": fan.converged, "fcb": edges, "z_profile_m": float(fan.z_m[k]),
+    out = {"converged": fan.converged, "fcb": edges, "rate_m3_s": rate,
+           "z_profile_m": float(fan.z_m[k]),
            "speed_m_s": fan.speed_m_s[k], "mid_m": fan.mid_m[k]}
     if log.fields:
         w = speed_profile_truth(log, fan.z_m[k], fan.mid_m[k])
@@ -194,6 +209,7 @@ def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
     if "angle_of_repose_deg" not in e:
         return {"error": "no angle of repose recorded (no dead zone): the crater is undefined"}
     T = e["discharge_time_s"]
+    discharge = discharge_of(e)
     field = ResidenceField.from_table(table, T)
     d = _diameter(log)
     axis = log.geometry["outlet_centre_m"]
@@ -211,7 +227,8 @@ def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
             out[key] = {"t_s": t, "error": "fewer than two levels below the crater"}
             continue
         try:
-            fcb = planar_fcb_at_time(geom, field, levels[::-1], q_exit=e["discharge_rate_m3_s"] * t,
+            fcb = planar_fcb_at_time(geom, field, levels[::-1],
+                                     q_exit=float(discharge.volume_at(t)), discharge=discharge,
                                      q_cone=q_cone, dilation=dilation,
                                      fill_height_m=e["fill_height_m"],
                                      repose_deg=e["angle_of_repose_deg"])

@@ -72,8 +72,9 @@ def synthetic_table(log: RunLog, points_z_m, points_offset_m, *, test: str,
                      "tracer": counter[lv], "residence_s": None if not np.isfinite(t) else float(t)})
     geom = geometry_dict("planar", width_m=g["width_m"], height_m=g.get("height_m", 0.0),
                          outlet_centre_m=axis, outlet_width_m=g["outlet_width_m"])
+    exp = experiment_from_run_summary(log.summary or {}, discharge_frames=log.discharge)
     return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"synthetic {test}"},
-                                    experiment=experiment_from_run_summary(log.summary or {}))
+                                    experiment=exp)
 
 
 @dataclass(frozen=True)

@@ -336,7 +336,8 @@ class Simulation:
         discharged_area = 0.0
         phi0 = None
         mean_fields: list[dict] = []
-        frame_discharged: list[int] = []
+        # per frame: exits so far and the solid area they carried (the discharge record)
+        frame_discharged: list[dict] = []
         t_loop = time.perf_counter()
         idx, rec = handle.read()
         stale = False  # rec predates the last removal
@@ -395,7 +396,7 @@ class Simulation:
             idx, rec = handle.read()
         summary = self._finish(log, grid, t, idx, rec, r_eq, exit_t, areas, fill_height, phi0,
                                mean_fields, frame_discharged, n)
-        table = _table(s, tracers, exit_t, summary)
+        table = _table(s, tracers, exit_t, summary, frame_discharged)
         out = np.isfinite(exit_t)
         order = np.argsort(exit_t[out], kind="stable")
         return RunResult(summary, table, exit_t[out][order], np.nonzero(out)[0][order], x0, z0)
@@ -435,7 +436,7 @@ class Simulation:
             phi0 = truth.initial_packing_fraction(fields)
         mean_fields.append({k: fields[k] for k in ("vx", "vz", "packing_fraction")})
         n_out = int(np.isfinite(exit_t).sum())
-        frame_discharged.append(n_out)
+        frame_discharged.append({"t_s": t, "discharged": n_out, "discharged_area_m2": discharged_area})
         if s.logging.fields:
             log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields))
         fcb = truth.fcb_truth(grid, fields, g.outlet_centre_m, m.diameter_m)
@@ -464,7 +465,7 @@ class Simulation:
         rate = truth.discharge_rate(out_t)
         n_out = len(out_t)
         # B(z) from the velocity field averaged over the steady part (10-80 % of the exits).
-        fd = np.array(frame_discharged)
+        fd = np.array([f["discharged"] for f in frame_discharged])
         steady = (fd >= 0.1 * n_out) & (fd <= 0.8 * n_out)
         kin = {"z_m": [], "B_m": [], "stderr_m": [], "cells": []}
         if steady.sum() >= 2:
@@ -531,11 +532,12 @@ def _dead_zone_estimate(s: Scenario, fill_height: float) -> int:
     return int(area * PACKING_FRACTION_ESTIMATE / m.mean_area_m2)
 
 
-def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict) -> ResidenceTable:
+def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict,
+           frames: list[dict]) -> ResidenceTable:
     """The synthetic experiment's residence times, with what an experimenter records beside
     them: fill height, the bulk discharge rate (solid area rate over the fill's packing
     fraction: the rate at rest packing, as a surface survey would give it), the discharge time
-    and the dead zone's angle."""
+    and the dead zone's angle, and the discharge record (``frames``: per-frame exits)."""
     g = s.geometry
     test = f"{s.name}-seed{s.numerics.seed}"
     rows = [{"test": test, "level": tr["level"], "z_m": tr["z_m"], "offset_m": tr["offset_m"],
@@ -544,7 +546,7 @@ def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict) 
              else float(exit_t[tr["id"]])} for tr in tracers]
     geom = geometry_dict("planar", width_m=g.width_m, height_m=g.height_m,
                          outlet_centre_m=g.outlet_centre_m, outlet_width_m=g.outlet_width_m)
-    exp = experiment_from_run_summary(summary, PACKING_FRACTION_ESTIMATE)
+    exp = experiment_from_run_summary(summary, PACKING_FRACTION_ESTIMATE, frames)
     return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"silo run {s.name}"},
                                     experiment=exp)
 

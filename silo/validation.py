@@ -9,8 +9,10 @@
 2. While they run, each worker keeps a ``status.json`` beside its run (phase, simulated time,
    particles out, left); the client shows one bar per run and one overall.
 3. Each run's log gives the synthetic experiment (the scenario's template, through the
-   measurement model), which every method analyses; :mod:`analysis.scorecard` scores them,
-   the CoV peak on the pooled repeats.
+   measurement model), written to ``OUT/experiments/<key>/`` in the form of a real test
+   (residence times, discharge record, surface profiles: :mod:`silo_io.experiment_files`),
+   which every method analyses; :mod:`analysis.scorecard` scores them, the CoV peak on the
+   pooled repeats.
 4. Adaptive seeding: the first run is the pilot. Its inverted-V FCB places, at each level, as
    many markers as the standard template has, densely around the pilot's FCB; the other runs
    are read again at those points and the FCB methods rescored (:func:`adaptive_points`).
@@ -60,9 +62,12 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
     return "simulated"
 
 
-def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=None, log=None):
+def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=None, log=None,
+                write_to: str | None = None):
     """One run's synthetic experiment: the markers at the template ``points`` (default: the
-    scenario's own), through the measurement model (seeded by the run's seed)."""
+    scenario's own), through the measurement model (seeded by the run's seed). With
+    ``write_to`` the experiment's files (table, discharge record, surface profiles:
+    :mod:`silo_io.experiment_files`) are written to that folder."""
     from analysis.synthetic import synthetic_table
     from silo_io.residence_table import read_table
     from silo_io.run_log import read_run
@@ -74,7 +79,11 @@ def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=N
         points = (std.z_m, std.offset_m)
     table = synthetic_table(log, points[0], points[1], test=d.name)
     rng = np.random.default_rng(seed)
-    return measurement.apply(table, rng, table.experiment.get("discharge_time_s"))
+    table = measurement.apply(table, rng, table.experiment.get("discharge_time_s"))
+    if write_to is not None:
+        from silo_io.experiment_files import write_experiment
+        write_experiment(write_to, table, log.surface)
+    return table
 
 
 def score(run_dir: str, measurement: MeasurementModel, seed: int, points=None,
@@ -196,8 +205,9 @@ def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | No
         outcomes = _progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
         # the standard template: each run scored; CoV on the pooled repeats
-        tables = client.gather([client.submit(build_table, d, measurement, s, pure=False)
-                                for d, s in zip(run_dirs.values(), seeds)])
+        tables = client.gather([client.submit(build_table, d, measurement, s, None, None,
+                                              str(out / "experiments" / k), pure=False)
+                                for (k, d), s in zip(run_dirs.items(), seeds)])
         from silo_io.residence_table import ResidenceTable
         pooled = ResidenceTable.concat(tables)
         scores = client.gather([client.submit(score, d, measurement, s, None, pooled, pure=False)

@@ -139,34 +139,89 @@ EXPERIMENT_KEYS = {
                            "planar: per metre of depth [m^2/s]",
     "discharge_time_s": "time from opening the outlet to the end of discharge [s]",
     "angle_of_repose_deg": "angle of the top surface / dead zone [deg]",
+    "discharge_record": "the discharge record, ``{\"t_s\": [...], \"volume_m3\": [...]}``: bulk "
+                        "volume at rest packing discharged by each time since opening [m^3; "
+                        "planar m^2 per metre of depth], non-decreasing (a load cell's record); "
+                        "see :func:`discharge_record`",
 }
+#: at most this many samples of a discharge record are kept in a header (evenly thinned)
+RECORD_MAX_POINTS = 201
 
 
-def experiment_dict(**values: float) -> dict:
+def experiment_dict(**values) -> dict:
     """The experiment header of a table: what was measured beside the residence times.
 
-    Keys (all optional, SI): see :data:`EXPERIMENT_KEYS`. A key outside them is an error.
+    Keys (all optional, SI): see :data:`EXPERIMENT_KEYS`. A key outside them is an error; every
+    value is a finite number >= 0 except ``discharge_record`` (see :func:`discharge_record`).
     """
+    out = {}
     for k, v in values.items():
         if k not in EXPERIMENT_KEYS:
             raise ValueError(f"experiment key {k!r}: expected one of {', '.join(EXPERIMENT_KEYS)}")
-        if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+        if k == "discharge_record":
+            if not isinstance(v, dict) or set(v) != {"t_s", "volume_m3"}:
+                raise ValueError("experiment discharge_record: expected an object with the keys "
+                                 "t_s and volume_m3")
+            out[k] = discharge_record(v["t_s"], v["volume_m3"])
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
             raise ValueError(f"experiment {k}: expected a finite number >= 0, got {v!r}")
-    return {k: float(v) for k, v in values.items()}
+        out[k] = float(v)
+    return out
 
 
-def experiment_from_run_summary(summary: dict, packing_fraction_default: float = 0.89) -> dict:
+def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> dict:
+    """A validated discharge record: times [s] since opening, strictly increasing and >= 0, and
+    the bulk volume discharged by then [m^3; planar m^2 per metre], non-decreasing and >= 0,
+    at least two samples of each. Longer records are thinned evenly to ``max_points`` samples
+    (first and last kept): a frame-rate log of a long run would otherwise swell the header."""
+    try:
+        t = np.asarray(t_s, float)
+        v = np.asarray(volume_m3, float)
+    except (TypeError, ValueError):
+        raise ValueError("experiment discharge_record: expected lists of numbers") from None
+    if t.ndim != 1 or t.shape != v.shape or len(t) < 2:
+        raise ValueError("experiment discharge_record: expected t_s and volume_m3 of equal "
+                         f"length >= 2, got {t.shape} and {v.shape}")
+    bad = ~(np.isfinite(t) & np.isfinite(v)) | (t < 0) | (v < 0)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ValueError(f"experiment discharge_record sample {i}: expected finite t_s and "
+                         f"volume_m3 >= 0, got {t[i]!r}, {v[i]!r}")
+    if np.any(np.diff(t) <= 0) or np.any(np.diff(v) < 0):
+        i = int(np.argmax((np.diff(t) <= 0) | (np.diff(v) < 0))) + 1
+        raise ValueError(f"experiment discharge_record sample {i}: expected t_s increasing and "
+                         "volume_m3 non-decreasing")
+    if len(t) > max_points:
+        keep = np.unique(np.round(np.linspace(0, len(t) - 1, max_points)).astype(int))
+        t, v = t[keep], v[keep]
+    # times to the nanosecond: frame times are sums of steps (0.35000000000000003)
+    return {"t_s": [round(float(x), 9) for x in t], "volume_m3": [float(x) for x in v]}
+
+
+def experiment_from_run_summary(summary: dict, packing_fraction_default: float = 0.89,
+                                discharge_frames: list[dict] | None = None) -> dict:
     """The experiment header of a synthetic experiment from a run's summary: fill height, the
     bulk discharge rate (solid area rate over the fill's packing fraction: the rate at rest
-    packing, as a surface survey gives it), the discharge time and the dead zone's angle.
-    Used by the simulator and by every synthetic table built from its log."""
+    packing, as a surface survey gives it), the discharge time and the dead zone's angle; and,
+    from ``discharge_frames`` (the log's ``/truth/discharge`` messages, keys ``t_s`` and
+    ``discharged_area_m2``), the discharge record up to the last exit, in bulk volume at the
+    same packing. Used by the simulator and by every synthetic table built from its log."""
     phi = summary.get("packing_fraction_initial") or packing_fraction_default
     values = {"fill_height_m": summary.get("fill_height_m"),
               "discharge_rate_m3_s": (summary.get("discharge_rate_m2_per_s") or float("nan")) / phi,
               "discharge_time_s": summary.get("discharge_time_s"),
               "angle_of_repose_deg": summary.get("angle_of_repose_deg")}
-    return experiment_dict(**{k: v for k, v in values.items()
-                              if v is not None and math.isfinite(v)})
+    values = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
+    if discharge_frames:
+        t = np.array([f["t_s"] for f in discharge_frames], float)
+        a = np.maximum.accumulate(np.array([f["discharged_area_m2"] for f in discharge_frames], float))
+        end = values.get("discharge_time_s", t[-1])
+        # up to the first frame at or after the last exit (the rest is the run-out wait)
+        n = int(np.searchsorted(t, end, side="left")) + 1
+        if n >= 2:
+            values["discharge_record"] = {"t_s": t[:n], "volume_m3": a[:n] / phi}
+    return experiment_dict(**values)
 
 
 def _fmt(value: Any, column: str) -> str:

@@ -166,7 +166,7 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
     feeder = Feeder(times_s=(0.0, 3.0), rate_m2_per_s=(0.004, 0.010))  # bulk area per second
     s = dataclasses.replace(s, discharge=dataclasses.replace(s.discharge, feeder=feeder,
                                                              time_limit_s=3.0))
-    Simulation(s, progress=False).run(tmp_path / "f.mcap")
+    result = Simulation(s, progress=False).run(tmp_path / "f.mcap")
     log = read_run(tmp_path / "f.mcap", particles=False, fields=False)
     phi0 = log.dilation[0]["packing_fraction_initial"]
     for rec in log.discharge[10::10]:
@@ -175,3 +175,17 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
         # one particle of backlog plus discreteness: within 5 % or two particle areas
         got = rec["discharged_area_m2"] / phi0
         assert got == pytest.approx(want, rel=0.05, abs=2 * 8.1e-5 / phi0)
+
+    # the synthetic experiment's discharge record is the same numbers (bulk volume, up to the
+    # last exit), and the engineering model's Discharge smoothed from it follows q(t) within
+    # 10 % (discreteness: ~40 particles a second) over the middle of the run
+    rec = result.table.experiment["discharge_record"]
+    last = max(i for i, r in enumerate(log.discharge) if r["t_s"] <= rec["t_s"][-1])
+    assert rec["volume_m3"][-1] == pytest.approx(
+        log.discharge[last]["discharged_area_m2"] / result.summary["packing_fraction_initial"],
+        rel=1e-9)
+    from analysis.kinematic_fit import discharge_of
+    d = discharge_of(result.table.experiment)
+    tt = np.linspace(0.5, 2.5, 5)
+    np.testing.assert_allclose(d.rate_at(tt) * result.summary["packing_fraction_initial"] / phi0,
+                               0.004 + (0.010 - 0.004) / 3.0 * tt, rtol=0.10)

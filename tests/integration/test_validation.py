@@ -19,6 +19,7 @@ height (8 to 52 mm); one constant fitted to the times is not that B.
 
 import json
 
+import numpy as np
 import pytest
 
 from silo.validation import validate
@@ -38,6 +39,29 @@ def test_outputs_and_dask(scorecard):
         assert (out / png).read_bytes()[:4] == b"\x89PNG"
     assert len(card["runs"]) == 2 and card["timing"]["workers"] >= 1
     assert card["adaptive"] is not None and len(card["adaptive"]["points_z_m"]) > 0
+
+
+def test_synthetic_experiment_files(scorecard):
+    """Each run's synthetic experiment is on disk in the form of a real test; its discharge
+    record ends at the volume of the exits (conservation: discharged area over the fill's
+    packing fraction, from the run's summary, to 1e-9) and it has one surface profile a frame."""
+    from silo_io.experiment_files import read_experiment
+    from silo_io.run_log import read_run
+
+    out, card, _ = scorecard
+    for run in sorted((out / "runs").iterdir()):
+        exp = read_experiment(out / "experiments" / run.name)
+        summary = json.loads((run / "summary.json").read_text())
+        assert len(exp.table) > 0 and exp.table.experiment["discharge_time_s"] == \
+            summary["discharge_time_s"]
+        assert exp.discharge_t_s[-1] >= summary["discharge_time_s"]
+        assert len(exp.surface) > 10 and exp.discharge_volume_m3[0] == 0.0
+        assert np.all(np.diff(exp.discharge_volume_m3) >= 0)
+        log = read_run(run / "run.mcap", particles=False, fields=False)
+        frames = [r for r in log.discharge if r["t_s"] <= exp.discharge_t_s[-1] + 1e-9]
+        assert len(exp.surface) == len(log.surface)
+        assert exp.discharge_volume_m3[-1] == pytest.approx(
+            frames[-1]["discharged_area_m2"] / summary["packing_fraction_initial"], rel=1e-9)
 
 
 def test_finished_runs_are_reused(scorecard):

@@ -122,3 +122,24 @@ def test_bad_start_height():
     with pytest.raises(ValueError, match="z0_m: expected start heights inside the fill"):
         predict(HalfCylinderGeometry(0.325), [0.1], [0.9], B_m=0.0066, top_layer_m=0.1,
                 fill_height_m=0.87, repose_deg=34.0, discharge=Discharge(4.97e-4, 246.0))
+
+
+def test_discharge_from_record_recovers_a_cubic_rate_and_stays_non_negative():
+    """Discharge.from_record: a record whose volume is a quartic (rate cubic, the form of
+    (6.4)) is recovered to 1e-5 of its peak rate (measured 2.3e-6: the trapezoid record's
+    own error); a staircase record (exits of parcels) gives a rate >= 0 everywhere, within 2 %
+    of the true rate (measured 0.8 %) and of the volume discharged (measured 0.1 %)."""
+    from scipy.integrate import cumulative_trapezoid
+
+    t = np.linspace(0.0, 150.0, 301)
+    q = 0.077 - 0.003 * t / 15 + 0.0012 * (t / 15) ** 2 + 0.00005 * (t / 15) ** 3
+    V = cumulative_trapezoid(q, t, initial=0.0)
+    d = Discharge.from_record(t, V, 150.0)
+    np.testing.assert_allclose(d.rate_at(t), q, rtol=0, atol=1e-5 * q.max())
+    stairs = np.floor(V / 0.05) * 0.05  # exits of 0.05 m^2 parcels
+    d2 = Discharge.from_record(t, stairs, 150.0)
+    assert np.all(d2.rate_at(np.linspace(0, 150, 1001)) >= 0)
+    assert d2.volume_end == pytest.approx(V[-1], rel=0.02)
+    np.testing.assert_allclose(d2.rate_at(t), q, rtol=0, atol=0.02 * q.max())
+    with pytest.raises(ValueError, match="discharge record: expected at least 4 samples"):
+        Discharge.from_record([0.0, 1.0], [0.0, 1.0], 1.0)

@@ -67,3 +67,23 @@ def test_bad_experiment_header():
         parse_table(bad)
     with pytest.raises(TableError, match=r"header 'experiment': expected JSON"):
         parse_table("# experiment: {fill\n" + HEADER)
+
+
+def test_discharge_record_round_trip_and_errors(tmp_path):
+    """The experiment header's discharge record: written, read back, thinned when long, and
+    a bad sample is a one-line error naming it."""
+    t = np.linspace(0.0, 10.0, 1001)
+    rec = {"t_s": t, "volume_m3": 0.01 * t}
+    tab = ResidenceTable.from_rows(ROWS, experiment=experiment_dict(discharge_time_s=10.0,
+                                                                    discharge_record=rec))
+    write_table(tab, tmp_path / "t.csv")
+    back = read_table(tmp_path / "t.csv").experiment["discharge_record"]
+    assert len(back["t_s"]) == 201 and back["t_s"][0] == 0.0 and back["t_s"][-1] == 10.0
+    np.testing.assert_allclose(back["volume_m3"], 0.01 * np.array(back["t_s"]), rtol=1e-12)
+    with pytest.raises(ValueError, match="discharge_record sample 2: expected t_s increasing "
+                                         "and volume_m3 non-decreasing"):
+        experiment_dict(discharge_record={"t_s": [0, 1, 2], "volume_m3": [0, 0.2, 0.1]})
+    with pytest.raises(ValueError, match="discharge_record: expected an object with the keys"):
+        experiment_dict(discharge_record=[0, 1])
+    with pytest.raises(ValueError, match="sample 1: expected finite t_s and volume_m3 >= 0"):
+        experiment_dict(discharge_record={"t_s": [0, float("nan")], "volume_m3": [0, 1]})
