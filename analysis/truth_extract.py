@@ -11,7 +11,8 @@ Choices (documented for the scorecard):
 - **FCB at a time**: the frame nearest that time.
 - **Dilation**: the mean of the frames' flowing-zone dilation over the same window.
 - **B measured**: the median over rows of the B(z) the simulator regressed from its
-  time-averaged field (summary ``kinematic_B``).
+  time-averaged field (summary ``kinematic_B``), over the rows where that regression resolves
+  B (``|B| > 2`` standard errors; plug-flow rows do not).
 - **Speed profile at a level**: the time average of the coarse-grained downward speed over
   the window, at the row nearest the level.
 """
@@ -73,11 +74,18 @@ def dilation_truth(log: RunLog) -> float:
     return float(np.mean(vals)) if vals else float("nan")
 
 
-def B_truth(log: RunLog) -> float:
-    """The simulator's measured kinematic constant: median of its B(z) [m]."""
+def B_truth(log: RunLog, t_ratio: float = 2.0) -> float:
+    """The simulator's measured kinematic constant [m]: the median of its B(z) over the rows
+    where the regression ``u = B dw/dx`` resolves B, ``|B| / stderr > t_ratio``. Rows of plug
+    flow (a tall silo's upper part, where the channel fills the width) have ``u`` and
+    ``dw/dx`` both near zero, so their B is noise about 0; counting them took the tall silo's
+    median to about 1 mm while its converging zone measures 13-50 mm."""
     kin = (log.summary or {}).get("kinematic_B") or {}
     B = np.array([np.nan if b is None else b for b in kin.get("B_m", [])], float)
-    return float(np.nanmedian(B)) if np.isfinite(B).any() else float("nan")
+    se = np.array([np.nan if b is None else b for b in kin.get("stderr_m", [np.nan] * len(B))],
+                  float)
+    ok = np.isfinite(B) & np.isfinite(se) & (np.abs(B) > t_ratio * se)
+    return float(np.median(B[ok])) if ok.any() else float("nan")
 
 
 def speed_profile_truth(log: RunLog, z_m: float, offsets_m) -> np.ndarray:
