@@ -79,6 +79,8 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
         if defn in inv:
             rows.append(["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"])
     rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
+    level_table(rep, agg["fcb_per_level"])
+    level_figure(rep, agg["fcb_per_level"])
     rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
     rep.table(["quantity", "inferred", "truth", "error"], [
         ["dilation psi (3.11), inverted-V FCB", _ms(agg["dilation_inferred"], ".3f"),
@@ -200,3 +202,47 @@ def error_bar_figure(rep: Report, agg: dict) -> None:
         ax.set_xticks(x, methods)
         ax.set_ylabel("RMS error [particle diameters]")
         ax.legend(fontsize=8)
+
+
+def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:
+    """Per-level FCB errors against one truth definition, mean ± sd over the repeats [d]."""
+    methods = list(per)
+    first = per[methods[0]][defn]
+    keys = sorted(set(zip(np.round(first["z_m"], 6), first["side"])), key=lambda k: (-k[0], k[1]))
+    rep.md += [f"Per level and side, against the {defn} truth [d] (mean ± sd over the repeats; "
+               "'-': no estimate or no truth there; every definition is in `scorecard.json`, "
+               "`aggregate.fcb_per_level`):", ""]
+    rows = []
+    for z, side in keys:
+        row = [f"{z:.3f}", side]
+        for m in methods:
+            e = per[m][defn]
+            i = [k for k in range(len(e["side"])) if e["side"][k] == side
+                 and round(float(e["z_m"][k]), 6) == z]
+            row.append(_ms({"mean": e["mean_d"][i[0]], "sd": e["sd_d"][i[0]]}, "+.1f") if i else "-")
+        rows.append(row)
+    rep.table(["z [m]", "side"] + methods, rows)
+
+
+def level_figure(rep: Report, per: dict) -> None:
+    """FCB error against height, one panel per truth definition, each method per side."""
+    methods = list(per)
+    with rep.figure("fcb_error_by_level.png", "FCB error at each level (filled: left side, open: "
+                    "right; bars: standard deviation over the repeats) against each truth "
+                    "definition; > 0: the method puts the FCB too far out",
+                    size=(11, 4.2), ncols=3, sharey=True) as (fig, axes):
+        for ax, defn in zip(axes[0], DEFINITIONS):
+            for k, m in enumerate(methods):
+                e = per[m][defn]
+                side = np.array(e["side"])
+                for sd_name, face in (("left", f"C{k}"), ("right", "none")):
+                    sel = side == sd_name
+                    ax.errorbar(np.asarray(e["mean_d"])[sel], np.asarray(e["z_m"])[sel] + 0.004 * k,
+                                xerr=np.nan_to_num(np.asarray(e["sd_d"])[sel]), fmt="o",
+                                color=f"C{k}", mfc=face, ms=5, capsize=2,
+                                label=m if sd_name == "left" else None)
+            ax.axvline(0, color="k", lw=0.8)
+            ax.set_title(defn.replace("_", " "), fontsize=10)
+            ax.set_xlabel("error [particle diameters]")
+        axes[0][0].set_ylabel("level height z [m]")
+        axes[0][0].legend(fontsize=8)

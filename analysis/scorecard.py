@@ -36,6 +36,7 @@ thesis handled Test PCB's (6.4); tables without a record use the mean rate.
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -76,15 +77,18 @@ def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) 
     """Errors of one method's result against every truth definition (module docstring)."""
     out = {}
     for defn, sides in truth.items():
-        errs, ests = [], []
+        errs, ests, zs, side = [], [], [], []
         for branch, est in result.fcb_m.items():
             tr = sides[_branch_side(branch)]
             errs.append(np.abs(est) - np.abs(tr))
             ests.append(np.abs(est))
+            zs.append(np.asarray(z, float))
+            side += [_branch_side(branch)] * len(est)
         e = np.concatenate(errs)
         ok = np.isfinite(e)
         rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
-        out[defn] = {"error_m": e, "estimate_m": np.concatenate(ests), "rms_d": rms / d, "rms_half_width": rms / half_width,
+        out[defn] = {"error_m": e, "estimate_m": np.concatenate(ests), "z_m": np.concatenate(zs),
+                     "side": side, "rms_d": rms / d, "rms_half_width": rms / half_width,
                      "bias_d": float(np.mean(e[ok])) / d if ok.any() else math.nan,
                      "answered": float(np.mean(np.isfinite(np.concatenate(
                          [v for v in result.fcb_m.values()]))))}
@@ -106,6 +110,7 @@ def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable
         out["CoV peak"] = fcb_errors(cov_peak(pooled), truth, z, d, half)
     out["_truth"] = truth
     out["_z"] = z
+    out["_d"], out["_half"] = d, half
     return out
 
 
@@ -271,6 +276,7 @@ def aggregate(scores: list[dict]) -> dict:
         for defn in scores[0]["fcb"][m]:
             out["fcb"][m][defn] = {k: stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
                                    for k in ("rms_d", "rms_half_width", "bias_d", "answered")}
+    out["fcb_per_level"] = per_level(scores, methods)
     out["dilation_error"] = stats([s["dilation"].get("error") for s in scores])
     out["dilation_truth"] = stats([s["dilation"].get("truth") for s in scores])
     out["dilation_inferred"] = stats([s["dilation"].get("inferred") for s in scores])
@@ -289,4 +295,25 @@ def aggregate(scores: list[dict]) -> dict:
         if ok:
             out["inverse_early"][key] = {defn: {"rms_d": stats([o["fcb"][defn]["rms_d"] for o in ok])}
                                          for defn in ok[0]["fcb"]} | {"runs": len(ok)}
+    return out
+
+
+def per_level(scores: list[dict], methods: list[str]) -> dict:
+    """Each FCB method's error at each level and side against each truth definition, mean and
+    standard deviation over the repeats [particle diameters, and half widths]:
+    ``{method: {definition: {"z_m", "side", "mean_d", "sd_d", "mean_half_width", "n"}}}``."""
+    d = scores[0]["fcb"].get("_d")
+    out: dict = {}
+    for m in methods:
+        out[m] = {}
+        for defn, first in scores[0]["fcb"][m].items():
+            E = np.array([s["fcb"][m][defn]["error_m"] for s in scores if m in s["fcb"]], float)
+            n = np.sum(np.isfinite(E), axis=0)
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # levels no run answered
+                mean = np.nanmean(E, axis=0)
+                sd = np.where(n > 1, np.nanstd(E, axis=0, ddof=1), np.nan)
+            out[m][defn] = {"z_m": first["z_m"], "side": first["side"], "mean_d": mean / d,
+                            "sd_d": sd / d, "mean_half_width": mean / scores[0]["fcb"]["_half"],
+                            "n": n}
     return out
