@@ -176,6 +176,22 @@ def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
         ax.set_xlabel("offset from the outlet axis [m]")
         ax.set_ylabel("z [m]")
         ax.legend(fontsize=7, loc="upper right")
+    inv = score.get("inverse", {})
+    if "speed_m_s" in inv and log.fields:
+        from .truth_extract import speed_profile_truth
+        half = log.geometry["width_m"]
+        x = np.linspace(-axis, half - axis, 200)
+        with rep.figure("velocity_profile.png", f"Run 1: downward speed at z = "
+                        f"{inv['z_profile_m']:.3f} m, the stream-tube fan's (one point per tube, "
+                        "at its middle) against the simulator's time-averaged profile over the "
+                        "fully developed window", size=(7, 4)) as (fig, ax):
+            ax.plot(x, speed_profile_truth(log, inv["z_profile_m"], x), "k-", lw=1.2,
+                    label="truth (coarse-grained field)")
+            ax.plot(inv["mid_m"], inv["speed_m_s"], "o", color="C3",
+                    label=f"stream tubes (RMS {fmt(inv.get('speed_rel_rms'), '.2f')} of the peak)")
+            ax.set_xlabel("offset from the outlet axis [m]")
+            ax.set_ylabel("downward speed [m/s]")
+            ax.legend(fontsize=8)
     with rep.figure("residence_field.png", "Run 1: the synthetic experiment's residence times, "
                     "level by level", size=(7, 4.5)) as (fig, ax):
         dist = table.offset_m
