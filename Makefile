@@ -23,14 +23,17 @@ run: $(STAMP)
 
 # the scorecard of the shipped scenarios, docs/validation.md (about 25 minutes on 2 cores;
 # finished runs in out/validation/*/runs are reused). The full-scale scenario (8,285 disks for
-# 150 s simulated, well over an hour a run on this machine) is left out here: `make
-# validation-full-scale` scores it on its own.
+# 150 s simulated, over an hour a run on this machine) is not re-run here: docs/validation.md
+# keeps the scorecard `make validation-full-scale` last wrote (dated in its section).
 validation: $(STAMP)
 	$(BIN)/silo validate --all --exclude full-scale-concentric --repeats 2 --out out/validation \
 		--docs docs/validation.md
 
+# the full-scale scenario on its own (about 1.5 hours on 2 cores, its two runs in parallel),
+# then the combined scorecard again (the other scenarios' runs are reused)
 validation-full-scale: $(STAMP)
 	$(BIN)/silo validate full-scale-concentric --repeats 2 --out out/validation/full-scale-concentric
+	$(MAKE) validation
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

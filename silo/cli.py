@@ -185,7 +185,10 @@ def cmd_validate(args) -> int:
               file=sys.stderr)
         return 130
     if args.all and args.docs:
-        print(f"wrote {write_docs(reports, Path(args.docs), failed, args.exclude)}")
+        # an excluded scenario keeps the scorecard its own last validation left in DIR/<name>/
+        kept = [out / n / "scorecard.md" for n in args.exclude if (out / n / "scorecard.md").exists()]
+        missing = [n for n in args.exclude if not (out / n / "scorecard.md").exists()]
+        print(f"wrote {write_docs(reports, Path(args.docs), failed, missing, kept)}")
     return 1 if failed else 0
 
 

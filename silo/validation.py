@@ -236,9 +236,11 @@ def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | No
 
 
 def write_docs(reports: list[Path], path: Path, failed: list | None = None,
-               excluded: list | None = None) -> Path:
+               excluded: list | None = None, kept: list | None = None) -> Path:
     """The combined scorecard of several scenarios (``docs/validation.md``): each scenario's
-    markdown, its figures linked relative to ``path``."""
+    markdown, its figures linked relative to ``path``. ``excluded``: scenarios left out with no
+    scorecard; ``kept``: scorecards of scenarios left out of this run, included as their own
+    last validation wrote them (dated, so a stale one shows)."""
     import os.path
     import shutil
     figdir = path.parent / "validation"
@@ -250,8 +252,14 @@ def write_docs(reports: list[Path], path: Path, failed: list | None = None,
                   f"`silo validate {name} --repeats 2`.", ""]
     for name, why in failed or []:
         parts += [f"**{name}: the validation failed** ({why}).", ""]
-    for rep in reports:
+    kept = [Path(k) for k in kept or []]
+    for rep in list(reports) + kept:
         text = Path(rep).read_text().splitlines()
+        if rep in kept:
+            when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(rep.stat().st_mtime))
+            text = text[:1] + ["", f"*Left out of the last `make validation` (`--exclude`): this "
+                               f"is the scorecard its own validation wrote on {when} UTC "
+                               f"(`silo validate {rep.parent.name}`).*"] + text[1:]
         # the figures are copied beside the docs (the run directories are not versioned)
         dest = figdir / Path(rep).parent.name
         dest.mkdir(parents=True, exist_ok=True)

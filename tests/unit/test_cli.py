@@ -64,3 +64,26 @@ def test_thesis_report(tmp_path):
     for png in ("inverse_scan_10s", "inverse_fcb_20s", "inverse_velocity_level6", "inverse_fields",
                 "inverse_stream_tubes"):
         assert f"({png}.png)" in report
+
+
+def test_combined_scorecard_keeps_an_excluded_scenarios_last_one(tmp_path):
+    """write_docs: a scenario's section is its scorecard with headings shifted one level and
+    figures linked beside the docs; an excluded scenario with a scorecard of its own is kept
+    (dated), one without is named as left out."""
+    from silo.validation import write_docs
+
+    for name in ("a", "b"):
+        d = tmp_path / "out" / name
+        d.mkdir(parents=True)
+        (d / "scorecard.md").write_text(f"# Validation scorecard: {name}\n\n## FCB\n\n"
+                                        f"![fig](fig.png)\n")
+        (d / "fig.png").write_bytes(b"\x89PNG")
+    docs = tmp_path / "docs" / "validation.md"
+    docs.parent.mkdir()
+    write_docs([tmp_path / "out" / "a" / "scorecard.md"], docs, excluded=["c"],
+               kept=[tmp_path / "out" / "b" / "scorecard.md"])
+    text = docs.read_text()
+    assert "## Validation scorecard: a" in text and "### FCB" in text
+    assert "## Validation scorecard: b" in text and "Left out of the last `make validation`" in text
+    assert "**c: left out of this run**" in text
+    assert "](validation/a/fig.png)" in text and (docs.parent / "validation" / "b" / "fig.png").exists()
