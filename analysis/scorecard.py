@@ -172,10 +172,12 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     geom = geometry_from_header(table.geometry)
     e = table.experiment
     discharge = discharge_of(e)
+    # the rate of the window the truth speeds average (the mean rate if there is none)
     frames = _window_frames(log)
-    t0, t1 = log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"]
+    t0, t1 = (log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"]) if len(frames) \
+        else (0.0, 0.0)
     rate = float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0)) if t1 > t0 \
-        else float(discharge.rate_at(t0))
+        else float(e["discharge_rate_m3_s"])
     field = ResidenceField.from_table(table, e["discharge_time_s"], mode="jump")
     field = field.steady_equivalent(discharge, rate)
     try:
