@@ -31,6 +31,11 @@ def _ms(st: dict, spec=".2f", scale=1.0) -> str:
                                            " ± " + fmt(sd, spec.replace("+", ""), scale))
 
 
+def _degenerate(agg: dict, runs: int) -> str:
+    k = agg.get("inverse_degenerate_runs", 0)
+    return f" ({k} of {runs} fans degenerate, a tube squeezed to zero width)" if k else ""
+
+
 def _strip(score: dict) -> dict:
     """A run's scores without the tables (they are in the run directories)."""
     return {k: v for k, v in score.items() if k != "table"}
@@ -92,8 +97,10 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
          _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)"],
         ["engineering model, residence-time RMS [s]", _ms(agg["rms_s"], ".2f"), "-",
          _ms(agg["rms_share"], ".2f") + " of the discharge time"],
-        ["stream tubes, speeds a third of the way up (RMS / peak truth speed)", "-", "-",
-         _ms(agg.get("inverse_speed_rel_rms", {}), ".2f")],
+        ["stream tubes, speeds a third of the way up (RMS / peak truth speed): all tubes", "-",
+         "-", _ms(agg.get("inverse_speed_rel_rms", {}), ".2f") + _degenerate(agg, len(scores))],
+        ["stream tubes, the same over the central half of the tubes", "-", "-",
+         _ms(agg.get("inverse_speed_rel_rms_core", {}), ".2f") + _degenerate(agg, len(scores))],
     ])
     early = agg.get("inverse_early", {})
     if early:
@@ -185,8 +192,10 @@ def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
                         f"{inv['z_profile_m']:.3f} m, the stream-tube fan's (one point per tube, "
                         "at its middle) against the simulator's time-averaged profile over the "
                         "fully developed window", size=(7, 4)) as (fig, ax):
-            ax.plot(x, speed_profile_truth(log, inv["z_profile_m"], x), "k-", lw=1.2,
-                    label="truth (coarse-grained field)")
+            w = speed_profile_truth(log, inv["z_profile_m"], x)
+            ax.plot(x, w, "k-", lw=1.2, label="truth (coarse-grained field)")
+            if inv.get("degenerate"):
+                ax.set_ylim(0, 2.5 * float(np.max(w)))   # a degenerate tube would flatten the rest
             ax.plot(inv["mid_m"], inv["speed_m_s"], "o", color="C3",
                     label=f"stream tubes (RMS {fmt(inv.get('speed_rel_rms'), '.2f')} of the peak)")
             ax.set_xlabel("offset from the outlet axis [m]")

@@ -17,7 +17,10 @@ Per run (:func:`score_run`):
 - **Engineering model**: the RMS of its residence times [s], and as a share of the discharge.
 - **Inverse (stream tubes)**: the fan's edges against the truth FCB, and its speeds at mid
   height against the simulator's speed there (RMS difference over the tubes, relative to the
-  truth's peak speed), a third of the way up the levels. The fan is fitted to the field in
+  truth's peak speed), a third of the way up the levels, over all tubes and over the central
+  half of them (the core, where the times determine the fan best); a fan with a tube faster
+  than 10 times the truth's peak (squeezed to zero width) is counted as degenerate, not
+  averaged. The fan is fitted to the field in
   equivalent steady time at the window's mean rate (:meth:`ResidenceField.steady_equivalent`),
   so its speeds are those of the flow in the window the truth averages.
 
@@ -54,6 +57,10 @@ from .residence_field import ResidenceField
 from .truth_extract import (B_truth, _window_frames, dilation_truth, fcb_truth_at_levels,
                             speed_profile_truth)
 from .tracer_groups import level_heights
+
+
+#: a stream tube faster than this many times the truth's peak speed marks a degenerate fan
+DEGENERATE_SPEED = 10.0
 
 
 class BranchEstimates:
@@ -199,8 +206,16 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
         # RMS difference over the tubes, relative to the truth's largest speed there (a ratio
         # per tube would blow up in the slow outer tubes)
         peak = float(np.max(w)) if len(w) else 0.0
-        out["speed_rel_rms"] = float(np.sqrt(np.mean((fan.speed_m_s[k] - w) ** 2))) / peak \
-            if peak > 0 else math.nan
+        v = np.asarray(fan.speed_m_s[k], float)
+        J = len(v)
+        core = slice(J // 4, J - J // 4)       # the central half of the tubes
+        # a tube squeezed to zero width has an unbounded speed: the fan is degenerate there,
+        # and its RMS would say nothing but that (reported as such, not averaged)
+        out["degenerate"] = bool(peak > 0 and not np.all(np.abs(v) < DEGENERATE_SPEED * peak))
+        rel = (lambda sl: float(np.sqrt(np.mean((v[sl] - w[sl]) ** 2))) / peak) \
+            if peak > 0 and not out["degenerate"] else (lambda sl: math.nan)
+        out["speed_rel_rms"] = rel(slice(None))
+        out["speed_rel_rms_core"] = rel(core)
     return out
 
 
@@ -290,6 +305,8 @@ def aggregate(scores: list[dict]) -> dict:
         out["inverse_fcb"] = {defn: {"rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv])}
                               for defn in inv[0]["fcb"]}
         out["inverse_speed_rel_rms"] = stats([i.get("speed_rel_rms") for i in inv])
+        out["inverse_speed_rel_rms_core"] = stats([i.get("speed_rel_rms_core") for i in inv])
+        out["inverse_degenerate_runs"] = sum(bool(i.get("degenerate")) for i in inv)
     early = [s.get("inverse_early", {}) for s in scores]
     out["inverse_early"] = {}
     for key in (k for k in (early[0] if early else {}) if isinstance(early[0][k], dict)):
