@@ -65,11 +65,13 @@ def test_eccentric_planar_run(eccentric_table):
     g = geometry_from_header(eccentric_table.geometry)
     assert g.outlet_centre_m < 0.1 * g.width_m          # the outlet is at the left wall
     _check(eccentric_table)
-    # the model's paths converge on the eccentric outlet: a particle above it leaves first
+    # the model's paths converge on the eccentric outlet: a particle above it leaves first,
+    # farther ones later or not at all (NaN: still inside when the recorded discharge ends)
     inputs = model_inputs(eccentric_table)
     z = float(np.unique(eccentric_table.z_m)[1])
     p = predict(g, [0.0, 0.1, 0.2], [z] * 3, B_m=0.01, top_layer_m=0.02, **inputs)
-    assert p.residence_s[0] < p.residence_s[1] < p.residence_s[2]
+    t = np.where(np.isfinite(p.residence_s), p.residence_s, np.inf)
+    assert np.isfinite(t[0]) and t[0] < t[1] <= t[2]
 
 
 def test_inverse_formulations_on_planar_runs(tiny_run, eccentric_table):

@@ -9,8 +9,11 @@ development; docs/validation.md has the current one), with margin for other seed
 | jump-rule FCB, same | 2.7-2.8 d | < 4.5 d |
 | CoV-peak FCB (pooled), same | 5.1-6.9 d | < 9 d |
 | dilation by (3.11), absolute error | 0.02-0.05 | < 0.08 |
-| engineering model, residence-time RMS / discharge time | 0.08 | < 0.15 |
+| engineering model, residence-time RMS / discharge time | 0.08-0.10 | < 0.15 |
 | stream tubes, RMS of the speeds a third of the way up / peak truth speed | 0.14 | < 0.3 |
+
+(Since the analysis takes the rate from the discharge record, the model RMS share went from
+0.08 to 0.10 and the dilation error from 0.02-0.05 to 0.04; the rest did not move.)
 
 Known failure, marked: B from the tracers is 55-60 % below the B the simulator measures in
 its velocity field. The tiny bed flows almost everywhere and its measured B(z) grows with
