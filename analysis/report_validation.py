@@ -262,7 +262,10 @@ def level_figure(rep: Report, per: dict) -> None:
                 side = np.array(e["side"])
                 for sd_name, face in (("left", f"C{k}"), ("right", "none")):
                     sel = side == sd_name
-                    ax.errorbar(np.asarray(e["mean_d"])[sel], np.asarray(e["z_m"])[sel] + 0.004 * k,
+                    zz = np.asarray(e["z_m"], float)
+                    # methods side by side: a small vertical shift, a share of the level spacing
+                    shift = 0.12 * k * (np.ptp(zz) / max(len(np.unique(zz)) - 1, 1))
+                    ax.errorbar(np.asarray(e["mean_d"])[sel], zz[sel] + shift,
                                 xerr=np.nan_to_num(np.asarray(e["sd_d"])[sel]), fmt="o",
                                 color=f"C{k}", mfc=face, ms=5, capsize=2,
                                 label=m if sd_name == "left" else None)
