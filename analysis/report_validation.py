@@ -8,6 +8,7 @@ repeats, :func:`analysis.scorecard.aggregate`), ``runs`` (every run's scores), `
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict
 from pathlib import Path
@@ -24,10 +25,13 @@ DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
 
 
 def _ms(st: dict, spec=".2f", scale=1.0) -> str:
-    if not st or not math.isfinite(st.get("mean", math.nan)):
+    """``mean ± sd`` of a :func:`stats` dict (``-`` where missing; JSON gives None for NaN)."""
+    mean = (st or {}).get("mean")
+    if mean is None or not math.isfinite(mean):
         return "-"
-    sd = st.get("sd", math.nan)
-    return fmt(st["mean"], spec, scale) + ("" if not math.isfinite(sd) else
+    sd = st.get("sd")
+    sd = math.nan if sd is None else sd
+    return fmt(mean, spec, scale) + ("" if not math.isfinite(sd) else
                                            " ± " + fmt(sd, spec.replace("+", ""), scale))
 
 
@@ -274,3 +278,44 @@ def level_figure(rep: Report, per: dict) -> None:
             ax.set_xlabel("error [particle diameters]")
         axes[0][0].set_ylabel("level height z [m]")
         axes[0][0].legend(fontsize=8)
+
+
+def headline_table(reports: list[Path]) -> list[str]:
+    """Markdown lines for the combined scorecard (``docs/validation.md``): one row per scenario
+    of the headline scores, read from the ``scorecard.json`` beside each ``scorecard.md``
+    (mean ± sd over the repeats)."""
+    rows = []
+    for rep in reports:
+        js = rep.with_suffix(".json")
+        if not js.exists():
+            continue
+        card = json.loads(js.read_text())
+        a = card["aggregate"]
+        fcb = {m: a["fcb"].get(m, {}).get("displacement", {}) for m in
+               ("jump rule", "inverted V", "CoV peak")}
+        jump = _ms(fcb["jump rule"].get("rms_d"), ".1f")
+        answered = (fcb["jump rule"].get("answered") or {}).get("mean")
+        if answered is not None and math.isfinite(answered):
+            jump = "no answer" if jump == "-" else jump + f" ({answered:.0%})"
+        fan = a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d")
+        B = " / ".join(_ms(a.get(k), ".1f", 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m"))
+        core = _ms(a.get("inverse_speed_rel_rms_core"), ".2f")
+        if a.get("inverse_degenerate_runs"):
+            core += f" ({a['inverse_degenerate_runs']} fan(s) degenerate)"
+        rows.append(f"| {card['scenario']} | {jump} | {_ms(fcb['inverted V'].get('rms_d'), '.1f')} | "
+                    f"{_ms(fcb['CoV peak'].get('rms_d'), '.1f')} | {_ms(fan, '.1f')} | {B} | "
+                    f"{_ms(a.get('dilation_error'), '+.3f')} | {_ms(a.get('rms_share'), '.0f', 100)} | "
+                    f"{core} |")
+    if not rows:
+        return []
+    return ["## Headline numbers", "",
+            "FCB: RMS error over the levels against the displacement truth [particle diameters] "
+            "(jump rule: the share of levels it answers); the stream-tube fan's edges likewise. "
+            "B [mm]: engineering-model fit / centre-line method / measured in the simulated flow. "
+            "Dilation: inferred minus true. Model RMS: the engineering model's residence-time "
+            "RMS as a share of the discharge time [%]. Core speeds: the stream tubes' central "
+            "half against the true profile (RMS / peak). Means ± sd over the repeats; each "
+            "scenario's section below has every truth definition and the adaptive seeding.", "",
+            "| scenario | jump rule [d] | inverted V [d] | CoV peak [d] | fan edge [d] | "
+            "B fit / centre / measured [mm] | dilation error | model RMS [%] | core speeds |",
+            "|---|---|---|---|---|---|---|---|---|", *rows, ""]

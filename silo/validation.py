@@ -22,7 +22,6 @@
 from __future__ import annotations
 
 import hashlib
-import math
 import json
 import os
 import time
@@ -236,52 +235,6 @@ def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | No
                         measurement, timing)
 
 
-def headline_table(reports: list[Path]) -> list[str]:
-    """Markdown lines: one row per scenario of the headline scores, read from the
-    ``scorecard.json`` beside each ``scorecard.md`` (mean ± sd over the repeats)."""
-    def ms(st, scale=1.0, spec=".1f"):
-        m, sd = (st or {}).get("mean"), (st or {}).get("sd")
-        if m is None or not math.isfinite(m):
-            return "-"
-        return f"{m * scale:{spec}}" + (f" ± {sd * scale:{spec.replace('+', '')}}" if sd is not None
-                                         and math.isfinite(sd) else "")
-    rows = []
-    for rep in reports:
-        js = rep.with_suffix(".json")
-        if not js.exists():
-            continue
-        card = json.loads(js.read_text())
-        a = card["aggregate"]
-        fcb = {m: a["fcb"].get(m, {}).get("displacement", {}) for m in
-               ("jump rule", "inverted V", "CoV peak")}
-        jump = ms(fcb["jump rule"].get("rms_d"))
-        answered = (fcb["jump rule"].get("answered") or {}).get("mean")
-        if answered is not None and math.isfinite(answered):
-            jump = "no answer" if jump == "-" else jump + f" ({answered:.0%})"
-        fan = a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d")
-        B = " / ".join(ms(a.get(k), 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m"))
-        core = ms(a.get("inverse_speed_rel_rms_core"), 1, ".2f")
-        if a.get("inverse_degenerate_runs"):
-            core += f" ({a['inverse_degenerate_runs']} fan(s) degenerate)"
-        rows.append(f"| {card['scenario']} | {jump} | {ms(fcb['inverted V'].get('rms_d'))} | "
-                    f"{ms(fcb['CoV peak'].get('rms_d'))} | {ms(fan)} | {B} | "
-                    f"{ms(a.get('dilation_error'), 1, '+.3f')} | {ms(a.get('rms_share'), 100, '.0f')} | "
-                    f"{core} |")
-    if not rows:
-        return []
-    return ["## Headline numbers", "",
-            "FCB: RMS error over the levels against the displacement truth [particle diameters] "
-            "(jump rule: the share of levels it answers); the stream-tube fan's edges likewise. "
-            "B [mm]: engineering-model fit / centre-line method / measured in the simulated flow. "
-            "Dilation: inferred minus true. Model RMS: the engineering model's residence-time "
-            "RMS as a share of the discharge time [%]. Core speeds: the stream tubes' central "
-            "half against the true profile (RMS / peak). Means ± sd over the repeats; each "
-            "scenario's section below has every truth definition and the adaptive seeding.", "",
-            "| scenario | jump rule [d] | inverted V [d] | CoV peak [d] | fan edge [d] | "
-            "B fit / centre / measured [mm] | dilation error | model RMS [%] | core speeds |",
-            "|---|---|---|---|---|---|---|---|---|", *rows, ""]
-
-
 def write_docs(reports: list[Path], path: Path, failed: list | None = None,
                excluded: list | None = None, kept: list | None = None) -> Path:
     """The combined scorecard of several scenarios (``docs/validation.md``): each scenario's
@@ -300,6 +253,7 @@ def write_docs(reports: list[Path], path: Path, failed: list | None = None,
     for name, why in failed or []:
         parts += [f"**{name}: the validation failed** ({why}).", ""]
     kept = [Path(k) for k in kept or []]
+    from analysis.report_validation import headline_table
     parts += headline_table([Path(r) for r in list(reports) + kept])
     for rep in list(reports) + kept:
         text = Path(rep).read_text().splitlines()

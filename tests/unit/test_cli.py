@@ -93,7 +93,7 @@ def test_headline_table_reads_the_scorecards(tmp_path):
     """The combined scorecard's headline row: a scenario's numbers from its scorecard.json."""
     import json
 
-    from silo.validation import headline_table
+    from analysis.report_validation import headline_table
 
     st = lambda m, sd: {"mean": m, "sd": sd, "n": 2}  # noqa: E731
     fcb = {"jump rule": {"displacement": {"rms_d": st(8.3, 0.3), "answered": st(0.59, 0.0)}},
@@ -103,8 +103,9 @@ def test_headline_table_reads_the_scorecards(tmp_path):
            "B_truth_m": st(0.0536, 0.0048), "dilation_error": st(0.0001, 0.002),
            "rms_share": st(0.083, 0.006), "inverse_speed_rel_rms_core": st(0.13, 0.05),
            "inverse_fcb": {"displacement": {"rms_d": st(5.6, 0.4)}}}
+    agg["fcb"]["jump rule"]["displacement"]["rms_d"] = st(None, None)  # no answer: JSON null
     (tmp_path / "scorecard.json").write_text(json.dumps({"scenario": "s", "aggregate": agg}))
     lines = headline_table([tmp_path / "scorecard.md"])
-    assert lines[-2] == ("| s | 8.3 ± 0.3 (59%) | 10.8 ± 0.4 | 19.0 ± 0.3 | 5.6 ± 0.4 | "
+    assert lines[-2] == ("| s | no answer | 10.8 ± 0.4 | 19.0 ± 0.3 | 5.6 ± 0.4 | "
                          "73.7 ± 5.6 / 51.1 ± 0.6 / 53.6 ± 4.8 | +0.000 ± 0.002 | 8 ± 1 | "
                          "0.13 ± 0.05 |")
