@@ -299,9 +299,8 @@ def headline_table(reports: list[Path]) -> list[str]:
             jump = "no answer" if jump == "-" else jump + f" ({answered:.0%})"
         fan = a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d")
         B = " / ".join(_ms(a.get(k), ".1f", 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m"))
-        core = _ms(a.get("inverse_speed_rel_rms_core"), ".2f")
-        if a.get("inverse_degenerate_runs"):
-            core += f" ({a['inverse_degenerate_runs']} fan(s) degenerate)"
+        core = _ms(a.get("inverse_speed_rel_rms_core"), ".2f") + \
+            _degenerate(a, len(card.get("runs", [])))
         rows.append(f"| {card['scenario']} | {jump} | {_ms(fcb['inverted V'].get('rms_d'), '.1f')} | "
                     f"{_ms(fcb['CoV peak'].get('rms_d'), '.1f')} | {_ms(fan, '.1f')} | {B} | "
                     f"{_ms(a.get('dilation_error'), '+.3f')} | {_ms(a.get('rms_share'), '.0f', 100)} | "

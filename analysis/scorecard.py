@@ -328,7 +328,7 @@ def per_level(scores: list[dict], methods: list[str]) -> dict:
         for defn, first in scores[0]["fcb"][m].items():
             E = np.array([s["fcb"][m][defn]["error_m"] for s in scores if m in s["fcb"]], float)
             n = np.sum(np.isfinite(E), axis=0)
-            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+            with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # levels no run answered
                 mean = np.nanmean(E, axis=0)
                 sd = np.where(n > 1, np.nanstd(E, axis=0, ddof=1), np.nan)
