@@ -17,7 +17,7 @@ import numpy as np
 
 from silo_io.run_log import read_run
 
-from .report_tools import Report, fmt
+from .report_tools import Report, fmt, plt
 from .scorecard import aggregate, stats
 from .truth_extract import _window_frames
 
@@ -56,8 +56,10 @@ def parallel_efficiency(timing: dict, repeats: int) -> float:
 
 
 def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
-                 adaptive: dict | None, measurement, timing: dict) -> Path:
-    """Write ``OUT/scorecard.md``, its figures and ``OUT/scorecard.json``; returns the .md."""
+                 adaptive: dict | None, measurement, timing: dict,
+                 regimes: list[dict] | None = None) -> Path:
+    """Write ``OUT/scorecard.md``, its figures and ``OUT/scorecard.json``; returns the .md.
+    ``regimes``: each run's measured flow regime (:meth:`analysis.regime.Regime.to_dict`)."""
     out = Path(out)
     rep = Report(out, f"Validation scorecard: {scenario.name}")
     agg = aggregate(scores)
@@ -74,6 +76,8 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
                + (f"parallel efficiency {fmt(eff, '.2f')}." if not timing.get("reused_runs") else
                   f"{timing['reused_runs']} finished run(s) reused, so no parallel efficiency "
                   "(`docs/performance.md` has the measured one)."), ""]
+    if regimes:
+        regime_section(rep, regimes)
     rep.section("FCB: RMS error over the levels against each truth definition",
                 "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
                 "'answered': the share of levels and sides with an estimate.")
@@ -151,7 +155,9 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
     error_bar_figure(rep, agg)
     rep.numbers = {"scenario": scenario.name, "measurement": asdict(measurement),
                    "timing": timing | {"parallel_efficiency": eff}, "aggregate": agg,
-                   "runs": [_strip(s) for s in scores], "adaptive": adaptive_json}
+                   "runs": [_strip(s) for s in scores], "adaptive": adaptive_json,
+                   "regime": regimes or [],
+                   "regime_number": stats([r["regime_number"] for r in regimes or []])}
     return rep.write("scorecard")                # scorecard.md and scorecard.json
 
 
@@ -301,7 +307,8 @@ def headline_table(reports: list[Path]) -> list[str]:
         B = " / ".join(_ms(a.get(k), ".1f", 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m"))
         core = _ms(a.get("inverse_speed_rel_rms_core"), ".2f") + \
             _degenerate(a, len(card.get("runs", [])))
-        rows.append(f"| {card['scenario']} | {jump} | {_ms(fcb['inverted V'].get('rms_d'), '.1f')} | "
+        rn = _ms(card.get("regime_number"), ".2f")
+        rows.append(f"| {card['scenario']} | {rn} | {jump} | {_ms(fcb['inverted V'].get('rms_d'), '.1f')} | "
                     f"{_ms(fcb['CoV peak'].get('rms_d'), '.1f')} | {_ms(fan, '.1f')} | {B} | "
                     f"{_ms(a.get('dilation_error'), '+.3f')} | {_ms(a.get('rms_share'), '.0f', 100)} | "
                     f"{core} |")
@@ -315,6 +322,80 @@ def headline_table(reports: list[Path]) -> list[str]:
             "RMS as a share of the discharge time [%]. Core speeds: the stream tubes' central "
             "half against the true profile (RMS / peak). Means ± sd over the repeats; each "
             "scenario's section below has every truth definition and the adaptive seeding.", "",
-            "| scenario | jump rule [d] | inverted V [d] | CoV peak [d] | fan edge [d] | "
-            "B fit / centre / measured [mm] | dilation error | model RMS [%] | core speeds |",
-            "|---|---|---|---|---|---|---|---|---|", *rows, ""]
+            "Regime number: the channel's half-width over the axis-to-wall distance at mid "
+            "height (about 0.5 in the thesis's silo; 1: the channel fills the silo).", "",
+            "| scenario | regime number | jump rule [d] | inverted V [d] | CoV peak [d] | "
+            "fan edge [d] | B fit / centre / measured [mm] | dilation error | model RMS [%] | "
+            "core speeds |",
+            "|---|---|---|---|---|---|---|---|---|---|", *rows, ""]
+
+
+def regime_section(rep: Report, regimes: list[dict]) -> None:
+    """The runs' measured flow regime beside the thesis's (:mod:`analysis.report_regime`)."""
+    from .regime import Regime
+    from .report_regime import regime_figure, regime_table
+    regs = [Regime.from_dict(r) for r in regimes]
+    rep.section("Flow regime (measured from the truth)",
+                "Fully developed window (20-60 % of the exits); the thesis's model silo had "
+                "internal funnel flow (Table 3.6). Regime number: channel half-width over the "
+                "axis-to-wall distance at the middle standard height (1 %-speed definition): "
+                + ", ".join(f"{r.regime_number:.2f}" for r in regs) + ". Definitions: "
+                "`analysis/regime.py`.")
+    rep.md += regime_table(regs) + [""]
+    regime_figure(regs, rep.out / "regime.png")
+    rep.md += ["![flow regime](regime.png)", "", "*Channel half-width against height (each "
+               "truth definition) beside Table 3.6.*", ""]
+
+
+def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
+    """The regime map of the combined scorecard: each FCB method's RMS error (displacement
+    truth), in particle diameters and in half widths, against the scenario's regime number;
+    markdown lines (a table and the figure, saved to ``png`` and linked as ``link``)."""
+    rows, pts = [], {}
+    for rep in reports:
+        js = rep.with_suffix(".json")
+        if not js.exists():
+            continue
+        card = json.loads(js.read_text())
+        rn = (card.get("regime_number") or {}).get("mean")
+        if rn is None or not math.isfinite(rn):
+            continue
+        a = card["aggregate"]
+        cells = []
+        for m in ("jump rule", "inverted V", "CoV peak"):
+            st = a["fcb"].get(m, {}).get("displacement", {})
+            d_, hw = (st.get("rms_d") or {}).get("mean"), (st.get("rms_half_width") or {}).get("mean")
+            pts.setdefault(m, []).append((rn, d_, hw))
+            cells.append(f"{fmt(d_, '.1f')} / {fmt(hw, '.2f')}")
+        fan = (a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d") or {}).get("mean")
+        pts.setdefault("fan edge", []).append((rn, fan, math.nan))
+        cells.append(fmt(fan, ".1f"))
+        rows.append((rn, f"| {card['scenario']} | {rn:.2f} | " + " | ".join(cells) + " |"))
+    if not rows:
+        return []
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    for k, (m, p) in enumerate(pts.items()):
+        p = sorted((x for x in p if x[1] is not None and math.isfinite(x[1])), key=lambda x: x[0])
+        if not p:
+            continue
+        axes[0].plot([x[0] for x in p], [x[1] for x in p], "o-", color=f"C{k}", label=m)
+        hw = [(x[0], x[2]) for x in p if x[2] is not None and math.isfinite(x[2])]
+        if hw:
+            axes[1].plot(*zip(*hw), "o-", color=f"C{k}", label=m)
+    for ax, lab in zip(axes, ("FCB RMS error [d]", "FCB RMS error [half width]")):
+        ax.axvspan(0.4, 0.65, color="k", alpha=0.08)
+        ax.set_xlabel("regime number: channel / half width at mid height")
+        ax.set_ylabel(lab)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("grey: the thesis's silo (Table 3.6: 0.52 at 300 mm)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return ["## Regime map", "",
+            "Each FCB method's RMS error against the displacement truth (particle diameters / "
+            "half widths) by the scenario's regime number (the channel's half-width over the "
+            "axis-to-wall distance at mid height, 1 %-speed truth; mean over the repeats): "
+            "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
+            "", "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
+            "|---|---|---|---|---|---|", *[r for _, r in sorted(rows)], "",
+            f"![regime map]({link})", ""]

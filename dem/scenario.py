@@ -101,6 +101,9 @@ class Material:
     wall_friction: float  #: particle-wall Coulomb coefficient [-]
     restitution: float  #: [-]
     rolling_resistance: float  #: rolling-resistance coefficient mu_r [-]
+    #: quasi-2-D friction against the front and back walls, as a force limit of
+    #: ``front_back_friction * m g`` on each particle's velocity (dem.space.add_front_back_friction) [-]
+    front_back_friction: float
     angular_damping_per_s: float  #: [1/s]
     angle_of_repose_target_deg: float  #: what the material is meant to give [deg]
     note: str = ""
@@ -110,9 +113,20 @@ class Material:
         return self.diameter_m * (1 + self.polydispersity)
 
     @property
+    def shape_area_factor(self) -> float:
+        """Particle area over the area of its circumscribed disk [-] (1 for a disk; a
+        regular polygon of circumradius R has area (n/2) R^2 sin(2 pi/n))."""
+        if self.shape == "disk":
+            return 1.0
+        n = self.polygon_sides
+        return n * math.sin(2 * math.pi / n) / (2 * math.pi)
+
+    @property
     def mean_area_m2(self) -> float:
-        """Mean particle area for uniformly distributed diameters [m^2]."""
-        return math.pi * self.diameter_m**2 / 4 * (1 + self.polydispersity**2 / 3)
+        """Mean particle area for uniformly distributed diameters [m^2] (diameter: of the
+        circumscribed disk for a polygon)."""
+        return (math.pi * self.diameter_m**2 / 4 * (1 + self.polydispersity**2 / 3)
+                * self.shape_area_factor)
 
 
 @dataclass(frozen=True)
@@ -356,6 +370,7 @@ def _read_material(m: _Section) -> Material:
         wall_friction=m.get("wall_friction", float, 0.2, nonneg=True),
         restitution=m.get("restitution", float, 0.1, lo=0.0, hi=1.0),
         rolling_resistance=m.get("rolling_resistance", float, 0.0, nonneg=True),
+        front_back_friction=m.get("front_back_friction", float, 0.0, lo=0.0, hi=1.0),
         angular_damping_per_s=m.get("angular_damping_per_s", float, 0.0, nonneg=True),
         angle_of_repose_target_deg=m.get("angle_of_repose_target_deg", float, lo=0.0, hi=89.0),
         note=m.get("note", str, ""),

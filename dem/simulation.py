@@ -33,7 +33,7 @@ from silo_io.run_log import RunLogWriter
 from . import truth
 from .progress import Progress
 from .scenario import PACKING_FRACTION_ESTIMATE, Scenario
-from .space import (add_particles, add_rolling_resistance, add_walls, new_space, particle_areas,
+from .space import (add_particle_constraints, add_particles, add_walls, new_space, particle_areas,
                     wall_segments)
 
 _FIELDS = (pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
@@ -187,7 +187,7 @@ class Simulation:
         angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
         if f.method == "distributed":
             bodies = add_particles(space, m, pos, radii, angles)
-            add_rolling_resistance(space, m, bodies, radii)
+            add_particle_constraints(space, m, bodies, radii)
         else:
             bodies = []
         handle = _Bodies(space, bodies)
@@ -203,7 +203,7 @@ class Simulation:
                 rows = pos[sl].copy()
                 rows[:, 1] = spawn_z + (rows[:, 1] - rows[:, 1].min())
                 new = add_particles(space, m, rows, radii[sl], None if angles is None else angles[sl])
-                add_rolling_resistance(space, m, new, radii[sl])
+                add_particle_constraints(space, m, new, radii[sl])
                 for b in new:
                     b.velocity = (0.0, -1.0)
                 handle.extend(new)
@@ -316,7 +316,7 @@ class Simulation:
         space = new_space(s, n)
         add_walls(space, g, m, top, with_gate=d.feeder is not None)  # the gate stays for a feeder
         bodies = add_particles(space, m, settled, radii)
-        add_rolling_resistance(space, m, bodies, radii)
+        add_particle_constraints(space, m, bodies, radii)
         handle = _Bodies(space, bodies)
 
         tracers = self._seed_tracers(settled, radii)

@@ -148,3 +148,36 @@ def add_rolling_resistance(space: pymunk.Space, m: Material, bodies: list[pymunk
         motor = pymunk.SimpleMotor(b, space.static_body, 0.0)
         motor.max_force = m.rolling_resistance * r * b.mass * 9.81
         space.add(motor)
+
+
+def add_front_back_friction(space: pymunk.Space, m: Material, bodies: list[pymunk.Body]) -> None:
+    """Quasi-2-D friction against the silo's front and back walls.
+
+    Model: each particle slides on the plane against a Coulomb force of at most
+    ``mu_fb m g`` (``mu_fb`` = ``front_back_friction``), the weight standing in for the normal
+    force the front and back walls exert. It is the usual pymunk idiom for friction with a
+    plane (the "tank" demo): a ``PivotJoint`` between the particle's centre and the static
+    body with ``max_bias = 0`` (no position correction, so it only removes relative
+    velocity) and ``max_force = mu_fb m g`` (``collide_bodies`` must stay true: the walls are shapes of the
+    static body). Acting inside the solver, it stops a particle
+    whose other forces are below the limit (static friction) and decelerates a free one at
+    ``mu_fb g`` (tested). Rotation against the plane is left free.
+
+    Cost: one constraint per particle, about what the rolling-resistance motor costs
+    (``docs/calibration.md``).
+    """
+    if m.front_back_friction <= 0:
+        return
+    for b in bodies:
+        joint = pymunk.PivotJoint(space.static_body, b, (0.0, 0.0), (0.0, 0.0))
+        joint.max_bias = 0.0
+        joint.max_force = m.front_back_friction * b.mass * 9.81
+        space.add(joint)
+
+
+def add_particle_constraints(space: pymunk.Space, m: Material, bodies: list[pymunk.Body],
+                             radii: np.ndarray) -> None:
+    """Every per-particle constraint the material asks for (rolling resistance, front/back
+    friction)."""
+    add_rolling_resistance(space, m, bodies, radii)
+    add_front_back_friction(space, m, bodies)

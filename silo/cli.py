@@ -6,6 +6,8 @@ run        simulate a scenario (default: the model silo, concentric) and write r
            residence_times.csv and summary.json
 thesis     the analyses on the thesis's own data: report.md, figures, report.json
 validate   repeated synthetic experiments on Dask, every method scored against the truth
+calibrate  scenario parameters calibrated against the thesis's flow regime (optuna on Dask)
+regime     the flow regime of run logs against the thesis's (Table 3.6)
 scenarios  list the shipped scenarios
 """
 
@@ -124,6 +126,31 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --all: the combined markdown scorecard (e.g. docs/validation.md)")
     v.add_argument("--quiet", action="store_true", help="no progress bars")
 
+    c = sub.add_parser("calibrate", help="calibrate scenario parameters against the thesis's "
+                       "flow regime on Dask (optuna; proxy stage, then full runs)",
+                       description="Reads CALIBRATION.toml (base scenario, parameter ranges, "
+                       "regime targets, proxy and full stages), searches the proxy stage with "
+                       "optuna's seeded TPE sampler on a Dask cluster, runs the best points at "
+                       "full size on several seeds, and writes DIR/calibration.md, "
+                       "DIR/regime.png, DIR/calibration.json and DIR/best.toml. Finished runs "
+                       "in DIR/runs are reused: a rerun replays the search from the cache.")
+    c.add_argument("calibration", help="a calibration TOML file (e.g. "
+                   "scenarios/calibration/model-silo-funnel.toml)")
+    c.add_argument("--out", default=None, metavar="DIR",
+                   help="output directory (default: ./out/calibrate/<calibration name>)")
+    c.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler (default: a LocalCluster, one worker per core)")
+    c.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    g = sub.add_parser("regime", help="measure the flow regime of run logs against the thesis's",
+                       description="Reads each RUN.mcap's ground truth and writes the regime "
+                       "table (FCB half-width at the standard heights, effective B, stagnant "
+                       "share, speed ratios, rate, dead-zone angle, jams) beside the thesis's "
+                       "(Table 3.6) to DIR/regime.md, with DIR/regime.png and DIR/regime.json.")
+    g.add_argument("logs", nargs="+", metavar="RUN.mcap", help="run logs")
+    g.add_argument("--out", default="out/regime", metavar="DIR",
+                   help="output directory (default: ./out/regime)")
+
     sub.add_parser("scenarios", help="list the shipped scenarios")
     return p
 
@@ -142,6 +169,10 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "validate":
             return cmd_validate(args)
+        if args.command == "calibrate":
+            return cmd_calibrate(args)
+        if args.command == "regime":
+            return cmd_regime(args)
     except CliError as exc:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2
@@ -190,6 +221,56 @@ def cmd_validate(args) -> int:
         missing = [n for n in args.exclude if not (out / n / "scorecard.md").exists()]
         print(f"wrote {write_docs(reports, Path(args.docs), failed, missing, kept)}")
     return 1 if failed else 0
+
+
+def cmd_calibrate(args) -> int:
+    from dem.scenario import ScenarioError
+    from silo.calibration import calibrate
+    from silo.calibration_spec import load_calibration
+
+    try:
+        cal = load_calibration(args.calibration)
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from None
+    out = Path(args.out or f"out/calibrate/{cal.name}")
+    signal.signal(signal.SIGTERM, _sigterm)
+    try:
+        path = calibrate(args.calibration, out, scheduler=args.scheduler, quiet=args.quiet)
+    except ScenarioError as exc:
+        raise CliError(str(exc)) from None
+    except KeyboardInterrupt:
+        print(f"silo: interrupted; finished runs in {out}/runs are reused by the next "
+              f"`silo calibrate`", file=sys.stderr)
+        return 130
+    print(f"wrote {path}")
+    return 0
+
+
+def cmd_regime(args) -> int:
+    from analysis.regime import measure_regime
+    from analysis.report_regime import regime_figure, regime_table
+    from silo_io.mcap_contract import jsonable
+    from silo_io.run_log import read_run
+
+    regimes = []
+    for p in args.logs:
+        if not Path(p).is_file():
+            raise CliError(f"{p}: no such run log")
+        log = read_run(p, particles=False, fields=True)
+        if not log.fields:
+            raise CliError(f"{p}: no /truth/fields frames; expected a silo run log")
+        regimes.append(measure_regime(log))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    lines = ["# Flow regime against the thesis's", ""] + regime_table(regimes) + \
+        ["", "![regime](regime.png)", ""]
+    (out / "regime.md").write_text("\n".join(lines) + "\n")
+    regime_figure(regimes, out / "regime.png")
+    (out / "regime.json").write_text(json.dumps(jsonable([r.to_dict() for r in regimes]),
+                                                indent=1))
+    print("\n".join(lines[2:-2]))
+    print(f"wrote {out}/regime.md, {out}/regime.png, {out}/regime.json")
+    return 0
 
 
 def cmd_scenarios() -> int:

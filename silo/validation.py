@@ -34,10 +34,16 @@ from analysis.synthetic import MeasurementModel
 
 
 def run_key(scenario, seed: int) -> str:
-    """``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its seed)."""
+    """``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its seed).
+
+    The file the scenario was read from (``source``) is not hashed: the same scenario read
+    from a shipped name, a path or a calibration point is the same run (``silo calibrate``'s
+    full-stage runs are the validation's runs of the scenario it ships)."""
     from silo_io.mcap_contract import jsonable
     s = scenario.with_seed(seed)
-    digest = hashlib.sha256(json.dumps(jsonable(asdict(s)), sort_keys=True).encode()).hexdigest()
+    content = asdict(s)
+    content.pop("source", None)
+    digest = hashlib.sha256(json.dumps(jsonable(content), sort_keys=True).encode()).hexdigest()
     return f"{s.name}-{digest[:10]}-seed{seed}"
 
 
@@ -98,6 +104,14 @@ def score(run_dir: str, measurement: MeasurementModel, seed: int, points=None,
     if points is not None:
         return {"table": table, "fcb": score_fcb_methods(table, log, pooled_table)}
     return {"table": table, **score_run(table, log, pooled_table)}
+
+
+def regime_of(run_dir: str) -> dict:
+    """The measured flow regime of one run at the standard heights (on a worker)."""
+    from analysis.regime import measure_regime
+    from silo_io.run_log import read_run
+    return measure_regime(read_run(Path(run_dir) / "run.mcap", particles=False,
+                                   fields=True)).to_dict()
 
 
 def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
@@ -222,6 +236,8 @@ def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | No
                 [client.submit(score, d, measurement, s, pts, pooled_ad, pure=False)
                  for d, s in zip(list(run_dirs.values())[1:], seeds[1:])])
             adaptive_scores = {"points": pts, "scores": adaptive_scores}
+        regimes = client.gather([client.submit(regime_of, d, pure=False)
+                                 for d in run_dirs.values()])
         t_all = time.perf_counter() - t0
     finally:
         client.close()
@@ -232,7 +248,7 @@ def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | No
               "run_wall_s": [s.get("wall_time_s") for s in summaries],
               "workers": (os.cpu_count() if scheduler is None else None)}
     return write_report(out, scenario, list(run_dirs.values()), scores, adaptive_scores,
-                        measurement, timing)
+                        measurement, timing, regimes)
 
 
 def write_docs(reports: list[Path], path: Path, failed: list | None = None,
@@ -253,8 +269,11 @@ def write_docs(reports: list[Path], path: Path, failed: list | None = None,
     for name, why in failed or []:
         parts += [f"**{name}: the validation failed** ({why}).", ""]
     kept = [Path(k) for k in kept or []]
-    from analysis.report_validation import headline_table
+    from analysis.report_validation import headline_table, regime_map
     parts += headline_table([Path(r) for r in list(reports) + kept])
+    figdir.mkdir(parents=True, exist_ok=True)
+    parts += regime_map([Path(r) for r in list(reports) + kept], figdir / "regime_map.png",
+                        os.path.relpath(figdir / "regime_map.png", path.parent))
     for rep in list(reports) + kept:
         text = Path(rep).read_text().splitlines()
         if rep in kept:

@@ -104,8 +104,33 @@ def test_headline_table_reads_the_scorecards(tmp_path):
            "rms_share": st(0.083, 0.006), "inverse_speed_rel_rms_core": st(0.13, 0.05),
            "inverse_fcb": {"displacement": {"rms_d": st(5.6, 0.4)}}}
     agg["fcb"]["jump rule"]["displacement"]["rms_d"] = st(None, None)  # no answer: JSON null
-    (tmp_path / "scorecard.json").write_text(json.dumps({"scenario": "s", "aggregate": agg}))
+    (tmp_path / "scorecard.json").write_text(json.dumps({"scenario": "s", "aggregate": agg,
+                                                         "regime_number": st(0.48, 0.02)}))
     lines = headline_table([tmp_path / "scorecard.md"])
-    assert lines[-2] == ("| s | no answer | 10.8 ± 0.4 | 19.0 ± 0.3 | 5.6 ± 0.4 | "
+    assert lines[-2] == ("| s | 0.48 ± 0.02 | no answer | 10.8 ± 0.4 | 19.0 ± 0.3 | 5.6 ± 0.4 | "
                          "73.7 ± 5.6 / 51.1 ± 0.6 / 53.6 ± 4.8 | +0.000 ± 0.002 | 8 ± 1 | "
                          "0.13 ± 0.05 |")
+
+
+def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
+    """The regime map's rows: sorted by regime number, each method's RMS error in d / half
+    widths read from the scorecard.json; the figure is written."""
+    import json
+
+    from analysis.report_validation import regime_map
+
+    st = lambda m: {"mean": m, "sd": 0.0, "n": 2}  # noqa: E731
+    for name, rn, err in (("funnel", 0.5, 4.0), ("plug", 1.0, 9.0)):
+        fcb = {m: {"displacement": {"rms_d": st(err), "rms_half_width": st(err / 36)}}
+               for m in ("jump rule", "inverted V", "CoV peak")}
+        d = tmp_path / name
+        d.mkdir()
+        (d / "scorecard.json").write_text(json.dumps({
+            "scenario": name, "regime_number": st(rn),
+            "aggregate": {"fcb": fcb, "inverse_fcb": {"displacement": {"rms_d": st(err + 1)}}}}))
+    lines = regime_map([tmp_path / "plug" / "scorecard.md", tmp_path / "funnel" / "scorecard.md"],
+                       tmp_path / "map.png", "map.png")
+    rows = [ln for ln in lines if ln.startswith("| funnel") or ln.startswith("| plug")]
+    assert rows == ["| funnel | 0.50 | 4.0 / 0.11 | 4.0 / 0.11 | 4.0 / 0.11 | 5.0 |",
+                    "| plug | 1.00 | 9.0 / 0.25 | 9.0 / 0.25 | 9.0 / 0.25 | 10.0 |"]
+    assert (tmp_path / "map.png").stat().st_size > 10_000

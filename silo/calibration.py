@@ -1,0 +1,258 @@
+"""``silo calibrate CALIBRATION.toml``: scenario parameters calibrated against the thesis's
+flow regime on Dask.
+
+1. **Proxy stage.** optuna's TPE sampler (seeded) proposes points in the calibration's
+   parameter ranges; each point is the base scenario with the point's values and the proxy
+   overrides (a shallow fill, say), run on every proxy seed. Points are asked in batches of
+   as many as there are workers, all of a batch run before any is told, and told in order:
+   the search is deterministic, and a rerun replays it, finding every finished run in the
+   cache.
+2. **Full stage.** The ``keep`` best distinct proxy points run at full size on every full
+   seed, with each companion (e.g. the eccentric outlet, for the rate ratio) beside them.
+   The best point is the one with the lowest mean loss over the full seeds.
+3. **Cache.** Every run lives in ``OUT/runs/<name>-<hash>-seed<N>/`` (the hash of the
+   resolved scenario, as in ``silo validate``); its ``regime.json`` (the measured regime,
+   :mod:`analysis.regime`) is written once and reused.
+4. **Loss.** Per target, ``weight x (error / tolerance)^2``, summed: FCB half-width error
+   relative to the target at each height (averaged over heights); a jammed run costs
+   ``jam_penalty`` on top. A point's loss is the mean over its seeds.
+5. **Report.** ``OUT/calibration.md`` (targets against each candidate, the best point with
+   its spread over seeds, every proxy trial), ``OUT/regime.png`` (channel half-width against
+   height of the candidates beside Table 3.6), ``OUT/calibration.json``, and
+   ``OUT/best.toml``, the best point's full-size scenario (``OUT/best-<companion>.toml``
+   beside it for each companion).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .calibration_spec import Calibration, Target
+
+
+def apply_overrides(text: str, overrides) -> str:
+    """The scenario TOML ``text`` with ``("section.key", value)`` overrides set, validated."""
+    import tomli_w
+
+    from dem.scenario import parse_scenario
+    doc = tomllib.loads(text)
+    for key, value in overrides:
+        *path, leaf = key.split(".")
+        node = doc
+        for p in path:
+            node = node.setdefault(p, {})
+        node[leaf] = float(value) if isinstance(value, (float, np.floating)) else \
+            (int(value) if isinstance(value, (np.integer,)) else value)
+    out = tomli_w.dumps(doc)
+    parse_scenario(out, where=f"calibration point {dict(overrides)}")  # one-line error if bad
+    return out
+
+
+def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
+    """Simulate (unless cached) and measure one run's regime (on a worker)."""
+    from analysis.regime import measure_regime
+    from silo_io.run_log import read_run
+
+    from .validation import simulate
+    d = Path(run_dir)
+    cached = d / "regime.json"
+    if cached.exists() and (d / "summary.json").exists():
+        return json.loads(cached.read_text())
+    simulate(scenario_text, seed, run_dir)
+    log = read_run(d / "run.mcap", particles=False, fields=True)
+    reg = measure_regime(log, heights_m).to_dict()
+    reg["wall_time_s"] = (log.summary or {}).get("wall_time_s")
+    tmp = cached.with_suffix(".tmp")
+    tmp.write_text(json.dumps(reg, allow_nan=True))
+    tmp.replace(cached)
+    return reg
+
+
+def _err(target: Target, reg: dict, companions: dict[str, dict]) -> float:
+    """The target's error in units of its tolerance (squared later); NaN counts as 3."""
+    k = target.kind
+    if k == "fcb_halfwidth":
+        got = np.array([np.nan if v is None else v for v in reg["fcb_halfwidth_m"][target.definition]])
+        want = np.asarray(target.value, float)[:len(got)]
+        rel = (got[:len(want)] - want) / want / target.tolerance
+        rel = np.where(np.isfinite(rel), rel, 3.0)
+        return float(np.sqrt(np.mean(rel**2)))
+    if k == "B_over_d":
+        v = _f(reg["B_eff_converging_m"]) / reg["diameter_m"]
+    elif k == "repose_deg":
+        v = _f(reg["repose_deg"])
+    elif k == "stagnant_fraction":
+        v = _f(reg["stagnant_fraction"])
+    elif k == "wall_over_axis":
+        vals = np.array([np.nan if x is None else x for x in reg["wall_over_axis"]], float)
+        v = float(np.nanmean(vals)) if np.isfinite(vals).any() else float("nan")
+    elif k == "rate_ratio":
+        comp = companions.get(target.companion)
+        v = _f(comp["rate_m2_per_s"]) / _f(reg["rate_m2_per_s"]) if comp else float("nan")
+    else:  # pragma: no cover - the spec rejects unknown kinds
+        raise ValueError(k)
+    e = (v - float(target.value)) / target.tolerance
+    return float(e) if np.isfinite(e) else 3.0
+
+
+def _f(v) -> float:
+    return float("nan") if v is None else float(v)
+
+
+def loss(cal: Calibration, reg: dict, companions: dict[str, dict] | None = None,
+         use_rate_ratio: bool = True) -> tuple[float, dict[str, float]]:
+    """(loss, {target kind: error in tolerances}) of one run (module docstring, item 4)."""
+    parts = {}
+    total = 0.0
+    for t in cal.targets:
+        if t.kind == "rate_ratio" and not use_rate_ratio:
+            continue
+        e = _err(t, reg, companions or {})
+        parts[t.kind] = e
+        total += t.weight * e * e
+    if reg.get("jammed"):
+        total += cal.jam_penalty
+    return total, parts
+
+
+@dataclass
+class Point:
+    """One calibration point: its parameter values and every run made of it."""
+
+    params: dict[str, Any]
+    stage: str
+    trial: int
+    runs: list[dict] = field(default_factory=list)  #: regime dicts, one per seed
+    companions: dict[str, list[dict]] = field(default_factory=dict)
+    losses: list[float] = field(default_factory=list)
+    parts: list[dict] = field(default_factory=list)
+    keys: list[str] = field(default_factory=list)
+
+    @property
+    def loss(self) -> float:
+        return float(np.mean(self.losses)) if self.losses else float("inf")
+
+
+def _distributions(cal: Calibration):
+    import optuna
+    out = {}
+    for p in cal.parameters:
+        if p.choices:
+            out[p.key] = optuna.distributions.CategoricalDistribution(list(p.choices))
+        else:
+            out[p.key] = optuna.distributions.FloatDistribution(p.low, p.high, log=p.log)
+    return out
+
+
+def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, quiet: bool,
+               companions: bool) -> None:
+    """Run every seed (and companion) of ``points`` on the cluster; fill their runs and losses."""
+    from .validation import _progress_loop, run_key
+    from dem.scenario import parse_scenario
+    jobs = []   # (point, companion name or "", seed, key, future)
+    futs, dirs, by_key = {}, {}, {}
+    for pt in points:
+        overrides = tuple(pt.params.items()) + tuple(stage.overrides)
+        variants = [("", overrides)]
+        if companions:
+            variants += [(name, overrides + tuple(ov)) for name, ov in cal.companions]
+        for comp, ov in variants:
+            text = apply_overrides(base_text, ov)
+            scen = parse_scenario(text)
+            for seed in stage.seeds:
+                key = run_key(scen, seed)
+                d = str(out / "runs" / key)
+                if key not in by_key:  # one run per distinct scenario and seed, never two writers
+                    by_key[key] = client.submit(run_point, text, seed, d, stage.heights_m,
+                                                pure=False)
+                    futs[by_key[key]] = key
+                    dirs[key] = d
+                f = by_key[key]
+                jobs.append((pt, comp, seed, key, f))
+    _progress_loop(futs, dirs, quiet)
+    for pt, comp, seed, key, f in jobs:
+        reg = f.result()
+        if comp:
+            pt.companions.setdefault(comp, []).append(reg)
+        else:
+            pt.runs.append(reg)
+            pt.keys.append(key)
+    for pt in points:
+        pt.losses, pt.parts = [], []
+        for i, reg in enumerate(pt.runs):
+            comp = {c: runs[i] for c, runs in pt.companions.items() if i < len(runs)}
+            lo, parts = loss(cal, reg, comp, use_rate_ratio=companions)
+            pt.losses.append(lo)
+            pt.parts.append(parts)
+
+
+def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
+              quiet: bool = False, log=print) -> Path:
+    """The whole calibration (module docstring); returns the report's path."""
+    import optuna
+
+    from dem.scenario import builtin_text
+    from .calibration_spec import load_calibration
+    from .validation import client_for
+    cal = load_calibration(path)
+    base = Path(cal.base_scenario)
+    base_text = base.read_text() if base.is_file() else builtin_text(cal.base_scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    sampler = optuna.samplers.TPESampler(seed=cal.sampler_seed,
+                                         n_startup_trials=max(2, cal.proxy.trials // 3))
+    study = optuna.create_study(direction="minimize", sampler=sampler)
+    dists = _distributions(cal)
+    t0 = time.perf_counter()
+    client, cluster = client_for(scheduler)
+    proxy: list[Point] = []
+    try:
+        batch = max(1, len(client.scheduler_info().get("workers", {})) or os.cpu_count() or 1)
+        while len(proxy) < cal.proxy.trials:
+            n = min(batch, cal.proxy.trials - len(proxy))
+            trials = [study.ask(dists) for _ in range(n)]
+            pts = [Point(dict(t.params), "proxy", t.number) for t in trials]
+            _run_batch(client, cal, base_text, pts, cal.proxy, out, quiet, companions=False)
+            for t, pt in zip(trials, pts):
+                study.tell(t, pt.loss)
+            proxy += pts
+            best = min(proxy, key=lambda p: p.loss)
+            log(f"proxy: {len(proxy)}/{cal.proxy.trials} points, best loss {best.loss:.3g} "
+                f"at {_fmt(best.params)} ({time.perf_counter() - t0:.0f} s)")
+        full = []
+        seen = set()
+        for pt in sorted(proxy, key=lambda p: p.loss):
+            sig = json.dumps(pt.params, sort_keys=True)
+            if sig not in seen and len(full) < cal.full.keep:
+                seen.add(sig)
+                full.append(Point(dict(pt.params), "full", pt.trial))
+        _run_batch(client, cal, base_text, full, cal.full, out, quiet, companions=True)
+        log(f"full: {len(full)} points x {len(cal.full.seeds)} seeds done "
+            f"({time.perf_counter() - t0:.0f} s)")
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    best = min(full, key=lambda p: p.loss)
+    best_ov = tuple(best.params.items()) + tuple(cal.full.overrides)
+    head = f"# calibrated by silo calibrate {path} (best full-stage point, trial {best.trial})\n"
+    (out / "best.toml").write_text(head + apply_overrides(base_text, best_ov))
+    for name, ov in cal.companions:
+        (out / f"best-{name}.toml").write_text(
+            head.replace(")\n", f", companion {name})\n") + apply_overrides(base_text, best_ov + tuple(ov)))
+    from analysis.report_regime import write_calibration_report
+    return write_calibration_report(out, cal, proxy, full, best,
+                                    wall_s=time.perf_counter() - t0)
+
+
+def _fmt(params: dict) -> str:
+    return ", ".join(f"{k.split('.')[-1]}={v:.3g}" if isinstance(v, float) else
+                     f"{k.split('.')[-1]}={v}" for k, v in params.items())

@@ -1,0 +1,86 @@
+"""``silo calibrate``: the calibration file's one-line errors, the loss, and a whole tiny
+calibration on a LocalCluster (outputs, cache reuse, a deterministic replay)."""
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from dem.scenario import ScenarioError, parse_scenario
+from silo.calibration import apply_overrides, loss
+from silo.calibration_spec import parse_calibration
+
+DATA = Path(__file__).parent.parent / "data"
+TINY = (DATA / "calibration-tiny.toml").read_text()
+
+
+def _error(text: str) -> str:
+    with pytest.raises(ScenarioError) as exc:
+        parse_calibration(text, where="c.toml")
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.startswith("c.toml: ")
+    return msg
+
+
+@pytest.mark.parametrize("old, new, expected", [
+    ('base_scenario = "tiny"', "", r"\[calibration\]\.base_scenario: missing"),
+    ("high = 0.5", "high = 0.1", r"\[parameters\.material\.friction\]\.high: expected high > low"),
+    ("[targets.repose_deg]", "[targets.repose]", r"\[targets\.repose\]: unknown target"),
+    ('[companions.eccentric]\n"geometry.outlet_position" = "fully-eccentric"', "",
+     r"targets\.rate_ratio: expected a \[companions\.eccentric\] table"),
+    ("trials = 2", "trials = 0", r"\[proxy\]\.trials: expected a positive number"),
+    ("seeds = [1]\nheights_m", "seeds = [1.5]\nheights_m", r"\[proxy\]\.seeds: expected whole"),
+    ("[proxy]", "[proxy]\nrepeats = 3", r"\[proxy\]\.repeats: unknown key"),
+])
+def test_bad_calibration_files_get_one_line_errors(old, new, expected):
+    assert old in TINY
+    assert re.search(expected, _error(TINY.replace(old, new, 1)))
+
+
+def test_overrides_are_validated_as_scenarios():
+    from dem.scenario import builtin_text
+    text = apply_overrides(builtin_text("tiny"), [("material.friction", 0.7)])
+    assert parse_scenario(text).material.friction == 0.7
+    with pytest.raises(ScenarioError, match=r"\[material\]\.frction: unknown key"):
+        apply_overrides(builtin_text("tiny"), [("material.frction", 0.7)])
+
+
+def test_loss_is_the_weighted_sum_of_squared_tolerance_errors():
+    cal = parse_calibration(TINY)
+    reg = {"fcb_halfwidth_m": {"displacement": [0.06 * 1.25, 0.09 * 0.75]},  # +-1 tolerance
+           "repose_deg": 34.0 + 4.0, "rate_m2_per_s": 0.01, "jammed": False,
+           "diameter_m": 0.01}
+    comp = {"eccentric": {"rate_m2_per_s": 0.01 * (1.0704225352112677 + 0.15)}}
+    total, parts = loss(cal, reg, comp)
+    assert parts == pytest.approx({"fcb_halfwidth": 1.0, "repose_deg": 2.0, "rate_ratio": 1.0})
+    assert total == pytest.approx(2.0 * 1 + 1.0 * 4 + 1.0 * 1)
+    total_jam, _ = loss(cal, {**reg, "jammed": True}, comp)
+    assert total_jam == pytest.approx(total + cal.jam_penalty)
+
+
+def test_tiny_calibration_end_to_end_and_replayed_from_the_cache(tmp_path):
+    from silo.cli import main
+    cfile = tmp_path / "c.toml"
+    cfile.write_text(TINY)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(cfile), "--out", str(out), "--quiet"]) == 0
+    for f in ("calibration.md", "calibration.json", "regime.png", "best.toml"):
+        assert (out / f).stat().st_size > 0, f
+    first = json.loads((out / "calibration.json").read_text())
+    runs = sorted(p.name for p in (out / "runs").iterdir())
+    assert len(runs) == 4      # two proxy points, the full point and its eccentric companion
+    # the best point's scenario is the base with the best parameters
+    best = parse_scenario((out / "best.toml").read_text())
+    assert best.material.friction == pytest.approx(first["best"]["params"]["material.friction"])
+    # a rerun replays the seeded search: same points, every run found in the cache
+    stamps = {p: (out / "runs" / p / "summary.json").stat().st_mtime_ns for p in runs}
+    shutil.copy(out / "calibration.json", tmp_path / "first.json")
+    assert main(["calibrate", str(cfile), "--out", str(out), "--quiet"]) == 0
+    again = json.loads((out / "calibration.json").read_text())
+    assert sorted(p.name for p in (out / "runs").iterdir()) == runs
+    assert {p: (out / "runs" / p / "summary.json").stat().st_mtime_ns for p in runs} == stamps
+    assert again["proxy"] == first["proxy"] and again["best"]["losses"] == first["best"]["losses"]
+    text = (out / "calibration.md").read_text()
+    assert "## Best point" in text and "eccentric/base discharge rate" in text

@@ -1,0 +1,92 @@
+"""The physics levers of issue 11 against analytic answers: front/back-wall friction
+(Coulomb against the plane) and the polygons' area."""
+
+import math
+
+import numpy as np
+import pymunk
+import pytest
+
+from dem.scenario import builtin_text, parse_scenario
+from dem.space import add_front_back_friction, add_particles, new_space, particle_areas
+
+
+def _material(**kw):
+    from silo.calibration import apply_overrides
+    return parse_scenario(apply_overrides(builtin_text("tiny"),
+                                          [(f"material.{k}", v) for k, v in kw.items()]))
+
+
+def _one_particle(mu_fb: float, v0=(0.0, 0.0)):
+    scen = _material(front_back_friction=mu_fb)
+    space = new_space(scen, 1)
+    body = add_particles(space, scen.material, np.array([[0.2, 1.0]]), np.array([0.005]))[0]
+    add_front_back_friction(space, scen.material, [body])
+    body.velocity = v0
+    return space, body
+
+
+@pytest.mark.parametrize("mu_fb", [0.1, 0.3, 0.6])
+def test_front_back_friction_slows_a_falling_particle_to_g_times_one_minus_mu(mu_fb):
+    """Falling from rest, friction against the plane opposes the motion with mu_fb m g:
+    v(t) = g (1 - mu_fb) t (analytic; the impulse solver within 1 %)."""
+    space, body = _one_particle(mu_fb)
+    for _ in range(200):
+        space.step(1e-3)
+    assert -body.velocity.y == pytest.approx(9.81 * (1 - mu_fb) * 0.2, rel=0.01)
+    assert abs(body.velocity.x) < 1e-9
+
+
+def test_front_back_friction_holds_a_particle_whose_weight_is_below_the_limit():
+    """Static friction: mu_fb >= 1 carries the whole weight, the particle does not move."""
+    space, body = _one_particle(1.0)
+    for _ in range(200):
+        space.step(1e-3)
+    assert abs(body.velocity.y) < 1e-6 and abs(body.position.y - 1.0) < 1e-6
+
+
+def test_front_back_friction_decelerates_sliding_at_its_share_of_mu_g():
+    """Sliding sideways while falling, the friction force mu_fb m g points against the
+    velocity vector: the speed drops by at most mu_fb g t and the horizontal speed falls."""
+    mu_fb, t = 0.3, 0.1
+    space, body = _one_particle(mu_fb, v0=(2.0, 0.0))
+    for _ in range(int(t / 1e-3)):
+        space.step(1e-3)
+    vx, vz = body.velocity
+    # the horizontal deceleration is mu g times the share of the velocity that is horizontal
+    assert 0 < 2.0 - vx < mu_fb * 9.81 * t * 1.01
+    # the friction work: |v| below the frictionless |v| by at least (mu g t) x (vx/|v|) ~ 0.9
+    free = math.hypot(2.0, 9.81 * t)
+    assert math.hypot(vx, vz) < free - 0.8 * mu_fb * 9.81 * t
+
+
+def test_no_front_back_friction_adds_no_constraint():
+    scen = _material()
+    space = new_space(scen, 1)
+    body = add_particles(space, scen.material, np.array([[0.2, 1.0]]), np.array([0.005]))[0]
+    add_front_back_friction(space, scen.material, [body])
+    assert len(space.constraints) == 0
+
+
+@pytest.mark.parametrize("sides", [3, 5, 6, 8])
+def test_polygon_area_matches_pymunk_and_the_count_uses_it(sides):
+    """A regular n-gon of circumradius R has area (n/2) R^2 sin(2 pi / n); the fill's particle
+    count divides by it (a polygon fill is not 17-30 % short of its height)."""
+    scen = _material(shape="polygon", polygon_sides=sides)
+    m = scen.material
+    r = np.array([0.005])
+    area = particle_areas(m, r)[0]
+    body = add_particles(pymunk.Space(), m, np.array([[0.0, 0.0]]), r)[0]
+    poly = next(iter(body.shapes))
+    assert area == pytest.approx(poly.area, rel=1e-9)
+    assert m.shape_area_factor == pytest.approx(area / (math.pi * 0.005**2), rel=1e-12)
+    disk = _material()
+    ratio = scen.filling.count_for(scen.geometry, m) / disk.filling.count_for(disk.geometry,
+                                                                            disk.material)
+    assert ratio == pytest.approx(1 / m.shape_area_factor, rel=0.01)
+
+
+def test_front_back_friction_is_validated():
+    from dem.scenario import ScenarioError
+    with pytest.raises(ScenarioError, match=r"\[material\]\.front_back_friction: expected a number in"):
+        _material(front_back_friction=1.5)
