@@ -286,6 +286,9 @@ def discharge_rate(exit_times_s: np.ndarray, lo: float = 0.1, hi: float = 0.9) -
         return {"rate_per_s": float("nan"), "r2": float("nan"), "t_lo_s": float("nan"),
                 "t_hi_s": float("nan")}
     a, b = int(lo * n), int(hi * n)
+    if t[b - 1] <= t[a]:  # every exit in one step (a broken bed, not a discharge): no rate
+        return {"rate_per_s": float("nan"), "r2": float("nan"), "t_lo_s": float(t[a]),
+                "t_hi_s": float(t[b - 1])}
     fit = stats.linregress(t[a:b], np.arange(a, b) + 1)
     return {"rate_per_s": float(fit.slope), "r2": float(fit.rvalue**2), "t_lo_s": float(t[a]),
             "t_hi_s": float(t[b - 1])}

@@ -72,3 +72,18 @@ def test_regime_of_the_tiny_run_is_consistent_with_its_summary(tiny_run):
     back = Regime.from_dict(r.to_dict())
     np.testing.assert_allclose(back.fcb_halfwidth_m["displacement"], hw)
     assert back.regime_number == pytest.approx(r.regime_number)
+
+
+def test_silo_regime_command_writes_table_figure_and_json(tiny_run, tmp_path):
+    import json
+
+    from silo.cli import main
+    out, _ = tiny_run
+    assert main(["regime", str(out / "run.mcap"), "--out", str(tmp_path)]) == 0
+    text = (tmp_path / "regime.md").read_text()
+    assert "| tiny-seed1 |" in text and "thesis (Table 3.6" in text
+    data = json.loads((tmp_path / "regime.json").read_text())
+    log = read_run(out / "run.mcap", particles=False, fields=True)
+    assert data[0]["regime_number"] == pytest.approx(measure_regime(log).regime_number)
+    assert (tmp_path / "regime.png").stat().st_size > 10_000
+    assert main(["regime", str(tmp_path / "missing.mcap"), "--out", str(tmp_path)]) == 2

@@ -116,3 +116,10 @@ def test_surface_profile():
     xs, zs = truth.surface_profile(x, z, r, 0.4, 0.01)
     assert len(xs) == 40
     assert zs.max() == pytest.approx(z.max() + 0.005)
+
+
+def test_discharge_rate_of_exits_all_in_one_step_is_nan_not_a_crash():
+    """A bed that left in one step (particles through a wall) has no steady rate; the run
+    must still finish and say so (it used to raise in scipy's linregress)."""
+    r = truth.discharge_rate(np.full(500, 0.001))
+    assert math.isnan(r["rate_per_s"]) and math.isnan(r["r2"])
