@@ -1,5 +1,6 @@
 # Two commands do all set-up on a fresh machine:
-#   make run   - create .venv, install the project, run the main job on the default scenario:
+#   make run   - create .venv, install the project, run the main job on the default scenario
+#                (model-silo-shallow: the calibrated model silo's lower half, funnel flow):
 #                two fills simulated on Dask, the synthetic experiments analysed by every
 #                method and scored against the truth; the scorecard is out/default/scorecard.md
 #   make test  - create .venv, install the project with its test extra, run the test suite
@@ -8,7 +9,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-slow bench validation validation-full-scale clean
+.PHONY: run test test-slow bench validation validation-full-scale calibrate beverloo clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,12 +22,13 @@ $(STAMP): $(BIN)/python pyproject.toml
 run: $(STAMP)
 	$(BIN)/silo validate --repeats 2 --out out/default
 
-# the scorecard of the shipped scenarios, docs/validation.md (about 25 minutes on 2 cores;
-# finished runs in out/validation/*/runs are reused). The full-scale scenario (8,285 disks for
-# 150 s simulated, over an hour a run on this machine) is not re-run here: docs/validation.md
-# keeps the scorecard `make validation-full-scale` last wrote (dated in its section).
+# the scorecard of the shipped scenarios, docs/validation.md, 3 repeats each (finished runs in
+# out/validation/*/runs are reused). The full-height model-silo scenarios take 20-25 min a
+# run on one core (about 2 hours for the three on 2 cores); the full-scale scenario (8,285
+# disks for 150 s simulated, over an hour a run) is not re-run here: docs/validation.md keeps
+# the scorecard `make validation-full-scale` last wrote (dated in its section).
 validation: $(STAMP)
-	$(BIN)/silo validate --all --exclude full-scale-concentric --repeats 2 --out out/validation \
+	$(BIN)/silo validate --all --exclude full-scale-concentric --repeats 3 --out out/validation \
 		--docs docs/validation.md
 
 # the full-scale scenario on its own (about 1.5 hours on 2 cores, its two runs in parallel),
@@ -34,6 +36,18 @@ validation: $(STAMP)
 validation-full-scale: $(STAMP)
 	$(BIN)/silo validate full-scale-concentric --repeats 2 --out out/validation/full-scale-concentric
 	$(MAKE) validation
+
+# the model silo's material calibrated to the thesis's funnel flow (docs/calibration.md):
+# 12 proxy runs (2-4 min each) and 6 full-height runs (20-25 min each), about 1.5 hours on
+# 2 cores; a rerun replays from out/calibrate/model-silo-funnel/runs
+calibrate: $(STAMP)
+	$(BIN)/silo calibrate scenarios/calibration/model-silo-funnel.toml \
+		--out out/calibrate/model-silo-funnel
+
+# the 2-D Beverloo law on the calibrated material: 5 outlet widths x 2 seeds (docs/beverloo.md)
+beverloo: $(STAMP)
+	$(BIN)/python benchmarks/bench_beverloo.py model-silo-concentric --out out/beverloo \
+		--md docs/beverloo.md
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -44,6 +58,8 @@ test-slow: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_dem.py --out docs/performance_table.md
 	$(BIN)/python benchmarks/bench_analysis.py --out docs/performance_analysis.md
+	$(BIN)/python benchmarks/bench_material.py disk-bed-concentric model-silo-concentric \
+		--out docs/performance_material.md
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

@@ -34,7 +34,7 @@ def regime_table(regimes: list[Regime]) -> list[str]:
     zh = " / ".join(f"{1000 * v:.0f}" for v in z)
     lines = [f"| run | FCB half-width, displacement [mm] at z = {zh} mm | FCB half-width, 1 % "
              f"speed [mm] | wall [mm] | B/d | repose [deg] | stagnant | wall/axis speed | "
-             f"rate [m^2/s] | jam |", "|---" * 10 + "|"]
+             f"rate [m^2/s] (CoV over 1 s) | jam |", "|---" * 10 + "|"]
     for r in regimes:
         lines.append(
             f"| {r.name} | {' / '.join(_mm(v) for v in r.fcb_halfwidth_m['displacement'])} | "
@@ -42,7 +42,7 @@ def regime_table(regimes: list[Regime]) -> list[str]:
             f"{_mm(r.half_width_m)} | {_n(r.B_eff_converging_m / r.diameter_m)} | "
             f"{_n(r.repose_deg, '{:.1f}')} | {_n(r.stagnant_fraction)} | "
             f"{_n(float(np.nanmean(r.wall_over_axis)) if np.isfinite(r.wall_over_axis).any() else np.nan, '{:.3f}')} | "
-            f"{_n(r.rate_m2_per_s, '{:.4f}')} | {'yes' if r.jammed else 'no'} |")
+            f"{_n(r.rate_m2_per_s, '{:.4f}')} ({_n(r.rate_cov)}) | {'yes' if r.jammed else 'no'} |")
     tz = np.asarray(THESIS_LEVELS_M)
     at = np.interp(z, tz, THESIS_FCB_RADIUS_M, left=np.nan, right=np.nan)
     lines.append(f"| thesis (Table 3.6 at the same z; §6.3; §3.3.3) | "

@@ -373,6 +373,7 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
         rows.append((rn, f"| {card['scenario']} | {rn:.2f} | " + " | ".join(cells) + " |"))
     if not rows:
         return []
+    ratios = rate_ratios(reports)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for k, (m, p) in enumerate(pts.items()):
         p = sorted((x for x in p if x[1] is not None and math.isfinite(x[1])), key=lambda x: x[0])
@@ -398,4 +399,27 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
             "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
             "", "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
             "|---|---|---|---|---|---|", *[r for _, r in sorted(rows)], "",
-            f"![regime map]({link})", ""]
+            *ratios, f"![regime map]({link})", ""]
+
+
+def rate_ratios(reports: list[Path]) -> list[str]:
+    """Lines giving each ``<x>-eccentric`` / ``<x>-concentric`` pair's discharge-rate ratio
+    (mean of the runs' steady bulk rates) beside the thesis's 1.07 (§3.10)."""
+    from .regime import THESIS_RATE_RATIO_ECC_CONC
+    rates = {}
+    for rep in reports:
+        js = rep.with_suffix(".json")
+        if js.exists():
+            card = json.loads(js.read_text())
+            r = [x["rate_m2_per_s"] for x in card.get("regime", []) if x.get("rate_m2_per_s")]
+            if r:
+                rates[card["scenario"]] = (float(np.mean(r)), len(r))
+    out = []
+    for name, (ecc, n) in sorted(rates.items()):
+        if name.endswith("-eccentric") and not name.endswith("half-eccentric"):
+            conc = rates.get(name[: -len("eccentric")] + "concentric")
+            if conc:
+                out.append(f"Discharge-rate ratio {name} / {name[:-len('eccentric')]}concentric: "
+                           f"{ecc / conc[0]:.2f} ({n} and {conc[1]} runs; the thesis's "
+                           f"model silo: {THESIS_RATE_RATIO_ECC_CONC:.2f}, §3.10).")
+    return out + ([""] if out else [])

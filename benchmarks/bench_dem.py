@@ -17,7 +17,7 @@ import re
 import sys
 from pathlib import Path
 
-from dem.scenario import builtin_text, default_scenario, parse_scenario
+from dem.scenario import DEFAULT_SCENARIO, builtin_text, default_scenario, parse_scenario
 from dem.simulation import Simulation
 
 
@@ -78,7 +78,7 @@ def main() -> int:
                      f"{100 * m['step_s'] / m['wall_s']:.1f} | {100 * (1 - m['step_s'] / m['wall_s']):.1f} | "
                      f"{1e3 * m['step_s'] / m['steps']:.2f} | {m['particle_steps_per_s']:.3g} |")
     if default:
-        lines += ["", f"Default scenario (model-silo-concentric, {default['n']} particles): "
+        lines += ["", f"Default scenario ({DEFAULT_SCENARIO}, {default['n']} particles): "
                   f"{default['steps']} steps, {default['t_sim']:.1f} s simulated, "
                   f"{default['exits']} particles discharged, wall {default['wall_s']:.1f} s "
                   f"(fill {default['fill_s']:.1f} s, discharge {default['discharge_s']:.1f} s), "

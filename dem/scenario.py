@@ -292,11 +292,15 @@ def load_builtin(name: str) -> Scenario:
     return parse_scenario(builtin_text(name), where=f"{name}.toml")
 
 
-DEFAULT_SCENARIO = "model-silo-concentric"
+#: The default of ``silo run`` and ``make run``: the lower half of the calibrated model silo
+#: (0.42 m fill, funnel flow, about 4,600 hexagons, a few minutes a run). The full-height
+#: ``model-silo-concentric`` takes 20-25 minutes a run on one core, so two repeats and their
+#: scoring would not fit ``make run``'s 15 minutes (docs/calibration.md).
+DEFAULT_SCENARIO = "model-silo-shallow"
 
 
 def default_scenario() -> Scenario:
-    """The embedded default: the thesis model silo, concentric outlet, planar."""
+    """The embedded default (:data:`DEFAULT_SCENARIO`)."""
     return load_builtin(DEFAULT_SCENARIO)
 
 

@@ -69,7 +69,7 @@ def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
     simulate(scenario_text, seed, run_dir)
     log = read_run(d / "run.mcap", particles=False, fields=True)
     reg = measure_regime(log, heights_m).to_dict()
-    reg["wall_time_s"] = (log.summary or {}).get("wall_time_s")
+    reg["wall_time_s"] = json.loads((d / "summary.json").read_text()).get("wall_time_s")
     tmp = cached.with_suffix(".tmp")
     tmp.write_text(json.dumps(reg, allow_nan=True))
     tmp.replace(cached)

@@ -2,7 +2,8 @@
 
 Subcommands
 -----------
-run        simulate a scenario (default: the model silo, concentric) and write run.mcap,
+run        simulate a scenario (default: model-silo-shallow, the calibrated model silo's
+           lower half) and write run.mcap,
            residence_times.csv and summary.json
 thesis     the analyses on the thesis's own data: report.md, figures, report.json
 validate   repeated synthetic experiments on Dask, every method scored against the truth
@@ -76,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "DIR/residence_times.csv and DIR/summary.json.")
     r.add_argument("scenario", nargs="?", default=None,
                    help="a scenario TOML file, or the name of a shipped scenario "
-                        "(see 'silo scenarios'); default: model-silo-concentric")
+                        "(see 'silo scenarios'); default: model-silo-shallow")
     r.add_argument("--out", default="out", metavar="DIR",
                    help="output directory, created if needed (default: ./out)")
     r.add_argument("--seed", type=_seed, default=None, metavar="N",
@@ -102,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "against the truth, tries an adaptive template, and writes "
                        "DIR/scorecard.md, its figures and DIR/scorecard.json.")
     v.add_argument("scenario", nargs="?", default=None,
-                   help="built-in scenario name or TOML file (default: model-silo-concentric)")
+                   help="built-in scenario name or TOML file (default: model-silo-shallow)")
     v.add_argument("--repeats", type=_positive_int, default=2, metavar="K",
                    help="independent fills, seeds seed, seed+1, ... (default: 2)")
     v.add_argument("--out", default="out/validate", metavar="DIR",

@@ -36,13 +36,17 @@ from analysis.synthetic import MeasurementModel
 def run_key(scenario, seed: int) -> str:
     """``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its seed).
 
-    The file the scenario was read from (``source``) is not hashed: the same scenario read
-    from a shipped name, a path or a calibration point is the same run (``silo calibrate``'s
-    full-stage runs are the validation's runs of the scenario it ships)."""
+    Only what the simulation reads is hashed: not the file the scenario was read from
+    (``source``), its ``description`` or the material's ``note``. The same scenario read from
+    a shipped name, a path or a calibration point is then the same run (``silo calibrate``'s
+    full-stage runs are the validation's runs of the scenario it ships), and a reworded
+    description does not throw away finished runs."""
     from silo_io.mcap_contract import jsonable
     s = scenario.with_seed(seed)
     content = asdict(s)
-    content.pop("source", None)
+    for key in ("source", "description"):
+        content.pop(key, None)
+    content["material"].pop("note", None)
     digest = hashlib.sha256(json.dumps(jsonable(content), sort_keys=True).encode()).hexdigest()
     return f"{s.name}-{digest[:10]}-seed{seed}"
 

@@ -84,3 +84,17 @@ def test_tiny_calibration_end_to_end_and_replayed_from_the_cache(tmp_path):
     assert again["proxy"] == first["proxy"] and again["best"]["losses"] == first["best"]["losses"]
     text = (out / "calibration.md").read_text()
     assert "## Best point" in text and "eccentric/base discharge rate" in text
+
+
+def test_run_key_hashes_the_physics_not_the_wording():
+    """A shipped scenario and the calibration point it came from share their runs: the key
+    ignores the file read, the description and the material's note, not a parameter."""
+    from dem.scenario import builtin_text
+    from silo.validation import run_key
+    base = builtin_text("tiny")
+    a = parse_scenario(base, where="a.toml")
+    b = parse_scenario(apply_overrides(base, [("scenario.description", "reworded"),
+                                              ("material.note", "another note")]), where="b")
+    c = parse_scenario(apply_overrides(base, [("material.friction", 0.31)]))
+    assert run_key(a, 1) == run_key(b, 1) != run_key(c, 1)
+    assert run_key(a, 1) != run_key(a, 2) and run_key(a, 1).endswith("-seed1")

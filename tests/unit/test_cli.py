@@ -134,3 +134,18 @@ def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
     assert rows == ["| funnel | 0.50 | 4.0 / 0.11 | 4.0 / 0.11 | 4.0 / 0.11 | 5.0 |",
                     "| plug | 1.00 | 9.0 / 0.25 | 9.0 / 0.25 | 9.0 / 0.25 | 10.0 |"]
     assert (tmp_path / "map.png").stat().st_size > 10_000
+
+
+def test_rate_ratio_pairs_eccentric_with_concentric(tmp_path):
+    import json
+
+    from analysis.report_validation import rate_ratios
+    for name, rates in (("m-concentric", [1.0, 1.2]), ("m-eccentric", [1.65]),
+                        ("m-half-eccentric", [9.0])):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "scorecard.json").write_text(json.dumps(
+            {"scenario": name, "regime": [{"rate_m2_per_s": r} for r in rates]}))
+    lines = rate_ratios([tmp_path / n / "scorecard.md" for n in
+                         ("m-concentric", "m-eccentric", "m-half-eccentric")])
+    assert lines[0].startswith("Discharge-rate ratio m-eccentric / m-concentric: 1.50 (1 and 2 runs")
+    assert "1.07, §3.10" in lines[0] and len(lines) == 2

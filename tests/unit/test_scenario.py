@@ -43,7 +43,9 @@ def _error(text: str) -> str:
 def test_shipped_scenarios_all_load():
     names = builtin_names()
     for required in ("tiny", "model-silo-concentric", "model-silo-half-eccentric",
-                     "model-silo-eccentric", "full-scale-concentric", "tall-silo",
+                     "model-silo-eccentric", "model-silo-shallow", "disk-bed-concentric",
+                     "disk-bed-eccentric", "disk-bed-half-eccentric",
+                     "full-scale-concentric", "tall-silo",
                      "mass-flow-hopper"):
         assert required in names
     for n in names:
