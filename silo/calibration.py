@@ -205,6 +205,7 @@ def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     cal = load_calibration(path)
     base = Path(cal.base_scenario)
     base_text = base.read_text() if base.is_file() else builtin_text(cal.base_scenario)
+    _preflight(cal, base_text)
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=cal.sampler_seed,
@@ -251,6 +252,17 @@ def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     from analysis.report_regime import write_calibration_report
     return write_calibration_report(out, cal, proxy, full, best,
                                     wall_s=time.perf_counter() - t0)
+
+
+def _preflight(cal: Calibration, base_text: str) -> None:
+    """Every stage and companion at the ranges' ends is a valid scenario (one-line error
+    naming the key otherwise), before any cluster starts."""
+    for pick in (0, -1):
+        point = tuple((p.key, p.choices[pick] if p.choices else (p.low, p.high)[pick])
+                      for p in cal.parameters)
+        apply_overrides(base_text, point + tuple(cal.proxy.overrides))
+        for _, ov in ((None, ()),) + cal.companions:
+            apply_overrides(base_text, point + tuple(cal.full.overrides) + tuple(ov))
 
 
 def _fmt(params: dict) -> str:

@@ -47,6 +47,15 @@ def test_overrides_are_validated_as_scenarios():
         apply_overrides(builtin_text("tiny"), [("material.frction", 0.7)])
 
 
+def test_a_bad_parameter_key_fails_before_any_run(tmp_path):
+    from silo.cli import main
+    cfile = tmp_path / "c.toml"
+    cfile.write_text(TINY.replace('[parameters."material.friction"]',
+                                  '[parameters."material.frction"]'))
+    assert main(["calibrate", str(cfile), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert not (tmp_path / "o").exists()
+
+
 def test_loss_is_the_weighted_sum_of_squared_tolerance_errors():
     cal = parse_calibration(TINY)
     reg = {"fcb_halfwidth_m": {"displacement": [0.06 * 1.25, 0.09 * 0.75]},  # +-1 tolerance
