@@ -1,7 +1,8 @@
 """``silo calibrate CALIBRATION.toml``: scenario parameters calibrated against the thesis's
 flow regime on Dask.
 
-1. **Proxy stage.** optuna's TPE sampler (seeded) proposes points in the calibration's
+1. **Proxy stage.** optuna's TPE sampler (or a scrambled Sobol design, ``sampler = "qmc"``;
+   both seeded) proposes points in the calibration's
    parameter ranges; each point is the base scenario with the point's values and the proxy
    overrides (a shallow fill, say), run on every proxy seed. Points are asked in batches of
    as many as there are workers, all of a batch run before any is told, and told in order:
@@ -208,8 +209,12 @@ def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     _preflight(cal, base_text)
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sampler = optuna.samplers.TPESampler(seed=cal.sampler_seed,
-                                         n_startup_trials=max(2, cal.proxy.trials // 3))
+    if cal.sampler == "qmc":
+        sampler = optuna.samplers.QMCSampler(qmc_type="sobol", scramble=True,
+                                             seed=cal.sampler_seed)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=cal.sampler_seed,
+                                             n_startup_trials=max(2, cal.proxy.trials // 3))
     study = optuna.create_study(direction="minimize", sampler=sampler)
     dists = _distributions(cal)
     t0 = time.perf_counter()

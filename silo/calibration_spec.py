@@ -99,6 +99,9 @@ class Calibration:
     sampler_seed: int = 0
     jam_penalty: float = 100.0
     source: str = ""
+    #: "tpe" (optuna's TPE, the default) or "qmc" (a scrambled Sobol design: space-filling
+    #: for a handful of expensive points, where TPE would be random search anyway)
+    sampler: str = "tpe"
 
 
 def load_calibration(path: str | Path) -> Calibration:
@@ -190,6 +193,7 @@ def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
     base = c.get("base_scenario", str)
     sampler_seed = c.get("sampler_seed", int, 0, nonneg=True)
     jam = c.get("jam_penalty", float, 100.0, nonneg=True)
+    sampler = c.get("sampler", str, "tpe", choices=("tpe", "qmc"))
     c.done()
     ps = top.sub("parameters") or top.fail("parameters", "missing table; expected at least one")
     params = tuple(_parameter(k, ps.sub(k)) for k in ps.table)
@@ -212,4 +216,4 @@ def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
                      f"(the run whose rate is divided by the base run's)")
     top.done()
     return Calibration(name, base, params, targets, proxy, full, companions, sampler_seed, jam,
-                       where)
+                       where, sampler)
