@@ -9,6 +9,7 @@ thesis     the analyses on the thesis's own data: report.md, figures, report.jso
 validate   repeated synthetic experiments on Dask, every method scored against the truth
 calibrate  scenario parameters calibrated against the thesis's flow regime (optuna on Dask)
 regime     the flow regime of run logs against the thesis's (Table 3.6)
+inspect    a run log's integrity (complete, truncated, corrupted), topics and scenario
 scenarios  list the shipped scenarios
 """
 
@@ -152,6 +153,14 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", default="out/regime", metavar="DIR",
                    help="output directory (default: ./out/regime)")
 
+    ins = sub.add_parser("inspect", help="a run log's integrity, topics, time span and scenario",
+                         description="Reads RUN.mcap with every CRC checked and says whether it "
+                         "is complete, truncated (a killed run: what it reaches) or corrupted "
+                         "(the byte offset), with message counts per topic, frames, exits and "
+                         "the scenario it holds. Exit status 1 for a corrupted log.")
+    ins.add_argument("log", metavar="RUN.mcap")
+    ins.add_argument("--json", action="store_true", help="print the result as JSON")
+
     sub.add_parser("scenarios", help="list the shipped scenarios")
     return p
 
@@ -174,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_calibrate(args)
         if args.command == "regime":
             return cmd_regime(args)
+        if args.command == "inspect":
+            return cmd_inspect(args)
     except CliError as exc:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2
@@ -272,6 +283,25 @@ def cmd_regime(args) -> int:
     print("\n".join(lines[2:-2]))
     print(f"wrote {out}/regime.md, {out}/regime.png, {out}/regime.json")
     return 0
+
+
+def cmd_inspect(args) -> int:
+    from silo_io.run_log import inspect_run
+    if not Path(args.log).is_file():
+        raise CliError(f"{args.log}: no such run log")
+    info = inspect_run(args.log)
+    if args.json:
+        print(json.dumps(info, indent=1))
+    elif info["integrity"] == "corrupted":
+        print(f"{info['file']}: CORRUPTED: {info['error']}")
+    else:
+        print(f"{info['file']}: {info['integrity']}"
+              + ("" if info["complete"] else f" (reaches t = {info['reached_t_s']:.2f} s)")
+              + f"; scenario {info['scenario']}, seed {info['seed']}; {info['frames']} frames, "
+              f"{info['exits']} exits, summary {'yes' if info['summary'] else 'no'}")
+        for topic, n in info["messages"].items():
+            print(f"  {topic:22s} {n:7d} messages")
+    return 1 if info["integrity"] == "corrupted" else 0
 
 
 def cmd_scenarios() -> int:

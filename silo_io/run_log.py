@@ -4,6 +4,21 @@ The writer flushes a chunk at every frame, so a run that is killed leaves a file
 frames and exits up to the last frame can all be read back: :func:`read_run` reads a file
 without a footer record by record and stops at the first incomplete one (``complete`` is
 then ``False``). Reading needs neither pymunk nor the simulator.
+
+Integrity. Every chunk carries the CRC of its uncompressed data and the data section a CRC
+of all its bytes (written at close); the reader checks both and the magic bytes, and tells
+three cases apart (``RunLog.integrity``):
+
+``complete``
+    footer reached, every CRC good;
+``truncated``
+    the file ends inside the data section and does not end with the closing magic (a killed
+    run): everything up to the last good record is returned, ``complete`` is ``False`` and
+    ``reached_t_s`` says how far it goes;
+corrupted, or not an MCAP at all
+    :class:`RunLogError`, one line naming the file and the byte offset. A file that ends with
+    the closing magic was closed by its writer, so a record it cannot read is damage, never
+    truncation.
 """
 
 from __future__ import annotations
@@ -14,9 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from mcap.exceptions import McapError
+from mcap.exceptions import InvalidMagic, McapError
 from mcap.records import Attachment, Channel, Footer, Message, Metadata
-from mcap.stream_reader import StreamReader
+from mcap.stream_reader import CRCValidationError, StreamReader
 from mcap.writer import CompressionType, Writer
 
 from . import mcap_contract as C
@@ -31,7 +46,8 @@ class RunLogWriter:
     def __init__(self, path: str | Path, *, chunk_size: int = 4 * 1024 * 1024):
         self.path = Path(path)
         self._file = open(self.path, "wb")
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                              enable_data_crcs=True)
         self._writer.start(profile="", library=f"silo-testbed contract {C.CONTRACT_VERSION}")
         self._channels: dict[str, int] = {}
         self._seq = 0
@@ -117,6 +133,9 @@ class RunLog:
     fields: list = field(default_factory=list)
     summary: dict | None = None
     complete: bool = False
+    integrity: str = "truncated"  #: "complete" or "truncated" (module docstring)
+    reached_t_s: float = 0.0  #: latest message time read [s]
+    messages: dict = field(default_factory=dict)  #: message count per topic
 
     @property
     def frame_t_s(self) -> np.ndarray:
@@ -135,14 +154,24 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
     log = RunLog()
     exits: dict[str, list] = {"t_s": [], "id": [], "x0_m": [], "z0_m": [], "tracer": []}
     channels: dict[int, str] = {}
-    with open(path, "rb") as f:
-        reader = StreamReader(f, record_size_limit=None)
+    try:
+        size = Path(path).stat().st_size
+        f = open(path, "rb")
+    except OSError as exc:
+        raise RunLogError(f"{path}: cannot read run log ({exc.strerror})") from None
+    with f:
+        closed = size >= 2 * len(MAGIC) and _ends_with_magic(f, size)
+        f.seek(0)
+        reader = StreamReader(f, record_size_limit=size + 1, validate_crcs=True)
         try:
             for rec in reader.records:
                 if isinstance(rec, Channel):
                     channels[rec.id] = rec.topic
                 elif isinstance(rec, Message):
-                    _dispatch(log, exits, channels[rec.channel_id], rec.data, particles, fields)
+                    topic = channels[rec.channel_id]
+                    log.messages[topic] = log.messages.get(topic, 0) + 1
+                    log.reached_t_s = max(log.reached_t_s, rec.log_time * 1e-9)
+                    _dispatch(log, exits, topic, rec.data, particles, fields)
                 elif isinstance(rec, Metadata):
                     if rec.name == C.METADATA_SCENARIO:
                         log.scenario = json.loads(rec.metadata["scenario_json"])
@@ -154,12 +183,37 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
                     log.scenario_toml = rec.data.decode()
                 elif isinstance(rec, Footer):
                     log.complete = True
-        except (McapError, EOFError, struct.error, ValueError, OSError):
-            # A killed run: everything up to the last complete record has been kept.
-            log.complete = False
+        except (EOFError, struct.error, McapError) as exc:
+            # The end of a killed run's file; in a closed file, a damaged length or record.
+            if closed or isinstance(exc, (InvalidMagic, CRCValidationError)) or f.tell() == 0:
+                raise RunLogError(_damage(path, f.tell(), exc)) from None
+        except Exception as exc:    # a CRC mismatch, undecodable data: damage, never a log
+            raise RunLogError(_damage(path, f.tell(), exc)) from None
+    log.integrity = "complete" if log.complete else "truncated"
+    if log.complete and not closed:
+        raise RunLogError(_damage(path, size, ValueError("footer without the closing magic")))
     log.exits = {k: (np.array(v, dtype=np.int64 if k == "id" else float) if k != "tracer" else v)
                  for k, v in exits.items()}
     return log
+
+
+class RunLogError(ValueError):
+    """A run log that is not an MCAP file or is damaged (one line: file, byte offset, what)."""
+
+
+MAGIC = b"\x89MCAP0\r\n"
+
+
+def _ends_with_magic(f, size: int) -> bool:
+    f.seek(size - len(MAGIC))
+    return f.read(len(MAGIC)) == MAGIC
+
+
+def _damage(path, offset: int, exc: Exception) -> str:
+    what = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    if isinstance(exc, InvalidMagic) or offset <= len(MAGIC):
+        return f"{path}: not an MCAP run log (bad magic bytes at byte 0)"
+    return f"{path}: corrupted run log near byte {offset} ({type(exc).__name__}: {what[:120]})"
 
 
 def _dispatch(log: RunLog, exits: dict, topic: str, data: bytes, particles: bool,
@@ -191,3 +245,19 @@ def _dispatch(log: RunLog, exits: dict, topic: str, data: bytes, particles: bool
             log.dilation.append(msg)
         elif topic == C.TOPIC_SUMMARY:
             log.summary = msg
+
+
+def inspect_run(path: str | Path) -> dict:
+    """A run log's vital signs without decoding the bulky topics: ``integrity`` ("complete",
+    "truncated" or "corrupted", with ``error``), message count per topic, time span [s],
+    frames, exits, and the scenario's name and seed (``silo inspect``)."""
+    try:
+        log = read_run(path, particles=False, fields=False)
+    except RunLogError as exc:
+        return {"file": str(path), "integrity": "corrupted", "error": str(exc)}
+    return {"file": str(path), "integrity": log.integrity, "complete": log.complete,
+            "reached_t_s": log.reached_t_s, "messages": dict(sorted(log.messages.items())),
+            "frames": log.messages.get(C.TOPIC_PARTICLES, 0),
+            "exits": int(len(log.exits.get("id", []))),
+            "scenario": log.scenario.get("name"), "seed": log.seed,
+            "summary": log.summary is not None}
