@@ -1,4 +1,8 @@
-"""Progress display for long runs: simulated time, particles left and ETA (tqdm, stderr)."""
+"""Progress display for long runs: simulated time, particles left and ETA.
+
+On a terminal, tqdm bars on stderr. Off a terminal (CI, ``nohup``, a file) a bar's redraws
+would fill the log, so one short line every :data:`LINE_PERIOD_S` seconds instead.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,29 @@ import time
 from pathlib import Path
 
 from tqdm import tqdm
+
+#: Seconds between progress lines when stderr is not a terminal.
+LINE_PERIOD_S = 15.0
+
+
+def on_terminal() -> bool:
+    return sys.stderr is not None and sys.stderr.isatty()
+
+
+class LineReporter:
+    """At most one line every ``period_s`` on stderr (the first at once), for logs."""
+
+    def __init__(self, period_s: float = LINE_PERIOD_S):
+        self.period_s = period_s
+        self._last = -float("inf")
+
+    def __call__(self, text: str, force: bool = False) -> bool:
+        now = time.monotonic()
+        if not force and now - self._last < self.period_s:
+            return False
+        self._last = now
+        print(text, file=sys.stderr, flush=True)
+        return True
 
 
 class Progress:
@@ -23,6 +50,8 @@ class Progress:
         self.name = name
         self._bar: tqdm | None = None
         self._phase = ""
+        self._lines = None if on_terminal() else LineReporter()
+        self._t0 = time.monotonic()
         # a small JSON beside the run, rewritten at most once a second: how a run on another
         # process (a Dask worker) shows its progress to whoever started it
         self.status_path = Path(status_path) if status_path else None
@@ -52,6 +81,10 @@ class Progress:
         self._status(phase="fill", t_s=t_s, done=added, total=total)
         if not self.enabled:
             return
+        if self._lines is not None:
+            self._lines(f"{self.name} fill: t={t_s:.2f} s, {added}/{total} particles, rms speed "
+                        f"{rms_m_per_s:.3g} m/s ({time.monotonic() - self._t0:.0f} s)")
+            return
         bar = self._ensure("fill", total, "particles")
         bar.set_postfix_str(f"t={t_s:.2f} s rms speed={rms_m_per_s:.3g} m/s", refresh=False)
         bar.update(added - bar.n)
@@ -59,6 +92,10 @@ class Progress:
     def discharge(self, t_s: float, left: int, out: int, expected_out: int) -> None:
         self._status(phase="discharge", t_s=t_s, done=out, total=max(expected_out, out), left=left)
         if not self.enabled:
+            return
+        if self._lines is not None:
+            self._lines(f"{self.name} discharge: t={t_s:.1f} s, {out}/{max(expected_out, out)} "
+                        f"out, {left} left ({time.monotonic() - self._t0:.0f} s)")
             return
         bar = self._ensure("discharge", max(expected_out, out), "particles")
         if out > bar.total:

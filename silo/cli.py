@@ -188,6 +188,13 @@ def main(argv: list[str] | None = None) -> int:
     except CliError as exc:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:                 # the user-side failures named in one line
+        from silo.validation import SchedulerError
+        from silo_io.run_log import RunLogError
+        if isinstance(exc, (SchedulerError, RunLogError)):
+            print(f"silo: error: {exc}", file=sys.stderr)
+            return 2
+        raise
     return 0
 
 

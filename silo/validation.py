@@ -156,8 +156,12 @@ def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
     """Bars per run (from their status.json) and overall, until every future is done; returns
     each run's outcome ("simulated" or "reused")."""
     from tqdm import tqdm
+
+    from dem.progress import on_terminal
     if quiet:
         return [f.result() for f in futures]
+    if not on_terminal():
+        return _progress_lines(futures, run_dirs)
     overall = tqdm(total=len(futures), desc="runs finished", position=0)
     bars = {k: tqdm(total=1, desc=k[:40], position=i + 1, unit="particles")
             for i, k in enumerate(run_dirs)}
@@ -191,11 +195,54 @@ def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
     return [f.result() for f in futures]
 
 
-def client_for(scheduler: str | None):
-    """A Dask client: the given scheduler, or a LocalCluster with one worker process per core."""
+def _run_status(d: str) -> str:
+    try:
+        s = json.loads((Path(d) / "status.json").read_text())
+    except (OSError, ValueError):
+        return "waiting"
+    if s.get("phase") == "done":
+        return "done"
+    return f"{s.get('phase')} t={s.get('t_s', 0):.1f} s {s.get('done', 0)}/{s.get('total', '-')}"
+
+
+def _progress_lines(futures: dict, run_dirs: dict) -> list[str]:
+    """Off a terminal: one line every 15 s with each run's phase, until all are done."""
+    from dem.progress import LineReporter
+    line = LineReporter()
+    pending = set(futures)
+    t0 = time.perf_counter()
+    while pending:
+        for f in list(pending):
+            if f.done():
+                pending.discard(f)
+                f.result()                           # re-raise a worker's error here
+        states = "; ".join(f"{k[-24:]}: {_run_status(d)}" for k, d in run_dirs.items())
+        line(f"runs finished {len(futures) - len(pending)}/{len(futures)} "
+             f"({time.perf_counter() - t0:.0f} s): {states}", force=not pending)
+        time.sleep(0.5)
+    return [f.result() for f in futures]
+
+
+class SchedulerError(RuntimeError):
+    """The --scheduler address could not be reached as a Dask scheduler (one line)."""
+
+
+#: Seconds to wait for a --scheduler to answer (``SILO_SCHEDULER_TIMEOUT_S`` overrides).
+SCHEDULER_TIMEOUT_S = 10.0
+
+
+def client_for(scheduler: str | None, timeout_s: float | None = None):
+    """A Dask client: the given scheduler (connected within ``timeout_s``, else
+    :class:`SchedulerError`), or a LocalCluster with one worker process per core."""
     from dask.distributed import Client, LocalCluster
     if scheduler:
-        return Client(scheduler), None
+        t = timeout_s or float(os.environ.get("SILO_SCHEDULER_TIMEOUT_S", SCHEDULER_TIMEOUT_S))
+        try:
+            return Client(scheduler, timeout=t), None
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            what = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
+            raise SchedulerError(f"--scheduler {scheduler}: no Dask scheduler answered within "
+                                 f"{t:g} s ({type(exc).__name__}: {what})") from None
     n = max(os.cpu_count() or 1, 1)
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            dashboard_address=":0")   # any free port: no clash with another cluster

@@ -1,0 +1,40 @@
+"""Progress off a terminal (issue 12 item 7): short periodic lines, not bar redraws."""
+
+import io
+import sys
+
+from dem.progress import LineReporter, Progress
+
+
+def test_line_reporter_prints_at_most_once_a_period(monkeypatch):
+    err = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", err)
+    line = LineReporter(period_s=3600)
+    assert line("first") and not line("second") and line("forced", force=True)
+    assert err.getvalue().splitlines() == ["first", "forced"]
+
+
+def test_progress_off_a_terminal_writes_lines_not_bars(monkeypatch):
+    err = io.StringIO()            # not a TTY
+    monkeypatch.setattr(sys, "stderr", err)
+    with Progress(True, "x") as p:
+        for k in range(500):
+            p.discharge(k * 0.01, 500 - k, k, 500)
+    lines = err.getvalue().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("x discharge: t=0.0 s, 0/500 out")
+    assert "\r" not in err.getvalue()
+
+
+def test_an_unreachable_scheduler_is_one_line_within_the_timeout(monkeypatch, capsys):
+    """A refused address (nothing listens on port 1 of loopback) fails in about the timeout."""
+    import time
+
+    from silo.cli import main
+    monkeypatch.setenv("SILO_SCHEDULER_TIMEOUT_S", "2")
+    t0 = time.monotonic()
+    assert main(["validate", "tiny", "--scheduler", "tcp://127.0.0.1:1", "--quiet",
+                 "--out", "/tmp/silo-unreachable"]) == 2
+    assert time.monotonic() - t0 < 15
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("silo: error: --scheduler tcp://127.0.0.1:1: no Dask scheduler")
+    assert "\n" not in err
