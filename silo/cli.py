@@ -87,6 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="repeated tests with independent fills, seeds N, N+1, ..., N+K-1, like "
                         "the thesis's BDC1-3 (default: 1)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace a --out that already holds a run (refused otherwise)")
 
     th = sub.add_parser("thesis", help="run the analyses on the thesis's own data and write the "
                         "report (markdown, figures, JSON)",
@@ -251,7 +253,8 @@ def cmd_calibrate(args) -> int:
         cal = load_calibration(args.calibration)
     except ScenarioError as exc:
         raise CliError(str(exc)) from None
-    out = Path(args.out or f"out/calibrate/{cal.name}")
+    from silo.outdir import slug
+    out = Path(args.out or f"out/calibrate/{slug(cal.name)}")
     signal.signal(signal.SIGTERM, _sigterm)
     try:
         path = calibrate(args.calibration, out, scheduler=args.scheduler, quiet=args.quiet)
@@ -325,9 +328,7 @@ def _sigterm(signum, frame):
 
 def cmd_run(args) -> int:
     from dem.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_text, load_scenario
-    from dem.simulation import Simulation
-    from silo_io.mcap_contract import jsonable
-    from silo_io.residence_table import ResidenceTable, write_table
+    from silo.outdir import InterruptedRun, OutputError, staged
 
     name = args.scenario or DEFAULT_SCENARIO
     try:
@@ -337,42 +338,52 @@ def cmd_run(args) -> int:
     path = Path(name)
     text = path.read_text() if path.is_file() else builtin_text(name)
     out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CliError(f"--out {out}: cannot create directory ({exc.strerror})") from None
     seed0 = scenario.numerics.seed if args.seed is None else args.seed
     signal.signal(signal.SIGTERM, _sigterm)  # a terminated run closes its log cleanly
-    summaries, tables = [], []
-    for k in range(args.repeats):
-        seed = seed0 + k
-        scen = scenario.with_seed(seed)
-        mcap_path = out / ("run.mcap" if args.repeats == 1 else f"run_seed{seed}.mcap")
-        try:
-            result = Simulation(scen, progress=not args.quiet).run(mcap_path, scenario_text=text)
-        except KeyboardInterrupt:
-            print(f"silo: interrupted; {mcap_path} holds every frame and exit logged so far",
-                  file=sys.stderr)
+    try:
+        with staged(out, overwrite=args.overwrite) as stage:
+            summaries = _run_repeats(scenario, text, stage, seed0, args.repeats, args.quiet)
+    except OutputError as exc:
+        raise CliError(str(exc)) from None
+    except InterruptedRun as exc:
+        if isinstance(exc.cause, KeyboardInterrupt):
+            print(f"silo: interrupted; {out} is as it was, this run's files (every frame and "
+                  f"exit logged so far) are in {exc.kept}", file=sys.stderr)
             return 130
-        result.summary["mcap"] = str(mcap_path)
-        from analysis.run_figures import plot_run
-
-        result.summary["figure"] = str(plot_run(mcap_path, mcap_path.with_suffix(".png")))
-        summaries.append(result.summary)
-        tables.append(result.table)
-        # write after every repeat, so a crash later loses nothing already finished
-        write_table(ResidenceTable.concat(tables), out / "residence_times.csv")
-        (out / "summary.json").write_text(json.dumps(jsonable(_summary(summaries)), indent=2)
-                                          + "\n")
+        print(f"silo: error: {type(exc.cause).__name__}: {exc.cause}; {out} is as it was, "
+              f"this run's files are in {exc.kept}", file=sys.stderr)
+        return 1
     s = summaries[-1]
     print(f"{scenario.name}: {s['particles_discharged']} of {s['particles_filled']} particles "
           f"discharged in {s['discharge_time_s']:.1f} s simulated "
           f"({s['discharge_rate_particles_per_s']:.0f} /s), repose {s['angle_of_repose_deg']:.1f} deg, "
           f"wall time {s['wall_time_s']:.0f} s")
-    print(f"wrote {out}/summary.json, {out}/residence_times.csv, "
-          f"{', '.join(str(x['mcap']) for x in summaries)} and "
-          f"{', '.join(str(x['figure']) for x in summaries)}")
+    files = ", ".join(f"{out}/{Path(x[k]).name}" for x in summaries for k in ("mcap", "figure"))
+    print(f"wrote {out}/summary.json, {out}/residence_times.csv, {files}")
     return 0
+
+
+def _run_repeats(scenario, text: str, stage: Path, seed0: int, repeats: int,
+                 quiet: bool) -> list[dict]:
+    """Every repeat into the staging folder, the table and summary rewritten after each."""
+    from analysis.run_figures import plot_run
+    from dem.simulation import Simulation
+    from silo_io.mcap_contract import jsonable
+    from silo_io.residence_table import ResidenceTable, write_table
+    summaries, tables = [], []
+    for k in range(repeats):
+        seed = seed0 + k
+        mcap_path = stage / ("run.mcap" if repeats == 1 else f"run_seed{seed}.mcap")
+        result = Simulation(scenario.with_seed(seed), progress=not quiet).run(
+            mcap_path, scenario_text=text)
+        result.summary["mcap"] = mcap_path.name
+        result.summary["figure"] = Path(plot_run(mcap_path, mcap_path.with_suffix(".png"))).name
+        summaries.append(result.summary)
+        tables.append(result.table)
+        write_table(ResidenceTable.concat(tables), stage / "residence_times.csv")
+        (stage / "summary.json").write_text(json.dumps(jsonable(_summary(summaries)), indent=2)
+                                            + "\n")
+    return summaries
 
 
 _MEAN_KEYS = ("particles_filled", "particles_discharged", "particles_remaining",

@@ -48,19 +48,30 @@ def run_key(scenario, seed: int) -> str:
         content.pop(key, None)
     content["material"].pop("note", None)
     digest = hashlib.sha256(json.dumps(jsonable(content), sort_keys=True).encode()).hexdigest()
-    return f"{s.name}-{digest[:10]}-seed{seed}"
+    from .outdir import slug
+    return f"{slug(s.name)}-{digest[:10]}-seed{seed}"
 
 
 def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
-    """Run one repeat (on a worker) unless its finished outputs are there; returns run_dir."""
+    """Run one repeat (on a worker) unless its finished outputs are there; returns
+    "simulated" or "reused"."""
+    from .outdir import locked
+    d = Path(run_dir)
+    if (d / "summary.json").exists():
+        return "reused"
+    # one writer per cache entry: a second validation into the same folder waits for the
+    # first's run (a lock whose process died is stale and taken over), then reuses it
+    with locked(d, wait_s=float("inf"), poll_s=2.0):
+        if (d / "summary.json").exists():
+            return "reused"
+        return _simulate_unlocked(scenario_text, seed, d)
+
+
+def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     from dem.scenario import parse_scenario
     from dem.simulation import Simulation
     from silo_io.mcap_contract import jsonable
     from silo_io.residence_table import write_table
-
-    d = Path(run_dir)
-    if (d / "summary.json").exists():
-        return "reused"
     d.mkdir(parents=True, exist_ok=True)
     scen = parse_scenario(scenario_text).with_seed(seed)
     result = Simulation(scen, progress=False, status_path=d / "status.json").run(

@@ -114,7 +114,7 @@ def test_recovery_after_kill(tmp_path):
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "silo", "run", "tiny", "--out", str(out),
                              "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    mcap = out / "run.mcap"
+    mcap = tmp_path / f".killed.partial-{proc.pid}" / "run.mcap"   # the staging folder
     deadline = time.time() + 60
     try:
         # wait until a good part of the discharge is on disk, then kill without warning
@@ -127,7 +127,7 @@ def test_recovery_after_kill(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert mcap.exists()
+    assert mcap.exists() and not out.exists()   # --out appears only when the run is whole
     log = read_run(mcap, fields=False)
     assert not log.complete and log.summary is None
     assert log.scenario["name"] == "tiny"

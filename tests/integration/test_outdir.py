@@ -1,0 +1,103 @@
+"""Output folders that never lose or mix runs (issue 12 item 1)."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from silo.cli import main
+from silo.outdir import OutputError, locked, slug
+
+
+def _run(out, *extra):
+    return main(["run", "tiny", "--out", str(out), "--quiet", *extra])
+
+
+def test_a_folder_holding_a_run_is_refused_and_replaced_whole_with_overwrite(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert _run(out) == 0
+    first = (out / "summary.json").read_text()
+    assert _run(out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("already holds a run; give another --out, or --overwrite to replace it")
+    assert "\n" not in err and (out / "summary.json").read_text() == first
+    assert _run(out, "--overwrite", "--repeats", "2") == 0
+    names = sorted(p.name for p in out.iterdir())
+    assert "run.mcap" not in names and {"run_seed1.mcap", "run_seed2.mcap"} <= set(names)
+    assert json.loads((out / "summary.json").read_text())["seeds"] == [1, 2]
+    # nothing left beside it: no staging, old or lock files
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_a_file_as_out_is_one_line(tmp_path, capsys):
+    f = tmp_path / "f"
+    f.write_text("x")
+    assert _run(f) == 2
+    assert capsys.readouterr().err.strip() == f"silo: error: --out {f}: is a file; expected a folder"
+
+
+def test_ctrl_c_leaves_the_earlier_run_and_keeps_its_own_log_under_a_name_that_says_so(tmp_path):
+    from silo_io.run_log import read_run
+    out = tmp_path / "r"
+    assert _run(out) == 0
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+    proc = subprocess.Popen([sys.executable, "-m", "silo", "run", "tiny", "--out", str(out),
+                             "--quiet", "--overwrite", "--seed", "5"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    stage = tmp_path / f".r.partial-{proc.pid}" / "run.mcap"
+    deadline = time.time() + 60
+    while time.time() < deadline and not (stage.exists() and stage.stat().st_size > 200_000):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
+    kept = [p for p in tmp_path.iterdir() if p.name.startswith("r.interrupted-")]
+    assert len(kept) == 1 and str(kept[0]) in err.decode()
+    log = read_run(kept[0] / "run.mcap", fields=False)
+    assert log.seed == 5 and len(log.particles) > 0
+
+
+def test_lock_refuses_a_second_writer_and_takes_over_a_stale_lock(tmp_path):
+    target = tmp_path / "x"
+    with locked(target):
+        with pytest.raises(OutputError, match=r"x: in use by process \d+ on .*; wait for it"):
+            with locked(target, wait_s=0.2, poll_s=0.05):
+                pass
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    import socket
+    (tmp_path / "x.lock").write_text(json.dumps({"pid": dead.pid, "host": socket.gethostname()}))
+    with locked(target, wait_s=0):
+        assert json.loads((tmp_path / "x.lock").read_text())["pid"] == os.getpid()
+    assert not (tmp_path / "x.lock").exists()
+
+
+@pytest.mark.parametrize("name, want", [("model silo/1", "model-silo-1"), ("../../etc", "etc"),
+                                        ("a\nb", "a-b"), (".hidden", "hidden"),
+                                        ("tiny", "tiny")])
+def test_names_become_safe_file_names(name, want):
+    assert slug(name) == want
+
+
+def test_an_empty_name_is_refused():
+    with pytest.raises(OutputError, match="expected letters or digits"):
+        slug(" / ")
+
+
+def test_two_writers_of_one_cache_entry_run_it_once(tmp_path):
+    """Two validations into one --out: the second waits on the run's lock, then reuses it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from dem.scenario import builtin_text
+    from silo.validation import simulate
+    text = builtin_text("tiny").replace("fill_height_m = 0.20", "fill_height_m = 0.08")
+    d = str(tmp_path / "runs" / "k")
+    with ThreadPoolExecutor(2) as ex:
+        outcomes = sorted(ex.map(lambda _: simulate(text, 1, d), range(2)))
+    assert outcomes == ["reused", "simulated"]
+    assert not (tmp_path / "runs" / "k.lock").exists()
