@@ -96,7 +96,7 @@ def _ms(vals, fmt="{:.2f}") -> str:
 
 
 def write_calibration_report(out: Path, cal, proxy: list, full: list, best,
-                             wall_s: float) -> Path:
+                             wall_s: float, missing: list[str] | None = None) -> Path:
     """``calibration.md``, ``regime.png`` and ``calibration.json`` of a calibration.
 
     ``proxy``, ``full`` : the points of each stage (``params``, ``loss``, ``runs`` (regime
@@ -115,6 +115,9 @@ def write_calibration_report(out: Path, cal, proxy: list, full: list, best,
              + "; ".join(f"{t.kind} {_target_value(t)}"
                          f" ± {t.tolerance}{' (relative)' if t.kind == 'fcb_halfwidth' else ''}"
                          f" x{t.weight}" for t in cal.targets), "",
+             *([f"**Report from the cache only** (`--cached-only`): {len(missing)} run(s) of "
+                f"this calibration were not made and are left out: "
+                + ", ".join(f"`{k}`" for k in missing) + ".", ""] if missing else []),
              "## Best point", "",
              f"Trial {best.trial}: " + ", ".join(f"`{k}` = {v:.4g}" if isinstance(v, float)
                                                  else f"`{k}` = {v}"
@@ -149,7 +152,8 @@ def write_calibration_report(out: Path, cal, proxy: list, full: list, best,
         "full": [{"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
                  for p in full],
         "proxy": [{"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
-                  for p in proxy], "wall_s": wall_s}, indent=1, default=float))
+                  for p in proxy], "wall_s": wall_s, "missing_runs": missing or []},
+        indent=1, default=float))
     return out / "calibration.md"
 
 

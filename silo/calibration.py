@@ -39,6 +39,10 @@ import numpy as np
 from .calibration_spec import Calibration, Target
 
 
+class CalibrationError(RuntimeError):
+    """A calibration that cannot go on as asked (one line)."""
+
+
 def apply_overrides(text: str, overrides) -> str:
     """The scenario TOML ``text`` with ``("section.key", value)`` overrides set, validated."""
     import tomli_w
@@ -153,13 +157,20 @@ def _distributions(cal: Calibration):
     return out
 
 
+def _cached(d: str) -> bool:
+    return (Path(d) / "regime.json").exists() and (Path(d) / "summary.json").exists()
+
+
 def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, quiet: bool,
-               companions: bool) -> None:
-    """Run every seed (and companion) of ``points`` on the cluster; fill their runs and losses."""
+               companions: bool, cached_only: bool = False) -> list[str]:
+    """Run every seed (and companion) of ``points`` on the cluster; fill their runs and
+    losses. With ``cached_only`` nothing is simulated: runs not in the cache are left out
+    and their keys returned."""
     from .validation import _progress_loop, run_key
     from dem.scenario import parse_scenario
     jobs = []   # (point, companion name or "", seed, key, future)
     futs, dirs, by_key = {}, {}, {}
+    missing: list[str] = []
     for pt in points:
         overrides = tuple(pt.params.items()) + tuple(stage.overrides)
         variants = [("", overrides)]
@@ -171,6 +182,9 @@ def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, qu
             for seed in stage.seeds:
                 key = run_key(scen, seed)
                 d = str(out / "runs" / key)
+                if cached_only and not _cached(d):
+                    missing.append(key)
+                    continue
                 if key not in by_key:  # one run per distinct scenario and seed, never two writers
                     by_key[key] = client.submit(run_point, text, seed, d, stage.heights_m,
                                                 pure=False)
@@ -190,14 +204,17 @@ def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, qu
         pt.losses, pt.parts = [], []
         for i, reg in enumerate(pt.runs):
             comp = {c: runs[i] for c, runs in pt.companions.items() if i < len(runs)}
-            lo, parts = loss(cal, reg, comp, use_rate_ratio=companions)
+            lo, parts = loss(cal, reg, comp, use_rate_ratio=companions and bool(comp))
             pt.losses.append(lo)
             pt.parts.append(parts)
+    return missing
 
 
 def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
-              quiet: bool = False, log=print) -> Path:
-    """The whole calibration (module docstring); returns the report's path."""
+              quiet: bool = False, log=print, cached_only: bool = False) -> Path:
+    """The whole calibration (module docstring); returns the report's path. With
+    ``cached_only`` it simulates nothing: the search replays over the runs in the cache,
+    stops at the first proxy point that has none, and the report names every missing run."""
     import optuna
 
     from dem.scenario import builtin_text
@@ -220,16 +237,20 @@ def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     t0 = time.perf_counter()
     client, cluster = client_for(scheduler)
     proxy: list[Point] = []
+    missing: list[str] = []
     try:
         batch = max(1, len(client.scheduler_info().get("workers", {})) or os.cpu_count() or 1)
         while len(proxy) < cal.proxy.trials:
             n = min(batch, cal.proxy.trials - len(proxy))
             trials = [study.ask(dists) for _ in range(n)]
             pts = [Point(dict(t.params), "proxy", t.number) for t in trials]
-            _run_batch(client, cal, base_text, pts, cal.proxy, out, quiet, companions=False)
+            missing += _run_batch(client, cal, base_text, pts, cal.proxy, out, quiet,
+                                  companions=False, cached_only=cached_only)
             for t, pt in zip(trials, pts):
                 study.tell(t, pt.loss)
-            proxy += pts
+            proxy += [pt for pt in pts if pt.runs]
+            if any(not pt.runs for pt in pts):
+                break                            # cached only: the replay ends here
             best = min(proxy, key=lambda p: p.loss)
             log(f"proxy: {len(proxy)}/{cal.proxy.trials} points, best loss {best.loss:.3g} "
                 f"at {_fmt(best.params)} ({time.perf_counter() - t0:.0f} s)")
@@ -240,13 +261,18 @@ def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
             if sig not in seen and len(full) < cal.full.keep:
                 seen.add(sig)
                 full.append(Point(dict(pt.params), "full", pt.trial))
-        _run_batch(client, cal, base_text, full, cal.full, out, quiet, companions=True)
+        missing += _run_batch(client, cal, base_text, full, cal.full, out, quiet,
+                              companions=True, cached_only=cached_only)
         log(f"full: {len(full)} points x {len(cal.full.seeds)} seeds done "
             f"({time.perf_counter() - t0:.0f} s)")
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+    if not any(p.runs for p in full):
+        raise CalibrationError(f"{out}/runs: no full-stage run of this calibration in the cache"
+                               f" ({len(missing)} missing); run it without --cached-only")
+    full = [p for p in full if p.runs]
     best = min(full, key=lambda p: p.loss)
     best_ov = tuple(best.params.items()) + tuple(cal.full.overrides)
     head = f"# calibrated by silo calibrate {path} (best full-stage point, trial {best.trial})\n"
@@ -256,7 +282,7 @@ def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
             head.replace(")\n", f", companion {name})\n") + apply_overrides(base_text, best_ov + tuple(ov)))
     from analysis.report_regime import write_calibration_report
     return write_calibration_report(out, cal, proxy, full, best,
-                                    wall_s=time.perf_counter() - t0)
+                                    wall_s=time.perf_counter() - t0, missing=missing)
 
 
 def _preflight(cal: Calibration, base_text: str) -> None:

@@ -145,6 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler (default: a LocalCluster, one worker per core)")
     c.add_argument("--quiet", action="store_true", help="no progress bars")
+    c.add_argument("--cached-only", action="store_true",
+                   help="simulate nothing: report what the cache in DIR/runs holds, naming "
+                   "every run that is missing")
 
     g = sub.add_parser("regime", help="measure the flow regime of run logs against the thesis's",
                        description="Reads each RUN.mcap's ground truth and writes the regime "
@@ -246,7 +249,7 @@ def cmd_validate(args) -> int:
 
 def cmd_calibrate(args) -> int:
     from dem.scenario import ScenarioError
-    from silo.calibration import calibrate
+    from silo.calibration import CalibrationError, calibrate
     from silo.calibration_spec import load_calibration
 
     try:
@@ -257,8 +260,9 @@ def cmd_calibrate(args) -> int:
     out = Path(args.out or f"out/calibrate/{slug(cal.name)}")
     signal.signal(signal.SIGTERM, _sigterm)
     try:
-        path = calibrate(args.calibration, out, scheduler=args.scheduler, quiet=args.quiet)
-    except ScenarioError as exc:
+        path = calibrate(args.calibration, out, scheduler=args.scheduler, quiet=args.quiet,
+                         cached_only=args.cached_only)
+    except (ScenarioError, CalibrationError) as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt:
         print(f"silo: interrupted; finished runs in {out}/runs are reused by the next "

@@ -94,6 +94,12 @@ def test_tiny_calibration_end_to_end_and_replayed_from_the_cache(tmp_path):
     assert again["proxy"] == first["proxy"] and again["best"]["losses"] == first["best"]["losses"]
     text = (out / "calibration.md").read_text()
     assert "## Best point" in text and "eccentric/base discharge rate" in text
+    # --cached-only simulates nothing: the same report from the cache; an empty cache is
+    # one line
+    assert main(["calibrate", str(cfile), "--out", str(out), "--quiet", "--cached-only"]) == 0
+    assert json.loads((out / "calibration.json").read_text())["proxy"] == first["proxy"]
+    assert main(["calibrate", str(cfile), "--out", str(tmp_path / "empty"), "--quiet",
+                 "--cached-only"]) == 2
 
 
 def test_run_key_hashes_the_physics_not_the_wording():
