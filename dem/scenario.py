@@ -45,6 +45,9 @@ THESIS_OFFSET_FRACTIONS = tuple(r / 325.0 for r in (0, 60, 120, 180, 240, 300))
 
 OUTLET_POSITIONS = ("concentric", "half-eccentric", "fully-eccentric")
 
+#: The smallest fill that makes a silo run (a few rows across a small outlet).
+MIN_PARTICLES = 50
+
 
 # --------------------------------------------------------------------------- typed objects
 
@@ -272,6 +275,9 @@ def load_scenario(path: str | Path) -> Scenario:
         text = p.read_text()
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read scenario file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}); expected a "
+                            f"scenario TOML") from None
     return parse_scenario(text, where=str(path))
 
 
@@ -495,6 +501,16 @@ def _resolve_and_check(s: Scenario, where: str) -> Scenario:
     if s.numerics.time_step_s > 0.05 * math.sqrt(m.diameter_m / 9.81) * 10:
         fail("[numerics].time_step_s", f"expected a step well below the particle time scale "
              f"sqrt(d/g) = {math.sqrt(m.diameter_m / 9.81):.3g} s, got {s.numerics.time_step_s} s")
+
+    if s.logging.frame_rate_hz * s.numerics.time_step_s > 1.0:
+        fail("[logging].frame_rate_hz", f"expected at most one frame a step "
+             f"(<= {1 / s.numerics.time_step_s:g} Hz at time_step_s = {s.numerics.time_step_s:g} s), "
+             f"got {s.logging.frame_rate_hz:g} Hz")
+    n = f.count_for(g, m)
+    if n < MIN_PARTICLES:
+        key = "fill_height_m" if f.fill_height_m is not None else "particle_count"
+        fail(f"[filling].{key}", f"expected a fill of at least {MIN_PARTICLES} particles, "
+             f"got about {n}")
 
     tr = s.tracers
     if tr.kind == "thesis":

@@ -68,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="silo", description="Silo-flow cross-validation testbed: "
                                 "DEM silo simulations with ground truth, and the thesis's "
                                 "residence-time inference methods.")
+    p.add_argument("--debug", action="store_true",
+                   help="show the traceback of an error instead of its one-line message")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("run", help="simulate a scenario and write its MCAP log, residence-time "
@@ -87,6 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="repeated tests with independent fills, seeds N, N+1, ..., N+K-1, like "
                         "the thesis's BDC1-3 (default: 1)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--force", action="store_true",
+                   help="run even a workload far beyond this machine (see the cost estimate)")
     r.add_argument("--overwrite", action="store_true",
                    help="replace a --out that already holds a run (refused otherwise)")
 
@@ -121,6 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--dead-zone", choices=("blank", "end_time"), default="blank",
                    help="markers left in the silo: blank (default) or recorded at the end")
     v.add_argument("--no-adaptive", action="store_true", help="skip the adaptive seeding")
+    v.add_argument("--force", action="store_true",
+                   help="run even a workload far beyond this machine (see the cost estimate)")
     v.add_argument("--all", action="store_true",
                    help="validate every shipped scenario into DIR/<name>/ and write the "
                    "combined scorecard to --docs")
@@ -171,7 +177,33 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand; user-side failures are one line on stderr and a non-zero status
+    (``--debug`` shows the traceback instead)."""
     args = build_parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print("silo: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:                  # output piped into head: nothing to say
+        return 141
+    except OSError as exc:                   # unreadable, unwritable, a file for a folder ...
+        if args.debug:
+            raise
+        where = exc.filename or "?"
+        print(f"silo: error: {where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except UnicodeDecodeError as exc:
+        if args.debug:
+            raise
+        print(f"silo: error: a file is not UTF-8 text (byte {exc.start}: {exc.reason})",
+              file=sys.stderr)
+        return 2
+
+
+def _dispatch(args) -> int:
     try:
         if args.command == "run":
             return cmd_run(args)
@@ -196,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:                 # the user-side failures named in one line
         from silo.validation import SchedulerError
         from silo_io.run_log import RunLogError
-        if isinstance(exc, (SchedulerError, RunLogError)):
+        if isinstance(exc, (SchedulerError, RunLogError)) and not args.debug:
             print(f"silo: error: {exc}", file=sys.stderr)
             return 2
         raise
@@ -213,9 +245,10 @@ def cmd_validate(args) -> int:
         else [args.scenario or DEFAULT_SCENARIO]
     for name in names:
         try:
-            load_scenario(name)
+            scen = load_scenario(name)
         except ScenarioError as exc:
             raise CliError(str(exc)) from None
+        check_cost(scen, args.force, args.repeats, args.quiet)
     out = Path(args.out)
     reports = []
     signal.signal(signal.SIGTERM, _sigterm)
@@ -343,6 +376,7 @@ def cmd_run(args) -> int:
     text = path.read_text() if path.is_file() else builtin_text(name)
     out = Path(args.out)
     seed0 = scenario.numerics.seed if args.seed is None else args.seed
+    check_cost(scenario, args.force, args.repeats, args.quiet)
     signal.signal(signal.SIGTERM, _sigterm)  # a terminated run closes its log cleanly
     try:
         with staged(out, overwrite=args.overwrite) as stage:
@@ -365,6 +399,21 @@ def cmd_run(args) -> int:
     files = ", ".join(f"{out}/{Path(x[k]).name}" for x in summaries for k in ("mcap", "figure"))
     print(f"wrote {out}/summary.json, {out}/residence_times.csv, {files}")
     return 0
+
+
+def check_cost(scenario, force: bool, repeats: int = 1, quiet: bool = False) -> None:
+    """Print the run's cost estimate (unless ``quiet``); refuse one far beyond the machine
+    unless ``force``."""
+    from dem.cost import estimate, refusal
+    from dem.scenario import default_scenario
+    cost = estimate(scenario)
+    if not quiet:
+        print(f"{scenario.name}: {cost.line()}" + (f", x {repeats} runs" if repeats > 1 else ""),
+              file=sys.stderr)
+    why = refusal(cost, estimate(default_scenario()), scenario.numerics.time_step_s)
+    if why and not force:
+        raise CliError(f"{scenario.source or scenario.name}: refused: {why} (--force runs it "
+                       f"anyway)")
 
 
 def _run_repeats(scenario, text: str, stage: Path, seed0: int, repeats: int,

@@ -160,6 +160,8 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
     except OSError as exc:
         raise RunLogError(f"{path}: cannot read run log ({exc.strerror})") from None
     with f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise RunLogError(f"{path}: not an MCAP run log (bad magic bytes at byte 0)")
         closed = size >= 2 * len(MAGIC) and _ends_with_magic(f, size)
         f.seek(0)
         reader = StreamReader(f, record_size_limit=size + 1, validate_crcs=True)
