@@ -226,7 +226,10 @@ def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     _preflight(cal, base_text)
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    if cal.sampler == "qmc":
+    if cal.sampler == "grid":
+        sampler = optuna.samplers.GridSampler({p.key: list(p.choices) for p in cal.parameters},
+                                              seed=cal.sampler_seed)
+    elif cal.sampler == "qmc":
         sampler = optuna.samplers.QMCSampler(qmc_type="sobol", scramble=True,
                                              seed=cal.sampler_seed)
     else:

@@ -100,7 +100,8 @@ class Calibration:
     jam_penalty: float = 100.0
     source: str = ""
     #: "tpe" (optuna's TPE, the default) or "qmc" (a scrambled Sobol design: space-filling
-    #: for a handful of expensive points, where TPE would be random search anyway)
+    #: for a handful of expensive points, where TPE would be random search anyway), or "grid"
+    #: (every combination of the parameters' choices, each once: all must have choices)
     sampler: str = "tpe"
 
 
@@ -193,7 +194,7 @@ def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
     base = c.get("base_scenario", str)
     sampler_seed = c.get("sampler_seed", int, 0, nonneg=True)
     jam = c.get("jam_penalty", float, 100.0, nonneg=True)
-    sampler = c.get("sampler", str, "tpe", choices=("tpe", "qmc"))
+    sampler = c.get("sampler", str, "tpe", choices=("tpe", "qmc", "grid"))
     c.done()
     ps = top.sub("parameters") or top.fail("parameters", "missing table; expected at least one")
     params = tuple(_parameter(k, ps.sub(k)) for k in ps.table)
@@ -210,6 +211,8 @@ def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
     if comp_sec is not None:
         companions = tuple((k, _overrides(comp_sec, k)) for k in sorted(comp_sec.table))
         comp_sec.done()
+    if sampler == "grid" and any(not p.choices for p in params):
+        c.fail("sampler", "expected \"grid\" only when every parameter has choices")
     for t in targets:
         if t.kind == "rate_ratio" and t.companion not in dict(companions):
             top.fail(f"targets.rate_ratio", f"expected a [companions.{t.companion}] table "
