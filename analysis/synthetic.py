@@ -7,7 +7,8 @@ serves the standard template, an adaptive one, and any measurement model (SPEC s
 
 The measurement model, each part switchable (:class:`MeasurementModel`):
 
-- ``timing_sd_s``: Gaussian timing error of each recorded exit (clipped at 0);
+- ``timing_sd_s``: Gaussian timing error of each recorded exit (clipped at 1 ms, a
+  stopwatch's resolution: a residence time is never zero);
 - ``lost_fraction``: markers lost at random (not detected at the outlet: blank), as in the
   full-scale test, which detected 163 of 252;
 - ``dead_zone``: what happens to markers still in the silo at the end, ``"blank"`` (never
@@ -24,6 +25,9 @@ from scipy.spatial import cKDTree
 
 from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
 from silo_io.run_log import RunLog
+
+#: Recorded residence times are at least this [s] (timing noise clipped here, not at 0).
+MIN_RECORDED_TIME_S = 1e-3
 
 
 def particle_start_and_exit(log: RunLog) -> dict[str, np.ndarray]:
@@ -101,7 +105,9 @@ class MeasurementModel:
         t = table.residence_s.copy()
         left = np.isfinite(t)
         if self.timing_sd_s > 0:
-            t[left] = np.maximum(t[left] + rng.normal(0.0, self.timing_sd_s, left.sum()), 0.0)
+            # clipped at the stopwatch's resolution: a recorded time is never zero
+            t[left] = np.maximum(t[left] + rng.normal(0.0, self.timing_sd_s, left.sum()),
+                                 MIN_RECORDED_TIME_S)
         if self.lost_fraction > 0:
             t[rng.random(len(t)) < self.lost_fraction] = np.nan
         if self.dead_zone == "end_time" and end_time_s is not None:

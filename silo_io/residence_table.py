@@ -242,7 +242,9 @@ def write_table(table: ResidenceTable, path: str | Path) -> None:
     if table.experiment:
         buf.write(f"# experiment: {json.dumps(table.experiment, sort_keys=True)}\n")
     for k, v in table.meta.items():
-        buf.write(f"# {k}: {v}\n")
+        if k != "rows":
+            buf.write(f"# {k}: {v}\n")
+    buf.write(f"# rows: {len(table)}\n")         # read_table checks it: a cut file is an error
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(COLUMNS)
     for i in range(len(table)):
@@ -281,6 +283,9 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
             geometry = json.loads(meta.pop("geometry"))
         except json.JSONDecodeError as exc:
             raise TableError(f"{where}: header 'geometry': expected JSON ({exc.msg})") from None
+        if not isinstance(geometry, dict):
+            raise TableError(f"{where}: header 'geometry': expected a JSON object, got "
+                             f"{type(geometry).__name__}")
     if "experiment" in meta:
         try:
             experiment = experiment_dict(**json.loads(meta.pop("experiment")))
@@ -293,6 +298,9 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
         raise TableError(f"{where}: expected a header row with columns {', '.join(REQUIRED_COLUMNS)}") from None
+    dup = sorted({h for h in header if header.count(h) > 1})
+    if dup:
+        raise TableError(f"{where}: header: column(s) {', '.join(dup)} given twice")
     for h in header:
         if h in _WRONG_UNITS:
             raise TableError(f"{where}: column {h}: wrong unit; expected {_WRONG_UNITS[h]} in SI "
@@ -319,8 +327,38 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
             raise TableError(f"{where}: row {rowno}, column tracer: tracer {row['tracer']} of "
                              f"test {row['test']} level {row['level']} already given in row {seen[key]}")
         seen[key] = rowno
+        _check_row(row, geometry, experiment, where, rowno)
         rows.append(row)
+    declared = meta.pop("rows", None)
+    if declared is not None and declared.strip() != str(len(rows)):
+        raise TableError(f"{where}: header 'rows' says {declared.strip()} rows, the file has "
+                         f"{len(rows)} (cut short or edited?)")
     return ResidenceTable.from_rows(rows, geometry=geometry, meta=meta, experiment=experiment)
+
+
+#: A residence time beyond this many discharge times is an error, not a late marker.
+HORIZON_FACTOR = 2.0
+
+
+def _check_row(row: dict, geometry: dict, experiment: dict, where: str, rowno: int) -> None:
+    """Cells that are well-formed but impossible: offsets outside the silo, residence times
+    far beyond the discharge."""
+    off = row["offset_m"]
+    tol = 1e-9
+    if geometry.get("kind") == "planar" and {"width_m", "outlet_centre_m"} <= set(geometry):
+        lo, hi = -geometry["outlet_centre_m"], geometry["width_m"] - geometry["outlet_centre_m"]
+        if not lo - tol <= off <= hi + tol:
+            raise TableError(f"{where}: row {rowno}, column offset_m: expected an offset inside "
+                             f"the silo [{lo:.4g}, {hi:.4g}] m, got {off!r}")
+    elif "radius_m" in geometry:
+        r = geometry["radius_m"] + abs(geometry.get("outlet_offset_m", 0.0))
+        if abs(off) > r + tol:
+            raise TableError(f"{where}: row {rowno}, column offset_m: expected |offset| <= "
+                             f"{r:.4g} m (the silo's radius), got {off!r}")
+    t, T = row.get("residence_s"), experiment.get("discharge_time_s")
+    if t is not None and T and t > HORIZON_FACTOR * T:
+        raise TableError(f"{where}: row {rowno}, column residence_s: {t!r} s is beyond "
+                         f"{HORIZON_FACTOR:g} x the discharge time ({T:g} s)")
 
 
 def _parse_cell(raw: str, column: str, where: str, rowno: int) -> Any:
@@ -336,8 +374,9 @@ def _parse_cell(raw: str, column: str, where: str, rowno: int) -> Any:
                          f"got {raw!r}") from None
     if kind is float and not math.isfinite(value):
         raise TableError(f"{where}: row {rowno}, column {column}: expected a finite number, got {raw!r}")
-    if column == "residence_s" and value < 0:
-        raise TableError(f"{where}: row {rowno}, column residence_s: expected a time >= 0, got {raw!r}")
+    if column == "residence_s" and value <= 0:
+        raise TableError(f"{where}: row {rowno}, column residence_s: expected a time > 0 (a "
+                         f"marker leaves after the outlet opens), got {raw!r}")
     if column in ("level", "tracer") and value < 1:
         raise TableError(f"{where}: row {rowno}, column {column}: expected an integer >= 1, got {raw!r}")
     if column == "z_m" and value < 0:
