@@ -16,38 +16,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
-import pymunk
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-
-def build(scen, pos, radii, *, threaded=False, constraints=True) -> pymunk.Space:
-    from dem.space import add_particle_constraints, add_particles, add_walls
-    s = pymunk.Space(threaded=threaded)
-    if threaded:
-        s.threads = 2
-    s.gravity = (0.0, -9.81)
-    s.iterations = scen.numerics.solver_iterations
-    s.collision_slop = scen.slop_m
-    s.use_spatial_hash(scen.material.max_diameter_m, 2 * len(radii))
-    add_walls(s, scen.geometry, scen.material, scen.geometry.height_m, with_gate=True)
-    bodies = add_particles(s, scen.material, pos, radii)
-    if constraints:
-        add_particle_constraints(s, scen.material, bodies, radii)
-    return s
-
-
-def ms_per_step(space: pymunk.Space, n: int = 200) -> float:
-    for _ in range(20):
-        space.step(1e-3)
-    t = time.perf_counter()
-    for _ in range(n):
-        space.step(1e-3)
-    return 1e3 * (time.perf_counter() - t) / n
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_space import build, ms_per_step  # noqa: E402
 
 
 def settled(scen):
@@ -73,7 +48,7 @@ def main(argv=None) -> int:
                  + (f" ({m.polygon_sides} sides)" if m.shape == "polygon" else ""))
         configs = [("production", {})]
         if m.rolling_resistance > 0 or m.front_back_friction > 0:
-            configs.append(("no per-particle constraints", {"constraints": False}))
+            configs.append(("no per-particle constraints", {"motors": False}))
         configs.append(("threaded, 2 threads", {"threaded": True}))
         for what, kw in configs:
             ms = ms_per_step(build(scen, pos, radii, **kw))

@@ -15,15 +15,20 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from dem.space import add_particles, add_rolling_resistance, add_walls
+from dem.space import add_particle_constraints, add_particles, add_walls
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from bench_dem import sized_scenario  # noqa: E402
 
 
 def build(scen, pos, radii, *, spatial_hash=True, auto=True, motors=True,
-          iterations=None) -> pymunk.Space:
-    s = pymunk.Space()
+          iterations=None, threaded=False) -> pymunk.Space:
+    """A space of the settled bed; ``motors``: the material's per-particle constraints
+    (rolling-resistance motors, front/back-wall friction); ``threaded``: pymunk's threaded
+    space with two threads."""
+    s = pymunk.Space(threaded=threaded)
+    if threaded:
+        s.threads = 2
     s.gravity = (0.0, -9.81)
     s.iterations = iterations or scen.numerics.solver_iterations
     s.collision_slop = scen.slop_m
@@ -33,7 +38,7 @@ def build(scen, pos, radii, *, spatial_hash=True, auto=True, motors=True,
     add_walls(s, scen.geometry, scen.material, scen.geometry.height_m, with_gate=True)
     bodies = add_particles(s, scen.material, pos, radii)
     if motors:
-        add_rolling_resistance(s, scen.material, bodies, radii)
+        add_particle_constraints(s, scen.material, bodies, radii)
     return s
 
 

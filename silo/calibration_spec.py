@@ -215,7 +215,7 @@ def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
         c.fail("sampler", "expected \"grid\" only when every parameter has choices")
     for t in targets:
         if t.kind == "rate_ratio" and t.companion not in dict(companions):
-            top.fail(f"targets.rate_ratio", f"expected a [companions.{t.companion}] table "
+            top.fail("targets.rate_ratio", f"expected a [companions.{t.companion}] table "
                      f"(the run whose rate is divided by the base run's)")
     top.done()
     return Calibration(name, base, params, targets, proxy, full, companions, sampler_seed, jam,
