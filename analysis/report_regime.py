@@ -33,7 +33,7 @@ def regime_table(regimes: list[Regime]) -> list[str]:
     z = regimes[0].z_m if regimes else np.asarray(THESIS_LEVELS_M)
     zh = " / ".join(f"{1000 * v:.0f}" for v in z)
     lines = [f"| run | FCB half-width, displacement [mm] at z = {zh} mm | FCB half-width, 1 % "
-             f"speed [mm] | wall [mm] | B/d | repose [deg] | stagnant | wall/axis speed | "
+             f"speed [mm] | axis to wall [mm] | B/d | repose [deg] | stagnant | wall/axis speed | "
              f"rate [m^2/s] (CoV over 1 s) | jam |", "|---" * 10 + "|"]
     for r in regimes:
         lines.append(
