@@ -313,8 +313,8 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
         reaches_wall=walls, axis_over_mean=a_m, wall_over_axis=w_a, B_eff_m=B,
         B_eff_converging_m=float(np.median(Bc)) if len(Bc) else float("nan"),
         stagnant_fraction=float(stagnant.sum() / below.sum()) if below.any() else float("nan"),
-        rate_m2_per_s=float(summ.get("discharge_rate_m2_per_s", np.nan)) / phi0,
-        rate_cov=_rate_cov(log), repose_deg=float(summ.get("angle_of_repose_deg", np.nan)),
+        rate_m2_per_s=_num(summ.get("discharge_rate_m2_per_s")) / phi0,
+        rate_cov=_rate_cov(log), repose_deg=_num(summ.get("angle_of_repose_deg")),  # None: no heap
         jammed=jammed(log, d),
         discharged_fraction=float(summ.get("particles_discharged", 0)) / n_fill if n_fill
         else float("nan"),

@@ -87,3 +87,11 @@ def test_silo_regime_command_writes_table_figure_and_json(tiny_run, tmp_path):
     assert data[0]["regime_number"] == pytest.approx(measure_regime(log).regime_number)
     assert (tmp_path / "regime.png").stat().st_size > 10_000
     assert main(["regime", str(tmp_path / "missing.mcap"), "--out", str(tmp_path)]) == 2
+
+
+def test_a_run_without_dead_zone_has_a_nan_repose(tiny_run):
+    """A hopper leaves no heap: the summary's angle is null, the regime's NaN (no crash)."""
+    out, _ = tiny_run
+    log = read_run(out / "run.mcap", particles=False, fields=True)
+    log.summary = {**log.summary, "angle_of_repose_deg": None}
+    assert math.isnan(measure_regime(log).repose_deg)
