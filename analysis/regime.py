@@ -15,7 +15,8 @@ Standard heights
 FCB half-width
     Per truth definition (:mod:`dem.truth`) the mean of the left and right distances from
     the outlet axis (:func:`analysis.truth_extract.fcb_truth_at_levels`); ``reaches_wall``
-    when either side is within one cell of the wall.
+    when either side is within one cell of the nearest wall at that height (a hopper wall
+    where there is one, :func:`wall_distances`).
 Speed ratios
     From the time-averaged downward speed ``w(x)`` of the field row at the height:
     ``axis_over_mean`` = ``w`` on the axis over the mean of ``w`` over the occupied cells of
@@ -113,6 +114,9 @@ class Regime:
     rate_m2_per_s: float
     rate_cov: float
     repose_deg: float
+    #: (n,) axis-to-wall distance at the heights, mean of both sides [m]: the vertical walls'
+    #: half width, or less where a hopper wall is nearer
+    local_half_width_m: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     jammed: bool = False
     discharged_fraction: float = float("nan")
     profile_z_m: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
@@ -126,8 +130,11 @@ class Regime:
         return float(np.mean(self.wall_distance_m))
 
     def channel_fraction(self, definition: str = "relative_speed") -> np.ndarray:
-        """FCB half-width over the axis-to-wall distance at the heights [-]."""
-        return self.fcb_halfwidth_m[definition] / self.half_width_m
+        """FCB half-width over the axis-to-wall distance at the heights (a hopper wall's,
+        where it is nearer than the vertical walls) [-]."""
+        local = self.local_half_width_m if len(self.local_half_width_m) == len(self.z_m) \
+            else self.half_width_m
+        return self.fcb_halfwidth_m[definition] / local
 
     @property
     def regime_number(self) -> float:
@@ -140,6 +147,7 @@ class Regime:
         return {"name": self.name, "diameter_m": self.diameter_m,
                 "fill_height_m": self.fill_height_m, "z_m": self.z_m.tolist(),
                 "half_width_m": self.half_width_m,
+                "local_half_width_m": np.asarray(self.local_half_width_m).tolist(),
                 "fcb_halfwidth_m": {k: v.tolist() for k, v in self.fcb_halfwidth_m.items()},
                 "reaches_wall": {k: v.tolist() for k, v in self.reaches_wall.items()},
                 "axis_over_mean": self.axis_over_mean.tolist(),
@@ -163,6 +171,7 @@ class Regime:
             axis_m=float("nan"), wall_distance_m=(hw, hw), z_m=arr(d["z_m"]),
             fcb_halfwidth_m={k: arr(v) for k, v in d["fcb_halfwidth_m"].items()},
             reaches_wall={k: np.array(v, bool) for k, v in d["reaches_wall"].items()},
+            local_half_width_m=arr(d.get("local_half_width_m", [])),
             axis_over_mean=arr(d["axis_over_mean"]), wall_over_axis=arr(d["wall_over_axis"]),
             B_eff_m=arr(d["B_eff_m"]), B_eff_converging_m=_num(d["B_eff_converging_m"]),
             stagnant_fraction=_num(d["stagnant_fraction"]), rate_m2_per_s=_num(d["rate_m2_per_s"]),
@@ -174,6 +183,24 @@ class Regime:
 
 def _num(v) -> float:
     return float("nan") if v is None else float(v)
+
+
+def wall_distances(segments_m, axis_m: float, width_m: float, z_m) -> np.ndarray:
+    """(n, 2) distance from the axis to the nearest wall on the left and on the right at each
+    height [m], from the silo's wall segments (vertical walls and any hopper walls)."""
+    out = np.empty((len(z_m), 2))
+    for k, z in enumerate(np.asarray(z_m, float)):
+        left, right = 0.0, width_m
+        for (x0, z0), (x1, z1) in segments_m:
+            if abs(z1 - z0) < 1e-12 or not min(z0, z1) <= z <= max(z0, z1):
+                continue                      # floors, or not at this height
+            x = x0 + (x1 - x0) * (z - z0) / (z1 - z0)
+            if x <= axis_m:
+                left = max(left, x)
+            else:
+                right = min(right, x)
+        out[k] = axis_m - left, right - axis_m
+    return out
 
 
 def jammed(log: RunLog, diameter_m: float) -> bool:
@@ -268,11 +295,12 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     j0 = int(np.argmin(abs(xc - axis)))
 
     fcb = fcb_truth_at_levels(log, z, frames)
+    dist = wall_distances(g.get("segments_m", []), axis, width, z)
     half, walls = {}, {}
     for name, sides in fcb.items():
         left, right = np.abs(sides["left"]), np.abs(sides["right"])
         half[name] = (left + right) / 2
-        walls[name] = (left >= axis - cell) | (right >= width - axis - cell)
+        walls[name] = (left >= dist[:, 0] - cell) | (right >= dist[:, 1] - cell)
 
     rows = np.clip((z / cell).astype(int), 0, nz - 1)
     a_m, w_a, B = (np.full(len(z), np.nan) for _ in range(3))
@@ -310,7 +338,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     return Regime(
         name=f"{scen.get('name', '?')}-seed{log.seed}", diameter_m=d, fill_height_m=fill,
         axis_m=axis, wall_distance_m=(axis, width - axis), z_m=z, fcb_halfwidth_m=half,
-        reaches_wall=walls, axis_over_mean=a_m, wall_over_axis=w_a, B_eff_m=B,
+        reaches_wall=walls, local_half_width_m=dist.mean(axis=1), axis_over_mean=a_m, wall_over_axis=w_a, B_eff_m=B,
         B_eff_converging_m=float(np.median(Bc)) if len(Bc) else float("nan"),
         stagnant_fraction=float(stagnant.sum() / below.sum()) if below.any() else float("nan"),
         rate_m2_per_s=_num(summ.get("discharge_rate_m2_per_s")) / phi0,

@@ -95,3 +95,13 @@ def test_a_run_without_dead_zone_has_a_nan_repose(tiny_run):
     log = read_run(out / "run.mcap", particles=False, fields=True)
     log.summary = {**log.summary, "angle_of_repose_deg": None}
     assert math.isnan(measure_regime(log).repose_deg)
+
+
+def test_wall_distances_follow_a_hopper_wall():
+    """A 30 deg hopper from a 0.1 m outlet at x = 0.15-0.25 m up to the walls of a 0.4 m silo:
+    the left wall is the hopper's below its top (x = 0.15 (1 - z / h)), the vertical wall above."""
+    from analysis.regime import wall_distances
+    h = 0.15 / math.tan(math.radians(30))
+    segs = [((0, 0), (0, 1)), ((0.4, 0), (0.4, 1)), ((0.15, 0), (0, h)), ((0.25, 0), (0.4, h))]
+    d = wall_distances(segs, 0.2, 0.4, [0.0, h / 2, 2 * h])
+    np.testing.assert_allclose(d, [[0.05, 0.05], [0.125, 0.125], [0.2, 0.2]], atol=1e-12)
