@@ -38,6 +38,7 @@ thesis handled Test PCB's (6.4); tables without a record use the mean rate.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -102,6 +103,21 @@ def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) 
     return out
 
 
+def _on_levels(result, z: np.ndarray):
+    """A pooled result's FCB on this run's level heights (NaN where the pooled tables have
+    no level at that height; a run may lack a level the others have, e.g. an upper level
+    that lies above its settled surface). ``fcb_m`` and the band ends are aligned; ``peak_m``
+    and ``cov`` stay on the pooled levels."""
+    zp = np.asarray(result.z_m, float)
+    idx = [int(np.argmin(np.abs(zp - zi))) if len(zp) and np.min(np.abs(zp - zi)) < 1e-9
+           else -1 for zi in z]
+    pick = lambda v: np.array([v[i] if i >= 0 else np.nan for i in idx])  # noqa: E731
+    return dataclasses.replace(result, z_m=np.asarray(z, float),
+                               fcb_m={b: pick(v) for b, v in result.fcb_m.items()},
+                               band_lo_m={b: pick(v) for b, v in result.band_lo_m.items()},
+                               band_hi_m={b: pick(v) for b, v in result.band_hi_m.items()})
+
+
 def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None
                       ) -> dict:
     """FCB errors of the three methods; the CoV peak on ``pooled`` (all repeats) if given."""
@@ -114,7 +130,7 @@ def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable
     out = {"jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
            "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half)}
     if pooled is not None:
-        out["CoV peak"] = fcb_errors(cov_peak(pooled), truth, z, d, half)
+        out["CoV peak"] = fcb_errors(_on_levels(cov_peak(pooled), z), truth, z, d, half)
     out["_truth"] = truth
     out["_z"] = z
     out["_d"], out["_half"] = d, half

@@ -42,3 +42,20 @@ def test_concentric_level_1_band_contains_table_3_6():
     r = cov_peak(load_table_3_3())
     assert r.peak_m["radial"][0] == pytest.approx(0.060)
     assert r.band_lo_m["radial"][0] <= load_table_3_6()["concentric_m"][0] <= r.band_hi_m["radial"][0]
+
+
+def test_pooled_cov_result_is_aligned_to_a_run_missing_a_level():
+    """A pooled CoV-peak FCB over 8 levels scored on a run whose table has 7 (a level above
+    its settled surface): matched by height, NaN where the run has no level (it crashed)."""
+    import numpy as np
+
+    from analysis.fcb_cov import CovPeakResult
+    from analysis.scorecard import _on_levels
+    r = CovPeakResult(z_m=np.array([0.1, 0.2, 0.3]), fcb_m={"left": np.array([1.0, 2.0, 3.0])},
+                      band_lo_m={"left": np.array([0.5, 1.5, 2.5])},
+                      band_hi_m={"left": np.array([1.5, 2.5, 3.5])})
+    a = _on_levels(r, np.array([0.1, 0.3]))
+    np.testing.assert_array_equal(a.fcb_m["left"], [1.0, 3.0])
+    np.testing.assert_array_equal(a.band_hi_m["left"], [1.5, 3.5])
+    b = _on_levels(r, np.array([0.1, 0.25]))
+    assert b.fcb_m["left"][0] == 1.0 and np.isnan(b.fcb_m["left"][1])
