@@ -341,8 +341,17 @@ def per_level(scores: list[dict], methods: list[str]) -> dict:
     out: dict = {}
     for m in methods:
         out[m] = {}
-        for defn, first in scores[0]["fcb"][m].items():
-            E = np.array([s["fcb"][m][defn]["error_m"] for s in scores if m in s["fcb"]], float)
+        for defn in scores[0]["fcb"][m]:
+            runs = [s["fcb"][m][defn] for s in scores if m in s["fcb"]]
+            # the union of (side, level height) over the runs: a run may lack a level
+            keys = sorted({(sd, round(float(z), 9)) for r in runs
+                           for sd, z in zip(r["side"], r["z_m"])})
+            E = np.full((len(runs), len(keys)), np.nan)
+            col = {k: j for j, k in enumerate(keys)}
+            for i, r in enumerate(runs):
+                for sd, z, e in zip(r["side"], r["z_m"], r["error_m"]):
+                    E[i, col[(sd, round(float(z), 9))]] = e
+            first = {"side": [k[0] for k in keys], "z_m": np.array([k[1] for k in keys])}
             n = np.sum(np.isfinite(E), axis=0)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)  # levels no run answered
