@@ -34,7 +34,8 @@ def build(scen, pos, radii, *, spatial_hash=True, auto=True, motors=True,
     s.collision_slop = scen.slop_m
     if spatial_hash:
         s.use_spatial_hash(scen.material.max_diameter_m, 2 * len(radii))
-    s.solver_mode = pymunk.SolverMode.AUTO if auto else pymunk.SolverMode.BASELINE
+    if not threaded:   # the threaded space has its own solver; its mode cannot be set
+        s.solver_mode = pymunk.SolverMode.AUTO if auto else pymunk.SolverMode.BASELINE
     add_walls(s, scen.geometry, scen.material, scen.geometry.height_m, with_gate=True)
     bodies = add_particles(s, scen.material, pos, radii)
     if motors:

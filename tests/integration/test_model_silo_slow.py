@@ -1,10 +1,12 @@
-"""The default scenario end to end (about 5 minutes): marked slow, run with `make test-slow`.
+"""The default scenario end to end (about 4 minutes): marked slow, run with `make test-slow`.
 
-Checks what the tiny silo cannot: that the thesis-proportioned model silo discharges without
-an arch jamming its 7.2 d outlet, at a steady rate, and leaves a dead zone at the thesis's
-angle of repose (34 deg, 3.3.3) within +-3 deg.
+Checks what the tiny silo cannot: that the calibrated model silo's lower half (hexagons,
+7.2 d outlet) discharges without an arch jamming the outlet, at a steady rate, and leaves a
+dead zone of two repose triangles at the thesis's angle of repose (34 deg, §3.3.3) within
++-3 deg, holding the solid those triangles hold.
 """
 
+import math
 import os
 
 import numpy as np
@@ -20,11 +22,15 @@ def test_default_scenario_discharges_to_its_dead_zone():
     r = Simulation(s, progress=False).run(os.devnull)
     S = r.summary
     assert S["particles_filled"] == S["particles_discharged"] + S["particles_remaining"]
-    # no jam: what stays is the dead zone, two repose triangles of about 0.29 m run at 34 deg
-    # (0.057 m^2 of bulk, i.e. 0.057 / (0.65 * 0.85) = 10 % of the fill), not half the silo
-    assert 0.05 < S["remaining_area_fraction"] < 0.2
     assert S["discharge_rate_r2"] >= 0.98
     assert S["angle_of_repose_deg"] == pytest.approx(34.0, abs=3.0)
+    # no jam: what stays is the dead zone, two triangles from the outlet edges at the measured
+    # angle, as a share of the fill (within 25 %: the heaps' surfaces are not straight lines)
+    g = s.geometry
+    runs = (g.outlet_left_m, g.width_m - g.outlet_right_m)
+    tri = sum(0.5 * L * L * math.tan(math.radians(S["angle_of_repose_deg"])) for L in runs)
+    assert S["remaining_area_fraction"] == pytest.approx(tri / (g.width_m * S["fill_height_m"]),
+                                                         rel=0.25)
     # the measured kinematic constant exists in the flowing rows and is positive there
     B = np.array([np.nan if b is None else b for b in S["kinematic_B"]["B_m"]], float)
     assert np.nanmedian(B) > 0
