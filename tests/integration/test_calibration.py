@@ -33,7 +33,8 @@ def _error(text: str) -> str:
     ("trials = 2", "trials = 0", r"\[proxy\]\.trials: expected a positive number"),
     ("seeds = [1]\nheights_m", "seeds = [1.5]\nheights_m", r"\[proxy\]\.seeds: expected whole"),
     ("[proxy]", "[proxy]\nrepeats = 3", r"\[proxy\]\.repeats: unknown key"),
-    ("sampler_seed = 3", 'sampler = "grid"', r"\[calibration\]\.sampler: expected one of"),
+    ("sampler_seed = 3", 'sampler = "bogus"', r"\[calibration\]\.sampler: expected one of"),
+    ("sampler_seed = 3", 'sampler = "grid"', r"\[calibration\]\.sampler: expected \"grid\" only when every"),
 ])
 def test_bad_calibration_files_get_one_line_errors(old, new, expected):
     assert old in TINY
