@@ -136,6 +136,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --all: the combined markdown scorecard (e.g. docs/validation.md)")
     v.add_argument("--quiet", action="store_true", help="no progress bars")
 
+    _add_regime_commands(sub)
+    sub.add_parser("scenarios", help="list the shipped scenarios")
+    return p
+
+
+def _add_regime_commands(sub) -> None:
+    """The parsers of calibrate, regime and inspect."""
     c = sub.add_parser("calibrate", help="calibrate scenario parameters against the thesis's "
                        "flow regime on Dask (optuna; proxy stage, then full runs)",
                        description="Reads CALIBRATION.toml (base scenario, parameter ranges, "
@@ -172,8 +179,6 @@ def build_parser() -> argparse.ArgumentParser:
     ins.add_argument("log", metavar="RUN.mcap")
     ins.add_argument("--json", action="store_true", help="print the result as JSON")
 
-    sub.add_parser("scenarios", help="list the shipped scenarios")
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:
