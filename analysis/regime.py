@@ -317,7 +317,8 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
 
     # converging zone: rows whose relative-speed FCB (per frame average) stays off both walls
     zr = (np.arange(nz) + 0.5) * cell
-    conv = fcb_truth_at_levels(log, zr, frames)["relative_speed"]
+    rows_fcb = fcb_truth_at_levels(log, zr, frames)     # every row: the figure and B's zone
+    conv = rows_fcb["relative_speed"]
     off = (np.abs(conv["left"]) < axis - cell) & (np.abs(conv["right"]) < width - axis - cell)
     Bc = []
     for i in np.nonzero(off & (zr > 2 * d) & (zr < 0.8 * fill))[0]:
@@ -331,8 +332,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     axis_speed = np.where(occ[:, j0], speed[:, j0], np.inf)[:, None]
     stagnant = below & (speed < 0.01 * axis_speed)
 
-    prof = {k: (np.abs(v["left"]) + np.abs(v["right"])) / 2 for k, v in
-            fcb_truth_at_levels(log, zr, frames).items()}
+    prof = {k: (np.abs(v["left"]) + np.abs(v["right"])) / 2 for k, v in rows_fcb.items()}
     n_fill = float(summ.get("particles_filled") or 0)
     phi0 = summ.get("packing_fraction_initial") or 0.85
     return Regime(

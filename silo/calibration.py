@@ -69,7 +69,7 @@ def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
     from .validation import simulate
     d = Path(run_dir)
     cached = d / "regime.json"
-    if cached.exists() and (d / "summary.json").exists():
+    if _cached(run_dir):
         return json.loads(cached.read_text())
     simulate(scenario_text, seed, run_dir)
     log = read_run(d / "run.mcap", particles=False, fields=True)

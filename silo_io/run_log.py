@@ -29,9 +29,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from mcap.exceptions import InvalidMagic, McapError
+from mcap.exceptions import McapError
 from mcap.records import Attachment, Channel, Footer, Message, Metadata
-from mcap.stream_reader import CRCValidationError, StreamReader
+from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from . import mcap_contract as C
@@ -187,7 +187,7 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
                     log.complete = True
         except (EOFError, struct.error, McapError) as exc:
             # The end of a killed run's file; in a closed file, a damaged length or record.
-            if closed or isinstance(exc, (InvalidMagic, CRCValidationError)) or f.tell() == 0:
+            if closed:
                 raise RunLogError(_damage(path, f.tell(), exc)) from None
         except Exception as exc:    # a CRC mismatch, undecodable data: damage, never a log
             raise RunLogError(_damage(path, f.tell(), exc)) from None
@@ -213,8 +213,6 @@ def _ends_with_magic(f, size: int) -> bool:
 
 def _damage(path, offset: int, exc: Exception) -> str:
     what = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-    if isinstance(exc, InvalidMagic) or offset <= len(MAGIC):
-        return f"{path}: not an MCAP run log (bad magic bytes at byte 0)"
     return f"{path}: corrupted run log near byte {offset} ({type(exc).__name__}: {what[:120]})"
 
 
