@@ -4,8 +4,9 @@
   renames it into place only when everything is written (log closed, table and summary,
   figures last). An interrupted run leaves ``--out`` as it was and its own files under
   ``<out>.interrupted-<UTC time>``. A ``--out`` that already holds a run is refused unless
-  ``overwrite``; with it the old folder is replaced whole, so files of an earlier repeat count
-  never stay beside the new ones.
+  ``overwrite``; with it every file of the earlier run goes, so files of an earlier repeat
+  count never stay beside the new ones. Anything else in ``--out`` (other folders) is left
+  alone: a run never deletes what it did not write.
 - :func:`locked` : a lock file (``O_EXCL``, holding the owner's pid and host) so two
   processes cannot write the same folder; a lock whose process is gone is stale and taken
   over; otherwise the second waits up to ``wait_s`` and then refuses in one line.
@@ -28,10 +29,6 @@ class OutputError(RuntimeError):
     """An output folder that cannot be used as asked (one line)."""
 
 
-#: Files whose presence means a folder holds a finished or partial run.
-RUN_MARKERS = ("summary.json", "residence_times.csv", "run.mcap")
-
-
 def slug(name: str) -> str:
     """``name`` as a safe file name: characters other than letters, digits, ``.``, ``_`` and
     ``-`` become ``-``; leading dots and dashes go (no ``..``, no hidden files)."""
@@ -43,8 +40,7 @@ def slug(name: str) -> str:
 
 
 def holds_run(folder: Path) -> bool:
-    return folder.is_dir() and any((folder / m).exists() for m in RUN_MARKERS) or \
-        folder.is_dir() and any(folder.glob("run_seed*.mcap"))
+    return folder.is_dir() and bool(run_files(folder))
 
 
 def _alive(pid: int) -> bool:
@@ -121,11 +117,33 @@ def staged(out: Path, overwrite: bool = False):
                                  f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}")
             stage.rename(kept)
             raise InterruptedRun(kept, exc) from exc
-        old = out.with_name(f".{out.name}.old-{os.getpid()}")
+        _install(stage, out)
+
+
+def run_files(folder: Path) -> list[Path]:
+    """The files a run writes into its folder (nothing else there is touched)."""
+    pats = ("summary.json", "residence_times.csv", "run.mcap", "run.png", "run_seed*.mcap",
+            "run_seed*.png")
+    return sorted({p for pat in pats for p in folder.glob(pat)})
+
+
+def _install(stage: Path, out: Path) -> None:
+    """Put the finished ``stage`` in place of ``out``: one rename when ``out`` is absent or
+    empty; otherwise the earlier run's files (only those) move aside, the new ones move in,
+    and other contents of ``out`` (other runs' folders, notes) stay as they are."""
+    if not out.exists() or not any(out.iterdir()):
         if out.exists():
-            out.rename(old)
+            out.rmdir()
         stage.rename(out)
-        shutil.rmtree(old, ignore_errors=True)
+        return
+    old = out.with_name(f".{out.name}.old-{os.getpid()}")
+    old.mkdir(exist_ok=True)
+    for f in run_files(out):
+        f.rename(old / f.name)
+    for f in stage.iterdir():
+        f.rename(out / f.name)
+    stage.rmdir()
+    shutil.rmtree(old, ignore_errors=True)
 
 
 class InterruptedRun(Exception):

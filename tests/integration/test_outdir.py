@@ -101,3 +101,19 @@ def test_two_writers_of_one_cache_entry_run_it_once(tmp_path):
         outcomes = sorted(ex.map(lambda _: simulate(text, 1, d), range(2)))
     assert outcomes == ["reused", "simulated"]
     assert not (tmp_path / "runs" / "k.lock").exists()
+
+
+def test_a_run_into_a_folder_with_other_contents_leaves_them(tmp_path):
+    """--out holding other things (another tool's folder, a note) but no run: the run's files
+    are added, nothing else is moved or deleted; --overwrite later replaces only run files."""
+    out = tmp_path / "work"
+    (out / "validation").mkdir(parents=True)
+    (out / "validation" / "keep.txt").write_text("mine")
+    (out / "notes.md").write_text("notes")
+    assert _run(out) == 0
+    assert (out / "validation" / "keep.txt").read_text() == "mine"
+    assert (out / "notes.md").read_text() == "notes" and (out / "run.mcap").exists()
+    assert _run(out, "--overwrite", "--repeats", "2") == 0
+    assert not (out / "run.mcap").exists() and (out / "run_seed2.mcap").exists()
+    assert (out / "validation" / "keep.txt").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["work"]
