@@ -22,7 +22,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -30,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .toml_section import ScenarioError, _Section
+from .toml_section import ScenarioError, _Section, parse_top
 
 #: Packing fraction of a settled bed (measured: 0.89-0.91 at 10 solver iterations, with mean
 #: overlaps of 4 % of a diameter), used only to turn a fill height
@@ -311,11 +310,7 @@ def default_scenario() -> Scenario:
 
 
 def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{where}: not valid TOML ({exc})") from None
-    top = _Section(where, "", doc)
+    top = parse_top(text, where)
 
     s = top.sub("scenario") or top.fail("scenario", "missing table")
     name = s.get("name", str)

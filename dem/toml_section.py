@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import tomllib
 from typing import Any
 
 
@@ -79,6 +80,15 @@ class _Section:
         for key in self.table:
             if key not in self.used:
                 self.fail(key, _unknown_key_hint(key, self.used))
+
+
+def parse_top(text: str, where: str) -> "_Section":
+    """The top level of a TOML text as a section (one-line error for invalid TOML)."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{where}: not valid TOML ({exc})") from None
+    return _Section(where, "", doc)
 
 
 def _kind_name(kind: type) -> str:

@@ -37,12 +37,11 @@ Example (``scenarios/calibration/model-silo-funnel.toml``)::
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dem.toml_section import ScenarioError, _Section
+from dem.toml_section import ScenarioError, _Section, parse_top
 
 #: Regime targets a calibration may name, with their defaults: (value, tolerance, weight).
 #: Values from the thesis (analysis.regime): Table 3.6, §6.3, §3.3.3, §3.10.
@@ -184,11 +183,7 @@ def _target(kind: str, sec: _Section) -> Target:
 
 
 def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{where}: not valid TOML ({exc})") from None
-    top = _Section(where, "", doc)
+    top = parse_top(text, where)
     c = top.sub("calibration") or top.fail("calibration", "missing table")
     name = c.get("name", str)
     base = c.get("base_scenario", str)
