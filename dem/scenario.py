@@ -109,6 +109,10 @@ class Material:
     angular_damping_per_s: float  #: [1/s]
     angle_of_repose_target_deg: float  #: what the material is meant to give [deg]
     note: str = ""
+    #: Janssen length of the front/back-wall friction [m]; 0: the limit is ``mu_fb m g`` at
+    #: every depth, > 0: ``mu_fb m g (1 - exp(-h / lambda))`` at depth ``h`` below the local
+    #: free surface (dem.space.FrontBackFriction)
+    front_back_janssen_length_m: float = 0.0
 
     @property
     def max_diameter_m(self) -> float:
@@ -376,6 +380,7 @@ def _read_material(m: _Section) -> Material:
         restitution=m.get("restitution", float, 0.1, lo=0.0, hi=1.0),
         rolling_resistance=m.get("rolling_resistance", float, 0.0, nonneg=True),
         front_back_friction=m.get("front_back_friction", float, 0.0, lo=0.0, hi=1.0),
+        front_back_janssen_length_m=m.get("front_back_janssen_length_m", float, 0.0, nonneg=True),
         angular_damping_per_s=m.get("angular_damping_per_s", float, 0.0, nonneg=True),
         angle_of_repose_target_deg=m.get("angle_of_repose_target_deg", float, lo=0.0, hi=89.0),
         note=m.get("note", str, ""),

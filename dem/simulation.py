@@ -33,7 +33,7 @@ from silo_io.run_log import RunLogWriter
 from . import truth
 from .progress import Progress
 from .scenario import PACKING_FRACTION_ESTIMATE, Scenario
-from .space import (add_particle_constraints, add_particles, add_walls, new_space, particle_areas,
+from .space import (FrontBackFriction, add_particle_constraints, add_particles, add_walls, new_space, particle_areas,
                     wall_segments)
 
 _FIELDS = (pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
@@ -187,10 +187,12 @@ class Simulation:
         angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
         if f.method == "distributed":
             bodies = add_particles(space, m, pos, radii, angles)
-            add_particle_constraints(space, m, bodies, radii)
+            joints = add_particle_constraints(space, m, bodies, radii)
         else:
-            bodies = []
+            bodies, joints = [], []
         handle = _Bodies(space, bodies)
+        fb = FrontBackFriction(m, joints, np.array([b.mass for b in bodies]), radii[:len(bodies)],
+                               g.width_m)
         t = 0.0
         added = len(bodies)
         per_row = max(1, int(round(band / pitch))) if f.method == "concentric" else 0
@@ -203,7 +205,12 @@ class Simulation:
                 rows = pos[sl].copy()
                 rows[:, 1] = spawn_z + (rows[:, 1] - rows[:, 1].min())
                 new = add_particles(space, m, rows, radii[sl], None if angles is None else angles[sl])
-                add_particle_constraints(space, m, new, radii[sl])
+                new_joints = add_particle_constraints(space, m, new, radii[sl])
+                if not fb.joints and new_joints:   # the first row of a pour
+                    fb = FrontBackFriction(m, new_joints, np.array([b.mass for b in new]),
+                                           radii[sl], g.width_m)
+                else:
+                    fb.extend(new_joints, np.array([b.mass for b in new]), radii[sl])
                 for b in new:
                     b.velocity = (0.0, -1.0)
                 handle.extend(new)
@@ -218,6 +225,7 @@ class Simulation:
             self._damp_spin(handle, rec)
             if self.timing["steps"] % 100 == 0:
                 live = idx >= 0
+                fb.update(idx[live], rec[live, 0], rec[live, 1])
                 rms = math.sqrt(float(np.mean(rec[live, 2] ** 2 + rec[live, 3] ** 2)))
                 progress.fill(t, added, n, rms)
                 if added == n and t > t_min and rms < f.settle_speed_m_per_s:
@@ -316,7 +324,8 @@ class Simulation:
         space = new_space(s, n)
         add_walls(space, g, m, top, with_gate=d.feeder is not None)  # the gate stays for a feeder
         bodies = add_particles(space, m, settled, radii)
-        add_particle_constraints(space, m, bodies, radii)
+        fb = FrontBackFriction(m, add_particle_constraints(space, m, bodies, radii),
+                               np.array([b.mass for b in bodies]), radii, g.width_m)
         handle = _Bodies(space, bodies)
 
         tracers = self._seed_tracers(settled, radii)
@@ -358,6 +367,8 @@ class Simulation:
                     idx, rec = handle.read()
                     stale = False
                 log_exits()
+                live = idx >= 0
+                fb.update(idx[live], rec[live, 0], rec[live, 1])
                 phi0 = self._frame(log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area,
                                    phi0, mean_fields, frame_discharged)
                 left = int(handle.alive.sum())

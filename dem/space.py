@@ -150,8 +150,9 @@ def add_rolling_resistance(space: pymunk.Space, m: Material, bodies: list[pymunk
         space.add(motor)
 
 
-def add_front_back_friction(space: pymunk.Space, m: Material, bodies: list[pymunk.Body]) -> None:
-    """Quasi-2-D friction against the silo's front and back walls.
+def add_front_back_friction(space: pymunk.Space, m: Material,
+                            bodies: list[pymunk.Body]) -> list[pymunk.PivotJoint]:
+    """Quasi-2-D friction against the silo's front and back walls; returns the joints.
 
     Model: each particle slides on the plane against a Coulomb force of at most
     ``mu_fb m g`` (``mu_fb`` = ``front_back_friction``), the weight standing in for the normal
@@ -161,23 +162,88 @@ def add_front_back_friction(space: pymunk.Space, m: Material, bodies: list[pymun
     velocity) and ``max_force = mu_fb m g`` (``collide_bodies`` must stay true: the walls are shapes of the
     static body). Acting inside the solver, it stops a particle
     whose other forces are below the limit (static friction) and decelerates a free one at
-    ``mu_fb g`` (tested). Rotation against the plane is left free.
+    ``mu_fb g`` (tested). Rotation against the plane is left free. With a Janssen length the
+    limit then follows the depth (:class:`FrontBackFriction`).
 
     Cost: one constraint per particle, about what the rolling-resistance motor costs
     (``docs/calibration.md``).
     """
     if m.front_back_friction <= 0:
-        return
+        return []
+    joints = []
     for b in bodies:
         joint = pymunk.PivotJoint(space.static_body, b, (0.0, 0.0), (0.0, 0.0))
         joint.max_bias = 0.0
         joint.max_force = m.front_back_friction * b.mass * 9.81
         space.add(joint)
+        joints.append(joint)
+    return joints
+
+
+class FrontBackFriction:
+    """The front/back-wall friction of :func:`add_front_back_friction` with a force limit
+    that follows Janssen's pressure, updated as the bed moves.
+
+    In a thin cell the walls' normal stress grows with the depth ``h`` below the free surface
+    as Janssen's ``sigma(h) = sigma_inf (1 - exp(-h / lambda))`` (Janssen 1895; Sperl 2006),
+    so near the surface the walls hold little and deep down a fixed share of the weight. The
+    limit on particle ``i`` is ``mu_fb m_i g (1 - exp(-h_i / lambda))``, with ``mu_fb`` the
+    deep share (``front_back_friction``) and ``lambda`` the Janssen length
+    (``front_back_janssen_length_m``). ``h_i`` is the height of the local free surface (the
+    highest particle top in a column two largest diameters wide, the particle's and its two
+    neighbours') above the particle's centre. With ``lambda = 0`` the limit stays
+    ``mu_fb m g`` and :meth:`update` does nothing.
+
+    Parameters
+    ----------
+    m : the material
+    joints : one joint per particle, in particle order (empty when the friction is off)
+    masses_kg : particle masses per unit depth [kg/m]
+    radii_m : circumradii [m]
+    width_m : silo width [m]
+    """
+
+    def __init__(self, m: Material, joints: list[pymunk.PivotJoint], masses_kg: np.ndarray,
+                 radii_m: np.ndarray, width_m: float):
+        self.joints = list(joints)
+        self.length_m = m.front_back_janssen_length_m if joints else 0.0
+        self.mu_fb = m.front_back_friction
+        self.limit_n = m.front_back_friction * np.asarray(masses_kg, float) * 9.81
+        self.radii_m = np.asarray(radii_m, float)
+        self.column_m = 2 * m.max_diameter_m
+        self.n_columns = max(1, int(math.ceil(width_m / self.column_m)))
+
+    def extend(self, joints: list[pymunk.PivotJoint], masses_kg, radii_m) -> None:
+        """Particles added to the space (a pour), in particle order."""
+        if not joints:
+            return
+        self.joints += joints
+        self.limit_n = np.concatenate([self.limit_n, self.mu_fb * np.asarray(masses_kg, float) * 9.81])
+        self.radii_m = np.concatenate([self.radii_m, np.asarray(radii_m, float)])
+
+    def depths_m(self, particle: np.ndarray, x_m: np.ndarray, z_m: np.ndarray) -> np.ndarray:
+        """Depth below the local free surface [m] of each listed particle."""
+        col = np.clip((x_m / self.column_m).astype(int), 0, self.n_columns - 1)
+        top = np.full(self.n_columns, -np.inf)
+        np.maximum.at(top, col, z_m + self.radii_m[particle])
+        # a column's surface: the highest top of it and its neighbours (fills single gaps)
+        padded = np.concatenate([[-np.inf], top, [-np.inf]])
+        surface = np.maximum(np.maximum(padded[:-2], padded[1:-1]), padded[2:])
+        return np.maximum(surface[col] - z_m, 0.0)
+
+    def update(self, particle: np.ndarray, x_m: np.ndarray, z_m: np.ndarray) -> None:
+        """Set each listed particle's limit from its depth (positions [m])."""
+        if self.length_m <= 0 or len(particle) == 0:
+            return
+        h = self.depths_m(particle, x_m, z_m)
+        limits = self.limit_n[particle] * -np.expm1(-h / self.length_m)
+        for i, f in zip(particle.tolist(), limits.tolist()):
+            self.joints[i].max_force = f
 
 
 def add_particle_constraints(space: pymunk.Space, m: Material, bodies: list[pymunk.Body],
-                             radii: np.ndarray) -> None:
+                             radii: np.ndarray) -> list[pymunk.PivotJoint]:
     """Every per-particle constraint the material asks for (rolling resistance, front/back
-    friction)."""
+    friction); returns the front/back friction joints (for :class:`FrontBackFriction`)."""
     add_rolling_resistance(space, m, bodies, radii)
-    add_front_back_friction(space, m, bodies)
+    return add_front_back_friction(space, m, bodies)

@@ -33,6 +33,11 @@ import numpy as np
 from analysis.synthetic import MeasurementModel
 
 
+#: Keys added after runs were cached, with the default that reproduces the earlier physics:
+#: left out of the hash at that default, so a new key does not orphan every finished run.
+HASH_OMIT_AT_DEFAULT = {("material", "front_back_janssen_length_m"): 0.0}
+
+
 def run_key(scenario, seed: int) -> str:
     """``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its seed).
 
@@ -40,13 +45,17 @@ def run_key(scenario, seed: int) -> str:
     (``source``), its ``description`` or the material's ``note``. The same scenario read from
     a shipped name, a path or a calibration point is then the same run (``silo calibrate``'s
     full-stage runs are the validation's runs of the scenario it ships), and a reworded
-    description does not throw away finished runs."""
+    description does not throw away finished runs; nor does a key added later, at the
+    default that keeps the earlier physics (:data:`HASH_OMIT_AT_DEFAULT`)."""
     from silo_io.mcap_contract import jsonable
     s = scenario.with_seed(seed)
     content = asdict(s)
     for key in ("source", "description"):
         content.pop(key, None)
     content["material"].pop("note", None)
+    for (section, key), default in HASH_OMIT_AT_DEFAULT.items():
+        if content[section].get(key) == default:
+            content[section].pop(key)
     digest = hashlib.sha256(json.dumps(jsonable(content), sort_keys=True).encode()).hexdigest()
     from .outdir import slug
     return f"{slug(s.name)}-{digest[:10]}-seed{seed}"

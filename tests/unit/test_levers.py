@@ -90,3 +90,54 @@ def test_front_back_friction_is_validated():
     from dem.scenario import ScenarioError
     with pytest.raises(ScenarioError, match=r"\[material\]\.front_back_friction: expected a number in"):
         _material(front_back_friction=1.5)
+
+
+def _janssen_bed(length_m: float, mu_fb: float = 0.4):
+    """A settled-looking square lattice, 5 columns x 20 rows of 10 mm disks."""
+    from dem.space import FrontBackFriction
+    scen = _material(front_back_friction=mu_fb, front_back_janssen_length_m=length_m,
+                     polydispersity=0.0, diameter_m=0.01)
+    xs, zs = np.meshgrid(0.005 + 0.01 * np.arange(5), 0.005 + 0.01 * np.arange(20))
+    pos = np.column_stack([xs.ravel(), zs.ravel()])
+    radii = np.full(len(pos), 0.005)
+    space = new_space(scen, len(pos))
+    bodies = add_particles(space, scen.material, pos, radii)
+    joints = add_front_back_friction(space, scen.material, bodies)
+    fb = FrontBackFriction(scen.material, joints, np.array([b.mass for b in bodies]), radii, 0.05)
+    return fb, pos, np.array([b.mass for b in bodies]), joints
+
+
+def test_janssen_front_back_friction_follows_the_depth():
+    """Limit = mu_fb m g (1 - exp(-h / lambda)) with h the depth below the bed's top (0.2 m):
+    the analytic Janssen saturation, to 1e-12."""
+    lam, mu_fb = 0.05, 0.4
+    fb, pos, mass, joints = _janssen_bed(lam, mu_fb)
+    particle = np.arange(len(pos))
+    depth = fb.depths_m(particle, pos[:, 0], pos[:, 1])
+    np.testing.assert_allclose(depth, 0.2 - pos[:, 1], atol=1e-12)
+    fb.update(particle, pos[:, 0], pos[:, 1])
+    limits = np.array([j.max_force for j in joints])
+    np.testing.assert_allclose(limits, mu_fb * mass * 9.81 * (1 - np.exp(-(0.2 - pos[:, 1]) / lam)),
+                               rtol=1e-12)
+    assert limits[pos[:, 1] < 0.01].min() > 0.97 * mu_fb * mass[0] * 9.81   # deep: saturated
+    assert limits[pos[:, 1] > 0.19].max() < 0.1 * mu_fb * mass[0] * 9.81    # top: nearly free
+
+
+def test_janssen_length_zero_keeps_the_weight_limit_and_a_crater_deepens_its_walls():
+    """lambda = 0: update leaves mu_fb m g; the local surface follows a crater (a column whose
+    top is lower than its neighbours' counts the neighbours' top)."""
+    fb, pos, mass, joints = _janssen_bed(0.0)
+    fb.update(np.arange(len(pos)), pos[:, 0], pos[:, 1])
+    np.testing.assert_allclose([j.max_force for j in joints], 0.4 * mass * 9.81, rtol=1e-12)
+    fb, pos, mass, joints = _janssen_bed(0.05)
+    keep = ~((pos[:, 0] > 0.04) & (pos[:, 1] > 0.1))    # the last column half empty
+    particle = np.nonzero(keep)[0]
+    depth = fb.depths_m(particle, pos[keep, 0], pos[keep, 1])
+    np.testing.assert_allclose(depth, 0.2 - pos[keep, 1], atol=1e-12)
+
+
+def test_janssen_length_is_validated_and_reaches_the_run():
+    from dem.scenario import ScenarioError
+    with pytest.raises(ScenarioError, match=r"front_back_janssen_length_m: expected"):
+        _material(front_back_janssen_length_m=-0.1)
+    assert _material(front_back_janssen_length_m=0.1).material.front_back_janssen_length_m == 0.1
