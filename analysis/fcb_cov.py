@@ -29,7 +29,7 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
-from .tracer_groups import branch_masks, distances, level_heights
+from .tracer_groups import branch_masks, check_usable, distances, level_heights
 
 
 @dataclass
@@ -61,6 +61,7 @@ def band_from_peak(r: np.ndarray, c: np.ndarray, spacing: float) -> tuple[float,
 
 def cov_peak(table: ResidenceTable) -> CovPeakResult:
     """The CoV-peak FCB of a residence-time table pooled over its tests (any geometry)."""
+    check_usable(table, "CoV peak")
     levels, z = level_heights(table)
     out = CovPeakResult(z_m=z)
     dist_all = distances(table)

@@ -30,7 +30,7 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
-from .tracer_groups import branch_masks, distances, level_heights, times_or_total
+from .tracer_groups import branch_masks, check_usable, distances, level_heights, times_or_total
 
 
 @dataclass
@@ -77,6 +77,8 @@ def classify(z: np.ndarray, t: np.ndarray, centre: np.ndarray, outer: np.ndarray
 
 def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
     """The inverted-V FCB of a residence-time table (tests pooled; any geometry)."""
+    # two lines need a centre and an outer group
+    check_usable(table, "inverted V", total_time_s, min_distances=2)
     t = times_or_total(table, total_time_s)
     dist = distances(table)
     # the anchor: at each level the tracers nearest the outlet axis (the centre line itself for

@@ -24,7 +24,7 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
-from .tracer_groups import branch_masks, distances, level_heights, times_or_total
+from .tracer_groups import branch_masks, check_usable, distances, level_heights, times_or_total
 
 
 @dataclass
@@ -56,6 +56,7 @@ def jump_rule(table: ResidenceTable, total_time_s: float, fraction: float = 1 / 
     total_time_s : total discharge time [s]; never-left tracers count as this
     fraction : jump threshold as a fraction of ``total_time_s`` (thesis: 1/3)
     """
+    check_usable(table, "jump rule", total_time_s)
     levels, z = level_heights(table)
     out = JumpRuleResult(z_m=z)
     threshold = fraction * total_time_s

@@ -143,14 +143,25 @@ class HalfCylinderGeometry(AxisymmetricGeometry):
 
 def geometry_from_header(header: dict):
     """The geometry object described by a residence-time table's ``# geometry`` header
-    (:func:`silo_io.residence_table.geometry_dict`)."""
+    (:func:`silo_io.residence_table.geometry_dict`); a missing or non-numeric key is a
+    one-line ``ValueError`` naming it."""
+    if not isinstance(header, dict):
+        raise ValueError(f"geometry header: expected an object, got {type(header).__name__}")
     kind = header.get("kind")
+
+    def num(key, default=None):
+        v = header.get(key, default)
+        if v is None:
+            raise ValueError(f"geometry header ({kind}): missing {key}; expected a number [m]")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise ValueError(f"geometry header ({kind}): {key} = {v!r}; expected a number >= 0 [m]")
+        return float(v)
+
     if kind == "planar":
-        return PlanarGeometry(header["width_m"], header["outlet_centre_m"],
-                              header.get("outlet_width_m", 0.0))
+        return PlanarGeometry(num("width_m"), num("outlet_centre_m"), num("outlet_width_m", 0.0))
     if kind == "axisymmetric":
-        return AxisymmetricGeometry(header["radius_m"], header.get("outlet_diameter_m", 0.0))
+        return AxisymmetricGeometry(num("radius_m"), num("outlet_diameter_m", 0.0))
     if kind == "half-cylinder":
-        return HalfCylinderGeometry(header["radius_m"], header.get("outlet_diameter_m", 0.0))
+        return HalfCylinderGeometry(num("radius_m"), num("outlet_diameter_m", 0.0))
     raise ValueError(f"geometry header: kind: expected planar, axisymmetric or half-cylinder, "
                      f"got {kind!r}")

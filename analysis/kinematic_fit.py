@@ -36,7 +36,7 @@ from silo_io.residence_table import ResidenceTable
 from .engineering_model import Discharge, predict
 from .geometry import PlanarGeometry, geometry_from_header
 from .kinematic import semi_infinite_velocity
-from .tracer_groups import distances
+from .tracer_groups import check_usable, distances
 
 
 class FitError(RuntimeError):
@@ -129,6 +129,7 @@ def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer
         square residual [s]), ``n`` (tracers used), ``predicted_s`` and ``measured_s`` arrays
     result : the ``scipy.optimize.least_squares`` result
     """
+    check_usable(table, "engineering-model fit")
     geometry = geometry or geometry_from_header(table.geometry)
     inputs = model_inputs(table, rate) | model
     data = _recorded(table, inputs["fill_height_m"])
@@ -201,6 +202,7 @@ def centre_line_B(table: ResidenceTable, geometry=None, inputs: dict | None = No
 
     ``method``: ``"semi-infinite"`` (closed form, the thesis's) or ``"kinematic"`` (the
     wall-bounded field, no surface, by :func:`engineering_model.predict`)."""
+    check_usable(table, "centre-line B")
     geometry = geometry or geometry_from_header(table.geometry)
     inputs = inputs or model_inputs(table)
     axis = _axis_tracers(table.select(np.isfinite(table.residence_s)))

@@ -72,8 +72,10 @@ def read_experiment(folder: str | Path) -> SyntheticExperiment:
     naming file, row and column."""
     d = Path(folder)
     table = read_table(d / RESIDENCE_FILE)
-    dis = _read_columns(d / DISCHARGE_FILE, ("t_s", "volume_m3"))
-    surf = _read_columns(d / SURFACE_FILE, ("t_s", "x_m", "z_m"))
+    dis = _read_columns(d / DISCHARGE_FILE, ("t_s", "volume_m3"), blank_ok=())
+    _check_discharge(d / DISCHARGE_FILE, dis)
+    surf = _read_columns(d / SURFACE_FILE, ("t_s", "x_m", "z_m"), blank_ok=("z_m",))
+    _check_surface(d / SURFACE_FILE, surf, table.geometry)
     profiles = []
     for t in dict.fromkeys(surf["t_s"].tolist()):
         m = surf["t_s"] == t
@@ -91,7 +93,40 @@ def _write_columns(path: Path, names: tuple, rows) -> None:
     path.write_text(buf.getvalue())
 
 
-def _read_columns(path: Path, names: tuple) -> dict[str, np.ndarray]:
+def _check_discharge(path: Path, dis: dict) -> None:
+    """A load cell's record: times >= 0 and increasing, volume >= 0 and never decreasing."""
+    t, v = dis["t_s"], dis["volume_m3"]
+    for i in range(len(t)):
+        row = i + 2
+        if t[i] < 0 or v[i] < 0:
+            col = "t_s" if t[i] < 0 else "volume_m3"
+            raise TableError(f"{path} row {row}, column {col}: expected a value >= 0, "
+                             f"got {dis[col][i]!r}")
+        if i and t[i] <= t[i - 1]:
+            raise TableError(f"{path} row {row}, column t_s: expected times increasing, got "
+                             f"{t[i]!r} after {t[i - 1]!r}")
+        if i and v[i] < v[i - 1]:
+            raise TableError(f"{path} row {row}, column volume_m3: expected a discharged volume "
+                             f"that never decreases, got {v[i]!r} after {v[i - 1]!r}")
+
+
+def _check_surface(path: Path, surf: dict, geometry: dict) -> None:
+    """Surface traces: times >= 0, x across the silo (inside its width when the table's
+    geometry gives one), heights >= 0."""
+    width = geometry.get("width_m", geometry.get("radius_m"))
+    width = 2 * width if "radius_m" in geometry and "width_m" not in geometry else width
+    for col, lo, hi in (("t_s", 0.0, math.inf), ("x_m", 0.0, width or math.inf),
+                        ("z_m", 0.0, math.inf)):
+        v = surf[col]
+        bad = np.nonzero(np.isfinite(v) & ((v < lo - 1e-9) | (v > hi + 1e-9)))[0]
+        if len(bad):
+            i = int(bad[0])
+            span = f"in [0, {hi:g}] m (the silo's width)" if col == "x_m" and hi < math.inf else ">= 0"
+            raise TableError(f"{path} row {i + 2}, column {col}: expected a value {span}, "
+                             f"got {v[i]!r}")
+
+
+def _read_columns(path: Path, names: tuple, blank_ok: tuple = ()) -> dict[str, np.ndarray]:
     try:
         lines = path.read_text().splitlines()
     except OSError as exc:
@@ -106,9 +141,15 @@ def _read_columns(path: Path, names: tuple) -> dict[str, np.ndarray]:
             raise TableError(f"{path} row {i}: expected {len(names)} cells, got {len(row)}")
         for n, cell in zip(names, row):
             cell = cell.strip()
+            if not cell and n not in blank_ok:
+                raise TableError(f"{path} row {i}, column {n}: empty; expected a number")
             try:
-                cols[n].append(float(cell) if cell else math.nan)
+                value = float(cell) if cell else math.nan
             except ValueError:
                 raise TableError(f"{path} row {i}, column {n}: expected a number, "
                                  f"got {cell!r}") from None
+            if cell and not math.isfinite(value):
+                raise TableError(f"{path} row {i}, column {n}: expected a finite number, "
+                                 f"got {cell!r}")
+            cols[n].append(value)
     return {n: np.array(v, float) for n, v in cols.items()}

@@ -66,7 +66,8 @@ def test_fit_intervals_cover_with_noise(planar_case):
 def test_fit_raises_without_data(planar_case):
     g, table, _ = planar_case
     empty = table.select(np.zeros(len(table), bool))
-    with pytest.raises(FitError, match="no recorded residence times"):
+    from analysis.tracer_groups import AnalysisInputError
+    with pytest.raises(AnalysisInputError, match="engineering-model fit: the table has no rows"):
         fit_engineering_model(empty, g)
 
 
