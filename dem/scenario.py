@@ -318,6 +318,10 @@ def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
 
     s = top.sub("scenario") or top.fail("scenario", "missing table")
     name = s.get("name", str)
+    # a name becomes file names (silo.outdir.slug) and the log's title: one printable line
+    # with a letter or digit
+    if not any(c.isalnum() for c in name) or any(not c.isprintable() for c in name):
+        s.fail("name", f"expected a name with letters or digits on one line, got {name!r}")
     description = s.get("description", str, "")
     s.done()
 
@@ -367,7 +371,7 @@ def _read_geometry(g: _Section) -> Geometry:
 def _read_material(m: _Section) -> Material:
     shape = m.get("shape", str, "disk", choices=("disk", "polygon"))
     sides = m.get("polygon_sides", int, 6)
-    if shape == "polygon" and not 3 <= sides <= 12:
+    if not 3 <= sides <= 12:        # checked for disks too: a typo must not wait for a shape
         m.fail("polygon_sides", f"expected an integer in [3, 12], got {sides}")
     mat = Material(
         shape=shape,

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import platform
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -239,6 +240,13 @@ class Simulation:
         settled[idx[live]] = rec[live, :2]
         self.settle_time_s = t
         self.settle_rms_m_per_s = rms
+        if rms >= f.settle_speed_m_per_s:
+            # the run goes on (summary "settled": false), but never silently
+            print(f"{s.name}: warning: settling stopped at its time limit ([filling]."
+                  f"settle_time_limit_s = {f.settle_time_limit_s:g} s) with the bed still moving "
+                  f"(rms speed {rms:.3g} m/s > settle_speed_m_per_s = "
+                  f"{f.settle_speed_m_per_s:g}); raise the limit or the speed",
+                  file=sys.stderr)
         return settled, radii
 
     def _damp_spin(self, handle: _Bodies, rec: np.ndarray) -> None:

@@ -210,19 +210,33 @@ def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, qu
     return missing
 
 
-def calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
-              quiet: bool = False, log=print, cached_only: bool = False) -> Path:
+def calibrate(path: str | Path, out: Path, **options) -> Path:
     """The whole calibration (module docstring); returns the report's path. With
     ``cached_only`` it simulates nothing: the search replays over the runs in the cache,
-    stops at the first proxy point that has none, and the report names every missing run."""
+    stops at the first proxy point that has none, and the report names every missing run.
+
+    ``out`` is locked for the whole calibration (:func:`silo.outdir.locked`): a second one
+    into it is refused at once with an ``OutputError`` naming the process that holds it
+    (keyword ``options``: :func:`_calibrate`)."""
+    from .outdir import locked
+    out = Path(out)
+    with locked(out):
+        return _calibrate(path, out, **options)
+
+
+def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
+               quiet: bool = False, log=print, cached_only: bool = False) -> Path:
     import optuna
 
-    from dem.scenario import builtin_text
+    from dem.scenario import ScenarioError, builtin_text
     from .calibration_spec import load_calibration
     from .validation import client_for
     cal = load_calibration(path)
     base = Path(cal.base_scenario)
-    base_text = base.read_text() if base.is_file() else builtin_text(cal.base_scenario)
+    try:
+        base_text = base.read_text() if base.is_file() else builtin_text(cal.base_scenario)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{path}: [calibration].base_scenario: {exc}") from None
     _preflight(cal, base_text)
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)

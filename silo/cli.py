@@ -28,6 +28,13 @@ class CliError(Exception):
     """A bad command line; printed as one line with exit status 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors on one line (the usage is one ``--help`` away)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def _whole_number(minimum: int, what: str):
     """An argparse type: a whole number >= ``minimum``, with a one-line message otherwise."""
 
@@ -65,12 +72,13 @@ _seed = _whole_number(0, "a seed")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="silo", description="Silo-flow cross-validation testbed: "
+    p = _Parser(prog="silo", description="Silo-flow cross-validation testbed: "
                                 "DEM silo simulations with ground truth, and the thesis's "
                                 "residence-time inference methods.")
     p.add_argument("--debug", action="store_true",
                    help="show the traceback of an error instead of its one-line message")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                           parser_class=_Parser)
 
     r = sub.add_parser("run", help="simulate a scenario and write its MCAP log, residence-time "
                        "table and summary",
@@ -175,7 +183,8 @@ def _add_regime_commands(sub) -> None:
                          description="Reads RUN.mcap with every CRC checked and says whether it "
                          "is complete, truncated (a killed run: what it reaches) or corrupted "
                          "(the byte offset), with message counts per topic, frames, exits and "
-                         "the scenario it holds. Exit status 1 for a corrupted log.")
+                         "the scenario it holds. Exit status 1 for a corrupted log or one without a "
+                         "single message.")
     ins.add_argument("log", metavar="RUN.mcap")
     ins.add_argument("--json", action="store_true", help="print the result as JSON")
 
@@ -231,9 +240,10 @@ def _dispatch(args) -> int:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:                 # the user-side failures named in one line
+        from silo.outdir import OutputError
         from silo.validation import SchedulerError
         from silo_io.run_log import RunLogError
-        if isinstance(exc, (SchedulerError, RunLogError)) and not args.debug:
+        if isinstance(exc, (SchedulerError, RunLogError, OutputError)) and not args.debug:
             print(f"silo: error: {exc}", file=sys.stderr)
             return 2
         raise
@@ -344,8 +354,8 @@ def cmd_inspect(args) -> int:
     info = inspect_run(args.log)
     if args.json:
         print(json.dumps(info, indent=1))
-    elif info["integrity"] == "corrupted":
-        print(f"{info['file']}: CORRUPTED: {info['error']}")
+    elif info["integrity"] in ("corrupted", "empty"):
+        print(f"{info['file']}: {info['integrity'].upper()}: {info['error']}")
     else:
         print(f"{info['file']}: {info['integrity']}"
               + ("" if info["complete"] else f" (reaches t = {info['reached_t_s']:.2f} s)")
@@ -353,7 +363,7 @@ def cmd_inspect(args) -> int:
               f"{info['exits']} exits, summary {'yes' if info['summary'] else 'no'}")
         for topic, n in info["messages"].items():
             print(f"  {topic:22s} {n:7d} messages")
-    return 1 if info["integrity"] == "corrupted" else 0
+    return 1 if info["integrity"] in ("corrupted", "empty") else 0
 
 
 def cmd_scenarios() -> int:

@@ -269,10 +269,21 @@ def client_for(scheduler: str | None, timeout_s: float | None = None):
     return Client(cluster), cluster
 
 
-def validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | None = None,
-             measurement: MeasurementModel = MeasurementModel(), seed0: int | None = None,
-             quiet: bool = False, adaptive: bool = True) -> Path:
-    """The whole validation of one scenario (module docstring); returns the report's path."""
+def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
+    """The whole validation of one scenario (module docstring); returns the report's path.
+
+    ``out`` is locked for the whole validation (:func:`silo.outdir.locked`): a second
+    validation into it is refused at once with an ``OutputError`` naming the process that
+    holds it, so two never write one scorecard (keyword ``options``: :func:`_validate`)."""
+    from .outdir import locked
+    out = Path(out)
+    with locked(out):
+        return _validate(scenario_name, repeats, out, **options)
+
+
+def _validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | None = None,
+              measurement: MeasurementModel = MeasurementModel(), seed0: int | None = None,
+              quiet: bool = False, adaptive: bool = True) -> Path:
     from analysis.report_validation import write_report
     from dem.scenario import builtin_text, load_scenario
 

@@ -249,12 +249,16 @@ def _dispatch(log: RunLog, exits: dict, topic: str, data: bytes, particles: bool
 
 def inspect_run(path: str | Path) -> dict:
     """A run log's vital signs without decoding the bulky topics: ``integrity`` ("complete",
-    "truncated" or "corrupted", with ``error``), message count per topic, time span [s],
+    "truncated", "corrupted" or "empty", the last two with ``error``), message count per topic, time span [s],
     frames, exits, and the scenario's name and seed (``silo inspect``)."""
     try:
         log = read_run(path, particles=False, fields=False)
     except RunLogError as exc:
         return {"file": str(path), "integrity": "corrupted", "error": str(exc)}
+    if not sum(log.messages.values()) and not log.scenario:
+        # a valid start and nothing after it: killed at once, or not a run log at all
+        return {"file": str(path), "integrity": "empty",
+                "error": "an MCAP file without a message or a scenario; nothing to read"}
     return {"file": str(path), "integrity": log.integrity, "complete": log.complete,
             "reached_t_s": log.reached_t_s, "messages": dict(sorted(log.messages.items())),
             "frames": log.messages.get(C.TOPIC_PARTICLES, 0),
