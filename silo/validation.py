@@ -61,6 +61,11 @@ def run_key(scenario, seed: int) -> str:
     return f"{slug(s.name)}-{digest[:10]}-seed{seed}"
 
 
+#: Seconds a run waits for another process's run of the same cache entry
+#: (``SILO_CACHE_WAIT_S`` overrides): longer than any shipped run takes here.
+CACHE_WAIT_S = 4 * 3600.0
+
+
 def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
     """Run one repeat (on a worker) unless its finished outputs are there; returns
     "simulated" or "reused"."""
@@ -68,9 +73,11 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
     d = Path(run_dir)
     if (d / "summary.json").exists():
         return "reused"
-    # one writer per cache entry: a second validation into the same folder waits for the
-    # first's run (a lock whose process died is stale and taken over), then reuses it
-    with locked(d, wait_s=float("inf"), poll_s=2.0):
+    # one writer per cache entry: a run of another validation or calibration sharing the cache
+    # is waited for (a lock whose process died is stale and taken over), then reused; the
+    # wait has a limit (CACHE_WAIT_S) so a wedged writer is named, not waited on forever
+    wait = float(os.environ.get("SILO_CACHE_WAIT_S", CACHE_WAIT_S))
+    with locked(d, wait_s=wait, poll_s=2.0):
         if (d / "summary.json").exists():
             return "reused"
         return _simulate_unlocked(scenario_text, seed, d)

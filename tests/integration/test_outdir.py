@@ -117,3 +117,17 @@ def test_a_run_into_a_folder_with_other_contents_leaves_them(tmp_path):
     assert not (out / "run.mcap").exists() and (out / "run_seed2.mcap").exists()
     assert (out / "validation" / "keep.txt").read_text() == "mine"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["work"]
+
+
+def test_waiting_for_another_writer_of_a_cache_entry_has_a_limit(tmp_path, monkeypatch):
+    """A cache entry held by a live process is waited for at most SILO_CACHE_WAIT_S, then the
+    run fails naming the holder (no endless wait on a wedged writer)."""
+    from dem.scenario import builtin_text
+    from silo.validation import simulate
+    monkeypatch.setenv("SILO_CACHE_WAIT_S", "0.3")
+    d = tmp_path / "runs" / "k"
+    t0 = time.monotonic()
+    with locked(d):
+        with pytest.raises(OutputError, match=r"k: in use by process \d+"):
+            simulate(builtin_text("tiny"), 1, str(d))
+    assert time.monotonic() - t0 < 10
