@@ -13,7 +13,7 @@ flow regime on Dask.
    The best point is the one with the lowest mean loss over the full seeds.
 3. **Cache.** Every run lives in ``OUT/runs/<name>-<hash>-seed<N>/`` (the hash of the
    resolved scenario, as in ``silo validate``); its ``regime.json`` (the measured regime,
-   :mod:`analysis.regime`) is written once and reused.
+   :mod:`analysis.validation.regime`) is written once and reused.
 4. **Loss.** Per target, ``weight x (error / tolerance)^2``, summed: FCB half-width error
    relative to the target at each height (averaged over heights); a jammed run costs
    ``jam_penalty`` on top. A point's loss is the mean over its seeds.
@@ -63,7 +63,7 @@ def apply_overrides(text: str, overrides) -> str:
 
 def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
     """Simulate (unless cached) and measure one run's regime (on a worker)."""
-    from analysis.regime import measure_regime
+    from analysis.validation.regime import measure_regime
     from silo_io.run_log import read_run
 
     from .validation import simulate
@@ -297,7 +297,7 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     for name, ov in cal.companions:
         (out / f"best-{name}.toml").write_text(
             head.replace(")\n", f", companion {name})\n") + apply_overrides(base_text, best_ov + tuple(ov)))
-    from analysis.report_regime import write_calibration_report
+    from analysis.report.regime import write_calibration_report
     return write_calibration_report(out, cal, proxy, full, best,
                                     wall_s=time.perf_counter() - t0, missing=missing)
 

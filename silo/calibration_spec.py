@@ -44,7 +44,7 @@ from typing import Any
 from dem.toml_section import ScenarioError, _Section, parse_top
 
 #: Regime targets a calibration may name, with their defaults: (value, tolerance, weight).
-#: Values from the thesis (analysis.regime): Table 3.6, §6.3, §3.3.3, §3.10.
+#: Values from the thesis (analysis.validation.regime): Table 3.6, §6.3, §3.3.3, §3.10.
 TARGET_KINDS = {
     "fcb_halfwidth": "FCB half-width at the heights, relative tolerance (Table 3.6)",
     "B_over_d": "effective B in the converging zone over the mean diameter (§6.3: 2)",
@@ -161,7 +161,7 @@ def _parameter(key: str, sec: _Section) -> Parameter:
 
 
 def _target(kind: str, sec: _Section) -> Target:
-    from analysis.regime import (THESIS_B_OVER_D, THESIS_FCB_RADIUS_M,
+    from analysis.validation.regime import (THESIS_B_OVER_D, THESIS_FCB_RADIUS_M,
                                  THESIS_RATE_RATIO_ECC_CONC, THESIS_REPOSE_DEG)
     if kind not in TARGET_KINDS:
         sec.fail("", f"unknown target; expected one of {', '.join(TARGET_KINDS)}")

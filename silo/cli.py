@@ -224,7 +224,7 @@ def _dispatch(args) -> int:
         if args.command == "scenarios":
             return cmd_scenarios()
         if args.command == "thesis":
-            from analysis.thesis_report import run_thesis_report
+            from analysis.report.thesis import run_thesis_report
 
             print(f"wrote {run_thesis_report(args.out)}")
             return 0
@@ -251,7 +251,7 @@ def _dispatch(args) -> int:
 
 
 def cmd_validate(args) -> int:
-    from analysis.synthetic import MeasurementModel
+    from analysis.validation.synthetic import MeasurementModel
     from dem.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
     from silo.validation import validate, write_docs
 
@@ -321,8 +321,8 @@ def cmd_calibrate(args) -> int:
 
 
 def cmd_regime(args) -> int:
-    from analysis.regime import measure_regime
-    from analysis.report_regime import regime_figure, regime_table
+    from analysis.validation.regime import measure_regime
+    from analysis.report.regime import regime_figure, regime_table
     from silo_io.mcap_contract import jsonable
     from silo_io.run_log import read_run
 
@@ -434,7 +434,7 @@ def check_cost(scenario, force: bool, repeats: int = 1, quiet: bool = False) -> 
 def _run_repeats(scenario, text: str, stage: Path, seed0: int, repeats: int,
                  quiet: bool) -> list[dict]:
     """Every repeat into the staging folder, the table and summary rewritten after each."""
-    from analysis.run_figures import plot_run
+    from analysis.report.run_figures import plot_run
     from dem.simulation import Simulation
     from silo_io.mcap_contract import jsonable
     from silo_io.residence_table import ResidenceTable, write_table

@@ -11,12 +11,12 @@
 3. Each run's log gives the synthetic experiment (the scenario's template, through the
    measurement model), written to ``OUT/experiments/<key>/`` in the form of a real test
    (residence times, discharge record, surface profiles: :mod:`silo_io.experiment_files`),
-   which every method analyses; :mod:`analysis.scorecard` scores them, the CoV peak on the
+   which every method analyses; :mod:`analysis.validation.scorecard` scores them, the CoV peak on the
    pooled repeats.
 4. Adaptive seeding: the first run is the pilot. Its inverted-V FCB places, at each level, as
    many markers as the standard template has, densely around the pilot's FCB; the other runs
    are read again at those points and the FCB methods rescored (:func:`adaptive_points`).
-5. :mod:`analysis.report_validation` writes the scorecard (markdown, PNG, JSON).
+5. :mod:`analysis.report.validation` writes the scorecard (markdown, PNG, JSON).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.synthetic import MeasurementModel
+from analysis.validation.synthetic import MeasurementModel
 
 
 #: Keys added after runs were cached, with the default that reproduces the earlier physics:
@@ -105,7 +105,7 @@ def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=N
     scenario's own), through the measurement model (seeded by the run's seed). With
     ``write_to`` the experiment's files (table, discharge record, surface profiles:
     :mod:`silo_io.experiment_files`) are written to that folder."""
-    from analysis.synthetic import synthetic_table
+    from analysis.validation.synthetic import synthetic_table
     from silo_io.residence_table import read_table
     from silo_io.run_log import read_run
 
@@ -127,7 +127,7 @@ def score(run_dir: str, measurement: MeasurementModel, seed: int, points=None,
           pooled_table=None) -> dict:
     """Read one run, build its synthetic experiment, score every method (on a worker); with
     ``points`` (an adaptive template) only the FCB methods."""
-    from analysis.scorecard import score_fcb_methods, score_run
+    from analysis.validation.scorecard import score_fcb_methods, score_run
     from silo_io.run_log import read_run
 
     log = read_run(Path(run_dir) / "run.mcap", particles="first", fields=True)
@@ -139,7 +139,7 @@ def score(run_dir: str, measurement: MeasurementModel, seed: int, points=None,
 
 def regime_of(run_dir: str) -> dict:
     """The measured flow regime of one run at the standard heights (on a worker)."""
-    from analysis.regime import measure_regime
+    from analysis.validation.regime import measure_regime
     from silo_io.run_log import read_run
     return measure_regime(read_run(Path(run_dir) / "run.mcap", particles=False,
                                    fields=True)).to_dict()
@@ -150,7 +150,7 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
     per side, markers at the pilot's FCB +- 0.5, 1.5, ... fine spacings, the fine spacing a
     third of the standard template's (never beyond the walls). Same number of markers a level
     as the standard template."""
-    from analysis.fcb_inverted_v import inverted_v
+    from analysis.methods.fcb_inverted_v import inverted_v
 
     T = pilot_table.experiment["discharge_time_s"]
     iv = inverted_v(pilot_table, T)
@@ -291,7 +291,7 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
 def _validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | None = None,
               measurement: MeasurementModel = MeasurementModel(), seed0: int | None = None,
               quiet: bool = False, adaptive: bool = True) -> Path:
-    from analysis.report_validation import write_report
+    from analysis.report.validation import write_report
     from dem.scenario import builtin_text, load_scenario
 
     scenario = load_scenario(scenario_name)
@@ -358,7 +358,7 @@ def write_docs(reports: list[Path], path: Path, failed: list | None = None,
     for name, why in failed or []:
         parts += [f"**{name}: the validation failed** ({why}).", ""]
     kept = [Path(k) for k in kept or []]
-    from analysis.report_validation import headline_table, regime_map
+    from analysis.report.validation import headline_table, regime_map
     parts += headline_table([Path(r) for r in list(reports) + kept])
     figdir.mkdir(parents=True, exist_ok=True)
     parts += regime_map([Path(r) for r in list(reports) + kept], figdir / "regime_map.png",

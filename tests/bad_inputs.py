@@ -363,7 +363,7 @@ def experiment_cases() -> list[Case]:
 # ---------------------------------------------------------------- degenerate tables in analysis
 
 def analysis_cases() -> list[Case]:
-    from analysis.tracer_groups import AnalysisInputError
+    from analysis.core.tracer_groups import AnalysisInputError
 
     def table(times, offsets=None):
         import numpy as np
@@ -378,10 +378,10 @@ def analysis_cases() -> list[Case]:
     def case(cid, fn, expect):
         return Case(f"analysis:{cid}", lambda tmp: fn, expect, error=(AnalysisInputError, ValueError))
 
-    from analysis.fcb_cov import cov_peak
-    from analysis.fcb_inverted_v import inverted_v
-    from analysis.fcb_jump import jump_rule
-    from analysis.kinematic_fit import centre_line_B, fit_engineering_model
+    from analysis.methods.fcb_cov import cov_peak
+    from analysis.methods.fcb_inverted_v import inverted_v
+    from analysis.methods.fcb_jump import jump_rule
+    from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model
     return [
         case("jump empty", lambda: jump_rule(table([]), 8.0), r"jump rule: the table has no rows"),
         case("jump all blank", lambda: jump_rule(table([None] * 5), 8.0), r"jump rule: none of the table's 5"),

@@ -51,7 +51,7 @@ def _interrupt_at(monkeypatch, target: str, attr: str, after_calls: int = 1):
 @pytest.mark.parametrize("phase, target, attr, calls", [
     ("start-up", "dem.scenario", "load_scenario", 1),
     ("fill", "dem.simulation.Simulation", "_damp_spin", 300),
-    ("figure", "analysis.run_figures", "plot_run", 1),
+    ("figure", "analysis.report.run_figures", "plot_run", 1),
 ])
 def test_ctrl_c_in_each_phase_leaves_out_as_it_was(phase, target, attr, calls, earlier,
                                                    tmp_path, monkeypatch, capsys):

@@ -184,7 +184,7 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
     assert rec["volume_m3"][-1] == pytest.approx(
         log.discharge[last]["discharged_area_m2"] / result.summary["packing_fraction_initial"],
         rel=1e-9)
-    from analysis.kinematic_fit import discharge_of
+    from analysis.models.kinematic_fit import discharge_of
     d = discharge_of(result.table.experiment)
     tt = np.linspace(0.5, 2.5, 5)
     np.testing.assert_allclose(d.rate_at(tt) * result.summary["packing_fraction_initial"] / phi0,

@@ -93,7 +93,7 @@ def test_headline_table_reads_the_scorecards(tmp_path):
     """The combined scorecard's headline row: a scenario's numbers from its scorecard.json."""
     import json
 
-    from analysis.report_validation import headline_table
+    from analysis.report.validation import headline_table
 
     st = lambda m, sd: {"mean": m, "sd": sd, "n": 2}  # noqa: E731
     fcb = {"jump rule": {"displacement": {"rms_d": st(8.3, 0.3), "answered": st(0.59, 0.0)}},
@@ -117,7 +117,7 @@ def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
     widths read from the scorecard.json; the figure is written."""
     import json
 
-    from analysis.report_validation import regime_map
+    from analysis.report.validation import regime_map
 
     st = lambda m: {"mean": m, "sd": 0.0, "n": 2}  # noqa: E731
     for name, rn, err in (("funnel", 0.5, 4.0), ("plug", 1.0, 9.0)):
@@ -139,7 +139,7 @@ def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
 def test_rate_ratio_pairs_eccentric_with_concentric(tmp_path):
     import json
 
-    from analysis.report_validation import rate_ratios
+    from analysis.report.validation import rate_ratios
     for name, rates in (("m-concentric", [1.0, 1.2]), ("m-eccentric", [1.65]),
                         ("m-half-eccentric", [9.0])):
         (tmp_path / name).mkdir()

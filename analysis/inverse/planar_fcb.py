@@ -1,0 +1,99 @@
+"""The thesis's time-dependent FCB (7.16)-(7.17) carried to planar data, so the scorecard can
+measure how it does there.
+
+In a planar silo the FCB at time ``T'`` has two branches. Each is fitted as the thesis fits
+one: a single path (:func:`analysis.inverse.single_path.fit_path`, planar form, which has a
+constant speed on each straight segment) from a start on the top level. The two starts are
+one trial parameter, the same fraction ``f`` of each side's distance to its wall, so an
+eccentric outlet keeps its asymmetry. ``Q_flow`` is the area between the two paths up to
+their top nodes, closed by straight lines to the crater's rims on each side and by the
+initial surface, less the crater. The volume balance ``Q_exit = Q_cone + psi Q_flow``
+chooses ``f``: the trial with the smallest ``|dQ| / Q_exit``, refined by bisection on the sign
+change of ``dQ`` when the scan brackets one.
+
+The planar single path cannot converge and speed up towards the outlet
+(``tests/unit/analysis/inverse/test_inverse.py``), so this is the thesis's method as it would be applied, not a
+valid planar model: the scorecard shows what it gives.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from analysis.models.engineering_model import Crater
+from analysis.inverse.single_path import InverseError, PathFit, fit_path
+from analysis.inverse.residence_field import ResidenceField
+
+
+def planar_flow_volume(geometry, left: PathFit, right: PathFit, H: float, crater_depth: float,
+                       repose_deg: float) -> float:
+    """Area [m^2 x depth] inside the two branches (module docstring), crater included."""
+    t = math.tan(math.radians(repose_deg))
+    lo, hi = geometry.wall_offsets_m
+    rims = {"left": -min(crater_depth / t, abs(lo)), "right": min(crater_depth / t, hi)}
+    z_rim = {k: H - crater_depth + t * abs(v) for k, v in rims.items()}
+    # both branches on a common z grid: top node, then the path's nodes down to the outlet
+    def branch(p: PathFit, side: str):
+        z = np.concatenate([[max(z_rim[side], p.z_m[0])], p.z_m])
+        s = np.concatenate([[rims[side]], p.r_m])
+        return z[::-1], s[::-1]
+    zl, sl = branch(left, "left")
+    zr, sr = branch(right, "right")
+    zz = np.unique(np.concatenate([zl, zr]))
+    width = np.interp(zz, zr, sr) - np.interp(zz, zl, sl)
+    area = float(np.trapezoid(np.maximum(width, 0.0), zz))
+    top = max(zl[-1], zr[-1])
+    area += (rims["right"] - rims["left"]) * max(H - top, 0.0)
+    return area * geometry.depth_m
+
+
+@dataclass
+class PlanarFCB:
+    """``fraction`` chosen, ``left``/``right`` PathFits, ``dq`` (dQ/Q_exit), ``trials``
+    [(f, dQ/Q_exit)]."""
+
+    fraction: float
+    left: PathFit
+    right: PathFit
+    dq: float
+    trials: list
+
+
+def planar_fcb_at_time(geometry, field: ResidenceField, z_nodes_m, *, q_exit: float,
+                       q_cone: float, dilation: float, fill_height_m: float, repose_deg: float,
+                       fractions=np.linspace(0.1, 0.9, 7), discharge=None) -> PlanarFCB:
+    """The planar FCB at one time by the thesis's method (module docstring). ``discharge``
+    (a :class:`~analysis.models.engineering_model.Discharge`): a varying rate, the path times then
+    taken by (7.21); ``None``: a constant rate."""
+    lo, hi = geometry.wall_offsets_m
+    h_c = float(Crater(geometry, repose_deg, fill_height_m).depth(q_cone))
+    z = np.asarray(z_nodes_m, float)
+
+    def solve(f):
+        left = fit_path(geometry, field, f * lo, z, discharge=discharge)
+        right = fit_path(geometry, field, f * hi, z, discharge=discharge)
+        q_flow = planar_flow_volume(geometry, left, right, fill_height_m, h_c, repose_deg) - q_cone
+        return left, right, 1 - (q_cone + dilation * q_flow) / q_exit
+
+    trials = []
+    for f in fractions:
+        try:
+            trials.append((float(f), solve(f)))
+        except InverseError:
+            continue
+    if not trials:
+        raise InverseError("planar FCB: no trial start gave a path")
+    best = min(trials, key=lambda tr: abs(tr[1][2]))
+    fs = [tr[0] for tr in trials]
+    dqs = [tr[1][2] for tr in trials]
+    for a, b, da, db in zip(fs[:-1], fs[1:], dqs[:-1], dqs[1:]):
+        if da * db < 0:
+            f = brentq(lambda x: solve(x)[2], a, b, xtol=5e-3)
+            left, right, dq = solve(f)
+            return PlanarFCB(f, left, right, dq, list(zip(fs, dqs)))
+    f, (left, right, dq) = best
+    return PlanarFCB(f, left, right, dq, list(zip(fs, dqs)))

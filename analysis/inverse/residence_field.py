@@ -1,0 +1,160 @@
+"""The residence-time field from sparse markers (Zhang 1997, 7.3.2; Fig. 8.12).
+
+The markers sit on a grid: levels ``z_k`` and offsets ``s_j`` from the outlet axis (radii, or
+signed ``x`` for planar data). Pooled over the tests, each grid node holds the mean recorded
+residence time (a marker that never left counts as leaving at the end of discharge, like the
+FCB methods). Two interpolations:
+
+- ``"bilinear"`` (7.1)-(7.2): ``T = sum_i N_i T_i``, ``N_i = (1 + xi_i xi)(1 + eta_i eta)/4`` on
+  the four surrounding nodes, i.e. linear in ``s`` and in ``z``. Across the FCB it blends the
+  short core times into the long feeding-zone ones, so a core path that crosses the blend sees
+  times too long for its position and the inferred fully developed FCB is pulled inward
+  (Fig. 8.12, 8.5.3).
+- ``"jump"``: keeps the jump. At each level the FCB interval is the pair of neighbouring nodes
+  whose times differ by more than ``jump_fraction`` of the discharge time (the jump rule). Inside
+  it the time is extrapolated linearly from the core side up to the interval's midpoint and from
+  the feeding side beyond it (a step at the midpoint, the bilinear distribution of Fig. 8.12);
+  between levels the interpolation is linear in ``z`` as before.
+
+Below the lowest level the field falls linearly to 0 at the outlet's height (``z = 0``), the
+particle there leaving at once. Beyond the outermost node it is held constant.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from silo_io.residence_table import ResidenceTable
+
+from analysis.core.tracer_groups import times_or_total
+
+
+@dataclass(frozen=True)
+class ResidenceField:
+    """Pooled residence times on the marker grid and their interpolation.
+
+    Attributes
+    ----------
+    z_m : (K,) level heights [m], ascending
+    s_m : (J,) node offsets [m], ascending (planar: signed)
+    T_s : (K, J) mean residence time [s]; NaN where no marker sat
+    total_time_s : discharge time [s] (never-left markers count as this)
+    mode : ``"bilinear"`` or ``"jump"``
+    jump_fraction : the jump rule's threshold, a fraction of ``total_time_s``
+    """
+
+    z_m: np.ndarray
+    s_m: np.ndarray
+    T_s: np.ndarray
+    total_time_s: float
+    mode: str = "bilinear"
+    jump_fraction: float = 1 / 3
+
+    @classmethod
+    def from_table(cls, table: ResidenceTable, total_time_s: float, signed: bool | None = None,
+                   **kw) -> "ResidenceField":
+        """Pool a residence-time table on its grid (offsets rounded to 0.1 mm). ``signed``:
+        keep the sign of the offsets (default: for planar data)."""
+        if signed is None:
+            signed = table.geometry.get("kind") == "planar"
+        s = np.round(table.offset_m if signed else np.abs(table.offset_m), 4)
+        t = times_or_total(table, total_time_s)
+        zs, ss = np.unique(table.z_m), np.unique(s)
+        T = np.full((len(zs), len(ss)), np.nan)
+        for k, z in enumerate(zs):
+            for j, x in enumerate(ss):
+                m = (table.z_m == z) & (s == x)
+                if m.any():
+                    T[k, j] = t[m].mean()
+        return cls(zs, ss, T, float(total_time_s), **kw)
+
+    @classmethod
+    def from_grid(cls, z_m, s_m, T_s, total_time_s: float, **kw) -> "ResidenceField":
+        """From a grid such as Table 8.1 (NaN cells = no marker left: the discharge time)."""
+        T = np.where(np.isfinite(T_s), T_s, total_time_s)
+        return cls(np.asarray(z_m, float), np.asarray(s_m, float), T, float(total_time_s), **kw)
+
+    def with_mode(self, mode: str) -> "ResidenceField":
+        return ResidenceField(self.z_m, self.s_m, self.T_s, self.total_time_s, mode, self.jump_fraction)
+
+    def steady_equivalent(self, discharge, rate_ref: float) -> "ResidenceField":
+        """The field in equivalent steady time: each time ``T`` mapped to ``V(T) / rate_ref``,
+        ``V`` the volume ``discharge`` (:class:`~analysis.models.engineering_model.Discharge`) had
+        discharged by ``T``. In a kinematic flow that scales with the rate this is the time the
+        marker would have taken at the constant rate ``rate_ref`` [m^3/s; planar m^2/s] (the
+        device of (7.21)), so steady methods apply to a varying-rate experiment."""
+        V = np.asarray(discharge.volume_at(np.nan_to_num(self.T_s, nan=0.0)), float)
+        T = np.where(np.isfinite(self.T_s), V / rate_ref, np.nan)
+        total = float(discharge.volume_at(self.total_time_s)) / rate_ref
+        return ResidenceField(self.z_m, self.s_m, T, total, self.mode, self.jump_fraction)
+
+    def level_profile(self, k: int, s) -> np.ndarray:
+        """Times at level ``k`` (index) and offsets ``s`` [m], by the field's mode."""
+        s = np.asarray(s, float)
+        row = self.T_s[k]
+        ok = np.isfinite(row)
+        x, y = self.s_m[ok], row[ok]
+        if len(x) == 1:
+            return np.full_like(s, y[0])
+        lin = np.interp(s, x, y)
+        if self.mode == "bilinear":
+            return lin
+        if self.mode != "jump":
+            raise ValueError(f"mode: expected bilinear or jump, got {self.mode!r}")
+        out = lin.copy()
+        big = np.abs(np.diff(y)) > self.jump_fraction * self.total_time_s
+        for j in np.nonzero(big)[0]:
+            a, b = x[j], x[j + 1]
+            mid = (a + b) / 2
+            # each half of the interval continues the trend of the nodes on its own side
+            for side in ("left", "right"):
+                if side == "left":
+                    m = (s >= a) & (s < mid)
+                    src = (j - 1, j) if j >= 1 else None
+                else:
+                    m = (s >= mid) & (s <= b)
+                    src = (j + 1, j + 2) if j + 2 < len(x) else None
+                if not m.any():
+                    continue
+                if src is None or abs(y[src[1]] - y[src[0]]) > self.jump_fraction * self.total_time_s:
+                    out[m] = y[j] if side == "left" else y[j + 1]     # hold the node's value
+                else:
+                    i0, i1 = src
+                    slope = (y[i1] - y[i0]) / (x[i1] - x[i0])
+                    ref = j if side == "left" else j + 1
+                    out[m] = y[ref] + slope * (s[m] - x[ref])
+        return out
+
+    def __call__(self, s, z) -> np.ndarray:
+        """Interpolated residence time [s] at offsets ``s`` and heights ``z`` [m]."""
+        s, z = np.broadcast_arrays(np.asarray(s, float), np.asarray(z, float))
+        out = np.empty(s.shape)
+        flat_s, flat_z, flat = s.ravel(), z.ravel(), out.ravel()
+        zk = self.z_m
+        for i, (x, h) in enumerate(zip(flat_s, flat_z)):
+            if h <= zk[0]:
+                flat[i] = float(self.level_profile(0, [x])[0]) * max(h, 0.0) / zk[0]
+                continue
+            k = min(int(np.searchsorted(zk, h)) - 1, len(zk) - 2)
+            f = (h - zk[k]) / (zk[k + 1] - zk[k])
+            f = min(max(f, 0.0), 1.0)
+            lo = float(self.level_profile(k, [x])[0])
+            hi = float(self.level_profile(k + 1, [x])[0])
+            flat[i] = (1 - f) * lo + f * hi
+        return out
+
+    def at_levels_z(self, s, z) -> np.ndarray:
+        """Times at nodes ``(s[i], z[i])``; nodes on a marker level use that level's profile
+        directly (the common case of a path's nodes)."""
+        out = np.empty(len(s))
+        for i, (x, h) in enumerate(zip(s, z)):
+            k = np.nonzero(np.isclose(self.z_m, h, rtol=0, atol=1e-9))[0]
+            out[i] = self.level_profile(int(k[0]), [x])[0] if len(k) else float(self(x, h))
+        return out
+
+    def at_levels(self, s_by_level: np.ndarray) -> np.ndarray:
+        """Times at the levels themselves: ``s_by_level[k]`` offsets at level ``k`` (fast path
+        of :meth:`__call__` for nodes on the marker levels)."""
+        return np.array([self.level_profile(k, [x])[0] for k, x in enumerate(s_by_level)])

@@ -1,0 +1,312 @@
+"""The thesis's inverse analysis: one particle path at a time (Zhang 1997, 7.3-7.4, ch. 8), in a
+dimensionally consistent form.
+
+**The path.** Nodes ``(r_k, z_k)``, ``k = 0..n``: the start ``(r_0, z_0)``, the path's radii
+``r_1 .. r_{n-1}`` at the marker levels below, and the outlet ``(0, 0)``. Between nodes the path
+is straight, ``dr/dz = m_i`` on segment ``i`` (node ``i-1`` to node ``i``).
+
+**Speed on a segment.** The thesis assumes the flow near a segment is parallel to it,
+``v_r = m_i v_z`` (7.3). With the downward speed ``w = -v_z``, continuity (7.4) becomes
+``m_i (dw/dr + w/r) + dw/dz = 0``, whose characteristics are the lines ``dr/dz = m_i``, along
+which ``d(r w) = 0``. So on segment ``i``
+
+.. math::  w = c_i / r \\quad\\text{(axisymmetric)}, \\qquad w = c_i \\quad\\text{(planar)}
+
+with one constant per segment. The thesis's (7.5)-(7.8) write this constant inside an
+exponential of lengths, ``exp(r - ln r - tan(theta) z)``, which has no value in any unit; the
+form above is what continuity gives. The segment's time is then closed-form:
+
+.. math::  \\Delta t_i = \\int dz / w = \\frac{(z_{i-1} - z_i)(r_{i-1} + r_i)}{2 c_i}
+           \\quad\\text{(axisym.)}, \\qquad \\frac{z_{i-1} - z_i}{c_i} \\quad\\text{(planar)}
+
+**Nodes.** The speed's magnitude ``w sqrt(1 + m^2)`` is continuous at each node (7.12 in
+consistent form): ``c_{i+1} = c_i sqrt((1 + m_i^2) / (1 + m_{i+1}^2))``. With the start speed
+``v_z0`` (``c_1 = v_z0 r_0``, planar ``c_1 = v_z0``) every ``c_i`` follows.
+
+**Fit (7.13).** ``x = [v_z0, r_1 .. r_{n-1}]`` minimises
+``F = sum_{j=1}^{n} (dt_{0,j} - dt'_{0,j})^2``, the computed against the "measured" moving times
+from the start to each node: ``dt'_{0,j} = (T_0 - T_s) - T_j`` (7.11, 7.15), ``T`` from the
+residence-time field, ``T_s`` the time the starting particle stood still (the nodes below lie in
+the early channel: their particles moved from the start; ``T_n = 0`` at the outlet). With a
+varying rate (7.21) the times are measured in discharged volume over the initial rate,
+``(V(T) - V(T_s)) / q_0``. Solved with ``scipy.optimize.least_squares`` (bounds keep radii
+inside the silo, speeds positive).
+
+**Planar data.** On a straight segment the planar speed is constant: such a path cannot
+converge and speed up towards the outlet, which real planar flow does. The single-path form is
+kept for planar data only to show that failure (see the tests); use the stream tubes
+(:mod:`analysis.inverse.stream_tubes`).
+
+**Time-dependent FCB (7.16)-(7.17).** The FCB at time ``T'`` is the outermost core path: add
+``r_0`` (at the level where FCB and top layer meet) to the unknowns and require
+``Q_exit = Q_cone + psi Q_flow``. ``Q_flow`` is the volume inside the FCB: the path's surface of
+revolution up to ``z_0``, then a straight line from ``(r_0, z_0)`` to the crater's rim (the top
+flow layer's lower edge, *assumed* straight), up to the initial surface, less the crater
+``Q_cone``. Two solutions: the thesis's trial scan (least squares per trial ``r_0``, the trial
+with the smallest ``|dQ|/Q_exit`` kept, 8.5) and one constrained solve (SLSQP, ``dQ = 0``).
+
+**Fully developed FCB (7.18)-(7.20).** The velocity profile at a level from paths started at
+several radii (``v_z0`` of each), the influx ``q = int_0^{r_FCB} pi r v_z dr`` (half cylinder;
+``2 pi r`` full), ``q_1 = (1 - psi) q`` against ``q_exit``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import trapezoid
+from scipy.optimize import OptimizeResult, least_squares, minimize
+
+from analysis.models.engineering_model import Crater, Discharge
+from analysis.core.geometry import PlanarGeometry
+from analysis.inverse.residence_field import ResidenceField
+
+
+class InverseError(RuntimeError):
+    """An inverse fit failed (did not converge, or the data cannot define the path)."""
+
+
+def segment_times(geometry, v_z0: float, r: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Times [s] on the segments of a path through nodes ``(r[k], z[k])`` (``z`` descending,
+    the last node the outlet), started at downward speed ``v_z0`` [m/s]."""
+    r, z = np.asarray(r, float), np.asarray(z, float)
+    dz = z[:-1] - z[1:]
+    m = (r[:-1] - r[1:]) / dz
+    grow = np.sqrt((1 + m[:-1] ** 2) / (1 + m[1:] ** 2))
+    planar = isinstance(geometry, PlanarGeometry)
+    c1 = v_z0 if planar else v_z0 * r[0]
+    c = c1 * np.concatenate([[1.0], np.cumprod(grow)])
+    with np.errstate(divide="ignore"):
+        if planar:
+            return dz / c
+        return dz * (r[:-1] + r[1:]) / (2 * c)
+
+
+def node_speeds(geometry, v_z0: float, r, z) -> np.ndarray:
+    """Downward speed [m/s] at the start of each segment (node 0 .. n-1)."""
+    r, z = np.asarray(r, float), np.asarray(z, float)
+    m = (r[:-1] - r[1:]) / (z[:-1] - z[1:])
+    grow = np.sqrt((1 + m[:-1] ** 2) / (1 + m[1:] ** 2))
+    c = np.concatenate([[1.0], np.cumprod(grow)])
+    if isinstance(geometry, PlanarGeometry):
+        return v_z0 * c
+    return v_z0 * r[0] * c / np.maximum(r[:-1], 1e-12)
+
+
+@dataclass
+class PathFit:
+    """One fitted path: ``r_m``, ``z_m`` (nodes, outlet last), ``v_z0`` [m/s], ``F`` [s^2]
+    (7.13), ``measured_s`` and ``computed_s`` (moving times from the start to each node),
+    ``result`` (the scipy result)."""
+
+    r_m: np.ndarray
+    z_m: np.ndarray
+    v_z0: float
+    F: float
+    measured_s: np.ndarray
+    computed_s: np.ndarray
+    result: OptimizeResult
+
+
+def _measured(field: ResidenceField, r, z, T_s: float, discharge: Discharge | None,
+              to_outlet: bool = True):
+    """Moving times from node 0 to each node j >= 1 (7.11, 7.15; (7.21) with a rate). With
+    ``to_outlet`` the last node is the outlet (time 0); else it is a marker level."""
+    if to_outlet:
+        T = np.concatenate([field.at_levels_z(r[:-1], z[:-1]), [0.0]])
+    else:
+        T = field.at_levels_z(r, z)
+    if discharge is None:
+        return (T[0] - T_s) - T[1:]
+    q0 = float(discharge.rate_at(0.0))
+    if not q0 > 0:
+        # a record that starts at rest (an outlet opening): any reference rate scales the
+        # equivalent times alike, so take the mean one
+        q0 = discharge.volume_end / discharge.t_end_s
+    V = discharge.volume_at(np.concatenate([[T[0]], T[1:]]))
+    return (V[0] - float(discharge.volume_at(T_s)) - V[1:]) / q0
+
+
+def _radius_bound(geometry) -> float:
+    return geometry.wall_offsets_m[1] if isinstance(geometry, PlanarGeometry) else geometry.radius_m
+
+
+def path_times(geometry, field: ResidenceField, v_z0: float, r, z, T_s: float,
+               discharge: Discharge | None, to_outlet: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(computed, measured) moving times of a path (see :func:`fit_path`): with ``to_outlet``
+    from node 0 to each node; else from each node to the last one."""
+    dt = segment_times(geometry, v_z0, r, z)
+    meas = _measured(field, r, z, T_s, discharge, to_outlet)          # node 0 -> node j
+    if to_outlet:
+        return np.cumsum(dt), meas
+    return np.cumsum(dt[::-1])[::-1], meas[-1] - np.concatenate([[0.0], meas[:-1]])
+
+
+def fit_path(geometry, field: ResidenceField, r0_m: float, z_nodes_m, *, T_s: float = 0.0,
+             x0=None, discharge: Discharge | None = None, to_outlet: bool = True) -> PathFit:
+    """Fit the path started at ``(r0_m, z_nodes_m[0])`` through the levels ``z_nodes_m``
+    (descending) to the residence-time field (7.13).
+
+    ``to_outlet=True`` (default) ends the path at the outlet ``(0, 0)``, so the totals are the
+    full residence times and the problem is determined (n residuals, n unknowns).
+    ``to_outlet=False`` is the thesis's own form (8.7): the path ends at the lowest marker level
+    with its radius there free, and the residuals are the times from each node to that last
+    node. That leaves one unknown more than residuals: least squares returns the solution
+    nearest its start, as the thesis's GRG did, so the result depends on the starting point.
+    ``x0``: starting ``[v_z0, r_1 .. r_n]`` (default: 20 mm/s (8.10) and the semi-infinite path
+    ``r = r_0 sqrt(z / z_0)`` (8.9)). Raises :class:`InverseError` on failure."""
+    z = np.asarray(z_nodes_m, float)
+    if to_outlet:
+        z = np.concatenate([z, [0.0]])
+    n_free = len(z) - 2 if to_outlet else len(z) - 1
+    if x0 is None:
+        x0 = np.concatenate([[0.020], r0_m * np.sqrt(z[1:1 + n_free] / z[0])])
+    x0 = np.asarray(x0, float)
+    R = _radius_bound(geometry)
+
+    def nodes(x):
+        return np.concatenate([[r0_m], x[1:]] + ([[0.0]] if to_outlet else []))
+
+    def resid(x):
+        c, m = path_times(geometry, field, x[0], nodes(x), z, T_s, discharge, to_outlet)
+        return c - m
+
+    lo_r = -R if isinstance(geometry, PlanarGeometry) else 1e-6
+    lo = np.concatenate([[1e-6], np.full(n_free, lo_r)])
+    hi = np.concatenate([[10.0], np.full(n_free, R)])
+    res = least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi), x_scale="jac",
+                        xtol=1e-9, ftol=1e-10, gtol=1e-10, max_nfev=3000)
+    if not res.success:
+        raise InverseError(f"path fit from r0 = {r0_m:.4f} m did not converge: {res.message}")
+    r = nodes(res.x)
+    c, m = path_times(geometry, field, res.x[0], r, z, T_s, discharge, to_outlet)
+    return PathFit(r, z, float(res.x[0]), float(2 * res.cost), m, c, res)
+
+
+# ---------------------------------------------------------------- the FCB at a time T'
+
+
+def flow_volume(geometry, r, z, H: float, crater_depth: float, repose_deg: float) -> float:
+    """Volume [m^3] inside the FCB path (nodes ``r``, ``z`` descending to the outlet), closed
+    above ``z_0`` by a straight line to the crater's rim, up to the initial surface ``H``
+    (axisymmetric geometries; see the module docstring). The crater itself is included."""
+    t = math.tan(math.radians(repose_deg))
+    R = geometry.radius_m
+    r_rim = min(crater_depth / t, R)
+    z_rim = H - crater_depth + t * r_rim
+    rr = np.concatenate([[r_rim], r])
+    zz = np.concatenate([[max(z_rim, z[0])], z])
+    a, b, dz = rr[:-1], rr[1:], zz[:-1] - zz[1:]
+    vol = float(np.sum(math.pi * dz * (a * a + a * b + b * b) / 3))
+    vol += math.pi * r_rim**2 * max(H - zz[0], 0.0)
+    return vol * geometry.fraction
+
+
+@dataclass
+class FCBAtTime:
+    """The time-dependent FCB: ``trials`` (r0 [m], PathFit, dQ/Q_exit) of the scan, ``chosen``
+    (the trial with the smallest |dQ|), ``constrained`` (PathFit of the SLSQP solve, with its
+    ``r_m[0]``) and ``constrained_dq``."""
+
+    trials: list
+    chosen: tuple
+    constrained: PathFit | None
+    constrained_dq: float
+
+
+def fcb_at_time(geometry, field: ResidenceField, z_nodes_m, r0_trials_m, *, q_exit_m3: float,
+                q_cone_m3: float, dilation: float, fill_height_m: float, repose_deg: float,
+                discharge: Discharge | None = None, constrained: bool = True,
+                to_outlet: bool = True) -> FCBAtTime:
+    """(7.16)-(7.17) at one time: the trial scan over ``r0_trials_m`` and one constrained solve.
+
+    ``q_exit_m3``: volume discharged by then; ``q_cone_m3``: the crater's volume (measured);
+    ``dilation``: psi."""
+    crater = Crater(geometry, repose_deg, fill_height_m)
+    h_c = float(crater.depth(q_cone_m3))
+
+    def dq(r, z):
+        q_flow = flow_volume(geometry, r, z, fill_height_m, h_c, repose_deg) - q_cone_m3
+        return 1 - (q_cone_m3 + dilation * q_flow) / q_exit_m3
+
+    trials = []
+    for r0 in r0_trials_m:
+        p = fit_path(geometry, field, float(r0), z_nodes_m, discharge=discharge,
+                     to_outlet=to_outlet)
+        trials.append((float(r0), p, dq(p.r_m, p.z_m)))
+    chosen = min(trials, key=lambda tr: abs(tr[2]))
+    cons, cons_dq = None, math.nan
+    if constrained:
+        best = chosen[1]
+        z = best.z_m
+        R = _radius_bound(geometry)
+        n_r = len(z) - 1 if to_outlet else len(z)          # r_0 .. r_{n-1} (+ r_n if free)
+        scale = np.concatenate([[best.v_z0], np.full(n_r, R)])
+
+        def unpack(y):
+            x = y * scale
+            return x[0], np.concatenate([x[1:]] + ([[0.0]] if to_outlet else []))
+
+        def F(y):
+            v, r = unpack(y)
+            c, m = path_times(geometry, field, v, r, z, 0.0, discharge, to_outlet)
+            return float(np.sum((c - m) ** 2))
+
+        y0 = np.concatenate([[best.v_z0], best.r_m[:n_r]]) / scale
+        bounds = [(1e-3, 100.0)] + [(1e-4, 1.0)] * n_r
+        res = minimize(F, y0, method="SLSQP", bounds=bounds,
+                       constraints=[{"type": "eq", "fun": lambda y: dq(unpack(y)[1], z)}],
+                       options={"ftol": 1e-10, "maxiter": 300})
+        if not res.success:
+            raise InverseError(f"constrained FCB solve failed: {res.message}")
+        v, r = unpack(res.x)
+        c, m = path_times(geometry, field, v, r, z, 0.0, discharge, to_outlet)
+        cons = PathFit(r, z, v, float(res.fun), m, c, res)
+        cons_dq = dq(r, z)
+    return FCBAtTime(trials, chosen, cons, cons_dq)
+
+
+# ---------------------------------------------------------------- velocity profile, influx
+
+
+def velocity_profile(geometry, field: ResidenceField, z_nodes_m, r0_m, T_s_s=None,
+                     discharge: Discharge | None = None,
+                     to_outlet: bool = True) -> tuple[np.ndarray, list[PathFit]]:
+    """The downward speed [m/s] at the level ``z_nodes_m[0]`` at radii ``r0_m``: each radius's
+    fitted ``v_z0`` (8.21)-(8.24), with the stationary times ``T_s_s`` [s] (8.23)."""
+    T_s = np.zeros(len(r0_m)) if T_s_s is None else np.asarray(T_s_s, float)
+    fits = [fit_path(geometry, field, float(r), z_nodes_m, T_s=float(ts), discharge=discharge,
+                     to_outlet=to_outlet) for r, ts in zip(r0_m, T_s)]
+    return np.array([f.v_z0 for f in fits]), fits
+
+
+def influx(geometry, r_m, v_m_s) -> float:
+    """(7.18), (8.25): ``int_0^r pi r v dr`` for the half cylinder (``2 pi r`` for a full one;
+    planar: ``int v ds``) by the trapezoid rule from the axis (the first point's speed held to
+    r = 0) [m^3/s]."""
+    r = np.concatenate([[0.0], np.asarray(r_m, float)])
+    v = np.concatenate([[v_m_s[0]], np.asarray(v_m_s, float)])
+    if isinstance(geometry, PlanarGeometry):
+        return float(trapezoid(v, r)) * geometry.depth_m
+    return float(trapezoid(2 * math.pi * r * v, r)) * geometry.fraction
+
+
+def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: float) -> dict:
+    """(7.19)-(7.20): ``q_1 = (1 - psi) q`` and ``|q_1 - q_exit| / q_exit``."""
+    q1 = (1 - dilation) * q_influx_m3_s
+    return {"q_influx_m3_s": q_influx_m3_s, "q1_m3_s": q1,
+            "relative_difference": abs(q1 - q_exit_m3_s) / q_exit_m3_s}
+
+
+def fully_developed_fcb(influx_by_time: dict, dilation: float, q_exit_m3_s: float,
+                        eps_q: float = 0.05) -> dict:
+    """(7.20): the first time whose influx through the chosen level, converted to the packed
+    state, is within ``eps_q`` of ``q_exit``: ``{"time_s", "checks"}`` (``time_s`` None when no
+    time qualifies). ``influx_by_time``: ``{T': q [m^3/s]}`` (7.18) inside that time's FCB.
+    The thesis does not state its ``eps_q``; 5 % is taken here (its 20 s check gave 3.4 %)."""
+    checks = {t: fully_developed_check(q, dilation, q_exit_m3_s)
+              for t, q in sorted(influx_by_time.items())}
+    first = next((t for t, c in checks.items() if c["relative_difference"] <= eps_q), None)
+    return {"time_s": first, "checks": checks, "eps_q": eps_q}

@@ -1,0 +1,280 @@
+"""Inverse analysis by stream tubes: a fan of non-crossing paths fitted jointly, valid for planar,
+axisymmetric and eccentric flow (SPEC 4.5; the extension the thesis left as further work, 9.4).
+
+**Why not one path at a time.** On a straight segment with parallel flow, continuity makes
+``r w`` (axisymmetric) or ``w`` (planar) constant along the path (see
+:mod:`analysis.inverse.single_path`). A planar path then cannot speed up as it converges, and
+nothing ties neighbouring paths together. In real flow, continuity acts *between* paths: the
+material between two streamlines keeps its flux.
+
+**Derivation.** In steady incompressible flow let ``Psi`` be the flux between a reference
+streamline and the one through ``(s, z)`` (planar: ``dPsi = w ds`` per unit depth; axisymmetric:
+``dPsi = 2 pi f r w dr``, with ``f`` the share of the full cylinder, 1/2 for the half). A
+particle's transit time from height ``z`` to the outlet along its streamline is
+
+.. math::  \\tau(\\Psi, z) = \\int_0^z \\frac{dz'}{w} = \\int_0^z \\frac{\\partial A}{\\partial \\Psi} dz'
+           = \\frac{\\partial V(\\Psi, z)}{\\partial \\Psi},
+
+where ``A(Psi, z)`` is the cross-section (planar: width times depth; axisymmetric: ``f pi r^2``)
+between the reference streamline and ``Psi`` at height ``z`` and ``V`` the volume below ``z``
+inside it (``w = dPsi/dA``). Discretised with ``J`` tubes between streamlines
+``Psi_0 < ... < Psi_J`` carrying fluxes ``dPsi_j``:
+
+.. math::  \\tau_{j-1/2}(z) = V_j(z) / \\Delta\\Psi_j, \\qquad  w_j(z) = \\Delta\\Psi_j / A_j(z),
+
+``V_j`` the tube's volume below ``z`` (second-order accurate at the tube's middle flux). The
+fluxes sum to the flowing solid's volume rate, the dilation-corrected discharge rate
+``q_exit / (1 - psi)`` (7.19). The unknowns are the streamlines' offsets at the marker levels
+(the fan's shape); non-crossing is built in by writing them as cumulative sums of positive
+widths (axisymmetric: of positive areas). The residuals are, at every level and streamline,
+each tube's transit time ``V_j / dPsi_j`` (a flux mean over the tube) minus the flux mean of
+the measured ``T(s, z) - T_s`` across it (five equal-flux samples; the speed is uniform across
+a tube, so a flux maps linearly to an offset, or to ``r^2``), relative to that time (the
+outer tubes' long times would otherwise outweigh the core). That is one residual per tube and
+level: the axisymmetric fan is determined; the planar fan has one unknown more per level
+(its lateral position), which a weak curvature penalty on the streamlines settles. Solved with
+``scipy.optimize.least_squares``.
+
+**Tube volumes.** Between marker levels the offsets are linear in ``z`` (trapezoid). Below the
+lowest level the streamlines converge on the outlet (uniform outflow across it; a point for a
+point outlet) as in a semi-infinite bed, ``s ~ sqrt(z)`` planar, ``r^2 ~ z`` axisymmetric, so
+the bottom piece is ``z_1 (A_0 + 2 A_1)/3`` (planar) and ``z_1 (A_0 + A_1)/2`` (axisymmetric).
+
+**Eccentric outlets.** The planar fan spans both sides of the outlet with its own left and right
+edges, so an off-centre outlet gives an asymmetric fan; the walls bound it.
+
+**Outputs.** The streamlines (the fan's edges are the FCB of the steady core), the speed in each
+tube at each level (the velocity profile), and the fit's residuals.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import OptimizeResult, least_squares
+
+from analysis.core.geometry import PlanarGeometry
+from analysis.inverse.residence_field import ResidenceField
+
+
+class StreamTubeError(RuntimeError):
+    """The stream-tube fit failed."""
+
+
+@dataclass
+class StreamTubeFit:
+    """Attributes (levels ascending, ``K`` levels, ``J`` tubes):
+
+    z_m : (K,) marker levels [m]
+    streamlines_m : (K, J+1) streamline offsets [m] (planar signed; axisymmetric radii, the
+        first the axis)
+    flux : (J,) tube fluxes [m^3/s; planar m^2/s x depth]
+    speed_m_s : (K, J) mean downward speed in each tube
+    mid_m : (K, J) tube middles (planar: mean offset; axisymmetric: the radius halving the area)
+    transit_s, measured_s : (K, J) model and measured (flux-mean) times of the tubes [s]
+    result : scipy OptimizeResult
+    """
+
+    z_m: np.ndarray
+    streamlines_m: np.ndarray
+    flux: np.ndarray
+    speed_m_s: np.ndarray
+    mid_m: np.ndarray
+    transit_s: np.ndarray
+    measured_s: np.ndarray
+    result: OptimizeResult
+    planar: bool = True
+
+    @property
+    def converged(self) -> bool:
+        """True when the optimiser met its tolerances (not merely ran out of evaluations)."""
+        return bool(self.result.success)
+
+    @property
+    def fcb_m(self) -> dict[str, np.ndarray]:
+        """The fan's edges at each level: ``left``/``right`` (planar) or ``radial``."""
+        if not self.planar:
+            return {"radial": self.streamlines_m[:, -1]}
+        return {"left": self.streamlines_m[:, 0], "right": self.streamlines_m[:, -1]}
+
+
+def _areas(geometry, lines: np.ndarray) -> np.ndarray:
+    """Tube cross-sections (K, J) from streamline offsets (K, J+1)."""
+    if isinstance(geometry, PlanarGeometry):
+        return np.diff(lines, axis=1) * geometry.depth_m
+    return math.pi * geometry.fraction * np.diff(lines**2, axis=1)
+
+
+def _outlet_lines(geometry, psi_frac: np.ndarray) -> np.ndarray:
+    """Streamline offsets at z = 0: uniform outflow across the outlet."""
+    if isinstance(geometry, PlanarGeometry):
+        D = geometry.outlet_width_m
+        return -D / 2 + D * psi_frac
+    return geometry.outlet_diameter_m / 2 * np.sqrt(psi_frac)
+
+
+def tube_volumes(geometry, z: np.ndarray, lines: np.ndarray, psi_frac: np.ndarray) -> np.ndarray:
+    """Volumes (K, J) of the tubes below each level (module docstring)."""
+    A = _areas(geometry, lines)
+    A0 = _areas(geometry, _outlet_lines(geometry, psi_frac)[None, :])[0]
+    planar = isinstance(geometry, PlanarGeometry)
+    if planar:
+        # A^2 linear in z (a Gaussian widening over the outlet's width): int_0^z1 A dz
+        a0, a1 = np.minimum(A0, A[0]), A[0]
+        den = a1**2 - a0**2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = np.where(den > 1e-12 * np.maximum(a1**2, 1e-300),
+                             2 / 3 * (a1**3 - a0**3) / np.where(den > 0, den, 1.0), a1)
+        bottom = z[0] * ratio                      # -> a1 as a0 -> a1 (a tube as wide as its outlet share)
+    else:
+        bottom = z[0] * (A0 + A[0]) / 2
+    steps = (z[1:] - z[:-1])[:, None] * (A[1:] + A[:-1]) / 2
+    return np.vstack([bottom[None, :], bottom[None, :] + np.cumsum(steps, axis=0)])
+
+
+def _interp_to_lines(tau_mid: np.ndarray, psi_mid: np.ndarray, psi_q: np.ndarray) -> np.ndarray:
+    """Per row, linear in Psi through the tube middles, extrapolated linearly beyond the first
+    and the last middle."""
+    out = np.array([np.interp(psi_q, psi_mid, row) for row in tau_mid])
+    lo, hi = psi_q < psi_mid[0], psi_q > psi_mid[-1]
+    s0 = (tau_mid[:, 1] - tau_mid[:, 0]) / (psi_mid[1] - psi_mid[0])
+    s1 = (tau_mid[:, -1] - tau_mid[:, -2]) / (psi_mid[-1] - psi_mid[-2])
+    out[:, lo] = tau_mid[:, :1] + s0[:, None] * (psi_q[lo] - psi_mid[0])[None, :]
+    out[:, hi] = tau_mid[:, -1:] + s1[:, None] * (psi_q[hi] - psi_mid[-1])[None, :]
+    return out
+
+
+def _initial_lines(geometry, z, psi_frac, B0: float, flux_share: float) -> np.ndarray:
+    """Semi-infinite streamlines of the kinematic field for a constant ``B0``: the Gaussian's
+    flux quantiles at each level (a start for the fit)."""
+    from scipy.special import erfinv
+    sig = np.sqrt(2 * B0 * z)[:, None]
+    if isinstance(geometry, PlanarGeometry):
+        lo, hi = geometry.wall_offsets_m
+        u = (1 - flux_share) / 2 + flux_share * psi_frac          # cumulative share
+        s = sig * math.sqrt(2) * erfinv(np.clip(2 * u - 1, -0.999999, 0.999999))[None, :]
+        return np.clip(s, lo * 0.999, hi * 0.999)
+    # axisymmetric: share inside r is 1 - exp(-r^2 / 4Bz)
+    u = flux_share * psi_frac
+    r = np.sqrt(-4 * B0 * z[:, None] * np.log(np.clip(1 - u[None, :], 1e-12, 1.0)))
+    return np.minimum(r, geometry.radius_m * 0.999)
+
+
+def centre_line_B0(geometry, field: ResidenceField, rate: float) -> float:
+    """A starting kinematic constant from the field's times above the outlet, by the
+    semi-infinite centre-line relations (median over the levels): axisymmetric
+    ``B = T q / (2 pi f z^2)``, planar ``B = (3 T Q / (2 z^1.5))^2 / (4 pi)``."""
+    T0 = np.array([field.level_profile(k, [0.0])[0] for k in range(len(field.z_m))])
+    z = field.z_m
+    if isinstance(geometry, PlanarGeometry):
+        B = (1.5 * T0 * (rate / geometry.depth_m) / z**1.5) ** 2 / (4 * math.pi)
+    else:
+        B = T0 * (rate / geometry.fraction) / (2 * math.pi * z**2)
+    return float(np.median(B[np.isfinite(B) & (B > 0)]))
+
+
+def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tubes: int = 8,
+                     B0_m: float | None = None, flux_share: float = 1.0,
+                     stationary_s=None, smoothing: float = 0.3,
+                     max_nfev: int = 2000) -> StreamTubeFit:
+    """Fit a fan of ``n_tubes`` equal-flux stream tubes to a residence-time field.
+
+    Parameters
+    ----------
+    geometry : PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+    field : the residence-time field on the marker levels (:class:`ResidenceField`)
+    flux_total : the fan's total flux [m^3/s; planar m^2/s per depth]: ``q_exit / (1 - psi)``
+        for real data; a share of the rate when the fan leaves the outermost flow out
+    B0_m : kinematic constant for the starting fan (default: :func:`centre_line_B0`; the fit
+        is sensitive to its start in the fan's outermost tubes, whose lateral spread the times
+        determine only weakly)
+    flux_share : the share of the flow the fan holds, used only to shape the starting fan
+    stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still (7.15)
+    smoothing : weight of the streamlines' curvature penalty (0: none)
+    max_nfev : evaluation budget; a fit that runs out of it is returned with ``converged``
+        False (noisy synthetic data can leave a flat valley the optimiser crawls along)
+    """
+    z = np.asarray(field.z_m, float)
+    K, J = len(z), int(n_tubes)
+    planar = isinstance(geometry, PlanarGeometry)
+    # finer tubes where the transit time changes fastest across the flow: at both edges of a
+    # planar fan, at the outer edge of an axisymmetric one
+    j = np.arange(J + 1) / J
+    psi_frac = (1 - np.cos(np.pi * j)) / 2 if planar else np.sin(np.pi * j / 2)
+    dpsi = flux_total * np.diff(psi_frac)
+    psi_mid = (psi_frac[:-1] + psi_frac[1:]) / 2
+    if B0_m is None:
+        B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
+    L0 = _initial_lines(geometry, z, psi_frac, B0_m, flux_share)
+    lo_wall, hi_wall = geometry.wall_offsets_m if planar else (0.0, geometry.radius_m)
+
+    # parameters: planar: left edge + log widths; axisymmetric: log areas (r^2 increments)
+    if planar:
+        x0 = np.concatenate([L0[:, :1], np.log(np.maximum(np.diff(L0, axis=1), 1e-9))], axis=1).ravel()
+    else:
+        x0 = np.log(np.maximum(np.diff(L0**2, axis=1), 1e-12)).ravel()
+
+    def lines_of(x):
+        x = x.reshape(K, -1)
+        if planar:
+            return np.concatenate([x[:, :1], x[:, :1] + np.cumsum(np.exp(x[:, 1:]), axis=1)], axis=1)
+        return np.sqrt(np.concatenate([np.zeros((K, 1)), np.cumsum(np.exp(x), axis=1)], axis=1))
+
+    def middles(lines):
+        if planar:
+            return (lines[:, :-1] + lines[:, 1:]) / 2
+        return np.sqrt((lines[:, :-1] ** 2 + lines[:, 1:] ** 2) / 2)
+
+    def measured(points):
+        T = np.array([field.level_profile(k, points[k]) for k in range(K)])
+        if stationary_s is not None:
+            T = T - stationary_s(points, z[:, None] * np.ones_like(points))
+        return T
+
+    def model(lines):
+        return tube_volumes(geometry, z, lines, psi_frac) / dpsi[None, :]
+
+    # each tube's flux-mean measured time, from five equal-flux samples across it (inside a
+    # tube the speed is uniform, so a flux maps linearly to an offset, or to r^2)
+    frac = (np.arange(5) + 0.5) / 5
+
+    def samples(lines):
+        a, b = lines[:, :-1, None], lines[:, 1:, None]
+        if planar:
+            pts = a + frac[None, None, :] * (b - a)
+        else:
+            pts = np.sqrt(a**2 + frac[None, None, :] * (b**2 - a**2))
+        return pts.reshape(K, -1)
+
+    def tube_means(lines):
+        return measured(samples(lines)).reshape(K, J, len(frac)).mean(axis=2)
+
+    half = geometry.wall_offsets_m[1] - geometry.wall_offsets_m[0] if planar else geometry.radius_m
+
+    def resid(x):
+        lines = lines_of(x)
+        T = tube_means(lines)
+        # relative residuals: the long times of the outer tubes would otherwise dominate
+        r = [((model(lines) - T) / np.maximum(np.abs(T), 1e-9)).ravel()]
+        if K > 2 and smoothing > 0:
+            # a weak curvature penalty, level to level, on every streamline (in silo widths)
+            # and on every tube's log-width (so on its log-speed): it settles the one
+            # direction per level the times leave free, and keeps speeds from zig-zagging
+            r.append(smoothing * (np.diff(lines, 2, axis=0) / half).ravel())
+            logA = np.log(np.maximum(_areas(geometry, lines), 1e-300))
+            r.append(smoothing * 0.1 * np.diff(logA, 2, axis=0).ravel())
+        over = np.concatenate([np.maximum(lines[:, -1] - hi_wall, 0.0),
+                               np.maximum(lo_wall - lines[:, 0], 0.0)])
+        return np.concatenate(r + [1e4 * over])
+
+    res = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
+    if res.status < 0:
+        raise StreamTubeError(f"stream-tube fit failed: {res.message}")
+    # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
+    lines = np.clip(lines_of(res.x), lo_wall, hi_wall)
+    A = _areas(geometry, lines)
+    mid = middles(lines)
+    return StreamTubeFit(z, lines, dpsi, dpsi[None, :] / A, mid, model(lines),
+                         tube_means(lines), res, planar)

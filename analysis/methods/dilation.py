@@ -1,0 +1,88 @@
+"""Dilation of the flowing solid (Zhang 1997, 3.9), for any geometry.
+
+.. math::
+
+    \\bar q = (V_{fill} - V_{dead}) / T_{tot}                      \\qquad (3.10)
+
+    Q_{exit} = \\bar q\\, t                                          \\qquad (3.9)
+
+    \\psi = (Q_{exit} - Q_{cone}) / Q_{flow}                         \\qquad (3.11)
+
+    \\rho_{flow} = \\rho_b (1 - \\psi)                                \\qquad (3.12)
+
+``Q_flow`` is the volume inside the FCB (``geometry.enclosed_volume``, (3.8)) and ``Q_cone``
+the volume displaced below the initial surface (``geometry.displaced_volume``). The thesis's
+(3.10) is the half-cylinder case, ``V_dead = (pi R^2 / 2)(2/3) R tan(beta)``: the solid below a
+cone at the angle of repose rising from the outlet axis to the wall. Here ``V_dead`` is that cone
+in any geometry (planar: a triangle against each wall, the outlet taken as a line, as in (3.10)).
+Volumes are [m^3] (planar: [m^2] per unit depth), rates per second.
+"""
+
+from __future__ import annotations
+
+import math
+
+from analysis.core.geometry import AxisymmetricGeometry, PlanarGeometry
+
+
+def dead_zone_volume(geometry, repose_deg: float) -> float:
+    """Solid left below a repose-angle surface rising from the outlet axis to the walls."""
+    t = math.tan(math.radians(repose_deg))
+    if isinstance(geometry, PlanarGeometry):
+        return sum(w * w * t / 2 for w in map(abs, geometry.wall_offsets_m)) * geometry.depth_m
+    if isinstance(geometry, AxisymmetricGeometry):
+        return 2 * math.pi * geometry.radius_m**3 * t / 3 * geometry.fraction
+    raise TypeError(f"geometry: expected a PlanarGeometry or AxisymmetricGeometry, got {geometry!r}")
+
+
+def fill_volume(geometry, fill_height_m: float) -> float:
+    """Volume of a level fill of height ``fill_height_m`` [m]."""
+    if isinstance(geometry, PlanarGeometry):
+        return geometry.width_m * fill_height_m * geometry.depth_m
+    return math.pi * geometry.radius_m**2 * fill_height_m * geometry.fraction
+
+
+def mean_discharge_rate(geometry, fill_height_m: float, repose_deg: float,
+                        total_time_s: float) -> float:
+    """(3.10): the whole discharge's mean volumetric rate [m^3/s]."""
+    return (fill_volume(geometry, fill_height_m) - dead_zone_volume(geometry, repose_deg)) / total_time_s
+
+
+def dilation(q_exit: float, q_cone: float, q_flow: float) -> float:
+    """(3.11): expansive volume strain of the flowing solid [-]."""
+    if q_flow <= 0:
+        raise ValueError(f"q_flow: expected a positive volume inside the FCB, got {q_flow}")
+    return (q_exit - q_cone) / q_flow
+
+
+def flowing_bulk_density(bulk_density_kg_m3: float, psi: float) -> float:
+    """(3.12): bulk density of the flowing solid [kg/m^3]."""
+    return bulk_density_kg_m3 * (1 - psi)
+
+
+def dilation_from_profiles(geometry, q_exit_m3: float, fcb_z_m, fcb_m, surface_s_m, surface_z_m,
+                           initial_surface_z_m: float, fcb_right_m=None) -> dict:
+    """(3.8)-(3.11) from measured profiles at one instant, in any geometry.
+
+    Parameters
+    ----------
+    geometry : PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+    q_exit_m3 : volume discharged so far [m^3] (planar: [m^2] per unit depth), e.g. ``q t`` (3.9)
+    fcb_z_m, fcb_m : the FCB as heights [m] and its radius (axisymmetric) or left-branch offset
+        (planar, signed) [m] at each height; ``fcb_right_m`` the planar right branch (omitted:
+        symmetric, ``fcb_m`` then being the half width)
+    surface_s_m, surface_z_m : the top surface, offsets (radii) [m] and heights [m]
+    initial_surface_z_m : the level of the surface before discharge [m]
+
+    Returns
+    -------
+    dict with ``q_flow`` (volume inside the FCB, (3.8)), ``q_cone`` (volume displaced below the
+    initial surface), ``q_exit`` and ``psi`` ((3.11)), volumes in [m^3] (planar per unit depth).
+    """
+    if isinstance(geometry, PlanarGeometry):
+        q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m, fcb_right_m)
+    else:
+        q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m)
+    q_cone = geometry.displaced_volume(surface_s_m, surface_z_m, initial_surface_z_m)
+    return {"q_flow": q_flow, "q_cone": q_cone, "q_exit": q_exit_m3,
+            "psi": dilation(q_exit_m3, q_cone, q_flow)}

@@ -1,0 +1,350 @@
+"""The engineering model of silo emptying (Zhang 1997, 5.2-5.4), planar and axisymmetric, any
+outlet position: the kinematic velocity field, a top surface falling as a crater at the angle
+of repose, a top flow layer of thickness ``h_t`` and the roll-to-the-axis rule.
+
+The model, as implemented (choices where the thesis is silent are marked *):
+
+- **Surface.** The fill starts level at ``H``. After a volume ``V`` has left, the surface is an
+  inverted cone (planar: a V) at the repose angle ``beta`` with its apex on the outlet axis,
+  ``h_c(V)`` below ``H``, clipped by the walls and by the level ``H``; ``h_c`` solves
+  ``geometry.cone_volume(h_c, beta) = V`` ((5.1)-(5.2) for the cylinder; numerically for any
+  geometry, so an eccentric planar outlet gets an asymmetric V).
+- **Top flow layer.** A particle is caught when it comes within ``h_t`` (*measured vertically*)
+  below the surface's slope line ``H - h_c + tan(beta) |s|``. It then moves instantaneously
+  down the slope to the outlet axis, *keeping its depth below the surface* (it arrives
+  ``tan(beta) |s|`` lower), and descends vertically along the axis with the axis's kinematic
+  speed (5.2.1.2), never above the apex (a particle the apex overtakes rides it down).
+- **Kinematic paths** elsewhere, in the field of :mod:`analysis.models.kinematic` scaled by the
+  discharge rate.
+- **Time-varying rate.** The field scales with ``q(t)`` and nothing else does, so paths are
+  integrated against the discharged volume ``V`` (``dx/dV`` = the unit-rate field, a steady
+  problem) and ``t`` is recovered from ``V(t) = int q dt`` at the end. This is exact for any
+  ``q(t)`` (5.11, 6.4).
+- **Exits.** A particle leaves when it reaches the outlet (height ``eps`` = 1e-6 of the fill,
+  the rest of the way to z = 0 added in closed form from the local speed). One that has not
+  left when the discharge ends (``t_end``) never leaves (NaN), as in the data.
+
+Integration (*): all kinematic paths at once in ``sigma = sqrt(z / z0)`` from 1 to 0, one
+adaptive ``scipy.integrate.solve_ivp`` (RK45) on the stacked states with a vectorised field (in
+that variable the semi-infinite paths ``s = s0 sqrt(z/z0)`` are straight lines); the moment of
+capture by ``scipy.optimize.brentq`` on the dense output; the descent along the axis by quadrature of ``1/w`` on the axis
+(``scipy.integrate.cumulative_trapezoid`` on a log grid), checked against the apex.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import cumulative_trapezoid, solve_ivp
+from scipy.interpolate import BPoly
+from scipy.optimize import brentq, nnls
+from scipy.special import comb
+
+from analysis.core.geometry import PlanarGeometry
+from analysis.models.kinematic import velocity
+
+
+@dataclass(frozen=True)
+class Discharge:
+    """Discharged volume against time, for a constant rate or a rate function.
+
+    ``rate`` [m^3/s; planar m^2/s per unit depth] is a number or a callable of t [s];
+    ``t_end_s`` the end of discharge [s]."""
+
+    rate: float | Callable
+    t_end_s: float
+
+    def _grid(self):
+        t = np.linspace(0.0, self.t_end_s, 4001)
+        q = np.asarray(self.rate(t), float) if callable(self.rate) else np.full_like(t, float(self.rate))
+        if np.any(q < 0):
+            raise ValueError("rate: expected a discharge rate >= 0 at every time")
+        return t, cumulative_trapezoid(q, t, initial=0.0)
+
+    @property
+    def volume_end(self) -> float:
+        """Volume discharged by ``t_end_s``."""
+        if not callable(self.rate):
+            return float(self.rate) * self.t_end_s
+        return float(self._grid()[1][-1])
+
+    def time_of(self, volume) -> np.ndarray:
+        """Time [s] at which ``volume`` had left (``inf`` beyond the end)."""
+        v = np.asarray(volume, float)
+        if not callable(self.rate):
+            t = v / float(self.rate)
+        else:
+            tg, vg = self._grid()
+            t = np.interp(v, vg, tg)
+        return np.where(v > self.volume_end * (1 + 1e-12), np.inf, t)
+
+    def volume_at(self, t_s) -> np.ndarray:
+        if not callable(self.rate):
+            return float(self.rate) * np.asarray(t_s, float)
+        tg, vg = self._grid()
+        return np.interp(t_s, tg, vg)
+
+    def rate_at(self, t_s) -> np.ndarray:
+        return np.asarray(self.rate(t_s), float) if callable(self.rate) else \
+            np.full(np.shape(t_s), float(self.rate))
+
+    @classmethod
+    def from_record(cls, t_s, volume_m3, t_end_s: float, degree: int = 4) -> "Discharge":
+        """The discharge from a measured record of discharged volume against time.
+
+        The record (a load cell's, or the simulator's) is a staircase of single exits, so it is
+        smoothed, not interpolated: ``V(t)`` is fitted by least squares with a polynomial of
+        ``degree`` (default 4: the rate is a cubic in ``t``, the form of the thesis's (6.4)) in
+        Bernstein form on ``[0, t_end_s]`` with ``V(0) = 0`` and non-decreasing coefficients
+        (``scipy.optimize.nnls`` on their increments), so the rate is >= 0 everywhere by
+        construction. Samples after ``t_end_s`` are ignored.
+
+        Parameters
+        ----------
+        t_s : (n,) times since opening [s]
+        volume_m3 : (n,) bulk volume discharged by then [m^3; planar m^2 per metre]
+        t_end_s : end of discharge [s]
+        """
+        t = np.asarray(t_s, float)
+        v = np.asarray(volume_m3, float)
+        keep = (t >= 0) & (t <= t_end_s * (1 + 1e-12)) & np.isfinite(v)
+        t, v = t[keep], v[keep]
+        if len(t) < degree or t_end_s <= 0:
+            raise ValueError(f"discharge record: expected at least {degree} samples in "
+                             f"[0, {t_end_s}] s, got {len(t)}")
+        x = t / t_end_s
+        k = np.arange(degree + 1)
+        bern = comb(degree, k)[None, :] * x[:, None] ** k * (1 - x[:, None]) ** (degree - k)
+        # V = sum_j d_j S_j with S_j the tail sums of the Bernstein basis, d_j >= 0
+        tails = np.cumsum(bern[:, ::-1], axis=1)[:, ::-1][:, 1:]
+        d, _ = nnls(tails, v)
+        coef = np.concatenate([[0.0], np.cumsum(d)])
+        rate = BPoly(coef[:, None], [0.0, float(t_end_s)]).derivative()
+        return cls(lambda tt: np.maximum(rate(np.clip(tt, 0.0, t_end_s)), 0.0), float(t_end_s))
+
+
+class Crater:
+    """Depth of the surface crater's apex below the fill level against discharged volume,
+    ``geometry.cone_volume`` inverted on a fine grid (monotone, so interpolation is exact to
+    the grid's second order)."""
+
+    def __init__(self, geometry, repose_deg: float, fill_height_m: float):
+        self.tan = math.tan(math.radians(repose_deg))
+        reach = max(abs(w) for w in _wall_offsets(geometry))
+        h_max = 2 * fill_height_m + reach * self.tan
+        self.h = np.concatenate([np.linspace(0.0, 1.0, 3001) ** 2 * h_max])
+        self.v = np.array([geometry.cone_volume(h, repose_deg) for h in self.h])
+
+    def depth(self, volume) -> np.ndarray:
+        return np.interp(volume, self.v, self.h)
+
+    def depth_rate(self, volume) -> np.ndarray:
+        """d h_c / dV [1/m^2]: the inverse of the crater's cross-section at the fill level."""
+        dv = np.gradient(self.v, self.h)
+        return 1.0 / np.maximum(np.interp(volume, self.v, dv), 1e-300)
+
+
+def _wall_offsets(geometry) -> tuple[float, float]:
+    if isinstance(geometry, PlanarGeometry):
+        return geometry.wall_offsets_m
+    return (-geometry.radius_m, geometry.radius_m)
+
+
+@dataclass
+class Prediction:
+    """Results of :func:`predict` for n start points.
+
+    Attributes
+    ----------
+    residence_s : (n,) predicted residence time [s], NaN if the particle never leaves
+    caught : (n,) bool, caught by the top flow layer (else it left on a kinematic path)
+    caught_at_s : (n,) time of capture [s] (NaN if not caught)
+    exit_volume : (n,) discharged volume when it left [m^3; planar m^2]
+    paths : list of (k, 3) arrays (s [m], z [m], t [s]) when asked for, else None
+    """
+
+    residence_s: np.ndarray
+    caught: np.ndarray
+    caught_at_s: np.ndarray
+    exit_volume: np.ndarray
+    paths: list | None = None
+
+
+def _unit_field(geometry, s, z, B_m, tol):
+    return velocity(geometry, s, z, 1.0, B_m, tol)
+
+
+def _mean_unit_speed(geometry) -> float:
+    """Mean downward speed of a unit discharge rate across the silo [m/s per m^3/s]."""
+    if isinstance(geometry, PlanarGeometry):
+        return 1.0 / (geometry.width_m * geometry.depth_m)
+    return 1.0 / (math.pi * geometry.radius_m**2 * geometry.fraction)
+
+
+def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height_m: float,
+            repose_deg: float, discharge: Discharge, rtol: float = 1e-5, tol: float = 1e-6,
+            paths: bool = False, surface: bool = True) -> Prediction:
+    """Residence times (and optionally trajectories) of particles starting at offsets
+    ``s0_m`` from the outlet axis and heights ``z0_m`` [m], by the engineering model.
+
+    Parameters
+    ----------
+    geometry : PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+    B_m : kinematic constant [m]
+    top_layer_m : thickness of the top flow layer h_t [m] (0: no layer, only the surface)
+    fill_height_m : level fill height H [m]
+    repose_deg : angle of repose of the top surface [deg]
+    discharge : :class:`Discharge` (rate, possibly varying, and end time)
+    rtol : relative tolerance of the path integration (scipy.integrate.solve_ivp, RK45)
+    tol : accuracy of the velocity series (:mod:`analysis.models.kinematic`)
+    paths : also return each trajectory
+    surface : False for the steady kinematic model alone (no crater, no top flow layer)
+    """
+    s_all, z_all = np.broadcast_arrays(np.atleast_1d(np.asarray(s0_m, float)),
+                                       np.atleast_1d(np.asarray(z0_m, float)))
+    if not isinstance(geometry, PlanarGeometry):
+        s_all = np.abs(s_all)
+    # tracers at one position (rings of a circle, repeated tests) are one path
+    pairs, back = np.unique(np.column_stack([s_all, z_all]), axis=0, return_inverse=True)
+    if len(pairs) < len(s_all):
+        one = predict(geometry, pairs[:, 0], pairs[:, 1], B_m=B_m, top_layer_m=top_layer_m,
+                      fill_height_m=fill_height_m, repose_deg=repose_deg, discharge=discharge,
+                      rtol=rtol, tol=tol, paths=paths, surface=surface)
+        back = back.ravel()
+        return Prediction(one.residence_s[back], one.caught[back], one.caught_at_s[back],
+                          one.exit_volume[back],
+                          None if one.paths is None else [one.paths[i] for i in back])
+    s0, z0 = s_all.copy(), z_all.copy()
+    if np.any(z0 <= 0) or np.any(z0 > fill_height_m * (1 + 1e-9)):
+        raise ValueError("z0_m: expected start heights inside the fill, 0 < z0 <= fill_height_m")
+    if B_m <= 0 or top_layer_m < 0:
+        raise ValueError(f"B_m > 0 and top_layer_m >= 0 expected, got {B_m}, {top_layer_m}")
+    n = len(s0)
+    H, crater = fill_height_m, Crater(geometry, repose_deg, fill_height_m)
+    tanb = crater.tan
+    eps = 1e-6 * H
+
+    def capture(s, z, V):
+        if not surface:
+            return np.full(np.shape(z), -1.0)
+        return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
+
+    w_floor = 1e-9 * _mean_unit_speed(geometry)   # slower than this never leaves: cap 1/w
+
+    def rhs(sig, y):
+        s, V = y[:n], y[n:]
+        z = np.maximum(sig * sig * z0, eps)
+        u, w = _unit_field(geometry, s, z, B_m, tol)
+        w = np.maximum(w, w_floor)
+        dz = 2 * sig * z0
+        return np.concatenate([-(u / w) * dz, -dz / w])
+
+    # every path to the outlet at once, in sigma = sqrt(z/z0) (one adaptive solve, vectorised)
+    sig_end = math.sqrt(eps / z0.min())
+    scale = max(abs(w) for w in _wall_offsets(geometry))
+    V_scale = max(discharge.volume_end, 1e-30)
+    sol = solve_ivp(rhs, (1.0, sig_end), np.concatenate([s0, np.zeros(n)]), method="RK45",
+                    rtol=rtol, atol=np.concatenate([np.full(n, 1e-9 * scale), np.full(n, 1e-9 * V_scale)]),
+                    dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"engineering model: path integration failed ({sol.message})")
+    # capture: the first sigma at which the capture function turns >= 0 along each path
+    grid = np.unique(np.concatenate([sol.t, np.linspace(sig_end, 1.0, 801)]))[::-1]
+    Y = sol.sol(grid)
+    G = capture(Y[:n], np.maximum(grid[None, :] ** 2 * z0[:, None], eps), Y[n:])
+    caught = (G >= 0).any(axis=1)
+    cap_s, cap_z, cap_V = (np.full(n, np.nan) for _ in range(3))
+    for i in np.nonzero(caught)[0]:
+        k = int(np.argmax(G[i] >= 0))
+        if k == 0:
+            sc = 1.0
+        else:
+            def g_i(x, i=i):
+                y = sol.sol(x)
+                return float(capture(y[i], max(x * x * z0[i], eps), y[n + i]))
+            sc = brentq(g_i, grid[k], grid[k - 1], xtol=1e-12)
+        y = sol.sol(sc)
+        cap_s[i], cap_z[i], cap_V[i] = y[i], max(sc * sc * z0[i], eps), y[n + i]
+    y = sol.y[:, -1]
+    # kinematic exits: the rest of the way from eps to the floor at the local speed
+    s_end, V_end = y[:n], y[n:]
+    z_end = np.maximum(sig_end**2 * z0, eps)
+    _, w_end = _unit_field(geometry, s_end, z_end, B_m, tol)
+    exit_V = np.where(caught, np.nan, V_end + z_end / np.maximum(w_end, 1e-300))
+    # caught particles: roll to the axis, then down it
+    if caught.any():
+        axis = _AxisDescent(geometry, B_m, tol, crater, H, eps, discharge.volume_end)
+        for i in np.nonzero(caught)[0]:
+            exit_V[i] = axis.exit_volume(cap_z[i] - tanb * abs(cap_s[i]), cap_V[i])
+    t_exit = discharge.time_of(exit_V)
+    residence = np.where(np.isfinite(t_exit), t_exit, np.nan)
+    out = Prediction(residence_s=residence, caught=caught,
+                     caught_at_s=np.where(caught, discharge.time_of(np.nan_to_num(cap_V)), np.nan),
+                     exit_volume=exit_V)
+    if paths:
+        out.paths = _assemble_paths(Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V,
+                                    tanb, discharge, n)
+    return out
+
+
+class _AxisDescent:
+    """Descent along the outlet axis, as discharged volume: ``F(z) = int_eps^z dz / w0`` (w0
+    the axis's unit-rate speed) on a log grid, so a free descent from ``z`` takes ``F(z)``;
+    the apex ``a(V)`` may overtake a particle, which then rides it down until the axis is
+    faster than the apex (the apex slows as the crater widens, the axis speeds up downwards,
+    so the particle never meets it again)."""
+
+    def __init__(self, geometry, B_m, tol, crater: Crater, H, eps, V_limit):
+        self.z = np.logspace(math.log10(eps), math.log10(2 * H), 1200)
+        _, w0 = _unit_field(geometry, np.zeros_like(self.z), self.z, B_m, tol)
+        self.w0 = np.maximum(w0, 1e-300)
+        self.F = cumulative_trapezoid(1.0 / self.w0, self.z, initial=0.0) + eps / self.w0[0]
+        self.crater, self.H, self.eps, self.V_limit = crater, H, eps, V_limit
+        self.V = np.linspace(0.0, V_limit, 8001)
+        self.apex = H - crater.depth(self.V)
+        self.apex_speed = crater.depth_rate(self.V)
+
+    def exit_volume(self, z_start: float, V_start: float) -> float:
+        """Discharged volume when a particle put on the axis at ``z_start`` (when ``V_start``
+        had left) reaches the outlet; inf if not by the end."""
+        apex0 = self.H - float(self.crater.depth(V_start))
+        z_start = min(z_start, apex0)
+        if z_start <= self.eps:
+            return V_start
+        F0 = float(np.interp(z_start, self.z, self.F))
+        V_free = V_start + F0
+        j = np.searchsorted(self.V, V_start)
+        V = self.V[j:]
+        if len(V) == 0:
+            return V_free if V_free <= self.V_limit else math.inf
+        z_free = np.interp(F0 - (V - V_start), self.F, self.z, left=0.0)
+        meet = np.nonzero((self.apex[j:] <= z_free) & (V < V_free))[0]
+        if len(meet) == 0:
+            return V_free if V_free <= self.V_limit else math.inf
+        k = j + meet[0]
+        # ride the apex until the axis outruns it
+        w_at_apex = np.interp(np.maximum(self.apex[k:], self.eps), self.z, self.w0)
+        leave = np.nonzero(w_at_apex >= self.apex_speed[k:])[0]
+        if len(leave) == 0:
+            return math.inf
+        m = k + leave[0]
+        V_exit = self.V[m] + float(np.interp(max(self.apex[m], self.eps), self.z, self.F))
+        return V_exit if V_exit <= self.V_limit else math.inf
+
+
+def _assemble_paths(hist, sig, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n):
+    out = []
+    for i in range(n):
+        s = hist[:, i]
+        V = hist[:, n + i]
+        z = np.maximum(sig**2 * z0[i], 0.0)
+        if caught[i]:
+            keep = z > cap_z[i]
+            s = np.append(s[keep], [cap_s[i], 0.0, 0.0])
+            z = np.append(z[keep], [cap_z[i], cap_z[i] - tanb * abs(cap_s[i]), 0.0])
+            V = np.append(V[keep], [cap_V[i], cap_V[i], exit_V[i]])
+        out.append(np.column_stack([s, z, discharge.time_of(V)]))
+    return out

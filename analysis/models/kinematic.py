@@ -1,0 +1,237 @@
+"""Velocity fields of the kinematic flow model (Mullins 1972; Nedderman and Tuzun 1979; Zhang
+1997, 5.2.2), planar and axisymmetric, vectorised over points.
+
+Conventions: ``s`` is the horizontal offset from the outlet axis (planar: signed ``x - a``;
+axisymmetric: the radius), ``z`` the height above the floor (the outlet at z = 0). The
+functions return ``(u, w)``: ``u`` the horizontal velocity in the +s direction and ``w`` the
+*downward* speed, both [m/s]; the velocity vector is ``(u, -w)``.
+
+The model: ``u = B dw/ds`` (material moves towards faster material), and continuity
+``du/ds + u/s [axisym.] - dw/dz = 0`` give the diffusion equation ``dw/dz = B lap_s w`` with
+``z`` as time, the outlet the source, zero normal velocity at the walls.
+
+Planar, walls at ``x = 0`` and ``W``, outlet of width ``D`` centred at ``a`` (any position)::
+
+    w = Q/W [1 + 2 sum_n cos(k_n x) cos(k_n a) S_n exp(-k_n^2 B z)],  k_n = n pi / W
+    u = -2 B Q/W sum_n k_n sin(k_n x) cos(k_n a) S_n exp(-k_n^2 B z)
+
+with ``S_n = sin(k_n D/2)/(k_n D/2)`` (``S_n = 1`` for a point outlet). The same field as a
+sum over wall images (Poisson summation) converges fast where the series is slow, near the
+outlet::
+
+    w = Q sum_k [G(x - a - 2kW) + G(x + a - 2kW)],
+    G(xi) = [erf((xi + D/2)/sqrt(4Bz)) - erf((xi - D/2)/sqrt(4Bz))] / (2D)
+
+(the Gaussian ``exp(-xi^2/4Bz)/sqrt(4 pi B z)`` for a point outlet). Both representations are
+exact; the images are used where ``sqrt(2Bz) < W/4``.
+
+Axisymmetric (5.6), point outlet on the axis of a cylinder of radius R, full-cylinder rate q::
+
+    w = q/(pi R^2) sum_n J0(l_n r) / J0(l_n R)^2 exp(-l_n^2 B z),   J1(l_n R) = 0, l_1 = 0
+    u = B dw/dr = -B q/(pi R^2) sum_n l_n J1(l_n r) / J0(l_n R)^2 exp(-l_n^2 B z)
+
+The thesis's (5.7) drops the factor ``l_n`` that differentiating ``J0(l_n r)`` gives (and has
+the opposite sign convention); the form here is the derivative. A half cylinder (the thesis's
+model silo) carries half the full cylinder's flux: its field is the full one for ``q / 0.5``.
+
+Semi-infinite beds (no walls)::
+
+    planar:  w = Q / sqrt(4 pi B z) exp(-s^2 / 4Bz),   u = -s/(2z) w
+    axisym:  w = q / (4 pi B z) exp(-r^2 / 4Bz),       u = -r/(2z) w
+
+Accuracy: the number of series terms is chosen per call so that the omitted tail is below
+``tol`` times the mean speed ``Q/W`` (``q/(pi R^2)``) in both components. Near an axisymmetric
+outlet, where the series would need more than ``N_MAX`` terms, the semi-infinite solution is
+used; its error there (the missing wall reflection) is below ``2 X exp(-X)`` of the mean
+speed, ``X = (R - r)^2/(4Bz)``, and it is used only where that bound is below ``tol``
+(``X >= 17.4`` for ``tol = 1e-6``). Low down beside the wall, where both the wall and the
+axis are that far in the same measure, the field is below ``tol`` of the mean speed and is
+taken as the outlet's Gaussian tail plus its reflection in the wall.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.special import erf, j0, j1, jn_zeros
+
+from analysis.core.geometry import AxisymmetricGeometry, PlanarGeometry
+
+#: largest number of series terms used in one evaluation
+N_MAX = 4000
+_ZEROS = np.concatenate([[0.0], jn_zeros(1, N_MAX - 1)])  # l_n R: J1 = 0, l_1 = 0
+_INV_J0SQ = 1.0 / j0(_ZEROS) ** 2
+
+
+def _arrays(s, z):
+    s, z = np.broadcast_arrays(np.asarray(s, float), np.asarray(z, float))
+    if np.any(z <= 0):
+        raise ValueError("z_m: expected heights > 0 above the outlet (the field is singular at z = 0)")
+    return s, z
+
+
+@lru_cache(maxsize=32)
+def _x_tol(tol: float) -> float:
+    """X = (R - r)^2 / 4Bz beyond which the semi-infinite solution's error bound 2 X e^-X
+    (of the mean speed) is below ``tol``: the root above X = 1."""
+    return float(brentq(lambda X: math.log(2 * X) - X - math.log(tol), 1.0, 800.0))
+
+
+def _n_terms(amplitude, tol: float) -> int:
+    """Smallest N with sum_{n >= N} amplitude[n] < tol (amplitudes decreasing far out)."""
+    tail = np.cumsum(amplitude[::-1])[::-1]
+    ok = np.nonzero(tail < tol)[0]
+    if len(ok) == 0:
+        raise ValueError(f"kinematic series: {len(amplitude)} terms do not reach tol = {tol:g}")
+    return max(int(ok[0]), 1)
+
+
+def series_terms(geometry, z_m: float, B_m: float, tol: float = 1e-6) -> int:
+    """Number of series terms the field uses at height ``z_m`` for accuracy ``tol`` (of the
+    mean speed); 0 where the images (planar) or the semi-infinite solution (axisymmetric) are
+    used instead."""
+    if isinstance(geometry, PlanarGeometry):
+        W = geometry.width_m
+        if math.sqrt(2 * B_m * z_m) < W / 4:
+            return 0
+        k = np.arange(N_MAX) * math.pi / W
+        amp = 2 * np.exp(-k**2 * B_m * z_m) * np.maximum(1.0, B_m * k)
+        return _n_terms(amp, tol)
+    R = geometry.radius_m
+    if R**2 / (4 * B_m * z_m) >= _x_tol(tol):
+        return 0
+    return _axi_terms(R, B_m, z_m, tol)
+
+
+def _axi_terms(R, B, z, tol):
+    lam = _ZEROS / R
+    # only terms that can matter: exp(-l^2 B z) below 1e-30 beyond
+    cut = min(N_MAX, int(np.searchsorted(lam**2 * B * z, 70.0)) + 2)
+    amp = _INV_J0SQ[:cut] * np.exp(-lam[:cut] ** 2 * B * z) * np.maximum(1.0, B * lam[:cut])
+    return _n_terms(amp, tol)
+
+
+# ---------------------------------------------------------------- planar
+
+
+def _planar_series(x, z, Q, B, W, a, D, n):
+    k = np.arange(1, n) * math.pi / W
+    S = np.sinc(k * D / (2 * math.pi)) if D > 0 else np.ones_like(k)  # np.sinc(t) = sin(pi t)/(pi t)
+    coef = np.cos(k * a) * S
+    e = np.exp(-np.multiply.outer(B * z, k**2))                      # (..., n-1)
+    kx = np.multiply.outer(x, k)
+    w = Q / W * (1 + 2 * np.sum(np.cos(kx) * coef * e, axis=-1))
+    u = -2 * B * Q / W * np.sum(np.sin(kx) * (k * coef) * e, axis=-1)
+    return u, w
+
+
+def _planar_images(x, z, Q, B, W, a, D):
+    sig = np.sqrt(4 * B * z)
+    K = int(np.ceil(np.max(5 * sig) / (2 * W))) + 1
+    w = np.zeros_like(x)
+    dw = np.zeros_like(x)
+    for k in range(-K, K + 2):
+        for c in (a + 2 * k * W, -a + 2 * k * W):
+            xi = x - c
+            if D > 0:
+                w += (erf((xi + D / 2) / sig) - erf((xi - D / 2) / sig)) / (2 * D)
+                dw += (np.exp(-((xi + D / 2) / sig) ** 2) - np.exp(-((xi - D / 2) / sig) ** 2)) \
+                    / (D * np.sqrt(np.pi) * sig)
+            else:
+                g = np.exp(-(xi / sig) ** 2) / (np.sqrt(np.pi) * sig)
+                w += g
+                dw += -2 * xi / sig**2 * g
+    return Q * B * dw, Q * w
+
+
+def planar_velocity(geometry: PlanarGeometry, s_m, z_m, rate_m2_s: float, B_m: float,
+                    tol: float = 1e-6):
+    """``(u, w)`` [m/s] of the planar kinematic field at offsets ``s_m`` from the outlet axis and
+    heights ``z_m`` [m]; ``rate_m2_s`` the volume rate per unit depth [m^2/s] (a rate for the
+    geometry's depth is divided by it); finite outlet of ``geometry.outlet_width_m``."""
+    s, z = _arrays(s_m, z_m)
+    W, a, D = geometry.width_m, geometry.outlet_centre_m, geometry.outlet_width_m
+    Q = rate_m2_s / geometry.depth_m
+    x = s + a
+    u, w = np.empty_like(s), np.empty_like(s)
+    near = np.sqrt(2 * B_m * z) < W / 4
+    if near.any():
+        u[near], w[near] = _planar_images(x[near], z[near], Q, B_m, W, a, D)
+    if (~near).any():
+        n = series_terms(geometry, float(z[~near].min()), B_m, tol)
+        u[~near], w[~near] = _planar_series(x[~near], z[~near], Q, B_m, W, a, D, n)
+    return u, w
+
+
+# ---------------------------------------------------------------- axisymmetric
+
+
+def _axi_series(r, z, q, B, R, n):
+    lam = _ZEROS[:n] / R
+    c = _INV_J0SQ[:n]
+    e = np.exp(-np.multiply.outer(B * z, lam**2)) * c
+    lr = np.multiply.outer(r, lam)
+    w = q / (math.pi * R**2) * np.sum(j0(lr) * e, axis=-1)
+    u = -B * q / (math.pi * R**2) * np.sum(lam * j1(lr) * e, axis=-1)
+    return u, w
+
+
+def axisymmetric_velocity(geometry: AxisymmetricGeometry, r_m, z_m, rate_m3_s: float, B_m: float,
+                          tol: float = 1e-6):
+    """``(u, w)`` [m/s] of the axisymmetric kinematic field (5.6) at radii ``r_m`` and heights
+    ``z_m`` [m]; ``rate_m3_s`` is the geometry's rate (a half cylinder's is half the full one)."""
+    r, z = _arrays(np.abs(np.asarray(r_m, float)), z_m)
+    R = geometry.radius_m
+    q = rate_m3_s / geometry.fraction
+    u, w = np.empty_like(r), np.empty_like(r)
+    X_wall = np.maximum(R - r, 0.0) ** 2 / (4 * B_m * z)
+    X_axis = r**2 / (4 * B_m * z)
+    near = X_wall >= _x_tol(tol)                     # the wall is too far to matter
+    faint = ~near & (X_axis >= _x_tol(tol))          # low down by the wall: the field is ~0
+    if near.any():
+        u[near], w[near] = semi_infinite_velocity("axisymmetric", r[near], z[near], q, B_m)
+    if faint.any():
+        # the outlet's Gaussian tail and its reflection in the wall, both below tol
+        u1, w1 = semi_infinite_velocity("axisymmetric", r[faint], z[faint], q, B_m)
+        u2, w2 = semi_infinite_velocity("axisymmetric", 2 * R - r[faint], z[faint], q, B_m)
+        u[faint], w[faint] = u1 - u2, w1 + w2
+    rest = ~near & ~faint
+    if rest.any():
+        n = _axi_terms(R, B_m, float(z[rest].min()), tol)
+        u[rest], w[rest] = _axi_series(r[rest], z[rest], q, B_m, R, n)
+    return u, w
+
+
+def semi_infinite_velocity(kind: str, s_m, z_m, rate: float, B_m: float):
+    """``(u, w)`` [m/s] in a semi-infinite bed above a point outlet: ``kind`` ``"planar"``
+    (``rate`` [m^2/s]) or ``"axisymmetric"`` (full-space rate [m^3/s])."""
+    s, z = _arrays(s_m, z_m)
+    g = np.exp(-s**2 / (4 * B_m * z))
+    if kind == "planar":
+        w = rate / np.sqrt(4 * math.pi * B_m * z) * g
+    elif kind == "axisymmetric":
+        w = rate / (4 * math.pi * B_m * z) * g
+    else:
+        raise ValueError(f"kind: expected planar or axisymmetric, got {kind!r}")
+    return -s / (2 * z) * w, w
+
+
+def velocity(geometry, s_m, z_m, rate: float, B_m: float, tol: float = 1e-6):
+    """``(u, w)`` [m/s] of the kinematic field of ``geometry`` (planar, axisymmetric or half
+    cylinder) for the geometry's volumetric rate ``rate`` [m^3/s; planar m^2/s per depth]."""
+    if B_m <= 0:
+        raise ValueError(f"B_m: expected a kinematic constant > 0, got {B_m}")
+    if isinstance(geometry, PlanarGeometry):
+        return planar_velocity(geometry, s_m, z_m, rate, B_m, tol)
+    if isinstance(geometry, AxisymmetricGeometry):
+        return axisymmetric_velocity(geometry, s_m, z_m, rate, B_m, tol)
+    raise TypeError(f"geometry: expected a PlanarGeometry or AxisymmetricGeometry, got {geometry!r}")
+
+
+def centre_line_speed_semi_infinite(kind: str, z_m, rate: float, B_m: float):
+    """Downward speed on the outlet axis of a semi-infinite bed [m/s]: planar
+    ``Q / sqrt(4 pi B z)``, axisymmetric ``q / (4 pi B z)``."""
+    return semi_infinite_velocity(kind, 0.0, z_m, rate, B_m)[1]

@@ -1,0 +1,108 @@
+"""Flow channel boundaries of the kinematic and engineering models (Zhang 1997, 6.4.2).
+
+Three definitions, each per level and per branch (planar: ``left`` and ``right`` of the outlet
+axis, offsets signed; axisymmetric: ``radial``):
+
+- :func:`fcb_trajectory_type`: the thesis's own. Particles that reach the outlet on a kinematic
+  path are in the core; those the top flow layer catches first (or that never leave) are in
+  the feeding zone. At each level the boundary is the outermost start offset, reached from the
+  axis without a gap, whose particle leaves on a kinematic path: a grid of start offsets, then
+  bisection between the last core and the first feeding particle.
+- :func:`fcb_flux_streamline`: Tuzun and Nedderman's streamline inside which a fraction (99 %)
+  of the flow passes; for planar data the two streamlines leaving ``(1 - f)/2`` outside on each
+  side (each is a streamline: the flux outside it is conserved with height).
+- :func:`fcb_centre_line_fraction`: Watson and Rotter's surface where the downward speed is a
+  fraction (1 %) of the speed on the outlet axis at that height.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import cumulative_trapezoid
+
+from analysis.models.engineering_model import predict
+from analysis.core.geometry import PlanarGeometry
+from analysis.models.kinematic import velocity
+
+
+def _branches(geometry) -> dict[str, float]:
+    """Branch name -> signed offset of its wall."""
+    if isinstance(geometry, PlanarGeometry):
+        lo, hi = geometry.wall_offsets_m
+        return {"left": lo, "right": hi}
+    return {"radial": geometry.radius_m}
+
+
+def fcb_trajectory_type(geometry, z_levels_m, *, n_grid: int = 33, n_bisect: int = 12,
+                        **model) -> dict[str, np.ndarray]:
+    """FCB by trajectory type at heights ``z_levels_m`` [m]: ``{branch: offsets [m]}``, NaN
+    where no particle of that level leaves on a kinematic path (the whole level is feeding
+    zone) ; ``model`` are :func:`engineering_model.predict`'s keyword arguments."""
+    z = np.asarray(z_levels_m, float)
+    out = {}
+    for name, wall in _branches(geometry).items():
+        frac = np.linspace(0.0, 1.0, n_grid)
+        s = np.multiply.outer(np.ones_like(z), frac * wall * (1 - 1e-6))
+        zz = np.multiply.outer(z, np.ones(n_grid))
+        p = predict(geometry, s.ravel(), zz.ravel(), **model)
+        core = (~p.caught & np.isfinite(p.residence_s)).reshape(s.shape)
+        # outermost core point reached from the axis without a gap
+        first_feed = np.where(core.all(axis=1), n_grid, np.argmin(core, axis=1))
+        lo = np.where(first_feed > 0, frac[np.maximum(first_feed - 1, 0)], np.nan)
+        hi = np.where(first_feed < n_grid, frac[np.minimum(first_feed, n_grid - 1)], 1.0)
+        todo = np.isfinite(lo) & (first_feed < n_grid)
+        for _ in range(n_bisect):
+            if not todo.any():
+                break
+            mid = (lo + hi) / 2
+            p = predict(geometry, mid[todo] * wall * (1 - 1e-6), z[todo], **model)
+            c = ~p.caught & np.isfinite(p.residence_s)
+            lo_t, hi_t = lo[todo], hi[todo]
+            lo_t[c], hi_t[~c] = mid[todo][c], mid[todo][~c]
+            lo[todo], hi[todo] = lo_t, hi_t
+        edge = np.where(todo, (lo + hi) / 2, np.where(first_feed == n_grid, 1.0, lo))
+        out[name] = np.where(first_feed > 0, edge * wall, np.nan)
+    return out
+
+
+def _profile(geometry, z, rate, B_m, n=4001):
+    out = {}
+    for name, wall in _branches(geometry).items():
+        s = np.linspace(0.0, wall, n)
+        u, w = velocity(geometry, s, np.full(n, z), rate, B_m)
+        out[name] = (s, w)
+    return out
+
+
+def fcb_flux_streamline(geometry, z_levels_m, rate: float, B_m: float,
+                        fraction: float = 0.99) -> dict[str, np.ndarray]:
+    """The streamline(s) enclosing ``fraction`` of the flow at each height [m offsets]."""
+    out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
+    planar = isinstance(geometry, PlanarGeometry)
+    for i, z in enumerate(z_levels_m):
+        prof = _profile(geometry, z, rate, B_m)
+        for name, (s, w) in prof.items():
+            weight = 2 * np.pi * np.abs(s) * geometry.fraction if not planar else np.ones_like(s)
+            flux = cumulative_trapezoid(w * weight, np.abs(s), initial=0.0)
+            if planar:
+                # flux beyond the streamline on this side = (1 - f)/2 of the total
+                total = sum(np.trapezoid(ww, np.abs(ss)) for ss, ww in prof.values())
+                target = flux[-1] - (1 - fraction) / 2 * total
+            else:
+                target = fraction * flux[-1]
+            out[name][i] = np.interp(target, flux, s) if target > 0 else 0.0
+    return out
+
+
+def fcb_centre_line_fraction(geometry, z_levels_m, rate: float, B_m: float,
+                             fraction: float = 0.01) -> dict[str, np.ndarray]:
+    """Where the downward speed falls to ``fraction`` of the outlet axis's at each height (the
+    first such offset going out from the axis; NaN if it never falls that far)."""
+    out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
+    for i, z in enumerate(z_levels_m):
+        for name, (s, w) in _profile(geometry, z, rate, B_m).items():
+            below = np.nonzero(w < fraction * w[0])[0]
+            if len(below):
+                k = below[0]
+                out[name][i] = np.interp(fraction * w[0], [w[k], w[k - 1]], [s[k], s[k - 1]])
+    return out

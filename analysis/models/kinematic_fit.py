@@ -1,0 +1,247 @@
+"""Fitting the kinematic constant B (and the top-layer thickness h_t) to residence times, and
+the centre-line method (Zhang 1997, 5.3.1, 6.2-6.3; SPEC 4.4).
+
+Every fit returns ``(params, scipy.optimize.OptimizeResult)`` and raises :class:`FitError`
+when the optimiser fails or the parameters are not identifiable from the data.
+
+- :func:`fit_engineering_model`: least squares of predicted (:func:`engineering_model.predict`)
+  minus measured residence times over every recorded tracer of every test. A tracer the model
+  keeps in the silo (it never leaves by the end) counts as leaving at the end of discharge.
+- :func:`centre_line_B`: Mullins's centre-line method. In a semi-infinite bed a particle moves
+  along ``s = s0 sqrt(z/z0)`` at a speed whose Gaussian factor is constant, so
+
+  .. math::  T = \\tfrac{2}{3} z_0 / w(s_0, z_0) \\ \\text{(planar)}, \\qquad
+             T = z_0 / (2 w(s_0, z_0)) \\ \\text{(axisymmetric)},
+
+  i.e. ``T = (2/3) z0^1.5 sqrt(4 pi B) exp(s0^2/4Bz0) / Q`` and ``T = 2 pi B z0^2
+  exp(r0^2/4Bz0) / q`` (with a varying rate, the same expressions give the volume discharged
+  on the way, mapped to time through ``int q dt``). Fitted to the tracers nearest the outlet axis at each level, pooled
+  (``B``) and per level (``B(z)``). ``method="kinematic"`` uses the wall-bounded field instead
+  (no surface), for outlets near a wall.
+
+Confidence intervals: ``cov = s^2 (J^T J)^-1`` at the solution, ``s^2`` the residual variance
+with ``m - p`` degrees of freedom, 95 % intervals from Student's t.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import OptimizeResult, least_squares
+from scipy.stats import t as student_t
+
+from silo_io.residence_table import ResidenceTable
+
+from analysis.models.engineering_model import Discharge, predict
+from analysis.core.geometry import PlanarGeometry, geometry_from_header
+from analysis.models.kinematic import semi_infinite_velocity
+from analysis.core.tracer_groups import check_usable, distances
+
+
+class FitError(RuntimeError):
+    """A fit did not converge or its parameters are not determined by the data."""
+
+
+def model_inputs(table: ResidenceTable, rate=None) -> dict:
+    """The engineering model's inputs recorded with a table (its ``experiment`` header):
+    ``fill_height_m``, ``repose_deg`` and a :class:`Discharge`: ``rate`` if given (e.g. Test
+    PCB's (6.4)), else the header's discharge record when it has one (smoothed by
+    :meth:`Discharge.from_record`: a feeder's varying rate), else its mean rate."""
+    e = table.experiment
+    for key in ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg"):
+        if key not in e:
+            raise FitError(f"table experiment header: missing {key} (needed by the model)")
+    return {"fill_height_m": e["fill_height_m"], "repose_deg": e["angle_of_repose_deg"],
+            "discharge": discharge_of(e, rate)}
+
+
+def discharge_of(experiment: dict, rate=None) -> Discharge:
+    """The discharge an experiment header describes (see :func:`model_inputs`)."""
+    T = experiment["discharge_time_s"]
+    if rate is not None:
+        return Discharge(rate, T)
+    rec = experiment.get("discharge_record")
+    if rec is not None:
+        try:
+            return Discharge.from_record(rec["t_s"], rec["volume_m3"], T)
+        except ValueError:
+            pass  # too short a record (a run of a few frames): the mean rate
+    return Discharge(experiment["discharge_rate_m3_s"], T)
+
+
+def _recorded(table: ResidenceTable, fill_height_m: float) -> ResidenceTable:
+    ok = np.isfinite(table.residence_s) & (table.z_m > 0) & (table.z_m <= fill_height_m)
+    if ok.sum() == 0:
+        raise FitError("no recorded residence times to fit")
+    return table.select(ok)
+
+
+def _intervals(res: OptimizeResult, names: list[str], scale: np.ndarray | None = None) -> dict:
+    """Standard errors and 95 % half-widths of the free parameters; a parameter the fit left
+    on a bound gets NaN (no interval: the data push it beyond the physical range) and is listed
+    under ``at_bound``."""
+    free = np.asarray(getattr(res, "active_mask", np.zeros(len(names))), int) == 0
+    scale = np.ones(len(names)) if scale is None else np.asarray(scale, float)
+    out = {f"{n}_stderr": math.nan for n in names} | {f"{n}_ci95": math.nan for n in names}
+    out["at_bound"] = [n for n, f in zip(names, free) if not f]
+    if not free.any():
+        return out
+    J = res.jac[:, free]
+    names_free, scale = [n for n, f in zip(names, free) if f], scale[free]
+    m, p = J.shape
+    dof = m - p
+    if dof <= 0:
+        raise FitError(f"{m} residuals for {p} parameters: nothing left to estimate errors")
+    JTJ = J.T @ J
+    if np.linalg.cond(JTJ) > 1e14:
+        raise FitError(f"parameters {', '.join(names_free)} are not identifiable from these "
+                       f"data (J^T J is singular)")
+    s2 = 2 * res.cost / dof
+    se = np.sqrt(np.diag(np.linalg.inv(JTJ)) * s2) * scale
+    tq = float(student_t.ppf(0.975, dof))
+    out |= {f"{n}_stderr": float(e) for n, e in zip(names_free, se)}
+    out |= {f"{n}_ci95": float(tq * e) for n, e in zip(names_free, se)}
+    return out
+
+
+def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer: bool = True,
+                          B0_m: float | None = None, top_layer0_m: float | None = None,
+                          rate=None, starts: int = 3, **model) -> tuple[dict, OptimizeResult]:
+    """Fit ``B`` [m] (and ``h_t`` [m]) by least squares of the engineering model's residence
+    times against the table's.
+
+    Parameters
+    ----------
+    table : residence times (any geometry; its ``experiment`` header supplies H, beta, q, T)
+    geometry : geometry object (default: from the table's header)
+    fit_top_layer : fit h_t too (else it stays at ``top_layer0_m``)
+    B0_m, top_layer0_m : starting values (default: the centre-line B, and H / 8)
+    starts : with ``fit_top_layer``, the number of starting h_t (``top_layer0_m`` times 1/2, 1,
+        2, ...): the capture events make the objective piecewise smooth, with local minima;
+        the best of the starts is returned
+    rate : discharge rate override (number or callable of t), e.g. (6.4)
+    model : overrides of :func:`model_inputs` (``fill_height_m``, ``repose_deg``, ``discharge``)
+
+    Returns
+    -------
+    params : ``B_m``, ``top_layer_m``, their ``_stderr`` and ``_ci95``, ``rms_s`` (root mean
+        square residual [s]), ``n`` (tracers used), ``predicted_s`` and ``measured_s`` arrays
+    result : the ``scipy.optimize.least_squares`` result
+    """
+    check_usable(table, "engineering-model fit")
+    geometry = geometry or geometry_from_header(table.geometry)
+    inputs = model_inputs(table, rate) | model
+    data = _recorded(table, inputs["fill_height_m"])
+    t_end = inputs["discharge"].t_end_s
+    if B0_m is None:
+        B0_m = centre_line_B(data, geometry, inputs)[0]["B_m"]
+    h0 = inputs["fill_height_m"] / 8 if top_layer0_m is None else top_layer0_m
+
+    def times(B, h):
+        p = predict(geometry, data.offset_m, data.z_m, B_m=B, top_layer_m=h, **inputs)
+        return np.where(np.isfinite(p.residence_s), p.residence_s, t_end)
+
+    # parameters in units of their starting values keep the problem well scaled
+    if fit_top_layer:
+        names, scale = ["B_m", "top_layer_m"], np.array([B0_m, h0])
+
+        def fun(x):
+            return times(x[0] * B0_m, x[1] * h0) - data.residence_s
+        bounds = ([1e-3, 0.0], [100.0, inputs["fill_height_m"] / h0])
+        x0s = [np.array([1.0, f]) for f in (1.0, 0.5, 2.0, 0.25, 4.0)[:max(starts, 1)]]
+    else:
+        names, scale = ["B_m"], np.array([B0_m])
+
+        def fun(x):
+            return times(x[0] * B0_m, h0) - data.residence_s
+        bounds = ([1e-3], [100.0])
+        x0s = [np.array([1.0])]
+    res = None
+    for x0 in x0s:
+        x0 = np.minimum(x0, np.asarray(bounds[1]) * 0.999)
+        r = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
+        if r.success and (res is None or r.cost < res.cost):
+            res = r
+    if res is None:
+        raise FitError(f"engineering-model fit did not converge: {r.message}")
+    params = dict(zip(names, (res.x * scale).tolist()))
+    params.setdefault("top_layer_m", h0)
+    params |= _intervals(res, names, scale)
+    params |= {"rms_s": float(np.sqrt(np.mean(res.fun**2))), "n": len(data),
+               "predicted_s": res.fun + data.residence_s, "measured_s": data.residence_s,
+               "offset_m": data.offset_m, "z_m": data.z_m}
+    return params, res
+
+
+def _axis_tracers(table: ResidenceTable) -> ResidenceTable:
+    """At each level the recorded tracers nearest the outlet axis."""
+    d = distances(table)
+    keep = np.zeros(len(table), bool)
+    for lv in np.unique(table.level):
+        m = table.level == lv
+        keep |= m & (d == d[m].min())
+    return table.select(keep)
+
+
+def _semi_infinite_volume(geometry, s0, z0, B):
+    """Volume discharged while a particle travels from (s0, z0) to the outlet of a
+    semi-infinite bed (the unit-rate time); a varying rate maps it to time."""
+    if isinstance(geometry, PlanarGeometry):
+        w = semi_infinite_velocity("planar", s0, z0, 1.0 / geometry.depth_m, B)[1]
+        return 2 / 3 * z0 / w
+    w = semi_infinite_velocity("axisymmetric", s0, z0, 1.0 / geometry.fraction, B)[1]
+    return z0 / (2 * w)
+
+
+def centre_line_B(table: ResidenceTable, geometry=None, inputs: dict | None = None,
+                  method: str = "semi-infinite") -> tuple[dict, OptimizeResult]:
+    """The centre-line method: ``B`` [m] from the tracers nearest the outlet axis (module
+    docstring). Returns ``params`` with ``B_m``, ``B_m_stderr``, ``B_m_ci95``, ``rms_s`` and
+    ``B_per_level`` (``z_m``, ``B_m`` of each level's fit), and the pooled fit's result.
+
+    ``method``: ``"semi-infinite"`` (closed form, the thesis's) or ``"kinematic"`` (the
+    wall-bounded field, no surface, by :func:`engineering_model.predict`)."""
+    check_usable(table, "centre-line B")
+    geometry = geometry or geometry_from_header(table.geometry)
+    inputs = inputs or model_inputs(table)
+    axis = _axis_tracers(table.select(np.isfinite(table.residence_s)))
+    if len(axis) == 0:
+        raise FitError("no recorded tracers on the outlet axis")
+    discharge = inputs["discharge"]
+
+    def times(B, sel):
+        if method == "semi-infinite":
+            V = _semi_infinite_volume(geometry, axis.offset_m[sel], axis.z_m[sel], B)
+            t = discharge.time_of(V)
+            return np.where(np.isfinite(t), t, discharge.t_end_s)
+        if method == "kinematic":
+            return predict(geometry, axis.offset_m[sel], axis.z_m[sel], B_m=B, top_layer_m=0.0,
+                           surface=False, **inputs).residence_s
+        raise ValueError(f"method: expected semi-infinite or kinematic, got {method!r}")
+
+    def fit(sel):
+        T = axis.residence_s[sel]
+        # start from the axisymmetric / planar closed form at the mean point
+        B0 = 0.005
+        r = least_squares(lambda x: times(math.exp(x[0]), sel) - T, [math.log(B0)],
+                          xtol=1e-10, ftol=1e-12)
+        if not r.success:
+            raise FitError(f"centre-line fit did not converge: {r.message}")
+        return r
+
+    res = fit(np.ones(len(axis), bool))
+    B = math.exp(res.x[0])
+    params = {"B_m": B, "n": len(axis), "rms_s": float(np.sqrt(np.mean(res.fun**2)))}
+    if len(axis) > 1:
+        ci = _intervals(res, ["logB"])
+        params |= {"B_m_stderr": B * ci["logB_stderr"], "B_m_ci95": B * ci["logB_ci95"]}
+    else:
+        params |= {"B_m_stderr": math.nan, "B_m_ci95": math.nan}
+    z_lv, B_lv = [], []
+    for lv in np.unique(axis.level):
+        sel = axis.level == lv
+        z_lv.append(float(axis.z_m[sel][0]))
+        B_lv.append(math.exp(fit(sel).x[0]))
+    params["B_per_level"] = {"z_m": np.array(z_lv), "B_m": np.array(B_lv)}
+    return params, res

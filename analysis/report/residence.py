@@ -1,0 +1,174 @@
+"""Report sections for one residence-time dataset (any geometry): the figures of the thesis's
+chapter 3-4 analyses (Figs 3.9-3.15, 3.22-3.28, 3.35-3.41, 4.9-4.11) and the three FCB methods,
+each beside a measured FCB when one is given."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from silo_io.residence_table import ResidenceTable
+
+from analysis.methods.fcb_cov import cov_peak
+from analysis.methods.fcb_inverted_v import inverted_v
+from analysis.methods.fcb_jump import jump_rule
+from analysis.report.tools import Report, finish_level_grid, fmt, level_grid
+from analysis.core.tracer_groups import distances, level_heights, times_or_total
+
+
+def _mean_curves(ax, table: ResidenceTable, x: np.ndarray, t: np.ndarray, levels, unit: float,
+                 xlabel: str, ylabel: str) -> None:
+    """Per level, the mean of ``t`` at each distinct ``x`` (NaN x skipped), one curve a level."""
+    for lv in levels:
+        m = (table.level == lv) & np.isfinite(x)
+        xs = np.unique(x[m])
+        ax.plot(unit * xs, [t[m][x[m] == v].mean() for v in xs], "o-", ms=4, label=f"level {lv}")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+
+
+def fcb_methods(table: ResidenceTable, total_time_s: float) -> dict:
+    """The three FCB methods on one table: ``{"jump rule": JumpRuleResult, "inverted V": ...,
+    "CoV peak": ...}``."""
+    return {"jump rule": jump_rule(table, total_time_s),
+            "inverted V": inverted_v(table, total_time_s),
+            "CoV peak": cov_peak(table)}
+
+
+def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, total_time_s: float,
+                    figs: dict[str, str], unit: float = 1000.0, unit_name: str = "mm",
+                    measured: tuple[np.ndarray, np.ndarray] | None = None,
+                    measured_label: str = "measured", front_wall=None,
+                    time_scale: float = 1.0, time_unit: str = "s") -> dict:
+    """Write the figures and FCB table of one dataset into ``rep``; return its numbers.
+
+    ``figs`` maps figure kinds (``tests``, ``radial``, ``front``, ``height``, ``zones``,
+    ``cov``, ``fcb``) to the thesis figure each imitates; ``measured`` is (z [m], FCB [m]);
+    ``front_wall(table)`` gives each row's signed coordinate along the front wall [m] (NaN
+    off the wall); times are shown divided by ``time_scale`` in ``time_unit``."""
+    res = fcb_methods(table, total_time_s)
+    levels, z = level_heights(table)
+    dist = distances(table)
+    t_all = times_or_total(table, total_time_s) / time_scale
+    ncols, nrows = level_grid(len(levels))
+    tag = key.lower().replace(" ", "_")
+    spec = ".0f" if unit_name == "mm" else ".3f"
+
+    if "tests" in figs and len(table.tests) > 1:
+        with rep.figure(f"{tag}_tests.png", f"{label}: residence time against distance from the "
+                        f"outlet axis, test by test (cf. Fig. {figs['tests']})",
+                        size=(3.2 * ncols, 2.6 * nrows), ncols=ncols, nrows=nrows,
+                        sharex=True) as (fig, axes):
+            for i, lv in enumerate(levels):
+                ax = axes.flat[i]
+                for test in table.tests:
+                    m = (table.level == lv) & (table.test == test)
+                    o = np.argsort(dist[m])
+                    ax.plot(unit * dist[m][o], t_all[m][o], "o", ms=3, label=test)
+                ax.set_title(f"level {lv} (z = {fmt(z[i], '.2f')} m)", fontsize=8)
+            finish_level_grid(fig, axes, len(levels), f"distance from outlet axis [{unit_name}]",
+                              f"residence time [{time_unit}] (never left: total)")
+
+    if "radial" in figs:
+        with rep.figure(f"{tag}_radial.png", f"{label}: mean residence time against distance "
+                        f"from the outlet axis (cf. Fig. {figs['radial']})") as (fig, ax):
+            _mean_curves(ax, table, dist, t_all, levels, unit,
+                         f"distance from outlet axis [{unit_name}]",
+                         f"mean residence time [{time_unit}]")
+
+    if "front" in figs and front_wall is not None:
+        x = front_wall(table)
+        with rep.figure(f"{tag}_front_wall.png", f"{label}: residence time along the front wall "
+                        f"(cf. Fig. {figs['front']})") as (fig, ax):
+            _mean_curves(ax, table, x, t_all, levels, unit,
+                         f"position on the front wall [{unit_name}] (0 = silo axis)",
+                         f"mean residence time [{time_unit}]")
+
+    iv = res["inverted V"]
+    if "height" in figs:
+        with rep.figure(f"{tag}_inverted_v.png", f"{label}: residence time against initial "
+                        f"height, the two classified bands (cf. Fig. {figs['height']})") as (fig, ax):
+            ax.scatter(table.z_m[iv.core], t_all[iv.core], s=10, label="core (classified)")
+            ax.scatter(table.z_m[~iv.core], t_all[~iv.core], s=10, label="feeding zone")
+            zz = np.linspace(z.min(), z.max(), 10)
+            ax.plot(zz, (iv.core_line[0] + iv.core_line[1] * zz) / time_scale, "C0-")
+            ax.plot(zz, (iv.feed_line[0] + iv.feed_line[1] * zz) / time_scale, "C1-")
+            ax.set_xlabel("initial height z [m]")
+            ax.set_ylabel(f"residence time [{time_unit}]")
+            ax.legend(fontsize=8)
+
+    if "zones" in figs:
+        with rep.figure(f"{tag}_zones.png", f"{label}: tracers in the two flow zones, and the "
+                        f"inverted-V FCB (cf. Fig. {figs['zones']})", size=(6, 6)) as (fig, ax):
+            frac = {}
+            for lv in levels:
+                for d in np.unique(dist[table.level == lv]):
+                    m = (table.level == lv) & (dist == d)
+                    frac[(lv, d)] = iv.core[m].mean()
+            pts = np.array([(unit * d, table.z_m[table.level == lv][0], f) for (lv, d), f in frac.items()])
+            sc = ax.scatter(pts[:, 0], pts[:, 1], c=pts[:, 2], cmap="coolwarm_r", vmin=0, vmax=1, s=30)
+            fig.colorbar(sc, ax=ax, label="share of the pooled tracers classified core")
+            for name, f in iv.fcb_m.items():
+                ax.plot(unit * np.abs(f), z, "k--", label=f"inverted-V FCB ({name})")
+            ax.set_xlabel(f"distance from outlet axis [{unit_name}]")
+            ax.set_ylabel("z [m]")
+            ax.legend(fontsize=8)
+
+    cp = res["CoV peak"]
+    if "cov" in figs:
+        with rep.figure(f"{tag}_cov.png", f"{label}: CoV of the pooled residence times against "
+                        f"distance (cf. Fig. {figs['cov']})") as (fig, ax):
+            for (r, c), lv in zip(next(iter(cp.cov.values())), levels):
+                ax.plot(unit * r, c, "o-", ms=4, label=f"level {lv}")
+            ax.set_xlabel(f"distance from outlet axis [{unit_name}]")
+            ax.set_ylabel("coefficient of variation [%]")
+            ax.legend(fontsize=7)
+            ax.grid(alpha=0.3)
+
+    # the FCB table and figure
+    numbers = {"z_m": z, "methods": {}}
+    header = ["z [m]"] + ([f"{measured_label} [{unit_name}]"] if measured is not None else [])
+    rows = [[fmt(zz, ".2f")] for zz in z]
+    meas_at = np.full(len(z), np.nan)
+    if measured is not None:
+        for i, zz in enumerate(z):
+            hit = np.isclose(measured[0], zz)
+            meas_at[i] = measured[1][hit][0] if hit.any() else np.nan
+            rows[i].append(fmt(meas_at[i], spec, unit))
+    for name, r in res.items():
+        for branch, f in r.fcb_m.items():
+            col = name if len(r.fcb_m) == 1 else f"{name} ({branch})"
+            lo = getattr(r, "inner_m", getattr(r, "band_lo_m", {})).get(branch)
+            hi = getattr(r, "outer_m", getattr(r, "band_hi_m", {})).get(branch)
+            numbers["methods"][col] = {"fcb_m": f, "lo_m": lo, "hi_m": hi,
+                                       "no_answer": r.no_answer[branch],
+                                       "diff_m": np.abs(f) - meas_at}
+            header += [col, "interval"] + (["diff"] if measured is not None else [])
+            for i in range(len(z)):
+                rows[i] += [fmt(abs(f[i]), spec, unit),
+                            f"{fmt(abs(lo[i]), spec, unit)}-{fmt(abs(hi[i]), spec, unit)}"]
+                if measured is not None:
+                    rows[i].append(fmt(abs(f[i]) - meas_at[i], "+" + spec, unit))
+    rep.md.append(f"FCB per level [{unit_name} from the outlet axis]; '-' = no answer at that "
+                  "level. Methods: `analysis/methods/fcb_jump.py`, `fcb_inverted_v.py`, `fcb_cov.py`.")
+    rep.md.append("")
+    rep.table(header, rows)
+    if "fcb" in figs:
+        with rep.figure(f"{tag}_fcb.png", f"{label}: FCB by the three methods (cf. Fig. "
+                        f"{figs['fcb']})", size=(6, 6)) as (fig, ax):
+            if measured is not None:
+                ax.plot(unit * measured[1], measured[0], "ks-", label=measured_label)
+            for (name, m), mk in zip(numbers["methods"].items(), "o^dv<>"):
+                f = np.abs(m["fcb_m"])
+                if name.startswith("CoV"):
+                    ax.errorbar(unit * f, z, xerr=unit * (np.abs(m["hi_m"]) - np.abs(m["lo_m"])) / 2,
+                                fmt=mk, capsize=3, label=f"{name} (band)")
+                else:
+                    ax.plot(unit * f, z, mk + "--", label=name)
+            ax.set_xlabel(f"FCB distance from the outlet axis [{unit_name}]")
+            ax.set_ylabel("z [m]")
+            ax.legend(fontsize=8)
+            ax.grid(alpha=0.3)
+    rep.numbers.setdefault("datasets", {})[key] = numbers
+    return numbers

@@ -1,0 +1,363 @@
+"""The scoreboard (SPEC section 8): every inference method on a synthetic experiment, scored
+against the simulator's truth, and ensembles' means and spreads.
+
+Per run (:func:`score_run`):
+
+- **FCB** by the jump rule, the inverted V (per run) and the CoV peak (pooled over the
+  repeats, as the thesis pooled BDC1-3): per level and side, the error ``|estimate| - |truth|``
+  (positive: the method puts the FCB too far out) against each truth definition, in particle
+  diameters and as a fraction of the half width; the RMS over the levels where both exist,
+  and the share of levels the method answers.
+- **Dilation** by (3.8)-(3.11) from the inverted-V FCB, the surface (the log's surface profile,
+  as a researcher would trace it through the wall) and ``Q_exit``, the volume discharged by
+  then, at the middle of the fully developed window, against the simulator's flowing-zone
+  dilation.
+- **B** from the tracers (engineering-model fit, and the centre-line method) against the B the
+  simulator measured in its velocity field.
+- **Engineering model**: the RMS of its residence times [s], and as a share of the discharge.
+- **Inverse (stream tubes)**: the fan's edges against the truth FCB, and its speeds at mid
+  height against the simulator's speed there (RMS difference over the tubes, relative to the
+  truth's peak speed), a third of the way up the levels, over all tubes and over the central
+  half of them (the core, where the times determine the fan best); a fan with a tube faster
+  than 10 times the truth's peak (squeezed to zero width) is counted as degenerate, not
+  averaged. The fan is fitted to the field in
+  equivalent steady time at the window's mean rate (:meth:`ResidenceField.steady_equivalent`),
+  so its speeds are those of the flow in the window the truth averages.
+
+- **Inverse (the thesis's time-dependent FCB)** at two early times, 5 % and 10 % of the
+  discharge (the thesis's 10 s and 20 s are 4 % and 8 % of 246 s), by its method carried to
+  planar data (:mod:`analysis.inverse.planar_fcb`): started on the highest level below the
+  crater's apex, ``Q_cone`` from the log's surface profile at that time, ``psi`` the dilation
+  inferred above (the truth's if that failed), the path times by (7.21) from the discharge
+  record, against the truth FCB of the frame nearest that time.
+
+Wherever a rate enters, it is the synthetic experiment's discharge record (smoothed,
+:func:`analysis.models.kinematic_fit.discharge_of`), so a feeder's varying rate is handled as the
+thesis handled Test PCB's (6.4); tables without a record use the mean rate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+
+import numpy as np
+
+from silo_io.residence_table import ResidenceTable
+from silo_io.run_log import RunLog
+
+from analysis.methods.dilation import dilation_from_profiles
+from analysis.methods.fcb_cov import cov_peak
+from analysis.methods.fcb_inverted_v import inverted_v
+from analysis.methods.fcb_jump import jump_rule
+from analysis.core.geometry import geometry_from_header
+from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
+from analysis.models.kinematic_fit import FitError, centre_line_B, discharge_of, fit_engineering_model
+from analysis.inverse.residence_field import ResidenceField
+from analysis.validation.truth_extract import (B_truth, _window_frames, dilation_truth, fcb_truth_at_levels,
+                            speed_profile_truth)
+from analysis.core.tracer_groups import level_heights
+
+
+#: a stream tube faster than this many times the truth's peak speed marks a degenerate fan
+DEGENERATE_SPEED = 10.0
+
+
+class BranchEstimates:
+    """Per-branch FCB estimates (``fcb_m``: branch -> offsets [m]) for :func:`fcb_errors`, for
+    results that are not one of the FCB methods' own (the stream-tube fan, a fitted path)."""
+
+    def __init__(self, fcb_m: dict):
+        self.fcb_m = fcb_m
+
+
+def _diameter(log: RunLog) -> float:
+    """The scenario's particle diameter [m], the unit of the FCB errors."""
+    return float(log.scenario["material"]["diameter_m"])
+
+
+def _branch_side(name: str) -> str:
+    return {"left": "left", "right": "right"}.get(name, "right")
+
+
+def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) -> dict:
+    """Errors of one method's result against every truth definition (module docstring)."""
+    out = {}
+    for defn, sides in truth.items():
+        errs, ests, zs, side = [], [], [], []
+        for branch, est in result.fcb_m.items():
+            tr = sides[_branch_side(branch)]
+            errs.append(np.abs(est) - np.abs(tr))
+            ests.append(np.abs(est))
+            zs.append(np.asarray(z, float))
+            side += [_branch_side(branch)] * len(est)
+        e = np.concatenate(errs)
+        ok = np.isfinite(e)
+        rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
+        out[defn] = {"error_m": e, "estimate_m": np.concatenate(ests), "z_m": np.concatenate(zs),
+                     "side": side, "rms_d": rms / d, "rms_half_width": rms / half_width,
+                     "bias_d": float(np.mean(e[ok])) / d if ok.any() else math.nan,
+                     "answered": float(np.mean(np.isfinite(np.concatenate(
+                         [v for v in result.fcb_m.values()]))))}
+    return out
+
+
+def _on_levels(result, z: np.ndarray):
+    """A pooled result's FCB on this run's level heights (NaN where the pooled tables have
+    no level at that height; a run may lack a level the others have, e.g. an upper level
+    that lies above its settled surface). ``fcb_m`` and the band ends are aligned; ``peak_m``
+    and ``cov`` stay on the pooled levels."""
+    zp = np.asarray(result.z_m, float)
+    idx = [int(np.argmin(np.abs(zp - zi))) if len(zp) and np.min(np.abs(zp - zi)) < 1e-9
+           else -1 for zi in z]
+    pick = lambda v: np.array([v[i] if i >= 0 else np.nan for i in idx])  # noqa: E731
+    return dataclasses.replace(result, z_m=np.asarray(z, float),
+                               fcb_m={b: pick(v) for b, v in result.fcb_m.items()},
+                               band_lo_m={b: pick(v) for b, v in result.band_lo_m.items()},
+                               band_hi_m={b: pick(v) for b, v in result.band_hi_m.items()})
+
+
+def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None
+                      ) -> dict:
+    """FCB errors of the three methods; the CoV peak on ``pooled`` (all repeats) if given."""
+    g = log.geometry
+    d = _diameter(log)
+    half = g["width_m"] / 2
+    T = table.experiment.get("discharge_time_s") or float(np.nanmax(table.residence_s))
+    _, z = level_heights(table)
+    truth = fcb_truth_at_levels(log, z)
+    out = {"jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
+           "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half)}
+    if pooled is not None:
+        out["CoV peak"] = fcb_errors(_on_levels(cov_peak(pooled), z), truth, z, d, half)
+    out["_truth"] = truth
+    out["_z"] = z
+    out["_d"], out["_half"] = d, half
+    return out
+
+
+def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
+    """Dilation (3.11) from the inverted-V FCB and the surface, against the truth."""
+    geom = geometry_from_header(table.geometry)
+    e = table.experiment
+    iv = inverted_v(table, e["discharge_time_s"])
+    frames = _window_frames(log)
+    k = int(frames[len(frames) // 2])
+    t = log.fcb[k]["t_s"]
+    surf = min(log.surface, key=lambda s: abs(s["t_s"] - t))
+    axis = log.geometry["outlet_centre_m"]
+    z = iv.z_m
+    left, right = iv.fcb_m.get("left"), iv.fcb_m.get("right")
+    ok = np.isfinite(left) & np.isfinite(right)
+    out = {"t_s": t, "truth": dilation_truth(log)}
+    if ok.sum() < 2:
+        return out | {"inferred": math.nan, "error": math.nan}
+    D = geom.outlet_width_m
+    zz = np.concatenate([[0.0], z[ok]])
+    # the methods give distances from the axis on each side; the left branch is at -distance
+    lo = np.concatenate([[-D / 2], -np.abs(left[ok])])
+    hi = np.concatenate([[D / 2], np.abs(right[ok])])
+    xs = np.asarray(surf["x_m"], float) - axis
+    zs = np.asarray(surf["z_m"], float)
+    good = np.isfinite(xs) & np.isfinite(zs)
+    try:
+        r = dilation_from_profiles(geom, float(discharge_of(e).volume_at(t)), zz, lo,
+                                   xs[good], zs[good],
+                                   e["fill_height_m"], fcb_right_m=hi)
+    except ValueError:
+        return out | {"inferred": math.nan, "error": math.nan}
+    return out | {"inferred": r["psi"], "error": r["psi"] - out["truth"], **r}
+
+
+def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
+    """B from the tracers (fit and centre line) against the simulator's; the model's RMS."""
+    out = {"B_truth_m": B_truth(log)}
+    try:
+        p, _ = fit_engineering_model(table)
+        out |= {"B_fit_m": p["B_m"], "B_fit_ci95_m": p["B_m_ci95"], "top_layer_m": p["top_layer_m"],
+                "rms_s": p["rms_s"], "rms_share": p["rms_s"] / table.experiment["discharge_time_s"]}
+    except FitError as exc:
+        out |= {"B_fit_m": math.nan, "fit_error": str(exc)}
+    try:
+        c, _ = centre_line_B(table)
+        out["B_centre_line_m"] = c["B_m"]
+    except FitError as exc:
+        out |= {"B_centre_line_m": math.nan, "centre_line_error": str(exc)}
+    for k in ("B_fit_m", "B_centre_line_m"):
+        out[k.replace("_m", "_rel_error")] = out[k] / out["B_truth_m"] - 1 \
+            if math.isfinite(out.get(k, math.nan)) and out["B_truth_m"] > 0 else math.nan
+    return out
+
+
+def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
+    """The stream-tube fan against the truth FCB and speed profile (module docstring)."""
+    geom = geometry_from_header(table.geometry)
+    e = table.experiment
+    discharge = discharge_of(e)
+    # the rate of the window the truth speeds average (the mean rate if there is none)
+    frames = _window_frames(log)
+    t0, t1 = (log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"]) if len(frames) \
+        else (0.0, 0.0)
+    rate = float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0)) if t1 > t0 \
+        else float(e["discharge_rate_m3_s"])
+    field = ResidenceField.from_table(table, e["discharge_time_s"], mode="jump")
+    field = field.steady_equivalent(discharge, rate)
+    try:
+        fan = fit_stream_tubes(geom, field, rate, n_tubes=n_tubes)
+    except StreamTubeError as exc:
+        return {"error": str(exc)}
+    d = _diameter(log)
+    truth = fcb_truth_at_levels(log, fan.z_m)
+    edges = fcb_errors(BranchEstimates(fan.fcb_m), truth, fan.z_m, d, log.geometry["width_m"] / 2)
+    # the profile a third of the way up the levels: inside the bed through the whole window
+    # (higher levels may be reached by the falling surface at the walls)
+    k = len(fan.z_m) // 3
+    out = {"converged": fan.converged, "fcb": edges, "rate_m3_s": rate,
+           "z_profile_m": float(fan.z_m[k]),
+           "speed_m_s": fan.speed_m_s[k], "mid_m": fan.mid_m[k]}
+    if log.fields:
+        w = speed_profile_truth(log, fan.z_m[k], fan.mid_m[k])
+        out["speed_truth_m_s"] = w
+        # RMS difference over the tubes, relative to the truth's largest speed there (a ratio
+        # per tube would blow up in the slow outer tubes)
+        peak = float(np.max(w)) if len(w) else 0.0
+        v = np.asarray(fan.speed_m_s[k], float)
+        J = len(v)
+        core = slice(J // 4, J - J // 4)       # the central half of the tubes
+        # a tube squeezed to zero width has an unbounded speed: the fan is degenerate there,
+        # and its RMS would say nothing but that (reported as such, not averaged)
+        out["degenerate"] = bool(peak > 0 and not np.all(np.abs(v) < DEGENERATE_SPEED * peak))
+        rel = (lambda sl: float(np.sqrt(np.mean((v[sl] - w[sl]) ** 2))) / peak) \
+            if peak > 0 and not out["degenerate"] else (lambda sl: math.nan)
+        out["speed_rel_rms"] = rel(slice(None))
+        out["speed_rel_rms_core"] = rel(core)
+    return out
+
+
+def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
+                        shares=(0.05, 0.10)) -> dict:
+    """The thesis's time-dependent FCB at early times against the truth (module docstring)."""
+    from analysis.inverse.planar_fcb import planar_fcb_at_time
+    from analysis.inverse.single_path import InverseError
+    from analysis.validation.truth_extract import frame_at
+
+    geom = geometry_from_header(table.geometry)
+    e = table.experiment
+    if "angle_of_repose_deg" not in e:
+        return {"error": "no angle of repose recorded (no dead zone): the crater is undefined"}
+    T = e["discharge_time_s"]
+    discharge = discharge_of(e)
+    field = ResidenceField.from_table(table, T)
+    d = _diameter(log)
+    axis = log.geometry["outlet_centre_m"]
+    out = {}
+    for share in shares:
+        t = share * T
+        surf = min(log.surface, key=lambda s_: abs(s_["t_s"] - t))
+        xs, zs = np.asarray(surf["x_m"], float) - axis, np.asarray(surf["z_m"], float)
+        ok = np.isfinite(xs) & np.isfinite(zs)
+        q_cone = geom.displaced_volume(xs[ok], zs[ok], e["fill_height_m"])
+        apex = float(np.min(zs[ok])) if ok.any() else e["fill_height_m"]
+        levels = field.z_m[field.z_m < apex - 1e-9]
+        key = f"{int(round(100 * share))}%"
+        if len(levels) < 2:
+            out[key] = {"t_s": t, "error": "fewer than two levels below the crater"}
+            continue
+        try:
+            fcb = planar_fcb_at_time(geom, field, levels[::-1],
+                                     q_exit=float(discharge.volume_at(t)), discharge=discharge,
+                                     q_cone=q_cone, dilation=dilation,
+                                     fill_height_m=e["fill_height_m"],
+                                     repose_deg=e["angle_of_repose_deg"])
+        except InverseError as exc:
+            out[key] = {"t_s": t, "error": str(exc)}
+            continue
+        z = fcb.left.z_m[:-1]
+        truth = fcb_truth_at_levels(log, z, frames=[frame_at(log, t)])
+        res = BranchEstimates({"left": np.abs(fcb.left.r_m[:-1]),
+                               "right": np.abs(fcb.right.r_m[:-1])})
+        out[key] = {"t_s": t, "fraction": fcb.fraction, "dq": fcb.dq, "z_m": z,
+                    "fcb": fcb_errors(res, truth, z, d, log.geometry["width_m"] / 2)}
+    return out
+
+
+def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None) -> dict:
+    """Every score of one synthetic experiment (module docstring)."""
+    dil = score_dilation(table, log)
+    psi = dil.get("inferred")
+    if psi is None or not np.isfinite(psi) or psi <= 0:
+        psi = dil.get("truth", 0.0)
+    return {"fcb": score_fcb_methods(table, log, pooled), "dilation": dil,
+            "kinematic": score_kinematic(table, log), "inverse": score_inverse(table, log),
+            "inverse_early": score_inverse_early(table, log, float(np.nan_to_num(psi)))}
+
+
+def stats(values) -> dict:
+    """``mean``, ``sd`` (sample) and ``n`` of the finite values (NaN where too few)."""
+    v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
+    return {"mean": float(v.mean()) if len(v) else math.nan,
+            "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan, "n": int(len(v))}
+
+
+def aggregate(scores: list[dict]) -> dict:
+    """Means and spreads over repeats of the headline numbers."""
+    out: dict = {"fcb": {}}
+    methods = [m for m in scores[0]["fcb"] if not m.startswith("_")]
+    for m in methods:
+        out["fcb"][m] = {}
+        for defn in scores[0]["fcb"][m]:
+            out["fcb"][m][defn] = {k: stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
+                                   for k in ("rms_d", "rms_half_width", "bias_d", "answered")}
+    out["fcb_per_level"] = per_level(scores, methods)
+    out["dilation_error"] = stats([s["dilation"].get("error") for s in scores])
+    out["dilation_truth"] = stats([s["dilation"].get("truth") for s in scores])
+    out["dilation_inferred"] = stats([s["dilation"].get("inferred") for s in scores])
+    for k in ("B_truth_m", "B_fit_m", "B_centre_line_m", "B_fit_rel_error",
+              "B_centre_line_rel_error", "rms_s", "rms_share"):
+        out[k] = stats([s["kinematic"].get(k) for s in scores])
+    inv = [s["inverse"] for s in scores if "fcb" in s["inverse"]]
+    if inv:
+        out["inverse_fcb"] = {defn: {"rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv])}
+                              for defn in inv[0]["fcb"]}
+        out["inverse_speed_rel_rms"] = stats([i.get("speed_rel_rms") for i in inv])
+        out["inverse_speed_rel_rms_core"] = stats([i.get("speed_rel_rms_core") for i in inv])
+        out["inverse_degenerate_runs"] = sum(bool(i.get("degenerate")) for i in inv)
+    early = [s.get("inverse_early", {}) for s in scores]
+    out["inverse_early"] = {}
+    for key in (k for k in (early[0] if early else {}) if isinstance(early[0][k], dict)):
+        ok = [e_[key] for e_ in early if "fcb" in e_.get(key, {})]
+        if ok:
+            out["inverse_early"][key] = {defn: {"rms_d": stats([o["fcb"][defn]["rms_d"] for o in ok])}
+                                         for defn in ok[0]["fcb"]} | {"runs": len(ok)}
+    return out
+
+
+def per_level(scores: list[dict], methods: list[str]) -> dict:
+    """Each FCB method's error at each level and side against each truth definition, mean and
+    standard deviation over the repeats [particle diameters, and half widths]:
+    ``{method: {definition: {"z_m", "side", "mean_d", "sd_d", "mean_half_width", "n"}}}``."""
+    d = scores[0]["fcb"].get("_d")
+    out: dict = {}
+    for m in methods:
+        out[m] = {}
+        for defn in scores[0]["fcb"][m]:
+            runs = [s["fcb"][m][defn] for s in scores if m in s["fcb"]]
+            # the union of (side, level height) over the runs: a run may lack a level
+            keys = sorted({(sd, round(float(z), 9)) for r in runs
+                           for sd, z in zip(r["side"], r["z_m"])})
+            E = np.full((len(runs), len(keys)), np.nan)
+            col = {k: j for j, k in enumerate(keys)}
+            for i, r in enumerate(runs):
+                for sd, z, e in zip(r["side"], r["z_m"], r["error_m"]):
+                    E[i, col[(sd, round(float(z), 9))]] = e
+            first = {"side": [k[0] for k in keys], "z_m": np.array([k[1] for k in keys])}
+            n = np.sum(np.isfinite(E), axis=0)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # levels no run answered
+                mean = np.nanmean(E, axis=0)
+                sd = np.where(n > 1, np.nanstd(E, axis=0, ddof=1), np.nan)
+            out[m][defn] = {"z_m": first["z_m"], "side": first["side"], "mean_d": mean / d,
+                            "sd_d": sd / d, "mean_half_width": mean / scores[0]["fcb"]["_half"],
+                            "n": n}
+    return out

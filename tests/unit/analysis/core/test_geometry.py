@@ -1,0 +1,67 @@
+"""Geometry objects against closed-form areas, volumes and fluxes."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.core.geometry import (AxisymmetricGeometry, HalfCylinderGeometry, PlanarGeometry,
+                               geometry_from_header)
+
+
+def test_planar_linear_channel_area():
+    """c(z) = 0.05 + 0.2 z on both sides over 0..0.5 m: area = 2 (0.05 z + 0.1 z^2) = 0.1."""
+    g = PlanarGeometry(0.65, 0.325)
+    z = np.linspace(0, 0.5, 11)
+    assert g.enclosed_volume(z, 0.05 + 0.2 * z) == pytest.approx(0.1, rel=1e-12)
+    # clipped at the walls: a channel wider than the silo encloses the whole width
+    assert g.enclosed_volume(z, np.full_like(z, 1.0)) == pytest.approx(0.65 * 0.5)
+    # eccentric outlet against the left wall: only the right branch counts
+    ge = PlanarGeometry(0.65, 0.0325)
+    assert ge.enclosed_volume(z, -np.full_like(z, 0.1), np.full_like(z, 0.1)) == \
+        pytest.approx((0.0325 + 0.1) * 0.5)
+
+
+def test_planar_crater_and_flux():
+    g = PlanarGeometry(0.6, 0.3)
+    beta = 34.0
+    t = math.tan(math.radians(beta))
+    h = 0.1  # crater depth; reach 0.1/t = 0.148 m < 0.3 m: a full V, area h^2 / t
+    assert g.cone_volume(h, beta) == pytest.approx(h * h / t, rel=1e-12)
+    s = np.linspace(-0.3, 0.3, 2001)
+    surface = 0.5 - np.clip(h - t * np.abs(s), 0, None)
+    assert g.displaced_volume(s, surface, 0.5) == pytest.approx(h * h / t, rel=1e-4)
+    # a deep crater is clipped by the walls: (5.2)'s planar form h_c = (A + W^2 tan(b)/4) / W
+    deep = 0.5
+    A = g.cone_volume(deep, beta)
+    assert deep == pytest.approx((A + 0.6**2 * t / 4) / 0.6, rel=1e-12)
+    assert g.flux(s, np.full_like(s, 0.02)) == pytest.approx(0.6 * 0.02, rel=1e-12)
+
+
+def test_axisymmetric_and_half_cylinder():
+    R = 0.325
+    g, h = AxisymmetricGeometry(R), HalfCylinderGeometry(R)
+    z = np.linspace(0, 0.87, 101)
+    # cylinder of the full radius
+    assert g.enclosed_volume(z, np.full_like(z, R)) == pytest.approx(math.pi * R**2 * 0.87)
+    assert h.enclosed_volume(z, np.full_like(z, R)) == pytest.approx(math.pi * R**2 * 0.87 / 2)
+    # cone of depth 0.1 at 34 deg: pi h^3 / (3 tan^2 b)
+    t = math.tan(math.radians(34))
+    assert g.cone_volume(0.1, 34) == pytest.approx(math.pi * 0.1**3 / (3 * t**2), rel=1e-12)
+    r = np.linspace(0, R, 4001)
+    surf = 0.87 - np.clip(0.1 - t * r, 0, None)
+    assert g.displaced_volume(r, surf, 0.87) == pytest.approx(g.cone_volume(0.1, 34), rel=1e-4)
+    # uniform downward speed: flux = pi R^2 w; the half cylinder carries half
+    assert g.flux(r, np.full_like(r, 0.01)) == pytest.approx(math.pi * R**2 * 0.01, rel=1e-12)
+    assert h.flux(r, np.full_like(r, 0.01)) == pytest.approx(math.pi * R**2 * 0.01 / 2, rel=1e-12)
+
+
+def test_header_and_bad_samples():
+    g = geometry_from_header({"kind": "planar", "width_m": 0.4, "outlet_centre_m": 0.2})
+    assert isinstance(g, PlanarGeometry) and g.wall_offsets_m == (-0.2, 0.2)
+    assert isinstance(geometry_from_header({"kind": "half-cylinder", "radius_m": 0.325}),
+                      HalfCylinderGeometry)
+    with pytest.raises(ValueError, match="kind: expected planar"):
+        geometry_from_header({"kind": "conical"})
+    with pytest.raises(ValueError, match="z_m: expected strictly increasing"):
+        g.enclosed_volume([0.0, 0.2, 0.1], [0.1, 0.1, 0.1])
