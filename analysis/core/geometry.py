@@ -16,13 +16,18 @@ fluxes [m^2/s], axisymmetric ones [m^3] and [m^3/s].
 Integrals use ``scipy.integrate.trapezoid`` over the samples given, so their accuracy is that
 of the sampling; see the tests for closed-form checks (cone, cylinder, triangle).
 
-References: Zhang (1997) eqs. (3.8) (volume within the FCB), (5.1)-(5.2) (cone volume).
+The :class:`Geometry` protocol lists what every method may ask of a geometry; no module
+outside this one tests a geometry's class. A new geometry (a hopper, say) is one class here
+that implements it.
+
+References: Zhang (1997) Eq. (3.8) (volume within the FCB), Eqs. (5.1)-(5.2) (cone volume).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from scipy.integrate import trapezoid
@@ -35,6 +40,59 @@ def _check(s: np.ndarray, name: str) -> np.ndarray:
     if np.any(np.diff(s) <= 0):
         raise ValueError(f"{name}: expected strictly increasing samples")
     return s
+
+
+@runtime_checkable
+class Geometry(Protocol):
+    """What a method may ask of a silo geometry (offsets ``s`` from the outlet axis [m]).
+
+    Attributes
+    ----------
+    kind : the header's name ("planar", "axisymmetric", "half-cylinder")
+    coordinates : "cartesian" (``s`` is a signed ``x``; two branches, left and right) or
+        "cylindrical" (``s`` is the radius ``r >= 0``; one radial branch)
+    branches : branch name -> signed offset of its wall [m]
+    wall_offsets_m : (lower, upper) offsets of the walls in the section through the axis [m]
+        (cylindrical: ``(-R, R)``)
+    outer_wall_m : distance from the axis to the wall that bounds a path or a plot [m]
+        (planar: the right wall's offset; cylindrical: ``R``)
+    outlet_half_width_m : half the outlet's width or diameter [m]
+    scale : what a 2-D integral over the section is multiplied by to give a volume (planar:
+        the depth [m]; cylindrical: the share of the full cylinder [-])
+    """
+
+    kind: str
+    coordinates: str
+
+    @property
+    def branches(self) -> dict[str, float]: ...
+    @property
+    def wall_offsets_m(self) -> tuple[float, float]: ...
+    @property
+    def outer_wall_m(self) -> float: ...
+    @property
+    def outlet_half_width_m(self) -> float: ...
+    @property
+    def scale(self) -> float: ...
+    def plan_area_m2(self, z_m: float | None = None) -> float:
+        """Cross-section of the silo at a height [m^2; planar m^2 per depth x depth]."""
+    def perimeter_m(self, z_m: float | None = None) -> float:
+        """Wall length around the cross-section at a height [m]."""
+    def flux_weight(self, s_m) -> np.ndarray:
+        """``dA/ds``: the area of a strip of the section per unit offset [m or m x depth]."""
+    def tube_weight(self, s_m) -> np.ndarray:
+        """The metric factor of a stream tube's width: 1 (cartesian) or ``|s|`` (cylindrical)."""
+    def area_between(self, s_lo_m, s_hi_m) -> np.ndarray:
+        """Area of the section between two offsets [m^2 or m x depth]."""
+    def outlet_offsets(self, share) -> np.ndarray:
+        """Offset enclosing ``share`` of a uniform outflow across the outlet [m]."""
+    def contains(self, s_m, z_m) -> np.ndarray:
+        """Whether offsets and heights lie inside the silo's section (above the floor)."""
+    def enclosed_volume(self, z_m, left_m, right_m=None) -> float: ...
+    def displaced_volume(self, s_m, surface_z_m, initial_z_m: float) -> float: ...
+    def flux(self, s_m, w_m_per_s) -> float: ...
+    def cone_volume(self, depth_m: float, angle_deg: float) -> float: ...
+    def heap_volume(self, angle_deg: float) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -51,10 +109,58 @@ class PlanarGeometry:
     depth_m: float = 1.0
     kind: str = "planar"
 
+    coordinates: str = "cartesian"
+
     @property
     def wall_offsets_m(self) -> tuple[float, float]:
         """Offsets of the left and right walls from the outlet axis [m]."""
         return -self.outlet_centre_m, self.width_m - self.outlet_centre_m
+
+    @property
+    def branches(self) -> dict[str, float]:
+        lo, hi = self.wall_offsets_m
+        return {"left": lo, "right": hi}
+
+    @property
+    def outer_wall_m(self) -> float:
+        return self.wall_offsets_m[1]
+
+    @property
+    def outlet_half_width_m(self) -> float:
+        return self.outlet_width_m / 2
+
+    @property
+    def scale(self) -> float:
+        return self.depth_m
+
+    def plan_area_m2(self, z_m: float | None = None) -> float:
+        return self.width_m * self.depth_m
+
+    def perimeter_m(self, z_m: float | None = None) -> float:
+        return 2 * self.depth_m          # the two side walls of a unit depth
+
+    def flux_weight(self, s_m) -> np.ndarray:
+        return np.full(np.shape(s_m), self.depth_m)
+
+    def tube_weight(self, s_m) -> np.ndarray:
+        return np.ones(np.shape(s_m))
+
+    def area_between(self, s_lo_m, s_hi_m) -> np.ndarray:
+        return (np.asarray(s_hi_m, float) - np.asarray(s_lo_m, float)) * self.depth_m
+
+    def outlet_offsets(self, share) -> np.ndarray:
+        return -self.outlet_width_m / 2 + self.outlet_width_m * np.asarray(share, float)
+
+    def contains(self, s_m, z_m) -> np.ndarray:
+        lo, hi = self.wall_offsets_m
+        s, z = np.asarray(s_m, float), np.asarray(z_m, float)
+        return (s >= lo) & (s <= hi) & (z >= 0)
+
+    def heap_volume(self, angle_deg: float) -> float:
+        """Solid below a surface rising at ``angle_deg`` from the outlet axis to each wall
+        (the dead zones) [m^2 x depth]."""
+        t = math.tan(math.radians(angle_deg))
+        return sum(w * w * t / 2 for w in map(abs, self.wall_offsets_m)) * self.depth_m
 
     def enclosed_volume(self, z_m, left_m, right_m=None) -> float:
         """Area (times depth) between the two branches of a boundary [m^2 x depth].
@@ -106,11 +212,63 @@ class AxisymmetricGeometry:
 
     #: the share of the full cylinder this geometry holds (1 here, 1/2 for a half cylinder)
     fraction: float = 1.0
+    coordinates: str = "cylindrical"
 
-    def enclosed_volume(self, z_m, radius_m) -> float:
-        """Volume within a boundary of radius ``radius_m(z)``: ``int pi c^2 dz`` (3.8) [m^3]."""
+    @property
+    def wall_offsets_m(self) -> tuple[float, float]:
+        return -self.radius_m, self.radius_m
+
+    @property
+    def branches(self) -> dict[str, float]:
+        return {"radial": self.radius_m}
+
+    @property
+    def outer_wall_m(self) -> float:
+        return self.radius_m
+
+    @property
+    def outlet_half_width_m(self) -> float:
+        return self.outlet_diameter_m / 2
+
+    @property
+    def scale(self) -> float:
+        return self.fraction
+
+    def plan_area_m2(self, z_m: float | None = None) -> float:
+        return math.pi * self.radius_m**2 * self.fraction
+
+    def perimeter_m(self, z_m: float | None = None) -> float:
+        # a half cylinder has its flat diametral wall too
+        return 2 * math.pi * self.radius_m * self.fraction + (2 * self.radius_m if self.fraction < 1 else 0.0)
+
+    def flux_weight(self, s_m) -> np.ndarray:
+        return 2 * np.pi * np.abs(np.asarray(s_m, float)) * self.fraction
+
+    def tube_weight(self, s_m) -> np.ndarray:
+        return np.abs(np.asarray(s_m, float))
+
+    def area_between(self, s_lo_m, s_hi_m) -> np.ndarray:
+        return math.pi * self.fraction * (np.asarray(s_hi_m, float) ** 2 - np.asarray(s_lo_m, float) ** 2)
+
+    def outlet_offsets(self, share) -> np.ndarray:
+        return self.outlet_diameter_m / 2 * np.sqrt(np.asarray(share, float))
+
+    def contains(self, s_m, z_m) -> np.ndarray:
+        return (np.abs(np.asarray(s_m, float)) <= self.radius_m) & (np.asarray(z_m, float) >= 0)
+
+    def heap_volume(self, angle_deg: float) -> float:
+        """Solid below a cone rising at ``angle_deg`` from the outlet axis to the wall [m^3]."""
+        t = math.tan(math.radians(angle_deg))
+        return 2 * math.pi * self.radius_m**3 * t / 3 * self.fraction
+
+    def enclosed_volume(self, z_m, left_m, right_m=None) -> float:
+        """Volume within a boundary of radius ``left_m(z)`` (``right_m`` must be None: one
+        radial branch): ``int pi c^2 dz`` (Eq. (3.8)) [m^3]."""
+        if right_m is not None:
+            raise ValueError("enclosed_volume: a cylindrical geometry has one radial branch; "
+                             "expected right_m=None")
         z = _check(z_m, "z_m")
-        c = np.clip(np.asarray(radius_m, float), 0.0, self.radius_m)
+        c = np.clip(np.asarray(left_m, float), 0.0, self.radius_m)
         return float(trapezoid(np.pi * c**2, z)) * self.fraction
 
     def displaced_volume(self, r_m, surface_z_m, initial_z_m: float) -> float:
@@ -139,6 +297,12 @@ class HalfCylinderGeometry(AxisymmetricGeometry):
 
     kind: str = "half-cylinder"
     fraction: float = 0.5
+
+
+def header_coordinates(header: dict) -> str:
+    """"cartesian" for a planar ``# geometry`` header, "cylindrical" for the others, read off
+    the header's kind alone (hand-made tables may give no dimensions to build the object)."""
+    return "cartesian" if header.get("kind") == "planar" else "cylindrical"
 
 
 def geometry_from_header(header: dict):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from silo_io.residence_table import ResidenceTable
+from analysis.core.geometry import header_coordinates
 
 
 class AnalysisInputError(ValueError):
@@ -49,7 +50,7 @@ def check_usable(table: ResidenceTable, method: str, total_time_s: float | None 
 def branch_masks(table: ResidenceTable) -> dict[str, np.ndarray]:
     """Row masks of the silo's branches: planar data give ``left`` (offsets <= 0) and ``right``
     (offsets >= 0), the centre tracer in both; axisymmetric data one ``radial`` branch."""
-    if table.geometry.get("kind") == "planar":
+    if header_coordinates(table.geometry) == "cartesian":
         return {"left": table.offset_m <= 0, "right": table.offset_m >= 0}
     return {"radial": np.ones(len(table), bool)}
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from silo_io.residence_table import ResidenceTable
 
+from analysis.core.geometry import header_coordinates
 from analysis.core.tracer_groups import times_or_total
 
 
@@ -58,7 +59,7 @@ class ResidenceField:
         """Pool a residence-time table on its grid (offsets rounded to 0.1 mm). ``signed``:
         keep the sign of the offsets (default: for planar data)."""
         if signed is None:
-            signed = table.geometry.get("kind") == "planar"
+            signed = header_coordinates(table.geometry) == "cartesian"
         s = np.round(table.offset_m if signed else np.abs(table.offset_m), 4)
         t = times_or_total(table, total_time_s)
         zs, ss = np.unique(table.z_m), np.unique(s)

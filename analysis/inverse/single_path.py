@@ -60,7 +60,6 @@ from scipy.integrate import trapezoid
 from scipy.optimize import OptimizeResult, least_squares, minimize
 
 from analysis.models.engineering_model import Crater, Discharge
-from analysis.core.geometry import PlanarGeometry
 from analysis.inverse.residence_field import ResidenceField
 
 
@@ -75,13 +74,11 @@ def segment_times(geometry, v_z0: float, r: np.ndarray, z: np.ndarray) -> np.nda
     dz = z[:-1] - z[1:]
     m = (r[:-1] - r[1:]) / dz
     grow = np.sqrt((1 + m[:-1] ** 2) / (1 + m[1:] ** 2))
-    planar = isinstance(geometry, PlanarGeometry)
-    c1 = v_z0 if planar else v_z0 * r[0]
-    c = c1 * np.concatenate([[1.0], np.cumprod(grow)])
+    # continuity along the tube: v x (tube weight) x width is constant (Eq. (7.13))
+    wt = geometry.tube_weight(r)
+    c = v_z0 * wt[0] * np.concatenate([[1.0], np.cumprod(grow)])
     with np.errstate(divide="ignore"):
-        if planar:
-            return dz / c
-        return dz * (r[:-1] + r[1:]) / (2 * c)
+        return dz * (wt[:-1] + wt[1:]) / (2 * c)
 
 
 def node_speeds(geometry, v_z0: float, r, z) -> np.ndarray:
@@ -90,9 +87,8 @@ def node_speeds(geometry, v_z0: float, r, z) -> np.ndarray:
     m = (r[:-1] - r[1:]) / (z[:-1] - z[1:])
     grow = np.sqrt((1 + m[:-1] ** 2) / (1 + m[1:] ** 2))
     c = np.concatenate([[1.0], np.cumprod(grow)])
-    if isinstance(geometry, PlanarGeometry):
-        return v_z0 * c
-    return v_z0 * r[0] * c / np.maximum(r[:-1], 1e-12)
+    wt = geometry.tube_weight(r)
+    return v_z0 * wt[0] * c / np.maximum(wt[:-1], 1e-12)
 
 
 @dataclass
@@ -130,7 +126,7 @@ def _measured(field: ResidenceField, r, z, T_s: float, discharge: Discharge | No
 
 
 def _radius_bound(geometry) -> float:
-    return geometry.wall_offsets_m[1] if isinstance(geometry, PlanarGeometry) else geometry.radius_m
+    return geometry.outer_wall_m
 
 
 def path_times(geometry, field: ResidenceField, v_z0: float, r, z, T_s: float,
@@ -173,7 +169,7 @@ def fit_path(geometry, field: ResidenceField, r0_m: float, z_nodes_m, *, T_s: fl
         c, m = path_times(geometry, field, x[0], nodes(x), z, T_s, discharge, to_outlet)
         return c - m
 
-    lo_r = -R if isinstance(geometry, PlanarGeometry) else 1e-6
+    lo_r = -R if geometry.coordinates == "cartesian" else 1e-6    # a radius stays off the axis
     lo = np.concatenate([[1e-6], np.full(n_free, lo_r)])
     hi = np.concatenate([[10.0], np.full(n_free, R)])
     res = least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi), x_scale="jac",
@@ -288,9 +284,7 @@ def influx(geometry, r_m, v_m_s) -> float:
     r = 0) [m^3/s]."""
     r = np.concatenate([[0.0], np.asarray(r_m, float)])
     v = np.concatenate([[v_m_s[0]], np.asarray(v_m_s, float)])
-    if isinstance(geometry, PlanarGeometry):
-        return float(trapezoid(v, r)) * geometry.depth_m
-    return float(trapezoid(2 * math.pi * r * v, r)) * geometry.fraction
+    return float(trapezoid(geometry.flux_weight(r) * v, r))
 
 
 def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: float) -> dict:

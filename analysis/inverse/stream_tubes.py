@@ -55,7 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import OptimizeResult, least_squares
 
-from analysis.core.geometry import PlanarGeometry
+
 from analysis.inverse.residence_field import ResidenceField
 
 
@@ -102,25 +102,19 @@ class StreamTubeFit:
 
 def _areas(geometry, lines: np.ndarray) -> np.ndarray:
     """Tube cross-sections (K, J) from streamline offsets (K, J+1)."""
-    if isinstance(geometry, PlanarGeometry):
-        return np.diff(lines, axis=1) * geometry.depth_m
-    return math.pi * geometry.fraction * np.diff(lines**2, axis=1)
+    return geometry.area_between(lines[..., :-1], lines[..., 1:])
 
 
 def _outlet_lines(geometry, psi_frac: np.ndarray) -> np.ndarray:
     """Streamline offsets at z = 0: uniform outflow across the outlet."""
-    if isinstance(geometry, PlanarGeometry):
-        D = geometry.outlet_width_m
-        return -D / 2 + D * psi_frac
-    return geometry.outlet_diameter_m / 2 * np.sqrt(psi_frac)
+    return geometry.outlet_offsets(psi_frac)
 
 
 def tube_volumes(geometry, z: np.ndarray, lines: np.ndarray, psi_frac: np.ndarray) -> np.ndarray:
     """Volumes (K, J) of the tubes below each level (module docstring)."""
     A = _areas(geometry, lines)
     A0 = _areas(geometry, _outlet_lines(geometry, psi_frac)[None, :])[0]
-    planar = isinstance(geometry, PlanarGeometry)
-    if planar:
+    if geometry.coordinates == "cartesian":
         # A^2 linear in z (a Gaussian widening over the outlet's width): int_0^z1 A dz
         a0, a1 = np.minimum(A0, A[0]), A[0]
         den = a1**2 - a0**2
@@ -151,7 +145,7 @@ def _initial_lines(geometry, z, psi_frac, B0: float, flux_share: float) -> np.nd
     flux quantiles at each level (a start for the fit)."""
     from scipy.special import erfinv
     sig = np.sqrt(2 * B0 * z)[:, None]
-    if isinstance(geometry, PlanarGeometry):
+    if geometry.coordinates == "cartesian":
         lo, hi = geometry.wall_offsets_m
         u = (1 - flux_share) / 2 + flux_share * psi_frac          # cumulative share
         s = sig * math.sqrt(2) * erfinv(np.clip(2 * u - 1, -0.999999, 0.999999))[None, :]
@@ -159,7 +153,7 @@ def _initial_lines(geometry, z, psi_frac, B0: float, flux_share: float) -> np.nd
     # axisymmetric: share inside r is 1 - exp(-r^2 / 4Bz)
     u = flux_share * psi_frac
     r = np.sqrt(-4 * B0 * z[:, None] * np.log(np.clip(1 - u[None, :], 1e-12, 1.0)))
-    return np.minimum(r, geometry.radius_m * 0.999)
+    return np.minimum(r, geometry.outer_wall_m * 0.999)
 
 
 def centre_line_B0(geometry, field: ResidenceField, rate: float) -> float:
@@ -168,10 +162,10 @@ def centre_line_B0(geometry, field: ResidenceField, rate: float) -> float:
     ``B = T q / (2 pi f z^2)``, planar ``B = (3 T Q / (2 z^1.5))^2 / (4 pi)``."""
     T0 = np.array([field.level_profile(k, [0.0])[0] for k in range(len(field.z_m))])
     z = field.z_m
-    if isinstance(geometry, PlanarGeometry):
-        B = (1.5 * T0 * (rate / geometry.depth_m) / z**1.5) ** 2 / (4 * math.pi)
+    if geometry.coordinates == "cartesian":
+        B = (1.5 * T0 * (rate / geometry.scale) / z**1.5) ** 2 / (4 * math.pi)
     else:
-        B = T0 * (rate / geometry.fraction) / (2 * math.pi * z**2)
+        B = T0 * (rate / geometry.scale) / (2 * math.pi * z**2)
     return float(np.median(B[np.isfinite(B) & (B > 0)]))
 
 
@@ -183,7 +177,7 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
 
     Parameters
     ----------
-    geometry : PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+    geometry : any :class:`~analysis.core.geometry.Geometry` (planar, axisymmetric, half cylinder)
     field : the residence-time field on the marker levels (:class:`ResidenceField`)
     flux_total : the fan's total flux [m^3/s; planar m^2/s per depth]: ``q_exit / (1 - psi)``
         for real data; a share of the rate when the fan leaves the outermost flow out
@@ -198,7 +192,7 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
     """
     z = np.asarray(field.z_m, float)
     K, J = len(z), int(n_tubes)
-    planar = isinstance(geometry, PlanarGeometry)
+    planar = geometry.coordinates == "cartesian"
     # finer tubes where the transit time changes fastest across the flow: at both edges of a
     # planar fan, at the outer edge of an axisymmetric one
     j = np.arange(J + 1) / J
@@ -208,7 +202,7 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
     if B0_m is None:
         B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
     L0 = _initial_lines(geometry, z, psi_frac, B0_m, flux_share)
-    lo_wall, hi_wall = geometry.wall_offsets_m if planar else (0.0, geometry.radius_m)
+    lo_wall, hi_wall = geometry.wall_offsets_m if planar else (0.0, geometry.outer_wall_m)
 
     # parameters: planar: left edge + log widths; axisymmetric: log areas (r^2 increments)
     if planar:

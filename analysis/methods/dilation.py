@@ -20,26 +20,18 @@ Volumes are [m^3] (planar: [m^2] per unit depth), rates per second.
 
 from __future__ import annotations
 
-import math
 
-from analysis.core.geometry import AxisymmetricGeometry, PlanarGeometry
+
 
 
 def dead_zone_volume(geometry, repose_deg: float) -> float:
     """Solid left below a repose-angle surface rising from the outlet axis to the walls."""
-    t = math.tan(math.radians(repose_deg))
-    if isinstance(geometry, PlanarGeometry):
-        return sum(w * w * t / 2 for w in map(abs, geometry.wall_offsets_m)) * geometry.depth_m
-    if isinstance(geometry, AxisymmetricGeometry):
-        return 2 * math.pi * geometry.radius_m**3 * t / 3 * geometry.fraction
-    raise TypeError(f"geometry: expected a PlanarGeometry or AxisymmetricGeometry, got {geometry!r}")
+    return geometry.heap_volume(repose_deg)
 
 
 def fill_volume(geometry, fill_height_m: float) -> float:
     """Volume of a level fill of height ``fill_height_m`` [m]."""
-    if isinstance(geometry, PlanarGeometry):
-        return geometry.width_m * fill_height_m * geometry.depth_m
-    return math.pi * geometry.radius_m**2 * fill_height_m * geometry.fraction
+    return geometry.plan_area_m2() * fill_height_m
 
 
 def mean_discharge_rate(geometry, fill_height_m: float, repose_deg: float,
@@ -66,7 +58,7 @@ def dilation_from_profiles(geometry, q_exit_m3: float, fcb_z_m, fcb_m, surface_s
 
     Parameters
     ----------
-    geometry : PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+    geometry : any :class:`~analysis.core.geometry.Geometry` (planar, axisymmetric, half cylinder)
     q_exit_m3 : volume discharged so far [m^3] (planar: [m^2] per unit depth), e.g. ``q t`` (3.9)
     fcb_z_m, fcb_m : the FCB as heights [m] and its radius (axisymmetric) or left-branch offset
         (planar, signed) [m] at each height; ``fcb_right_m`` the planar right branch (omitted:
@@ -79,10 +71,7 @@ def dilation_from_profiles(geometry, q_exit_m3: float, fcb_z_m, fcb_m, surface_s
     dict with ``q_flow`` (volume inside the FCB, (3.8)), ``q_cone`` (volume displaced below the
     initial surface), ``q_exit`` and ``psi`` ((3.11)), volumes in [m^3] (planar per unit depth).
     """
-    if isinstance(geometry, PlanarGeometry):
-        q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m, fcb_right_m)
-    else:
-        q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m)
+    q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m, fcb_right_m)
     q_cone = geometry.displaced_volume(surface_s_m, surface_z_m, initial_surface_z_m)
     return {"q_flow": q_flow, "q_cone": q_cone, "q_exit": q_exit_m3,
             "psi": dilation(q_exit_m3, q_cone, q_flow)}

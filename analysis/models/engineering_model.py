@@ -43,7 +43,7 @@ from scipy.interpolate import BPoly
 from scipy.optimize import brentq, nnls
 from scipy.special import comb
 
-from analysis.core.geometry import PlanarGeometry
+
 from analysis.models.kinematic import velocity
 
 
@@ -148,9 +148,7 @@ class Crater:
 
 
 def _wall_offsets(geometry) -> tuple[float, float]:
-    if isinstance(geometry, PlanarGeometry):
-        return geometry.wall_offsets_m
-    return (-geometry.radius_m, geometry.radius_m)
+    return geometry.wall_offsets_m
 
 
 @dataclass
@@ -179,9 +177,7 @@ def _unit_field(geometry, s, z, B_m, tol):
 
 def _mean_unit_speed(geometry) -> float:
     """Mean downward speed of a unit discharge rate across the silo [m/s per m^3/s]."""
-    if isinstance(geometry, PlanarGeometry):
-        return 1.0 / (geometry.width_m * geometry.depth_m)
-    return 1.0 / (math.pi * geometry.radius_m**2 * geometry.fraction)
+    return 1.0 / geometry.plan_area_m2()
 
 
 def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height_m: float,
@@ -192,7 +188,7 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
 
     Parameters
     ----------
-    geometry : PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+    geometry : any :class:`~analysis.core.geometry.Geometry` (planar, axisymmetric, half cylinder)
     B_m : kinematic constant [m]
     top_layer_m : thickness of the top flow layer h_t [m] (0: no layer, only the surface)
     fill_height_m : level fill height H [m]
@@ -205,7 +201,7 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
     """
     s_all, z_all = np.broadcast_arrays(np.atleast_1d(np.asarray(s0_m, float)),
                                        np.atleast_1d(np.asarray(z0_m, float)))
-    if not isinstance(geometry, PlanarGeometry):
+    if geometry.coordinates == "cylindrical":
         s_all = np.abs(s_all)
     # tracers at one position (rings of a circle, repeated tests) are one path
     pairs, back = np.unique(np.column_stack([s_all, z_all]), axis=0, return_inverse=True)

@@ -93,7 +93,7 @@ def series_terms(geometry, z_m: float, B_m: float, tol: float = 1e-6) -> int:
     """Number of series terms the field uses at height ``z_m`` for accuracy ``tol`` (of the
     mean speed); 0 where the images (planar) or the semi-infinite solution (axisymmetric) are
     used instead."""
-    if isinstance(geometry, PlanarGeometry):
+    if geometry.coordinates == "cartesian":
         W = geometry.width_m
         if math.sqrt(2 * B_m * z_m) < W / 4:
             return 0
@@ -224,11 +224,12 @@ def velocity(geometry, s_m, z_m, rate: float, B_m: float, tol: float = 1e-6):
     cylinder) for the geometry's volumetric rate ``rate`` [m^3/s; planar m^2/s per depth]."""
     if B_m <= 0:
         raise ValueError(f"B_m: expected a kinematic constant > 0, got {B_m}")
-    if isinstance(geometry, PlanarGeometry):
+    # the one switch on the geometry: the planar and the cylindrical kinematic solutions
+    if geometry.coordinates == "cartesian":
         return planar_velocity(geometry, s_m, z_m, rate, B_m, tol)
-    if isinstance(geometry, AxisymmetricGeometry):
+    if geometry.coordinates == "cylindrical":
         return axisymmetric_velocity(geometry, s_m, z_m, rate, B_m, tol)
-    raise TypeError(f"geometry: expected a PlanarGeometry or AxisymmetricGeometry, got {geometry!r}")
+    raise TypeError(f"geometry: expected cartesian or cylindrical coordinates, got {geometry!r}")
 
 
 def centre_line_speed_semi_infinite(kind: str, z_m, rate: float, B_m: float):

@@ -21,16 +21,12 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from analysis.models.engineering_model import predict
-from analysis.core.geometry import PlanarGeometry
 from analysis.models.kinematic import velocity
 
 
 def _branches(geometry) -> dict[str, float]:
     """Branch name -> signed offset of its wall."""
-    if isinstance(geometry, PlanarGeometry):
-        lo, hi = geometry.wall_offsets_m
-        return {"left": lo, "right": hi}
-    return {"radial": geometry.radius_m}
+    return geometry.branches
 
 
 def fcb_trajectory_type(geometry, z_levels_m, *, n_grid: int = 33, n_bisect: int = 12,
@@ -78,18 +74,13 @@ def fcb_flux_streamline(geometry, z_levels_m, rate: float, B_m: float,
                         fraction: float = 0.99) -> dict[str, np.ndarray]:
     """The streamline(s) enclosing ``fraction`` of the flow at each height [m offsets]."""
     out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
-    planar = isinstance(geometry, PlanarGeometry)
     for i, z in enumerate(z_levels_m):
         prof = _profile(geometry, z, rate, B_m)
+        # flux beyond the streamline on each branch = (1 - f) / (number of branches) of the total
+        total = sum(np.trapezoid(ww * geometry.flux_weight(ss), np.abs(ss)) for ss, ww in prof.values())
         for name, (s, w) in prof.items():
-            weight = 2 * np.pi * np.abs(s) * geometry.fraction if not planar else np.ones_like(s)
-            flux = cumulative_trapezoid(w * weight, np.abs(s), initial=0.0)
-            if planar:
-                # flux beyond the streamline on this side = (1 - f)/2 of the total
-                total = sum(np.trapezoid(ww, np.abs(ss)) for ss, ww in prof.values())
-                target = flux[-1] - (1 - fraction) / 2 * total
-            else:
-                target = fraction * flux[-1]
+            flux = cumulative_trapezoid(w * geometry.flux_weight(s), np.abs(s), initial=0.0)
+            target = flux[-1] - (1 - fraction) / len(prof) * total
             out[name][i] = np.interp(target, flux, s) if target > 0 else 0.0
     return out
 

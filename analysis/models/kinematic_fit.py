@@ -34,7 +34,7 @@ from scipy.stats import t as student_t
 from silo_io.residence_table import ResidenceTable
 
 from analysis.models.engineering_model import Discharge, predict
-from analysis.core.geometry import PlanarGeometry, geometry_from_header
+from analysis.core.geometry import geometry_from_header
 from analysis.models.kinematic import semi_infinite_velocity
 from analysis.core.tracer_groups import check_usable, distances
 
@@ -187,10 +187,10 @@ def _axis_tracers(table: ResidenceTable) -> ResidenceTable:
 def _semi_infinite_volume(geometry, s0, z0, B):
     """Volume discharged while a particle travels from (s0, z0) to the outlet of a
     semi-infinite bed (the unit-rate time); a varying rate maps it to time."""
-    if isinstance(geometry, PlanarGeometry):
-        w = semi_infinite_velocity("planar", s0, z0, 1.0 / geometry.depth_m, B)[1]
+    if geometry.coordinates == "cartesian":
+        w = semi_infinite_velocity("planar", s0, z0, 1.0 / geometry.scale, B)[1]
         return 2 / 3 * z0 / w
-    w = semi_infinite_velocity("axisymmetric", s0, z0, 1.0 / geometry.fraction, B)[1]
+    w = semi_infinite_velocity("axisymmetric", s0, z0, 1.0 / geometry.scale, B)[1]
     return z0 / (2 * w)
 
 

@@ -13,7 +13,6 @@ import numpy as np
 from silo_io.residence_table import ResidenceTable
 
 from analysis.models.engineering_model import predict
-from analysis.core.geometry import PlanarGeometry
 from analysis.models.kinematic import velocity
 from analysis.models.kinematic_fcb import fcb_centre_line_fraction, fcb_flux_streamline, fcb_trajectory_type
 from analysis.models.kinematic_fit import FitError, centre_line_B, fit_engineering_model, model_inputs
@@ -28,7 +27,7 @@ def _rms(pred: np.ndarray, meas: np.ndarray, t_end: float) -> float:
 
 
 def _wall(geometry) -> float:
-    return geometry.wall_offsets_m[1] if isinstance(geometry, PlanarGeometry) else geometry.radius_m
+    return geometry.outer_wall_m
 
 
 def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, geometry, *,
@@ -111,8 +110,7 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
 
     # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as (6.5))
     q_mean = inputs["discharge"].volume_end / t_end
-    area = (geometry.width_m * geometry.depth_m if isinstance(geometry, PlanarGeometry)
-            else math.pi * geometry.radius_m**2 * geometry.fraction)
+    area = geometry.plan_area_m2()
     norm = area / q_mean
     half = wall
     with rep.figure(f"{tag}_velocity.png", f"{label}: normalised downward speed w A / q at the "
@@ -131,7 +129,7 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
         zc = np.linspace(0.02, inputs["fill_height_m"], 200)
         _, wc = velocity(geometry, np.zeros_like(zc), zc, q_mean, B)
         axes.flat[1].plot(zc / half, wc * norm, label="wall-bounded series")
-        if isinstance(geometry, PlanarGeometry):
+        if geometry.coordinates == "cartesian":
             semi = area / np.sqrt(4 * math.pi * B * zc)
         else:
             semi = (half / (4 * B)) * half / zc            # (6.7)
@@ -169,7 +167,7 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
                     size=(6, 6)) as (fig, ax):
         for lv, col in zip(pick, ("C0", "C3")):
             zz = float(z[list(levels).index(lv)])
-            if isinstance(geometry, PlanarGeometry):
+            if geometry.coordinates == "cartesian":
                 s0 = np.linspace(*geometry.wall_offsets_m, 9)[1:-1]
             else:
                 s0 = np.linspace(0, wall, 7)[:-1]

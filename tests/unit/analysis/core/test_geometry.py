@@ -65,3 +65,58 @@ def test_header_and_bad_samples():
         geometry_from_header({"kind": "conical"})
     with pytest.raises(ValueError, match="z_m: expected strictly increasing"):
         g.enclosed_volume([0.0, 0.2, 0.1], [0.1, 0.1, 0.1])
+
+
+# ---------------------------------------------------------------- the Geometry protocol
+
+from scipy.integrate import trapezoid  # noqa: E402
+
+from analysis.core.geometry import (AxisymmetricGeometry, Geometry, HalfCylinderGeometry,  # noqa: E402
+                                    PlanarGeometry)
+
+GEOMETRIES = [PlanarGeometry(0.65, 0.325, 0.065), PlanarGeometry(0.4, 0.05, 0.07, depth_m=0.2),
+              AxisymmetricGeometry(0.3, 0.06), HalfCylinderGeometry(0.325, 0.065)]
+
+
+@pytest.mark.parametrize("g", GEOMETRIES, ids=lambda g: f"{g.kind}")
+def test_every_geometry_implements_the_protocol_consistently(g):
+    """Closed forms: the strip weight integrates to the plan area over the section (a
+    conservation check), the area between the axis and the wall is the section's share, the
+    outlet's whole share reaches its half width, the heap is Eq. (5.1)'s cone at the wall."""
+    assert isinstance(g, Geometry)
+    lo, hi = g.wall_offsets_m
+    if g.coordinates == "cartesian":
+        s = np.linspace(lo, hi, 2001)
+        assert set(g.branches) == {"left", "right"}
+    else:
+        s = np.linspace(0.0, hi, 2001)
+        assert set(g.branches) == {"radial"}
+    assert trapezoid(g.flux_weight(s), s) == pytest.approx(g.plan_area_m2(), rel=1e-6)
+    assert float(g.area_between(s[0], s[-1])) == pytest.approx(g.plan_area_m2(), rel=1e-12)
+    assert g.flux(s, np.ones_like(s)) == pytest.approx(g.plan_area_m2(), rel=1e-6)
+    assert abs(float(g.outlet_offsets(1.0))) == pytest.approx(g.outlet_half_width_m, rel=1e-12)
+    assert g.contains([0.0, 0.5 * hi, 1.01 * hi], [0.1, 0.1, 0.1]).tolist() == [True, True, False]
+    assert not g.contains([0.0], [-0.01])[0]
+    # the heap at 45 deg: triangles up to each wall (planar); the cylinder of height R less
+    # Eq. (5.1)'s crater of depth R (cylindrical)
+    R = g.outer_wall_m
+    want = (sum(w * w / 2 for w in (lo, hi)) * g.scale if g.coordinates == "cartesian"
+            else g.plan_area_m2() * R - g.cone_volume(R, 45.0))
+    assert g.heap_volume(45.0) == pytest.approx(want, rel=1e-9)
+
+
+def test_perimeters_are_the_walls_of_each_section():
+    assert PlanarGeometry(0.65, 0.325).perimeter_m() == 2.0
+    assert AxisymmetricGeometry(0.3).perimeter_m() == pytest.approx(2 * np.pi * 0.3)
+    assert HalfCylinderGeometry(0.3).perimeter_m() == pytest.approx(np.pi * 0.3 + 0.6)
+
+
+def test_no_module_outside_the_geometry_module_tests_a_geometry_class():
+    """Issue 13 item 2: methods ask the protocol, never isinstance(..., *Geometry)."""
+    import re
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[4] / "analysis"
+    hits = [f"{p.relative_to(root)}:{i + 1}" for p in root.rglob("*.py") if p.name != "geometry.py"
+            for i, line in enumerate(p.read_text().splitlines())
+            if re.search(r"isinstance\([^)]*Geometry", line)]
+    assert hits == []
