@@ -264,7 +264,7 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
             missing += _run_batch(client, cal, base_text, pts, cal.proxy, out, quiet,
                                   companions=False, cached_only=cached_only)
             for t, pt in zip(trials, pts):
-                study.tell(t, pt.loss)
+                _tell(study, t, pt.loss)
             proxy += [pt for pt in pts if pt.runs]
             if any(not pt.runs for pt in pts):
                 break                            # cached only: the replay ends here
@@ -300,6 +300,17 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     from analysis.report.regime import write_calibration_report
     return write_calibration_report(out, cal, proxy, full, best,
                                     wall_s=time.perf_counter() - t0, missing=missing)
+
+
+def _tell(study, trial, loss: float) -> None:
+    """``study.tell`` for ask/tell use: optuna's GridSampler calls ``study.stop()`` once the
+    grid is used up, which raises outside ``optimize``; the trial is stored before that
+    (``optuna.study._tell``: the state is set in a ``finally``), so the stop is dropped."""
+    try:
+        study.tell(trial, loss)
+    except RuntimeError as exc:
+        if "Study.stop" not in str(exc):
+            raise
 
 
 def _preflight(cal: Calibration, base_text: str) -> None:

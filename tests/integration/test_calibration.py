@@ -115,3 +115,15 @@ def test_run_key_hashes_the_physics_not_the_wording():
     c = parse_scenario(apply_overrides(base, [("material.friction", 0.31)]))
     assert run_key(a, 1) == run_key(b, 1) != run_key(c, 1)
     assert run_key(a, 1) != run_key(a, 2) and run_key(a, 1).endswith("-seed1")
+
+
+def test_a_used_up_grid_does_not_end_the_calibration():
+    """optuna's GridSampler stops the study once its grid is used up, which raises in ask/tell
+    use; the last point must still be stored (a one-point grid calibration crashed so)."""
+    import optuna
+
+    from silo.calibration import _tell
+    study = optuna.create_study(sampler=optuna.samplers.GridSampler({"x": [1.0]}, seed=1))
+    trial = study.ask({"x": optuna.distributions.CategoricalDistribution([1.0])})
+    _tell(study, trial, 0.5)
+    assert [t.state.name for t in study.trials] == ["COMPLETE"] and study.best_value == 0.5
