@@ -19,12 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.models.engineering_model import predict
 from analysis.core.geometry import geometry_from_header
+from analysis.models.engineering_model import predict
 from analysis.models.kinematic_fit import fit_engineering_model, model_inputs
 from analysis.thesis.loaders import load_table_3_3
 from analysis.thesis.tables import load_table_4_2, pcb_discharge_rate_m3_s
-
 
 COLD: list[float] = []
 
@@ -64,8 +63,8 @@ def main(argv=None) -> int:
     rows.append(("fit B and h_t to Test PCB, varying rate (6.4)", t, "-"))
     # inverse analysis on Table 8.1 (issue 5 item 6)
     from analysis.core.geometry import HalfCylinderGeometry
-    from analysis.inverse.single_path import fcb_at_time, fit_path
     from analysis.inverse.residence_field import ResidenceField
+    from analysis.inverse.single_path import fcb_at_time, fit_path
     from analysis.thesis.tables import load_inverse_table, load_table_8_1
     t81 = load_table_8_1()
     field = ResidenceField.from_grid(t81["z_m"], t81["r_m"], t81["residence_s"], 246.0)

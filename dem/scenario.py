@@ -236,7 +236,7 @@ class Scenario:
     numerics: Numerics
     source: str = ""  #: the file it was read from
 
-    def with_seed(self, seed: int) -> "Scenario":
+    def with_seed(self, seed: int) -> Scenario:
         return dataclasses.replace(self, numerics=dataclasses.replace(self.numerics, seed=seed))
 
     def to_dict(self) -> dict[str, Any]:

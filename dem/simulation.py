@@ -18,9 +18,9 @@ import math
 import platform
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import pymunk
@@ -34,8 +34,15 @@ from silo_io.run_log import RunLogWriter
 from . import truth
 from .progress import Progress
 from .scenario import PACKING_FRACTION_ESTIMATE, Scenario
-from .space import (FrontBackFriction, add_particle_constraints, add_particles, add_walls, new_space, particle_areas,
-                    wall_segments)
+from .space import (
+    FrontBackFriction,
+    add_particle_constraints,
+    add_particles,
+    add_walls,
+    new_space,
+    particle_areas,
+    wall_segments,
+)
 
 _FIELDS = (pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
            | pb.BodyFields.ANGULAR_VELOCITY)

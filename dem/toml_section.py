@@ -70,7 +70,7 @@ class _Section:
             self.fail(key, f"expected numbers >= 0, got {value!r}")
         return tuple(float(v) for v in value)
 
-    def sub(self, key: str) -> "_Section | None":
+    def sub(self, key: str) -> _Section | None:
         self.used.add(key)
         if key not in self.table:
             return None
@@ -82,7 +82,7 @@ class _Section:
                 self.fail(key, _unknown_key_hint(key, self.used))
 
 
-def parse_top(text: str, where: str) -> "_Section":
+def parse_top(text: str, where: str) -> _Section:
     """The top level of a TOML text as a section (one-line error for invalid TOML)."""
     try:
         doc = tomllib.loads(text)

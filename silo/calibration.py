@@ -166,8 +166,9 @@ def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, qu
     """Run every seed (and companion) of ``points`` on the cluster; fill their runs and
     losses. With ``cached_only`` nothing is simulated: runs not in the cache are left out
     and their keys returned."""
-    from .validation import _progress_loop, run_key
     from dem.scenario import parse_scenario
+
+    from .validation import _progress_loop, run_key
     jobs = []   # (point, companion name or "", seed, key, future)
     futs, dirs, by_key = {}, {}, {}
     missing: list[str] = []
@@ -193,7 +194,7 @@ def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, qu
                 f = by_key[key]
                 jobs.append((pt, comp, seed, key, f))
     _progress_loop(futs, dirs, quiet)
-    for pt, comp, seed, key, f in jobs:
+    for pt, comp, _seed, key, f in jobs:
         reg = f.result()
         if comp:
             pt.companions.setdefault(comp, []).append(reg)
@@ -229,6 +230,7 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     import optuna
 
     from dem.scenario import ScenarioError, builtin_text
+
     from .calibration_spec import load_calibration
     from .validation import client_for
     cal = load_calibration(path)

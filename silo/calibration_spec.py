@@ -161,8 +161,12 @@ def _parameter(key: str, sec: _Section) -> Parameter:
 
 
 def _target(kind: str, sec: _Section) -> Target:
-    from analysis.validation.regime import (THESIS_B_OVER_D, THESIS_FCB_RADIUS_M,
-                                 THESIS_RATE_RATIO_ECC_CONC, THESIS_REPOSE_DEG)
+    from analysis.validation.regime import (
+        THESIS_B_OVER_D,
+        THESIS_FCB_RADIUS_M,
+        THESIS_RATE_RATIO_ECC_CONC,
+        THESIS_REPOSE_DEG,
+    )
     if kind not in TARGET_KINDS:
         sec.fail("", f"unknown target; expected one of {', '.join(TARGET_KINDS)}")
     defaults = {"fcb_halfwidth": (THESIS_FCB_RADIUS_M, 0.25), "B_over_d": (THESIS_B_OVER_D, 1.0),

@@ -321,8 +321,8 @@ def cmd_calibrate(args) -> int:
 
 
 def cmd_regime(args) -> int:
-    from analysis.validation.regime import measure_regime
     from analysis.report.regime import regime_figure, regime_table
+    from analysis.validation.regime import measure_regime
     from silo_io.mcap_contract import jsonable
     from silo_io.run_log import read_run
 

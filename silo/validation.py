@@ -32,7 +32,6 @@ import numpy as np
 
 from analysis.validation.synthetic import MeasurementModel
 
-
 #: Keys added after runs were cached, with the default that reproduces the earlier physics:
 #: left out of the hash at that default, so a new key does not orphan every finished run.
 HASH_OMIT_AT_DEFAULT = {("material", "front_back_janssen_length_m"): 0.0}
@@ -289,8 +288,9 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
 
 
 def _validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | None = None,
-              measurement: MeasurementModel = MeasurementModel(), seed0: int | None = None,
+              measurement: MeasurementModel | None = None, seed0: int | None = None,
               quiet: bool = False, adaptive: bool = True) -> Path:
+    measurement = MeasurementModel() if measurement is None else measurement
     from analysis.report.validation import write_report
     from dem.scenario import builtin_text, load_scenario
 
@@ -377,9 +377,7 @@ def write_docs(reports: list[Path], path: Path, failed: list | None = None,
             shutil.copy2(png, dest / png.name)
         rel = os.path.relpath(dest, path.parent)
         for line in text:
-            if line.startswith("# "):
-                line = "#" + line
-            elif line.startswith("## "):
+            if line.startswith("# ") or line.startswith("## "):
                 line = "#" + line
             line = line.replace("](", f"]({rel}/") if "![" in line else line
             parts.append(line)

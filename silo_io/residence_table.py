@@ -30,9 +30,10 @@ import csv
 import io
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
@@ -86,16 +87,16 @@ class ResidenceTable:
     def tests(self) -> list[str]:
         return list(dict.fromkeys(self.test.tolist()))
 
-    def select(self, mask: np.ndarray) -> "ResidenceTable":
+    def select(self, mask: np.ndarray) -> ResidenceTable:
         return ResidenceTable(*(getattr(self, c)[mask] for c in COLUMNS),
                               geometry=self.geometry, meta=self.meta, experiment=self.experiment)
 
-    def for_test(self, name: str) -> "ResidenceTable":
+    def for_test(self, name: str) -> ResidenceTable:
         return self.select(self.test == name)
 
     @classmethod
     def from_rows(cls, rows: Iterable[dict[str, Any]], geometry: dict | None = None,
-                  meta: dict | None = None, experiment: dict | None = None) -> "ResidenceTable":
+                  meta: dict | None = None, experiment: dict | None = None) -> ResidenceTable:
         rows = list(rows)
         cols = {}
         for c in COLUMNS:
@@ -112,7 +113,7 @@ class ResidenceTable:
                    experiment=dict(experiment or {}))
 
     @classmethod
-    def concat(cls, tables: list["ResidenceTable"]) -> "ResidenceTable":
+    def concat(cls, tables: list[ResidenceTable]) -> ResidenceTable:
         if not tables:
             raise ValueError("no tables to concatenate")
         return cls(*(np.concatenate([getattr(t, c) for t in tables]) for c in COLUMNS),

@@ -45,7 +45,7 @@ class RunLogWriter:
 
     def __init__(self, path: str | Path, *, chunk_size: int = 4 * 1024 * 1024):
         self.path = Path(path)
-        self._file = open(self.path, "wb")
+        self._file = open(self.path, "wb")  # noqa: SIM115 - closed by close() / __exit__
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
                               enable_data_crcs=True)
         self._writer.start(profile="", library=f"silo-testbed contract {C.CONTRACT_VERSION}")
@@ -92,7 +92,7 @@ class RunLogWriter:
             self._file.close()
             self.closed = True
 
-    def __enter__(self) -> "RunLogWriter":
+    def __enter__(self) -> RunLogWriter:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -156,7 +156,7 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
     channels: dict[int, str] = {}
     try:
         size = Path(path).stat().st_size
-        f = open(path, "rb")
+        f = open(path, "rb")  # noqa: SIM115 - the reader keeps it open, closed below
     except OSError as exc:
         raise RunLogError(f"{path}: cannot read run log ({exc.strerror})") from None
     with f:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable
 from analysis.core.geometry import header_coordinates
+from silo_io.residence_table import ResidenceTable
 
 
 class AnalysisInputError(ValueError):

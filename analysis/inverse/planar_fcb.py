@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from analysis.models.engineering_model import Crater
-from analysis.inverse.single_path import InverseError, PathFit, fit_path
 from analysis.inverse.residence_field import ResidenceField
+from analysis.inverse.single_path import InverseError, PathFit, fit_path
+from analysis.models.engineering_model import Crater
 
 
 def planar_flow_volume(geometry, left: PathFit, right: PathFit, H: float, crater_depth: float,
@@ -65,10 +65,11 @@ class PlanarFCB:
 
 def planar_fcb_at_time(geometry, field: ResidenceField, z_nodes_m, *, q_exit: float,
                        q_cone: float, dilation: float, fill_height_m: float, repose_deg: float,
-                       fractions=np.linspace(0.1, 0.9, 7), discharge=None) -> PlanarFCB:
+                       fractions=None, discharge=None) -> PlanarFCB:
     """The planar FCB at one time by the thesis's method (module docstring). ``discharge``
     (a :class:`~analysis.models.engineering_model.Discharge`): a varying rate, the path times then
     taken by (7.21); ``None``: a constant rate."""
+    fractions = np.linspace(0.1, 0.9, 7) if fractions is None else fractions
     lo, hi = geometry.wall_offsets_m
     h_c = float(Crater(geometry, repose_deg, fill_height_m).depth(q_cone))
     z = np.asarray(z_nodes_m, float)

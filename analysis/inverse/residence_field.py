@@ -26,10 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable
-
 from analysis.core.geometry import header_coordinates
 from analysis.core.tracer_groups import times_or_total
+from silo_io.residence_table import ResidenceTable
 
 
 @dataclass(frozen=True)
@@ -55,7 +54,7 @@ class ResidenceField:
 
     @classmethod
     def from_table(cls, table: ResidenceTable, total_time_s: float, signed: bool | None = None,
-                   **kw) -> "ResidenceField":
+                   **kw) -> ResidenceField:
         """Pool a residence-time table on its grid (offsets rounded to 0.1 mm). ``signed``:
         keep the sign of the offsets (default: for planar data)."""
         if signed is None:
@@ -72,15 +71,15 @@ class ResidenceField:
         return cls(zs, ss, T, float(total_time_s), **kw)
 
     @classmethod
-    def from_grid(cls, z_m, s_m, T_s, total_time_s: float, **kw) -> "ResidenceField":
+    def from_grid(cls, z_m, s_m, T_s, total_time_s: float, **kw) -> ResidenceField:
         """From a grid such as Table 8.1 (NaN cells = no marker left: the discharge time)."""
         T = np.where(np.isfinite(T_s), T_s, total_time_s)
         return cls(np.asarray(z_m, float), np.asarray(s_m, float), T, float(total_time_s), **kw)
 
-    def with_mode(self, mode: str) -> "ResidenceField":
+    def with_mode(self, mode: str) -> ResidenceField:
         return ResidenceField(self.z_m, self.s_m, self.T_s, self.total_time_s, mode, self.jump_fraction)
 
-    def steady_equivalent(self, discharge, rate_ref: float) -> "ResidenceField":
+    def steady_equivalent(self, discharge, rate_ref: float) -> ResidenceField:
         """The field in equivalent steady time: each time ``T`` mapped to ``V(T) / rate_ref``,
         ``V`` the volume ``discharge`` (:class:`~analysis.models.engineering_model.Discharge`) had
         discharged by ``T``. In a kinematic flow that scales with the rate this is the time the

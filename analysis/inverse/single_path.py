@@ -59,8 +59,8 @@ import numpy as np
 from scipy.integrate import trapezoid
 from scipy.optimize import OptimizeResult, least_squares, minimize
 
-from analysis.models.engineering_model import Crater, Discharge
 from analysis.inverse.residence_field import ResidenceField
+from analysis.models.engineering_model import Crater, Discharge
 
 
 class InverseError(RuntimeError):

@@ -55,7 +55,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import OptimizeResult, least_squares
 
-
 from analysis.inverse.residence_field import ResidenceField
 
 
@@ -198,7 +197,6 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
     j = np.arange(J + 1) / J
     psi_frac = (1 - np.cos(np.pi * j)) / 2 if planar else np.sin(np.pi * j / 2)
     dpsi = flux_total * np.diff(psi_frac)
-    psi_mid = (psi_frac[:-1] + psi_frac[1:]) / 2
     if B0_m is None:
         B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
     L0 = _initial_lines(geometry, z, psi_frac, B0_m, flux_share)

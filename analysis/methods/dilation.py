@@ -21,9 +21,6 @@ Volumes are [m^3] (planar: [m^2] per unit depth), rates per second.
 from __future__ import annotations
 
 
-
-
-
 def dead_zone_volume(geometry, repose_deg: float) -> float:
     """Solid left below a repose-angle surface rising from the outlet axis to the walls."""
     return geometry.heap_volume(repose_deg)

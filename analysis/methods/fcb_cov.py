@@ -27,9 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable
-
 from analysis.core.tracer_groups import branch_masks, check_usable, distances, level_heights
+from silo_io.residence_table import ResidenceTable
 
 
 @dataclass

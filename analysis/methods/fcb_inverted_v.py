@@ -28,9 +28,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from analysis.core.tracer_groups import (
+    branch_masks,
+    check_usable,
+    distances,
+    level_heights,
+    times_or_total,
+)
 from silo_io.residence_table import ResidenceTable
-
-from analysis.core.tracer_groups import branch_masks, check_usable, distances, level_heights, times_or_total
 
 
 @dataclass

@@ -34,15 +34,14 @@ capture by ``scipy.optimize.brentq`` on the dense output; the descent along the 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, solve_ivp
 from scipy.interpolate import BPoly
 from scipy.optimize import brentq, nnls
 from scipy.special import comb
-
 
 from analysis.models.kinematic import velocity
 
@@ -92,7 +91,7 @@ class Discharge:
             np.full(np.shape(t_s), float(self.rate))
 
     @classmethod
-    def from_record(cls, t_s, volume_m3, t_end_s: float, degree: int = 4) -> "Discharge":
+    def from_record(cls, t_s, volume_m3, t_end_s: float, degree: int = 4) -> Discharge:
         """The discharge from a measured record of discharged volume against time.
 
         The record (a load cell's, or the simulator's) is a staircase of single exits, so it is
@@ -231,7 +230,7 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
     w_floor = 1e-9 * _mean_unit_speed(geometry)   # slower than this never leaves: cap 1/w
 
     def rhs(sig, y):
-        s, V = y[:n], y[n:]
+        s = y[:n]
         z = np.maximum(sig * sig * z0, eps)
         u, w = _unit_field(geometry, s, z, B_m, tol)
         w = np.maximum(w, w_floor)
@@ -317,7 +316,7 @@ class _AxisDescent:
         if len(V) == 0:
             return V_free if V_free <= self.V_limit else math.inf
         z_free = np.interp(F0 - (V - V_start), self.F, self.z, left=0.0)
-        meet = np.nonzero((self.apex[j:] <= z_free) & (V < V_free))[0]
+        meet = np.nonzero((self.apex[j:] <= z_free) & (V_free > V))[0]
         if len(meet) == 0:
             return V_free if V_free <= self.V_limit else math.inf
         k = j + meet[0]

@@ -31,12 +31,11 @@ import numpy as np
 from scipy.optimize import OptimizeResult, least_squares
 from scipy.stats import t as student_t
 
-from silo_io.residence_table import ResidenceTable
-
-from analysis.models.engineering_model import Discharge, predict
 from analysis.core.geometry import geometry_from_header
-from analysis.models.kinematic import semi_infinite_velocity
 from analysis.core.tracer_groups import check_usable, distances
+from analysis.models.engineering_model import Discharge, predict
+from analysis.models.kinematic import semi_infinite_velocity
+from silo_io.residence_table import ResidenceTable
 
 
 class FitError(RuntimeError):

@@ -9,12 +9,18 @@ import math
 import numpy as np
 
 from analysis.core.geometry import HalfCylinderGeometry
-from analysis.inverse.single_path import (InverseError, fcb_at_time, fully_developed_check,
-                                  fully_developed_fcb, influx, velocity_profile)
+from analysis.inverse.residence_field import ResidenceField
+from analysis.inverse.single_path import (
+    InverseError,
+    fcb_at_time,
+    fully_developed_check,
+    fully_developed_fcb,
+    influx,
+    velocity_profile,
+)
 from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
 from analysis.models.kinematic import velocity
 from analysis.report.tools import Report, fmt
-from analysis.inverse.residence_field import ResidenceField
 from analysis.thesis.loaders import load_table_3_6
 from analysis.thesis.tables import load_inverse_table, load_table_8_1, thesis_facts
 

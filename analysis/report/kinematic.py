@@ -10,14 +10,22 @@ import math
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable
-
+from analysis.core.tracer_groups import distances, level_heights
 from analysis.models.engineering_model import predict
 from analysis.models.kinematic import velocity
-from analysis.models.kinematic_fcb import fcb_centre_line_fraction, fcb_flux_streamline, fcb_trajectory_type
-from analysis.models.kinematic_fit import FitError, centre_line_B, fit_engineering_model, model_inputs
+from analysis.models.kinematic_fcb import (
+    fcb_centre_line_fraction,
+    fcb_flux_streamline,
+    fcb_trajectory_type,
+)
+from analysis.models.kinematic_fit import (
+    FitError,
+    centre_line_B,
+    fit_engineering_model,
+    model_inputs,
+)
 from analysis.report.tools import Report, finish_level_grid, fmt, level_grid
-from analysis.core.tracer_groups import distances, level_heights
+from silo_io.residence_table import ResidenceTable
 
 
 def _rms(pred: np.ndarray, meas: np.ndarray, t_end: float) -> float:
@@ -58,7 +66,7 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
     rows = [["centre line (semi-infinite), pooled", fmt(cl["B_m"], ".2f", L) + " ± " + fmt(cl["B_m_ci95"], ".2f", L),
              "-", fmt(cl["rms_s"] / time_scale, ".3g") + " (axis tracers)"]]
     for name, p in fits.items():
-        ci_h = "" if not math.isfinite(p["top_layer_m_ci95"] if "top_layer_m_ci95" in p else math.nan) \
+        ci_h = "" if not math.isfinite(p.get("top_layer_m_ci95", math.nan)) \
             else " ± " + fmt(p["top_layer_m_ci95"], ".2f")
         h = fmt(p["top_layer_m"], ".3f") + ci_h + (" (at bound)" if "top_layer_m" in p["at_bound"] else "")
         rows.append([name, fmt(p["B_m"], ".2f", L) + " ± " + fmt(p["B_m_ci95"], ".2f", L), h,
@@ -151,7 +159,7 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
                     f"{figs.get('fcb', '6.9')})", size=(6, 6)) as (fig, ax):
         for (name, f), st in zip((("trajectory type", tt), ("99 % flux", fl), ("1 % axis speed", cf)),
                                  ("C0-", "C1--", "C2:")):
-            for k, (branch, v) in enumerate(f.items()):
+            for k, v in enumerate(f.values()):
                 ax.plot(L * v, zf, st, label=name if k == 0 else None)
         if measured_fcb is not None:
             ax.plot(L * measured_fcb[1], measured_fcb[0], "ks", label="measured")

@@ -14,8 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.validation.regime import (THESIS_B_OVER_D, THESIS_FCB_RADIUS_M, THESIS_LEVELS_M,
-                     THESIS_RATE_RATIO_ECC_CONC, THESIS_REPOSE_DEG, Regime)
+from analysis.validation.regime import (
+    THESIS_B_OVER_D,
+    THESIS_FCB_RADIUS_M,
+    THESIS_LEVELS_M,
+    THESIS_RATE_RATIO_ECC_CONC,
+    THESIS_REPOSE_DEG,
+    Regime,
+)
 
 DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
 
@@ -171,7 +177,7 @@ def _b(r: dict) -> float:
 
 def _ratios(p) -> list[float]:
     out = []
-    for name, runs in p.companions.items():
+    for runs in p.companions.values():
         for base, comp in zip(p.runs, runs):
             out.append(comp["rate_m2_per_s"] / base["rate_m2_per_s"])
     return out

@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable
-
+from analysis.core.tracer_groups import distances, level_heights, times_or_total
 from analysis.methods.fcb_cov import cov_peak
 from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
 from analysis.report.tools import Report, finish_level_grid, fmt, level_grid
-from analysis.core.tracer_groups import distances, level_heights, times_or_total
+from silo_io.residence_table import ResidenceTable
 
 
 def _mean_curves(ax, table: ResidenceTable, x: np.ndarray, t: np.ndarray, levels, unit: float,

@@ -15,21 +15,40 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.core.geometry import geometry_from_header
 from analysis.methods import discharge_rate as dr
 from analysis.methods.dilation import dilation, flowing_bulk_density
 from analysis.methods.fcb_cov import cov_peak
-from analysis.core.geometry import geometry_from_header
 from analysis.report.inverse import inverse_section
 from analysis.report.kinematic import kinematic_section
 from analysis.report.residence import dataset_section
 from analysis.report.tools import Report, fmt
-from analysis.thesis.checks import (compare_cells, pcb_volume_checks, recompute_table_4_3,
-                            recompute_table_8_1, table_3_2_from_3_1, table_5_2_from_5_1,
-                            table_8_1_as_cells)
-from analysis.thesis.loaders import (front_wall_position, load_table_3_3, load_table_3_4, load_table_3_5,
-                          load_table_3_6, load_table_3_7, read_data_file, ring_statistics)
-from analysis.thesis.tables import (load_table_4_2, load_table_4_3, load_table_8_1,
-                            pcb_discharge_rate_m3_s, thesis_facts)
+from analysis.thesis.checks import (
+    compare_cells,
+    pcb_volume_checks,
+    recompute_table_4_3,
+    recompute_table_8_1,
+    table_3_2_from_3_1,
+    table_5_2_from_5_1,
+    table_8_1_as_cells,
+)
+from analysis.thesis.loaders import (
+    front_wall_position,
+    load_table_3_3,
+    load_table_3_4,
+    load_table_3_5,
+    load_table_3_6,
+    load_table_3_7,
+    read_data_file,
+    ring_statistics,
+)
+from analysis.thesis.tables import (
+    load_table_4_2,
+    load_table_4_3,
+    load_table_8_1,
+    pcb_discharge_rate_m3_s,
+    thesis_facts,
+)
 
 #: Mean total discharge time of BDC1-3 (244, 249, 243 s, Table 3.3 caption), and 3.5.3's 246 s.
 BDC_TOTAL_TIME_S = 246.0

@@ -15,11 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from silo_io.run_log import read_run
-
 from analysis.report.tools import Report, fmt, plt
 from analysis.validation.scorecard import aggregate, stats
 from analysis.validation.truth_extract import _window_frames
+from silo_io.run_log import read_run
 
 DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
 
@@ -332,8 +331,8 @@ def headline_table(reports: list[Path]) -> list[str]:
 
 def regime_section(rep: Report, regimes: list[dict]) -> None:
     """The runs' measured flow regime beside the thesis's (:mod:`analysis.report.regime`)."""
-    from analysis.validation.regime import Regime
     from analysis.report.regime import regime_figure, regime_table
+    from analysis.validation.regime import Regime
     regs = [Regime.from_dict(r) for r in regimes]
     rep.section("Flow regime (measured from the truth)",
                 "Fully developed window (20-60 % of the exits); the thesis's model silo had "

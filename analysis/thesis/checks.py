@@ -12,10 +12,16 @@ import math
 
 import numpy as np
 
+from analysis.thesis.tables import (
+    load_table_3_1,
+    load_table_3_2,
+    load_table_5_1,
+    load_table_5_2,
+    pcb_discharge_rate_m3_s,
+    pcb_remaining_volume_m3,
+    thesis_facts,
+)
 from silo_io.residence_table import ResidenceTable
-
-from analysis.thesis.tables import (load_table_3_1, load_table_3_2, load_table_5_1, load_table_5_2,
-                            pcb_discharge_rate_m3_s, pcb_remaining_volume_m3, thesis_facts)
 
 
 def compare_cells(printed: dict, ours: dict, rtol: float = 0.02) -> list[dict]:

@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import math
 import tomllib
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
-
 from analysis.thesis.loaders import _data_path, _number, read_data_file
+from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
 
 #: column-name unit suffixes understood in the data files, and their factor to SI
 UNIT_FACTORS = {"mm": 1e-3, "m": 1.0, "s": 1.0, "hr": 3600.0, "cm3": 1e-6, "pct": 1.0,
@@ -139,7 +138,7 @@ def load_table_5_2() -> dict[str, np.ndarray]:
 # ---------------------------------------------------------------- the scalar facts
 
 
-@lru_cache(maxsize=None)
+@cache
 def thesis_facts() -> dict[str, dict]:
     """``thesis_facts.toml``: ``model_silo`` and ``full_scale_silo`` facts in SI units (each key
     names its unit; the source is the comment above it in the file)."""

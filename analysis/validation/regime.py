@@ -50,9 +50,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import curve_fit
 
-from silo_io.run_log import RunLog
-
 from analysis.validation.truth_extract import _window_frames, fcb_truth_at_levels
+from silo_io.run_log import RunLog
 
 #: The thesis's model-silo marker levels 1-5 [m] (§3.2.3) and its fill height [m].
 THESIS_LEVELS_M = (0.1, 0.2, 0.3, 0.4, 0.5)
@@ -162,7 +161,7 @@ class Regime:
                 "fcb_profile_m": {k: v.tolist() for k, v in self.fcb_profile_m.items()}}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Regime":
+    def from_dict(cls, d: dict) -> Regime:
         """Inverse of :meth:`to_dict` (the cached ``regime.json`` of a calibration run)."""
         arr = lambda v: np.array([np.nan if x is None else x for x in v], float)  # noqa: E731
         hw = float(d["half_width_m"])

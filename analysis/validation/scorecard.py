@@ -44,21 +44,29 @@ import warnings
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable
-from silo_io.run_log import RunLog
-
+from analysis.core.geometry import geometry_from_header
+from analysis.core.tracer_groups import level_heights
+from analysis.inverse.residence_field import ResidenceField
+from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
 from analysis.methods.dilation import dilation_from_profiles
 from analysis.methods.fcb_cov import cov_peak
 from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
-from analysis.core.geometry import geometry_from_header
-from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
-from analysis.models.kinematic_fit import FitError, centre_line_B, discharge_of, fit_engineering_model
-from analysis.inverse.residence_field import ResidenceField
-from analysis.validation.truth_extract import (B_truth, _window_frames, dilation_truth, fcb_truth_at_levels,
-                            speed_profile_truth)
-from analysis.core.tracer_groups import level_heights
-
+from analysis.models.kinematic_fit import (
+    FitError,
+    centre_line_B,
+    discharge_of,
+    fit_engineering_model,
+)
+from analysis.validation.truth_extract import (
+    B_truth,
+    _window_frames,
+    dilation_truth,
+    fcb_truth_at_levels,
+    speed_profile_truth,
+)
+from silo_io.residence_table import ResidenceTable
+from silo_io.run_log import RunLog
 
 #: a stream tube faster than this many times the truth's peak speed marks a degenerate fan
 DEGENERATE_SPEED = 10.0

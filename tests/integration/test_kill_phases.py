@@ -153,8 +153,8 @@ def test_two_validations_or_calibrations_into_one_out_the_second_is_refused(argv
 def test_settling_that_hits_its_limit_says_so(tmp_path, capsys):
     assert main(["run", "tiny", "--out", str(tmp_path / "o"), "--quiet"]) == 0
     capsys.readouterr()
-    from silo.calibration import apply_overrides
     from dem.scenario import builtin_text
+    from silo.calibration import apply_overrides
     f = tmp_path / "s.toml"
     f.write_text(apply_overrides(builtin_text("tiny"), [("filling.settle_time_limit_s", 0.05),
                                                         ("discharge.time_limit_s", 0.5)]))

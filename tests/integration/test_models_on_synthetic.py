@@ -11,9 +11,9 @@ constant time, scores about a third).
 import numpy as np
 import pytest
 
-from analysis.models.engineering_model import predict
-from analysis.methods.fcb_jump import jump_rule
 from analysis.core.geometry import geometry_from_header
+from analysis.methods.fcb_jump import jump_rule
+from analysis.models.engineering_model import predict
 from analysis.models.kinematic_fcb import fcb_trajectory_type
 from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model, model_inputs
 from dem.scenario import load_scenario, parse_scenario
@@ -78,9 +78,9 @@ def test_inverse_formulations_on_planar_runs(tiny_run, eccentric_table):
     """Both inverse formulations run on planar `silo run` tables (issue 5): the stream-tube fan
     converges with its edges inside the walls and carries the rate given; the single path fits
     (its planar failure is the expected failure of tests/unit/analysis/inverse/test_inverse.py)."""
+    from analysis.inverse.residence_field import ResidenceField
     from analysis.inverse.single_path import fit_path
     from analysis.inverse.stream_tubes import fit_stream_tubes
-    from analysis.inverse.residence_field import ResidenceField
 
     out, _ = tiny_run
     for table in (read_table(out / "residence_times.csv"), eccentric_table):

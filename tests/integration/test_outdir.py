@@ -64,10 +64,9 @@ def test_ctrl_c_leaves_the_earlier_run_and_keeps_its_own_log_under_a_name_that_s
 
 def test_lock_refuses_a_second_writer_and_takes_over_a_stale_lock(tmp_path):
     target = tmp_path / "x"
-    with locked(target):
-        with pytest.raises(OutputError, match=r"x: in use by process \d+ on .*; wait for it"):
-            with locked(target, wait_s=0.2, poll_s=0.05):
-                pass
+    with locked(target), pytest.raises(OutputError, match=r"x: in use by process \d+ on .*; wait for it"), \
+            locked(target, wait_s=0.2, poll_s=0.05):
+        pass
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     import socket
@@ -127,7 +126,6 @@ def test_waiting_for_another_writer_of_a_cache_entry_has_a_limit(tmp_path, monke
     monkeypatch.setenv("SILO_CACHE_WAIT_S", "0.3")
     d = tmp_path / "runs" / "k"
     t0 = time.monotonic()
-    with locked(d):
-        with pytest.raises(OutputError, match=r"k: in use by process \d+"):
-            simulate(builtin_text("tiny"), 1, str(d))
+    with locked(d), pytest.raises(OutputError, match=r"k: in use by process \d+"):
+        simulate(builtin_text("tiny"), 1, str(d))
     assert time.monotonic() - t0 < 10

@@ -5,7 +5,13 @@ import time
 import pytest
 
 from dem.cost import MAX_PARTICLE_STEPS_FACTOR, estimate, refusal
-from dem.scenario import ScenarioError, builtin_text, default_scenario, load_scenario, parse_scenario
+from dem.scenario import (
+    ScenarioError,
+    builtin_text,
+    default_scenario,
+    load_scenario,
+    parse_scenario,
+)
 from silo.calibration import apply_overrides
 
 

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from silo_io.residence_table import (ResidenceTable, TableError, experiment_dict, geometry_dict,
-                                     parse_table, read_table, write_table)
+from silo_io.residence_table import (
+    ResidenceTable,
+    TableError,
+    experiment_dict,
+    geometry_dict,
+    parse_table,
+    read_table,
+    write_table,
+)
 
 ROWS = [
     {"test": "A", "level": 1, "z_m": 0.1, "offset_m": -0.06, "tracer": 1, "residence_s": 3.25, "ring": 1},

@@ -4,8 +4,7 @@ import re
 
 import pytest
 
-from dem.scenario import (ScenarioError, builtin_names, builtin_text, load_scenario,
-                          parse_scenario)
+from dem.scenario import ScenarioError, builtin_names, builtin_text, load_scenario, parse_scenario
 
 BASE = builtin_text("tiny")
 
@@ -55,7 +54,8 @@ def test_shipped_scenarios_all_load():
 
 def test_resolved_scenario_is_immutable_and_has_thesis_template():
     s = parse_scenario(BASE)
-    with pytest.raises(Exception):
+    import dataclasses
+    with pytest.raises(dataclasses.FrozenInstanceError):
         s.geometry.width_m = 1.0  # frozen dataclass
     # thesis template: 8 levels x (centre + 5 offsets each side) = 88 tracers
     assert len(s.tracers.tracers(s.geometry)) == 88

@@ -4,9 +4,15 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
-from analysis.core.geometry import (AxisymmetricGeometry, HalfCylinderGeometry, PlanarGeometry,
-                               geometry_from_header)
+from analysis.core.geometry import (
+    AxisymmetricGeometry,
+    Geometry,
+    HalfCylinderGeometry,
+    PlanarGeometry,
+    geometry_from_header,
+)
 
 
 def test_planar_linear_channel_area():
@@ -68,11 +74,6 @@ def test_header_and_bad_samples():
 
 
 # ---------------------------------------------------------------- the Geometry protocol
-
-from scipy.integrate import trapezoid  # noqa: E402
-
-from analysis.core.geometry import (AxisymmetricGeometry, Geometry, HalfCylinderGeometry,  # noqa: E402
-                                    PlanarGeometry)
 
 GEOMETRIES = [PlanarGeometry(0.65, 0.325, 0.065), PlanarGeometry(0.4, 0.05, 0.07, depth_m=0.2),
               AxisymmetricGeometry(0.3, 0.06), HalfCylinderGeometry(0.325, 0.065)]

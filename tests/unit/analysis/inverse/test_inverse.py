@@ -25,12 +25,12 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_trapezoid
 
-from analysis.models.engineering_model import Discharge, predict
 from analysis.core.geometry import HalfCylinderGeometry, PlanarGeometry
+from analysis.inverse.residence_field import ResidenceField
 from analysis.inverse.single_path import fit_path, velocity_profile
 from analysis.inverse.stream_tubes import fit_stream_tubes
+from analysis.models.engineering_model import Discharge, predict
 from analysis.models.kinematic import velocity
-from analysis.inverse.residence_field import ResidenceField
 
 B = 0.0066
 Z = np.arange(1, 9) / 10

@@ -5,9 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from analysis.methods.dilation import (dead_zone_volume, dilation, flowing_bulk_density,
-                               mean_discharge_rate)
 from analysis.core.geometry import HalfCylinderGeometry, PlanarGeometry
+from analysis.methods.dilation import (
+    dead_zone_volume,
+    dilation,
+    flowing_bulk_density,
+    mean_discharge_rate,
+)
 from analysis.thesis.loaders import read_data_file
 
 
@@ -26,7 +30,7 @@ def test_table_3_8_reproduced():
         psi.append(100 * p)
         assert 100 * p == pytest.approx(r["dilation_pct"], abs=0.15)
         assert r["q_exit_cm3"] == pytest.approx(497.0 * r["time_s"], rel=1e-9)  # (3.9), q = 4.97e-4
-    assert 17.0 <= min(psi) and max(psi) <= 18.7
+    assert min(psi) >= 17.0 and max(psi) <= 18.7
     assert np.mean(psi) == pytest.approx(17.7, abs=0.1)  # SPEC 4.2: mean 17.7 %
     # the printed 30 s Q_flow (287204.4 cm^3) would give 1.9 %: the typo the data file corrects
     r30 = next(r for r in rows if r["time_s"] == 30)
@@ -58,8 +62,8 @@ def test_planar_dead_zone():
 def test_dilation_from_profiles_planar_and_axisymmetric():
     """Manufactured profiles with closed-form volumes: a straight-sided channel of half width
     c up to height H, a V crater of depth h at 45 deg; psi = (Q_exit - Q_cone) / Q_flow."""
-    from analysis.methods.dilation import dilation_from_profiles
     from analysis.core.geometry import HalfCylinderGeometry, PlanarGeometry
+    from analysis.methods.dilation import dilation_from_profiles
 
     c, H, h, z0 = 0.05, 0.4, 0.1, 0.5
     z = np.linspace(0.0, H, 41)

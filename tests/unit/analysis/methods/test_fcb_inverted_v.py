@@ -7,7 +7,6 @@ from analysis.methods.fcb_inverted_v import classify, inverted_v
 from analysis.thesis.loaders import load_table_3_3, load_table_3_6
 
 
-
 def test_bdc_within_one_tracer_spacing_of_table_3_6():
     """Issue 3: the inverted-V FCB for BDC within one tracer spacing (60 mm) of Table 3.6."""
     r = inverted_v(load_table_3_3(), total_time_s=246.0)

@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from analysis.models.engineering_model import Crater, Discharge, predict
 from analysis.core.geometry import AxisymmetricGeometry, HalfCylinderGeometry, PlanarGeometry
+from analysis.models.engineering_model import Crater, Discharge, predict
 from analysis.models.kinematic import semi_infinite_velocity
 
 B = 0.005

@@ -11,10 +11,14 @@ import math
 import numpy as np
 import pytest
 
-from analysis.models.engineering_model import Discharge, predict
 from analysis.core.geometry import HalfCylinderGeometry, PlanarGeometry
-from analysis.models.kinematic_fcb import fcb_centre_line_fraction, fcb_flux_streamline, fcb_trajectory_type
-from analysis.models.kinematic_fit import FitError, centre_line_B, fit_engineering_model
+from analysis.models.engineering_model import Discharge, predict
+from analysis.models.kinematic_fcb import (
+    fcb_centre_line_fraction,
+    fcb_flux_streamline,
+    fcb_trajectory_type,
+)
+from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model
 from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
 
 
@@ -53,9 +57,9 @@ def test_fit_intervals_cover_with_noise(planar_case):
     g, table, true = planar_case
     rng = np.random.default_rng(3)
     noisy = ResidenceTable.from_rows(
-        [{"test": "M", "level": int(l), "z_m": z, "offset_m": s, "tracer": int(k),
+        [{"test": "M", "level": int(lv), "z_m": z, "offset_m": s, "tracer": int(k),
           "residence_s": None if not np.isfinite(t) else t + rng.normal(0, 0.05)}
-         for l, z, s, k, t in zip(table.level, table.z_m, table.offset_m, table.tracer,
+         for lv, z, s, k, t in zip(table.level, table.z_m, table.offset_m, table.tracer,
                                   table.residence_s)], geometry=table.geometry,
         experiment=table.experiment)
     params, _ = fit_engineering_model(noisy, g, B0_m=0.009, top_layer0_m=0.03)

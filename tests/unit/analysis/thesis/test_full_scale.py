@@ -8,9 +8,9 @@ r = 0.921 m at levels 4, 5 and 6), Table 4.2 as transcribed.
 import numpy as np
 import pytest
 
+from analysis.core.geometry import geometry_from_header
 from analysis.methods.fcb_cov import cov_peak
 from analysis.methods.fcb_jump import jump_rule
-from analysis.core.geometry import geometry_from_header
 from analysis.thesis.tables import load_table_4_2, thesis_facts
 
 

@@ -32,7 +32,7 @@ def test_negative_time():
 
 
 def test_duplicated_row():
-    line = next(l for l in GOOD.splitlines() if l.startswith("BDC1,2,"))
+    line = next(ln for ln in GOOD.splitlines() if ln.startswith("BDC1,2,"))
     assert "test BDC1 level 2 given twice" in _error(GOOD + line + "\n")
 
 
@@ -74,7 +74,7 @@ def test_pcb_ring_outside_template():
 
 
 def test_pcb_duplicated_marker():
-    line = next(l for l in PCB.splitlines() if l.startswith("0.921,3,"))
+    line = next(ln for ln in PCB.splitlines() if ln.startswith("0.921,3,"))
     assert "ring 0.921 m row 3 given twice" in _pcb_error(PCB + line + "\n")
 
 

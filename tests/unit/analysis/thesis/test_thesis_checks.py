@@ -11,13 +11,24 @@ import math
 import numpy as np
 import pytest
 
-from analysis.thesis.checks import (compare_cells, pcb_volume_checks, recompute_table_4_3,
-                                    recompute_table_8_1, table_3_2_from_3_1, table_5_2_from_5_1,
-                                    table_8_1_as_cells)
+from analysis.thesis.checks import (
+    compare_cells,
+    pcb_volume_checks,
+    recompute_table_4_3,
+    recompute_table_8_1,
+    table_3_2_from_3_1,
+    table_5_2_from_5_1,
+    table_8_1_as_cells,
+)
 from analysis.thesis.loaders import load_table_3_3
-from analysis.thesis.tables import (load_inverse_table, load_table_4_2, load_table_4_3,
-                                    load_table_8_1, pcb_discharge_rate_m3_s,
-                                    pcb_remaining_volume_m3)
+from analysis.thesis.tables import (
+    load_inverse_table,
+    load_table_4_2,
+    load_table_4_3,
+    load_table_8_1,
+    pcb_discharge_rate_m3_s,
+    pcb_remaining_volume_m3,
+)
 
 #: Table 4.3 cells outside 2 % that rounding Table 4.2 to 0.01 hr explains (the bound of
 #: cov_rounding_bound_pct, plus the 0.005 point of the printed CoV's own rounding)

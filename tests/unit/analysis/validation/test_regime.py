@@ -5,15 +5,22 @@ import math
 import numpy as np
 import pytest
 
-from analysis.validation.regime import (THESIS_FCB_RADIUS_M, THESIS_RATE_RATIO_ECC_CONC, Regime,
-                             gaussian_sigma, jammed, measure_regime, standard_heights)
+from analysis.validation.regime import (
+    THESIS_FCB_RADIUS_M,
+    THESIS_RATE_RATIO_ECC_CONC,
+    Regime,
+    gaussian_sigma,
+    jammed,
+    measure_regime,
+    standard_heights,
+)
 from silo_io.run_log import RunLog, read_run
 
 
 def test_thesis_targets_are_table_3_6_and_section_3_10():
     # Table 3.6, concentric column; §3.10 remark 2: 5.32 and 4.97 x 1e-4 m^3/s
     assert THESIS_FCB_RADIUS_M == (0.0882, 0.1412, 0.1676, 0.1765, 0.1794)
-    assert THESIS_RATE_RATIO_ECC_CONC == pytest.approx(1.070, abs=5e-4)
+    assert pytest.approx(1.070, abs=5e-4) == THESIS_RATE_RATIO_ECC_CONC
     np.testing.assert_allclose(standard_heights(0.87), [0.1, 0.2, 0.3, 0.4, 0.5], rtol=1e-12)
 
 
