@@ -4,12 +4,13 @@
 #                two fills simulated on Dask, the synthetic experiments analysed by every
 #                method and scored against the truth; the scorecard is out/default/scorecard.md
 #   make test  - create .venv, install the project with its test extra, run the test suite
+#   make lint  - ruff (lint and format check) and the import contracts (lint-imports)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-slow bench validation validation-full-scale calibrate beverloo clean
+.PHONY: run test lint format test-slow bench validation validation-full-scale calibrate beverloo clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -51,6 +52,15 @@ beverloo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/lint-imports
+
+format: $(STAMP)
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow

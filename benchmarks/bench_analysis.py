@@ -48,14 +48,24 @@ def main(argv=None) -> int:
     g = geometry_from_header(bdc.geometry)
     inputs = model_inputs(bdc)
     rows = []
-    t, p = best(lambda: predict(g, bdc.offset_m, bdc.z_m, B_m=0.0066, top_layer_m=0.1, **inputs),
-                a.repeat)
-    rows.append(("predict every tracer of the model silo (Table 3.3, "
-                 f"{len(bdc)} tracers, {len(np.unique(np.c_[bdc.offset_m, bdc.z_m], axis=0))} positions)",
-                 t, "< 1 s"))
+    t, p = best(
+        lambda: predict(g, bdc.offset_m, bdc.z_m, B_m=0.0066, top_layer_m=0.1, **inputs), a.repeat
+    )
+    rows.append(
+        (
+            "predict every tracer of the model silo (Table 3.3, "
+            f"{len(bdc)} tracers, {len(np.unique(np.c_[bdc.offset_m, bdc.z_m], axis=0))} positions)",
+            t,
+            "< 1 s",
+        )
+    )
     t, (par, res) = best(lambda: fit_engineering_model(bdc, g), a.repeat)
-    rows.append((f"fit B and h_t to BDC1-3 (3 starts, {res.nfev} evaluations in the best)", t, "< 10 s"))
-    t, _ = best(lambda: fit_engineering_model(bdc, g, fit_top_layer=False, top_layer0_m=0.1), a.repeat)
+    rows.append(
+        (f"fit B and h_t to BDC1-3 (3 starts, {res.nfev} evaluations in the best)", t, "< 10 s")
+    )
+    t, _ = best(
+        lambda: fit_engineering_model(bdc, g, fit_top_layer=False, top_layer0_m=0.1), a.repeat
+    )
     rows.append(("fit B alone to BDC1-3 (h_t = 100 mm)", t, "< 10 s"))
     full = load_table_4_2()
     pcb = full.select(np.isfinite(full.residence_s))
@@ -66,6 +76,7 @@ def main(argv=None) -> int:
     from analysis.inverse.residence_field import ResidenceField
     from analysis.inverse.single_path import fcb_at_time, fit_path
     from analysis.thesis.tables import load_inverse_table, load_table_8_1
+
     t81 = load_table_8_1()
     field = ResidenceField.from_grid(t81["z_m"], t81["r_m"], t81["residence_s"], 246.0)
     half = HalfCylinderGeometry(0.325, 0.065)
@@ -73,13 +84,31 @@ def main(argv=None) -> int:
     t, _ = best(lambda: fit_path(half, field, 0.100, zn), a.repeat)
     rows.append(("one path fit (start 100 mm at level 7, Table 8.1)", t, "< 0.2 s"))
     trials = load_inverse_table("8.2")["r0_m"]
-    t, _ = best(lambda: fcb_at_time(half, field, zn, trials, q_exit_m3=4.97e-3, q_cone_m3=2.65e-3,
-                                    dilation=0.177, fill_height_m=0.87, repose_deg=34.0), a.repeat)
+    t, _ = best(
+        lambda: fcb_at_time(
+            half,
+            field,
+            zn,
+            trials,
+            q_exit_m3=4.97e-3,
+            q_cone_m3=2.65e-3,
+            dilation=0.177,
+            fill_height_m=0.87,
+            repose_deg=34.0,
+        ),
+        a.repeat,
+    )
     rows.append(("time-dependent FCB at 10 s: 6 trials and the constrained solve", t, "< 2 s"))
-    lines = [f"Machine: {platform.processor() or platform.machine()}, Python "
-             f"{platform.python_version()}; best of {a.repeat}.", "",
-             "| task | wall time [s] | first (cold) run [s] | target |", "|---|---|---|---|"]
-    lines += [f"| {name} | {t:.2f} | {c:.2f} | {target} |" for (name, t, target), c in zip(rows, COLD)]
+    lines = [
+        f"Machine: {platform.processor() or platform.machine()}, Python "
+        f"{platform.python_version()}; best of {a.repeat}.",
+        "",
+        "| task | wall time [s] | first (cold) run [s] | target |",
+        "|---|---|---|---|",
+    ]
+    lines += [
+        f"| {name} | {t:.2f} | {c:.2f} | {target} |" for (name, t, target), c in zip(rows, COLD)
+    ]
     text = "\n".join(lines) + "\n"
     if a.out:
         Path(a.out).write_text(text)

@@ -36,10 +36,16 @@ def beverloo(D, C, k, n, d=1.0):
 def fit(widths_m, rates, d):
     """((C, k, n), standard errors) with n free, and ((C, k), errors) with n = 1.5."""
     D, W = np.asarray(widths_m, float), np.asarray(rates, float)
-    p, cov = curve_fit(lambda D_, C, k, n: beverloo(D_, C, k, n, d), D, W, p0=(0.5, 1.5, 1.5),
-                       bounds=([0, 0, 0.5], [10, 6, 3]))
-    p15, cov15 = curve_fit(lambda D_, C, k: beverloo(D_, C, k, 1.5, d), D, W, p0=(0.5, 1.5),
-                           bounds=([0, 0], [10, 6]))
+    p, cov = curve_fit(
+        lambda D_, C, k, n: beverloo(D_, C, k, n, d),
+        D,
+        W,
+        p0=(0.5, 1.5, 1.5),
+        bounds=([0, 0, 0.5], [10, 6, 3]),
+    )
+    p15, cov15 = curve_fit(
+        lambda D_, C, k: beverloo(D_, C, k, 1.5, d), D, W, p0=(0.5, 1.5), bounds=([0, 0], [10, 6])
+    )
     return (p, np.sqrt(np.diag(cov))), (p15, np.sqrt(np.diag(cov15)))
 
 
@@ -58,6 +64,7 @@ def main(argv=None) -> int:
     from dem.scenario import builtin_text, parse_scenario
     from silo.calibration import apply_overrides, run_point
     from silo.validation import _progress_loop, client_for, run_key
+
     path = Path(args.scenario)
     base = path.read_text() if path.is_file() else builtin_text(args.scenario)
     d = parse_scenario(base).material.diameter_m
@@ -68,10 +75,15 @@ def main(argv=None) -> int:
     jobs, futs, dirs = [], {}, {}
     try:
         for D in widths:
-            text = apply_overrides(base, [("geometry.outlet_width_m", round(D, 6)),
-                                          ("geometry.outlet_position", "concentric"),
-                                          ("filling.fill_height_m", args.fill_m),
-                                          ("discharge.time_limit_s", args.time_limit_s)])
+            text = apply_overrides(
+                base,
+                [
+                    ("geometry.outlet_width_m", round(D, 6)),
+                    ("geometry.outlet_position", "concentric"),
+                    ("filling.fill_height_m", args.fill_m),
+                    ("discharge.time_limit_s", args.time_limit_s),
+                ],
+            )
             for s in seeds:
                 key = run_key(parse_scenario(text), s)
                 f = client.submit(run_point, text, s, str(out / "runs" / key), None, pure=False)
@@ -88,30 +100,50 @@ def main(argv=None) -> int:
     jam = [bool(r[2]["jammed"]) for r in rows]
     ok = np.isfinite(W) & ~np.array(jam)
     (p, se), (p15, se15) = fit(D[ok], W[ok], d)
-    lines = [f"Beverloo law on `{args.scenario}` (d = {1000 * d:.1f} mm, fill {args.fill_m} m, "
-             f"seeds {seeds}); bulk rate W [m^2/s] per run:", "",
-             "| outlet [d] | outlet [mm] | " + " | ".join(f"seed {s}" for s in seeds) + " |",
-             "|---|---|" + "---|" * len(seeds)]
+    lines = [
+        f"Beverloo law on `{args.scenario}` (d = {1000 * d:.1f} mm, fill {args.fill_m} m, "
+        f"seeds {seeds}); bulk rate W [m^2/s] per run:",
+        "",
+        "| outlet [d] | outlet [mm] | " + " | ".join(f"seed {s}" for s in seeds) + " |",
+        "|---|---|" + "---|" * len(seeds),
+    ]
     for Dw in widths:
-        cells = [f"{r[2]['rate_m2_per_s']:.4f}{' (jam)' if r[2]['jammed'] else ''}"
-                 for r in rows if r[0] == Dw]
+        cells = [
+            f"{r[2]['rate_m2_per_s']:.4f}{' (jam)' if r[2]['jammed'] else ''}"
+            for r in rows
+            if r[0] == Dw
+        ]
         lines.append(f"| {Dw / d:.0f} | {1000 * Dw:.0f} | " + " | ".join(cells) + " |")
-    lines += ["", f"Fit W = C sqrt(g) (D - k d)^n, all free: **n = {p[2]:.2f} ± {se[2]:.2f}**, "
-              f"k = {p[1]:.2f} ± {se[1]:.2f}, C = {p[0]:.3f} ± {se[0]:.3f} (2-D theory and Choi "
-              f"et al. 2005: n = 1.5). With n fixed at 1.5: k = {p15[1]:.2f} ± {se15[1]:.2f}, "
-              f"C = {p15[0]:.3f} ± {se15[0]:.3f}. Jammed runs left out: {sum(jam)}.", ""]
+    lines += [
+        "",
+        f"Fit W = C sqrt(g) (D - k d)^n, all free: **n = {p[2]:.2f} ± {se[2]:.2f}**, "
+        f"k = {p[1]:.2f} ± {se[1]:.2f}, C = {p[0]:.3f} ± {se[0]:.3f} (2-D theory and Choi "
+        f"et al. 2005: n = 1.5). With n fixed at 1.5: k = {p15[1]:.2f} ± {se15[1]:.2f}, "
+        f"C = {p15[0]:.3f} ± {se15[0]:.3f}. Jammed runs left out: {sum(jam)}.",
+        "",
+    ]
     _figure(D, W, jam, d, p, p15, out / "beverloo.png")
-    (out / "beverloo.json").write_text(json.dumps({
-        "diameter_m": d, "widths_m": D.tolist(), "rates_m2_per_s": W.tolist(), "jammed": jam,
-        "free": {"C": p[0], "k": p[1], "n": p[2], "se": se.tolist()},
-        "n_1_5": {"C": p15[0], "k": p15[1], "se": se15.tolist()}}, indent=1))
+    (out / "beverloo.json").write_text(
+        json.dumps(
+            {
+                "diameter_m": d,
+                "widths_m": D.tolist(),
+                "rates_m2_per_s": W.tolist(),
+                "jammed": jam,
+                "free": {"C": p[0], "k": p[1], "n": p[2], "se": se.tolist()},
+                "n_1_5": {"C": p15[0], "k": p15[1], "se": se15.tolist()},
+            },
+            indent=1,
+        )
+    )
     text = "\n".join(lines) + "\n"
     print(text)
     if args.md:
-        Path(args.md).write_text("# Discharge: the 2-D Beverloo law on the calibrated material\n\n"
-                                 "`python benchmarks/bench_beverloo.py` regenerates this page "
-                                 "(`make beverloo`).\n\n" + text
-                                 + "\n![Beverloo](validation/beverloo.png)\n")
+        Path(args.md).write_text(
+            "# Discharge: the 2-D Beverloo law on the calibrated material\n\n"
+            "`python benchmarks/bench_beverloo.py` regenerates this page "
+            "(`make beverloo`).\n\n" + text + "\n![Beverloo](validation/beverloo.png)\n"
+        )
         fig_dst = Path(args.md).parent / "validation" / "beverloo.png"
         fig_dst.parent.mkdir(parents=True, exist_ok=True)
         fig_dst.write_bytes((out / "beverloo.png").read_bytes())
@@ -120,8 +152,10 @@ def main(argv=None) -> int:
 
 def _figure(D, W, jam, d, p, p15, path):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, ax = plt.subplots(figsize=(6, 4.2))
     jam = np.array(jam)
     ax.plot(D[~jam] / d, W[~jam], "ko", label="runs")

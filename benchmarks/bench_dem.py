@@ -31,7 +31,7 @@ def sized_scenario(n: int, discharge_s: float):
     text = re.sub(r"(?m)^outlet_width_m = .*$", f"outlet_width_m = {8 * d}", text)
     text = re.sub(r"(?m)^fill_height_m = .*$", f"fill_height_m = {1.3 * width:.4f}", text)
     text = re.sub(r"(?m)^time_limit_s = .*$", f"time_limit_s = {discharge_s}", text)
-    text = re.sub(r'(?m)^name = .*$', f'name = "bench-{n}"', text, count=1)
+    text = re.sub(r"(?m)^name = .*$", f'name = "bench-{n}"', text, count=1)
     return parse_scenario(text, where=f"bench-{n}")
 
 
@@ -39,10 +39,16 @@ def measure(scenario, path) -> dict:
     sim = Simulation(scenario, progress=False)
     r = sim.run(path)
     s = r.summary
-    return {"n": s["particles_filled"], "steps": s["sim_steps"], "wall_s": s["wall_time_s"],
-            "step_s": s["step_wall_time_s"], "fill_s": s["fill_wall_time_s"],
-            "discharge_s": s["discharge_wall_time_s"], "exits": s["particles_discharged"],
-            "t_sim": s["simulated_time_s"]}
+    return {
+        "n": s["particles_filled"],
+        "steps": s["sim_steps"],
+        "wall_s": s["wall_time_s"],
+        "step_s": s["step_wall_time_s"],
+        "fill_s": s["fill_wall_time_s"],
+        "discharge_s": s["discharge_wall_time_s"],
+        "exits": s["particles_discharged"],
+        "t_sim": s["simulated_time_s"],
+    }
 
 
 def main() -> int:
@@ -59,8 +65,11 @@ def main() -> int:
         # for the fill and the mean of start and end counts for the discharge
         m["particle_steps_per_s"] = m["n"] * m["steps"] / m["step_s"]
         rows.append(m)
-        print(f"{m['n']:6d} particles: {m['steps']} steps, wall {m['wall_s']:.1f} s, "
-              f"in Space.step {100 * m['step_s'] / m['wall_s']:.1f} %", flush=True)
+        print(
+            f"{m['n']:6d} particles: {m['steps']} steps, wall {m['wall_s']:.1f} s, "
+            f"in Space.step {100 * m['step_s'] / m['wall_s']:.1f} %",
+            flush=True,
+        )
     default = None
     if not args.skip_default:
         default = measure(default_scenario(), os.devnull)
@@ -74,15 +83,20 @@ def main() -> int:
         "|---|---|---|---|---|---|---|",
     ]
     for m in rows:
-        lines.append(f"| {m['n']} | {m['steps']} | {m['wall_s']:.1f} | "
-                     f"{100 * m['step_s'] / m['wall_s']:.1f} | {100 * (1 - m['step_s'] / m['wall_s']):.1f} | "
-                     f"{1e3 * m['step_s'] / m['steps']:.2f} | {m['particle_steps_per_s']:.3g} |")
+        lines.append(
+            f"| {m['n']} | {m['steps']} | {m['wall_s']:.1f} | "
+            f"{100 * m['step_s'] / m['wall_s']:.1f} | {100 * (1 - m['step_s'] / m['wall_s']):.1f} | "
+            f"{1e3 * m['step_s'] / m['steps']:.2f} | {m['particle_steps_per_s']:.3g} |"
+        )
     if default:
-        lines += ["", f"Default scenario ({DEFAULT_SCENARIO}, {default['n']} particles): "
-                  f"{default['steps']} steps, {default['t_sim']:.1f} s simulated, "
-                  f"{default['exits']} particles discharged, wall {default['wall_s']:.1f} s "
-                  f"(fill {default['fill_s']:.1f} s, discharge {default['discharge_s']:.1f} s), "
-                  f"{100 * default['step_s'] / default['wall_s']:.1f} % inside Space.step."]
+        lines += [
+            "",
+            f"Default scenario ({DEFAULT_SCENARIO}, {default['n']} particles): "
+            f"{default['steps']} steps, {default['t_sim']:.1f} s simulated, "
+            f"{default['exits']} particles discharged, wall {default['wall_s']:.1f} s "
+            f"(fill {default['fill_s']:.1f} s, discharge {default['discharge_s']:.1f} s), "
+            f"{100 * default['step_s'] / default['wall_s']:.1f} % inside Space.step.",
+        ]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:

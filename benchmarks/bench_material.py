@@ -28,6 +28,7 @@ from bench_space import build, ms_per_step  # noqa: E402
 def settled(scen):
     from dem.progress import Progress
     from dem.simulation import Simulation
+
     sim = Simulation(scen, progress=False)
     with Progress(False, "") as pr:
         return sim._fill(np.random.default_rng(scen.numerics.seed), pr)
@@ -39,13 +40,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="markdown table to write")
     args = ap.parse_args(argv)
     from dem.scenario import load_scenario
+
     rows = []
     for name in args.scenarios:
         scen = load_scenario(name)
         pos, radii = settled(scen)
         m = scen.material
-        label = (f"{name}: {len(radii)} {m.shape}s"
-                 + (f" ({m.polygon_sides} sides)" if m.shape == "polygon" else ""))
+        label = f"{name}: {len(radii)} {m.shape}s" + (
+            f" ({m.polygon_sides} sides)" if m.shape == "polygon" else ""
+        )
         configs = [("production", {})]
         if m.rolling_resistance > 0 or m.front_back_friction > 0:
             configs.append(("no per-particle constraints", {"motors": False}))
@@ -53,11 +56,16 @@ def main(argv=None) -> int:
         for what, kw in configs:
             ms = ms_per_step(build(scen, pos, radii, **kw))
             rows.append((label, what, len(radii), ms))
-            print(f"{label:50s} {what:30s} {ms:7.2f} ms/step "
-                  f"({len(radii) / ms * 1e3:.2e} particle-steps/s)", flush=True)
+            print(
+                f"{label:50s} {what:30s} {ms:7.2f} ms/step "
+                f"({len(radii) / ms * 1e3:.2e} particle-steps/s)",
+                flush=True,
+            )
     if args.out:
-        lines = ["| scenario | configuration | particles | ms per step | particle-steps/s |",
-                 "|---|---|---|---|---|"]
+        lines = [
+            "| scenario | configuration | particles | ms per step | particle-steps/s |",
+            "|---|---|---|---|---|",
+        ]
         lines += [f"| {a} | {b} | {n:,} | {ms:.2f} | {n / ms * 1e3:.2e} |" for a, b, n, ms in rows]
         Path(args.out).write_text("\n".join(lines) + "\n")
     return 0

@@ -21,8 +21,9 @@ sys.path.insert(0, __file__.rsplit("/", 1)[0])
 from bench_dem import sized_scenario  # noqa: E402
 
 
-def build(scen, pos, radii, *, spatial_hash=True, auto=True, motors=True,
-          iterations=None, threaded=False) -> pymunk.Space:
+def build(
+    scen, pos, radii, *, spatial_hash=True, auto=True, motors=True, iterations=None, threaded=False
+) -> pymunk.Space:
     """A space of the settled bed; ``motors``: the material's per-particle constraints
     (rolling-resistance motors, front/back-wall friction); ``threaded``: pymunk's threaded
     space with two threads."""
@@ -34,7 +35,7 @@ def build(scen, pos, radii, *, spatial_hash=True, auto=True, motors=True,
     s.collision_slop = scen.slop_m
     if spatial_hash:
         s.use_spatial_hash(scen.material.max_diameter_m, 2 * len(radii))
-    if not threaded:   # the threaded space has its own solver; its mode cannot be set
+    if not threaded:  # the threaded space has its own solver; its mode cannot be set
         s.solver_mode = pymunk.SolverMode.AUTO if auto else pymunk.SolverMode.BASELINE
     add_walls(s, scen.geometry, scen.material, scen.geometry.height_m, with_gate=True)
     bodies = add_particles(s, scen.material, pos, radii)
@@ -57,18 +58,22 @@ def main() -> int:
     rng = np.random.default_rng(1)
     # settle once, with the production settings
     from dem.simulation import Simulation
+
     sim = Simulation(scen, progress=False)
     from dem.progress import Progress
+
     with Progress(False, "") as pr:
         pos, radii = sim._fill(rng, pr)
     print(f"settled {len(radii)} disks", flush=True)
     rows = []
-    for label, kw in (("spatial hash, AUTO, motors (production)", {}),
-                      ("bounding-box tree, AUTO, motors", {"spatial_hash": False}),
-                      ("spatial hash, BASELINE, motors", {"auto": False}),
-                      ("spatial hash, AUTO, no motors", {"motors": False}),
-                      ("spatial hash, AUTO, motors, 6 iterations", {"iterations": 6}),
-                      ("spatial hash, AUTO, motors, 20 iterations", {"iterations": 20})):
+    for label, kw in (
+        ("spatial hash, AUTO, motors (production)", {}),
+        ("bounding-box tree, AUTO, motors", {"spatial_hash": False}),
+        ("spatial hash, BASELINE, motors", {"auto": False}),
+        ("spatial hash, AUTO, no motors", {"motors": False}),
+        ("spatial hash, AUTO, motors, 6 iterations", {"iterations": 6}),
+        ("spatial hash, AUTO, motors, 20 iterations", {"iterations": 20}),
+    ):
         rows.append((label, ms_per_step(build(scen, pos, radii, **kw))))
         print(f"{label:45s} {rows[-1][1]:6.2f} ms/step", flush=True)
     space = build(scen, pos, radii)

@@ -37,9 +37,11 @@ class Cost:
         return float(self.particles) * self.steps
 
     def line(self) -> str:
-        return (f"cost estimate: {self.particles:,} particles x up to {self.steps:,} steps = "
-                f"{self.particle_steps:.2g} particle-steps; truth grid {self.grid_cells:,} cells "
-                f"({self.grid_bytes / 2**20:.0f} MiB); log about {self.log_bytes / 2**20:.0f} MiB")
+        return (
+            f"cost estimate: {self.particles:,} particles x up to {self.steps:,} steps = "
+            f"{self.particle_steps:.2g} particle-steps; truth grid {self.grid_cells:,} cells "
+            f"({self.grid_bytes / 2**20:.0f} MiB); log about {self.log_bytes / 2**20:.0f} MiB"
+        )
 
 
 def estimate(scenario) -> Cost:
@@ -53,22 +55,32 @@ def estimate(scenario) -> Cost:
     frames = int(math.ceil(scenario.discharge.time_limit_s * scenario.logging.frame_rate_hz)) + 1
     cell = scenario.cell_m
     cells = max(1, round(g.width_m / cell)) * max(1, math.ceil(g.height_m * 1.2 / cell))
-    grid = cells * 8 * (6 + 3 * frames)          # one frame's fields + the means kept for B(z)
-    log = frames * (n * 6 * 4 * scenario.logging.particles + cells * 4 * 4 * scenario.logging.fields) / 2
+    grid = cells * 8 * (6 + 3 * frames)  # one frame's fields + the means kept for B(z)
+    log = (
+        frames
+        * (n * 6 * 4 * scenario.logging.particles + cells * 4 * 4 * scenario.logging.fields)
+        / 2
+    )
     return Cost(n, steps, frames, cells, float(grid), float(log))
 
 
 def refusal(cost: Cost, reference: Cost, time_step_s: float) -> str | None:
     """Why the run is refused (naming the key to change), or None."""
     if time_step_s < MIN_TIME_STEP_S:
-        return (f"[numerics].time_step_s = {time_step_s:g} s is below {MIN_TIME_STEP_S:g} s "
-                f"({cost.steps:,} steps)")
+        return (
+            f"[numerics].time_step_s = {time_step_s:g} s is below {MIN_TIME_STEP_S:g} s "
+            f"({cost.steps:,} steps)"
+        )
     if cost.particle_steps > MAX_PARTICLE_STEPS_FACTOR * reference.particle_steps:
-        return (f"{cost.particle_steps:.2g} particle-steps is "
-                f"{cost.particle_steps / reference.particle_steps:.0f} times the default "
-                f"scenario's (limit {MAX_PARTICLE_STEPS_FACTOR:.0f}); reduce "
-                f"[filling].fill_height_m / [geometry].width_m or [discharge].time_limit_s")
+        return (
+            f"{cost.particle_steps:.2g} particle-steps is "
+            f"{cost.particle_steps / reference.particle_steps:.0f} times the default "
+            f"scenario's (limit {MAX_PARTICLE_STEPS_FACTOR:.0f}); reduce "
+            f"[filling].fill_height_m / [geometry].width_m or [discharge].time_limit_s"
+        )
     if cost.grid_bytes > MAX_GRID_BYTES:
-        return (f"the truth grid needs {cost.grid_bytes / 2**30:.1f} GiB; raise "
-                f"[logging].field_cell_m or lower [logging].frame_rate_hz")
+        return (
+            f"the truth grid needs {cost.grid_bytes / 2**30:.1f} GiB; raise "
+            f"[logging].field_cell_m or lower [logging].frame_rate_hz"
+        )
     return None

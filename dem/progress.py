@@ -72,8 +72,15 @@ class Progress:
         if self._phase != phase:
             if self._bar is not None:
                 self._bar.close()
-            self._bar = tqdm(total=total, unit=unit, desc=f"{self.name} {phase}", leave=True,
-                             dynamic_ncols=True, file=sys.stderr, mininterval=0.5)
+            self._bar = tqdm(
+                total=total,
+                unit=unit,
+                desc=f"{self.name} {phase}",
+                leave=True,
+                dynamic_ncols=True,
+                file=sys.stderr,
+                mininterval=0.5,
+            )
             self._phase = phase
         return self._bar
 
@@ -82,8 +89,10 @@ class Progress:
         if not self.enabled:
             return
         if self._lines is not None:
-            self._lines(f"{self.name} fill: t={t_s:.2f} s, {added}/{total} particles, rms speed "
-                        f"{rms_m_per_s:.3g} m/s ({time.monotonic() - self._t0:.0f} s)")
+            self._lines(
+                f"{self.name} fill: t={t_s:.2f} s, {added}/{total} particles, rms speed "
+                f"{rms_m_per_s:.3g} m/s ({time.monotonic() - self._t0:.0f} s)"
+            )
             return
         bar = self._ensure("fill", total, "particles")
         bar.set_postfix_str(f"t={t_s:.2f} s rms speed={rms_m_per_s:.3g} m/s", refresh=False)
@@ -94,8 +103,10 @@ class Progress:
         if not self.enabled:
             return
         if self._lines is not None:
-            self._lines(f"{self.name} discharge: t={t_s:.1f} s, {out}/{max(expected_out, out)} "
-                        f"out, {left} left ({time.monotonic() - self._t0:.0f} s)")
+            self._lines(
+                f"{self.name} discharge: t={t_s:.1f} s, {out}/{max(expected_out, out)} "
+                f"out, {left} left ({time.monotonic() - self._t0:.0f} s)"
+            )
             return
         bar = self._ensure("discharge", max(expected_out, out), "particles")
         if out > bar.total:

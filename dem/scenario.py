@@ -131,8 +131,13 @@ class Material:
     def mean_area_m2(self) -> float:
         """Mean particle area for uniformly distributed diameters [m^2] (diameter: of the
         circumscribed disk for a polygon)."""
-        return (math.pi * self.diameter_m**2 / 4 * (1 + self.polydispersity**2 / 3)
-                * self.shape_area_factor)
+        return (
+            math.pi
+            * self.diameter_m**2
+            / 4
+            * (1 + self.polydispersity**2 / 3)
+            * self.shape_area_factor
+        )
 
 
 @dataclass(frozen=True)
@@ -148,7 +153,9 @@ class Filling:
         """Particles needed for the fill height (or the count given)."""
         if self.particle_count is not None:
             return self.particle_count
-        area = geometry.width_m * self.fill_height_m - _hopper_dead_area(geometry, self.fill_height_m)
+        area = geometry.width_m * self.fill_height_m - _hopper_dead_area(
+            geometry, self.fill_height_m
+        )
         return int(round(area * PACKING_FRACTION_ESTIMATE / material.mean_area_m2))
 
     def height_estimate_m(self, geometry: Geometry, material: Material) -> float:
@@ -279,21 +286,25 @@ def load_scenario(path: str | Path) -> Scenario:
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read scenario file ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
-        raise ScenarioError(f"{path}: not a UTF-8 text file (byte {exc.start}); expected a "
-                            f"scenario TOML") from None
+        raise ScenarioError(
+            f"{path}: not a UTF-8 text file (byte {exc.start}); expected a scenario TOML"
+        ) from None
     return parse_scenario(text, where=str(path))
 
 
 def builtin_names() -> list[str]:
-    return sorted(f.name[:-5] for f in resources.files("silo_scenarios").iterdir()
-                  if f.name.endswith(".toml"))
+    return sorted(
+        f.name[:-5] for f in resources.files("silo_scenarios").iterdir() if f.name.endswith(".toml")
+    )
 
 
 def builtin_text(name: str) -> str:
     f = resources.files("silo_scenarios") / f"{name}.toml"
     if not f.is_file():
-        raise ScenarioError(f"{name}: no such scenario file or shipped scenario; "
-                            f"expected a path or one of {', '.join(builtin_names())}")
+        raise ScenarioError(
+            f"{name}: no such scenario file or shipped scenario; "
+            f"expected a path or one of {', '.join(builtin_names())}"
+        )
     return f.read_text()
 
 
@@ -334,8 +345,18 @@ def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
     numerics = _read_numerics(top.sub("numerics"), where)
     top.done()
 
-    scen = Scenario(name, description, geometry, material, filling, tracers, discharge,
-                    logging, numerics, source=where)
+    scen = Scenario(
+        name,
+        description,
+        geometry,
+        material,
+        filling,
+        tracers,
+        discharge,
+        logging,
+        numerics,
+        source=where,
+    )
     return _resolve_and_check(scen, where)
 
 
@@ -347,10 +368,16 @@ def _read_geometry(g: _Section) -> Geometry:
     centre = g.get("outlet_centre_m", float, None)
     if centre is None:
         if pos not in OUTLET_POSITIONS:
-            g.fail("outlet_position", f"expected one of {', '.join(OUTLET_POSITIONS)} "
-                   f"(or give outlet_centre_m), got {pos!r}")
-        centre = {"concentric": width / 2, "half-eccentric": width / 4 + outlet_w / 4,
-                  "fully-eccentric": outlet_w / 2}[pos]
+            g.fail(
+                "outlet_position",
+                f"expected one of {', '.join(OUTLET_POSITIONS)} "
+                f"(or give outlet_centre_m), got {pos!r}",
+            )
+        centre = {
+            "concentric": width / 2,
+            "half-eccentric": width / 4 + outlet_w / 4,
+            "fully-eccentric": outlet_w / 2,
+        }[pos]
     else:
         pos = "custom"
     wall = g.get("wall_thickness_m", float, 0.0, nonneg=True)
@@ -363,15 +390,18 @@ def _read_geometry(g: _Section) -> Geometry:
     if outlet_w > width:
         g.fail("outlet_width_m", f"expected at most width_m = {width} m, got {outlet_w} m")
     if centre - outlet_w / 2 < -1e-12 or centre + outlet_w / 2 > width + 1e-12:
-        g.fail("outlet_centre_m", f"expected the outlet [{centre - outlet_w / 2:.4g}, "
-               f"{centre + outlet_w / 2:.4g}] m inside the floor [0, {width}] m")
+        g.fail(
+            "outlet_centre_m",
+            f"expected the outlet [{centre - outlet_w / 2:.4g}, "
+            f"{centre + outlet_w / 2:.4g}] m inside the floor [0, {width}] m",
+        )
     return Geometry(width, height, outlet_w, centre, pos, wall, hopper)
 
 
 def _read_material(m: _Section) -> Material:
     shape = m.get("shape", str, "disk", choices=("disk", "polygon"))
     sides = m.get("polygon_sides", int, 6)
-    if not 3 <= sides <= 12:        # checked for disks too: a typo must not wait for a shape
+    if not 3 <= sides <= 12:  # checked for disks too: a typo must not wait for a shape
         m.fail("polygon_sides", f"expected an integer in [3, 12], got {sides}")
     mat = Material(
         shape=shape,
@@ -439,7 +469,9 @@ def _read_discharge(d: _Section | None, where: str) -> Discharge:
         times = fd.numbers("times_s", nonneg=True)
         rates = fd.numbers("rate_m2_per_s", nonneg=True)
         if len(times) != len(rates):
-            fd.fail("rate_m2_per_s", f"expected {len(times)} values (one per times_s), got {len(rates)}")
+            fd.fail(
+                "rate_m2_per_s", f"expected {len(times)} values (one per times_s), got {len(rates)}"
+            )
         if any(b <= a for a, b in zip(times, times[1:])):
             fd.fail("times_s", "expected strictly increasing times")
         feeder = Feeder(times, rates, fd.get("source", str, ""))
@@ -492,47 +524,75 @@ def _resolve_and_check(s: Scenario, where: str) -> Scenario:
         raise ScenarioError(f"{where}: {loc}: {what}")
 
     if g.outlet_width_m < 3 * m.diameter_m:
-        fail("[geometry].outlet_width_m", f"expected at least 3 particle diameters "
-             f"({3 * m.diameter_m:.4g} m), got {g.outlet_width_m} m")
+        fail(
+            "[geometry].outlet_width_m",
+            f"expected at least 3 particle diameters "
+            f"({3 * m.diameter_m:.4g} m), got {g.outlet_width_m} m",
+        )
     if m.max_diameter_m > g.width_m / 4:
-        fail("[material].diameter_m", f"expected particles much smaller than the silo "
-             f"(largest {m.max_diameter_m:.4g} m > width/4)")
+        fail(
+            "[material].diameter_m",
+            f"expected particles much smaller than the silo "
+            f"(largest {m.max_diameter_m:.4g} m > width/4)",
+        )
     fill_h = f.height_estimate_m(g, m)
     if fill_h > g.height_m:
         key = "fill_height_m" if f.fill_height_m is not None else "particle_count"
-        fail(f"[filling].{key}", f"expected the fill (about {fill_h:.4g} m) below the walls "
-             f"(height_m = {g.height_m} m)")
+        fail(
+            f"[filling].{key}",
+            f"expected the fill (about {fill_h:.4g} m) below the walls (height_m = {g.height_m} m)",
+        )
     if s.numerics.time_step_s > 0.05 * math.sqrt(m.diameter_m / 9.81) * 10:
-        fail("[numerics].time_step_s", f"expected a step well below the particle time scale "
-             f"sqrt(d/g) = {math.sqrt(m.diameter_m / 9.81):.3g} s, got {s.numerics.time_step_s} s")
+        fail(
+            "[numerics].time_step_s",
+            f"expected a step well below the particle time scale "
+            f"sqrt(d/g) = {math.sqrt(m.diameter_m / 9.81):.3g} s, got {s.numerics.time_step_s} s",
+        )
 
     if s.logging.frame_rate_hz * s.numerics.time_step_s > 1.0:
-        fail("[logging].frame_rate_hz", f"expected at most one frame a step "
-             f"(<= {1 / s.numerics.time_step_s:g} Hz at time_step_s = {s.numerics.time_step_s:g} s), "
-             f"got {s.logging.frame_rate_hz:g} Hz")
+        fail(
+            "[logging].frame_rate_hz",
+            f"expected at most one frame a step "
+            f"(<= {1 / s.numerics.time_step_s:g} Hz at time_step_s = {s.numerics.time_step_s:g} s), "
+            f"got {s.logging.frame_rate_hz:g} Hz",
+        )
     n = f.count_for(g, m)
     if n < MIN_PARTICLES:
         key = "fill_height_m" if f.fill_height_m is not None else "particle_count"
-        fail(f"[filling].{key}", f"expected a fill of at least {MIN_PARTICLES} particles, "
-             f"got about {n}")
+        fail(
+            f"[filling].{key}",
+            f"expected a fill of at least {MIN_PARTICLES} particles, got about {n}",
+        )
 
     tr = s.tracers
     if tr.kind == "thesis":
         tr = TracerTemplate(
             "thesis",
             tuple(round(fr * fill_h, 9) for fr in THESIS_LEVEL_FRACTIONS),
-            tuple(sorted({round(sgn * fr * g.width_m / 2, 9)
-                          for fr in THESIS_OFFSET_FRACTIONS for sgn in (-1, 1)})),
+            tuple(
+                sorted(
+                    {
+                        round(sgn * fr * g.width_m / 2, 9)
+                        for fr in THESIS_OFFSET_FRACTIONS
+                        for sgn in (-1, 1)
+                    }
+                )
+            ),
         )
     else:
         for z in tr.levels_m:
             if z > fill_h:
-                fail("[tracers].levels_m", f"expected levels inside the fill (below about "
-                     f"{fill_h:.4g} m), got {z} m")
+                fail(
+                    "[tracers].levels_m",
+                    f"expected levels inside the fill (below about {fill_h:.4g} m), got {z} m",
+                )
         for o in tr.offsets_m:
             if abs(o) > g.width_m / 2 - m.diameter_m / 2:
-                fail("[tracers].offsets_m", f"expected offsets within the walls "
-                     f"(|offset| < {g.width_m / 2:.4g} m from the centre line), got {o} m")
+                fail(
+                    "[tracers].offsets_m",
+                    f"expected offsets within the walls "
+                    f"(|offset| < {g.width_m / 2:.4g} m from the centre line), got {o} m",
+                )
     if g.hopper is not None:
         for tracer in tr.tracers(g):
             for (x0, _), (x1, h) in g.hopper_segments():
@@ -542,7 +602,10 @@ def _resolve_and_check(s: Scenario, where: str) -> Scenario:
                     wall_x = x0 + (x1 - x0) * frac
                     outside = tracer.x_m < wall_x if x1 < x0 else tracer.x_m > wall_x
                     if outside:
-                        fail("[tracers]", f"expected every tracer inside the fill; "
-                             f"{tracer.label} at x = {tracer.x_m:.4g} m, z = {tracer.z_m:.4g} m "
-                             f"lies behind a hopper wall")
+                        fail(
+                            "[tracers]",
+                            f"expected every tracer inside the fill; "
+                            f"{tracer.label} at x = {tracer.x_m:.4g} m, z = {tracer.z_m:.4g} m "
+                            f"lies behind a hopper wall",
+                        )
     return dataclasses.replace(s, tracers=tr)

@@ -44,8 +44,12 @@ from .space import (
     wall_segments,
 )
 
-_FIELDS = (pb.BodyFields.BODY_ID | pb.BodyFields.POSITION | pb.BodyFields.VELOCITY
-           | pb.BodyFields.ANGULAR_VELOCITY)
+_FIELDS = (
+    pb.BodyFields.BODY_ID
+    | pb.BodyFields.POSITION
+    | pb.BodyFields.VELOCITY
+    | pb.BodyFields.ANGULAR_VELOCITY
+)
 _SPIN = pb.BodyFields.ANGULAR_VELOCITY
 #: Spacing of the loose lattice the fill starts from, in largest diameters: loose enough
 #: that the collapsing column rearranges into a random packing rather than a crystal.
@@ -131,9 +135,13 @@ class Simulation:
         a run on a Dask worker reports to ``silo validate``)
     """
 
-    def __init__(self, scenario: Scenario, progress: bool = True,
-                 on_frame: Callable[[float, int], None] | None = None,
-                 status_path: str | Path | None = None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        progress: bool = True,
+        on_frame: Callable[[float, int], None] | None = None,
+        status_path: str | Path | None = None,
+    ):
         self.scenario = dataclasses.replace(scenario)
         self.progress = progress
         self.on_frame = on_frame
@@ -148,8 +156,9 @@ class Simulation:
         m = s.material
         return m.diameter_m / 2 * (1 + m.polydispersity * (2 * rng.random(n) - 1))
 
-    def _lattice(self, n: int, rng: np.random.Generator, x_lo: float, x_hi: float,
-                 z0: float) -> np.ndarray:
+    def _lattice(
+        self, n: int, rng: np.random.Generator, x_lo: float, x_hi: float, z0: float
+    ) -> np.ndarray:
         """Jittered lattice sites for ``n`` particles between ``x_lo`` and ``x_hi``, rows up from
         ``z0``, skipping sites behind hopper walls."""
         s = self.scenario
@@ -199,8 +208,9 @@ class Simulation:
         else:
             bodies, joints = [], []
         handle = _Bodies(space, bodies)
-        fb = FrontBackFriction(m, joints, np.array([b.mass for b in bodies]), radii[:len(bodies)],
-                               g.width_m)
+        fb = FrontBackFriction(
+            m, joints, np.array([b.mass for b in bodies]), radii[: len(bodies)], g.width_m
+        )
         t = 0.0
         added = len(bodies)
         per_row = max(1, int(round(band / pitch))) if f.method == "concentric" else 0
@@ -212,11 +222,14 @@ class Simulation:
                 sl = slice(added, added + k)
                 rows = pos[sl].copy()
                 rows[:, 1] = spawn_z + (rows[:, 1] - rows[:, 1].min())
-                new = add_particles(space, m, rows, radii[sl], None if angles is None else angles[sl])
+                new = add_particles(
+                    space, m, rows, radii[sl], None if angles is None else angles[sl]
+                )
                 new_joints = add_particle_constraints(space, m, new, radii[sl])
-                if not fb.joints and new_joints:   # the first row of a pour
-                    fb = FrontBackFriction(m, new_joints, np.array([b.mass for b in new]),
-                                           radii[sl], g.width_m)
+                if not fb.joints and new_joints:  # the first row of a pour
+                    fb = FrontBackFriction(
+                        m, new_joints, np.array([b.mass for b in new]), radii[sl], g.width_m
+                    )
                 else:
                     fb.extend(new_joints, np.array([b.mass for b in new]), radii[sl])
                 for b in new:
@@ -238,8 +251,9 @@ class Simulation:
                 progress.fill(t, added, n, rms)
                 if added == n and t > t_min and rms < f.settle_speed_m_per_s:
                     break
-                if t > f.settle_time_limit_s + (n / f.pour_rate_particles_per_s
-                                                if f.method == "concentric" else 0.0):
+                if t > f.settle_time_limit_s + (
+                    n / f.pour_rate_particles_per_s if f.method == "concentric" else 0.0
+                ):
                     break
         idx, rec = handle.read()
         settled = np.empty((n, 2))
@@ -249,11 +263,13 @@ class Simulation:
         self.settle_rms_m_per_s = rms
         if rms >= f.settle_speed_m_per_s:
             # the run goes on (summary "settled": false), but never silently
-            print(f"{s.name}: warning: settling stopped at its time limit ([filling]."
-                  f"settle_time_limit_s = {f.settle_time_limit_s:g} s) with the bed still moving "
-                  f"(rms speed {rms:.3g} m/s > settle_speed_m_per_s = "
-                  f"{f.settle_speed_m_per_s:g}); raise the limit or the speed",
-                  file=sys.stderr)
+            print(
+                f"{s.name}: warning: settling stopped at its time limit ([filling]."
+                f"settle_time_limit_s = {f.settle_time_limit_s:g} s) with the bed still moving "
+                f"(rms speed {rms:.3g} m/s > settle_speed_m_per_s = "
+                f"{f.settle_speed_m_per_s:g}); raise the limit or the speed",
+                file=sys.stderr,
+            )
         return settled, radii
 
     def _damp_spin(self, handle: _Bodies, rec: np.ndarray) -> None:
@@ -273,14 +289,23 @@ class Simulation:
         for tr in s.tracers.tracers(s.geometry):
             dist, cand = tree.query((tr.x_m, tr.z_m), k=6)
             pick = next((int(c) for d_, c in zip(dist, cand) if int(c) not in taken), None)
-            ok = pick is not None and float(np.hypot(*(settled[pick] - (tr.x_m, tr.z_m)))) \
+            ok = (
+                pick is not None
+                and float(np.hypot(*(settled[pick] - (tr.x_m, tr.z_m))))
                 <= s.material.max_diameter_m
-            rec = {"label": tr.label, "level": tr.level, "tracer": tr.number, "ring": tr.ring,
-                   "z_m": tr.z_m, "x_m": tr.x_m,
-                   "offset_m": tr.x_m - s.geometry.outlet_centre_m,
-                   "id": pick if ok else None,
-                   "x0_m": float(settled[pick, 0]) if ok else None,
-                   "z0_m": float(settled[pick, 1]) if ok else None}
+            )
+            rec = {
+                "label": tr.label,
+                "level": tr.level,
+                "tracer": tr.number,
+                "ring": tr.ring,
+                "z_m": tr.z_m,
+                "x_m": tr.x_m,
+                "offset_m": tr.x_m - s.geometry.outlet_centre_m,
+                "id": pick if ok else None,
+                "x0_m": float(settled[pick, 0]) if ok else None,
+                "z0_m": float(settled[pick, 1]) if ok else None,
+            }
             if ok:
                 taken.add(pick)
             out.append(rec)
@@ -302,11 +327,19 @@ class Simulation:
         s = self.scenario
         wall0 = time.perf_counter()
         rng = np.random.default_rng(s.numerics.seed)
-        with RunLogWriter(out_path) as log, \
-                Progress(self.progress, s.name, self.status_path) as progress:
-            log.metadata(C.METADATA_SCENARIO, {
-                "scenario_json": s.to_json(), "seed": str(s.numerics.seed),
-                "versions": _versions(), "contract": C.CONTRACT_VERSION})
+        with (
+            RunLogWriter(out_path) as log,
+            Progress(self.progress, s.name, self.status_path) as progress,
+        ):
+            log.metadata(
+                C.METADATA_SCENARIO,
+                {
+                    "scenario_json": s.to_json(),
+                    "seed": str(s.numerics.seed),
+                    "versions": _versions(),
+                    "contract": C.CONTRACT_VERSION,
+                },
+            )
             if scenario_text is not None:
                 log.attachment(C.ATTACHMENT_SCENARIO, "application/toml", scenario_text.encode())
             t_fill = time.perf_counter()
@@ -317,8 +350,9 @@ class Simulation:
         result.summary["step_time_fraction"] = self.timing["step_s"] / result.summary["wall_time_s"]
         return result
 
-    def _discharge(self, log: RunLogWriter, progress: Progress, settled: np.ndarray,
-                   radii: np.ndarray) -> RunResult:
+    def _discharge(
+        self, log: RunLogWriter, progress: Progress, settled: np.ndarray, radii: np.ndarray
+    ) -> RunResult:
         s = self.scenario
         g, m, d = s.geometry, s.material, s.discharge
         n = len(radii)
@@ -328,19 +362,33 @@ class Simulation:
         fill_height = float(np.percentile(settled[:, 1] + radii, 99))
         top = max(g.height_m, fill_height + 2 * m.max_diameter_m)
         segs = wall_segments(g, g.height_m)
-        log.write_json(C.TOPIC_GEOMETRY, 0.0, {
-            "width_m": g.width_m, "height_m": g.height_m, "outlet_left_m": g.outlet_left_m,
-            "outlet_right_m": g.outlet_right_m, "outlet_centre_m": g.outlet_centre_m,
-            "outlet_width_m": g.outlet_width_m, "segments_m": segs,
-            "hopper_half_angle_deg": g.hopper.half_angle_deg if g.hopper else None})
+        log.write_json(
+            C.TOPIC_GEOMETRY,
+            0.0,
+            {
+                "width_m": g.width_m,
+                "height_m": g.height_m,
+                "outlet_left_m": g.outlet_left_m,
+                "outlet_right_m": g.outlet_right_m,
+                "outlet_centre_m": g.outlet_centre_m,
+                "outlet_width_m": g.outlet_width_m,
+                "segments_m": segs,
+                "hopper_half_angle_deg": g.hopper.half_angle_deg if g.hopper else None,
+            },
+        )
         log.write(C.TOPIC_SCENE, 0.0, C.encode_scene(segs))
 
         # Rebuild the space from the settled bed (faster than the one that ran the fill).
         space = new_space(s, n)
         add_walls(space, g, m, top, with_gate=d.feeder is not None)  # the gate stays for a feeder
         bodies = add_particles(space, m, settled, radii)
-        fb = FrontBackFriction(m, add_particle_constraints(space, m, bodies, radii),
-                               np.array([b.mass for b in bodies]), radii, g.width_m)
+        fb = FrontBackFriction(
+            m,
+            add_particle_constraints(space, m, bodies, radii),
+            np.array([b.mass for b in bodies]),
+            radii,
+            g.width_m,
+        )
         handle = _Bodies(space, bodies)
 
         tracers = self._seed_tracers(settled, radii)
@@ -371,9 +419,17 @@ class Simulation:
             """One /exits message for the exits since the last frame (flushed with the frame)."""
             if pending:
                 ids = np.concatenate(pending)
-                log.write_json(C.TOPIC_EXITS, float(exit_t[ids].max()), {
-                    "t_s": exit_t[ids], "id": ids, "x0_m": x0[ids], "z0_m": z0[ids],
-                    "tracer": [tracer_of.get(int(i), "") for i in ids]})
+                log.write_json(
+                    C.TOPIC_EXITS,
+                    float(exit_t[ids].max()),
+                    {
+                        "t_s": exit_t[ids],
+                        "id": ids,
+                        "x0_m": x0[ids],
+                        "z0_m": z0[ids],
+                        "tracer": [tracer_of.get(int(i), "") for i in ids],
+                    },
+                )
                 pending.clear()
 
         while True:
@@ -384,14 +440,30 @@ class Simulation:
                 log_exits()
                 live = idx >= 0
                 fb.update(idx[live], rec[live, 0], rec[live, 1])
-                phi0 = self._frame(log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area,
-                                   phi0, mean_fields, frame_discharged)
+                phi0 = self._frame(
+                    log,
+                    grid,
+                    t,
+                    idx,
+                    rec,
+                    x0,
+                    z0,
+                    r_eq,
+                    exit_t,
+                    discharged_area,
+                    phi0,
+                    mean_fields,
+                    frame_discharged,
+                )
                 left = int(handle.alive.sum())
                 progress.discharge(t, left, n - left, expected_out)
                 if self.on_frame is not None:
                     self.on_frame(t, n - left)
-            if (t >= d.time_limit_s or not handle.alive.any()
-                    or (t - last_exit >= d.stop_after_no_exit_s and t >= d.stop_after_no_exit_s)):
+            if (
+                t >= d.time_limit_s
+                or not handle.alive.any()
+                or (t - last_exit >= d.stop_after_no_exit_s and t >= d.stop_after_no_exit_s)
+            ):
                 break
             t0 = time.perf_counter()
             space.step(dt)
@@ -420,8 +492,21 @@ class Simulation:
         self.timing["discharge_s"] = time.perf_counter() - t_loop
         if stale:
             idx, rec = handle.read()
-        summary = self._finish(log, grid, t, idx, rec, r_eq, exit_t, areas, fill_height, phi0,
-                               mean_fields, frame_discharged, n)
+        summary = self._finish(
+            log,
+            grid,
+            t,
+            idx,
+            rec,
+            r_eq,
+            exit_t,
+            areas,
+            fill_height,
+            phi0,
+            mean_fields,
+            frame_discharged,
+            n,
+        )
         table = _table(s, tracers, exit_t, summary, frame_discharged)
         out = np.isfinite(exit_t)
         order = np.argsort(exit_t[out], kind="stable")
@@ -438,8 +523,12 @@ class Simulation:
             return np.array([], dtype=np.int64)
         g, m = self.scenario.geometry, self.scenario.material
         live = idx >= 0
-        zone = live & (rec[:, 0] > g.outlet_left_m) & (rec[:, 0] < g.outlet_right_m) \
+        zone = (
+            live
+            & (rec[:, 0] > g.outlet_left_m)
+            & (rec[:, 0] < g.outlet_right_m)
             & (rec[:, 1] < 1.5 * m.max_diameter_m)
+        )
         cand = idx[np.nonzero(zone)[0][np.argsort(rec[zone, 1], kind="stable")]]
         if len(cand) == 0:
             return np.array([], dtype=np.int64)
@@ -447,8 +536,22 @@ class Simulation:
         before = np.concatenate([[0.0], np.cumsum(areas[cand])[:-1]])
         return cand[before + areas[cand] / 2 <= owed_m2]
 
-    def _frame(self, log, grid, t, idx, rec, x0, z0, r_eq, exit_t, discharged_area, phi0,
-               mean_fields, frame_discharged):
+    def _frame(
+        self,
+        log,
+        grid,
+        t,
+        idx,
+        rec,
+        x0,
+        z0,
+        r_eq,
+        exit_t,
+        discharged_area,
+        phi0,
+        mean_fields,
+        frame_discharged,
+    ):
         s = self.scenario
         g, m = s.geometry, s.material
         live = idx >= 0
@@ -462,7 +565,9 @@ class Simulation:
             phi0 = truth.initial_packing_fraction(fields)
         mean_fields.append({k: fields[k] for k in ("vx", "vz", "packing_fraction")})
         n_out = int(np.isfinite(exit_t).sum())
-        frame_discharged.append({"t_s": t, "discharged": n_out, "discharged_area_m2": discharged_area})
+        frame_discharged.append(
+            {"t_s": t, "discharged": n_out, "discharged_area_m2": discharged_area}
+        )
         if s.logging.fields:
             log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields))
         fcb = truth.fcb_truth(grid, fields, g.outlet_centre_m, m.diameter_m)
@@ -472,21 +577,45 @@ class Simulation:
         dil = truth.dilation(fields, phi0, m.diameter_m)
         log.write_json(C.TOPIC_DILATION, t, {"t_s": t, **dil})
         ke = 0.5 * float(np.sum(m.density_kg_m3 * np.pi * r_eq[p] ** 2 * (vx**2 + vz**2)))
-        log.write_json(C.TOPIC_DISCHARGE, t, {
-            "t_s": t, "filled": len(x0), "discharged": n_out, "remaining": int(live.sum()),
-            "discharged_area_m2": discharged_area, "kinetic_energy_j_per_m": ke})
+        log.write_json(
+            C.TOPIC_DISCHARGE,
+            t,
+            {
+                "t_s": t,
+                "filled": len(x0),
+                "discharged": n_out,
+                "remaining": int(live.sum()),
+                "discharged_area_m2": discharged_area,
+                "kinetic_energy_j_per_m": ke,
+            },
+        )
         log.flush()
         return phi0
 
-    def _finish(self, log, grid, t, idx, rec, r_eq, exit_t, areas, fill_height, phi0,
-                mean_fields, frame_discharged, n) -> dict:
+    def _finish(
+        self,
+        log,
+        grid,
+        t,
+        idx,
+        rec,
+        r_eq,
+        exit_t,
+        areas,
+        fill_height,
+        phi0,
+        mean_fields,
+        frame_discharged,
+        n,
+    ) -> dict:
         s = self.scenario
         g, m = s.geometry, s.material
         live = idx >= 0
         p = idx[live]
         xs, zs = truth.surface_profile(rec[live, 0], rec[live, 1], r_eq[p], g.width_m, m.diameter_m)
-        repose = truth.repose_angles(xs, zs, g.outlet_left_m, g.outlet_right_m, g.width_m,
-                                     m.diameter_m)
+        repose = truth.repose_angles(
+            xs, zs, g.outlet_left_m, g.outlet_right_m, g.width_m, m.diameter_m
+        )
         out_t = exit_t[np.isfinite(exit_t)]
         rate = truth.discharge_rate(out_t)
         n_out = len(out_t)
@@ -504,8 +633,10 @@ class Simulation:
             kin = truth.kinematic_constant(grid, vxm, vzm, pf, m.diameter_m)
         mean_area = float(np.mean(areas))
         summary = {
-            "scenario": s.name, "seed": s.numerics.seed,
-            "particles_filled": n, "particles_discharged": n_out,
+            "scenario": s.name,
+            "seed": s.numerics.seed,
+            "particles_filled": n,
+            "particles_discharged": n_out,
             "particles_remaining": int(live.sum()),
             "discharge_time_s": float(out_t.max()) if n_out else 0.0,
             "simulated_time_s": t,
@@ -558,23 +689,40 @@ def _dead_zone_estimate(s: Scenario, fill_height: float) -> int:
     return int(area * PACKING_FRACTION_ESTIMATE / m.mean_area_m2)
 
 
-def _table(s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict,
-           frames: list[dict]) -> ResidenceTable:
+def _table(
+    s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict, frames: list[dict]
+) -> ResidenceTable:
     """The synthetic experiment's residence times, with what an experimenter records beside
     them: fill height, the bulk discharge rate (solid area rate over the fill's packing
     fraction: the rate at rest packing, as a surface survey would give it), the discharge time
     and the dead zone's angle, and the discharge record (``frames``: per-frame exits)."""
     g = s.geometry
     test = f"{s.name}-seed{s.numerics.seed}"
-    rows = [{"test": test, "level": tr["level"], "z_m": tr["z_m"], "offset_m": tr["offset_m"],
-             "tracer": tr["tracer"], "ring": tr["ring"],
-             "residence_s": None if tr["id"] is None or not np.isfinite(exit_t[tr["id"]])
-             else float(exit_t[tr["id"]])} for tr in tracers]
-    geom = geometry_dict("planar", width_m=g.width_m, height_m=g.height_m,
-                         outlet_centre_m=g.outlet_centre_m, outlet_width_m=g.outlet_width_m)
+    rows = [
+        {
+            "test": test,
+            "level": tr["level"],
+            "z_m": tr["z_m"],
+            "offset_m": tr["offset_m"],
+            "tracer": tr["tracer"],
+            "ring": tr["ring"],
+            "residence_s": None
+            if tr["id"] is None or not np.isfinite(exit_t[tr["id"]])
+            else float(exit_t[tr["id"]]),
+        }
+        for tr in tracers
+    ]
+    geom = geometry_dict(
+        "planar",
+        width_m=g.width_m,
+        height_m=g.height_m,
+        outlet_centre_m=g.outlet_centre_m,
+        outlet_width_m=g.outlet_width_m,
+    )
     exp = experiment_from_run_summary(summary, PACKING_FRACTION_ESTIMATE, frames)
-    return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"silo run {s.name}"},
-                                    experiment=exp)
+    return ResidenceTable.from_rows(
+        rows, geometry=geom, meta={"source": f"silo run {s.name}"}, experiment=exp
+    )
 
 
 def _versions() -> str:
@@ -583,5 +731,11 @@ def _versions() -> str:
     import numpy
     import scipy
 
-    return json.dumps({"python": platform.python_version(), "pymunk": pymunk.version,
-                       "numpy": numpy.__version__, "scipy": scipy.__version__})
+    return json.dumps(
+        {
+            "python": platform.python_version(),
+            "pymunk": pymunk.version,
+            "numpy": numpy.__version__,
+            "scipy": scipy.__version__,
+        }
+    )

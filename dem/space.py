@@ -38,7 +38,9 @@ def new_space(scenario: Scenario, n_particles: int) -> pymunk.Space:
     return s
 
 
-def wall_segments(g: Geometry, top_m: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+def wall_segments(
+    g: Geometry, top_m: float
+) -> list[tuple[tuple[float, float], tuple[float, float]]]:
     """Inner faces of the walls, floor (both sides of the outlet) and hopper, as segments."""
     segs = [((0.0, 0.0), (0.0, top_m)), ((g.width_m, 0.0), (g.width_m, top_m))]
     if g.outlet_left_m > 0:
@@ -73,8 +75,9 @@ def wall_coefficients(m: Material) -> tuple[float, float]:
     return f, math.sqrt(m.restitution)
 
 
-def add_walls(space: pymunk.Space, g: Geometry, m: Material, top_m: float,
-              with_gate: bool) -> pymunk.Segment | None:
+def add_walls(
+    space: pymunk.Space, g: Geometry, m: Material, top_m: float, with_gate: bool
+) -> pymunk.Segment | None:
     """Add the static walls; return the gate shape (closing the outlet) if asked."""
     r = WALL_RADIUS_FACTOR * m.diameter_m
     for seg in wall_segments(g, top_m):
@@ -84,8 +87,9 @@ def add_walls(space: pymunk.Space, g: Geometry, m: Material, top_m: float,
         space.add(sh)
     if not with_gate:
         return None
-    gate = pymunk.Segment(space.static_body, (g.outlet_left_m - r, -r),
-                          (g.outlet_right_m + r, -r), r)
+    gate = pymunk.Segment(
+        space.static_body, (g.outlet_left_m - r, -r), (g.outlet_right_m + r, -r), r
+    )
     gate.friction, gate.elasticity = wall_coefficients(m)
     space.add(gate)
     return gate
@@ -93,8 +97,13 @@ def add_walls(space: pymunk.Space, g: Geometry, m: Material, top_m: float,
 
 def particle_vertices(m: Material, radius: float, angle: float) -> list[tuple[float, float]]:
     n = m.polygon_sides
-    return [(radius * math.cos(angle + 2 * math.pi * k / n),
-             radius * math.sin(angle + 2 * math.pi * k / n)) for k in range(n)]
+    return [
+        (
+            radius * math.cos(angle + 2 * math.pi * k / n),
+            radius * math.sin(angle + 2 * math.pi * k / n),
+        )
+        for k in range(n)
+    ]
 
 
 def particle_areas(m: Material, radii: np.ndarray) -> np.ndarray:
@@ -105,8 +114,13 @@ def particle_areas(m: Material, radii: np.ndarray) -> np.ndarray:
     return 0.5 * n * radii**2 * math.sin(2 * math.pi / n)
 
 
-def add_particles(space: pymunk.Space, m: Material, positions: np.ndarray, radii: np.ndarray,
-                  angles: np.ndarray | None = None) -> list[pymunk.Body]:
+def add_particles(
+    space: pymunk.Space,
+    m: Material,
+    positions: np.ndarray,
+    radii: np.ndarray,
+    angles: np.ndarray | None = None,
+) -> list[pymunk.Body]:
     """Add one dynamic body per particle, in index order; return the bodies."""
     areas = particle_areas(m, radii)
     bodies = []
@@ -129,8 +143,9 @@ def add_particles(space: pymunk.Space, m: Material, positions: np.ndarray, radii
     return bodies
 
 
-def add_rolling_resistance(space: pymunk.Space, m: Material, bodies: list[pymunk.Body],
-                           radii: np.ndarray) -> None:
+def add_rolling_resistance(
+    space: pymunk.Space, m: Material, bodies: list[pymunk.Body], radii: np.ndarray
+) -> None:
     """Rolling resistance as a torque-limited motor (rate 0) between each particle and the
     static world, so it acts inside the contact solver.
 
@@ -150,8 +165,9 @@ def add_rolling_resistance(space: pymunk.Space, m: Material, bodies: list[pymunk
         space.add(motor)
 
 
-def add_front_back_friction(space: pymunk.Space, m: Material,
-                            bodies: list[pymunk.Body]) -> list[pymunk.PivotJoint]:
+def add_front_back_friction(
+    space: pymunk.Space, m: Material, bodies: list[pymunk.Body]
+) -> list[pymunk.PivotJoint]:
     """Quasi-2-D friction against the silo's front and back walls; returns the joints.
 
     Model: each particle slides on the plane against a Coulomb force of at most
@@ -203,8 +219,14 @@ class FrontBackFriction:
     width_m : silo width [m]
     """
 
-    def __init__(self, m: Material, joints: list[pymunk.PivotJoint], masses_kg: np.ndarray,
-                 radii_m: np.ndarray, width_m: float):
+    def __init__(
+        self,
+        m: Material,
+        joints: list[pymunk.PivotJoint],
+        masses_kg: np.ndarray,
+        radii_m: np.ndarray,
+        width_m: float,
+    ):
         self.joints = list(joints)
         self.length_m = m.front_back_janssen_length_m if joints else 0.0
         self.mu_fb = m.front_back_friction
@@ -218,7 +240,9 @@ class FrontBackFriction:
         if not joints:
             return
         self.joints += joints
-        self.limit_n = np.concatenate([self.limit_n, self.mu_fb * np.asarray(masses_kg, float) * 9.81])
+        self.limit_n = np.concatenate(
+            [self.limit_n, self.mu_fb * np.asarray(masses_kg, float) * 9.81]
+        )
         self.radii_m = np.concatenate([self.radii_m, np.asarray(radii_m, float)])
 
     def depths_m(self, particle: np.ndarray, x_m: np.ndarray, z_m: np.ndarray) -> np.ndarray:
@@ -241,8 +265,9 @@ class FrontBackFriction:
             self.joints[i].max_force = f
 
 
-def add_particle_constraints(space: pymunk.Space, m: Material, bodies: list[pymunk.Body],
-                             radii: np.ndarray) -> list[pymunk.PivotJoint]:
+def add_particle_constraints(
+    space: pymunk.Space, m: Material, bodies: list[pymunk.Body], radii: np.ndarray
+) -> list[pymunk.PivotJoint]:
     """Every per-particle constraint the material asks for (rolling resistance, front/back
     friction); returns the front/back friction joints (for :class:`FrontBackFriction`)."""
     add_rolling_resistance(space, m, bodies, radii)

@@ -26,8 +26,18 @@ class _Section:
         loc = f"[{label}].{key}" if key else f"[{label}]"
         raise ScenarioError(f"{self.where}: {loc}: {what}")
 
-    def get(self, key: str, kind: type, default: Any = ..., *, positive=False, nonneg=False,
-            lo: float | None = None, hi: float | None = None, choices=None):
+    def get(
+        self,
+        key: str,
+        kind: type,
+        default: Any = ...,
+        *,
+        positive=False,
+        nonneg=False,
+        lo: float | None = None,
+        hi: float | None = None,
+        choices=None,
+    ):
         self.used.add(key)
         if key not in self.table:
             if default is ...:
@@ -62,8 +72,10 @@ class _Section:
                 self.fail(key, "missing; expected a list of numbers")
             return default
         value = self.table[key]
-        if not isinstance(value, list) or not value or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+        if (
+            not isinstance(value, list)
+            or not value
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
         ):
             self.fail(key, f"expected a non-empty list of numbers, got {value!r}")
         if nonneg and any(v < 0 for v in value):
@@ -95,8 +107,25 @@ def _kind_name(kind: type) -> str:
     return {float: "a number", int: "an integer", str: "a string", bool: "true or false"}[kind]
 
 
-_UNIT_SUFFIXES = ("_mm", "_cm", "_km", "_ms", "_min", "_h", "_hr", "_rad", "_g_cm3", "_m", "_s",
-                  "_deg", "_hz", "_kg_m3", "_m2_per_s", "_per_s", "_m_per_s")
+_UNIT_SUFFIXES = (
+    "_mm",
+    "_cm",
+    "_km",
+    "_ms",
+    "_min",
+    "_h",
+    "_hr",
+    "_rad",
+    "_g_cm3",
+    "_m",
+    "_s",
+    "_deg",
+    "_hz",
+    "_kg_m3",
+    "_m2_per_s",
+    "_per_s",
+    "_m_per_s",
+)
 
 
 def _stem(key: str) -> str:

@@ -103,12 +103,18 @@ def coarse_grain(grid: CellGrid, x, z, vx, vz, radius, displaced=None) -> dict[s
         if displaced is None:
             dfrac = np.full(n, np.nan)
         else:
-            dfrac = np.bincount(idx, weights=np.asarray(displaced)[ok].astype(float),
-                                minlength=n) / count
+            dfrac = (
+                np.bincount(idx, weights=np.asarray(displaced)[ok].astype(float), minlength=n)
+                / count
+            )
     shape = (grid.nz, grid.nx)
-    return {"vx": u.reshape(shape), "vz": w.reshape(shape),
-            "packing_fraction": (a_sum / grid.cell_x**2).reshape(shape),
-            "displaced_fraction": dfrac.reshape(shape), "count": count.reshape(shape)}
+    return {
+        "vx": u.reshape(shape),
+        "vz": w.reshape(shape),
+        "packing_fraction": (a_sum / grid.cell_x**2).reshape(shape),
+        "displaced_fraction": dfrac.reshape(shape),
+        "count": count.reshape(shape),
+    }
 
 
 def surface_profile(x, z, radius, width_m: float, bin_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -121,14 +127,23 @@ def surface_profile(x, z, radius, width_m: float, bin_m: float) -> tuple[np.ndar
     return (np.arange(nb) + 0.5) * edges_w, top
 
 
-def boundary_by_threshold(values: np.ndarray, threshold: np.ndarray | float, occupied: np.ndarray,
-                          x_centres: np.ndarray, axis_x: float, width_m: float
-                          ) -> tuple[np.ndarray, np.ndarray]:
+def boundary_by_threshold(
+    values: np.ndarray,
+    threshold: np.ndarray | float,
+    occupied: np.ndarray,
+    x_centres: np.ndarray,
+    axis_x: float,
+    width_m: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Left and right boundary x [m] per row of the region ``values > threshold`` that
     contains the outlet axis (see the module docstring for the rule)."""
     nz, nx = values.shape
-    thr = np.broadcast_to(np.asarray(threshold, float).reshape(-1, 1) if np.ndim(threshold)
-                          else np.full((nz, 1), float(threshold)), (nz, 1))
+    thr = np.broadcast_to(
+        np.asarray(threshold, float).reshape(-1, 1)
+        if np.ndim(threshold)
+        else np.full((nz, 1), float(threshold)),
+        (nz, 1),
+    )
     flowing = occupied & (values > thr)
     j0 = int(np.argmin(np.abs(x_centres - axis_x)))  # the column on the outlet axis
     half = (x_centres[1] - x_centres[0]) / 2 if nx > 1 else width_m / 2
@@ -148,8 +163,9 @@ def boundary_by_threshold(values: np.ndarray, threshold: np.ndarray | float, occ
     return left, right
 
 
-def fcb_truth(grid: CellGrid, fields: dict[str, np.ndarray], axis_x: float,
-              diameter_m: float) -> dict[str, dict[str, np.ndarray]]:
+def fcb_truth(
+    grid: CellGrid, fields: dict[str, np.ndarray], axis_x: float, diameter_m: float
+) -> dict[str, dict[str, np.ndarray]]:
     """The FCB by the three definitions: ``{name: {"left_m", "right_m"}}`` per row."""
     occ = fields["packing_fraction"] >= OCCUPIED_FRACTION
     speed = np.hypot(np.nan_to_num(fields["vx"]), np.nan_to_num(fields["vz"]))
@@ -190,13 +206,22 @@ def dilation(fields: dict[str, np.ndarray], phi_initial: float, diameter_m: floa
     flowing = inner & (speed > diameter_m / 1.0)
     phi = fields["packing_fraction"]
     phi_flow = float(np.mean(phi[flowing])) if flowing.sum() >= 3 else float("nan")
-    return {"packing_fraction_initial": phi_initial, "packing_fraction_flowing": phi_flow,
-            "dilation": 1 - phi_flow / phi_initial if np.isfinite(phi_flow) else float("nan"),
-            "flowing_cells": int(flowing.sum())}
+    return {
+        "packing_fraction_initial": phi_initial,
+        "packing_fraction_flowing": phi_flow,
+        "dilation": 1 - phi_flow / phi_initial if np.isfinite(phi_flow) else float("nan"),
+        "flowing_cells": int(flowing.sum()),
+    }
 
 
-def kinematic_constant(grid: CellGrid, vx: np.ndarray, vz: np.ndarray, packing: np.ndarray,
-                       diameter_m: float, min_cells: int = 4) -> dict[str, np.ndarray]:
+def kinematic_constant(
+    grid: CellGrid,
+    vx: np.ndarray,
+    vz: np.ndarray,
+    packing: np.ndarray,
+    diameter_m: float,
+    min_cells: int = 4,
+) -> dict[str, np.ndarray]:
     """B(z) from a (time-averaged) velocity field, by regressing ``u`` on ``dw/dx`` per row.
 
     Returns ``z_m`` (row centres), ``B_m`` [m], ``stderr_m`` [m] and ``cells`` per row; NaN
@@ -228,8 +253,14 @@ def kinematic_constant(grid: CellGrid, vx: np.ndarray, vz: np.ndarray, packing: 
     return {"z_m": grid.z_centres, "B_m": B, "stderr_m": se, "cells": n}
 
 
-def repose_angles(x_surface: np.ndarray, z_surface: np.ndarray, outlet_left_m: float,
-                  outlet_right_m: float, width_m: float, diameter_m: float) -> dict:
+def repose_angles(
+    x_surface: np.ndarray,
+    z_surface: np.ndarray,
+    outlet_left_m: float,
+    outlet_right_m: float,
+    width_m: float,
+    diameter_m: float,
+) -> dict:
     """Angle of repose of each dead zone from the final surface profile [deg].
 
     Two measures per side:
@@ -251,16 +282,27 @@ def repose_angles(x_surface: np.ndarray, z_surface: np.ndarray, outlet_left_m: f
     """
     d = diameter_m
     out = {}
-    sides = (("left", outlet_left_m, (x_surface > 2 * d) & (x_surface < 5 * d),
-              (x_surface < outlet_left_m - d) & (x_surface > 2 * d)),
-             ("right", width_m - outlet_right_m,
-              (x_surface > width_m - 5 * d) & (x_surface < width_m - 2 * d),
-              (x_surface > outlet_right_m + d) & (x_surface < width_m - 2 * d)))
+    sides = (
+        (
+            "left",
+            outlet_left_m,
+            (x_surface > 2 * d) & (x_surface < 5 * d),
+            (x_surface < outlet_left_m - d) & (x_surface > 2 * d),
+        ),
+        (
+            "right",
+            width_m - outlet_right_m,
+            (x_surface > width_m - 5 * d) & (x_surface < width_m - 2 * d),
+            (x_surface > outlet_right_m + d) & (x_surface < width_m - 2 * d),
+        ),
+    )
     angles = []
     for name, run, at_wall, slope in sides:
         h_wall = float(np.mean(z_surface[at_wall])) if at_wall.any() else 0.0
         ok = run > 6 * d and h_wall >= 1.5 * d
-        out[f"{name}_deg"] = math.degrees(math.atan(h_wall / (run - 3.5 * d))) if ok else float("nan")
+        out[f"{name}_deg"] = (
+            math.degrees(math.atan(h_wall / (run - 3.5 * d))) if ok else float("nan")
+        )
         if ok:
             angles.append(out[f"{name}_deg"])
         m = slope & (z_surface > 1.5 * d)
@@ -283,12 +325,24 @@ def discharge_rate(exit_times_s: np.ndarray, lo: float = 0.1, hi: float = 0.9) -
     t = np.sort(np.asarray(exit_times_s, float))
     n = len(t)
     if n < 10:
-        return {"rate_per_s": float("nan"), "r2": float("nan"), "t_lo_s": float("nan"),
-                "t_hi_s": float("nan")}
+        return {
+            "rate_per_s": float("nan"),
+            "r2": float("nan"),
+            "t_lo_s": float("nan"),
+            "t_hi_s": float("nan"),
+        }
     a, b = int(lo * n), int(hi * n)
     if t[b - 1] <= t[a]:  # every exit in one step (a broken bed, not a discharge): no rate
-        return {"rate_per_s": float("nan"), "r2": float("nan"), "t_lo_s": float(t[a]),
-                "t_hi_s": float(t[b - 1])}
+        return {
+            "rate_per_s": float("nan"),
+            "r2": float("nan"),
+            "t_lo_s": float(t[a]),
+            "t_hi_s": float(t[b - 1]),
+        }
     fit = stats.linregress(t[a:b], np.arange(a, b) + 1)
-    return {"rate_per_s": float(fit.slope), "r2": float(fit.rvalue**2), "t_lo_s": float(t[a]),
-            "t_hi_s": float(t[b - 1])}
+    return {
+        "rate_per_s": float(fit.slope),
+        "r2": float(fit.rvalue**2),
+        "t_lo_s": float(t[a]),
+        "t_hi_s": float(t[b - 1]),
+    }

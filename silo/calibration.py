@@ -48,14 +48,18 @@ def apply_overrides(text: str, overrides) -> str:
     import tomli_w
 
     from dem.scenario import parse_scenario
+
     doc = tomllib.loads(text)
     for key, value in overrides:
         *path, leaf = key.split(".")
         node = doc
         for p in path:
             node = node.setdefault(p, {})
-        node[leaf] = float(value) if isinstance(value, (float, np.floating)) else \
-            (int(value) if isinstance(value, (np.integer,)) else value)
+        node[leaf] = (
+            float(value)
+            if isinstance(value, (float, np.floating))
+            else (int(value) if isinstance(value, (np.integer,)) else value)
+        )
     out = tomli_w.dumps(doc)
     parse_scenario(out, where=f"calibration point {dict(overrides)}")  # one-line error if bad
     return out
@@ -67,6 +71,7 @@ def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
     from silo_io.run_log import read_run
 
     from .validation import simulate
+
     d = Path(run_dir)
     cached = d / "regime.json"
     if _cached(run_dir):
@@ -85,9 +90,11 @@ def _err(target: Target, reg: dict, companions: dict[str, dict]) -> float:
     """The target's error in units of its tolerance (squared later); NaN counts as 3."""
     k = target.kind
     if k == "fcb_halfwidth":
-        got = np.array([np.nan if v is None else v for v in reg["fcb_halfwidth_m"][target.definition]])
-        want = np.asarray(target.value, float)[:len(got)]
-        rel = (got[:len(want)] - want) / want / target.tolerance
+        got = np.array(
+            [np.nan if v is None else v for v in reg["fcb_halfwidth_m"][target.definition]]
+        )
+        want = np.asarray(target.value, float)[: len(got)]
+        rel = (got[: len(want)] - want) / want / target.tolerance
         rel = np.where(np.isfinite(rel), rel, 3.0)
         return float(np.sqrt(np.mean(rel**2)))
     if k == "B_over_d":
@@ -112,8 +119,12 @@ def _f(v) -> float:
     return float("nan") if v is None else float(v)
 
 
-def loss(cal: Calibration, reg: dict, companions: dict[str, dict] | None = None,
-         use_rate_ratio: bool = True) -> tuple[float, dict[str, float]]:
+def loss(
+    cal: Calibration,
+    reg: dict,
+    companions: dict[str, dict] | None = None,
+    use_rate_ratio: bool = True,
+) -> tuple[float, dict[str, float]]:
     """(loss, {target kind: error in tolerances}) of one run (module docstring, item 4)."""
     parts = {}
     total = 0.0
@@ -148,6 +159,7 @@ class Point:
 
 def _distributions(cal: Calibration):
     import optuna
+
     out = {}
     for p in cal.parameters:
         if p.choices:
@@ -161,15 +173,25 @@ def _cached(d: str) -> bool:
     return (Path(d) / "regime.json").exists() and (Path(d) / "summary.json").exists()
 
 
-def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, quiet: bool,
-               companions: bool, cached_only: bool = False) -> list[str]:
+def _run_batch(
+    client,
+    cal,
+    base_text,
+    points: list[Point],
+    stage,
+    out: Path,
+    quiet: bool,
+    companions: bool,
+    cached_only: bool = False,
+) -> list[str]:
     """Run every seed (and companion) of ``points`` on the cluster; fill their runs and
     losses. With ``cached_only`` nothing is simulated: runs not in the cache are left out
     and their keys returned."""
     from dem.scenario import parse_scenario
 
     from .validation import _progress_loop, run_key
-    jobs = []   # (point, companion name or "", seed, key, future)
+
+    jobs = []  # (point, companion name or "", seed, key, future)
     futs, dirs, by_key = {}, {}, {}
     missing: list[str] = []
     for pt in points:
@@ -187,8 +209,9 @@ def _run_batch(client, cal, base_text, points: list[Point], stage, out: Path, qu
                     missing.append(key)
                     continue
                 if key not in by_key:  # one run per distinct scenario and seed, never two writers
-                    by_key[key] = client.submit(run_point, text, seed, d, stage.heights_m,
-                                                pure=False)
+                    by_key[key] = client.submit(
+                        run_point, text, seed, d, stage.heights_m, pure=False
+                    )
                     futs[by_key[key]] = key
                     dirs[key] = d
                 f = by_key[key]
@@ -220,19 +243,28 @@ def calibrate(path: str | Path, out: Path, **options) -> Path:
     into it is refused at once with an ``OutputError`` naming the process that holds it
     (keyword ``options``: :func:`_calibrate`)."""
     from .outdir import locked
+
     out = Path(out)
     with locked(out):
         return _calibrate(path, out, **options)
 
 
-def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
-               quiet: bool = False, log=print, cached_only: bool = False) -> Path:
+def _calibrate(
+    path: str | Path,
+    out: Path,
+    *,
+    scheduler: str | None = None,
+    quiet: bool = False,
+    log=print,
+    cached_only: bool = False,
+) -> Path:
     import optuna
 
     from dem.scenario import ScenarioError, builtin_text
 
     from .calibration_spec import load_calibration
     from .validation import client_for
+
     cal = load_calibration(path)
     base = Path(cal.base_scenario)
     try:
@@ -243,14 +275,15 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     if cal.sampler == "grid":
-        sampler = optuna.samplers.GridSampler({p.key: list(p.choices) for p in cal.parameters},
-                                              seed=cal.sampler_seed)
+        sampler = optuna.samplers.GridSampler(
+            {p.key: list(p.choices) for p in cal.parameters}, seed=cal.sampler_seed
+        )
     elif cal.sampler == "qmc":
-        sampler = optuna.samplers.QMCSampler(qmc_type="sobol", scramble=True,
-                                             seed=cal.sampler_seed)
+        sampler = optuna.samplers.QMCSampler(qmc_type="sobol", scramble=True, seed=cal.sampler_seed)
     else:
-        sampler = optuna.samplers.TPESampler(seed=cal.sampler_seed,
-                                             n_startup_trials=max(2, cal.proxy.trials // 3))
+        sampler = optuna.samplers.TPESampler(
+            seed=cal.sampler_seed, n_startup_trials=max(2, cal.proxy.trials // 3)
+        )
     study = optuna.create_study(direction="minimize", sampler=sampler)
     dists = _distributions(cal)
     t0 = time.perf_counter()
@@ -263,16 +296,27 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
             n = min(batch, cal.proxy.trials - len(proxy))
             trials = [study.ask(dists) for _ in range(n)]
             pts = [Point(dict(t.params), "proxy", t.number) for t in trials]
-            missing += _run_batch(client, cal, base_text, pts, cal.proxy, out, quiet,
-                                  companions=False, cached_only=cached_only)
+            missing += _run_batch(
+                client,
+                cal,
+                base_text,
+                pts,
+                cal.proxy,
+                out,
+                quiet,
+                companions=False,
+                cached_only=cached_only,
+            )
             for t, pt in zip(trials, pts):
                 _tell(study, t, pt.loss)
             proxy += [pt for pt in pts if pt.runs]
             if any(not pt.runs for pt in pts):
-                break                            # cached only: the replay ends here
+                break  # cached only: the replay ends here
             best = min(proxy, key=lambda p: p.loss)
-            log(f"proxy: {len(proxy)}/{cal.proxy.trials} points, best loss {best.loss:.3g} "
-                f"at {_fmt(best.params)} ({time.perf_counter() - t0:.0f} s)")
+            log(
+                f"proxy: {len(proxy)}/{cal.proxy.trials} points, best loss {best.loss:.3g} "
+                f"at {_fmt(best.params)} ({time.perf_counter() - t0:.0f} s)"
+            )
         full = []
         seen = set()
         for pt in sorted(proxy, key=lambda p: p.loss):
@@ -280,17 +324,30 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
             if sig not in seen and len(full) < cal.full.keep:
                 seen.add(sig)
                 full.append(Point(dict(pt.params), "full", pt.trial))
-        missing += _run_batch(client, cal, base_text, full, cal.full, out, quiet,
-                              companions=True, cached_only=cached_only)
-        log(f"full: {len(full)} points x {len(cal.full.seeds)} seeds done "
-            f"({time.perf_counter() - t0:.0f} s)")
+        missing += _run_batch(
+            client,
+            cal,
+            base_text,
+            full,
+            cal.full,
+            out,
+            quiet,
+            companions=True,
+            cached_only=cached_only,
+        )
+        log(
+            f"full: {len(full)} points x {len(cal.full.seeds)} seeds done "
+            f"({time.perf_counter() - t0:.0f} s)"
+        )
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
     if not any(p.runs for p in full):
-        raise CalibrationError(f"{out}/runs: no full-stage run of this calibration in the cache"
-                               f" ({len(missing)} missing); run it without --cached-only")
+        raise CalibrationError(
+            f"{out}/runs: no full-stage run of this calibration in the cache"
+            f" ({len(missing)} missing); run it without --cached-only"
+        )
     full = [p for p in full if p.runs]
     best = min(full, key=lambda p: p.loss)
     best_ov = tuple(best.params.items()) + tuple(cal.full.overrides)
@@ -298,10 +355,14 @@ def _calibrate(path: str | Path, out: Path, *, scheduler: str | None = None,
     (out / "best.toml").write_text(head + apply_overrides(base_text, best_ov))
     for name, ov in cal.companions:
         (out / f"best-{name}.toml").write_text(
-            head.replace(")\n", f", companion {name})\n") + apply_overrides(base_text, best_ov + tuple(ov)))
+            head.replace(")\n", f", companion {name})\n")
+            + apply_overrides(base_text, best_ov + tuple(ov))
+        )
     from analysis.report.regime import write_calibration_report
-    return write_calibration_report(out, cal, proxy, full, best,
-                                    wall_s=time.perf_counter() - t0, missing=missing)
+
+    return write_calibration_report(
+        out, cal, proxy, full, best, wall_s=time.perf_counter() - t0, missing=missing
+    )
 
 
 def _tell(study, trial, loss: float) -> None:
@@ -319,13 +380,16 @@ def _preflight(cal: Calibration, base_text: str) -> None:
     """Every stage and companion at the ranges' ends is a valid scenario (one-line error
     naming the key otherwise), before any cluster starts."""
     for pick in (0, -1):
-        point = tuple((p.key, p.choices[pick] if p.choices else (p.low, p.high)[pick])
-                      for p in cal.parameters)
+        point = tuple(
+            (p.key, p.choices[pick] if p.choices else (p.low, p.high)[pick]) for p in cal.parameters
+        )
         apply_overrides(base_text, point + tuple(cal.proxy.overrides))
         for _, ov in ((None, ()),) + cal.companions:
             apply_overrides(base_text, point + tuple(cal.full.overrides) + tuple(ov))
 
 
 def _fmt(params: dict) -> str:
-    return ", ".join(f"{k.split('.')[-1]}={v:.3g}" if isinstance(v, float) else
-                     f"{k.split('.')[-1]}={v}" for k, v in params.items())
+    return ", ".join(
+        f"{k.split('.')[-1]}={v:.3g}" if isinstance(v, float) else f"{k.split('.')[-1]}={v}"
+        for k, v in params.items()
+    )

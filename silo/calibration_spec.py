@@ -117,10 +117,10 @@ def _overrides(sec: _Section, key: str) -> tuple[tuple[str, Any], ...]:
     sec.used.add(key)
     raw = sec.table.get(key, {})
     if not isinstance(raw, dict):
-        sec.fail(key, f"expected a table of \"section.key\" = value, got {raw!r}")
+        sec.fail(key, f'expected a table of "section.key" = value, got {raw!r}')
     for k in raw:
         if k.count(".") < 1:
-            sec.fail(key, f"expected keys like \"material.friction\", got {k!r}")
+            sec.fail(key, f'expected keys like "material.friction", got {k!r}')
     return tuple(sorted(raw.items()))
 
 
@@ -130,17 +130,20 @@ def _stage(sec: _Section | None, where: str, name: str, full: bool) -> Stage:
     if any(s != int(s) for s in seeds):
         sec.fail("seeds", f"expected whole numbers, got {list(seeds)}")
     heights = sec.numbers("heights_m", None, nonneg=True)
-    st = Stage(seeds=tuple(int(s) for s in seeds), overrides=_overrides(sec, "overrides"),
-               heights_m=heights,
-               trials=0 if full else sec.get("trials", int, 16, positive=True),
-               keep=sec.get("keep", int, 2, positive=True) if full else 0)
+    st = Stage(
+        seeds=tuple(int(s) for s in seeds),
+        overrides=_overrides(sec, "overrides"),
+        heights_m=heights,
+        trials=0 if full else sec.get("trials", int, 16, positive=True),
+        keep=sec.get("keep", int, 2, positive=True) if full else 0,
+    )
     sec.done()
     return st
 
 
 def _parameter(key: str, sec: _Section) -> Parameter:
     if key.count(".") < 1:
-        sec.fail("", f"expected a parameter named \"section.key\", got {key!r}")
+        sec.fail("", f'expected a parameter named "section.key", got {key!r}')
     if "choices" in sec.table:
         sec.used.add("choices")
         ch = sec.table["choices"]
@@ -167,21 +170,35 @@ def _target(kind: str, sec: _Section) -> Target:
         THESIS_RATE_RATIO_ECC_CONC,
         THESIS_REPOSE_DEG,
     )
+
     if kind not in TARGET_KINDS:
         sec.fail("", f"unknown target; expected one of {', '.join(TARGET_KINDS)}")
-    defaults = {"fcb_halfwidth": (THESIS_FCB_RADIUS_M, 0.25), "B_over_d": (THESIS_B_OVER_D, 1.0),
-                "repose_deg": (THESIS_REPOSE_DEG, 2.0), "stagnant_fraction": (0.5, 0.2),
-                "wall_over_axis": (0.0, 0.05), "rate_ratio": (THESIS_RATE_RATIO_ECC_CONC, 0.15)}
+    defaults = {
+        "fcb_halfwidth": (THESIS_FCB_RADIUS_M, 0.25),
+        "B_over_d": (THESIS_B_OVER_D, 1.0),
+        "repose_deg": (THESIS_REPOSE_DEG, 2.0),
+        "stagnant_fraction": (0.5, 0.2),
+        "wall_over_axis": (0.0, 0.05),
+        "rate_ratio": (THESIS_RATE_RATIO_ECC_CONC, 0.15),
+    }
     value0, tol0 = defaults[kind]
     if kind == "fcb_halfwidth":
         value = sec.numbers("value_m", tuple(value0), nonneg=True)
     else:
         value = sec.get("value", float, float(value0))
-    t = Target(kind, value, sec.get("tolerance", float, tol0, positive=True),
-               sec.get("weight", float, 1.0, nonneg=True),
-               sec.get("definition", str, "displacement",
-                       choices=("displacement", "relative_speed", "absolute_speed")),
-               sec.get("companion", str, "eccentric" if kind == "rate_ratio" else ""))
+    t = Target(
+        kind,
+        value,
+        sec.get("tolerance", float, tol0, positive=True),
+        sec.get("weight", float, 1.0, nonneg=True),
+        sec.get(
+            "definition",
+            str,
+            "displacement",
+            choices=("displacement", "relative_speed", "absolute_speed"),
+        ),
+        sec.get("companion", str, "eccentric" if kind == "rate_ratio" else ""),
+    )
     sec.done()
     return t
 
@@ -211,11 +228,15 @@ def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
         companions = tuple((k, _overrides(comp_sec, k)) for k in sorted(comp_sec.table))
         comp_sec.done()
     if sampler == "grid" and any(not p.choices for p in params):
-        c.fail("sampler", "expected \"grid\" only when every parameter has choices")
+        c.fail("sampler", 'expected "grid" only when every parameter has choices')
     for t in targets:
         if t.kind == "rate_ratio" and t.companion not in dict(companions):
-            top.fail("targets.rate_ratio", f"expected a [companions.{t.companion}] table "
-                     f"(the run whose rate is divided by the base run's)")
+            top.fail(
+                "targets.rate_ratio",
+                f"expected a [companions.{t.companion}] table "
+                f"(the run whose rate is divided by the base run's)",
+            )
     top.done()
-    return Calibration(name, base, params, targets, proxy, full, companions, sampler_seed, jam,
-                       where, sampler)
+    return Calibration(
+        name, base, params, targets, proxy, full, companions, sampler_seed, jam, where, sampler
+    )

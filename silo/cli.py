@@ -68,80 +68,169 @@ def _fraction(text: str) -> float:
     if v >= 1:
         raise argparse.ArgumentTypeError(f"expected a fraction 0 <= F < 1, got {text}")
     return v
+
+
 _seed = _whole_number(0, "a seed")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="silo", description="Silo-flow cross-validation testbed: "
-                                "DEM silo simulations with ground truth, and the thesis's "
-                                "residence-time inference methods.")
-    p.add_argument("--debug", action="store_true",
-                   help="show the traceback of an error instead of its one-line message")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND",
-                           parser_class=_Parser)
+    p = _Parser(
+        prog="silo",
+        description="Silo-flow cross-validation testbed: "
+        "DEM silo simulations with ground truth, and the thesis's "
+        "residence-time inference methods.",
+    )
+    p.add_argument(
+        "--debug",
+        action="store_true",
+        help="show the traceback of an error instead of its one-line message",
+    )
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
 
-    r = sub.add_parser("run", help="simulate a scenario and write its MCAP log, residence-time "
-                       "table and summary",
-                       description="Fill, settle, seed tracers, discharge and log the ground "
-                       "truth of one scenario. Writes DIR/run.mcap and its overview figure "
-                       "DIR/run.png (run_seed<N>.mcap/.png per repeat when --repeats > 1), "
-                       "DIR/residence_times.csv and DIR/summary.json.")
-    r.add_argument("scenario", nargs="?", default=None,
-                   help="a scenario TOML file, or the name of a shipped scenario "
-                        "(see 'silo scenarios'); default: model-silo-shallow")
-    r.add_argument("--out", default="out", metavar="DIR",
-                   help="output directory, created if needed (default: ./out)")
-    r.add_argument("--seed", type=_seed, default=None, metavar="N",
-                   help="random seed of the (first) run; default: the scenario's [numerics].seed")
-    r.add_argument("--repeats", type=_positive_int, default=1, metavar="K",
-                   help="repeated tests with independent fills, seeds N, N+1, ..., N+K-1, like "
-                        "the thesis's BDC1-3 (default: 1)")
+    r = sub.add_parser(
+        "run",
+        help="simulate a scenario and write its MCAP log, residence-time table and summary",
+        description="Fill, settle, seed tracers, discharge and log the ground "
+        "truth of one scenario. Writes DIR/run.mcap and its overview figure "
+        "DIR/run.png (run_seed<N>.mcap/.png per repeat when --repeats > 1), "
+        "DIR/residence_times.csv and DIR/summary.json.",
+    )
+    r.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        help="a scenario TOML file, or the name of a shipped scenario "
+        "(see 'silo scenarios'); default: model-silo-shallow",
+    )
+    r.add_argument(
+        "--out",
+        default="out",
+        metavar="DIR",
+        help="output directory, created if needed (default: ./out)",
+    )
+    r.add_argument(
+        "--seed",
+        type=_seed,
+        default=None,
+        metavar="N",
+        help="random seed of the (first) run; default: the scenario's [numerics].seed",
+    )
+    r.add_argument(
+        "--repeats",
+        type=_positive_int,
+        default=1,
+        metavar="K",
+        help="repeated tests with independent fills, seeds N, N+1, ..., N+K-1, like "
+        "the thesis's BDC1-3 (default: 1)",
+    )
     r.add_argument("--quiet", action="store_true", help="no progress bar")
-    r.add_argument("--force", action="store_true",
-                   help="run even a workload far beyond this machine (see the cost estimate)")
-    r.add_argument("--overwrite", action="store_true",
-                   help="replace a --out that already holds a run (refused otherwise)")
+    r.add_argument(
+        "--force",
+        action="store_true",
+        help="run even a workload far beyond this machine (see the cost estimate)",
+    )
+    r.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace a --out that already holds a run (refused otherwise)",
+    )
 
-    th = sub.add_parser("thesis", help="run the analyses on the thesis's own data and write the "
-                        "report (markdown, figures, JSON)",
-                        description="Every analysis (chapters 3-8) on the transcribed thesis "
-                        "tables, each number beside the thesis's. Writes DIR/report.md, its PNG "
-                        "figures and DIR/report.json.")
-    th.add_argument("--out", default="out/thesis", metavar="DIR",
-                    help="output directory, created if needed (default: ./out/thesis)")
+    th = sub.add_parser(
+        "thesis",
+        help="run the analyses on the thesis's own data and write the "
+        "report (markdown, figures, JSON)",
+        description="Every analysis (chapters 3-8) on the transcribed thesis "
+        "tables, each number beside the thesis's. Writes DIR/report.md, its PNG "
+        "figures and DIR/report.json.",
+    )
+    th.add_argument(
+        "--out",
+        default="out/thesis",
+        metavar="DIR",
+        help="output directory, created if needed (default: ./out/thesis)",
+    )
 
-    v = sub.add_parser("validate", help="repeated synthetic experiments of a scenario on Dask, "
-                       "every method scored against the simulator's truth",
-                       description="Runs K independent fills of the scenario on a Dask cluster "
-                       "(finished runs in DIR/runs are reused), builds each synthetic "
-                       "experiment through the measurement model, runs every method, scores it "
-                       "against the truth, tries an adaptive template, and writes "
-                       "DIR/scorecard.md, its figures and DIR/scorecard.json.")
-    v.add_argument("scenario", nargs="?", default=None,
-                   help="built-in scenario name or TOML file (default: model-silo-shallow)")
-    v.add_argument("--repeats", type=_positive_int, default=2, metavar="K",
-                   help="independent fills, seeds seed, seed+1, ... (default: 2)")
-    v.add_argument("--out", default="out/validate", metavar="DIR",
-                   help="output directory (default: ./out/validate)")
-    v.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="a running Dask scheduler (default: a LocalCluster, one worker per core)")
+    v = sub.add_parser(
+        "validate",
+        help="repeated synthetic experiments of a scenario on Dask, "
+        "every method scored against the simulator's truth",
+        description="Runs K independent fills of the scenario on a Dask cluster "
+        "(finished runs in DIR/runs are reused), builds each synthetic "
+        "experiment through the measurement model, runs every method, scores it "
+        "against the truth, tries an adaptive template, and writes "
+        "DIR/scorecard.md, its figures and DIR/scorecard.json.",
+    )
+    v.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        help="built-in scenario name or TOML file (default: model-silo-shallow)",
+    )
+    v.add_argument(
+        "--repeats",
+        type=_positive_int,
+        default=2,
+        metavar="K",
+        help="independent fills, seeds seed, seed+1, ... (default: 2)",
+    )
+    v.add_argument(
+        "--out",
+        default="out/validate",
+        metavar="DIR",
+        help="output directory (default: ./out/validate)",
+    )
+    v.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler (default: a LocalCluster, one worker per core)",
+    )
     v.add_argument("--seed", type=_seed, default=None, metavar="N", help="first seed")
-    v.add_argument("--timing-sd", type=_nonnegative_float, default=0.0, metavar="S",
-                   help="measurement model: Gaussian timing error of each exit [s] (default 0)")
-    v.add_argument("--lost", type=_fraction, default=0.0, metavar="F",
-                   help="measurement model: share of markers lost at random (default 0)")
-    v.add_argument("--dead-zone", choices=("blank", "end_time"), default="blank",
-                   help="markers left in the silo: blank (default) or recorded at the end")
+    v.add_argument(
+        "--timing-sd",
+        type=_nonnegative_float,
+        default=0.0,
+        metavar="S",
+        help="measurement model: Gaussian timing error of each exit [s] (default 0)",
+    )
+    v.add_argument(
+        "--lost",
+        type=_fraction,
+        default=0.0,
+        metavar="F",
+        help="measurement model: share of markers lost at random (default 0)",
+    )
+    v.add_argument(
+        "--dead-zone",
+        choices=("blank", "end_time"),
+        default="blank",
+        help="markers left in the silo: blank (default) or recorded at the end",
+    )
     v.add_argument("--no-adaptive", action="store_true", help="skip the adaptive seeding")
-    v.add_argument("--force", action="store_true",
-                   help="run even a workload far beyond this machine (see the cost estimate)")
-    v.add_argument("--all", action="store_true",
-                   help="validate every shipped scenario into DIR/<name>/ and write the "
-                   "combined scorecard to --docs")
-    v.add_argument("--exclude", action="append", default=[], metavar="NAME",
-                   help="with --all: leave this scenario out (repeatable)")
-    v.add_argument("--docs", default=None, metavar="FILE",
-                   help="with --all: the combined markdown scorecard (e.g. docs/validation.md)")
+    v.add_argument(
+        "--force",
+        action="store_true",
+        help="run even a workload far beyond this machine (see the cost estimate)",
+    )
+    v.add_argument(
+        "--all",
+        action="store_true",
+        help="validate every shipped scenario into DIR/<name>/ and write the "
+        "combined scorecard to --docs",
+    )
+    v.add_argument(
+        "--exclude",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="with --all: leave this scenario out (repeatable)",
+    )
+    v.add_argument(
+        "--docs",
+        default=None,
+        metavar="FILE",
+        help="with --all: the combined markdown scorecard (e.g. docs/validation.md)",
+    )
     v.add_argument("--quiet", action="store_true", help="no progress bars")
 
     _add_regime_commands(sub)
@@ -151,43 +240,68 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_regime_commands(sub) -> None:
     """The parsers of calibrate, regime and inspect."""
-    c = sub.add_parser("calibrate", help="calibrate scenario parameters against the thesis's "
-                       "flow regime on Dask (optuna; proxy stage, then full runs)",
-                       description="Reads CALIBRATION.toml (base scenario, parameter ranges, "
-                       "regime targets, proxy and full stages), searches the proxy stage with "
-                       "optuna's seeded TPE sampler on a Dask cluster, runs the best points at "
-                       "full size on several seeds, and writes DIR/calibration.md, "
-                       "DIR/regime.png, DIR/calibration.json and DIR/best.toml. Finished runs "
-                       "in DIR/runs are reused: a rerun replays the search from the cache.")
-    c.add_argument("calibration", help="a calibration TOML file (e.g. "
-                   "scenarios/calibration/model-silo-funnel.toml)")
-    c.add_argument("--out", default=None, metavar="DIR",
-                   help="output directory (default: ./out/calibrate/<calibration name>)")
-    c.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="a running Dask scheduler (default: a LocalCluster, one worker per core)")
+    c = sub.add_parser(
+        "calibrate",
+        help="calibrate scenario parameters against the thesis's "
+        "flow regime on Dask (optuna; proxy stage, then full runs)",
+        description="Reads CALIBRATION.toml (base scenario, parameter ranges, "
+        "regime targets, proxy and full stages), searches the proxy stage with "
+        "optuna's seeded TPE sampler on a Dask cluster, runs the best points at "
+        "full size on several seeds, and writes DIR/calibration.md, "
+        "DIR/regime.png, DIR/calibration.json and DIR/best.toml. Finished runs "
+        "in DIR/runs are reused: a rerun replays the search from the cache.",
+    )
+    c.add_argument(
+        "calibration",
+        help="a calibration TOML file (e.g. scenarios/calibration/model-silo-funnel.toml)",
+    )
+    c.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="output directory (default: ./out/calibrate/<calibration name>)",
+    )
+    c.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler (default: a LocalCluster, one worker per core)",
+    )
     c.add_argument("--quiet", action="store_true", help="no progress bars")
-    c.add_argument("--cached-only", action="store_true",
-                   help="simulate nothing: report what the cache in DIR/runs holds, naming "
-                   "every run that is missing")
+    c.add_argument(
+        "--cached-only",
+        action="store_true",
+        help="simulate nothing: report what the cache in DIR/runs holds, naming "
+        "every run that is missing",
+    )
 
-    g = sub.add_parser("regime", help="measure the flow regime of run logs against the thesis's",
-                       description="Reads each RUN.mcap's ground truth and writes the regime "
-                       "table (FCB half-width at the standard heights, effective B, stagnant "
-                       "share, speed ratios, rate, dead-zone angle, jams) beside the thesis's "
-                       "(Table 3.6) to DIR/regime.md, with DIR/regime.png and DIR/regime.json.")
+    g = sub.add_parser(
+        "regime",
+        help="measure the flow regime of run logs against the thesis's",
+        description="Reads each RUN.mcap's ground truth and writes the regime "
+        "table (FCB half-width at the standard heights, effective B, stagnant "
+        "share, speed ratios, rate, dead-zone angle, jams) beside the thesis's "
+        "(Table 3.6) to DIR/regime.md, with DIR/regime.png and DIR/regime.json.",
+    )
     g.add_argument("logs", nargs="+", metavar="RUN.mcap", help="run logs")
-    g.add_argument("--out", default="out/regime", metavar="DIR",
-                   help="output directory (default: ./out/regime)")
+    g.add_argument(
+        "--out",
+        default="out/regime",
+        metavar="DIR",
+        help="output directory (default: ./out/regime)",
+    )
 
-    ins = sub.add_parser("inspect", help="a run log's integrity, topics, time span and scenario",
-                         description="Reads RUN.mcap with every CRC checked and says whether it "
-                         "is complete, truncated (a killed run: what it reaches) or corrupted "
-                         "(the byte offset), with message counts per topic, frames, exits and "
-                         "the scenario it holds. Exit status 1 for a corrupted log or one without a "
-                         "single message.")
+    ins = sub.add_parser(
+        "inspect",
+        help="a run log's integrity, topics, time span and scenario",
+        description="Reads RUN.mcap with every CRC checked and says whether it "
+        "is complete, truncated (a killed run: what it reaches) or corrupted "
+        "(the byte offset), with message counts per topic, frames, exits and "
+        "the scenario it holds. Exit status 1 for a corrupted log or one without a "
+        "single message.",
+    )
     ins.add_argument("log", metavar="RUN.mcap")
     ins.add_argument("--json", action="store_true", help="print the result as JSON")
-
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -201,9 +315,9 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print("silo: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:                  # output piped into head: nothing to say
+    except BrokenPipeError:  # output piped into head: nothing to say
         return 141
-    except OSError as exc:                   # unreadable, unwritable, a file for a folder ...
+    except OSError as exc:  # unreadable, unwritable, a file for a folder ...
         if args.debug:
             raise
         where = exc.filename or "?"
@@ -212,8 +326,10 @@ def main(argv: list[str] | None = None) -> int:
     except UnicodeDecodeError as exc:
         if args.debug:
             raise
-        print(f"silo: error: a file is not UTF-8 text (byte {exc.start}: {exc.reason})",
-              file=sys.stderr)
+        print(
+            f"silo: error: a file is not UTF-8 text (byte {exc.start}: {exc.reason})",
+            file=sys.stderr,
+        )
         return 2
 
 
@@ -239,10 +355,11 @@ def _dispatch(args) -> int:
     except CliError as exc:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2
-    except Exception as exc:                 # the user-side failures named in one line
+    except Exception as exc:  # the user-side failures named in one line
         from silo.outdir import OutputError
         from silo.validation import SchedulerError
         from silo_io.run_log import RunLogError
+
         if isinstance(exc, (SchedulerError, RunLogError, OutputError)) and not args.debug:
             print(f"silo: error: {exc}", file=sys.stderr)
             return 2
@@ -256,8 +373,11 @@ def cmd_validate(args) -> int:
     from silo.validation import validate, write_docs
 
     model = MeasurementModel(args.timing_sd, args.lost, args.dead_zone)
-    names = [n for n in builtin_names() if n not in args.exclude] if args.all \
+    names = (
+        [n for n in builtin_names() if n not in args.exclude]
+        if args.all
         else [args.scenario or DEFAULT_SCENARIO]
+    )
     for name in names:
         try:
             scen = load_scenario(name)
@@ -272,10 +392,17 @@ def cmd_validate(args) -> int:
         for name in names:
             dest = out / Path(name).stem if args.all else out
             try:
-                path = validate(name, args.repeats, dest, scheduler=args.scheduler,
-                                measurement=model, seed0=args.seed, quiet=args.quiet,
-                                adaptive=not args.no_adaptive)
-            except Exception as exc:          # one scenario's failure must not lose the others
+                path = validate(
+                    name,
+                    args.repeats,
+                    dest,
+                    scheduler=args.scheduler,
+                    measurement=model,
+                    seed0=args.seed,
+                    quiet=args.quiet,
+                    adaptive=not args.no_adaptive,
+                )
+            except Exception as exc:  # one scenario's failure must not lose the others
                 if not args.all:
                     raise
                 failed.append((name, f"{type(exc).__name__}: {exc}"))
@@ -284,12 +411,16 @@ def cmd_validate(args) -> int:
             reports.append(path)
             print(f"{name}: wrote {path}")
     except KeyboardInterrupt:
-        print(f"silo: interrupted; finished runs in {out} are reused by the next `silo validate`",
-              file=sys.stderr)
+        print(
+            f"silo: interrupted; finished runs in {out} are reused by the next `silo validate`",
+            file=sys.stderr,
+        )
         return 130
     if args.all and args.docs:
         # an excluded scenario keeps the scorecard its own last validation left in DIR/<name>/
-        kept = [out / n / "scorecard.md" for n in args.exclude if (out / n / "scorecard.md").exists()]
+        kept = [
+            out / n / "scorecard.md" for n in args.exclude if (out / n / "scorecard.md").exists()
+        ]
         missing = [n for n in args.exclude if not (out / n / "scorecard.md").exists()]
         print(f"wrote {write_docs(reports, Path(args.docs), failed, missing, kept)}")
     return 1 if failed else 0
@@ -305,16 +436,25 @@ def cmd_calibrate(args) -> int:
     except ScenarioError as exc:
         raise CliError(str(exc)) from None
     from silo.outdir import slug
+
     out = Path(args.out or f"out/calibrate/{slug(cal.name)}")
     signal.signal(signal.SIGTERM, _sigterm)
     try:
-        path = calibrate(args.calibration, out, scheduler=args.scheduler, quiet=args.quiet,
-                         cached_only=args.cached_only)
+        path = calibrate(
+            args.calibration,
+            out,
+            scheduler=args.scheduler,
+            quiet=args.quiet,
+            cached_only=args.cached_only,
+        )
     except (ScenarioError, CalibrationError) as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt:
-        print(f"silo: interrupted; finished runs in {out}/runs are reused by the next "
-              f"`silo calibrate`", file=sys.stderr)
+        print(
+            f"silo: interrupted; finished runs in {out}/runs are reused by the next "
+            f"`silo calibrate`",
+            file=sys.stderr,
+        )
         return 130
     print(f"wrote {path}")
     return 0
@@ -336,12 +476,14 @@ def cmd_regime(args) -> int:
         regimes.append(measure_regime(log))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    lines = ["# Flow regime against the thesis's", ""] + regime_table(regimes) + \
-        ["", "![regime](regime.png)", ""]
+    lines = (
+        ["# Flow regime against the thesis's", ""]
+        + regime_table(regimes)
+        + ["", "![regime](regime.png)", ""]
+    )
     (out / "regime.md").write_text("\n".join(lines) + "\n")
     regime_figure(regimes, out / "regime.png")
-    (out / "regime.json").write_text(json.dumps(jsonable([r.to_dict() for r in regimes]),
-                                                indent=1))
+    (out / "regime.json").write_text(json.dumps(jsonable([r.to_dict() for r in regimes]), indent=1))
     print("\n".join(lines[2:-2]))
     print(f"wrote {out}/regime.md, {out}/regime.png, {out}/regime.json")
     return 0
@@ -349,6 +491,7 @@ def cmd_regime(args) -> int:
 
 def cmd_inspect(args) -> int:
     from silo_io.run_log import inspect_run
+
     if not Path(args.log).is_file():
         raise CliError(f"{args.log}: no such run log")
     info = inspect_run(args.log)
@@ -357,10 +500,12 @@ def cmd_inspect(args) -> int:
     elif info["integrity"] in ("corrupted", "empty"):
         print(f"{info['file']}: {info['integrity'].upper()}: {info['error']}")
     else:
-        print(f"{info['file']}: {info['integrity']}"
-              + ("" if info["complete"] else f" (reaches t = {info['reached_t_s']:.2f} s)")
-              + f"; scenario {info['scenario']}, seed {info['seed']}; {info['frames']} frames, "
-              f"{info['exits']} exits, summary {'yes' if info['summary'] else 'no'}")
+        print(
+            f"{info['file']}: {info['integrity']}"
+            + ("" if info["complete"] else f" (reaches t = {info['reached_t_s']:.2f} s)")
+            + f"; scenario {info['scenario']}, seed {info['seed']}; {info['frames']} frames, "
+            f"{info['exits']} exits, summary {'yes' if info['summary'] else 'no'}"
+        )
         for topic, n in info["messages"].items():
             print(f"  {topic:22s} {n:7d} messages")
     return 1 if info["integrity"] in ("corrupted", "empty") else 0
@@ -400,17 +545,25 @@ def cmd_run(args) -> int:
         raise CliError(str(exc)) from None
     except InterruptedRun as exc:
         if isinstance(exc.cause, KeyboardInterrupt):
-            print(f"silo: interrupted; {out} is as it was, this run's files (every frame and "
-                  f"exit logged so far) are in {exc.kept}", file=sys.stderr)
+            print(
+                f"silo: interrupted; {out} is as it was, this run's files (every frame and "
+                f"exit logged so far) are in {exc.kept}",
+                file=sys.stderr,
+            )
             return 130
-        print(f"silo: error: {type(exc.cause).__name__}: {exc.cause}; {out} is as it was, "
-              f"this run's files are in {exc.kept}", file=sys.stderr)
+        print(
+            f"silo: error: {type(exc.cause).__name__}: {exc.cause}; {out} is as it was, "
+            f"this run's files are in {exc.kept}",
+            file=sys.stderr,
+        )
         return 1
     s = summaries[-1]
-    print(f"{scenario.name}: {s['particles_discharged']} of {s['particles_filled']} particles "
-          f"discharged in {s['discharge_time_s']:.1f} s simulated "
-          f"({s['discharge_rate_particles_per_s']:.0f} /s), repose {s['angle_of_repose_deg']:.1f} deg, "
-          f"wall time {s['wall_time_s']:.0f} s")
+    print(
+        f"{scenario.name}: {s['particles_discharged']} of {s['particles_filled']} particles "
+        f"discharged in {s['discharge_time_s']:.1f} s simulated "
+        f"({s['discharge_rate_particles_per_s']:.0f} /s), repose {s['angle_of_repose_deg']:.1f} deg, "
+        f"wall time {s['wall_time_s']:.0f} s"
+    )
     files = ", ".join(f"{out}/{Path(x[k]).name}" for x in summaries for k in ("mcap", "figure"))
     print(f"wrote {out}/summary.json, {out}/residence_times.csv, {files}")
     return 0
@@ -421,42 +574,58 @@ def check_cost(scenario, force: bool, repeats: int = 1, quiet: bool = False) -> 
     unless ``force``."""
     from dem.cost import estimate, refusal
     from dem.scenario import default_scenario
+
     cost = estimate(scenario)
     if not quiet:
-        print(f"{scenario.name}: {cost.line()}" + (f", x {repeats} runs" if repeats > 1 else ""),
-              file=sys.stderr)
+        print(
+            f"{scenario.name}: {cost.line()}" + (f", x {repeats} runs" if repeats > 1 else ""),
+            file=sys.stderr,
+        )
     why = refusal(cost, estimate(default_scenario()), scenario.numerics.time_step_s)
     if why and not force:
-        raise CliError(f"{scenario.source or scenario.name}: refused: {why} (--force runs it "
-                       f"anyway)")
+        raise CliError(
+            f"{scenario.source or scenario.name}: refused: {why} (--force runs it anyway)"
+        )
 
 
-def _run_repeats(scenario, text: str, stage: Path, seed0: int, repeats: int,
-                 quiet: bool) -> list[dict]:
+def _run_repeats(
+    scenario, text: str, stage: Path, seed0: int, repeats: int, quiet: bool
+) -> list[dict]:
     """Every repeat into the staging folder, the table and summary rewritten after each."""
     from analysis.report.run_figures import plot_run
     from dem.simulation import Simulation
     from silo_io.mcap_contract import jsonable
     from silo_io.residence_table import ResidenceTable, write_table
+
     summaries, tables = [], []
     for k in range(repeats):
         seed = seed0 + k
         mcap_path = stage / ("run.mcap" if repeats == 1 else f"run_seed{seed}.mcap")
         result = Simulation(scenario.with_seed(seed), progress=not quiet).run(
-            mcap_path, scenario_text=text)
+            mcap_path, scenario_text=text
+        )
         result.summary["mcap"] = mcap_path.name
         result.summary["figure"] = Path(plot_run(mcap_path, mcap_path.with_suffix(".png"))).name
         summaries.append(result.summary)
         tables.append(result.table)
         write_table(ResidenceTable.concat(tables), stage / "residence_times.csv")
-        (stage / "summary.json").write_text(json.dumps(jsonable(_summary(summaries)), indent=2)
-                                            + "\n")
+        (stage / "summary.json").write_text(
+            json.dumps(jsonable(_summary(summaries)), indent=2) + "\n"
+        )
     return summaries
 
 
-_MEAN_KEYS = ("particles_filled", "particles_discharged", "particles_remaining",
-              "discharge_time_s", "discharge_rate_particles_per_s", "discharge_rate_m2_per_s",
-              "angle_of_repose_deg", "wall_time_s", "sim_steps")
+_MEAN_KEYS = (
+    "particles_filled",
+    "particles_discharged",
+    "particles_remaining",
+    "discharge_time_s",
+    "discharge_rate_particles_per_s",
+    "discharge_rate_m2_per_s",
+    "angle_of_repose_deg",
+    "wall_time_s",
+    "sim_steps",
+)
 
 
 def _mean(values: list) -> float:

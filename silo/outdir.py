@@ -72,12 +72,14 @@ def locked(target: Path, wait_s: float = 0.0, poll_s: float = 0.5):
             except (OSError, ValueError):
                 owner = {}
             if owner.get("host") == me["host"] and not _alive(int(owner.get("pid", -1))):
-                lock.unlink(missing_ok=True)            # stale: its process is gone
+                lock.unlink(missing_ok=True)  # stale: its process is gone
                 continue
             if time.monotonic() >= deadline:
-                raise OutputError(f"{target}: in use by process {owner.get('pid', '?')} on "
-                                  f"{owner.get('host', '?')} (lock {lock}); wait for it or "
-                                  f"remove the lock if that process is gone") from None
+                raise OutputError(
+                    f"{target}: in use by process {owner.get('pid', '?')} on "
+                    f"{owner.get('host', '?')} (lock {lock}); wait for it or "
+                    f"remove the lock if that process is gone"
+                ) from None
             time.sleep(poll_s)
     try:
         yield lock
@@ -97,8 +99,9 @@ def staged(out: Path, overwrite: bool = False):
     if out.exists() and not out.is_dir():
         raise OutputError(f"--out {out}: is a file; expected a folder")
     if holds_run(out) and not overwrite:
-        raise OutputError(f"--out {out}: already holds a run; give another --out, or "
-                          f"--overwrite to replace it")
+        raise OutputError(
+            f"--out {out}: already holds a run; give another --out, or --overwrite to replace it"
+        )
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -113,8 +116,9 @@ def staged(out: Path, overwrite: bool = False):
         try:
             yield stage
         except BaseException as exc:
-            kept = out.with_name(f"{out.name}.interrupted-"
-                                 f"{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}")
+            kept = out.with_name(
+                f"{out.name}.interrupted-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}"
+            )
             stage.rename(kept)
             raise InterruptedRun(kept, exc) from exc
         _install(stage, out)
@@ -122,8 +126,14 @@ def staged(out: Path, overwrite: bool = False):
 
 def run_files(folder: Path) -> list[Path]:
     """The files a run writes into its folder (nothing else there is touched)."""
-    pats = ("summary.json", "residence_times.csv", "run.mcap", "run.png", "run_seed*.mcap",
-            "run_seed*.png")
+    pats = (
+        "summary.json",
+        "residence_times.csv",
+        "run.mcap",
+        "run.png",
+        "run_seed*.mcap",
+        "run_seed*.png",
+    )
     return sorted({p for pat in pats for p in folder.glob(pat)})
 
 

@@ -47,6 +47,7 @@ def run_key(scenario, seed: int) -> str:
     description does not throw away finished runs; nor does a key added later, at the
     default that keeps the earlier physics (:data:`HASH_OMIT_AT_DEFAULT`)."""
     from silo_io.mcap_contract import jsonable
+
     s = scenario.with_seed(seed)
     content = asdict(s)
     for key in ("source", "description"):
@@ -57,6 +58,7 @@ def run_key(scenario, seed: int) -> str:
             content[section].pop(key)
     digest = hashlib.sha256(json.dumps(jsonable(content), sort_keys=True).encode()).hexdigest()
     from .outdir import slug
+
     return f"{slug(s.name)}-{digest[:10]}-seed{seed}"
 
 
@@ -69,6 +71,7 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
     """Run one repeat (on a worker) unless its finished outputs are there; returns
     "simulated" or "reused"."""
     from .outdir import locked
+
     d = Path(run_dir)
     if (d / "summary.json").exists():
         return "reused"
@@ -87,10 +90,12 @@ def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     from dem.simulation import Simulation
     from silo_io.mcap_contract import jsonable
     from silo_io.residence_table import write_table
+
     d.mkdir(parents=True, exist_ok=True)
     scen = parse_scenario(scenario_text).with_seed(seed)
     result = Simulation(scen, progress=False, status_path=d / "status.json").run(
-        d / "run.mcap", scenario_text=scenario_text)
+        d / "run.mcap", scenario_text=scenario_text
+    )
     write_table(result.table, d / "residence_times.csv")
     # written last: its presence marks the run finished
     (d / "summary.json").write_text(json.dumps(jsonable(result.summary), indent=1) + "\n")
@@ -98,8 +103,14 @@ def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     return "simulated"
 
 
-def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=None, log=None,
-                write_to: str | None = None):
+def build_table(
+    run_dir: str,
+    measurement: MeasurementModel,
+    seed: int,
+    points=None,
+    log=None,
+    write_to: str | None = None,
+):
     """One run's synthetic experiment: the markers at the template ``points`` (default: the
     scenario's own), through the measurement model (seeded by the run's seed). With
     ``write_to`` the experiment's files (table, discharge record, surface profiles:
@@ -118,12 +129,14 @@ def build_table(run_dir: str, measurement: MeasurementModel, seed: int, points=N
     table = measurement.apply(table, rng, table.experiment.get("discharge_time_s"))
     if write_to is not None:
         from silo_io.experiment_files import write_experiment
+
         write_experiment(write_to, table, log.surface)
     return table
 
 
-def score(run_dir: str, measurement: MeasurementModel, seed: int, points=None,
-          pooled_table=None) -> dict:
+def score(
+    run_dir: str, measurement: MeasurementModel, seed: int, points=None, pooled_table=None
+) -> dict:
     """Read one run, build its synthetic experiment, score every method (on a worker); with
     ``points`` (an adaptive template) only the FCB methods."""
     from analysis.validation.scorecard import score_fcb_methods, score_run
@@ -140,8 +153,10 @@ def regime_of(run_dir: str) -> dict:
     """The measured flow regime of one run at the standard heights (on a worker)."""
     from analysis.validation.regime import measure_regime
     from silo_io.run_log import read_run
-    return measure_regime(read_run(Path(run_dir) / "run.mcap", particles=False,
-                                   fields=True)).to_dict()
+
+    return measure_regime(
+        read_run(Path(run_dir) / "run.mcap", particles=False, fields=True)
+    ).to_dict()
 
 
 def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
@@ -184,19 +199,22 @@ def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
     from tqdm import tqdm
 
     from dem.progress import on_terminal
+
     if quiet:
         return [f.result() for f in futures]
     if not on_terminal():
         return _progress_lines(futures, run_dirs)
     overall = tqdm(total=len(futures), desc="runs finished", position=0)
-    bars = {k: tqdm(total=1, desc=k[:40], position=i + 1, unit="particles")
-            for i, k in enumerate(run_dirs)}
+    bars = {
+        k: tqdm(total=1, desc=k[:40], position=i + 1, unit="particles")
+        for i, k in enumerate(run_dirs)
+    }
     pending = set(futures)
     while pending:
         for f in list(pending):
             if f.done():
                 pending.discard(f)
-                f.result()                           # re-raise a worker's error here
+                f.result()  # re-raise a worker's error here
                 overall.update(1)
         for k, d in run_dirs.items():
             st = Path(d) / "status.json"
@@ -211,8 +229,9 @@ def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
             else:
                 b.total = max(int(s.get("total", 1)), 1)
                 b.n = int(s.get("done", 0))
-                b.set_postfix_str(f"{s.get('phase')} t={s.get('t_s', 0):.1f} s "
-                                  f"left={s.get('left', '-')}")
+                b.set_postfix_str(
+                    f"{s.get('phase')} t={s.get('t_s', 0):.1f} s left={s.get('left', '-')}"
+                )
             b.refresh()
         time.sleep(0.5)
     for b in bars.values():
@@ -234,6 +253,7 @@ def _run_status(d: str) -> str:
 def _progress_lines(futures: dict, run_dirs: dict) -> list[str]:
     """Off a terminal: one line every 15 s with each run's phase, until all are done."""
     from dem.progress import LineReporter
+
     line = LineReporter()
     pending = set(futures)
     t0 = time.perf_counter()
@@ -241,10 +261,13 @@ def _progress_lines(futures: dict, run_dirs: dict) -> list[str]:
         for f in list(pending):
             if f.done():
                 pending.discard(f)
-                f.result()                           # re-raise a worker's error here
+                f.result()  # re-raise a worker's error here
         states = "; ".join(f"{k[-24:]}: {_run_status(d)}" for k, d in run_dirs.items())
-        line(f"runs finished {len(futures) - len(pending)}/{len(futures)} "
-             f"({time.perf_counter() - t0:.0f} s): {states}", force=not pending)
+        line(
+            f"runs finished {len(futures) - len(pending)}/{len(futures)} "
+            f"({time.perf_counter() - t0:.0f} s): {states}",
+            force=not pending,
+        )
         time.sleep(0.5)
     return [f.result() for f in futures]
 
@@ -261,17 +284,21 @@ def client_for(scheduler: str | None, timeout_s: float | None = None):
     """A Dask client: the given scheduler (connected within ``timeout_s``, else
     :class:`SchedulerError`), or a LocalCluster with one worker process per core."""
     from dask.distributed import Client, LocalCluster
+
     if scheduler:
         t = timeout_s or float(os.environ.get("SILO_SCHEDULER_TIMEOUT_S", SCHEDULER_TIMEOUT_S))
         try:
             return Client(scheduler, timeout=t), None
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             what = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
-            raise SchedulerError(f"--scheduler {scheduler}: no Dask scheduler answered within "
-                                 f"{t:g} s ({type(exc).__name__}: {what})") from None
+            raise SchedulerError(
+                f"--scheduler {scheduler}: no Dask scheduler answered within "
+                f"{t:g} s ({type(exc).__name__}: {what})"
+            ) from None
     n = max(os.cpu_count() or 1, 1)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0")   # any free port: no clash with another cluster
+    cluster = LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
+    )  # any free port: no clash with another cluster
     return Client(cluster), cluster
 
 
@@ -282,14 +309,23 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
     validation into it is refused at once with an ``OutputError`` naming the process that
     holds it, so two never write one scorecard (keyword ``options``: :func:`_validate`)."""
     from .outdir import locked
+
     out = Path(out)
     with locked(out):
         return _validate(scenario_name, repeats, out, **options)
 
 
-def _validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | None = None,
-              measurement: MeasurementModel | None = None, seed0: int | None = None,
-              quiet: bool = False, adaptive: bool = True) -> Path:
+def _validate(
+    scenario_name: str,
+    repeats: int,
+    out: Path,
+    *,
+    scheduler: str | None = None,
+    measurement: MeasurementModel | None = None,
+    seed0: int | None = None,
+    quiet: bool = False,
+    adaptive: bool = True,
+) -> Path:
     measurement = MeasurementModel() if measurement is None else measurement
     from analysis.report.validation import write_report
     from dem.scenario import builtin_text, load_scenario
@@ -303,73 +339,136 @@ def _validate(scenario_name: str, repeats: int, out: Path, *, scheduler: str | N
     t0 = time.perf_counter()
     client, cluster = client_for(scheduler)
     try:
-        futs = {client.submit(simulate, text, s, d, pure=False): k
-                for (k, d), s in zip(run_dirs.items(), seeds)}
+        futs = {
+            client.submit(simulate, text, s, d, pure=False): k
+            for (k, d), s in zip(run_dirs.items(), seeds)
+        }
         outcomes = _progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
         # the standard template: each run scored; CoV on the pooled repeats
-        tables = client.gather([client.submit(build_table, d, measurement, s, None, None,
-                                              str(out / "experiments" / k), pure=False)
-                                for (k, d), s in zip(run_dirs.items(), seeds)])
+        tables = client.gather(
+            [
+                client.submit(
+                    build_table,
+                    d,
+                    measurement,
+                    s,
+                    None,
+                    None,
+                    str(out / "experiments" / k),
+                    pure=False,
+                )
+                for (k, d), s in zip(run_dirs.items(), seeds)
+            ]
+        )
         from silo_io.residence_table import ResidenceTable
+
         pooled = ResidenceTable.concat(tables)
-        scores = client.gather([client.submit(score, d, measurement, s, None, pooled, pure=False)
-                                for d, s in zip(run_dirs.values(), seeds)])
+        scores = client.gather(
+            [
+                client.submit(score, d, measurement, s, None, pooled, pure=False)
+                for d, s in zip(run_dirs.values(), seeds)
+            ]
+        )
         adaptive_scores = None
         if adaptive and repeats >= 2:
             pts = adaptive_points(scores[0]["table"], scores[0]["table"].geometry)
-            ad1 = client.gather([client.submit(build_table, d, measurement, s, pts, pure=False)
-                                 for d, s in zip(list(run_dirs.values())[1:], seeds[1:])])
+            ad1 = client.gather(
+                [
+                    client.submit(build_table, d, measurement, s, pts, pure=False)
+                    for d, s in zip(list(run_dirs.values())[1:], seeds[1:])
+                ]
+            )
             pooled_ad = ResidenceTable.concat(ad1)
             adaptive_scores = client.gather(
-                [client.submit(score, d, measurement, s, pts, pooled_ad, pure=False)
-                 for d, s in zip(list(run_dirs.values())[1:], seeds[1:])])
+                [
+                    client.submit(score, d, measurement, s, pts, pooled_ad, pure=False)
+                    for d, s in zip(list(run_dirs.values())[1:], seeds[1:])
+                ]
+            )
             adaptive_scores = {"points": pts, "scores": adaptive_scores}
-        regimes = client.gather([client.submit(regime_of, d, pure=False)
-                                 for d in run_dirs.values()])
+        regimes = client.gather(
+            [client.submit(regime_of, d, pure=False) for d in run_dirs.values()]
+        )
         t_all = time.perf_counter() - t0
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
     summaries = [json.loads((Path(d) / "summary.json").read_text()) for d in run_dirs.values()]
-    timing = {"wall_s": t_all, "simulate_wall_s": t_sim, "reused_runs": outcomes.count("reused"),
-              "run_wall_s": [s.get("wall_time_s") for s in summaries],
-              "workers": (os.cpu_count() if scheduler is None else None)}
-    return write_report(out, scenario, list(run_dirs.values()), scores, adaptive_scores,
-                        measurement, timing, regimes)
+    timing = {
+        "wall_s": t_all,
+        "simulate_wall_s": t_sim,
+        "reused_runs": outcomes.count("reused"),
+        "run_wall_s": [s.get("wall_time_s") for s in summaries],
+        "workers": (os.cpu_count() if scheduler is None else None),
+    }
+    return write_report(
+        out,
+        scenario,
+        list(run_dirs.values()),
+        scores,
+        adaptive_scores,
+        measurement,
+        timing,
+        regimes,
+    )
 
 
-def write_docs(reports: list[Path], path: Path, failed: list | None = None,
-               excluded: list | None = None, kept: list | None = None) -> Path:
+def write_docs(
+    reports: list[Path],
+    path: Path,
+    failed: list | None = None,
+    excluded: list | None = None,
+    kept: list | None = None,
+) -> Path:
     """The combined scorecard of several scenarios (``docs/validation.md``): each scenario's
     markdown, its figures linked relative to ``path``. ``excluded``: scenarios left out with no
     scorecard; ``kept``: scorecards of scenarios left out of this run, included as their own
     last validation wrote them (dated, so a stale one shows)."""
     import os.path
     import shutil
+
     figdir = path.parent / "validation"
-    parts = ["# Validation scorecard of the shipped scenarios", "",
-             "Regenerate with `make validation` (`silo validate --all --docs docs/validation.md`). "
-             "Each section is one scenario's `scorecard.md`.", ""]
+    parts = [
+        "# Validation scorecard of the shipped scenarios",
+        "",
+        "Regenerate with `make validation` (`silo validate --all --docs docs/validation.md`). "
+        "Each section is one scenario's `scorecard.md`.",
+        "",
+    ]
     for name in excluded or []:
-        parts += [f"**{name}: left out of this run** (`--exclude`); its scorecard comes from "
-                  f"`silo validate {name} --repeats 2`.", ""]
+        parts += [
+            f"**{name}: left out of this run** (`--exclude`); its scorecard comes from "
+            f"`silo validate {name} --repeats 2`.",
+            "",
+        ]
     for name, why in failed or []:
         parts += [f"**{name}: the validation failed** ({why}).", ""]
     kept = [Path(k) for k in kept or []]
     from analysis.report.validation import headline_table, regime_map
+
     parts += headline_table([Path(r) for r in list(reports) + kept])
     figdir.mkdir(parents=True, exist_ok=True)
-    parts += regime_map([Path(r) for r in list(reports) + kept], figdir / "regime_map.png",
-                        os.path.relpath(figdir / "regime_map.png", path.parent))
+    parts += regime_map(
+        [Path(r) for r in list(reports) + kept],
+        figdir / "regime_map.png",
+        os.path.relpath(figdir / "regime_map.png", path.parent),
+    )
     for rep in list(reports) + kept:
         text = Path(rep).read_text().splitlines()
         if rep in kept:
             when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(rep.stat().st_mtime))
-            text = text[:1] + ["", f"*Left out of the last `make validation` (`--exclude`): this "
-                               f"is the scorecard its own validation wrote on {when} UTC "
-                               f"(`silo validate {rep.parent.name}`).*"] + text[1:]
+            text = (
+                text[:1]
+                + [
+                    "",
+                    f"*Left out of the last `make validation` (`--exclude`): this "
+                    f"is the scorecard its own validation wrote on {when} UTC "
+                    f"(`silo validate {rep.parent.name}`).*",
+                ]
+                + text[1:]
+            )
         # the figures are copied beside the docs (the run directories are not versioned)
         dest = figdir / Path(rep).parent.name
         dest.mkdir(parents=True, exist_ok=True)

@@ -88,8 +88,12 @@ def _write_columns(path: Path, names: tuple, rows) -> None:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names)
     for row in rows:
-        w.writerow(["" if v is None or (isinstance(v, float) and math.isnan(v)) else repr(float(v))
-                    for v in row])
+        w.writerow(
+            [
+                "" if v is None or (isinstance(v, float) and math.isnan(v)) else repr(float(v))
+                for v in row
+            ]
+        )
     path.write_text(buf.getvalue())
 
 
@@ -100,14 +104,19 @@ def _check_discharge(path: Path, dis: dict) -> None:
         row = i + 2
         if t[i] < 0 or v[i] < 0:
             col = "t_s" if t[i] < 0 else "volume_m3"
-            raise TableError(f"{path} row {row}, column {col}: expected a value >= 0, "
-                             f"got {dis[col][i]!r}")
+            raise TableError(
+                f"{path} row {row}, column {col}: expected a value >= 0, got {dis[col][i]!r}"
+            )
         if i and t[i] <= t[i - 1]:
-            raise TableError(f"{path} row {row}, column t_s: expected times increasing, got "
-                             f"{t[i]!r} after {t[i - 1]!r}")
+            raise TableError(
+                f"{path} row {row}, column t_s: expected times increasing, got "
+                f"{t[i]!r} after {t[i - 1]!r}"
+            )
         if i and v[i] < v[i - 1]:
-            raise TableError(f"{path} row {row}, column volume_m3: expected a discharged volume "
-                             f"that never decreases, got {v[i]!r} after {v[i - 1]!r}")
+            raise TableError(
+                f"{path} row {row}, column volume_m3: expected a discharged volume "
+                f"that never decreases, got {v[i]!r} after {v[i - 1]!r}"
+            )
 
 
 def _check_surface(path: Path, surf: dict, geometry: dict) -> None:
@@ -115,15 +124,21 @@ def _check_surface(path: Path, surf: dict, geometry: dict) -> None:
     geometry gives one), heights >= 0."""
     width = geometry.get("width_m", geometry.get("radius_m"))
     width = 2 * width if "radius_m" in geometry and "width_m" not in geometry else width
-    for col, lo, hi in (("t_s", 0.0, math.inf), ("x_m", 0.0, width or math.inf),
-                        ("z_m", 0.0, math.inf)):
+    for col, lo, hi in (
+        ("t_s", 0.0, math.inf),
+        ("x_m", 0.0, width or math.inf),
+        ("z_m", 0.0, math.inf),
+    ):
         v = surf[col]
         bad = np.nonzero(np.isfinite(v) & ((v < lo - 1e-9) | (v > hi + 1e-9)))[0]
         if len(bad):
             i = int(bad[0])
-            span = f"in [0, {hi:g}] m (the silo's width)" if col == "x_m" and hi < math.inf else ">= 0"
-            raise TableError(f"{path} row {i + 2}, column {col}: expected a value {span}, "
-                             f"got {v[i]!r}")
+            span = (
+                f"in [0, {hi:g}] m (the silo's width)" if col == "x_m" and hi < math.inf else ">= 0"
+            )
+            raise TableError(
+                f"{path} row {i + 2}, column {col}: expected a value {span}, got {v[i]!r}"
+            )
 
 
 def _read_columns(path: Path, names: tuple, blank_ok: tuple = ()) -> dict[str, np.ndarray]:
@@ -146,10 +161,12 @@ def _read_columns(path: Path, names: tuple, blank_ok: tuple = ()) -> dict[str, n
             try:
                 value = float(cell) if cell else math.nan
             except ValueError:
-                raise TableError(f"{path} row {i}, column {n}: expected a number, "
-                                 f"got {cell!r}") from None
+                raise TableError(
+                    f"{path} row {i}, column {n}: expected a number, got {cell!r}"
+                ) from None
             if cell and not math.isfinite(value):
-                raise TableError(f"{path} row {i}, column {n}: expected a finite number, "
-                                 f"got {cell!r}")
+                raise TableError(
+                    f"{path} row {i}, column {n}: expected a finite number, got {cell!r}"
+                )
             cols[n].append(value)
     return {n: np.array(v, float) for n, v in cols.items()}

@@ -67,8 +67,14 @@ FRAME_ID = "silo"
 FCB_DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
 
 #: Point cloud fields: name -> numpy dtype; packed little-endian in this order.
-POINT_FIELDS = (("x", "<f4"), ("y", "<f4"), ("vx", "<f4"), ("vy", "<f4"),
-                ("radius", "<f4"), ("id", "<u4"))
+POINT_FIELDS = (
+    ("x", "<f4"),
+    ("y", "<f4"),
+    ("vx", "<f4"),
+    ("vy", "<f4"),
+    ("radius", "<f4"),
+    ("id", "<u4"),
+)
 POINT_DTYPE = np.dtype([(n, t) for n, t in POINT_FIELDS])
 
 #: Grid fields of /truth/fields, float32 each.
@@ -80,29 +86,70 @@ _NUMERIC = {"<f4": PackedElementField.FLOAT32, "<u4": PackedElementField.UINT32}
 #: JSON schemas of the json topics (draft 2020-12, kept loose: arrays of numbers or null).
 _NUM_ARRAY = {"type": "array", "items": {"type": ["number", "null"]}}
 JSON_SCHEMAS: dict[str, dict] = {
-    TOPIC_GEOMETRY: {"type": "object", "title": "silo.Geometry", "properties": {
-        "width_m": {"type": "number"}, "height_m": {"type": "number"},
-        "outlet_left_m": {"type": "number"}, "outlet_right_m": {"type": "number"},
-        "outlet_centre_m": {"type": "number"},
-        "segments_m": {"type": "array", "items": {"type": "array"}}}},
-    TOPIC_TRACERS: {"type": "object", "title": "silo.Tracers", "properties": {
-        "tracers": {"type": "array", "items": {"type": "object"}}}},
-    TOPIC_EXITS: {"type": "object", "title": "silo.Exits", "properties": {
-        "t_s": _NUM_ARRAY, "id": _NUM_ARRAY, "x0_m": _NUM_ARRAY, "z0_m": _NUM_ARRAY,
-        "tracer": {"type": "array", "items": {"type": "string"}}}},
-    TOPIC_DISCHARGE: {"type": "object", "title": "silo.Discharge", "properties": {
-        "t_s": {"type": "number"}, "filled": {"type": "integer"},
-        "discharged": {"type": "integer"}, "remaining": {"type": "integer"},
-        "discharged_area_m2": {"type": "number"}, "kinetic_energy_j_per_m": {"type": "number"}}},
-    TOPIC_SURFACE: {"type": "object", "title": "silo.Surface", "properties": {
-        "t_s": {"type": "number"}, "x_m": _NUM_ARRAY, "z_m": _NUM_ARRAY}},
-    TOPIC_FCB: {"type": "object", "title": "silo.FlowChannelBoundary", "properties": {
-        "t_s": {"type": "number"}, "z_m": _NUM_ARRAY,
-        "definitions": {"type": "object"}}},
-    TOPIC_DILATION: {"type": "object", "title": "silo.Dilation", "properties": {
-        "t_s": {"type": "number"}, "packing_fraction_initial": {"type": ["number", "null"]},
-        "packing_fraction_flowing": {"type": ["number", "null"]},
-        "dilation": {"type": ["number", "null"]}}},
+    TOPIC_GEOMETRY: {
+        "type": "object",
+        "title": "silo.Geometry",
+        "properties": {
+            "width_m": {"type": "number"},
+            "height_m": {"type": "number"},
+            "outlet_left_m": {"type": "number"},
+            "outlet_right_m": {"type": "number"},
+            "outlet_centre_m": {"type": "number"},
+            "segments_m": {"type": "array", "items": {"type": "array"}},
+        },
+    },
+    TOPIC_TRACERS: {
+        "type": "object",
+        "title": "silo.Tracers",
+        "properties": {"tracers": {"type": "array", "items": {"type": "object"}}},
+    },
+    TOPIC_EXITS: {
+        "type": "object",
+        "title": "silo.Exits",
+        "properties": {
+            "t_s": _NUM_ARRAY,
+            "id": _NUM_ARRAY,
+            "x0_m": _NUM_ARRAY,
+            "z0_m": _NUM_ARRAY,
+            "tracer": {"type": "array", "items": {"type": "string"}},
+        },
+    },
+    TOPIC_DISCHARGE: {
+        "type": "object",
+        "title": "silo.Discharge",
+        "properties": {
+            "t_s": {"type": "number"},
+            "filled": {"type": "integer"},
+            "discharged": {"type": "integer"},
+            "remaining": {"type": "integer"},
+            "discharged_area_m2": {"type": "number"},
+            "kinetic_energy_j_per_m": {"type": "number"},
+        },
+    },
+    TOPIC_SURFACE: {
+        "type": "object",
+        "title": "silo.Surface",
+        "properties": {"t_s": {"type": "number"}, "x_m": _NUM_ARRAY, "z_m": _NUM_ARRAY},
+    },
+    TOPIC_FCB: {
+        "type": "object",
+        "title": "silo.FlowChannelBoundary",
+        "properties": {
+            "t_s": {"type": "number"},
+            "z_m": _NUM_ARRAY,
+            "definitions": {"type": "object"},
+        },
+    },
+    TOPIC_DILATION: {
+        "type": "object",
+        "title": "silo.Dilation",
+        "properties": {
+            "t_s": {"type": "number"},
+            "packing_fraction_initial": {"type": ["number", "null"]},
+            "packing_fraction_flowing": {"type": ["number", "null"]},
+            "dilation": {"type": ["number", "null"]},
+        },
+    },
     TOPIC_SUMMARY: {"type": "object", "title": "silo.Summary"},
 }
 
@@ -197,21 +244,32 @@ def decode_particles(data: bytes) -> dict[str, np.ndarray]:
     if names != [n for n, _ in POINT_FIELDS] or msg.point_stride != POINT_DTYPE.itemsize:
         raise ValueError(f"/particles: fields {names} do not match contract {CONTRACT_VERSION}")
     rec = np.frombuffer(msg.data, dtype=POINT_DTYPE)
-    return {"x_m": rec["x"].astype(float), "z_m": rec["y"].astype(float),
-            "vx_m_s": rec["vx"].astype(float), "vz_m_s": rec["vy"].astype(float),
-            "radius_m": rec["radius"].astype(float), "id": rec["id"].astype(np.int64),
-            "t_s": msg.timestamp.seconds + msg.timestamp.nanos * 1e-9}
+    return {
+        "x_m": rec["x"].astype(float),
+        "z_m": rec["y"].astype(float),
+        "vx_m_s": rec["vx"].astype(float),
+        "vz_m_s": rec["vy"].astype(float),
+        "radius_m": rec["radius"].astype(float),
+        "id": rec["id"].astype(np.int64),
+        "t_s": msg.timestamp.seconds + msg.timestamp.nanos * 1e-9,
+    }
 
 
-def encode_fields(t_s: float, x0_m: float, z0_m: float, cell_m: float,
-                  fields: dict[str, np.ndarray]) -> bytes:
+def encode_fields(
+    t_s: float, x0_m: float, z0_m: float, cell_m: float, fields: dict[str, np.ndarray]
+) -> bytes:
     """A foxglove.Grid of coarse-grained fields, arrays of shape (n_rows, n_cols), row 0 lowest."""
     shape = fields[GRID_FIELDS[0]].shape
     rec = np.empty(shape, dtype=GRID_DTYPE)
     for n in GRID_FIELDS:
         rec[n] = np.nan_to_num(fields[n], nan=0.0)
-    msg = Grid(frame_id=FRAME_ID, column_count=shape[1], cell_stride=GRID_DTYPE.itemsize,
-               row_stride=GRID_DTYPE.itemsize * shape[1], data=rec.tobytes())
+    msg = Grid(
+        frame_id=FRAME_ID,
+        column_count=shape[1],
+        cell_stride=GRID_DTYPE.itemsize,
+        row_stride=GRID_DTYPE.itemsize * shape[1],
+        data=rec.tobytes(),
+    )
     msg.cell_size.x = msg.cell_size.y = cell_m
     _set_time(msg, t_s)
     _set_pose(msg)
@@ -228,8 +286,12 @@ def decode_fields(data: bytes) -> dict[str, Any]:
         raise ValueError(f"/truth/fields: fields {names} do not match contract {CONTRACT_VERSION}")
     rec = np.frombuffer(msg.data, dtype=GRID_DTYPE).reshape(-1, msg.column_count)
     out = {n: rec[n].astype(float) for n in GRID_FIELDS}
-    out.update(t_s=msg.timestamp.seconds + msg.timestamp.nanos * 1e-9, cell_m=msg.cell_size.x,
-               x0_m=msg.pose.position.x, z0_m=msg.pose.position.z)
+    out.update(
+        t_s=msg.timestamp.seconds + msg.timestamp.nanos * 1e-9,
+        cell_m=msg.cell_size.x,
+        x0_m=msg.pose.position.x,
+        z0_m=msg.pose.position.z,
+    )
     return out
 
 

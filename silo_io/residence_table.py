@@ -40,13 +40,26 @@ import numpy as np
 REQUIRED_COLUMNS = ("test", "level", "z_m", "offset_m", "tracer", "residence_s")
 OPTIONAL_COLUMNS = ("ring",)
 COLUMNS = REQUIRED_COLUMNS + OPTIONAL_COLUMNS
-_TYPES = {"test": str, "level": int, "z_m": float, "offset_m": float, "tracer": int,
-          "residence_s": float, "ring": int}
+_TYPES = {
+    "test": str,
+    "level": int,
+    "z_m": float,
+    "offset_m": float,
+    "tracer": int,
+    "residence_s": float,
+    "ring": int,
+}
 _NULLABLE = {"residence_s", "ring"}
 #: Columns whose names say another unit: a table in mm or hours must be converted on load.
-_WRONG_UNITS = {"z_mm": "z_m", "offset_mm": "offset_m", "r_mm": "offset_m", "x_mm": "offset_m",
-                "residence_h": "residence_s", "residence_hr": "residence_s",
-                "residence_min": "residence_s"}
+_WRONG_UNITS = {
+    "z_mm": "z_m",
+    "offset_mm": "offset_m",
+    "r_mm": "offset_m",
+    "x_mm": "offset_m",
+    "residence_h": "residence_s",
+    "residence_hr": "residence_s",
+    "residence_min": "residence_s",
+}
 
 
 class TableError(ValueError):
@@ -88,15 +101,24 @@ class ResidenceTable:
         return list(dict.fromkeys(self.test.tolist()))
 
     def select(self, mask: np.ndarray) -> ResidenceTable:
-        return ResidenceTable(*(getattr(self, c)[mask] for c in COLUMNS),
-                              geometry=self.geometry, meta=self.meta, experiment=self.experiment)
+        return ResidenceTable(
+            *(getattr(self, c)[mask] for c in COLUMNS),
+            geometry=self.geometry,
+            meta=self.meta,
+            experiment=self.experiment,
+        )
 
     def for_test(self, name: str) -> ResidenceTable:
         return self.select(self.test == name)
 
     @classmethod
-    def from_rows(cls, rows: Iterable[dict[str, Any]], geometry: dict | None = None,
-                  meta: dict | None = None, experiment: dict | None = None) -> ResidenceTable:
+    def from_rows(
+        cls,
+        rows: Iterable[dict[str, Any]],
+        geometry: dict | None = None,
+        meta: dict | None = None,
+        experiment: dict | None = None,
+    ) -> ResidenceTable:
         rows = list(rows)
         cols = {}
         for c in COLUMNS:
@@ -109,16 +131,23 @@ class ResidenceTable:
                 cols[c] = np.array([str(v) for v in vals], dtype=object)
             else:
                 cols[c] = np.array(vals, dtype=_TYPES[c])
-        return cls(**cols, geometry=dict(geometry or {}), meta=dict(meta or {}),
-                   experiment=dict(experiment or {}))
+        return cls(
+            **cols,
+            geometry=dict(geometry or {}),
+            meta=dict(meta or {}),
+            experiment=dict(experiment or {}),
+        )
 
     @classmethod
     def concat(cls, tables: list[ResidenceTable]) -> ResidenceTable:
         if not tables:
             raise ValueError("no tables to concatenate")
-        return cls(*(np.concatenate([getattr(t, c) for t in tables]) for c in COLUMNS),
-                   geometry=tables[0].geometry, meta=tables[0].meta,
-                   experiment=tables[0].experiment)
+        return cls(
+            *(np.concatenate([getattr(t, c) for t in tables]) for c in COLUMNS),
+            geometry=tables[0].geometry,
+            meta=tables[0].meta,
+            experiment=tables[0].experiment,
+        )
 
 
 def geometry_dict(kind: str, **values: float) -> dict:
@@ -129,7 +158,9 @@ def geometry_dict(kind: str, **values: float) -> dict:
     (keys ``radius_m``, ``outlet_diameter_m``, ``outlet_offset_m``).
     """
     if kind not in ("planar", "axisymmetric", "half-cylinder"):
-        raise ValueError(f"geometry kind: expected planar, axisymmetric or half-cylinder, got {kind!r}")
+        raise ValueError(
+            f"geometry kind: expected planar, axisymmetric or half-cylinder, got {kind!r}"
+        )
     return {"kind": kind, **values}
 
 
@@ -137,13 +168,13 @@ def geometry_dict(kind: str, **values: float) -> dict:
 EXPERIMENT_KEYS = {
     "fill_height_m": "height of the level fill before discharge [m]",
     "discharge_rate_m3_s": "mean volumetric discharge rate of the bulk at rest packing [m^3/s]; "
-                           "planar: per metre of depth [m^2/s]",
+    "planar: per metre of depth [m^2/s]",
     "discharge_time_s": "time from opening the outlet to the end of discharge [s]",
     "angle_of_repose_deg": "angle of the top surface / dead zone [deg]",
-    "discharge_record": "the discharge record, ``{\"t_s\": [...], \"volume_m3\": [...]}``: bulk "
-                        "volume at rest packing discharged by each time since opening [m^3; "
-                        "planar m^2 per metre of depth], non-decreasing (a load cell's record); "
-                        "see :func:`discharge_record`",
+    "discharge_record": 'the discharge record, ``{"t_s": [...], "volume_m3": [...]}``: bulk '
+    "volume at rest packing discharged by each time since opening [m^3; "
+    "planar m^2 per metre of depth], non-decreasing (a load cell's record); "
+    "see :func:`discharge_record`",
 }
 #: at most this many samples of a discharge record are kept in a header (evenly thinned)
 RECORD_MAX_POINTS = 201
@@ -161,8 +192,10 @@ def experiment_dict(**values) -> dict:
             raise ValueError(f"experiment key {k!r}: expected one of {', '.join(EXPERIMENT_KEYS)}")
         if k == "discharge_record":
             if not isinstance(v, dict) or set(v) != {"t_s", "volume_m3"}:
-                raise ValueError("experiment discharge_record: expected an object with the keys "
-                                 "t_s and volume_m3")
+                raise ValueError(
+                    "experiment discharge_record: expected an object with the keys "
+                    "t_s and volume_m3"
+                )
             out[k] = discharge_record(v["t_s"], v["volume_m3"])
             continue
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
@@ -182,17 +215,23 @@ def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> dic
     except (TypeError, ValueError):
         raise ValueError("experiment discharge_record: expected lists of numbers") from None
     if t.ndim != 1 or t.shape != v.shape or len(t) < 2:
-        raise ValueError("experiment discharge_record: expected t_s and volume_m3 of equal "
-                         f"length >= 2, got {t.shape} and {v.shape}")
+        raise ValueError(
+            "experiment discharge_record: expected t_s and volume_m3 of equal "
+            f"length >= 2, got {t.shape} and {v.shape}"
+        )
     bad = ~(np.isfinite(t) & np.isfinite(v)) | (t < 0) | (v < 0)
     if bad.any():
         i = int(np.argmax(bad))
-        raise ValueError(f"experiment discharge_record sample {i}: expected finite t_s and "
-                         f"volume_m3 >= 0, got {t[i]!r}, {v[i]!r}")
+        raise ValueError(
+            f"experiment discharge_record sample {i}: expected finite t_s and "
+            f"volume_m3 >= 0, got {t[i]!r}, {v[i]!r}"
+        )
     if np.any(np.diff(t) <= 0) or np.any(np.diff(v) < 0):
         i = int(np.argmax((np.diff(t) <= 0) | (np.diff(v) < 0))) + 1
-        raise ValueError(f"experiment discharge_record sample {i}: expected t_s increasing and "
-                         "volume_m3 non-decreasing")
+        raise ValueError(
+            f"experiment discharge_record sample {i}: expected t_s increasing and "
+            "volume_m3 non-decreasing"
+        )
     if len(t) > max_points:
         keep = np.unique(np.round(np.linspace(0, len(t) - 1, max_points)).astype(int))
         t, v = t[keep], v[keep]
@@ -200,8 +239,11 @@ def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> dic
     return {"t_s": [round(float(x), 9) for x in t], "volume_m3": [float(x) for x in v]}
 
 
-def experiment_from_run_summary(summary: dict, packing_fraction_default: float = 0.89,
-                                discharge_frames: list[dict] | None = None) -> dict:
+def experiment_from_run_summary(
+    summary: dict,
+    packing_fraction_default: float = 0.89,
+    discharge_frames: list[dict] | None = None,
+) -> dict:
     """The experiment header of a synthetic experiment from a run's summary: fill height, the
     bulk discharge rate (solid area rate over the fill's packing fraction: the rate at rest
     packing, as a surface survey gives it), the discharge time and the dead zone's angle; and,
@@ -209,14 +251,18 @@ def experiment_from_run_summary(summary: dict, packing_fraction_default: float =
     ``discharged_area_m2``), the discharge record up to the last exit, in bulk volume at the
     same packing. Used by the simulator and by every synthetic table built from its log."""
     phi = summary.get("packing_fraction_initial") or packing_fraction_default
-    values = {"fill_height_m": summary.get("fill_height_m"),
-              "discharge_rate_m3_s": (summary.get("discharge_rate_m2_per_s") or float("nan")) / phi,
-              "discharge_time_s": summary.get("discharge_time_s"),
-              "angle_of_repose_deg": summary.get("angle_of_repose_deg")}
+    values = {
+        "fill_height_m": summary.get("fill_height_m"),
+        "discharge_rate_m3_s": (summary.get("discharge_rate_m2_per_s") or float("nan")) / phi,
+        "discharge_time_s": summary.get("discharge_time_s"),
+        "angle_of_repose_deg": summary.get("angle_of_repose_deg"),
+    }
     values = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
     if discharge_frames:
         t = np.array([f["t_s"] for f in discharge_frames], float)
-        a = np.maximum.accumulate(np.array([f["discharged_area_m2"] for f in discharge_frames], float))
+        a = np.maximum.accumulate(
+            np.array([f["discharged_area_m2"] for f in discharge_frames], float)
+        )
         end = values.get("discharge_time_s", t[-1])
         # up to the first frame at or after the last exit (the rest is the run-out wait)
         n = int(np.searchsorted(t, end, side="left")) + 1
@@ -226,8 +272,11 @@ def experiment_from_run_summary(summary: dict, packing_fraction_default: float =
 
 
 def _fmt(value: Any, column: str) -> str:
-    if column in _NULLABLE and (value is None or (isinstance(value, float) and math.isnan(value))
-                                or (column == "ring" and value == -1)):
+    if column in _NULLABLE and (
+        value is None
+        or (isinstance(value, float) and math.isnan(value))
+        or (column == "ring" and value == -1)
+    ):
         return ""
     if isinstance(value, (float, np.floating)):
         return repr(float(value))
@@ -245,7 +294,7 @@ def write_table(table: ResidenceTable, path: str | Path) -> None:
     for k, v in table.meta.items():
         if k != "rows":
             buf.write(f"# {k}: {v}\n")
-    buf.write(f"# rows: {len(table)}\n")         # read_table checks it: a cut file is an error
+    buf.write(f"# rows: {len(table)}\n")  # read_table checks it: a cut file is an error
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(COLUMNS)
     for i in range(len(table)):
@@ -285,8 +334,9 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
         except json.JSONDecodeError as exc:
             raise TableError(f"{where}: header 'geometry': expected JSON ({exc.msg})") from None
         if not isinstance(geometry, dict):
-            raise TableError(f"{where}: header 'geometry': expected a JSON object, got "
-                             f"{type(geometry).__name__}")
+            raise TableError(
+                f"{where}: header 'geometry': expected a JSON object, got {type(geometry).__name__}"
+            )
     if "experiment" in meta:
         try:
             experiment = experiment_dict(**json.loads(meta.pop("experiment")))
@@ -298,14 +348,18 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
     try:
         header = [h.strip() for h in next(reader)]
     except StopIteration:
-        raise TableError(f"{where}: expected a header row with columns {', '.join(REQUIRED_COLUMNS)}") from None
+        raise TableError(
+            f"{where}: expected a header row with columns {', '.join(REQUIRED_COLUMNS)}"
+        ) from None
     dup = sorted({h for h in header if header.count(h) > 1})
     if dup:
         raise TableError(f"{where}: header: column(s) {', '.join(dup)} given twice")
     for h in header:
         if h in _WRONG_UNITS:
-            raise TableError(f"{where}: column {h}: wrong unit; expected {_WRONG_UNITS[h]} in SI "
-                             f"units (convert when loading)")
+            raise TableError(
+                f"{where}: column {h}: wrong unit; expected {_WRONG_UNITS[h]} in SI "
+                f"units (convert when loading)"
+            )
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
         raise TableError(f"{where}: header: missing column(s) {', '.join(missing)}")
@@ -316,7 +370,9 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
         if not cells or all(not c.strip() for c in cells):
             continue
         if len(cells) != len(header):
-            raise TableError(f"{where}: row {rowno}: expected {len(header)} cells, got {len(cells)}")
+            raise TableError(
+                f"{where}: row {rowno}: expected {len(header)} cells, got {len(cells)}"
+            )
         row: dict[str, Any] = {}
         for c in COLUMNS:
             if c not in index:
@@ -325,15 +381,19 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
             row[c] = _parse_cell(raw, c, where, rowno)
         key = (row["test"], row["level"], row["tracer"])
         if key in seen:
-            raise TableError(f"{where}: row {rowno}, column tracer: tracer {row['tracer']} of "
-                             f"test {row['test']} level {row['level']} already given in row {seen[key]}")
+            raise TableError(
+                f"{where}: row {rowno}, column tracer: tracer {row['tracer']} of "
+                f"test {row['test']} level {row['level']} already given in row {seen[key]}"
+            )
         seen[key] = rowno
         _check_row(row, geometry, experiment, where, rowno)
         rows.append(row)
     declared = meta.pop("rows", None)
     if declared is not None and declared.strip() != str(len(rows)):
-        raise TableError(f"{where}: header 'rows' says {declared.strip()} rows, the file has "
-                         f"{len(rows)} (cut short or edited?)")
+        raise TableError(
+            f"{where}: header 'rows' says {declared.strip()} rows, the file has "
+            f"{len(rows)} (cut short or edited?)"
+        )
     return ResidenceTable.from_rows(rows, geometry=geometry, meta=meta, experiment=experiment)
 
 
@@ -349,17 +409,23 @@ def _check_row(row: dict, geometry: dict, experiment: dict, where: str, rowno: i
     if geometry.get("kind") == "planar" and {"width_m", "outlet_centre_m"} <= set(geometry):
         lo, hi = -geometry["outlet_centre_m"], geometry["width_m"] - geometry["outlet_centre_m"]
         if not lo - tol <= off <= hi + tol:
-            raise TableError(f"{where}: row {rowno}, column offset_m: expected an offset inside "
-                             f"the silo [{lo:.4g}, {hi:.4g}] m, got {off!r}")
+            raise TableError(
+                f"{where}: row {rowno}, column offset_m: expected an offset inside "
+                f"the silo [{lo:.4g}, {hi:.4g}] m, got {off!r}"
+            )
     elif "radius_m" in geometry:
         r = geometry["radius_m"] + abs(geometry.get("outlet_offset_m", 0.0))
         if abs(off) > r + tol:
-            raise TableError(f"{where}: row {rowno}, column offset_m: expected |offset| <= "
-                             f"{r:.4g} m (the silo's radius), got {off!r}")
+            raise TableError(
+                f"{where}: row {rowno}, column offset_m: expected |offset| <= "
+                f"{r:.4g} m (the silo's radius), got {off!r}"
+            )
     t, T = row.get("residence_s"), experiment.get("discharge_time_s")
     if t is not None and T and t > HORIZON_FACTOR * T:
-        raise TableError(f"{where}: row {rowno}, column residence_s: {t!r} s is beyond "
-                         f"{HORIZON_FACTOR:g} x the discharge time ({T:g} s)")
+        raise TableError(
+            f"{where}: row {rowno}, column residence_s: {t!r} s is beyond "
+            f"{HORIZON_FACTOR:g} x the discharge time ({T:g} s)"
+        )
 
 
 def _parse_cell(raw: str, column: str, where: str, rowno: int) -> Any:
@@ -371,15 +437,22 @@ def _parse_cell(raw: str, column: str, where: str, rowno: int) -> Any:
     try:
         value = kind(raw)
     except ValueError:
-        raise TableError(f"{where}: row {rowno}, column {column}: expected {kind.__name__}, "
-                         f"got {raw!r}") from None
+        raise TableError(
+            f"{where}: row {rowno}, column {column}: expected {kind.__name__}, got {raw!r}"
+        ) from None
     if kind is float and not math.isfinite(value):
-        raise TableError(f"{where}: row {rowno}, column {column}: expected a finite number, got {raw!r}")
+        raise TableError(
+            f"{where}: row {rowno}, column {column}: expected a finite number, got {raw!r}"
+        )
     if column == "residence_s" and value <= 0:
-        raise TableError(f"{where}: row {rowno}, column residence_s: expected a time > 0 (a "
-                         f"marker leaves after the outlet opens), got {raw!r}")
+        raise TableError(
+            f"{where}: row {rowno}, column residence_s: expected a time > 0 (a "
+            f"marker leaves after the outlet opens), got {raw!r}"
+        )
     if column in ("level", "tracer") and value < 1:
-        raise TableError(f"{where}: row {rowno}, column {column}: expected an integer >= 1, got {raw!r}")
+        raise TableError(
+            f"{where}: row {rowno}, column {column}: expected an integer >= 1, got {raw!r}"
+        )
     if column == "z_m" and value < 0:
         raise TableError(f"{where}: row {rowno}, column z_m: expected a height >= 0, got {raw!r}")
     return value

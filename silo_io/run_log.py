@@ -46,8 +46,12 @@ class RunLogWriter:
     def __init__(self, path: str | Path, *, chunk_size: int = 4 * 1024 * 1024):
         self.path = Path(path)
         self._file = open(self.path, "wb")  # noqa: SIM115 - closed by close() / __exit__
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
-                              enable_data_crcs=True)
+        self._writer = Writer(
+            self._file,
+            chunk_size=chunk_size,
+            compression=CompressionType.ZSTD,
+            enable_data_crcs=True,
+        )
         self._writer.start(profile="", library=f"silo-testbed contract {C.CONTRACT_VERSION}")
         self._channels: dict[str, int] = {}
         self._seq = 0
@@ -68,8 +72,9 @@ class RunLogWriter:
     def write(self, topic: str, t_s: float, data: bytes) -> None:
         ns = int(round(max(t_s, 0.0) * 1e9))
         self._seq += 1
-        self._writer.add_message(self._channel(topic), log_time=ns, data=data, publish_time=ns,
-                                 sequence=self._seq)
+        self._writer.add_message(
+            self._channel(topic), log_time=ns, data=data, publish_time=ns, sequence=self._seq
+        )
 
     def write_json(self, topic: str, t_s: float, payload: dict) -> None:
         self.write(topic, t_s, C.encode_json(payload))
@@ -189,13 +194,15 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
             # The end of a killed run's file; in a closed file, a damaged length or record.
             if closed:
                 raise RunLogError(_damage(path, f.tell(), exc)) from None
-        except Exception as exc:    # a CRC mismatch, undecodable data: damage, never a log
+        except Exception as exc:  # a CRC mismatch, undecodable data: damage, never a log
             raise RunLogError(_damage(path, f.tell(), exc)) from None
     log.integrity = "complete" if log.complete else "truncated"
     if log.complete and not closed:
         raise RunLogError(_damage(path, size, ValueError("footer without the closing magic")))
-    log.exits = {k: (np.array(v, dtype=np.int64 if k == "id" else float) if k != "tracer" else v)
-                 for k, v in exits.items()}
+    log.exits = {
+        k: (np.array(v, dtype=np.int64 if k == "id" else float) if k != "tracer" else v)
+        for k, v in exits.items()
+    }
     return log
 
 
@@ -216,8 +223,9 @@ def _damage(path, offset: int, exc: Exception) -> str:
     return f"{path}: corrupted run log near byte {offset} ({type(exc).__name__}: {what[:120]})"
 
 
-def _dispatch(log: RunLog, exits: dict, topic: str, data: bytes, particles: bool,
-              fields: bool) -> None:
+def _dispatch(
+    log: RunLog, exits: dict, topic: str, data: bytes, particles: bool, fields: bool
+) -> None:
     if topic == C.TOPIC_PARTICLES:
         if particles is True or (particles == "first" and not log.particles):
             log.particles.append(C.decode_particles(data))
@@ -257,11 +265,20 @@ def inspect_run(path: str | Path) -> dict:
         return {"file": str(path), "integrity": "corrupted", "error": str(exc)}
     if not sum(log.messages.values()) and not log.scenario:
         # a valid start and nothing after it: killed at once, or not a run log at all
-        return {"file": str(path), "integrity": "empty",
-                "error": "an MCAP file without a message or a scenario; nothing to read"}
-    return {"file": str(path), "integrity": log.integrity, "complete": log.complete,
-            "reached_t_s": log.reached_t_s, "messages": dict(sorted(log.messages.items())),
-            "frames": log.messages.get(C.TOPIC_PARTICLES, 0),
-            "exits": int(len(log.exits.get("id", []))),
-            "scenario": log.scenario.get("name"), "seed": log.seed,
-            "summary": log.summary is not None}
+        return {
+            "file": str(path),
+            "integrity": "empty",
+            "error": "an MCAP file without a message or a scenario; nothing to read",
+        }
+    return {
+        "file": str(path),
+        "integrity": log.integrity,
+        "complete": log.complete,
+        "reached_t_s": log.reached_t_s,
+        "messages": dict(sorted(log.messages.items())),
+        "frames": log.messages.get(C.TOPIC_PARTICLES, 0),
+        "exits": int(len(log.exits.get("id", []))),
+        "scenario": log.scenario.get("name"),
+        "seed": log.seed,
+        "summary": log.summary is not None,
+    }

@@ -76,18 +76,25 @@ class Geometry(Protocol):
     def scale(self) -> float: ...
     def plan_area_m2(self, z_m: float | None = None) -> float:
         """Cross-section of the silo at a height [m^2; planar m^2 per depth x depth]."""
+
     def perimeter_m(self, z_m: float | None = None) -> float:
         """Wall length around the cross-section at a height [m]."""
+
     def flux_weight(self, s_m) -> np.ndarray:
         """``dA/ds``: the area of a strip of the section per unit offset [m or m x depth]."""
+
     def tube_weight(self, s_m) -> np.ndarray:
         """The metric factor of a stream tube's width: 1 (cartesian) or ``|s|`` (cylindrical)."""
+
     def area_between(self, s_lo_m, s_hi_m) -> np.ndarray:
         """Area of the section between two offsets [m^2 or m x depth]."""
+
     def outlet_offsets(self, share) -> np.ndarray:
         """Offset enclosing ``share`` of a uniform outflow across the outlet [m]."""
+
     def contains(self, s_m, z_m) -> np.ndarray:
         """Whether offsets and heights lie inside the silo's section (above the floor)."""
+
     def enclosed_volume(self, z_m, left_m, right_m=None) -> float: ...
     def displaced_volume(self, s_m, surface_z_m, initial_z_m: float) -> float: ...
     def flux(self, s_m, w_m_per_s) -> float: ...
@@ -137,7 +144,7 @@ class PlanarGeometry:
         return self.width_m * self.depth_m
 
     def perimeter_m(self, z_m: float | None = None) -> float:
-        return 2 * self.depth_m          # the two side walls of a unit depth
+        return 2 * self.depth_m  # the two side walls of a unit depth
 
     def flux_weight(self, s_m) -> np.ndarray:
         return np.full(np.shape(s_m), self.depth_m)
@@ -239,7 +246,9 @@ class AxisymmetricGeometry:
 
     def perimeter_m(self, z_m: float | None = None) -> float:
         # a half cylinder has its flat diametral wall too
-        return 2 * math.pi * self.radius_m * self.fraction + (2 * self.radius_m if self.fraction < 1 else 0.0)
+        return 2 * math.pi * self.radius_m * self.fraction + (
+            2 * self.radius_m if self.fraction < 1 else 0.0
+        )
 
     def flux_weight(self, s_m) -> np.ndarray:
         return 2 * np.pi * np.abs(np.asarray(s_m, float)) * self.fraction
@@ -248,7 +257,11 @@ class AxisymmetricGeometry:
         return np.abs(np.asarray(s_m, float))
 
     def area_between(self, s_lo_m, s_hi_m) -> np.ndarray:
-        return math.pi * self.fraction * (np.asarray(s_hi_m, float) ** 2 - np.asarray(s_lo_m, float) ** 2)
+        return (
+            math.pi
+            * self.fraction
+            * (np.asarray(s_hi_m, float) ** 2 - np.asarray(s_lo_m, float) ** 2)
+        )
 
     def outlet_offsets(self, share) -> np.ndarray:
         return self.outlet_diameter_m / 2 * np.sqrt(np.asarray(share, float))
@@ -265,8 +278,10 @@ class AxisymmetricGeometry:
         """Volume within a boundary of radius ``left_m(z)`` (``right_m`` must be None: one
         radial branch): ``int pi c^2 dz`` (Eq. (3.8)) [m^3]."""
         if right_m is not None:
-            raise ValueError("enclosed_volume: a cylindrical geometry has one radial branch; "
-                             "expected right_m=None")
+            raise ValueError(
+                "enclosed_volume: a cylindrical geometry has one radial branch; "
+                "expected right_m=None"
+            )
         z = _check(z_m, "z_m")
         c = np.clip(np.asarray(left_m, float), 0.0, self.radius_m)
         return float(trapezoid(np.pi * c**2, z)) * self.fraction
@@ -300,7 +315,7 @@ class HalfCylinderGeometry(AxisymmetricGeometry):
 
 
 def header_coordinates(header: dict) -> str:
-    """"cartesian" for a planar ``# geometry`` header, "cylindrical" for the others, read off
+    """ "cartesian" for a planar ``# geometry`` header, "cylindrical" for the others, read off
     the header's kind alone (hand-made tables may give no dimensions to build the object)."""
     return "cartesian" if header.get("kind") == "planar" else "cylindrical"
 
@@ -327,5 +342,6 @@ def geometry_from_header(header: dict):
         return AxisymmetricGeometry(num("radius_m"), num("outlet_diameter_m", 0.0))
     if kind == "half-cylinder":
         return HalfCylinderGeometry(num("radius_m"), num("outlet_diameter_m", 0.0))
-    raise ValueError(f"geometry header: kind: expected planar, axisymmetric or half-cylinder, "
-                     f"got {kind!r}")
+    raise ValueError(
+        f"geometry header: kind: expected planar, axisymmetric or half-cylinder, got {kind!r}"
+    )

@@ -13,8 +13,9 @@ class AnalysisInputError(ValueError):
     method and what was expected (issue 12 item 6)."""
 
 
-def check_usable(table: ResidenceTable, method: str, total_time_s: float | None = None,
-                 min_distances: int = 1) -> None:
+def check_usable(
+    table: ResidenceTable, method: str, total_time_s: float | None = None, min_distances: int = 1
+) -> None:
     """Refuse a table a method cannot answer from, instead of a crash or a plausible wrong FCB.
 
     Parameters
@@ -27,24 +28,33 @@ def check_usable(table: ResidenceTable, method: str, total_time_s: float | None 
     min_distances : distinct distances from the outlet axis the method needs
     """
     if len(table) == 0:
-        raise AnalysisInputError(f"{method}: the table has no rows; expected markers' residence times")
+        raise AnalysisInputError(
+            f"{method}: the table has no rows; expected markers' residence times"
+        )
     t = np.asarray(table.residence_s, float)
     if not np.isfinite(t).any():
-        raise AnalysisInputError(f"{method}: none of the table's {len(table)} markers has a "
-                                 "residence time (all blank); expected at least one that left")
+        raise AnalysisInputError(
+            f"{method}: none of the table's {len(table)} markers has a "
+            "residence time (all blank); expected at least one that left"
+        )
     if total_time_s is not None:
         if not (np.isfinite(total_time_s) and total_time_s > 0):
-            raise AnalysisInputError(f"{method}: total discharge time {total_time_s!r} s; "
-                                     "expected a finite time > 0")
+            raise AnalysisInputError(
+                f"{method}: total discharge time {total_time_s!r} s; expected a finite time > 0"
+            )
         # 10 % slack: the thesis's own BDC tables record a last marker at 233 s of a 232.5 s
         # discharge (timing rounded); a total far below the times is a wrong unit or column
         if total_time_s < 0.9 * np.nanmax(t):
-            raise AnalysisInputError(f"{method}: total discharge time {total_time_s:g} s is "
-                                     f"shorter than the longest residence time {np.nanmax(t):g} s")
+            raise AnalysisInputError(
+                f"{method}: total discharge time {total_time_s:g} s is "
+                f"shorter than the longest residence time {np.nanmax(t):g} s"
+            )
     n_dist = len(np.unique(distances(table)))
     if n_dist < min_distances:
-        raise AnalysisInputError(f"{method}: markers at {n_dist} distance(s) from the outlet "
-                                 f"axis; expected at least {min_distances}")
+        raise AnalysisInputError(
+            f"{method}: markers at {n_dist} distance(s) from the outlet "
+            f"axis; expected at least {min_distances}"
+        )
 
 
 def branch_masks(table: ResidenceTable) -> dict[str, np.ndarray]:

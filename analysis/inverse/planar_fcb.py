@@ -29,18 +29,21 @@ from analysis.inverse.single_path import InverseError, PathFit, fit_path
 from analysis.models.engineering_model import Crater
 
 
-def planar_flow_volume(geometry, left: PathFit, right: PathFit, H: float, crater_depth: float,
-                       repose_deg: float) -> float:
+def planar_flow_volume(
+    geometry, left: PathFit, right: PathFit, H: float, crater_depth: float, repose_deg: float
+) -> float:
     """Area [m^2 x depth] inside the two branches (module docstring), crater included."""
     t = math.tan(math.radians(repose_deg))
     lo, hi = geometry.wall_offsets_m
     rims = {"left": -min(crater_depth / t, abs(lo)), "right": min(crater_depth / t, hi)}
     z_rim = {k: H - crater_depth + t * abs(v) for k, v in rims.items()}
+
     # both branches on a common z grid: top node, then the path's nodes down to the outlet
     def branch(p: PathFit, side: str):
         z = np.concatenate([[max(z_rim[side], p.z_m[0])], p.z_m])
         s = np.concatenate([[rims[side]], p.r_m])
         return z[::-1], s[::-1]
+
     zl, sl = branch(left, "left")
     zr, sr = branch(right, "right")
     zz = np.unique(np.concatenate([zl, zr]))
@@ -63,9 +66,19 @@ class PlanarFCB:
     trials: list
 
 
-def planar_fcb_at_time(geometry, field: ResidenceField, z_nodes_m, *, q_exit: float,
-                       q_cone: float, dilation: float, fill_height_m: float, repose_deg: float,
-                       fractions=None, discharge=None) -> PlanarFCB:
+def planar_fcb_at_time(
+    geometry,
+    field: ResidenceField,
+    z_nodes_m,
+    *,
+    q_exit: float,
+    q_cone: float,
+    dilation: float,
+    fill_height_m: float,
+    repose_deg: float,
+    fractions=None,
+    discharge=None,
+) -> PlanarFCB:
     """The planar FCB at one time by the thesis's method (module docstring). ``discharge``
     (a :class:`~analysis.models.engineering_model.Discharge`): a varying rate, the path times then
     taken by (7.21); ``None``: a constant rate."""

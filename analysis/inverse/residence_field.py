@@ -53,8 +53,9 @@ class ResidenceField:
     jump_fraction: float = 1 / 3
 
     @classmethod
-    def from_table(cls, table: ResidenceTable, total_time_s: float, signed: bool | None = None,
-                   **kw) -> ResidenceField:
+    def from_table(
+        cls, table: ResidenceTable, total_time_s: float, signed: bool | None = None, **kw
+    ) -> ResidenceField:
         """Pool a residence-time table on its grid (offsets rounded to 0.1 mm). ``signed``:
         keep the sign of the offsets (default: for planar data)."""
         if signed is None:
@@ -77,7 +78,9 @@ class ResidenceField:
         return cls(np.asarray(z_m, float), np.asarray(s_m, float), T, float(total_time_s), **kw)
 
     def with_mode(self, mode: str) -> ResidenceField:
-        return ResidenceField(self.z_m, self.s_m, self.T_s, self.total_time_s, mode, self.jump_fraction)
+        return ResidenceField(
+            self.z_m, self.s_m, self.T_s, self.total_time_s, mode, self.jump_fraction
+        )
 
     def steady_equivalent(self, discharge, rate_ref: float) -> ResidenceField:
         """The field in equivalent steady time: each time ``T`` mapped to ``V(T) / rate_ref``,
@@ -118,8 +121,11 @@ class ResidenceField:
                     src = (j + 1, j + 2) if j + 2 < len(x) else None
                 if not m.any():
                     continue
-                if src is None or abs(y[src[1]] - y[src[0]]) > self.jump_fraction * self.total_time_s:
-                    out[m] = y[j] if side == "left" else y[j + 1]     # hold the node's value
+                if (
+                    src is None
+                    or abs(y[src[1]] - y[src[0]]) > self.jump_fraction * self.total_time_s
+                ):
+                    out[m] = y[j] if side == "left" else y[j + 1]  # hold the node's value
                 else:
                     i0, i1 = src
                     slope = (y[i1] - y[i0]) / (x[i1] - x[i0])

@@ -106,8 +106,9 @@ class PathFit:
     result: OptimizeResult
 
 
-def _measured(field: ResidenceField, r, z, T_s: float, discharge: Discharge | None,
-              to_outlet: bool = True):
+def _measured(
+    field: ResidenceField, r, z, T_s: float, discharge: Discharge | None, to_outlet: bool = True
+):
     """Moving times from node 0 to each node j >= 1 (7.11, 7.15; (7.21) with a rate). With
     ``to_outlet`` the last node is the outlet (time 0); else it is a marker level."""
     if to_outlet:
@@ -129,19 +130,36 @@ def _radius_bound(geometry) -> float:
     return geometry.outer_wall_m
 
 
-def path_times(geometry, field: ResidenceField, v_z0: float, r, z, T_s: float,
-               discharge: Discharge | None, to_outlet: bool) -> tuple[np.ndarray, np.ndarray]:
+def path_times(
+    geometry,
+    field: ResidenceField,
+    v_z0: float,
+    r,
+    z,
+    T_s: float,
+    discharge: Discharge | None,
+    to_outlet: bool,
+) -> tuple[np.ndarray, np.ndarray]:
     """(computed, measured) moving times of a path (see :func:`fit_path`): with ``to_outlet``
     from node 0 to each node; else from each node to the last one."""
     dt = segment_times(geometry, v_z0, r, z)
-    meas = _measured(field, r, z, T_s, discharge, to_outlet)          # node 0 -> node j
+    meas = _measured(field, r, z, T_s, discharge, to_outlet)  # node 0 -> node j
     if to_outlet:
         return np.cumsum(dt), meas
     return np.cumsum(dt[::-1])[::-1], meas[-1] - np.concatenate([[0.0], meas[:-1]])
 
 
-def fit_path(geometry, field: ResidenceField, r0_m: float, z_nodes_m, *, T_s: float = 0.0,
-             x0=None, discharge: Discharge | None = None, to_outlet: bool = True) -> PathFit:
+def fit_path(
+    geometry,
+    field: ResidenceField,
+    r0_m: float,
+    z_nodes_m,
+    *,
+    T_s: float = 0.0,
+    x0=None,
+    discharge: Discharge | None = None,
+    to_outlet: bool = True,
+) -> PathFit:
     """Fit the path started at ``(r0_m, z_nodes_m[0])`` through the levels ``z_nodes_m``
     (descending) to the residence-time field (7.13).
 
@@ -158,7 +176,7 @@ def fit_path(geometry, field: ResidenceField, r0_m: float, z_nodes_m, *, T_s: fl
         z = np.concatenate([z, [0.0]])
     n_free = len(z) - 2 if to_outlet else len(z) - 1
     if x0 is None:
-        x0 = np.concatenate([[0.020], r0_m * np.sqrt(z[1:1 + n_free] / z[0])])
+        x0 = np.concatenate([[0.020], r0_m * np.sqrt(z[1 : 1 + n_free] / z[0])])
     x0 = np.asarray(x0, float)
     R = _radius_bound(geometry)
 
@@ -169,11 +187,19 @@ def fit_path(geometry, field: ResidenceField, r0_m: float, z_nodes_m, *, T_s: fl
         c, m = path_times(geometry, field, x[0], nodes(x), z, T_s, discharge, to_outlet)
         return c - m
 
-    lo_r = -R if geometry.coordinates == "cartesian" else 1e-6    # a radius stays off the axis
+    lo_r = -R if geometry.coordinates == "cartesian" else 1e-6  # a radius stays off the axis
     lo = np.concatenate([[1e-6], np.full(n_free, lo_r)])
     hi = np.concatenate([[10.0], np.full(n_free, R)])
-    res = least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi), x_scale="jac",
-                        xtol=1e-9, ftol=1e-10, gtol=1e-10, max_nfev=3000)
+    res = least_squares(
+        resid,
+        np.clip(x0, lo, hi),
+        bounds=(lo, hi),
+        x_scale="jac",
+        xtol=1e-9,
+        ftol=1e-10,
+        gtol=1e-10,
+        max_nfev=3000,
+    )
     if not res.success:
         raise InverseError(f"path fit from r0 = {r0_m:.4f} m did not converge: {res.message}")
     r = nodes(res.x)
@@ -212,10 +238,21 @@ class FCBAtTime:
     constrained_dq: float
 
 
-def fcb_at_time(geometry, field: ResidenceField, z_nodes_m, r0_trials_m, *, q_exit_m3: float,
-                q_cone_m3: float, dilation: float, fill_height_m: float, repose_deg: float,
-                discharge: Discharge | None = None, constrained: bool = True,
-                to_outlet: bool = True) -> FCBAtTime:
+def fcb_at_time(
+    geometry,
+    field: ResidenceField,
+    z_nodes_m,
+    r0_trials_m,
+    *,
+    q_exit_m3: float,
+    q_cone_m3: float,
+    dilation: float,
+    fill_height_m: float,
+    repose_deg: float,
+    discharge: Discharge | None = None,
+    constrained: bool = True,
+    to_outlet: bool = True,
+) -> FCBAtTime:
     """(7.16)-(7.17) at one time: the trial scan over ``r0_trials_m`` and one constrained solve.
 
     ``q_exit_m3``: volume discharged by then; ``q_cone_m3``: the crater's volume (measured);
@@ -229,8 +266,9 @@ def fcb_at_time(geometry, field: ResidenceField, z_nodes_m, r0_trials_m, *, q_ex
 
     trials = []
     for r0 in r0_trials_m:
-        p = fit_path(geometry, field, float(r0), z_nodes_m, discharge=discharge,
-                     to_outlet=to_outlet)
+        p = fit_path(
+            geometry, field, float(r0), z_nodes_m, discharge=discharge, to_outlet=to_outlet
+        )
         trials.append((float(r0), p, dq(p.r_m, p.z_m)))
     chosen = min(trials, key=lambda tr: abs(tr[2]))
     cons, cons_dq = None, math.nan
@@ -238,7 +276,7 @@ def fcb_at_time(geometry, field: ResidenceField, z_nodes_m, r0_trials_m, *, q_ex
         best = chosen[1]
         z = best.z_m
         R = _radius_bound(geometry)
-        n_r = len(z) - 1 if to_outlet else len(z)          # r_0 .. r_{n-1} (+ r_n if free)
+        n_r = len(z) - 1 if to_outlet else len(z)  # r_0 .. r_{n-1} (+ r_n if free)
         scale = np.concatenate([[best.v_z0], np.full(n_r, R)])
 
         def unpack(y):
@@ -252,9 +290,14 @@ def fcb_at_time(geometry, field: ResidenceField, z_nodes_m, r0_trials_m, *, q_ex
 
         y0 = np.concatenate([[best.v_z0], best.r_m[:n_r]]) / scale
         bounds = [(1e-3, 100.0)] + [(1e-4, 1.0)] * n_r
-        res = minimize(F, y0, method="SLSQP", bounds=bounds,
-                       constraints=[{"type": "eq", "fun": lambda y: dq(unpack(y)[1], z)}],
-                       options={"ftol": 1e-10, "maxiter": 300})
+        res = minimize(
+            F,
+            y0,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[{"type": "eq", "fun": lambda y: dq(unpack(y)[1], z)}],
+            options={"ftol": 1e-10, "maxiter": 300},
+        )
         if not res.success:
             raise InverseError(f"constrained FCB solve failed: {res.message}")
         v, r = unpack(res.x)
@@ -267,14 +310,30 @@ def fcb_at_time(geometry, field: ResidenceField, z_nodes_m, r0_trials_m, *, q_ex
 # ---------------------------------------------------------------- velocity profile, influx
 
 
-def velocity_profile(geometry, field: ResidenceField, z_nodes_m, r0_m, T_s_s=None,
-                     discharge: Discharge | None = None,
-                     to_outlet: bool = True) -> tuple[np.ndarray, list[PathFit]]:
+def velocity_profile(
+    geometry,
+    field: ResidenceField,
+    z_nodes_m,
+    r0_m,
+    T_s_s=None,
+    discharge: Discharge | None = None,
+    to_outlet: bool = True,
+) -> tuple[np.ndarray, list[PathFit]]:
     """The downward speed [m/s] at the level ``z_nodes_m[0]`` at radii ``r0_m``: each radius's
     fitted ``v_z0`` (8.21)-(8.24), with the stationary times ``T_s_s`` [s] (8.23)."""
     T_s = np.zeros(len(r0_m)) if T_s_s is None else np.asarray(T_s_s, float)
-    fits = [fit_path(geometry, field, float(r), z_nodes_m, T_s=float(ts), discharge=discharge,
-                     to_outlet=to_outlet) for r, ts in zip(r0_m, T_s)]
+    fits = [
+        fit_path(
+            geometry,
+            field,
+            float(r),
+            z_nodes_m,
+            T_s=float(ts),
+            discharge=discharge,
+            to_outlet=to_outlet,
+        )
+        for r, ts in zip(r0_m, T_s)
+    ]
     return np.array([f.v_z0 for f in fits]), fits
 
 
@@ -290,17 +349,23 @@ def influx(geometry, r_m, v_m_s) -> float:
 def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: float) -> dict:
     """(7.19)-(7.20): ``q_1 = (1 - psi) q`` and ``|q_1 - q_exit| / q_exit``."""
     q1 = (1 - dilation) * q_influx_m3_s
-    return {"q_influx_m3_s": q_influx_m3_s, "q1_m3_s": q1,
-            "relative_difference": abs(q1 - q_exit_m3_s) / q_exit_m3_s}
+    return {
+        "q_influx_m3_s": q_influx_m3_s,
+        "q1_m3_s": q1,
+        "relative_difference": abs(q1 - q_exit_m3_s) / q_exit_m3_s,
+    }
 
 
-def fully_developed_fcb(influx_by_time: dict, dilation: float, q_exit_m3_s: float,
-                        eps_q: float = 0.05) -> dict:
+def fully_developed_fcb(
+    influx_by_time: dict, dilation: float, q_exit_m3_s: float, eps_q: float = 0.05
+) -> dict:
     """(7.20): the first time whose influx through the chosen level, converted to the packed
     state, is within ``eps_q`` of ``q_exit``: ``{"time_s", "checks"}`` (``time_s`` None when no
     time qualifies). ``influx_by_time``: ``{T': q [m^3/s]}`` (7.18) inside that time's FCB.
     The thesis does not state its ``eps_q``; 5 % is taken here (its 20 s check gave 3.4 %)."""
-    checks = {t: fully_developed_check(q, dilation, q_exit_m3_s)
-              for t, q in sorted(influx_by_time.items())}
+    checks = {
+        t: fully_developed_check(q, dilation, q_exit_m3_s)
+        for t, q in sorted(influx_by_time.items())
+    }
     first = next((t for t, c in checks.items() if c["relative_difference"] <= eps_q), None)
     return {"time_s": first, "checks": checks, "eps_q": eps_q}

@@ -118,9 +118,12 @@ def tube_volumes(geometry, z: np.ndarray, lines: np.ndarray, psi_frac: np.ndarra
         a0, a1 = np.minimum(A0, A[0]), A[0]
         den = a1**2 - a0**2
         with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = np.where(den > 1e-12 * np.maximum(a1**2, 1e-300),
-                             2 / 3 * (a1**3 - a0**3) / np.where(den > 0, den, 1.0), a1)
-        bottom = z[0] * ratio                      # -> a1 as a0 -> a1 (a tube as wide as its outlet share)
+            ratio = np.where(
+                den > 1e-12 * np.maximum(a1**2, 1e-300),
+                2 / 3 * (a1**3 - a0**3) / np.where(den > 0, den, 1.0),
+                a1,
+            )
+        bottom = z[0] * ratio  # -> a1 as a0 -> a1 (a tube as wide as its outlet share)
     else:
         bottom = z[0] * (A0 + A[0]) / 2
     steps = (z[1:] - z[:-1])[:, None] * (A[1:] + A[:-1]) / 2
@@ -143,10 +146,11 @@ def _initial_lines(geometry, z, psi_frac, B0: float, flux_share: float) -> np.nd
     """Semi-infinite streamlines of the kinematic field for a constant ``B0``: the Gaussian's
     flux quantiles at each level (a start for the fit)."""
     from scipy.special import erfinv
+
     sig = np.sqrt(2 * B0 * z)[:, None]
     if geometry.coordinates == "cartesian":
         lo, hi = geometry.wall_offsets_m
-        u = (1 - flux_share) / 2 + flux_share * psi_frac          # cumulative share
+        u = (1 - flux_share) / 2 + flux_share * psi_frac  # cumulative share
         s = sig * math.sqrt(2) * erfinv(np.clip(2 * u - 1, -0.999999, 0.999999))[None, :]
         return np.clip(s, lo * 0.999, hi * 0.999)
     # axisymmetric: share inside r is 1 - exp(-r^2 / 4Bz)
@@ -168,10 +172,18 @@ def centre_line_B0(geometry, field: ResidenceField, rate: float) -> float:
     return float(np.median(B[np.isfinite(B) & (B > 0)]))
 
 
-def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tubes: int = 8,
-                     B0_m: float | None = None, flux_share: float = 1.0,
-                     stationary_s=None, smoothing: float = 0.3,
-                     max_nfev: int = 2000) -> StreamTubeFit:
+def fit_stream_tubes(
+    geometry,
+    field: ResidenceField,
+    flux_total: float,
+    *,
+    n_tubes: int = 8,
+    B0_m: float | None = None,
+    flux_share: float = 1.0,
+    stationary_s=None,
+    smoothing: float = 0.3,
+    max_nfev: int = 2000,
+) -> StreamTubeFit:
     """Fit a fan of ``n_tubes`` equal-flux stream tubes to a residence-time field.
 
     Parameters
@@ -204,14 +216,18 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
 
     # parameters: planar: left edge + log widths; axisymmetric: log areas (r^2 increments)
     if planar:
-        x0 = np.concatenate([L0[:, :1], np.log(np.maximum(np.diff(L0, axis=1), 1e-9))], axis=1).ravel()
+        x0 = np.concatenate(
+            [L0[:, :1], np.log(np.maximum(np.diff(L0, axis=1), 1e-9))], axis=1
+        ).ravel()
     else:
         x0 = np.log(np.maximum(np.diff(L0**2, axis=1), 1e-12)).ravel()
 
     def lines_of(x):
         x = x.reshape(K, -1)
         if planar:
-            return np.concatenate([x[:, :1], x[:, :1] + np.cumsum(np.exp(x[:, 1:]), axis=1)], axis=1)
+            return np.concatenate(
+                [x[:, :1], x[:, :1] + np.cumsum(np.exp(x[:, 1:]), axis=1)], axis=1
+            )
         return np.sqrt(np.concatenate([np.zeros((K, 1)), np.cumsum(np.exp(x), axis=1)], axis=1))
 
     def middles(lines):
@@ -257,8 +273,9 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
             r.append(smoothing * (np.diff(lines, 2, axis=0) / half).ravel())
             logA = np.log(np.maximum(_areas(geometry, lines), 1e-300))
             r.append(smoothing * 0.1 * np.diff(logA, 2, axis=0).ravel())
-        over = np.concatenate([np.maximum(lines[:, -1] - hi_wall, 0.0),
-                               np.maximum(lo_wall - lines[:, 0], 0.0)])
+        over = np.concatenate(
+            [np.maximum(lines[:, -1] - hi_wall, 0.0), np.maximum(lo_wall - lines[:, 0], 0.0)]
+        )
         return np.concatenate(r + [1e4 * over])
 
     res = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
@@ -268,5 +285,6 @@ def fit_stream_tubes(geometry, field: ResidenceField, flux_total: float, *, n_tu
     lines = np.clip(lines_of(res.x), lo_wall, hi_wall)
     A = _areas(geometry, lines)
     mid = middles(lines)
-    return StreamTubeFit(z, lines, dpsi, dpsi[None, :] / A, mid, model(lines),
-                         tube_means(lines), res, planar)
+    return StreamTubeFit(
+        z, lines, dpsi, dpsi[None, :] / A, mid, model(lines), tube_means(lines), res, planar
+    )

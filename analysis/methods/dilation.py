@@ -31,10 +31,13 @@ def fill_volume(geometry, fill_height_m: float) -> float:
     return geometry.plan_area_m2() * fill_height_m
 
 
-def mean_discharge_rate(geometry, fill_height_m: float, repose_deg: float,
-                        total_time_s: float) -> float:
+def mean_discharge_rate(
+    geometry, fill_height_m: float, repose_deg: float, total_time_s: float
+) -> float:
     """(3.10): the whole discharge's mean volumetric rate [m^3/s]."""
-    return (fill_volume(geometry, fill_height_m) - dead_zone_volume(geometry, repose_deg)) / total_time_s
+    return (
+        fill_volume(geometry, fill_height_m) - dead_zone_volume(geometry, repose_deg)
+    ) / total_time_s
 
 
 def dilation(q_exit: float, q_cone: float, q_flow: float) -> float:
@@ -49,8 +52,16 @@ def flowing_bulk_density(bulk_density_kg_m3: float, psi: float) -> float:
     return bulk_density_kg_m3 * (1 - psi)
 
 
-def dilation_from_profiles(geometry, q_exit_m3: float, fcb_z_m, fcb_m, surface_s_m, surface_z_m,
-                           initial_surface_z_m: float, fcb_right_m=None) -> dict:
+def dilation_from_profiles(
+    geometry,
+    q_exit_m3: float,
+    fcb_z_m,
+    fcb_m,
+    surface_s_m,
+    surface_z_m,
+    initial_surface_z_m: float,
+    fcb_right_m=None,
+) -> dict:
     """(3.8)-(3.11) from measured profiles at one instant, in any geometry.
 
     Parameters
@@ -70,5 +81,9 @@ def dilation_from_profiles(geometry, q_exit_m3: float, fcb_z_m, fcb_m, surface_s
     """
     q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m, fcb_right_m)
     q_cone = geometry.displaced_volume(surface_s_m, surface_z_m, initial_surface_z_m)
-    return {"q_flow": q_flow, "q_cone": q_cone, "q_exit": q_exit_m3,
-            "psi": dilation(q_exit_m3, q_cone, q_flow)}
+    return {
+        "q_flow": q_flow,
+        "q_cone": q_cone,
+        "q_exit": q_exit_m3,
+        "psi": dilation(q_exit_m3, q_cone, q_flow),
+    }

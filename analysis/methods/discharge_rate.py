@@ -72,14 +72,23 @@ def fit_beverloo_2d(D_m, rate_m2_per_s, x_m: float) -> tuple[dict, OptimizeResul
     """
     D, Q = np.asarray(D_m, float), np.asarray(rate_m2_per_s, float)
     if len(D) < 3:
-        raise RuntimeError(f"fit_beverloo_2d: expected rates at 3 or more outlet widths, got {len(D)}")
-    res = least_squares(lambda p: beverloo_2d(D, x_m, p[0], p[1]) - Q, x0=[0.6, 1.5],
-                        bounds=([0, 0], [10, D.min() / x_m]))
+        raise RuntimeError(
+            f"fit_beverloo_2d: expected rates at 3 or more outlet widths, got {len(D)}"
+        )
+    res = least_squares(
+        lambda p: beverloo_2d(D, x_m, p[0], p[1]) - Q,
+        x0=[0.6, 1.5],
+        bounds=([0, 0], [10, D.min() / x_m]),
+    )
     if not res.success:
         raise RuntimeError(f"fit_beverloo_2d: {res.message}")
     dof = max(len(D) - 2, 1)
     s2 = float(res.fun @ res.fun) / dof
     cov = np.linalg.pinv(res.jac.T @ res.jac) * s2
     C, k = res.x
-    return {"C": float(C), "k": float(k), "C_stderr": float(math.sqrt(cov[0, 0])),
-            "k_stderr": float(math.sqrt(cov[1, 1]))}, res
+    return {
+        "C": float(C),
+        "k": float(k),
+        "C_stderr": float(math.sqrt(cov[0, 0])),
+        "k_stderr": float(math.sqrt(cov[1, 1])),
+    }, res

@@ -61,8 +61,9 @@ def _line(z, t):
     return float(a), float(b)
 
 
-def classify(z: np.ndarray, t: np.ndarray, centre: np.ndarray, outer: np.ndarray,
-             max_rounds: int = 50) -> tuple[np.ndarray, tuple, tuple]:
+def classify(
+    z: np.ndarray, t: np.ndarray, centre: np.ndarray, outer: np.ndarray, max_rounds: int = 50
+) -> tuple[np.ndarray, tuple, tuple]:
     """Two-line classification of (z, t) points; returns (core mask, core line, feed line)."""
     core_line = _line(z[centre], t[centre])
     feed_line = _line(z[outer], t[outer])

@@ -52,7 +52,9 @@ class JumpRuleResult:
     no_answer: dict = field(default_factory=dict)
 
 
-def jump_rule(table: ResidenceTable, total_time_s: float, fraction: float = 1 / 3) -> JumpRuleResult:
+def jump_rule(
+    table: ResidenceTable, total_time_s: float, fraction: float = 1 / 3
+) -> JumpRuleResult:
     """The jump-rule FCB of a residence-time table (any geometry; see the module docstring).
 
     Parameters

@@ -58,7 +58,11 @@ class Discharge:
 
     def _grid(self):
         t = np.linspace(0.0, self.t_end_s, 4001)
-        q = np.asarray(self.rate(t), float) if callable(self.rate) else np.full_like(t, float(self.rate))
+        q = (
+            np.asarray(self.rate(t), float)
+            if callable(self.rate)
+            else np.full_like(t, float(self.rate))
+        )
         if np.any(q < 0):
             raise ValueError("rate: expected a discharge rate >= 0 at every time")
         return t, cumulative_trapezoid(q, t, initial=0.0)
@@ -87,8 +91,11 @@ class Discharge:
         return np.interp(t_s, tg, vg)
 
     def rate_at(self, t_s) -> np.ndarray:
-        return np.asarray(self.rate(t_s), float) if callable(self.rate) else \
-            np.full(np.shape(t_s), float(self.rate))
+        return (
+            np.asarray(self.rate(t_s), float)
+            if callable(self.rate)
+            else np.full(np.shape(t_s), float(self.rate))
+        )
 
     @classmethod
     def from_record(cls, t_s, volume_m3, t_end_s: float, degree: int = 4) -> Discharge:
@@ -112,8 +119,10 @@ class Discharge:
         keep = (t >= 0) & (t <= t_end_s * (1 + 1e-12)) & np.isfinite(v)
         t, v = t[keep], v[keep]
         if len(t) < degree or t_end_s <= 0:
-            raise ValueError(f"discharge record: expected at least {degree} samples in "
-                             f"[0, {t_end_s}] s, got {len(t)}")
+            raise ValueError(
+                f"discharge record: expected at least {degree} samples in "
+                f"[0, {t_end_s}] s, got {len(t)}"
+            )
         x = t / t_end_s
         k = np.arange(degree + 1)
         bern = comb(degree, k)[None, :] * x[:, None] ** k * (1 - x[:, None]) ** (degree - k)
@@ -179,9 +188,21 @@ def _mean_unit_speed(geometry) -> float:
     return 1.0 / geometry.plan_area_m2()
 
 
-def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height_m: float,
-            repose_deg: float, discharge: Discharge, rtol: float = 1e-5, tol: float = 1e-6,
-            paths: bool = False, surface: bool = True) -> Prediction:
+def predict(
+    geometry,
+    s0_m,
+    z0_m,
+    *,
+    B_m: float,
+    top_layer_m: float,
+    fill_height_m: float,
+    repose_deg: float,
+    discharge: Discharge,
+    rtol: float = 1e-5,
+    tol: float = 1e-6,
+    paths: bool = False,
+    surface: bool = True,
+) -> Prediction:
     """Residence times (and optionally trajectories) of particles starting at offsets
     ``s0_m`` from the outlet axis and heights ``z0_m`` [m], by the engineering model.
 
@@ -198,20 +219,36 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
     paths : also return each trajectory
     surface : False for the steady kinematic model alone (no crater, no top flow layer)
     """
-    s_all, z_all = np.broadcast_arrays(np.atleast_1d(np.asarray(s0_m, float)),
-                                       np.atleast_1d(np.asarray(z0_m, float)))
+    s_all, z_all = np.broadcast_arrays(
+        np.atleast_1d(np.asarray(s0_m, float)), np.atleast_1d(np.asarray(z0_m, float))
+    )
     if geometry.coordinates == "cylindrical":
         s_all = np.abs(s_all)
     # tracers at one position (rings of a circle, repeated tests) are one path
     pairs, back = np.unique(np.column_stack([s_all, z_all]), axis=0, return_inverse=True)
     if len(pairs) < len(s_all):
-        one = predict(geometry, pairs[:, 0], pairs[:, 1], B_m=B_m, top_layer_m=top_layer_m,
-                      fill_height_m=fill_height_m, repose_deg=repose_deg, discharge=discharge,
-                      rtol=rtol, tol=tol, paths=paths, surface=surface)
+        one = predict(
+            geometry,
+            pairs[:, 0],
+            pairs[:, 1],
+            B_m=B_m,
+            top_layer_m=top_layer_m,
+            fill_height_m=fill_height_m,
+            repose_deg=repose_deg,
+            discharge=discharge,
+            rtol=rtol,
+            tol=tol,
+            paths=paths,
+            surface=surface,
+        )
         back = back.ravel()
-        return Prediction(one.residence_s[back], one.caught[back], one.caught_at_s[back],
-                          one.exit_volume[back],
-                          None if one.paths is None else [one.paths[i] for i in back])
+        return Prediction(
+            one.residence_s[back],
+            one.caught[back],
+            one.caught_at_s[back],
+            one.exit_volume[back],
+            None if one.paths is None else [one.paths[i] for i in back],
+        )
     s0, z0 = s_all.copy(), z_all.copy()
     if np.any(z0 <= 0) or np.any(z0 > fill_height_m * (1 + 1e-9)):
         raise ValueError("z0_m: expected start heights inside the fill, 0 < z0 <= fill_height_m")
@@ -227,7 +264,7 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
             return np.full(np.shape(z), -1.0)
         return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
 
-    w_floor = 1e-9 * _mean_unit_speed(geometry)   # slower than this never leaves: cap 1/w
+    w_floor = 1e-9 * _mean_unit_speed(geometry)  # slower than this never leaves: cap 1/w
 
     def rhs(sig, y):
         s = y[:n]
@@ -241,9 +278,15 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
     sig_end = math.sqrt(eps / z0.min())
     scale = max(abs(w) for w in _wall_offsets(geometry))
     V_scale = max(discharge.volume_end, 1e-30)
-    sol = solve_ivp(rhs, (1.0, sig_end), np.concatenate([s0, np.zeros(n)]), method="RK45",
-                    rtol=rtol, atol=np.concatenate([np.full(n, 1e-9 * scale), np.full(n, 1e-9 * V_scale)]),
-                    dense_output=True)
+    sol = solve_ivp(
+        rhs,
+        (1.0, sig_end),
+        np.concatenate([s0, np.zeros(n)]),
+        method="RK45",
+        rtol=rtol,
+        atol=np.concatenate([np.full(n, 1e-9 * scale), np.full(n, 1e-9 * V_scale)]),
+        dense_output=True,
+    )
     if not sol.success:
         raise RuntimeError(f"engineering model: path integration failed ({sol.message})")
     # capture: the first sigma at which the capture function turns >= 0 along each path
@@ -257,9 +300,11 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
         if k == 0:
             sc = 1.0
         else:
+
             def g_i(x, i=i):
                 y = sol.sol(x)
                 return float(capture(y[i], max(x * x * z0[i], eps), y[n + i]))
+
             sc = brentq(g_i, grid[k], grid[k - 1], xtol=1e-12)
         y = sol.sol(sc)
         cap_s[i], cap_z[i], cap_V[i] = y[i], max(sc * sc * z0[i], eps), y[n + i]
@@ -276,12 +321,16 @@ def predict(geometry, s0_m, z0_m, *, B_m: float, top_layer_m: float, fill_height
             exit_V[i] = axis.exit_volume(cap_z[i] - tanb * abs(cap_s[i]), cap_V[i])
     t_exit = discharge.time_of(exit_V)
     residence = np.where(np.isfinite(t_exit), t_exit, np.nan)
-    out = Prediction(residence_s=residence, caught=caught,
-                     caught_at_s=np.where(caught, discharge.time_of(np.nan_to_num(cap_V)), np.nan),
-                     exit_volume=exit_V)
+    out = Prediction(
+        residence_s=residence,
+        caught=caught,
+        caught_at_s=np.where(caught, discharge.time_of(np.nan_to_num(cap_V)), np.nan),
+        exit_volume=exit_V,
+    )
     if paths:
-        out.paths = _assemble_paths(Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V,
-                                    tanb, discharge, n)
+        out.paths = _assemble_paths(
+            Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n
+        )
     return out
 
 

@@ -69,7 +69,9 @@ _INV_J0SQ = 1.0 / j0(_ZEROS) ** 2
 def _arrays(s, z):
     s, z = np.broadcast_arrays(np.asarray(s, float), np.asarray(z, float))
     if np.any(z <= 0):
-        raise ValueError("z_m: expected heights > 0 above the outlet (the field is singular at z = 0)")
+        raise ValueError(
+            "z_m: expected heights > 0 above the outlet (the field is singular at z = 0)"
+        )
     return s, z
 
 
@@ -98,7 +100,7 @@ def series_terms(geometry, z_m: float, B_m: float, tol: float = 1e-6) -> int:
         if math.sqrt(2 * B_m * z_m) < W / 4:
             return 0
         k = np.arange(N_MAX) * math.pi / W
-        amp = 2 * np.exp(-k**2 * B_m * z_m) * np.maximum(1.0, B_m * k)
+        amp = 2 * np.exp(-(k**2) * B_m * z_m) * np.maximum(1.0, B_m * k)
         return _n_terms(amp, tol)
     R = geometry.radius_m
     if R**2 / (4 * B_m * z_m) >= _x_tol(tol):
@@ -110,7 +112,7 @@ def _axi_terms(R, B, z, tol):
     lam = _ZEROS / R
     # only terms that can matter: exp(-l^2 B z) below 1e-30 beyond
     cut = min(N_MAX, int(np.searchsorted(lam**2 * B * z, 70.0)) + 2)
-    amp = _INV_J0SQ[:cut] * np.exp(-lam[:cut] ** 2 * B * z) * np.maximum(1.0, B * lam[:cut])
+    amp = _INV_J0SQ[:cut] * np.exp(-(lam[:cut] ** 2) * B * z) * np.maximum(1.0, B * lam[:cut])
     return _n_terms(amp, tol)
 
 
@@ -119,9 +121,11 @@ def _axi_terms(R, B, z, tol):
 
 def _planar_series(x, z, Q, B, W, a, D, n):
     k = np.arange(1, n) * math.pi / W
-    S = np.sinc(k * D / (2 * math.pi)) if D > 0 else np.ones_like(k)  # np.sinc(t) = sin(pi t)/(pi t)
+    S = (
+        np.sinc(k * D / (2 * math.pi)) if D > 0 else np.ones_like(k)
+    )  # np.sinc(t) = sin(pi t)/(pi t)
     coef = np.cos(k * a) * S
-    e = np.exp(-np.multiply.outer(B * z, k**2))                      # (..., n-1)
+    e = np.exp(-np.multiply.outer(B * z, k**2))  # (..., n-1)
     kx = np.multiply.outer(x, k)
     w = Q / W * (1 + 2 * np.sum(np.cos(kx) * coef * e, axis=-1))
     u = -2 * B * Q / W * np.sum(np.sin(kx) * (k * coef) * e, axis=-1)
@@ -138,17 +142,19 @@ def _planar_images(x, z, Q, B, W, a, D):
             xi = x - c
             if D > 0:
                 w += (erf((xi + D / 2) / sig) - erf((xi - D / 2) / sig)) / (2 * D)
-                dw += (np.exp(-((xi + D / 2) / sig) ** 2) - np.exp(-((xi - D / 2) / sig) ** 2)) \
-                    / (D * np.sqrt(np.pi) * sig)
+                dw += (
+                    np.exp(-(((xi + D / 2) / sig) ** 2)) - np.exp(-(((xi - D / 2) / sig) ** 2))
+                ) / (D * np.sqrt(np.pi) * sig)
             else:
-                g = np.exp(-(xi / sig) ** 2) / (np.sqrt(np.pi) * sig)
+                g = np.exp(-((xi / sig) ** 2)) / (np.sqrt(np.pi) * sig)
                 w += g
                 dw += -2 * xi / sig**2 * g
     return Q * B * dw, Q * w
 
 
-def planar_velocity(geometry: PlanarGeometry, s_m, z_m, rate_m2_s: float, B_m: float,
-                    tol: float = 1e-6):
+def planar_velocity(
+    geometry: PlanarGeometry, s_m, z_m, rate_m2_s: float, B_m: float, tol: float = 1e-6
+):
     """``(u, w)`` [m/s] of the planar kinematic field at offsets ``s_m`` from the outlet axis and
     heights ``z_m`` [m]; ``rate_m2_s`` the volume rate per unit depth [m^2/s] (a rate for the
     geometry's depth is divided by it); finite outlet of ``geometry.outlet_width_m``."""
@@ -179,8 +185,9 @@ def _axi_series(r, z, q, B, R, n):
     return u, w
 
 
-def axisymmetric_velocity(geometry: AxisymmetricGeometry, r_m, z_m, rate_m3_s: float, B_m: float,
-                          tol: float = 1e-6):
+def axisymmetric_velocity(
+    geometry: AxisymmetricGeometry, r_m, z_m, rate_m3_s: float, B_m: float, tol: float = 1e-6
+):
     """``(u, w)`` [m/s] of the axisymmetric kinematic field (5.6) at radii ``r_m`` and heights
     ``z_m`` [m]; ``rate_m3_s`` is the geometry's rate (a half cylinder's is half the full one)."""
     r, z = _arrays(np.abs(np.asarray(r_m, float)), z_m)
@@ -189,8 +196,8 @@ def axisymmetric_velocity(geometry: AxisymmetricGeometry, r_m, z_m, rate_m3_s: f
     u, w = np.empty_like(r), np.empty_like(r)
     X_wall = np.maximum(R - r, 0.0) ** 2 / (4 * B_m * z)
     X_axis = r**2 / (4 * B_m * z)
-    near = X_wall >= _x_tol(tol)                     # the wall is too far to matter
-    faint = ~near & (X_axis >= _x_tol(tol))          # low down by the wall: the field is ~0
+    near = X_wall >= _x_tol(tol)  # the wall is too far to matter
+    faint = ~near & (X_axis >= _x_tol(tol))  # low down by the wall: the field is ~0
     if near.any():
         u[near], w[near] = semi_infinite_velocity("axisymmetric", r[near], z[near], q, B_m)
     if faint.any():
@@ -209,7 +216,7 @@ def semi_infinite_velocity(kind: str, s_m, z_m, rate: float, B_m: float):
     """``(u, w)`` [m/s] in a semi-infinite bed above a point outlet: ``kind`` ``"planar"``
     (``rate`` [m^2/s]) or ``"axisymmetric"`` (full-space rate [m^3/s])."""
     s, z = _arrays(s_m, z_m)
-    g = np.exp(-s**2 / (4 * B_m * z))
+    g = np.exp(-(s**2) / (4 * B_m * z))
     if kind == "planar":
         w = rate / np.sqrt(4 * math.pi * B_m * z) * g
     elif kind == "axisymmetric":

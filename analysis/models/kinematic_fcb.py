@@ -29,8 +29,9 @@ def _branches(geometry) -> dict[str, float]:
     return geometry.branches
 
 
-def fcb_trajectory_type(geometry, z_levels_m, *, n_grid: int = 33, n_bisect: int = 12,
-                        **model) -> dict[str, np.ndarray]:
+def fcb_trajectory_type(
+    geometry, z_levels_m, *, n_grid: int = 33, n_bisect: int = 12, **model
+) -> dict[str, np.ndarray]:
     """FCB by trajectory type at heights ``z_levels_m`` [m]: ``{branch: offsets [m]}``, NaN
     where no particle of that level leaves on a kinematic path (the whole level is feeding
     zone) ; ``model`` are :func:`engineering_model.predict`'s keyword arguments."""
@@ -70,14 +71,17 @@ def _profile(geometry, z, rate, B_m, n=4001):
     return out
 
 
-def fcb_flux_streamline(geometry, z_levels_m, rate: float, B_m: float,
-                        fraction: float = 0.99) -> dict[str, np.ndarray]:
+def fcb_flux_streamline(
+    geometry, z_levels_m, rate: float, B_m: float, fraction: float = 0.99
+) -> dict[str, np.ndarray]:
     """The streamline(s) enclosing ``fraction`` of the flow at each height [m offsets]."""
     out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
     for i, z in enumerate(z_levels_m):
         prof = _profile(geometry, z, rate, B_m)
         # flux beyond the streamline on each branch = (1 - f) / (number of branches) of the total
-        total = sum(np.trapezoid(ww * geometry.flux_weight(ss), np.abs(ss)) for ss, ww in prof.values())
+        total = sum(
+            np.trapezoid(ww * geometry.flux_weight(ss), np.abs(ss)) for ss, ww in prof.values()
+        )
         for name, (s, w) in prof.items():
             flux = cumulative_trapezoid(w * geometry.flux_weight(s), np.abs(s), initial=0.0)
             target = flux[-1] - (1 - fraction) / len(prof) * total
@@ -85,8 +89,9 @@ def fcb_flux_streamline(geometry, z_levels_m, rate: float, B_m: float,
     return out
 
 
-def fcb_centre_line_fraction(geometry, z_levels_m, rate: float, B_m: float,
-                             fraction: float = 0.01) -> dict[str, np.ndarray]:
+def fcb_centre_line_fraction(
+    geometry, z_levels_m, rate: float, B_m: float, fraction: float = 0.01
+) -> dict[str, np.ndarray]:
     """Where the downward speed falls to ``fraction`` of the outlet axis's at each height (the
     first such offset going out from the axis; NaN if it never falls that far)."""
     out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}

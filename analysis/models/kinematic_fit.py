@@ -51,8 +51,11 @@ def model_inputs(table: ResidenceTable, rate=None) -> dict:
     for key in ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg"):
         if key not in e:
             raise FitError(f"table experiment header: missing {key} (needed by the model)")
-    return {"fill_height_m": e["fill_height_m"], "repose_deg": e["angle_of_repose_deg"],
-            "discharge": discharge_of(e, rate)}
+    return {
+        "fill_height_m": e["fill_height_m"],
+        "repose_deg": e["angle_of_repose_deg"],
+        "discharge": discharge_of(e, rate),
+    }
 
 
 def discharge_of(experiment: dict, rate=None) -> Discharge:
@@ -94,8 +97,10 @@ def _intervals(res: OptimizeResult, names: list[str], scale: np.ndarray | None =
         raise FitError(f"{m} residuals for {p} parameters: nothing left to estimate errors")
     JTJ = J.T @ J
     if np.linalg.cond(JTJ) > 1e14:
-        raise FitError(f"parameters {', '.join(names_free)} are not identifiable from these "
-                       f"data (J^T J is singular)")
+        raise FitError(
+            f"parameters {', '.join(names_free)} are not identifiable from these "
+            f"data (J^T J is singular)"
+        )
     s2 = 2 * res.cost / dof
     se = np.sqrt(np.diag(np.linalg.inv(JTJ)) * s2) * scale
     tq = float(student_t.ppf(0.975, dof))
@@ -104,9 +109,17 @@ def _intervals(res: OptimizeResult, names: list[str], scale: np.ndarray | None =
     return out
 
 
-def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer: bool = True,
-                          B0_m: float | None = None, top_layer0_m: float | None = None,
-                          rate=None, starts: int = 3, **model) -> tuple[dict, OptimizeResult]:
+def fit_engineering_model(
+    table: ResidenceTable,
+    geometry=None,
+    *,
+    fit_top_layer: bool = True,
+    B0_m: float | None = None,
+    top_layer0_m: float | None = None,
+    rate=None,
+    starts: int = 3,
+    **model,
+) -> tuple[dict, OptimizeResult]:
     """Fit ``B`` [m] (and ``h_t`` [m]) by least squares of the engineering model's residence
     times against the table's.
 
@@ -147,13 +160,15 @@ def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer
 
         def fun(x):
             return times(x[0] * B0_m, x[1] * h0) - data.residence_s
+
         bounds = ([1e-3, 0.0], [100.0, inputs["fill_height_m"] / h0])
-        x0s = [np.array([1.0, f]) for f in (1.0, 0.5, 2.0, 0.25, 4.0)[:max(starts, 1)]]
+        x0s = [np.array([1.0, f]) for f in (1.0, 0.5, 2.0, 0.25, 4.0)[: max(starts, 1)]]
     else:
         names, scale = ["B_m"], np.array([B0_m])
 
         def fun(x):
             return times(x[0] * B0_m, h0) - data.residence_s
+
         bounds = ([1e-3], [100.0])
         x0s = [np.array([1.0])]
     res = None
@@ -167,9 +182,14 @@ def fit_engineering_model(table: ResidenceTable, geometry=None, *, fit_top_layer
     params = dict(zip(names, (res.x * scale).tolist()))
     params.setdefault("top_layer_m", h0)
     params |= _intervals(res, names, scale)
-    params |= {"rms_s": float(np.sqrt(np.mean(res.fun**2))), "n": len(data),
-               "predicted_s": res.fun + data.residence_s, "measured_s": data.residence_s,
-               "offset_m": data.offset_m, "z_m": data.z_m}
+    params |= {
+        "rms_s": float(np.sqrt(np.mean(res.fun**2))),
+        "n": len(data),
+        "predicted_s": res.fun + data.residence_s,
+        "measured_s": data.residence_s,
+        "offset_m": data.offset_m,
+        "z_m": data.z_m,
+    }
     return params, res
 
 
@@ -193,8 +213,9 @@ def _semi_infinite_volume(geometry, s0, z0, B):
     return z0 / (2 * w)
 
 
-def centre_line_B(table: ResidenceTable, geometry=None, inputs: dict | None = None,
-                  method: str = "semi-infinite") -> tuple[dict, OptimizeResult]:
+def centre_line_B(
+    table: ResidenceTable, geometry=None, inputs: dict | None = None, method: str = "semi-infinite"
+) -> tuple[dict, OptimizeResult]:
     """The centre-line method: ``B`` [m] from the tracers nearest the outlet axis (module
     docstring). Returns ``params`` with ``B_m``, ``B_m_stderr``, ``B_m_ci95``, ``rms_s`` and
     ``B_per_level`` (``z_m``, ``B_m`` of each level's fit), and the pooled fit's result.
@@ -215,16 +236,24 @@ def centre_line_B(table: ResidenceTable, geometry=None, inputs: dict | None = No
             t = discharge.time_of(V)
             return np.where(np.isfinite(t), t, discharge.t_end_s)
         if method == "kinematic":
-            return predict(geometry, axis.offset_m[sel], axis.z_m[sel], B_m=B, top_layer_m=0.0,
-                           surface=False, **inputs).residence_s
+            return predict(
+                geometry,
+                axis.offset_m[sel],
+                axis.z_m[sel],
+                B_m=B,
+                top_layer_m=0.0,
+                surface=False,
+                **inputs,
+            ).residence_s
         raise ValueError(f"method: expected semi-infinite or kinematic, got {method!r}")
 
     def fit(sel):
         T = axis.residence_s[sel]
         # start from the axisymmetric / planar closed form at the mean point
         B0 = 0.005
-        r = least_squares(lambda x: times(math.exp(x[0]), sel) - T, [math.log(B0)],
-                          xtol=1e-10, ftol=1e-12)
+        r = least_squares(
+            lambda x: times(math.exp(x[0]), sel) - T, [math.log(B0)], xtol=1e-10, ftol=1e-12
+        )
         if not r.success:
             raise FitError(f"centre-line fit did not converge: {r.message}")
         return r

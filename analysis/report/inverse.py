@@ -38,21 +38,28 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
     g = HalfCylinderGeometry(ms["radius_m"], ms["outlet_diameter_m"])
     t81 = load_table_8_1()
     T_tot = ms["discharge_time_bdc_mean_s"]
-    fields = {mode: ResidenceField.from_grid(t81["z_m"], t81["r_m"], t81["residence_s"], T_tot,
-                                             mode=mode) for mode in ("bilinear", "jump")}
-    kw = dict(dilation=ms["dilation"], fill_height_m=ms["fill_height_m"],
-              repose_deg=ms["angle_of_repose_deg"])
+    fields = {
+        mode: ResidenceField.from_grid(t81["z_m"], t81["r_m"], t81["residence_s"], T_tot, mode=mode)
+        for mode in ("bilinear", "jump")
+    }
+    kw = dict(
+        dilation=ms["dilation"],
+        fill_height_m=ms["fill_height_m"],
+        repose_deg=ms["angle_of_repose_deg"],
+    )
     numbers: dict = {}
-    rep.section("Inverse analysis (Chapters 7-8) on Table 8.1",
-                "The single-path formulation in its dimensionally consistent form "
-                "(`analysis/inverse/single_path.py`): w = c/r on each straight segment. Two "
-                "variants: **to the outlet** (the path ends at the outlet, so the totals are "
-                "the full residence times: n residuals for n unknowns, the default) and "
-                "**thesis** (the path ends at level 1, as (8.7): one unknown more than "
-                "residuals, so least squares, like the thesis's GRG, returns the solution "
-                "nearest its start). Q_flow inside the FCB: the path's surface of revolution, "
-                "closed above its top node by a straight line to the crater's rim (an "
-                "assumption: the thesis's (8.8) integrates an FCB profile it does not print).")
+    rep.section(
+        "Inverse analysis (Chapters 7-8) on Table 8.1",
+        "The single-path formulation in its dimensionally consistent form "
+        "(`analysis/inverse/single_path.py`): w = c/r on each straight segment. Two "
+        "variants: **to the outlet** (the path ends at the outlet, so the totals are "
+        "the full residence times: n residuals for n unknowns, the default) and "
+        "**thesis** (the path ends at level 1, as (8.7): one unknown more than "
+        "residuals, so least squares, like the thesis's GRG, returns the solution "
+        "nearest its start). Q_flow inside the FCB: the path's surface of revolution, "
+        "closed above its top node by a straight line to the crater's rim (an "
+        "assumption: the thesis's (8.8) integrates an FCB profile it does not print).",
+    )
     thesis_tables = {10: load_inverse_table("8.2"), 20: load_inverse_table("8.3")}
     thesis_choice = {10: 0.100, 20: 0.150}
     for T, (q_exit, q_cone) in VOLUMES.items():
@@ -62,44 +69,80 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         res = {}
         for mode_name, to_outlet in (("to the outlet", True), ("thesis", False)):
             try:
-                res[mode_name] = fcb_at_time(g, fields["bilinear"], zn, trials, q_exit_m3=q_exit,
-                                             q_cone_m3=q_cone, constrained=to_outlet,
-                                             to_outlet=to_outlet, **kw)
+                res[mode_name] = fcb_at_time(
+                    g,
+                    fields["bilinear"],
+                    zn,
+                    trials,
+                    q_exit_m3=q_exit,
+                    q_cone_m3=q_cone,
+                    constrained=to_outlet,
+                    to_outlet=to_outlet,
+                    **kw,
+                )
             except InverseError as exc:
                 rep.md.append(f"{T} s, {mode_name}: {exc}")
         tt = thesis_tables[T]
         rows = []
         for i, r0 in enumerate(trials):
-            row = [fmt(r0, ".0f", 1000), fmt(tt["optimum"][i, 0], ".1f", 1000),
-                   " ".join(fmt(x, ".1f", 1000) for x in tt["optimum"][i, 1:]), fmt(tt["optimum_F"][i], ".1f")]
+            row = [
+                fmt(r0, ".0f", 1000),
+                fmt(tt["optimum"][i, 0], ".1f", 1000),
+                " ".join(fmt(x, ".1f", 1000) for x in tt["optimum"][i, 1:]),
+                fmt(tt["optimum_F"][i], ".1f"),
+            ]
             for name in res:
                 _, p, dq = res[name].trials[i]
-                row += [fmt(p.v_z0, ".1f", 1000), " ".join(fmt(x, ".1f", 1000) for x in p.r_m[1:len(zn)]),
-                        fmt(p.F, ".2g"), fmt(dq, "+.3f")]
+                row += [
+                    fmt(p.v_z0, ".1f", 1000),
+                    " ".join(fmt(x, ".1f", 1000) for x in p.r_m[1 : len(zn)]),
+                    fmt(p.F, ".2g"),
+                    fmt(dq, "+.3f"),
+                ]
             rows.append(row)
-        rep.md += [f"**FCB at {T} s** (start at level {top}; thesis Table 8.{2 if T == 10 else 3}; "
-                   f"radii at levels {top - 1}..1 [mm], v_z0 [mm/s], F [s^2], dQ/Q_exit (8.16)):", ""]
+        rep.md += [
+            f"**FCB at {T} s** (start at level {top}; thesis Table 8.{2 if T == 10 else 3}; "
+            f"radii at levels {top - 1}..1 [mm], v_z0 [mm/s], F [s^2], dQ/Q_exit (8.16)):",
+            "",
+        ]
         header = ["r0", "thesis v_z0", "thesis radii", "thesis F"]
         for name in res:
             header += [f"{name}: v_z0", "radii", "F", "dQ/Q"]
         rep.table(header, rows)
         summary = {}
         for name, r in res.items():
-            summary[name] = {"chosen_r0_m": r.chosen[0], "chosen_dq": r.chosen[2],
-                             "chosen_v_z0": r.chosen[1].v_z0, "chosen_r_m": r.chosen[1].r_m}
+            summary[name] = {
+                "chosen_r0_m": r.chosen[0],
+                "chosen_dq": r.chosen[2],
+                "chosen_v_z0": r.chosen[1].v_z0,
+                "chosen_r_m": r.chosen[1].r_m,
+            }
             if r.constrained is not None:
-                summary[name] |= {"constrained_r_m": r.constrained.r_m,
-                                  "constrained_v_z0": r.constrained.v_z0,
-                                  "constrained_dq": r.constrained_dq}
+                summary[name] |= {
+                    "constrained_r_m": r.constrained.r_m,
+                    "constrained_v_z0": r.constrained.v_z0,
+                    "constrained_dq": r.constrained_dq,
+                }
         numbers[f"fcb_{T}s"] = summary
-        rep.md += [f"Chosen start (smallest |dQ|): thesis {thesis_choice[T] * 1000:.0f} mm; "
-                   + "; ".join(f"{n}: {fmt(v['chosen_r0_m'], '.0f', 1000)} mm (dQ/Q {v['chosen_dq']:+.3f})"
-                               for n, v in summary.items())
-                   + (f"; one constrained solve (SLSQP, dQ = 0): r0 = "
-                      f"{fmt(summary['to the outlet']['constrained_r_m'][0], '.1f', 1000)} mm."
-                      if "constrained_r_m" in summary.get("to the outlet", {}) else ""), ""]
-        with rep.figure(f"inverse_scan_{T}s.png", f"dQ/Q_exit against the trial start at {T} s "
-                        f"(cf. Fig. {'8.3' if T == 10 else '8.7'})", size=(6, 4)) as (fig, ax):
+        rep.md += [
+            f"Chosen start (smallest |dQ|): thesis {thesis_choice[T] * 1000:.0f} mm; "
+            + "; ".join(
+                f"{n}: {fmt(v['chosen_r0_m'], '.0f', 1000)} mm (dQ/Q {v['chosen_dq']:+.3f})"
+                for n, v in summary.items()
+            )
+            + (
+                f"; one constrained solve (SLSQP, dQ = 0): r0 = "
+                f"{fmt(summary['to the outlet']['constrained_r_m'][0], '.1f', 1000)} mm."
+                if "constrained_r_m" in summary.get("to the outlet", {})
+                else ""
+            ),
+            "",
+        ]
+        with rep.figure(
+            f"inverse_scan_{T}s.png",
+            f"dQ/Q_exit against the trial start at {T} s (cf. Fig. {'8.3' if T == 10 else '8.7'})",
+            size=(6, 4),
+        ) as (fig, ax):
             for name, r in res.items():
                 ax.plot([1000 * x[0] for x in r.trials], [x[2] for x in r.trials], "o-", label=name)
             ax.axhline(0, color="k", lw=0.8)
@@ -107,15 +150,26 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
             ax.set_xlabel("trial r0 [mm]")
             ax.set_ylabel("dQ / Q_exit")
             ax.legend(fontsize=8)
-        with rep.figure(f"inverse_fcb_{T}s.png", f"FCB at {T} s: initial (8.9), ours and the "
-                        f"thesis's (cf. Figs {'8.5-8.6' if T == 10 else '8.9-8.10'})",
-                        size=(5.5, 6)) as (fig, ax):
+        with rep.figure(
+            f"inverse_fcb_{T}s.png",
+            f"FCB at {T} s: initial (8.9), ours and the "
+            f"thesis's (cf. Figs {'8.5-8.6' if T == 10 else '8.9-8.10'})",
+            size=(5.5, 6),
+        ) as (fig, ax):
             k = int(np.argmin(abs(trials - thesis_choice[T])))
             zz = np.concatenate([zn, [0.0]])
-            ax.plot(1000 * np.concatenate([[trials[k]], tt["initial"][k, 1:], [0.0]]), zz, "k:",
-                    label="initial (8.9)")
-            ax.plot(1000 * np.concatenate([[trials[k]], tt["optimum"][k, 1:], [0.0]]), zz, "ks-",
-                    label=f"thesis (r0 = {thesis_choice[T] * 1000:.0f} mm)")
+            ax.plot(
+                1000 * np.concatenate([[trials[k]], tt["initial"][k, 1:], [0.0]]),
+                zz,
+                "k:",
+                label="initial (8.9)",
+            )
+            ax.plot(
+                1000 * np.concatenate([[trials[k]], tt["optimum"][k, 1:], [0.0]]),
+                zz,
+                "ks-",
+                label=f"thesis (r0 = {thesis_choice[T] * 1000:.0f} mm)",
+            )
             for name, r in res.items():
                 p = r.constrained or r.chosen[1]
                 rr = p.r_m if len(p.r_m) == len(zz) else np.concatenate([p.r_m, [0.0]])
@@ -143,48 +197,79 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         rr = pick.get("chosen_r_m")
         if rr is not None:
             top = 7 if T == 10 else 6
-            r6[T] = float(rr[top - 6])                  # the node at level 6
+            r6[T] = float(rr[top - 6])  # the node at level 6
     for mode, (v, _) in profiles.items():
-        flux = {T: influx(g, r0[r0 <= r + 1e-9], v[r0 <= r + 1e-9]) for T, r in r6.items()
-                if (r0 <= r + 1e-9).any()}
+        flux = {
+            T: influx(g, r0[r0 <= r + 1e-9], v[r0 <= r + 1e-9])
+            for T, r in r6.items()
+            if (r0 <= r + 1e-9).any()
+        }
         numbers[f"fully_developed_{mode}"] = fully_developed_fcb(flux, ms["dilation"], q_exit)
     rows = [["thesis (8.24)-(8.27)", "21.4 ... 7.7", "5.83e5", "4.80e5", "3.4 %"]]
     for mode, (v, _) in profiles.items():
         chk = fully_developed_check(influx(g, r0, v), ms["dilation"], q_exit)
         numbers[f"influx_{mode}"] = chk | {"v_m_s": v}
-        rows.append([f"ours, {mode} field", f"{v[0] * 1000:.1f} ... {v[-1] * 1000:.1f}",
-                     f"{chk['q_influx_m3_s'] * 1e9:.3g}", f"{chk['q1_m3_s'] * 1e9:.3g}",
-                     f"{100 * chk['relative_difference']:.1f} %"])
-    rep.md += ["**Level 6 at 20 s** (starts r0 = 10-150 mm, stationary times (8.23)): velocity "
-               "[mm/s], influx (8.25) and after dilation (8.26) [mm^3/s], difference from "
-               "q_exit = 4.97e5 mm^3/s (8.27):", ""]
-    rep.table(["", "v_z0 from the axis out", "q", "q_1 = (1 - psi) q", "|q_1 - q_exit| / q_exit"], rows)
+        rows.append(
+            [
+                f"ours, {mode} field",
+                f"{v[0] * 1000:.1f} ... {v[-1] * 1000:.1f}",
+                f"{chk['q_influx_m3_s'] * 1e9:.3g}",
+                f"{chk['q1_m3_s'] * 1e9:.3g}",
+                f"{100 * chk['relative_difference']:.1f} %",
+            ]
+        )
+    rep.md += [
+        "**Level 6 at 20 s** (starts r0 = 10-150 mm, stationary times (8.23)): velocity "
+        "[mm/s], influx (8.25) and after dilation (8.26) [mm^3/s], difference from "
+        "q_exit = 4.97e5 mm^3/s (8.27):",
+        "",
+    ]
+    rep.table(
+        ["", "v_z0 from the axis out", "q", "q_1 = (1 - psi) q", "|q_1 - q_exit| / q_exit"], rows
+    )
     for mode in profiles:
         fd = numbers.get(f"fully_developed_{mode}")
         if fd:
-            rep.md.append(f"Influx criterion (7.20), eps_q = {fd['eps_q']:.0%}, {mode} field: "
-                          + ", ".join(f"{t} s inside r = {1000 * r6[t]:.0f} mm: "
-                                      f"{100 * c['relative_difference']:.1f} %"
-                                      for t, c in fd["checks"].items())
-                          + (f"; fully developed at {fd['time_s']} s (thesis: 20 s)."
-                             if fd["time_s"] else "; no time qualifies (thesis: 20 s)."))
+            rep.md.append(
+                f"Influx criterion (7.20), eps_q = {fd['eps_q']:.0%}, {mode} field: "
+                + ", ".join(
+                    f"{t} s inside r = {1000 * r6[t]:.0f} mm: "
+                    f"{100 * c['relative_difference']:.1f} %"
+                    for t, c in fd["checks"].items()
+                )
+                + (
+                    f"; fully developed at {fd['time_s']} s (thesis: 20 s)."
+                    if fd["time_s"]
+                    else "; no time qualifies (thesis: 20 s)."
+                )
+            )
     rep.md.append("")
-    with rep.figure("inverse_velocity_level6.png", "Vertical velocity at level 6, 20 s (cf. Fig. "
-                    "8.14a), with the kinematic field for comparison (cf. Fig. 8.15)",
-                    size=(6, 4)) as (fig, ax):
+    with rep.figure(
+        "inverse_velocity_level6.png",
+        "Vertical velocity at level 6, 20 s (cf. Fig. "
+        "8.14a), with the kinematic field for comparison (cf. Fig. 8.15)",
+        size=(6, 4),
+    ) as (fig, ax):
         ax.plot(1000 * r0, V_8_24, "ks-", label="thesis (8.24)")
         for mode, (v, _) in profiles.items():
             ax.plot(1000 * r0, 1000 * v, "o-", label=f"ours, {mode} field")
         if B_kinematic_m:
             rr = np.linspace(0.005, 0.2, 60)
-            ax.plot(1000 * rr, 1000 * velocity(g, rr, np.full_like(rr, 0.6), q_exit, B_kinematic_m)[1],
-                    "--", label=f"kinematic, B = {B_kinematic_m * 1000:.2f} mm")
+            ax.plot(
+                1000 * rr,
+                1000 * velocity(g, rr, np.full_like(rr, 0.6), q_exit, B_kinematic_m)[1],
+                "--",
+                label=f"kinematic, B = {B_kinematic_m * 1000:.2f} mm",
+            )
         ax.set_xlabel("r [mm]")
         ax.set_ylabel("downward speed [mm/s]")
         ax.legend(fontsize=8)
     if "bilinear" in profiles:
-        with rep.figure("inverse_paths_level6.png", "Inferred paths from level 6 (r0 = 50, 100, "
-                        "150 mm; cf. Fig. 8.13a)", size=(5, 6)) as (fig, ax):
+        with rep.figure(
+            "inverse_paths_level6.png",
+            "Inferred paths from level 6 (r0 = 50, 100, 150 mm; cf. Fig. 8.13a)",
+            size=(5, 6),
+        ) as (fig, ax):
             for i in (4, 9, 14):
                 p = profiles["bilinear"][1][i]
                 ax.plot(1000 * p.r_m, p.z_m, "o-", label=f"r0 = {1000 * r0[i]:.0f} mm")
@@ -200,17 +285,30 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         except InverseError:
             axis[lv] = math.nan
     numbers["axis_speed_m_s"] = axis
-    rep.md += ["Speed 10 mm from the axis: "
-               + ", ".join(f"level {lv}: {fmt(v, '.1f', 1000)} mm/s" for lv, v in axis.items())
-               + " (thesis 8.7.1: 21.2, 26.3, 35.1 mm/s at levels 6, 4, 3).", ""]
+    rep.md += [
+        "Speed 10 mm from the axis: "
+        + ", ".join(f"level {lv}: {fmt(v, '.1f', 1000)} mm/s" for lv, v in axis.items())
+        + " (thesis 8.7.1: 21.2, 26.3, 35.1 mm/s at levels 6, 4, 3).",
+        "",
+    ]
     # Fig. 8.12: the two interpolations at the levels where the FCB crosses between markers
-    with rep.figure("inverse_fields.png", "Residence time between markers: bilinear against "
-                    "jump-preserving interpolation (cf. Fig. 8.12)", size=(7, 4)) as (fig, ax):
+    with rep.figure(
+        "inverse_fields.png",
+        "Residence time between markers: bilinear against "
+        "jump-preserving interpolation (cf. Fig. 8.12)",
+        size=(7, 4),
+    ) as (fig, ax):
         s = np.linspace(0, 0.3, 301)
         for k, col in ((0, "C0"), (2, "C1"), (4, "C2")):
-            ax.plot(1000 * s, fields["bilinear"].level_profile(k, s), col + "-",
-                    label=f"z = {t81['z_m'][k]:.1f} m, bilinear")
-            ax.plot(1000 * s, fields["jump"].level_profile(k, s), col + "--", label="jump-preserving")
+            ax.plot(
+                1000 * s,
+                fields["bilinear"].level_profile(k, s),
+                col + "-",
+                label=f"z = {t81['z_m'][k]:.1f} m, bilinear",
+            )
+            ax.plot(
+                1000 * s, fields["jump"].level_profile(k, s), col + "--", label="jump-preserving"
+            )
             ax.plot(1000 * t81["r_m"], fields["bilinear"].T_s[k], col + "o")
         ax.set_xlabel("r [mm]")
         ax.set_ylabel("residence time [s]")
@@ -221,43 +319,65 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
     t36 = load_table_3_6()
     try:
         st = fit_stream_tubes(g, fields["jump"], q_flow, n_tubes=5)
-        numbers["stream_tubes"] = {"z_m": st.z_m, "fcb_m": st.fcb_m["radial"],
-                                   "speed_m_s": st.speed_m_s, "mid_m": st.mid_m}
-        rows = [[f"{z:.1f}", fmt(f, ".0f", 1000),
-                 fmt(t36["concentric_m"][k], ".1f", 1000) if k < len(t36["z_m"]) else "-"]
-                for k, (z, f) in enumerate(zip(st.z_m, st.fcb_m["radial"]))]
-        rep.md += ["**Stream tubes** (`analysis/inverse/stream_tubes.py`; 5 tubes carrying "
-                   "q_exit / (1 - psi), jump-preserving field, no stationary times): the fan's "
-                   "edge, the steady core's FCB, against Table 3.6 [mm]:", ""]
+        numbers["stream_tubes"] = {
+            "z_m": st.z_m,
+            "fcb_m": st.fcb_m["radial"],
+            "speed_m_s": st.speed_m_s,
+            "mid_m": st.mid_m,
+        }
+        rows = [
+            [
+                f"{z:.1f}",
+                fmt(f, ".0f", 1000),
+                fmt(t36["concentric_m"][k], ".1f", 1000) if k < len(t36["z_m"]) else "-",
+            ]
+            for k, (z, f) in enumerate(zip(st.z_m, st.fcb_m["radial"]))
+        ]
+        rep.md += [
+            "**Stream tubes** (`analysis/inverse/stream_tubes.py`; 5 tubes carrying "
+            "q_exit / (1 - psi), jump-preserving field, no stationary times): the fan's "
+            "edge, the steady core's FCB, against Table 3.6 [mm]:",
+            "",
+        ]
         rep.table(["z [m]", "fan edge", "Table 3.6"], rows)
-        with rep.figure("inverse_stream_tubes.png", "Stream-tube fan fitted to Table 8.1, with "
-                        "the measured fully developed FCB (Table 3.6; cf. Fig. 8.11)",
-                        size=(5.5, 6)) as (fig, ax):
+        with rep.figure(
+            "inverse_stream_tubes.png",
+            "Stream-tube fan fitted to Table 8.1, with "
+            "the measured fully developed FCB (Table 3.6; cf. Fig. 8.11)",
+            size=(5.5, 6),
+        ) as (fig, ax):
             for j in range(st.streamlines_m.shape[1]):
-                ax.plot(1000 * np.concatenate([[0.0], st.streamlines_m[:, j]]),
-                        np.concatenate([[0.0], st.z_m]), "C0-", lw=1)
+                ax.plot(
+                    1000 * np.concatenate([[0.0], st.streamlines_m[:, j]]),
+                    np.concatenate([[0.0], st.z_m]),
+                    "C0-",
+                    lw=1,
+                )
             ax.plot(1000 * t36["concentric_m"], t36["z_m"], "ks", label="Table 3.6")
             ax.set_xlabel("r [mm]")
             ax.set_ylabel("z [m]")
             ax.legend(fontsize=8)
     except StreamTubeError as exc:
         rep.md.append(f"Stream tubes on Table 8.1: {exc}")
-    rep.md += ["**Why ours differ from the thesis's.**",
-               "- The fits are exact or nearly (F ~ 0 s^2 against the thesis's 0.7-95 s^2): "
-               "with as many residuals as unknowns (or one fewer, in the thesis's own form), "
-               "the times do not single out one path, and the solution depends on the start "
-               "and the optimiser. Our start speeds are 20-40 % below the thesis's at the same "
-               "trial radius, with paths of the same shape.",
-               "- The 20 s FCB is reproduced: the start near 150 mm (thesis 150 mm), radii "
-               "141, 130, 122, 78, 61 mm against 138.2, 131.6, 127.0, 104.7, 64.9 mm. At 10 s "
-               "our volume balance picks 120 mm where the thesis picks 100 mm: our Q_flow above "
-               "the top node (a straight line to the crater's rim) is smaller than the thesis's "
-               "unprinted one, so every trial's dQ is larger by about 0.07.",
-               "- The level-6 profile and its influx depend on the interpolation across the "
-               "FCB: the bilinear field gives an influx 20 % below q_exit, the jump-preserving "
-               "one 4.8 % above (thesis 3.4 %), as Fig. 8.12 and 8.5.3 anticipate.",
-               "- The stream-tube fan is steady: it reads the waiting of the feeding zone as "
-               "slow flow, so its edge is not the FCB near the top or at level 1; at "
-               "0.2-0.5 m it lies 27-38 mm inside Table 3.6.", ""]
+    rep.md += [
+        "**Why ours differ from the thesis's.**",
+        "- The fits are exact or nearly (F ~ 0 s^2 against the thesis's 0.7-95 s^2): "
+        "with as many residuals as unknowns (or one fewer, in the thesis's own form), "
+        "the times do not single out one path, and the solution depends on the start "
+        "and the optimiser. Our start speeds are 20-40 % below the thesis's at the same "
+        "trial radius, with paths of the same shape.",
+        "- The 20 s FCB is reproduced: the start near 150 mm (thesis 150 mm), radii "
+        "141, 130, 122, 78, 61 mm against 138.2, 131.6, 127.0, 104.7, 64.9 mm. At 10 s "
+        "our volume balance picks 120 mm where the thesis picks 100 mm: our Q_flow above "
+        "the top node (a straight line to the crater's rim) is smaller than the thesis's "
+        "unprinted one, so every trial's dQ is larger by about 0.07.",
+        "- The level-6 profile and its influx depend on the interpolation across the "
+        "FCB: the bilinear field gives an influx 20 % below q_exit, the jump-preserving "
+        "one 4.8 % above (thesis 3.4 %), as Fig. 8.12 and 8.5.3 anticipate.",
+        "- The stream-tube fan is steady: it reads the waiting of the feeding zone as "
+        "slow flow, so its edge is not the FCB near the top or at level 1; at "
+        "0.2-0.5 m it lies 27-38 mm inside Table 3.6.",
+        "",
+    ]
     rep.numbers["inverse"] = numbers
     return numbers

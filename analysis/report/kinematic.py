@@ -38,10 +38,22 @@ def _wall(geometry) -> float:
     return geometry.outer_wall_m
 
 
-def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, geometry, *,
-                      thesis: dict | None = None, rate=None, time_scale: float = 1.0,
-                      time_unit: str = "s", length_unit: tuple[float, str] = (1000.0, "mm"),
-                      figs: dict | None = None, measured_fcb=None, sensitivity=None) -> dict:
+def kinematic_section(
+    rep: Report,
+    key: str,
+    label: str,
+    table: ResidenceTable,
+    geometry,
+    *,
+    thesis: dict | None = None,
+    rate=None,
+    time_scale: float = 1.0,
+    time_unit: str = "s",
+    length_unit: tuple[float, str] = (1000.0, "mm"),
+    figs: dict | None = None,
+    measured_fcb=None,
+    sensitivity=None,
+) -> dict:
     """Fit and plot the engineering model on ``table``; returns the numbers written.
 
     ``thesis``: the thesis's ``{"B_m", "top_layer_m"}`` to compare with; ``rate``: a varying
@@ -61,30 +73,68 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
         rep.md.append(f"Fit of B and h_t failed: {exc}")
     if thesis is not None:
         fits["B fitted, h_t as thesis"] = fit_engineering_model(
-            table, geometry, rate=rate, fit_top_layer=False, top_layer0_m=thesis["top_layer_m"])[0]
+            table, geometry, rate=rate, fit_top_layer=False, top_layer0_m=thesis["top_layer_m"]
+        )[0]
     numbers["fits"] = fits
-    rows = [["centre line (semi-infinite), pooled", fmt(cl["B_m"], ".2f", L) + " ± " + fmt(cl["B_m_ci95"], ".2f", L),
-             "-", fmt(cl["rms_s"] / time_scale, ".3g") + " (axis tracers)"]]
+    rows = [
+        [
+            "centre line (semi-infinite), pooled",
+            fmt(cl["B_m"], ".2f", L) + " ± " + fmt(cl["B_m_ci95"], ".2f", L),
+            "-",
+            fmt(cl["rms_s"] / time_scale, ".3g") + " (axis tracers)",
+        ]
+    ]
     for name, p in fits.items():
-        ci_h = "" if not math.isfinite(p.get("top_layer_m_ci95", math.nan)) \
+        ci_h = (
+            ""
+            if not math.isfinite(p.get("top_layer_m_ci95", math.nan))
             else " ± " + fmt(p["top_layer_m_ci95"], ".2f")
-        h = fmt(p["top_layer_m"], ".3f") + ci_h + (" (at bound)" if "top_layer_m" in p["at_bound"] else "")
-        rows.append([name, fmt(p["B_m"], ".2f", L) + " ± " + fmt(p["B_m_ci95"], ".2f", L), h,
-                     fmt(p["rms_s"] / time_scale, ".3g")])
+        )
+        h = (
+            fmt(p["top_layer_m"], ".3f")
+            + ci_h
+            + (" (at bound)" if "top_layer_m" in p["at_bound"] else "")
+        )
+        rows.append(
+            [
+                name,
+                fmt(p["B_m"], ".2f", L) + " ± " + fmt(p["B_m_ci95"], ".2f", L),
+                h,
+                fmt(p["rms_s"] / time_scale, ".3g"),
+            ]
+        )
     data = table.select(np.isfinite(table.residence_s))
     if thesis is not None:
-        pt = predict(geometry, data.offset_m, data.z_m, B_m=thesis["B_m"],
-                     top_layer_m=thesis["top_layer_m"], **inputs)
+        pt = predict(
+            geometry,
+            data.offset_m,
+            data.z_m,
+            B_m=thesis["B_m"],
+            top_layer_m=thesis["top_layer_m"],
+            **inputs,
+        )
         numbers["thesis_params_rms_s"] = _rms(pt.residence_s, data.residence_s, t_end)
-        rows.append(["thesis's parameters", fmt(thesis["B_m"], ".2f", L), fmt(thesis["top_layer_m"], ".3f"),
-                     fmt(numbers["thesis_params_rms_s"] / time_scale, ".3g")])
-    rep.md += [f"B [{Lu}] (95 % interval), h_t [m], RMS residual of the residence times "
-               f"[{time_unit}] over {len(data)} recorded tracers:", ""]
+        rows.append(
+            [
+                "thesis's parameters",
+                fmt(thesis["B_m"], ".2f", L),
+                fmt(thesis["top_layer_m"], ".3f"),
+                fmt(numbers["thesis_params_rms_s"] / time_scale, ".3g"),
+            ]
+        )
+    rep.md += [
+        f"B [{Lu}] (95 % interval), h_t [m], RMS residual of the residence times "
+        f"[{time_unit}] over {len(data)} recorded tracers:",
+        "",
+    ]
     rep.table(["estimate", f"B [{Lu}]", "h_t [m]", f"RMS [{time_unit}]"], rows)
     bz = cl["B_per_level"]
-    rep.md += ["B(z) by the centre-line method, level by level: "
-               + ", ".join(f"{fmt(z, '.2f')} m: {fmt(b, '.1f', L)}" for z, b in zip(bz["z_m"], bz["B_m"]))
-               + f" {Lu}.", ""]
+    rep.md += [
+        "B(z) by the centre-line method, level by level: "
+        + ", ".join(f"{fmt(z, '.2f')} m: {fmt(b, '.1f', L)}" for z, b in zip(bz["z_m"], bz["B_m"]))
+        + f" {Lu}.",
+        "",
+    ]
     best = fits.get("B and h_t fitted") or next(iter(fits.values()))
     B, h = best["B_m"], best["top_layer_m"]
     levels, z = level_heights(table)
@@ -95,36 +145,59 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
     ncols, nrows = level_grid(len(levels))
     wall = _wall(geometry)
     s_curve = np.linspace(0, wall * 0.999, 40)
-    with rep.figure(f"{tag}_model_vs_measured.png", f"{label}: predicted and measured residence "
-                    f"times (cf. Figs {figs.get('times', '6.3-6.4')})", size=(3.3 * ncols, 2.7 * nrows),
-                    ncols=ncols, nrows=nrows, sharex=True) as (fig, axes):
-        sets = {"ours": (B, h)} | ({"thesis": (thesis["B_m"], thesis["top_layer_m"])} if thesis else {})
+    with rep.figure(
+        f"{tag}_model_vs_measured.png",
+        f"{label}: predicted and measured residence "
+        f"times (cf. Figs {figs.get('times', '6.3-6.4')})",
+        size=(3.3 * ncols, 2.7 * nrows),
+        ncols=ncols,
+        nrows=nrows,
+        sharex=True,
+    ) as (fig, axes):
+        sets = {"ours": (B, h)} | (
+            {"thesis": (thesis["B_m"], thesis["top_layer_m"])} if thesis else {}
+        )
         curves = {}
         for name, (b, hh) in sets.items():
             S, Z = np.meshgrid(s_curve, z)
-            curves[name] = predict(geometry, S.ravel(), Z.ravel(), B_m=b, top_layer_m=hh,
-                                   **inputs).residence_s.reshape(S.shape)
+            curves[name] = predict(
+                geometry, S.ravel(), Z.ravel(), B_m=b, top_layer_m=hh, **inputs
+            ).residence_s.reshape(S.shape)
         for i, lv in enumerate(levels):
             ax = axes.flat[i]
             m = (table.level == lv) & np.isfinite(table.residence_s)
             ax.plot(L * dist[m], table.residence_s[m] / time_scale, "k.", ms=4, label="measured")
             for (name, c), st in zip(curves.items(), ("C0-", "C3--")):
                 b, hh = sets[name]
-                ax.plot(L * s_curve, c[i] / time_scale, st,
-                        label=f"{name}: B = {b * L:.3g} {Lu}, h_t = {hh:.2f} m")
+                ax.plot(
+                    L * s_curve,
+                    c[i] / time_scale,
+                    st,
+                    label=f"{name}: B = {b * L:.3g} {Lu}, h_t = {hh:.2f} m",
+                )
             ax.set_title(f"level {lv} (z = {z[i]:.2f} m)", fontsize=8)
-        finish_level_grid(fig, axes, len(levels), f"distance from the outlet axis [{Lu}]",
-                          f"residence time [{time_unit}]", legend_size=6)
+        finish_level_grid(
+            fig,
+            axes,
+            len(levels),
+            f"distance from the outlet axis [{Lu}]",
+            f"residence time [{time_unit}]",
+            legend_size=6,
+        )
 
     # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as (6.5))
     q_mean = inputs["discharge"].volume_end / t_end
     area = geometry.plan_area_m2()
     norm = area / q_mean
     half = wall
-    with rep.figure(f"{tag}_velocity.png", f"{label}: normalised downward speed w A / q at the "
-                    f"seeded levels, and down the outlet axis against z / R (cf. Figs "
-                    f"{figs.get('velocity', '6.6-6.8')}), B = {B * L:.3g} {Lu}", size=(11, 4.2),
-                    ncols=2) as (fig, axes):
+    with rep.figure(
+        f"{tag}_velocity.png",
+        f"{label}: normalised downward speed w A / q at the "
+        f"seeded levels, and down the outlet axis against z / R (cf. Figs "
+        f"{figs.get('velocity', '6.6-6.8')}), B = {B * L:.3g} {Lu}",
+        size=(11, 4.2),
+        ncols=2,
+    ) as (fig, axes):
         s = np.linspace(0, half, 200)
         for zz in z:
             _, w = velocity(geometry, s, np.full_like(s, zz), q_mean, B)
@@ -140,7 +213,7 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
         if geometry.coordinates == "cartesian":
             semi = area / np.sqrt(4 * math.pi * B * zc)
         else:
-            semi = (half / (4 * B)) * half / zc            # (6.7)
+            semi = (half / (4 * B)) * half / zc  # (6.7)
         axes.flat[1].plot(zc / half, semi, "--", label="semi-infinite (6.7)")
         axes.flat[1].set_xlabel("z / R (planar: z / half width)")
         axes.flat[1].set_ylabel("w A / q on the axis")
@@ -154,11 +227,17 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
     fl = fcb_flux_streamline(geometry, zf, q_mean, B)
     cf = fcb_centre_line_fraction(geometry, zf, q_mean, B)
     numbers["fcb"] = {"z_m": zf, "trajectory_type_m": tt, "flux_99_m": fl, "centre_1pct_m": cf}
-    with rep.figure(f"{tag}_model_fcb.png", f"{label}: FCB of the fitted model: trajectory type "
-                    f"(6.4.2), 99 % flux streamline, 1 % of the axis speed (cf. Fig. "
-                    f"{figs.get('fcb', '6.9')})", size=(6, 6)) as (fig, ax):
-        for (name, f), st in zip((("trajectory type", tt), ("99 % flux", fl), ("1 % axis speed", cf)),
-                                 ("C0-", "C1--", "C2:")):
+    with rep.figure(
+        f"{tag}_model_fcb.png",
+        f"{label}: FCB of the fitted model: trajectory type "
+        f"(6.4.2), 99 % flux streamline, 1 % of the axis speed (cf. Fig. "
+        f"{figs.get('fcb', '6.9')})",
+        size=(6, 6),
+    ) as (fig, ax):
+        for (name, f), st in zip(
+            (("trajectory type", tt), ("99 % flux", fl), ("1 % axis speed", cf)),
+            ("C0-", "C1--", "C2:"),
+        ):
             for k, v in enumerate(f.values()):
                 ax.plot(L * v, zf, st, label=name if k == 0 else None)
         if measured_fcb is not None:
@@ -170,16 +249,21 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
 
     # Fig 6.10: trajectories from two levels
     pick = [levels[len(levels) // 3], levels[-2] if len(levels) > 2 else levels[-1]]
-    with rep.figure(f"{tag}_trajectories.png", f"{label}: predicted trajectories from levels "
-                    f"{pick[0]} and {pick[1]} (cf. Fig. {figs.get('paths', '6.10')})",
-                    size=(6, 6)) as (fig, ax):
+    with rep.figure(
+        f"{tag}_trajectories.png",
+        f"{label}: predicted trajectories from levels "
+        f"{pick[0]} and {pick[1]} (cf. Fig. {figs.get('paths', '6.10')})",
+        size=(6, 6),
+    ) as (fig, ax):
         for lv, col in zip(pick, ("C0", "C3")):
             zz = float(z[list(levels).index(lv)])
             if geometry.coordinates == "cartesian":
                 s0 = np.linspace(*geometry.wall_offsets_m, 9)[1:-1]
             else:
                 s0 = np.linspace(0, wall, 7)[:-1]
-            p = predict(geometry, s0, np.full_like(s0, zz), B_m=B, top_layer_m=h, paths=True, **inputs)
+            p = predict(
+                geometry, s0, np.full_like(s0, zz), B_m=B, top_layer_m=h, paths=True, **inputs
+            )
             for path in p.paths:
                 ax.plot(L * path[:, 0], path[:, 1], col + "-", lw=1)
         ax.set_xlabel(f"offset from the outlet axis [{Lu}]")
@@ -188,14 +272,20 @@ def kinematic_section(rep: Report, key: str, label: str, table: ResidenceTable, 
     # Figs 6.11-6.12: sensitivity of the trajectory-type FCB to B and h_t
     if sensitivity:
         sens = {}
-        with rep.figure(f"{tag}_fcb_sensitivity.png", f"{label}: trajectory-type FCB for two B "
-                        f"(left) and two h_t (right) (cf. Figs {figs.get('sens', '6.11-6.12')})",
-                        size=(11, 5), ncols=2) as (fig, axes):
+        with rep.figure(
+            f"{tag}_fcb_sensitivity.png",
+            f"{label}: trajectory-type FCB for two B "
+            f"(left) and two h_t (right) (cf. Figs {figs.get('sens', '6.11-6.12')})",
+            size=(11, 5),
+            ncols=2,
+        ) as (fig, axes):
             for ax, par in zip(axes.flat, ("B_m", "top_layer_m")):
                 for val in sensitivity[par]:
                     kw = {"B_m": B, "top_layer_m": h} | {par: val}
                     if thesis:
-                        kw = {"B_m": thesis["B_m"], "top_layer_m": thesis["top_layer_m"]} | {par: val}
+                        kw = {"B_m": thesis["B_m"], "top_layer_m": thesis["top_layer_m"]} | {
+                            par: val
+                        }
                     f = fcb_trajectory_type(geometry, zf, **kw, **inputs)
                     sens[f"{par}={val}"] = f
                     for k, v in enumerate(f.values()):

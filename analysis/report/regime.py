@@ -38,9 +38,12 @@ def regime_table(regimes: list[Regime]) -> list[str]:
     """Markdown rows: one per run, then the thesis's row (Table 3.6, §6.3, §3.3.3)."""
     z = regimes[0].z_m if regimes else np.asarray(THESIS_LEVELS_M)
     zh = " / ".join(f"{1000 * v:.0f}" for v in z)
-    lines = [f"| run | FCB half-width, displacement [mm] at z = {zh} mm | FCB half-width, 1 % "
-             f"speed [mm] | axis to wall [mm] | B/d | repose [deg] | stagnant | wall/axis speed | "
-             f"rate [m^2/s] (CoV over 1 s) | jam |", "|---" * 10 + "|"]
+    lines = [
+        f"| run | FCB half-width, displacement [mm] at z = {zh} mm | FCB half-width, 1 % "
+        f"speed [mm] | axis to wall [mm] | B/d | repose [deg] | stagnant | wall/axis speed | "
+        f"rate [m^2/s] (CoV over 1 s) | jam |",
+        "|---" * 10 + "|",
+    ]
     for r in regimes:
         lines.append(
             f"| {r.name} | {' / '.join(_mm(v) for v in r.fcb_halfwidth_m['displacement'])} | "
@@ -48,12 +51,15 @@ def regime_table(regimes: list[Regime]) -> list[str]:
             f"{_mm(r.half_width_m)} | {_n(r.B_eff_converging_m / r.diameter_m)} | "
             f"{_n(r.repose_deg, '{:.1f}')} | {_n(r.stagnant_fraction)} | "
             f"{_n(float(np.nanmean(r.wall_over_axis)) if np.isfinite(r.wall_over_axis).any() else np.nan, '{:.3f}')} | "
-            f"{_n(r.rate_m2_per_s, '{:.4f}')} ({_n(r.rate_cov)}) | {'yes' if r.jammed else 'no'} |")
+            f"{_n(r.rate_m2_per_s, '{:.4f}')} ({_n(r.rate_cov)}) | {'yes' if r.jammed else 'no'} |"
+        )
     tz = np.asarray(THESIS_LEVELS_M)
     at = np.interp(z, tz, THESIS_FCB_RADIUS_M, left=np.nan, right=np.nan)
-    lines.append(f"| thesis (Table 3.6 at the same z; §6.3; §3.3.3) | "
-                 f"{' / '.join(_mm(v) for v in at)} | - | 325 | "
-                 f"{THESIS_B_OVER_D:.0f} | {THESIS_REPOSE_DEG:.0f} | - | ~0 | - | no |")
+    lines.append(
+        f"| thesis (Table 3.6 at the same z; §6.3; §3.3.3) | "
+        f"{' / '.join(_mm(v) for v in at)} | - | 325 | "
+        f"{THESIS_B_OVER_D:.0f} | {THESIS_REPOSE_DEG:.0f} | - | ~0 | - | no |"
+    )
     return lines
 
 
@@ -61,8 +67,10 @@ def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = 
     """Channel half-width against height (each definition, one colour per run) beside
     Table 3.6, in mm and as a fraction of the axis-to-wall distance."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharey=True)
     styles = {"displacement": "-", "relative_speed": "--", "absolute_speed": ":"}
     for k, r in enumerate(regimes):
@@ -78,9 +86,14 @@ def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = 
             axes[1].plot(hw[ok] / r.half_width_m, 1000 * r.profile_z_m[ok], ls, color=c, lw=1.3)
     tz = 1000 * np.asarray(THESIS_LEVELS_M)
     axes[0].plot(1000 * np.asarray(THESIS_FCB_RADIUS_M), tz, "ks", ms=7, label="Table 3.6")
-    axes[0].fill_betweenx(tz, 750 * np.asarray(THESIS_FCB_RADIUS_M),
-                          1250 * np.asarray(THESIS_FCB_RADIUS_M), color="k", alpha=0.1,
-                          label="Table 3.6 +- 25 %")
+    axes[0].fill_betweenx(
+        tz,
+        750 * np.asarray(THESIS_FCB_RADIUS_M),
+        1250 * np.asarray(THESIS_FCB_RADIUS_M),
+        color="k",
+        alpha=0.1,
+        label="Table 3.6 +- 25 %",
+    )
     axes[1].plot(np.asarray(THESIS_FCB_RADIUS_M) / 0.325, tz, "ks", ms=7)
     axes[0].set_xlabel("FCB half-width [mm]")
     axes[1].set_xlabel("FCB half-width / axis-to-wall distance [-]")
@@ -101,39 +114,70 @@ def _ms(vals, fmt="{:.2f}") -> str:
     return fmt.format(v.mean()) + (" ± " + fmt.format(v.std(ddof=1)) if len(v) > 1 else "")
 
 
-def write_calibration_report(out: Path, cal, proxy: list, full: list, best,
-                             wall_s: float, missing: list[str] | None = None) -> Path:
+def write_calibration_report(
+    out: Path, cal, proxy: list, full: list, best, wall_s: float, missing: list[str] | None = None
+) -> Path:
     """``calibration.md``, ``regime.png`` and ``calibration.json`` of a calibration.
 
     ``proxy``, ``full`` : the points of each stage (``params``, ``loss``, ``runs`` (regime
     dicts), ``companions``, ``parts``); ``best`` : the full point with the lowest mean loss.
     """
     import json
+
     regs = [Regime.from_dict(r) for r in best.runs]
     cands = [Regime.from_dict(p.runs[0]) for p in full if p.runs]
-    regime_figure(cands, out / "regime.png",
-                  labels=[f"trial {p.trial} (loss {p.loss:.2g})" for p in full if p.runs])
-    lines = [f"# Calibration {cal.name}", "",
-             f"Base scenario `{cal.base_scenario}`; {len(proxy)} proxy points "
-             f"(overrides {dict(cal.proxy.overrides)}, seeds {list(cal.proxy.seeds)}), "
-             f"{len(full)} full points on seeds {list(cal.full.seeds)}; "
-             f"wall time {wall_s / 60:.1f} min. Targets (value, tolerance, weight): "
-             + "; ".join(f"{t.kind} {_target_value(t)}"
-                         f" ± {t.tolerance}{' (relative)' if t.kind == 'fcb_halfwidth' else ''}"
-                         f" x{t.weight}" for t in cal.targets), "",
-             *([f"**Report from the cache only** (`--cached-only`): {len(missing)} run(s) of "
+    regime_figure(
+        cands,
+        out / "regime.png",
+        labels=[f"trial {p.trial} (loss {p.loss:.2g})" for p in full if p.runs],
+    )
+    lines = [
+        f"# Calibration {cal.name}",
+        "",
+        f"Base scenario `{cal.base_scenario}`; {len(proxy)} proxy points "
+        f"(overrides {dict(cal.proxy.overrides)}, seeds {list(cal.proxy.seeds)}), "
+        f"{len(full)} full points on seeds {list(cal.full.seeds)}; "
+        f"wall time {wall_s / 60:.1f} min. Targets (value, tolerance, weight): "
+        + "; ".join(
+            f"{t.kind} {_target_value(t)}"
+            f" ± {t.tolerance}{' (relative)' if t.kind == 'fcb_halfwidth' else ''}"
+            f" x{t.weight}"
+            for t in cal.targets
+        ),
+        "",
+        *(
+            [
+                f"**Report from the cache only** (`--cached-only`): {len(missing)} run(s) of "
                 f"this calibration were not made and are left out: "
-                + ", ".join(f"`{k}`" for k in missing) + ".", ""] if missing else []),
-             "## Best point", "",
-             f"Trial {best.trial}: " + ", ".join(f"`{k}` = {v:.4g}" if isinstance(v, float)
-                                                 else f"`{k}` = {v}"
-                                                 for k, v in best.params.items())
-             + f"; loss {_ms(best.losses)} over {len(best.losses)} seeds. Its scenario is "
-             f"`best.toml`.", ""]
+                + ", ".join(f"`{k}`" for k in missing)
+                + ".",
+                "",
+            ]
+            if missing
+            else []
+        ),
+        "## Best point",
+        "",
+        f"Trial {best.trial}: "
+        + ", ".join(
+            f"`{k}` = {v:.4g}" if isinstance(v, float) else f"`{k}` = {v}"
+            for k, v in best.params.items()
+        )
+        + f"; loss {_ms(best.losses)} over {len(best.losses)} seeds. Its scenario is "
+        f"`best.toml`.",
+        "",
+    ]
     lines += regime_table(regs)
-    lines += ["", _companion_line(best), "", "## Full-stage candidates", "",
-              "| trial | parameters | loss (mean ± sd over seeds) | FCB error [tol] | B/d | "
-              "repose [deg] | rate ratio | jams |", "|---|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        _companion_line(best),
+        "",
+        "## Full-stage candidates",
+        "",
+        "| trial | parameters | loss (mean ± sd over seeds) | FCB error [tol] | B/d | "
+        "repose [deg] | rate ratio | jams |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for p in full:
         rr = [pp.get("rate_ratio") for pp in p.parts]
         lines.append(
@@ -141,25 +185,52 @@ def write_calibration_report(out: Path, cal, proxy: list, full: list, best,
             f"{_ms([pp.get('fcb_halfwidth') for pp in p.parts])} | "
             f"{_ms([_b(r) for r in p.runs])} | {_ms([r['repose_deg'] for r in p.runs], '{:.1f}')} | "
             f"{_ms(_ratios(p))} | {sum(bool(r['jammed']) for r in p.runs)}/{len(p.runs)} |"
-            if rr else f"| {p.trial} | {_params(p.params)} | {_ms(p.losses)} | | | | | |")
-    lines += ["", "![regime](regime.png)", "", "## Proxy trials", "",
-              "| trial | parameters | loss | FCB half-width [mm] | B/d | repose [deg] | jam |",
-              "|---|---|---|---|---|---|---|"]
+            if rr
+            else f"| {p.trial} | {_params(p.params)} | {_ms(p.losses)} | | | | | |"
+        )
+    lines += [
+        "",
+        "![regime](regime.png)",
+        "",
+        "## Proxy trials",
+        "",
+        "| trial | parameters | loss | FCB half-width [mm] | B/d | repose [deg] | jam |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for p in sorted(proxy, key=lambda q: q.trial):
         r = p.runs[0]
         fcb = " / ".join(_mm(v) for v in r["fcb_halfwidth_m"]["displacement"])
-        lines.append(f"| {p.trial} | {_params(p.params)} | {p.loss:.3g} | {fcb} | {_b(r):.2f} | "
-                     f"{_n(r['repose_deg'], '{:.1f}')} | {'yes' if r['jammed'] else 'no'} |")
+        lines.append(
+            f"| {p.trial} | {_params(p.params)} | {p.loss:.3g} | {fcb} | {_b(r):.2f} | "
+            f"{_n(r['repose_deg'], '{:.1f}')} | {'yes' if r['jammed'] else 'no'} |"
+        )
     (out / "calibration.md").write_text("\n".join(lines) + "\n")
-    (out / "calibration.json").write_text(json.dumps({
-        "calibration": cal.name, "best": {"trial": best.trial, "params": best.params,
-                                          "losses": best.losses, "runs": best.runs,
-                                          "companions": best.companions},
-        "full": [{"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
-                 for p in full],
-        "proxy": [{"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
-                  for p in proxy], "wall_s": wall_s, "missing_runs": missing or []},
-        indent=1, default=float))
+    (out / "calibration.json").write_text(
+        json.dumps(
+            {
+                "calibration": cal.name,
+                "best": {
+                    "trial": best.trial,
+                    "params": best.params,
+                    "losses": best.losses,
+                    "runs": best.runs,
+                    "companions": best.companions,
+                },
+                "full": [
+                    {"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
+                    for p in full
+                ],
+                "proxy": [
+                    {"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
+                    for p in proxy
+                ],
+                "wall_s": wall_s,
+                "missing_runs": missing or [],
+            },
+            indent=1,
+            default=float,
+        )
+    )
     return out / "calibration.md"
 
 
@@ -188,12 +259,16 @@ def _companion_line(best) -> str:
         return "No companion runs."
     parts = []
     for name, runs in best.companions.items():
-        parts.append(f"{name}/base discharge rate {_ms(_ratios(best))} (thesis, §3.10: "
-                     f"{THESIS_RATE_RATIO_ECC_CONC:.2f}); {name} jams "
-                     f"{sum(bool(r['jammed']) for r in runs)}/{len(runs)}")
+        parts.append(
+            f"{name}/base discharge rate {_ms(_ratios(best))} (thesis, §3.10: "
+            f"{THESIS_RATE_RATIO_ECC_CONC:.2f}); {name} jams "
+            f"{sum(bool(r['jammed']) for r in runs)}/{len(runs)}"
+        )
     return "; ".join(parts) + "."
 
 
 def _params(params: dict) -> str:
-    return ", ".join(f"{k.split('.')[-1]} {v:.3g}" if isinstance(v, float) else
-                     f"{k.split('.')[-1]} {v}" for k, v in params.items())
+    return ", ".join(
+        f"{k.split('.')[-1]} {v:.3g}" if isinstance(v, float) else f"{k.split('.')[-1]} {v}"
+        for k, v in params.items()
+    )

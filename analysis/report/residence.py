@@ -14,8 +14,16 @@ from analysis.report.tools import Report, finish_level_grid, fmt, level_grid
 from silo_io.residence_table import ResidenceTable
 
 
-def _mean_curves(ax, table: ResidenceTable, x: np.ndarray, t: np.ndarray, levels, unit: float,
-                 xlabel: str, ylabel: str) -> None:
+def _mean_curves(
+    ax,
+    table: ResidenceTable,
+    x: np.ndarray,
+    t: np.ndarray,
+    levels,
+    unit: float,
+    xlabel: str,
+    ylabel: str,
+) -> None:
     """Per level, the mean of ``t`` at each distinct ``x`` (NaN x skipped), one curve a level."""
     for lv in levels:
         m = (table.level == lv) & np.isfinite(x)
@@ -30,16 +38,28 @@ def _mean_curves(ax, table: ResidenceTable, x: np.ndarray, t: np.ndarray, levels
 def fcb_methods(table: ResidenceTable, total_time_s: float) -> dict:
     """The three FCB methods on one table: ``{"jump rule": JumpRuleResult, "inverted V": ...,
     "CoV peak": ...}``."""
-    return {"jump rule": jump_rule(table, total_time_s),
-            "inverted V": inverted_v(table, total_time_s),
-            "CoV peak": cov_peak(table)}
+    return {
+        "jump rule": jump_rule(table, total_time_s),
+        "inverted V": inverted_v(table, total_time_s),
+        "CoV peak": cov_peak(table),
+    }
 
 
-def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, total_time_s: float,
-                    figs: dict[str, str], unit: float = 1000.0, unit_name: str = "mm",
-                    measured: tuple[np.ndarray, np.ndarray] | None = None,
-                    measured_label: str = "measured", front_wall=None,
-                    time_scale: float = 1.0, time_unit: str = "s") -> dict:
+def dataset_section(
+    rep: Report,
+    key: str,
+    label: str,
+    table: ResidenceTable,
+    total_time_s: float,
+    figs: dict[str, str],
+    unit: float = 1000.0,
+    unit_name: str = "mm",
+    measured: tuple[np.ndarray, np.ndarray] | None = None,
+    measured_label: str = "measured",
+    front_wall=None,
+    time_scale: float = 1.0,
+    time_unit: str = "s",
+) -> dict:
     """Write the figures and FCB table of one dataset into ``rep``; return its numbers.
 
     ``figs`` maps figure kinds (``tests``, ``radial``, ``front``, ``height``, ``zones``,
@@ -55,10 +75,15 @@ def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, to
     spec = ".0f" if unit_name == "mm" else ".3f"
 
     if "tests" in figs and len(table.tests) > 1:
-        with rep.figure(f"{tag}_tests.png", f"{label}: residence time against distance from the "
-                        f"outlet axis, test by test (cf. Fig. {figs['tests']})",
-                        size=(3.2 * ncols, 2.6 * nrows), ncols=ncols, nrows=nrows,
-                        sharex=True) as (fig, axes):
+        with rep.figure(
+            f"{tag}_tests.png",
+            f"{label}: residence time against distance from the "
+            f"outlet axis, test by test (cf. Fig. {figs['tests']})",
+            size=(3.2 * ncols, 2.6 * nrows),
+            ncols=ncols,
+            nrows=nrows,
+            sharex=True,
+        ) as (fig, axes):
             for i, lv in enumerate(levels):
                 ax = axes.flat[i]
                 for test in table.tests:
@@ -66,28 +91,55 @@ def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, to
                     o = np.argsort(dist[m])
                     ax.plot(unit * dist[m][o], t_all[m][o], "o", ms=3, label=test)
                 ax.set_title(f"level {lv} (z = {fmt(z[i], '.2f')} m)", fontsize=8)
-            finish_level_grid(fig, axes, len(levels), f"distance from outlet axis [{unit_name}]",
-                              f"residence time [{time_unit}] (never left: total)")
+            finish_level_grid(
+                fig,
+                axes,
+                len(levels),
+                f"distance from outlet axis [{unit_name}]",
+                f"residence time [{time_unit}] (never left: total)",
+            )
 
     if "radial" in figs:
-        with rep.figure(f"{tag}_radial.png", f"{label}: mean residence time against distance "
-                        f"from the outlet axis (cf. Fig. {figs['radial']})") as (fig, ax):
-            _mean_curves(ax, table, dist, t_all, levels, unit,
-                         f"distance from outlet axis [{unit_name}]",
-                         f"mean residence time [{time_unit}]")
+        with rep.figure(
+            f"{tag}_radial.png",
+            f"{label}: mean residence time against distance "
+            f"from the outlet axis (cf. Fig. {figs['radial']})",
+        ) as (fig, ax):
+            _mean_curves(
+                ax,
+                table,
+                dist,
+                t_all,
+                levels,
+                unit,
+                f"distance from outlet axis [{unit_name}]",
+                f"mean residence time [{time_unit}]",
+            )
 
     if "front" in figs and front_wall is not None:
         x = front_wall(table)
-        with rep.figure(f"{tag}_front_wall.png", f"{label}: residence time along the front wall "
-                        f"(cf. Fig. {figs['front']})") as (fig, ax):
-            _mean_curves(ax, table, x, t_all, levels, unit,
-                         f"position on the front wall [{unit_name}] (0 = silo axis)",
-                         f"mean residence time [{time_unit}]")
+        with rep.figure(
+            f"{tag}_front_wall.png",
+            f"{label}: residence time along the front wall (cf. Fig. {figs['front']})",
+        ) as (fig, ax):
+            _mean_curves(
+                ax,
+                table,
+                x,
+                t_all,
+                levels,
+                unit,
+                f"position on the front wall [{unit_name}] (0 = silo axis)",
+                f"mean residence time [{time_unit}]",
+            )
 
     iv = res["inverted V"]
     if "height" in figs:
-        with rep.figure(f"{tag}_inverted_v.png", f"{label}: residence time against initial "
-                        f"height, the two classified bands (cf. Fig. {figs['height']})") as (fig, ax):
+        with rep.figure(
+            f"{tag}_inverted_v.png",
+            f"{label}: residence time against initial "
+            f"height, the two classified bands (cf. Fig. {figs['height']})",
+        ) as (fig, ax):
             ax.scatter(table.z_m[iv.core], t_all[iv.core], s=10, label="core (classified)")
             ax.scatter(table.z_m[~iv.core], t_all[~iv.core], s=10, label="feeding zone")
             zz = np.linspace(z.min(), z.max(), 10)
@@ -98,15 +150,23 @@ def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, to
             ax.legend(fontsize=8)
 
     if "zones" in figs:
-        with rep.figure(f"{tag}_zones.png", f"{label}: tracers in the two flow zones, and the "
-                        f"inverted-V FCB (cf. Fig. {figs['zones']})", size=(6, 6)) as (fig, ax):
+        with rep.figure(
+            f"{tag}_zones.png",
+            f"{label}: tracers in the two flow zones, and the "
+            f"inverted-V FCB (cf. Fig. {figs['zones']})",
+            size=(6, 6),
+        ) as (fig, ax):
             frac = {}
             for lv in levels:
                 for d in np.unique(dist[table.level == lv]):
                     m = (table.level == lv) & (dist == d)
                     frac[(lv, d)] = iv.core[m].mean()
-            pts = np.array([(unit * d, table.z_m[table.level == lv][0], f) for (lv, d), f in frac.items()])
-            sc = ax.scatter(pts[:, 0], pts[:, 1], c=pts[:, 2], cmap="coolwarm_r", vmin=0, vmax=1, s=30)
+            pts = np.array(
+                [(unit * d, table.z_m[table.level == lv][0], f) for (lv, d), f in frac.items()]
+            )
+            sc = ax.scatter(
+                pts[:, 0], pts[:, 1], c=pts[:, 2], cmap="coolwarm_r", vmin=0, vmax=1, s=30
+            )
             fig.colorbar(sc, ax=ax, label="share of the pooled tracers classified core")
             for name, f in iv.fcb_m.items():
                 ax.plot(unit * np.abs(f), z, "k--", label=f"inverted-V FCB ({name})")
@@ -116,8 +176,10 @@ def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, to
 
     cp = res["CoV peak"]
     if "cov" in figs:
-        with rep.figure(f"{tag}_cov.png", f"{label}: CoV of the pooled residence times against "
-                        f"distance (cf. Fig. {figs['cov']})") as (fig, ax):
+        with rep.figure(
+            f"{tag}_cov.png",
+            f"{label}: CoV of the pooled residence times against distance (cf. Fig. {figs['cov']})",
+        ) as (fig, ax):
             for (r, c), lv in zip(next(iter(cp.cov.values())), levels):
                 ax.plot(unit * r, c, "o-", ms=4, label=f"level {lv}")
             ax.set_xlabel(f"distance from outlet axis [{unit_name}]")
@@ -140,29 +202,46 @@ def dataset_section(rep: Report, key: str, label: str, table: ResidenceTable, to
             col = name if len(r.fcb_m) == 1 else f"{name} ({branch})"
             lo = getattr(r, "inner_m", getattr(r, "band_lo_m", {})).get(branch)
             hi = getattr(r, "outer_m", getattr(r, "band_hi_m", {})).get(branch)
-            numbers["methods"][col] = {"fcb_m": f, "lo_m": lo, "hi_m": hi,
-                                       "no_answer": r.no_answer[branch],
-                                       "diff_m": np.abs(f) - meas_at}
+            numbers["methods"][col] = {
+                "fcb_m": f,
+                "lo_m": lo,
+                "hi_m": hi,
+                "no_answer": r.no_answer[branch],
+                "diff_m": np.abs(f) - meas_at,
+            }
             header += [col, "interval"] + (["diff"] if measured is not None else [])
             for i in range(len(z)):
-                rows[i] += [fmt(abs(f[i]), spec, unit),
-                            f"{fmt(abs(lo[i]), spec, unit)}-{fmt(abs(hi[i]), spec, unit)}"]
+                rows[i] += [
+                    fmt(abs(f[i]), spec, unit),
+                    f"{fmt(abs(lo[i]), spec, unit)}-{fmt(abs(hi[i]), spec, unit)}",
+                ]
                 if measured is not None:
                     rows[i].append(fmt(abs(f[i]) - meas_at[i], "+" + spec, unit))
-    rep.md.append(f"FCB per level [{unit_name} from the outlet axis]; '-' = no answer at that "
-                  "level. Methods: `analysis/methods/fcb_jump.py`, `fcb_inverted_v.py`, `fcb_cov.py`.")
+    rep.md.append(
+        f"FCB per level [{unit_name} from the outlet axis]; '-' = no answer at that "
+        "level. Methods: `analysis/methods/fcb_jump.py`, `fcb_inverted_v.py`, `fcb_cov.py`."
+    )
     rep.md.append("")
     rep.table(header, rows)
     if "fcb" in figs:
-        with rep.figure(f"{tag}_fcb.png", f"{label}: FCB by the three methods (cf. Fig. "
-                        f"{figs['fcb']})", size=(6, 6)) as (fig, ax):
+        with rep.figure(
+            f"{tag}_fcb.png",
+            f"{label}: FCB by the three methods (cf. Fig. {figs['fcb']})",
+            size=(6, 6),
+        ) as (fig, ax):
             if measured is not None:
                 ax.plot(unit * measured[1], measured[0], "ks-", label=measured_label)
             for (name, m), mk in zip(numbers["methods"].items(), "o^dv<>"):
                 f = np.abs(m["fcb_m"])
                 if name.startswith("CoV"):
-                    ax.errorbar(unit * f, z, xerr=unit * (np.abs(m["hi_m"]) - np.abs(m["lo_m"])) / 2,
-                                fmt=mk, capsize=3, label=f"{name} (band)")
+                    ax.errorbar(
+                        unit * f,
+                        z,
+                        xerr=unit * (np.abs(m["hi_m"]) - np.abs(m["lo_m"])) / 2,
+                        fmt=mk,
+                        capsize=3,
+                        label=f"{name} (band)",
+                    )
                 else:
                     ax.plot(unit * f, z, mk + "--", label=name)
             ax.set_xlabel(f"FCB distance from the outlet axis [{unit_name}]")

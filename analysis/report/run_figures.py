@@ -21,16 +21,27 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 from silo_io.mcap_contract import nan_array  # noqa: E402
 from silo_io.run_log import RunLog, read_run  # noqa: E402
 
-_FCB_STYLE = {"displacement": ("tab:red", "-"), "relative_speed": ("tab:blue", "--"),
-              "absolute_speed": ("tab:green", ":")}
+_FCB_STYLE = {
+    "displacement": ("tab:red", "-"),
+    "relative_speed": ("tab:blue", "--"),
+    "absolute_speed": ("tab:green", ":"),
+}
 
 
 def _disks(ax, p: dict, colour) -> None:
     d = 2 * p["radius_m"]
-    ax.add_collection(EllipseCollection(d, d, np.zeros_like(d), units="xy",
-                                        offsets=np.c_[p["x_m"], p["z_m"]],
-                                        offset_transform=ax.transData, facecolors=colour,
-                                        edgecolors="none"))
+    ax.add_collection(
+        EllipseCollection(
+            d,
+            d,
+            np.zeros_like(d),
+            units="xy",
+            offsets=np.c_[p["x_m"], p["z_m"]],
+            offset_transform=ax.transData,
+            facecolors=colour,
+            edgecolors="none",
+        )
+    )
 
 
 def _outline(ax, log: RunLog) -> None:
@@ -54,8 +65,13 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     p0 = log.particles[0]
     _disks(ax, p0, "0.8")
     tr = [t for t in log.tracers if t.get("id") is not None]
-    ax.scatter([t["x0_m"] for t in tr], [t["z0_m"] for t in tr], s=12, c="tab:red",
-               label=f"{len(tr)} tracers")
+    ax.scatter(
+        [t["x0_m"] for t in tr],
+        [t["z0_m"] for t in tr],
+        s=12,
+        c="tab:red",
+        label=f"{len(tr)} tracers",
+    )
     _outline(ax, log)
     ax.set_ylim(-0.02 * top, top)
     ax.set_title("settled bed and tracer template")
@@ -66,9 +82,17 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     p = log.particles[k]
     speed = np.hypot(p["vx_m_s"], p["vz_m_s"])
     d = 2 * p["radius_m"]
-    col = EllipseCollection(d, d, np.zeros_like(d), units="xy", offsets=np.c_[p["x_m"], p["z_m"]],
-                            offset_transform=ax.transData, array=np.log10(speed + 1e-4),
-                            cmap="viridis", edgecolors="none")
+    col = EllipseCollection(
+        d,
+        d,
+        np.zeros_like(d),
+        units="xy",
+        offsets=np.c_[p["x_m"], p["z_m"]],
+        offset_transform=ax.transData,
+        array=np.log10(speed + 1e-4),
+        cmap="viridis",
+        edgecolors="none",
+    )
     ax.add_collection(col)
     fig.colorbar(col, ax=ax, label="log10 speed [m/s]", shrink=0.8)
     fcb = log.fcb[k] if k < len(log.fcb) else None
@@ -77,8 +101,14 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
         for name, (c, ls) in _FCB_STYLE.items():
             dfn = fcb["definitions"][name]
             for side in ("left_m", "right_m"):
-                ax.plot(nan_array(dfn[side]), z, color=c, ls=ls, lw=1.5,
-                        label=name.replace("_", " ") if side == "left_m" else None)
+                ax.plot(
+                    nan_array(dfn[side]),
+                    z,
+                    color=c,
+                    ls=ls,
+                    lw=1.5,
+                    label=name.replace("_", " ") if side == "left_m" else None,
+                )
     _outline(ax, log)
     ax.set_ylim(-0.02 * top, top)
     ax.set_title(f"t = {p['t_s']:.1f} s: truth FCB by three definitions")
@@ -91,14 +121,21 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     s = log.summary or {}
     rep = s.get("angle_of_repose", {})
     g = log.geometry
-    for side, x_edge, x_wall in (("left", g["outlet_left_m"], 0.0),
-                                 ("right", g["outlet_right_m"], g["width_m"])):
+    for side, x_edge, x_wall in (
+        ("left", g["outlet_left_m"], 0.0),
+        ("right", g["outlet_right_m"], g["width_m"]),
+    ):
         ang = rep.get(f"{side}_deg")
         if ang is not None and np.isfinite(ang):
             h = abs(x_wall - x_edge) * math.tan(math.radians(ang))
             ax.plot([x_edge, x_wall], [0, h], color="tab:orange", lw=2)
-            ax.text((x_edge + x_wall) / 2, h / 2 + 0.02 * top, f"{ang:.1f}\u00b0",
-                    color="tab:orange", ha="center")
+            ax.text(
+                (x_edge + x_wall) / 2,
+                h / 2 + 0.02 * top,
+                f"{ang:.1f}\u00b0",
+                color="tab:orange",
+                ha="center",
+            )
     ax.set_ylim(-0.02 * top, top)
     tgt = s.get("angle_of_repose_target_deg")
     ax.set_title(f"final state: dead zone (target {tgt}\u00b0)" if tgt else "final state")
@@ -112,8 +149,13 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
         # the summary's fit (linear regression over the middle 80 % of the exits)
         n = np.arange(a, b) + 1
         icpt = float(np.mean(n) - rate * np.mean(t[a:b]))
-        ax.plot(t[[a, b - 1]], icpt + rate * t[[a, b - 1]], color="tab:orange", lw=2,
-                label=f"steady rate {rate:.0f} /s, R\u00b2 = {s.get('discharge_rate_r2', float('nan')):.4f}")
+        ax.plot(
+            t[[a, b - 1]],
+            icpt + rate * t[[a, b - 1]],
+            color="tab:orange",
+            lw=2,
+            label=f"steady rate {rate:.0f} /s, R\u00b2 = {s.get('discharge_rate_r2', float('nan')):.4f}",
+        )
     ax.set_xlabel("time since opening [s]")
     ax.set_ylabel("particles discharged")
     ax.set_title("discharge record")

@@ -32,7 +32,9 @@ def level_grid(n: int) -> tuple[int, int]:
     return ncols, math.ceil(n / ncols)
 
 
-def finish_level_grid(fig, axes, n_used: int, xlabel: str, ylabel: str, legend_size: int = 7) -> None:
+def finish_level_grid(
+    fig, axes, n_used: int, xlabel: str, ylabel: str, legend_size: int = 7
+) -> None:
     """Hide the unused panels, put the legend on the first, label the whole figure."""
     for ax in axes.flat[n_used:]:
         ax.axis("off")
@@ -59,8 +61,7 @@ class Report:
         self.md.append("")
 
     @contextmanager
-    def figure(self, name: str, caption: str, size=(7, 5), ncols: int = 1, nrows: int = 1,
-               **kw):
+    def figure(self, name: str, caption: str, size=(7, 5), ncols: int = 1, nrows: int = 1, **kw):
         """``with report.figure("x.png", "caption") as (fig, ax): ...`` saves and links it."""
         fig, ax = plt.subplots(nrows, ncols, figsize=size, squeeze=(ncols * nrows == 1), **kw)
         try:

@@ -30,8 +30,9 @@ def _ms(st: dict, spec=".2f", scale=1.0) -> str:
         return "-"
     sd = st.get("sd")
     sd = math.nan if sd is None else sd
-    return fmt(mean, spec, scale) + ("" if not math.isfinite(sd) else
-                                           " ± " + fmt(sd, spec.replace("+", ""), scale))
+    return fmt(mean, spec, scale) + (
+        "" if not math.isfinite(sd) else " ± " + fmt(sd, spec.replace("+", ""), scale)
+    )
 
 
 def _degenerate(agg: dict, runs: int) -> str:
@@ -50,13 +51,20 @@ def parallel_efficiency(timing: dict, repeats: int) -> float:
     runs = [t for t in timing.get("run_wall_s", []) if t]
     workers = timing.get("workers") or repeats
     if not runs or not timing.get("wall_s") or timing.get("reused_runs"):
-        return math.nan                          # reused runs: nothing was run in parallel
+        return math.nan  # reused runs: nothing was run in parallel
     return float(np.mean(runs)) * math.ceil(repeats / min(workers, repeats)) / timing["wall_s"]
 
 
-def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
-                 adaptive: dict | None, measurement, timing: dict,
-                 regimes: list[dict] | None = None) -> Path:
+def write_report(
+    out: Path,
+    scenario,
+    run_dirs: list[str],
+    scores: list[dict],
+    adaptive: dict | None,
+    measurement,
+    timing: dict,
+    regimes: list[dict] | None = None,
+) -> Path:
     """Write ``OUT/scorecard.md``, its figures and ``OUT/scorecard.json``; returns the .md.
     ``regimes``: each run's measured flow regime (:meth:`analysis.validation.regime.Regime.to_dict`)."""
     out = Path(out)
@@ -64,100 +72,198 @@ def write_report(out: Path, scenario, run_dirs: list[str], scores: list[dict],
     agg = aggregate(scores)
     d = scenario.material.diameter_m
     eff = parallel_efficiency(timing, len(scores))
-    rep.md += [f"{scenario.description}. {len(scores)} repeated runs (seeds "
-               f"{', '.join(Path(r).name.rsplit('seed', 1)[-1] for r in run_dirs)}), particle "
-               f"diameter d = {d * 1000:.1f} mm, half width {scenario.geometry.width_m / 2:.3f} m. "
-               f"Measurement model: {asdict(measurement)}. Means ± standard deviation over the "
-               "repeats; the CoV peak is scored once, on the pooled repeats (as the thesis pooled "
-               "BDC1-3). Methods and truth: `analysis/validation/scorecard.py`, `analysis/validation/truth_extract.py`.", "",
-               f"Wall time {timing['wall_s']:.0f} s (simulation {timing['simulate_wall_s']:.0f} s; "
-               f"one run {fmt(np.mean([t for t in timing['run_wall_s'] if t]), '.0f')} s); "
-               + (f"parallel efficiency {fmt(eff, '.2f')}." if not timing.get("reused_runs") else
-                  f"{timing['reused_runs']} finished run(s) reused, so no parallel efficiency "
-                  "(`docs/performance.md` has the measured one)."), ""]
+    rep.md += [
+        f"{scenario.description}. {len(scores)} repeated runs (seeds "
+        f"{', '.join(Path(r).name.rsplit('seed', 1)[-1] for r in run_dirs)}), particle "
+        f"diameter d = {d * 1000:.1f} mm, half width {scenario.geometry.width_m / 2:.3f} m. "
+        f"Measurement model: {asdict(measurement)}. Means ± standard deviation over the "
+        "repeats; the CoV peak is scored once, on the pooled repeats (as the thesis pooled "
+        "BDC1-3). Methods and truth: `analysis/validation/scorecard.py`, `analysis/validation/truth_extract.py`.",
+        "",
+        f"Wall time {timing['wall_s']:.0f} s (simulation {timing['simulate_wall_s']:.0f} s; "
+        f"one run {fmt(np.mean([t for t in timing['run_wall_s'] if t]), '.0f')} s); "
+        + (
+            f"parallel efficiency {fmt(eff, '.2f')}."
+            if not timing.get("reused_runs")
+            else f"{timing['reused_runs']} finished run(s) reused, so no parallel efficiency "
+            "(`docs/performance.md` has the measured one)."
+        ),
+        "",
+    ]
     if regimes:
         regime_section(rep, regimes)
-    rep.section("FCB: RMS error over the levels against each truth definition",
-                "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
-                "'answered': the share of levels and sides with an estimate.")
+    rep.section(
+        "FCB: RMS error over the levels against each truth definition",
+        "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
+        "'answered': the share of levels and sides with an estimate.",
+    )
     rows = []
     for m, defs in agg["fcb"].items():
         for defn in DEFINITIONS:
             st = defs[defn]
-            rows.append([m, defn, _ms(st["rms_d"], ".1f"), _ms(st["rms_half_width"], ".2f"),
-                         _ms(st["bias_d"], "+.1f"), _ms(st["answered"], ".2f")])
+            rows.append(
+                [
+                    m,
+                    defn,
+                    _ms(st["rms_d"], ".1f"),
+                    _ms(st["rms_half_width"], ".2f"),
+                    _ms(st["bias_d"], "+.1f"),
+                    _ms(st["answered"], ".2f"),
+                ]
+            )
     inv = agg.get("inverse_fcb", {})
     for defn in DEFINITIONS:
         if defn in inv:
-            rows.append(["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"])
+            rows.append(
+                ["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"]
+            )
     rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
     level_table(rep, agg["fcb_per_level"])
     level_figure(rep, agg["fcb_per_level"])
     rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
-    rep.table(["quantity", "inferred", "truth", "error"], [
-        ["dilation psi (3.11), inverted-V FCB", _ms(agg["dilation_inferred"], ".3f"),
-         _ms(agg["dilation_truth"], ".3f"),
-         _ms(agg["dilation_error"], "+.3f")],
-        ["B, engineering-model fit [mm]", _ms(agg["B_fit_m"], ".1f", 1000), _ms(agg["B_truth_m"], ".1f", 1000),
-         _ms(agg["B_fit_rel_error"], "+.2f") + " (relative)"],
-        ["B, centre-line method [mm]", _ms(agg["B_centre_line_m"], ".1f", 1000), _ms(agg["B_truth_m"], ".1f", 1000),
-         _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)"],
-        ["engineering model, residence-time RMS [s]", _ms(agg["rms_s"], ".2f"), "-",
-         _ms(agg["rms_share"], ".2f") + " of the discharge time"],
-        ["stream tubes, speeds a third of the way up (RMS / peak truth speed): all tubes", "-",
-         "-", _ms(agg.get("inverse_speed_rel_rms", {}), ".2f") + _degenerate(agg, len(scores))],
-        ["stream tubes, the same over the central half of the tubes", "-", "-",
-         _ms(agg.get("inverse_speed_rel_rms_core", {}), ".2f") + _degenerate(agg, len(scores))],
-    ])
+    rep.table(
+        ["quantity", "inferred", "truth", "error"],
+        [
+            [
+                "dilation psi (3.11), inverted-V FCB",
+                _ms(agg["dilation_inferred"], ".3f"),
+                _ms(agg["dilation_truth"], ".3f"),
+                _ms(agg["dilation_error"], "+.3f"),
+            ],
+            [
+                "B, engineering-model fit [mm]",
+                _ms(agg["B_fit_m"], ".1f", 1000),
+                _ms(agg["B_truth_m"], ".1f", 1000),
+                _ms(agg["B_fit_rel_error"], "+.2f") + " (relative)",
+            ],
+            [
+                "B, centre-line method [mm]",
+                _ms(agg["B_centre_line_m"], ".1f", 1000),
+                _ms(agg["B_truth_m"], ".1f", 1000),
+                _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)",
+            ],
+            [
+                "engineering model, residence-time RMS [s]",
+                _ms(agg["rms_s"], ".2f"),
+                "-",
+                _ms(agg["rms_share"], ".2f") + " of the discharge time",
+            ],
+            [
+                "stream tubes, speeds a third of the way up (RMS / peak truth speed): all tubes",
+                "-",
+                "-",
+                _ms(agg.get("inverse_speed_rel_rms", {}), ".2f") + _degenerate(agg, len(scores)),
+            ],
+            [
+                "stream tubes, the same over the central half of the tubes",
+                "-",
+                "-",
+                _ms(agg.get("inverse_speed_rel_rms_core", {}), ".2f")
+                + _degenerate(agg, len(scores)),
+            ],
+        ],
+    )
     early = agg.get("inverse_early", {})
     if early:
-        rep.md += ["The thesis's time-dependent FCB (7.16)-(7.17), carried to planar data "
-                   "(`analysis/inverse/planar_fcb.py`), at two early times, RMS error [d] against "
-                   "the truth FCB of that moment:", ""]
-        rep.table(["time (share of the discharge)"] + list(DEFINITIONS) + ["runs"],
-                  [[k] + [_ms(v[defn]["rms_d"], ".1f") for defn in DEFINITIONS] + [v["runs"]]
-                   for k, v in early.items()])
+        rep.md += [
+            "The thesis's time-dependent FCB (7.16)-(7.17), carried to planar data "
+            "(`analysis/inverse/planar_fcb.py`), at two early times, RMS error [d] against "
+            "the truth FCB of that moment:",
+            "",
+        ]
+        rep.table(
+            ["time (share of the discharge)"] + list(DEFINITIONS) + ["runs"],
+            [
+                [k] + [_ms(v[defn]["rms_d"], ".1f") for defn in DEFINITIONS] + [v["runs"]]
+                for k, v in early.items()
+            ],
+        )
     if adaptive:
-        rep.section("Adaptive seeding",
-                    "Run 1 is the pilot: its inverted-V FCB places the same number of markers a "
-                    "level densely around it (`silo/validation.py: adaptive_points`). The other "
-                    "runs are read again at those points; the FCB methods' RMS errors [d] on the "
-                    "same runs, standard template against adaptive:")
+        rep.section(
+            "Adaptive seeding",
+            "Run 1 is the pilot: its inverted-V FCB places the same number of markers a "
+            "level densely around it (`silo/validation.py: adaptive_points`). The other "
+            "runs are read again at those points; the FCB methods' RMS errors [d] on the "
+            "same runs, standard template against adaptive:",
+        )
         std = aggregate([s for s in scores[1:]]) if len(scores) > 1 else agg
         ad = {"fcb": {}}
         for m in adaptive["scores"][0]["fcb"]:
             if m.startswith("_"):
                 continue
-            ad["fcb"][m] = {defn: {k: stats([a["fcb"][m][defn][k] for a in adaptive["scores"]])
-                                   for k in ("rms_d", "answered")} for defn in DEFINITIONS}
+            ad["fcb"][m] = {
+                defn: {
+                    k: stats([a["fcb"][m][defn][k] for a in adaptive["scores"]])
+                    for k in ("rms_d", "answered")
+                }
+                for defn in DEFINITIONS
+            }
         rows, gains = [], {}
         for m in ad["fcb"]:
             for defn in DEFINITIONS:
-                a, s = ad["fcb"][m][defn]["rms_d"], std["fcb"].get(m, {}).get(defn, {}).get("rms_d", {})
-                g = (1 - a["mean"] / s["mean"]) if s and s.get("mean") and math.isfinite(a["mean"]) else math.nan
+                a, s = (
+                    ad["fcb"][m][defn]["rms_d"],
+                    std["fcb"].get(m, {}).get(defn, {}).get("rms_d", {}),
+                )
+                g = (
+                    (1 - a["mean"] / s["mean"])
+                    if s and s.get("mean") and math.isfinite(a["mean"])
+                    else math.nan
+                )
                 gains[f"{m} / {defn}"] = g
-                rows.append([m, defn, _ms(s, ".1f"), _ms(std["fcb"][m][defn]["answered"], ".2f"),
-                             _ms(a, ".1f"), _ms(ad["fcb"][m][defn]["answered"], ".2f"),
-                             fmt(100 * g, "+.0f") + " %"])
-        rep.table(["method", "truth", "standard [d]", "answered", "adaptive [d]", "answered",
-                   "error reduced by"], rows)
-        rep.md += ["An RMS over few answered levels is not comparable with one over all of them: "
-                   "read the gain with the 'answered' columns. Dense markers make neighbours' "
-                   "times differ by less than a third of the discharge, so the jump rule often "
-                   "has no answer on an adaptive template; the CoV peak needs at least two "
-                   "adaptive runs to pool (three repeats).", ""]
-        adaptive_json = {"points_z_m": adaptive["points"][0], "points_offset_m": adaptive["points"][1],
-                         "standard": std["fcb"], "adaptive": ad["fcb"], "gain": gains}
+                rows.append(
+                    [
+                        m,
+                        defn,
+                        _ms(s, ".1f"),
+                        _ms(std["fcb"][m][defn]["answered"], ".2f"),
+                        _ms(a, ".1f"),
+                        _ms(ad["fcb"][m][defn]["answered"], ".2f"),
+                        fmt(100 * g, "+.0f") + " %",
+                    ]
+                )
+        rep.table(
+            [
+                "method",
+                "truth",
+                "standard [d]",
+                "answered",
+                "adaptive [d]",
+                "answered",
+                "error reduced by",
+            ],
+            rows,
+        )
+        rep.md += [
+            "An RMS over few answered levels is not comparable with one over all of them: "
+            "read the gain with the 'answered' columns. Dense markers make neighbours' "
+            "times differ by less than a third of the discharge, so the jump rule often "
+            "has no answer on an adaptive template; the CoV peak needs at least two "
+            "adaptive runs to pool (three repeats).",
+            "",
+        ]
+        adaptive_json = {
+            "points_z_m": adaptive["points"][0],
+            "points_offset_m": adaptive["points"][1],
+            "standard": std["fcb"],
+            "adaptive": ad["fcb"],
+            "gain": gains,
+        }
     else:
         adaptive_json = None
     _figures(rep, run_dirs[0], scores[0], d)
     error_bar_figure(rep, agg)
-    rep.numbers = {"scenario": scenario.name, "measurement": asdict(measurement),
-                   "timing": timing | {"parallel_efficiency": eff}, "aggregate": agg,
-                   "runs": [_strip(s) for s in scores], "adaptive": adaptive_json,
-                   "regime": regimes or [],
-                   "regime_number": stats([r["regime_number"] for r in regimes or []])}
-    return rep.write("scorecard")                # scorecard.md and scorecard.json
+    rep.numbers = {
+        "scenario": scenario.name,
+        "measurement": asdict(measurement),
+        "timing": timing | {"parallel_efficiency": eff},
+        "aggregate": agg,
+        "runs": [_strip(s) for s in scores],
+        "adaptive": adaptive_json,
+        "regime": regimes or [],
+        "regime_number": stats([r["regime_number"] for r in regimes or []]),
+    }
+    return rep.write("scorecard")  # scorecard.md and scorecard.json
 
 
 def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
@@ -165,59 +271,88 @@ def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
     table = score["table"]
     axis = log.geometry["outlet_centre_m"]
     frames = [i for i in _window_frames(log) if i < len(log.fields)]
-    with rep.figure("fcb_over_flow.png", "Run 1: truth FCB (three definitions) and the inferred "
-                    "ones over the time-averaged speed field of the fully developed window",
-                    size=(7, 6)) as (fig, ax):
+    with rep.figure(
+        "fcb_over_flow.png",
+        "Run 1: truth FCB (three definitions) and the inferred "
+        "ones over the time-averaged speed field of the fully developed window",
+        size=(7, 6),
+    ) as (fig, ax):
         if frames:
             f0 = log.fields[frames[0]]
-            speed = np.nanmean([np.hypot(log.fields[i]["vx"], log.fields[i]["vz"]) for i in frames], axis=0)
+            speed = np.nanmean(
+                [np.hypot(log.fields[i]["vx"], log.fields[i]["vz"]) for i in frames], axis=0
+            )
             nz, nx = speed.shape
             cell = f0["cell_m"]
-            im = ax.imshow(speed, origin="lower", extent=[-axis, nx * cell - axis, 0, nz * cell],
-                           cmap="viridis", aspect="auto")
+            im = ax.imshow(
+                speed,
+                origin="lower",
+                extent=[-axis, nx * cell - axis, 0, nz * cell],
+                cmap="viridis",
+                aspect="auto",
+            )
             fig.colorbar(im, ax=ax, label="speed [m/s]")
         z = score["fcb"]["_z"]
         for defn, st in zip(DEFINITIONS, ("w-", "w--", "w:")):
             tr = score["fcb"]["_truth"][defn]
             ax.plot(tr["left"], z, st, lw=1.5, label=f"truth: {defn}")
             ax.plot(tr["right"], z, st, lw=1.5)
-        for (m, mk), col in zip((("jump rule", "o"), ("inverted V", "^"), ("CoV peak", "d")),
-                                ("C1", "C3", "C6")):
+        for (m, mk), col in zip(
+            (("jump rule", "o"), ("inverted V", "^"), ("CoV peak", "d")), ("C1", "C3", "C6")
+        ):
             if m not in score["fcb"]:
                 continue
             est = score["fcb"][m]["displacement"]["estimate_m"]
             n = len(z)
             ax.plot(-est[:n], z, mk, color=col, label=m)
-            ax.plot(est[n:2 * n], z, mk, color=col)
+            ax.plot(est[n : 2 * n], z, mk, color=col)
         ax.set_xlabel("offset from the outlet axis [m]")
         ax.set_ylabel("z [m]")
         ax.legend(fontsize=7, loc="upper right")
     inv = score.get("inverse", {})
     if "speed_m_s" in inv and log.fields:
         from analysis.validation.truth_extract import speed_profile_truth
+
         half = log.geometry["width_m"]
         x = np.linspace(-axis, half - axis, 200)
-        with rep.figure("velocity_profile.png", f"Run 1: downward speed at z = "
-                        f"{inv['z_profile_m']:.3f} m, the stream-tube fan's (one point per tube, "
-                        "at its middle) against the simulator's time-averaged profile over the "
-                        "fully developed window", size=(7, 4)) as (fig, ax):
+        with rep.figure(
+            "velocity_profile.png",
+            f"Run 1: downward speed at z = "
+            f"{inv['z_profile_m']:.3f} m, the stream-tube fan's (one point per tube, "
+            "at its middle) against the simulator's time-averaged profile over the "
+            "fully developed window",
+            size=(7, 4),
+        ) as (fig, ax):
             w = speed_profile_truth(log, inv["z_profile_m"], x)
             ax.plot(x, w, "k-", lw=1.2, label="truth (coarse-grained field)")
             if inv.get("degenerate"):
-                ax.set_ylim(0, 2.5 * float(np.max(w)))   # a degenerate tube would flatten the rest
-            ax.plot(inv["mid_m"], inv["speed_m_s"], "o", color="C3",
-                    label=f"stream tubes (RMS {fmt(inv.get('speed_rel_rms'), '.2f')} of the peak)")
+                ax.set_ylim(0, 2.5 * float(np.max(w)))  # a degenerate tube would flatten the rest
+            ax.plot(
+                inv["mid_m"],
+                inv["speed_m_s"],
+                "o",
+                color="C3",
+                label=f"stream tubes (RMS {fmt(inv.get('speed_rel_rms'), '.2f')} of the peak)",
+            )
             ax.set_xlabel("offset from the outlet axis [m]")
             ax.set_ylabel("downward speed [m/s]")
             ax.legend(fontsize=8)
-    with rep.figure("residence_field.png", "Run 1: the synthetic experiment's residence times, "
-                    "level by level", size=(7, 4.5)) as (fig, ax):
+    with rep.figure(
+        "residence_field.png",
+        "Run 1: the synthetic experiment's residence times, level by level",
+        size=(7, 4.5),
+    ) as (fig, ax):
         dist = table.offset_m
         for lv in np.unique(table.level):
             m = table.level == lv
             o = np.argsort(dist[m])
-            ax.plot(dist[m][o], table.residence_s[m][o], "o-", ms=3,
-                    label=f"z = {table.z_m[m][0]:.2f} m")
+            ax.plot(
+                dist[m][o],
+                table.residence_s[m][o],
+                "o-",
+                ms=3,
+                label=f"z = {table.z_m[m][0]:.2f} m",
+            )
         ax.set_xlabel("offset from the outlet axis [m]")
         ax.set_ylabel("residence time [s] (gaps: never left)")
         ax.legend(fontsize=6)
@@ -226,8 +361,12 @@ def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
 def error_bar_figure(rep: Report, agg: dict) -> None:
     """FCB RMS error per method and truth definition, mean and spread over the repeats."""
     methods = list(agg["fcb"])
-    with rep.figure("fcb_errors.png", "FCB RMS error per method against each truth definition "
-                    "(mean and standard deviation over the repeats)", size=(7, 4)) as (fig, ax):
+    with rep.figure(
+        "fcb_errors.png",
+        "FCB RMS error per method against each truth definition "
+        "(mean and standard deviation over the repeats)",
+        size=(7, 4),
+    ) as (fig, ax):
         x = np.arange(len(methods))
         for k, defn in enumerate(DEFINITIONS):
             m = [agg["fcb"][mm][defn]["rms_d"]["mean"] for mm in methods]
@@ -243,17 +382,25 @@ def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:
     methods = list(per)
     first = per[methods[0]][defn]
     keys = sorted(set(zip(np.round(first["z_m"], 6), first["side"])), key=lambda k: (-k[0], k[1]))
-    rep.md += [f"Per level and side, against the {defn} truth [d] (mean ± sd over the repeats; "
-               "'-': no estimate or no truth there; every definition is in `scorecard.json`, "
-               "`aggregate.fcb_per_level`):", ""]
+    rep.md += [
+        f"Per level and side, against the {defn} truth [d] (mean ± sd over the repeats; "
+        "'-': no estimate or no truth there; every definition is in `scorecard.json`, "
+        "`aggregate.fcb_per_level`):",
+        "",
+    ]
     rows = []
     for z, side in keys:
         row = [f"{z:.3f}", side]
         for m in methods:
             e = per[m][defn]
-            i = [k for k in range(len(e["side"])) if e["side"][k] == side
-                 and round(float(e["z_m"][k]), 6) == z]
-            row.append(_ms({"mean": e["mean_d"][i[0]], "sd": e["sd_d"][i[0]]}, "+.1f") if i else "-")
+            i = [
+                k
+                for k in range(len(e["side"]))
+                if e["side"][k] == side and round(float(e["z_m"][k]), 6) == z
+            ]
+            row.append(
+                _ms({"mean": e["mean_d"][i[0]], "sd": e["sd_d"][i[0]]}, "+.1f") if i else "-"
+            )
         rows.append(row)
     rep.table(["z [m]", "side"] + methods, rows)
 
@@ -261,10 +408,15 @@ def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:
 def level_figure(rep: Report, per: dict) -> None:
     """FCB error against height, one panel per truth definition, each method per side."""
     methods = list(per)
-    with rep.figure("fcb_error_by_level.png", "FCB error at each level (filled: left side, open: "
-                    "right; bars: standard deviation over the repeats) against each truth "
-                    "definition; > 0: the method puts the FCB too far out",
-                    size=(11, 4.2), ncols=3, sharey=True) as (fig, axes):
+    with rep.figure(
+        "fcb_error_by_level.png",
+        "FCB error at each level (filled: left side, open: "
+        "right; bars: standard deviation over the repeats) against each truth "
+        "definition; > 0: the method puts the FCB too far out",
+        size=(11, 4.2),
+        ncols=3,
+        sharey=True,
+    ) as (fig, axes):
         for ax, defn in zip(axes[0], DEFINITIONS):
             for k, m in enumerate(methods):
                 e = per[m][defn]
@@ -274,10 +426,17 @@ def level_figure(rep: Report, per: dict) -> None:
                     zz = np.asarray(e["z_m"], float)
                     # methods side by side: a small vertical shift, a share of the level spacing
                     shift = 0.12 * k * (np.ptp(zz) / max(len(np.unique(zz)) - 1, 1))
-                    ax.errorbar(np.asarray(e["mean_d"])[sel], zz[sel] + shift,
-                                xerr=np.nan_to_num(np.asarray(e["sd_d"])[sel]), fmt="o",
-                                color=f"C{k}", mfc=face, ms=5, capsize=2,
-                                label=m if sd_name == "left" else None)
+                    ax.errorbar(
+                        np.asarray(e["mean_d"])[sel],
+                        zz[sel] + shift,
+                        xerr=np.nan_to_num(np.asarray(e["sd_d"])[sel]),
+                        fmt="o",
+                        color=f"C{k}",
+                        mfc=face,
+                        ms=5,
+                        capsize=2,
+                        label=m if sd_name == "left" else None,
+                    )
             ax.axvline(0, color="k", lw=0.8)
             ax.set_title(defn.replace("_", " "), fontsize=10)
             ax.set_xlabel("error [particle diameters]")
@@ -296,54 +455,76 @@ def headline_table(reports: list[Path]) -> list[str]:
             continue
         card = json.loads(js.read_text())
         a = card["aggregate"]
-        fcb = {m: a["fcb"].get(m, {}).get("displacement", {}) for m in
-               ("jump rule", "inverted V", "CoV peak")}
+        fcb = {
+            m: a["fcb"].get(m, {}).get("displacement", {})
+            for m in ("jump rule", "inverted V", "CoV peak")
+        }
         jump = _ms(fcb["jump rule"].get("rms_d"), ".1f")
         answered = (fcb["jump rule"].get("answered") or {}).get("mean")
         if answered is not None and math.isfinite(answered):
             jump = "no answer" if jump == "-" else jump + f" ({answered:.0%})"
         fan = a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d")
-        B = " / ".join(_ms(a.get(k), ".1f", 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m"))
-        core = _ms(a.get("inverse_speed_rel_rms_core"), ".2f") + \
-            _degenerate(a, len(card.get("runs", [])))
+        B = " / ".join(
+            _ms(a.get(k), ".1f", 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m")
+        )
+        core = _ms(a.get("inverse_speed_rel_rms_core"), ".2f") + _degenerate(
+            a, len(card.get("runs", []))
+        )
         rn = _ms(card.get("regime_number"), ".2f")
-        rows.append(f"| {card['scenario']} | {rn} | {jump} | {_ms(fcb['inverted V'].get('rms_d'), '.1f')} | "
-                    f"{_ms(fcb['CoV peak'].get('rms_d'), '.1f')} | {_ms(fan, '.1f')} | {B} | "
-                    f"{_ms(a.get('dilation_error'), '+.3f')} | {_ms(a.get('rms_share'), '.0f', 100)} | "
-                    f"{core} |")
+        rows.append(
+            f"| {card['scenario']} | {rn} | {jump} | {_ms(fcb['inverted V'].get('rms_d'), '.1f')} | "
+            f"{_ms(fcb['CoV peak'].get('rms_d'), '.1f')} | {_ms(fan, '.1f')} | {B} | "
+            f"{_ms(a.get('dilation_error'), '+.3f')} | {_ms(a.get('rms_share'), '.0f', 100)} | "
+            f"{core} |"
+        )
     if not rows:
         return []
-    return ["## Headline numbers", "",
-            "FCB: RMS error over the levels against the displacement truth [particle diameters] "
-            "(jump rule: the share of levels it answers); the stream-tube fan's edges likewise. "
-            "B [mm]: engineering-model fit / centre-line method / measured in the simulated flow. "
-            "Dilation: inferred minus true. Model RMS: the engineering model's residence-time "
-            "RMS as a share of the discharge time [%]. Core speeds: the stream tubes' central "
-            "half against the true profile (RMS / peak). Means ± sd over the repeats; each "
-            "scenario's section below has every truth definition and the adaptive seeding.", "",
-            "Regime number: the channel's half-width over the axis-to-wall distance at mid "
-            "height (about 0.5 in the thesis's silo; 1: the channel fills the silo).", "",
-            "| scenario | regime number | jump rule [d] | inverted V [d] | CoV peak [d] | "
-            "fan edge [d] | B fit / centre / measured [mm] | dilation error | model RMS [%] | "
-            "core speeds |",
-            "|---|---|---|---|---|---|---|---|---|---|", *rows, ""]
+    return [
+        "## Headline numbers",
+        "",
+        "FCB: RMS error over the levels against the displacement truth [particle diameters] "
+        "(jump rule: the share of levels it answers); the stream-tube fan's edges likewise. "
+        "B [mm]: engineering-model fit / centre-line method / measured in the simulated flow. "
+        "Dilation: inferred minus true. Model RMS: the engineering model's residence-time "
+        "RMS as a share of the discharge time [%]. Core speeds: the stream tubes' central "
+        "half against the true profile (RMS / peak). Means ± sd over the repeats; each "
+        "scenario's section below has every truth definition and the adaptive seeding.",
+        "",
+        "Regime number: the channel's half-width over the axis-to-wall distance at mid "
+        "height (about 0.5 in the thesis's silo; 1: the channel fills the silo).",
+        "",
+        "| scenario | regime number | jump rule [d] | inverted V [d] | CoV peak [d] | "
+        "fan edge [d] | B fit / centre / measured [mm] | dilation error | model RMS [%] | "
+        "core speeds |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+    ]
 
 
 def regime_section(rep: Report, regimes: list[dict]) -> None:
     """The runs' measured flow regime beside the thesis's (:mod:`analysis.report.regime`)."""
     from analysis.report.regime import regime_figure, regime_table
     from analysis.validation.regime import Regime
+
     regs = [Regime.from_dict(r) for r in regimes]
-    rep.section("Flow regime (measured from the truth)",
-                "Fully developed window (20-60 % of the exits); the thesis's model silo had "
-                "internal funnel flow (Table 3.6). Regime number: channel half-width over the "
-                "axis-to-wall distance at the middle standard height (1 %-speed definition): "
-                + ", ".join(f"{r.regime_number:.2f}" for r in regs) + ". Definitions: "
-                "`analysis/validation/regime.py`.")
+    rep.section(
+        "Flow regime (measured from the truth)",
+        "Fully developed window (20-60 % of the exits); the thesis's model silo had "
+        "internal funnel flow (Table 3.6). Regime number: channel half-width over the "
+        "axis-to-wall distance at the middle standard height (1 %-speed definition): "
+        + ", ".join(f"{r.regime_number:.2f}" for r in regs)
+        + ". Definitions: "
+        "`analysis/validation/regime.py`.",
+    )
     rep.md += regime_table(regs) + [""]
     regime_figure(regs, rep.out / "regime.png")
-    rep.md += ["![flow regime](regime.png)", "", "*Channel half-width against height (each "
-               "truth definition) beside Table 3.6.*", ""]
+    rep.md += [
+        "![flow regime](regime.png)",
+        "",
+        "*Channel half-width against height (each truth definition) beside Table 3.6.*",
+        "",
+    ]
 
 
 def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
@@ -363,7 +544,10 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
         cells = []
         for m in ("jump rule", "inverted V", "CoV peak"):
             st = a["fcb"].get(m, {}).get("displacement", {})
-            d_, hw = (st.get("rms_d") or {}).get("mean"), (st.get("rms_half_width") or {}).get("mean")
+            d_, hw = (
+                (st.get("rms_d") or {}).get("mean"),
+                (st.get("rms_half_width") or {}).get("mean"),
+            )
             pts.setdefault(m, []).append((rn, d_, hw))
             cells.append(f"{fmt(d_, '.1f')} / {fmt(hw, '.2f')}")
         fan = (a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d") or {}).get("mean")
@@ -391,20 +575,29 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
     fig.tight_layout()
     fig.savefig(png, dpi=100)
     plt.close(fig)
-    return ["## Regime map", "",
-            "Each FCB method's RMS error against the displacement truth (particle diameters / "
-            "half widths) by the scenario's regime number (the channel's half-width over the "
-            "axis-to-wall distance at mid height, 1 %-speed truth; mean over the repeats): "
-            "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
-            "", "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
-            "|---|---|---|---|---|---|", *[r for _, r in sorted(rows)], "",
-            *ratios, f"![regime map]({link})", ""]
+    return [
+        "## Regime map",
+        "",
+        "Each FCB method's RMS error against the displacement truth (particle diameters / "
+        "half widths) by the scenario's regime number (the channel's half-width over the "
+        "axis-to-wall distance at mid height, 1 %-speed truth; mean over the repeats): "
+        "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
+        "",
+        "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
+        "|---|---|---|---|---|---|",
+        *[r for _, r in sorted(rows)],
+        "",
+        *ratios,
+        f"![regime map]({link})",
+        "",
+    ]
 
 
 def rate_ratios(reports: list[Path]) -> list[str]:
     """Lines giving each ``<x>-eccentric`` / ``<x>-concentric`` pair's discharge-rate ratio
     (mean of the runs' steady bulk rates) beside the thesis's 1.07 (§3.10)."""
     from analysis.validation.regime import THESIS_RATE_RATIO_ECC_CONC
+
     rates = {}
     for rep in reports:
         js = rep.with_suffix(".json")
@@ -418,7 +611,9 @@ def rate_ratios(reports: list[Path]) -> list[str]:
         if name.endswith("-eccentric") and not name.endswith("half-eccentric"):
             conc = rates.get(name[: -len("eccentric")] + "concentric")
             if conc:
-                out.append(f"Discharge-rate ratio {name} / {name[:-len('eccentric')]}concentric: "
-                           f"{ecc / conc[0]:.2f} ({n} and {conc[1]} runs; the thesis's "
-                           f"model silo: {THESIS_RATE_RATIO_ECC_CONC:.2f}, §3.10).")
+                out.append(
+                    f"Discharge-rate ratio {name} / {name[: -len('eccentric')]}concentric: "
+                    f"{ecc / conc[0]:.2f} ({n} and {conc[1]} runs; the thesis's "
+                    f"model silo: {THESIS_RATE_RATIO_ECC_CONC:.2f}, §3.10)."
+                )
     return out + ([""] if out else [])

@@ -31,8 +31,15 @@ def compare_cells(printed: dict, ours: dict, rtol: float = 0.02) -> list[dict]:
     for key, v in sorted(printed.items()):
         o = ours.get(key, math.nan)
         d = 100 * (o - v) / v if v != 0 and math.isfinite(o) else math.nan
-        rows.append({"key": key, "thesis": v, "ours": o, "diff_pct": d,
-                     "ok": math.isfinite(d) and abs(d) <= 100 * rtol})
+        rows.append(
+            {
+                "key": key,
+                "thesis": v,
+                "ours": o,
+                "diff_pct": d,
+                "ok": math.isfinite(d) and abs(d) <= 100 * rtol,
+            }
+        )
     return rows
 
 
@@ -93,8 +100,14 @@ def table_3_2_from_3_1() -> tuple[dict, dict]:
     ours = {}
     for q in ("diameter", "thickness"):
         v = t31[q]
-        ours.update({f"{q}_max": v.max(), f"{q}_min": v.min(), f"{q}_mean": v.mean(),
-                     f"{q}_cov": 100 * np.std(v, ddof=1) / v.mean()})
+        ours.update(
+            {
+                f"{q}_max": v.max(),
+                f"{q}_min": v.min(),
+                f"{q}_mean": v.mean(),
+                f"{q}_cov": 100 * np.std(v, ddof=1) / v.mean(),
+            }
+        )
     return {k: t32[k] for k in ours}, ours
 
 
@@ -111,12 +124,26 @@ def pcb_volume_checks() -> list[dict]:
     """(6.3)-(6.4) against the facts the text states about Test PCB's discharge: each row
     ``{what, thesis, ours, diff_pct}``."""
     f = thesis_facts()["full_scale_silo"]
-    rows = [("initial volume pi R^2 H [m^3] vs (6.3) at t = 0",
-             math.pi * f["radius_m"] ** 2 * f["fill_height_m"], float(pcb_remaining_volume_m3(0.0))),
-            ("remaining at the end, 3.5 hr [m^3] (6.2.1.1) vs (6.3)",
-             f["remaining_volume_end_m3"], float(pcb_remaining_volume_m3(f["discharge_time_s"]))),
-            ("rate in the first 2.5 hr, about 12 m^3/hr (4.5.1) vs (6.4) at 2.5 hr",
-             12.0, float(pcb_discharge_rate_m3_s(2.5 * 3600) * 3600)),
-            ("rate in the last hour, about 40 m^3/hr (4.5.1) vs (6.4) at 3.0 hr",
-             40.0, float(pcb_discharge_rate_m3_s(3.0 * 3600) * 3600))]
+    rows = [
+        (
+            "initial volume pi R^2 H [m^3] vs (6.3) at t = 0",
+            math.pi * f["radius_m"] ** 2 * f["fill_height_m"],
+            float(pcb_remaining_volume_m3(0.0)),
+        ),
+        (
+            "remaining at the end, 3.5 hr [m^3] (6.2.1.1) vs (6.3)",
+            f["remaining_volume_end_m3"],
+            float(pcb_remaining_volume_m3(f["discharge_time_s"])),
+        ),
+        (
+            "rate in the first 2.5 hr, about 12 m^3/hr (4.5.1) vs (6.4) at 2.5 hr",
+            12.0,
+            float(pcb_discharge_rate_m3_s(2.5 * 3600) * 3600),
+        ),
+        (
+            "rate in the last hour, about 40 m^3/hr (4.5.1) vs (6.4) at 3.0 hr",
+            40.0,
+            float(pcb_discharge_rate_m3_s(3.0 * 3600) * 3600),
+        ),
+    ]
     return [{"what": w, "thesis": a, "ours": b, "diff_pct": 100 * (b - a) / a} for w, a, b in rows]

@@ -38,8 +38,9 @@ def _data_path(name: str):
     return resources.files("analysis.thesis") / "data" / name
 
 
-def read_data_file(name: str, text: str | None = None
-                   ) -> tuple[list[str], list[dict[str, str]], list[int]]:
+def read_data_file(
+    name: str, text: str | None = None
+) -> tuple[list[str], list[dict[str, str]], list[int]]:
     """(comment lines, rows as dicts of raw strings, the file line number of each row).
 
     ``text`` replaces the shipped file's content (for checking edited copies)."""
@@ -66,10 +67,13 @@ def _number(raw: str, name: str, lineno: int, column: str, what: str = "a time")
     try:
         v = float(raw)
     except ValueError:
-        raise TableError(f"{name}: row {lineno}, column {column}: expected a number or a blank, "
-                         f"got {raw!r}") from None
+        raise TableError(
+            f"{name}: row {lineno}, column {column}: expected a number or a blank, got {raw!r}"
+        ) from None
     if not math.isfinite(v) or v < 0:
-        raise TableError(f"{name}: row {lineno}, column {column}: expected {what} >= 0, got {raw!r}")
+        raise TableError(
+            f"{name}: row {lineno}, column {column}: expected {what} >= 0, got {raw!r}"
+        )
     return v
 
 
@@ -79,9 +83,11 @@ def _number(raw: str, name: str, lineno: int, column: str, what: str = "a time")
 TRACER_ANGLE_DEG = {k: 45.0 * (k - 1) for k in range(1, 6)}
 #: Outlet-centre distance from the silo axis [m]: fully eccentric = against the wall,
 #: R - D/2; half eccentric assumed at eccentricity 0.5, (R - D/2) / 2 (the text gives no number).
-OUTLET_OFFSET_M = {"concentric": 0.0,
-                   "fully-eccentric": MODEL_SILO_RADIUS_M - MODEL_SILO_OUTLET_DIAMETER_M / 2,
-                   "half-eccentric": (MODEL_SILO_RADIUS_M - MODEL_SILO_OUTLET_DIAMETER_M / 2) / 2}
+OUTLET_OFFSET_M = {
+    "concentric": 0.0,
+    "fully-eccentric": MODEL_SILO_RADIUS_M - MODEL_SILO_OUTLET_DIAMETER_M / 2,
+    "half-eccentric": (MODEL_SILO_RADIUS_M - MODEL_SILO_OUTLET_DIAMETER_M / 2) / 2,
+}
 
 
 def distance_from_outlet(tracer: int, outlet_offset_m: float) -> float:
@@ -98,49 +104,83 @@ def distance_from_outlet(tracer: int, outlet_offset_m: float) -> float:
 
 #: what the thesis records beside each model-silo dataset (Sec. 3.2-3.8; thesis_facts.toml)
 EXPERIMENT = {
-    "concentric": dict(fill_height_m=0.870, discharge_rate_m3_s=4.97e-4, discharge_time_s=246.0,
-                       angle_of_repose_deg=34.0),
-    "fully-eccentric": dict(fill_height_m=0.870, discharge_rate_m3_s=5.32e-4,
-                            discharge_time_s=218.0, angle_of_repose_deg=34.0),
-    "half-eccentric": dict(fill_height_m=0.870, discharge_rate_m3_s=5.24e-4,
-                           discharge_time_s=232.5, angle_of_repose_deg=34.0),
+    "concentric": dict(
+        fill_height_m=0.870,
+        discharge_rate_m3_s=4.97e-4,
+        discharge_time_s=246.0,
+        angle_of_repose_deg=34.0,
+    ),
+    "fully-eccentric": dict(
+        fill_height_m=0.870,
+        discharge_rate_m3_s=5.32e-4,
+        discharge_time_s=218.0,
+        angle_of_repose_deg=34.0,
+    ),
+    "half-eccentric": dict(
+        fill_height_m=0.870,
+        discharge_rate_m3_s=5.24e-4,
+        discharge_time_s=232.5,
+        angle_of_repose_deg=34.0,
+    ),
 }
 
 
-def _load_wide(name: str, text: str | None, outlet: str, seeded=lambda test, tracer: True,
-               source: str = "") -> ResidenceTable:
+def _load_wide(
+    name: str, text: str | None, outlet: str, seeded=lambda test, tracer: True, source: str = ""
+) -> ResidenceTable:
     """A wide residence-time file (test, level, t01..t26) as a long table in SI units."""
     _, rows, linenos = read_data_file(name, text)
     expected = ["test", "level"] + [f"t{i:02d}" for i in range(1, 27)]
     header = list(rows[0].keys()) if rows else []
     if header != expected:
         extra = [h for h in header if h not in expected]
-        raise TableError(f"{name}: header: expected columns test, level, t01..t26 (the template's "
-                         f"26 tracers, Fig. 3.6), got {', '.join(extra) or 'missing ones'}")
+        raise TableError(
+            f"{name}: header: expected columns test, level, t01..t26 (the template's "
+            f"26 tracers, Fig. 3.6), got {', '.join(extra) or 'missing ones'}"
+        )
     r_o = OUTLET_OFFSET_M[outlet]
     out, seen = [], set()
     for row, lineno in zip(rows, linenos):
         test = row["test"].strip()
         level = int(_number(row["level"], name, lineno, "level"))
         if (test, level) in seen:
-            raise TableError(f"{name}: row {lineno}, column level: test {test} level {level} "
-                             f"given twice")
+            raise TableError(
+                f"{name}: row {lineno}, column level: test {test} level {level} given twice"
+            )
         seen.add((test, level))
         for tracer in range(1, 27):
             col = f"t{tracer:02d}"
             t = _number(row[col], name, lineno, col)
             if not seeded(test, tracer):
                 if not math.isnan(t):
-                    raise TableError(f"{name}: row {lineno}, column {col}: {test} seeded only the "
-                                     f"1st, 3rd and 5th tracer of each circle, got {row[col]!r}")
+                    raise TableError(
+                        f"{name}: row {lineno}, column {col}: {test} seeded only the "
+                        f"1st, 3rd and 5th tracer of each circle, got {row[col]!r}"
+                    )
                 continue
-            out.append({"test": test, "level": level, "z_m": LEVEL_SPACING_M * level,
-                        "offset_m": distance_from_outlet(tracer, r_o), "tracer": tracer,
-                        "ring": circle_of(tracer), "residence_s": None if math.isnan(t) else t})
-    geom = geometry_dict("half-cylinder", radius_m=MODEL_SILO_RADIUS_M,
-                         outlet_diameter_m=MODEL_SILO_OUTLET_DIAMETER_M, outlet_offset_m=r_o)
-    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": source},
-                                    experiment=experiment_dict(**EXPERIMENT[outlet]))
+            out.append(
+                {
+                    "test": test,
+                    "level": level,
+                    "z_m": LEVEL_SPACING_M * level,
+                    "offset_m": distance_from_outlet(tracer, r_o),
+                    "tracer": tracer,
+                    "ring": circle_of(tracer),
+                    "residence_s": None if math.isnan(t) else t,
+                }
+            )
+    geom = geometry_dict(
+        "half-cylinder",
+        radius_m=MODEL_SILO_RADIUS_M,
+        outlet_diameter_m=MODEL_SILO_OUTLET_DIAMETER_M,
+        outlet_offset_m=r_o,
+    )
+    return ResidenceTable.from_rows(
+        out,
+        geometry=geom,
+        meta={"source": source},
+        experiment=experiment_dict(**EXPERIMENT[outlet]),
+    )
 
 
 def load_table_3_3(text: str | None = None) -> ResidenceTable:
@@ -151,6 +191,7 @@ def load_table_3_3(text: str | None = None) -> ResidenceTable:
     centre) with the half-cylinder geometry. A blank cell is kept with ``residence_s`` NaN,
     except BDC3's unseeded slots, which are left out.
     """
+
     def seeded(test, tracer):
         return test != "BDC3" or tracer == 26 or (tracer - 1) % 5 in (0, 2, 4)
 
@@ -178,8 +219,10 @@ def load_table_3_4() -> dict[tuple[int, str, int], float]:
         level = int(_number(row["level"], name, lineno, "level"))
         stat = row["statistic"].strip()
         if stat not in ("stdev", "average", "cov"):
-            raise TableError(f"{name}: row {lineno}, column statistic: expected stdev, average "
-                             f"or cov, got {stat!r}")
+            raise TableError(
+                f"{name}: row {lineno}, column statistic: expected stdev, average "
+                f"or cov, got {stat!r}"
+            )
         for c in range(1, 6):
             v = _number(row[f"circle{c}"], name, lineno, f"circle{c}")
             if not math.isnan(v):
@@ -210,8 +253,10 @@ def load_table_3_6() -> dict[str, np.ndarray]:
     name = "table_3_6_fcb.csv"
     _, rows, linenos = read_data_file(name)
     cols = {"z_m": "z_mm", "concentric_m": "concentric_mm", "eccentric_m": "eccentric_mm"}
-    return {k: np.array([_number(r[c], name, n, c) / 1000 for r, n in zip(rows, linenos)])
-            for k, c in cols.items()}
+    return {
+        k: np.array([_number(r[c], name, n, c) / 1000 for r, n in zip(rows, linenos)])
+        for k, c in cols.items()
+    }
 
 
 def front_wall_position(table: ResidenceTable) -> np.ndarray:

@@ -20,8 +20,17 @@ from analysis.thesis.loaders import _data_path, _number, read_data_file
 from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
 
 #: column-name unit suffixes understood in the data files, and their factor to SI
-UNIT_FACTORS = {"mm": 1e-3, "m": 1.0, "s": 1.0, "hr": 3600.0, "cm3": 1e-6, "pct": 1.0,
-                "deg": 1.0, "s2": 1.0, "kg_m3": 1.0}
+UNIT_FACTORS = {
+    "mm": 1e-3,
+    "m": 1.0,
+    "s": 1.0,
+    "hr": 3600.0,
+    "cm3": 1e-6,
+    "pct": 1.0,
+    "deg": 1.0,
+    "s2": 1.0,
+    "kg_m3": 1.0,
+}
 
 
 def _split_unit(column: str) -> tuple[str, str | None]:
@@ -41,8 +50,10 @@ def require_columns(name: str, header: list[str], expected: list[str]) -> None:
         for h in header:
             h_stem, h_unit = _split_unit(h)
             if h_stem == stem and h_unit != unit:
-                raise TableError(f"{name}: header, column {h}: expected unit {unit} "
-                                 f"(column {col}, as printed in the thesis), got {h_unit}")
+                raise TableError(
+                    f"{name}: header, column {h}: expected unit {unit} "
+                    f"(column {col}, as printed in the thesis), got {h_unit}"
+                )
         raise TableError(f"{name}: header: missing column {col}")
 
 
@@ -50,8 +61,9 @@ def _cell(raw: str, name: str, lineno: int, column: str) -> float:
     return _number(raw, name, lineno, column, what="a finite number")
 
 
-def load_numeric(name: str, text: str | None = None, key: str | None = None
-                 ) -> dict[str, np.ndarray]:
+def load_numeric(
+    name: str, text: str | None = None, key: str | None = None
+) -> dict[str, np.ndarray]:
     """Every numeric column of a data file, in SI units, the unit suffix dropped from its name
     (``diameter_mm`` -> ``diameter``); columns without a known suffix are kept as printed.
     ``key`` names a text column kept as strings."""
@@ -65,7 +77,8 @@ def load_numeric(name: str, text: str | None = None, key: str | None = None
         stem, unit = _split_unit(col)
         f = UNIT_FACTORS.get(unit, 1.0)
         out[stem if unit else col] = np.array(
-            [_cell(r[col], name, n, col) * f for r, n in zip(rows, linenos)])
+            [_cell(r[col], name, n, col) * f for r, n in zip(rows, linenos)]
+        )
     return out
 
 
@@ -95,8 +108,9 @@ def load_table_3_2() -> dict[str, float]:
     for r, n in zip(rows, linenos):
         unit = r["unit"].strip()
         if unit not in factors:
-            raise TableError(f"{name}: row {n}, column unit: expected one of "
-                             f"{', '.join(factors)}, got {unit!r}")
+            raise TableError(
+                f"{name}: row {n}, column unit: expected one of {', '.join(factors)}, got {unit!r}"
+            )
         out[r["property"].strip()] = _cell(r["value"], name, n, "value") * factors[unit]
     return out
 
@@ -110,8 +124,11 @@ def load_table_4_1() -> dict[str, dict[str, float]]:
     for r, n in zip(rows, linenos):
         stem, unit = _split_unit(r["statistic"].strip())
         f = UNIT_FACTORS.get(unit, 1.0)
-        out[stem] = {c: _cell(v, name, n, c) * (1.0 if c == "dmax_over_dmin" else f)
-                     for c, v in r.items() if c != "statistic"}
+        out[stem] = {
+            c: _cell(v, name, n, c) * (1.0 if c == "dmax_over_dmin" else f)
+            for c, v in r.items()
+            if c != "statistic"
+        }
     return out
 
 
@@ -120,14 +137,18 @@ def load_table_5_1() -> dict[str, np.ndarray]:
     the fitted kinematic constant ``B`` [m]."""
     name = "table_5_1_kinematic_constant.csv"
     _, rows, linenos = read_data_file(name)
-    return {"workers": np.array([r["workers"] for r in rows]),
-            "material": np.array([r["material"] for r in rows]),
-            "size_mm": np.array([r["size_mm"] for r in rows]),
-            "internal_friction": np.array([_cell(r["internal_friction_deg"], name, n,
-                                                 "internal_friction_deg")
-                                           for r, n in zip(rows, linenos)]),
-            "B": np.array([_cell(r["B_mm"], name, n, "B_mm") * 1e-3
-                           for r, n in zip(rows, linenos)])}
+    return {
+        "workers": np.array([r["workers"] for r in rows]),
+        "material": np.array([r["material"] for r in rows]),
+        "size_mm": np.array([r["size_mm"] for r in rows]),
+        "internal_friction": np.array(
+            [
+                _cell(r["internal_friction_deg"], name, n, "internal_friction_deg")
+                for r, n in zip(rows, linenos)
+            ]
+        ),
+        "B": np.array([_cell(r["B_mm"], name, n, "B_mm") * 1e-3 for r, n in zip(rows, linenos)]),
+    }
 
 
 def load_table_5_2() -> dict[str, np.ndarray]:
@@ -183,8 +204,10 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
         radius = _cell(r["radius_m"], name, n, "radius_m")
         match = [i for i, x in enumerate(radii) if abs(x - radius) < 1e-9]
         if not match:
-            raise TableError(f"{name}: row {n}, column radius_m: expected one of the template's "
-                             f"rings {radii} (Fig. 4.3), got {r['radius_m'].strip()!r}")
+            raise TableError(
+                f"{name}: row {n}, column radius_m: expected one of the template's "
+                f"rings {radii} (Fig. 4.3), got {r['radius_m'].strip()!r}"
+            )
         ring = match[0] + 1
         k = int(_cell(r["row"], name, n, "row"))
         if (ring, k) in seen:
@@ -195,9 +218,11 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
             if not math.isnan(v):
                 got = detected.setdefault((ring, lv), [])
                 if len(got) == per_ring[ring - 1]:
-                    raise TableError(f"{name}: row {n}, column {col}: more than "
-                                     f"{per_ring[ring - 1]} markers on ring {radius} m "
-                                     f"(Sec. 4.2.3)")
+                    raise TableError(
+                        f"{name}: row {n}, column {col}: more than "
+                        f"{per_ring[ring - 1]} markers on ring {radius} m "
+                        f"(Sec. 4.2.3)"
+                    )
                 got.append(v * UNIT_FACTORS["hr"])
     out = []
     for lv in range(1, 8):
@@ -205,19 +230,37 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
             times = detected.get((ring, lv), [])
             times = times + [None] * (per_ring[ring - 1] - len(times))
             for k, t in enumerate(times, start=1):
-                out.append({"test": "PCB", "level": lv, "z_m": z_level[lv - 1],
-                            "offset_m": radii[ring - 1], "tracer": 100 * ring + k, "ring": ring,
-                            "residence_s": t})
-    geom = geometry_dict("axisymmetric", radius_m=facts["radius_m"],
-                         outlet_diameter_m=facts["outlet_diameter_m"], outlet_offset_m=0.0)
+                out.append(
+                    {
+                        "test": "PCB",
+                        "level": lv,
+                        "z_m": z_level[lv - 1],
+                        "offset_m": radii[ring - 1],
+                        "tracer": 100 * ring + k,
+                        "ring": ring,
+                        "residence_s": t,
+                    }
+                )
+    geom = geometry_dict(
+        "axisymmetric",
+        radius_m=facts["radius_m"],
+        outlet_diameter_m=facts["outlet_diameter_m"],
+        outlet_offset_m=0.0,
+    )
     # the rate varies ((6.3)-(6.4), pcb_discharge_rate_m3_s); the header carries its mean
-    mean_rate = float(pcb_remaining_volume_m3(0.0) - pcb_remaining_volume_m3(
-        facts["discharge_time_s"])) / facts["discharge_time_s"]
-    exp = experiment_dict(fill_height_m=facts["fill_height_m"], discharge_rate_m3_s=mean_rate,
-                          discharge_time_s=facts["discharge_time_s"],
-                          angle_of_repose_deg=facts["angle_of_repose_deg"])
-    return ResidenceTable.from_rows(out, geometry=geom, meta={"source": "Zhang (1997) Table 4.2"},
-                                    experiment=exp)
+    mean_rate = (
+        float(pcb_remaining_volume_m3(0.0) - pcb_remaining_volume_m3(facts["discharge_time_s"]))
+        / facts["discharge_time_s"]
+    )
+    exp = experiment_dict(
+        fill_height_m=facts["fill_height_m"],
+        discharge_rate_m3_s=mean_rate,
+        discharge_time_s=facts["discharge_time_s"],
+        angle_of_repose_deg=facts["angle_of_repose_deg"],
+    )
+    return ResidenceTable.from_rows(
+        out, geometry=geom, meta={"source": "Zhang (1997) Table 4.2"}, experiment=exp
+    )
 
 
 def load_table_4_3() -> dict[tuple[int, str, int], float]:
@@ -256,18 +299,33 @@ def load_inverse_table(number: str) -> dict[str, np.ndarray]:
     """Tables 8.2 (``"8.2"``), 8.3 and 8.4: ``r0_m`` (trial start radius), ``initial`` and
     ``optimum`` (n_trials, n_vars) design variables in SI (x1 [m/s], the radii [m]),
     ``initial_F``, ``optimum_F`` [s^2] and ``iterations`` (NaN where not printed)."""
-    name = {"8.2": "table_8_2_fcb_10s.csv", "8.3": "table_8_3_fcb_20s.csv",
-            "8.4": "table_8_4_velocity_level6.csv"}[number]
+    name = {
+        "8.2": "table_8_2_fcb_10s.csv",
+        "8.3": "table_8_3_fcb_20s.csv",
+        "8.4": "table_8_4_velocity_level6.csv",
+    }[number]
     _, rows, linenos = read_data_file(name)
     nx = sum(1 for c in rows[0] if c.startswith("initial_x") and c[9:].isdigit())
 
     def block(prefix):
-        return np.array([[_cell(row[f"{prefix}_x{k}"], name, n, f"{prefix}_x{k}") * 1e-3
-                          for k in range(1, nx + 1)] for row, n in zip(rows, linenos)])
+        return np.array(
+            [
+                [
+                    _cell(row[f"{prefix}_x{k}"], name, n, f"{prefix}_x{k}") * 1e-3
+                    for k in range(1, nx + 1)
+                ]
+                for row, n in zip(rows, linenos)
+            ]
+        )
 
     def col(c, f=1.0):
         return np.array([_cell(row[c], name, n, c) * f for row, n in zip(rows, linenos)])
 
-    return {"r0_m": col("r0_mm", 1e-3), "initial": block("initial"), "optimum": block("optimum"),
-            "initial_F": col("initial_F_s2"), "optimum_F": col("optimum_F_s2"),
-            "iterations": col("iterations")}
+    return {
+        "r0_m": col("r0_mm", 1e-3),
+        "initial": block("initial"),
+        "optimum": block("optimum"),
+        "initial_F": col("initial_F_s2"),
+        "optimum_F": col("optimum_F_s2"),
+        "iterations": col("iterations"),
+    }

@@ -131,8 +131,11 @@ class Regime:
     def channel_fraction(self, definition: str = "relative_speed") -> np.ndarray:
         """FCB half-width over the axis-to-wall distance at the heights (a hopper wall's,
         where it is nearer than the vertical walls) [-]."""
-        local = self.local_half_width_m if len(self.local_half_width_m) == len(self.z_m) \
+        local = (
+            self.local_half_width_m
+            if len(self.local_half_width_m) == len(self.z_m)
             else self.half_width_m
+        )
         return self.fcb_halfwidth_m[definition] / local
 
     @property
@@ -143,22 +146,30 @@ class Regime:
         return float(self.channel_fraction()[len(self.z_m) // 2])
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "diameter_m": self.diameter_m,
-                "fill_height_m": self.fill_height_m, "z_m": self.z_m.tolist(),
-                "half_width_m": self.half_width_m,
-                "local_half_width_m": np.asarray(self.local_half_width_m).tolist(),
-                "fcb_halfwidth_m": {k: v.tolist() for k, v in self.fcb_halfwidth_m.items()},
-                "reaches_wall": {k: v.tolist() for k, v in self.reaches_wall.items()},
-                "axis_over_mean": self.axis_over_mean.tolist(),
-                "wall_over_axis": self.wall_over_axis.tolist(),
-                "B_eff_m": self.B_eff_m.tolist(), "B_eff_converging_m": self.B_eff_converging_m,
-                "B_eff_over_d": self.B_eff_converging_m / self.diameter_m,
-                "stagnant_fraction": self.stagnant_fraction,
-                "rate_m2_per_s": self.rate_m2_per_s, "rate_cov": self.rate_cov,
-                "repose_deg": self.repose_deg, "regime_number": self.regime_number,
-                "jammed": self.jammed, "discharged_fraction": self.discharged_fraction,
-                "profile_z_m": self.profile_z_m.tolist(),
-                "fcb_profile_m": {k: v.tolist() for k, v in self.fcb_profile_m.items()}}
+        return {
+            "name": self.name,
+            "diameter_m": self.diameter_m,
+            "fill_height_m": self.fill_height_m,
+            "z_m": self.z_m.tolist(),
+            "half_width_m": self.half_width_m,
+            "local_half_width_m": np.asarray(self.local_half_width_m).tolist(),
+            "fcb_halfwidth_m": {k: v.tolist() for k, v in self.fcb_halfwidth_m.items()},
+            "reaches_wall": {k: v.tolist() for k, v in self.reaches_wall.items()},
+            "axis_over_mean": self.axis_over_mean.tolist(),
+            "wall_over_axis": self.wall_over_axis.tolist(),
+            "B_eff_m": self.B_eff_m.tolist(),
+            "B_eff_converging_m": self.B_eff_converging_m,
+            "B_eff_over_d": self.B_eff_converging_m / self.diameter_m,
+            "stagnant_fraction": self.stagnant_fraction,
+            "rate_m2_per_s": self.rate_m2_per_s,
+            "rate_cov": self.rate_cov,
+            "repose_deg": self.repose_deg,
+            "regime_number": self.regime_number,
+            "jammed": self.jammed,
+            "discharged_fraction": self.discharged_fraction,
+            "profile_z_m": self.profile_z_m.tolist(),
+            "fcb_profile_m": {k: v.tolist() for k, v in self.fcb_profile_m.items()},
+        }
 
     @classmethod
     def from_dict(cls, d: dict) -> Regime:
@@ -166,18 +177,28 @@ class Regime:
         arr = lambda v: np.array([np.nan if x is None else x for x in v], float)  # noqa: E731
         hw = float(d["half_width_m"])
         return cls(
-            name=d["name"], diameter_m=d["diameter_m"], fill_height_m=d["fill_height_m"],
-            axis_m=float("nan"), wall_distance_m=(hw, hw), z_m=arr(d["z_m"]),
+            name=d["name"],
+            diameter_m=d["diameter_m"],
+            fill_height_m=d["fill_height_m"],
+            axis_m=float("nan"),
+            wall_distance_m=(hw, hw),
+            z_m=arr(d["z_m"]),
             fcb_halfwidth_m={k: arr(v) for k, v in d["fcb_halfwidth_m"].items()},
             reaches_wall={k: np.array(v, bool) for k, v in d["reaches_wall"].items()},
             local_half_width_m=arr(d.get("local_half_width_m", [])),
-            axis_over_mean=arr(d["axis_over_mean"]), wall_over_axis=arr(d["wall_over_axis"]),
-            B_eff_m=arr(d["B_eff_m"]), B_eff_converging_m=_num(d["B_eff_converging_m"]),
-            stagnant_fraction=_num(d["stagnant_fraction"]), rate_m2_per_s=_num(d["rate_m2_per_s"]),
-            rate_cov=_num(d["rate_cov"]), repose_deg=_num(d["repose_deg"]),
-            jammed=bool(d["jammed"]), discharged_fraction=_num(d["discharged_fraction"]),
+            axis_over_mean=arr(d["axis_over_mean"]),
+            wall_over_axis=arr(d["wall_over_axis"]),
+            B_eff_m=arr(d["B_eff_m"]),
+            B_eff_converging_m=_num(d["B_eff_converging_m"]),
+            stagnant_fraction=_num(d["stagnant_fraction"]),
+            rate_m2_per_s=_num(d["rate_m2_per_s"]),
+            rate_cov=_num(d["rate_cov"]),
+            repose_deg=_num(d["repose_deg"]),
+            jammed=bool(d["jammed"]),
+            discharged_fraction=_num(d["discharged_fraction"]),
             profile_z_m=arr(d["profile_z_m"]),
-            fcb_profile_m={k: arr(v) for k, v in d["fcb_profile_m"].items()})
+            fcb_profile_m={k: arr(v) for k, v in d["fcb_profile_m"].items()},
+        )
 
 
 def _num(v) -> float:
@@ -192,7 +213,7 @@ def wall_distances(segments_m, axis_m: float, width_m: float, z_m) -> np.ndarray
         left, right = 0.0, width_m
         for (x0, z0), (x1, z1) in segments_m:
             if abs(z1 - z0) < 1e-12 or not min(z0, z1) <= z <= max(z0, z1):
-                continue                      # floors, or not at this height
+                continue  # floors, or not at this height
             x = x0 + (x1 - x0) * (z - z0) / (z1 - z0)
             if x <= axis_m:
                 left = max(left, x)
@@ -211,9 +232,9 @@ def jammed(log: RunLog, diameter_m: float) -> bool:
     g = log.geometry
     limit = float(log.scenario["discharge"]["time_limit_s"])
     if float(log.summary.get("simulated_time_s", limit)) >= limit - 1e-9:
-        return False                     # still flowing when the run was stopped
+        return False  # still flowing when the run was stopped
     if log.scenario["discharge"].get("feeder"):
-        return False                     # a feeder decides when solid leaves
+        return False  # a feeder decides when solid leaves
     x = np.asarray(log.surface[-1]["x_m"], float)
     z = np.asarray(log.surface[-1]["z_m"], float)
     centre, half = float(g["outlet_centre_m"]), float(g["outlet_width_m"]) / 4
@@ -253,7 +274,9 @@ def _mean_field(log: RunLog, frames: np.ndarray) -> dict[str, np.ndarray]:
     """Packing-weighted time average of the velocity field over ``frames``."""
     sel = [log.fields[i] for i in frames if i < len(log.fields)]
     if not sel:
-        raise ValueError("run log: no /truth/fields frames in the window (read it with fields=True)")
+        raise ValueError(
+            "run log: no /truth/fields frames in the window (read it with fields=True)"
+        )
     phi = np.array([f["packing_fraction"] for f in sel])
     with np.errstate(invalid="ignore", divide="ignore"):
         wsum = phi.sum(0)
@@ -303,20 +326,24 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
 
     rows = np.clip((z / cell).astype(int), 0, nz - 1)
     a_m, w_a, B = (np.full(len(z), np.nan) for _ in range(3))
-    near_wall = ((xc > d) & (xc < 3 * d + cell)) if axis > width / 2 else \
-        ((xc < width - d) & (xc > width - 3 * d - cell))
+    near_wall = (
+        ((xc > d) & (xc < 3 * d + cell))
+        if axis > width / 2
+        else ((xc < width - d) & (xc > width - 3 * d - cell))
+    )
     for k, i in enumerate(rows):
         row_occ = occ[i]
         if not row_occ[j0] or w[i, j0] <= 0:
             continue
         a_m[k] = w[i, j0] / np.mean(w[i, row_occ])
-        w_a[k] = np.mean(w[i, near_wall & row_occ]) / w[i, j0] if np.any(near_wall & row_occ) \
-            else np.nan
+        w_a[k] = (
+            np.mean(w[i, near_wall & row_occ]) / w[i, j0] if np.any(near_wall & row_occ) else np.nan
+        )
         B[k] = gaussian_sigma(xc[row_occ] - axis, w[i, row_occ]) ** 2 / (2 * z[k])
 
     # converging zone: rows whose relative-speed FCB (per frame average) stays off both walls
     zr = (np.arange(nz) + 0.5) * cell
-    rows_fcb = fcb_truth_at_levels(log, zr, frames)     # every row: the figure and B's zone
+    rows_fcb = fcb_truth_at_levels(log, zr, frames)  # every row: the figure and B's zone
     conv = rows_fcb["relative_speed"]
     off = (np.abs(conv["left"]) < axis - cell) & (np.abs(conv["right"]) < width - axis - cell)
     Bc = []
@@ -335,14 +362,29 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     n_fill = float(summ.get("particles_filled") or 0)
     phi0 = summ.get("packing_fraction_initial") or 0.85
     return Regime(
-        name=f"{scen.get('name', '?')}-seed{log.seed}", diameter_m=d, fill_height_m=fill,
-        axis_m=axis, wall_distance_m=(axis, width - axis), z_m=z, fcb_halfwidth_m=half,
-        reaches_wall=walls, local_half_width_m=dist.mean(axis=1), axis_over_mean=a_m, wall_over_axis=w_a, B_eff_m=B,
+        name=f"{scen.get('name', '?')}-seed{log.seed}",
+        diameter_m=d,
+        fill_height_m=fill,
+        axis_m=axis,
+        wall_distance_m=(axis, width - axis),
+        z_m=z,
+        fcb_halfwidth_m=half,
+        reaches_wall=walls,
+        local_half_width_m=dist.mean(axis=1),
+        axis_over_mean=a_m,
+        wall_over_axis=w_a,
+        B_eff_m=B,
         B_eff_converging_m=float(np.median(Bc)) if len(Bc) else float("nan"),
         stagnant_fraction=float(stagnant.sum() / below.sum()) if below.any() else float("nan"),
         rate_m2_per_s=_num(summ.get("discharge_rate_m2_per_s")) / phi0,
-        rate_cov=_rate_cov(log), repose_deg=_num(summ.get("angle_of_repose_deg")),  # None: no heap
+        rate_cov=_rate_cov(log),
+        repose_deg=_num(summ.get("angle_of_repose_deg")),  # None: no heap
         jammed=jammed(log, d),
-        discharged_fraction=float(summ.get("particles_discharged", 0)) / n_fill if n_fill
+        discharged_fraction=float(summ.get("particles_discharged", 0)) / n_fill
+        if n_fill
         else float("nan"),
-        profile_z_m=zr, fcb_profile_m=prof, profile_x_m=xc - axis, profile_w_m_per_s=w[rows])
+        profile_z_m=zr,
+        fcb_profile_m=prof,
+        profile_x_m=xc - axis,
+        profile_w_m_per_s=w[rows],
+    )

@@ -103,11 +103,18 @@ def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) 
         e = np.concatenate(errs)
         ok = np.isfinite(e)
         rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
-        out[defn] = {"error_m": e, "estimate_m": np.concatenate(ests), "z_m": np.concatenate(zs),
-                     "side": side, "rms_d": rms / d, "rms_half_width": rms / half_width,
-                     "bias_d": float(np.mean(e[ok])) / d if ok.any() else math.nan,
-                     "answered": float(np.mean(np.isfinite(np.concatenate(
-                         [v for v in result.fcb_m.values()]))))}
+        out[defn] = {
+            "error_m": e,
+            "estimate_m": np.concatenate(ests),
+            "z_m": np.concatenate(zs),
+            "side": side,
+            "rms_d": rms / d,
+            "rms_half_width": rms / half_width,
+            "bias_d": float(np.mean(e[ok])) / d if ok.any() else math.nan,
+            "answered": float(
+                np.mean(np.isfinite(np.concatenate([v for v in result.fcb_m.values()])))
+            ),
+        }
     return out
 
 
@@ -117,17 +124,23 @@ def _on_levels(result, z: np.ndarray):
     that lies above its settled surface). ``fcb_m`` and the band ends are aligned; ``peak_m``
     and ``cov`` stay on the pooled levels."""
     zp = np.asarray(result.z_m, float)
-    idx = [int(np.argmin(np.abs(zp - zi))) if len(zp) and np.min(np.abs(zp - zi)) < 1e-9
-           else -1 for zi in z]
+    idx = [
+        int(np.argmin(np.abs(zp - zi))) if len(zp) and np.min(np.abs(zp - zi)) < 1e-9 else -1
+        for zi in z
+    ]
     pick = lambda v: np.array([v[i] if i >= 0 else np.nan for i in idx])  # noqa: E731
-    return dataclasses.replace(result, z_m=np.asarray(z, float),
-                               fcb_m={b: pick(v) for b, v in result.fcb_m.items()},
-                               band_lo_m={b: pick(v) for b, v in result.band_lo_m.items()},
-                               band_hi_m={b: pick(v) for b, v in result.band_hi_m.items()})
+    return dataclasses.replace(
+        result,
+        z_m=np.asarray(z, float),
+        fcb_m={b: pick(v) for b, v in result.fcb_m.items()},
+        band_lo_m={b: pick(v) for b, v in result.band_lo_m.items()},
+        band_hi_m={b: pick(v) for b, v in result.band_hi_m.items()},
+    )
 
 
-def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None
-                      ) -> dict:
+def score_fcb_methods(
+    table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None
+) -> dict:
     """FCB errors of the three methods; the CoV peak on ``pooled`` (all repeats) if given."""
     g = log.geometry
     d = _diameter(log)
@@ -135,8 +148,10 @@ def score_fcb_methods(table: ResidenceTable, log: RunLog, pooled: ResidenceTable
     T = table.experiment.get("discharge_time_s") or float(np.nanmax(table.residence_s))
     _, z = level_heights(table)
     truth = fcb_truth_at_levels(log, z)
-    out = {"jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
-           "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half)}
+    out = {
+        "jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
+        "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half),
+    }
     if pooled is not None:
         out["CoV peak"] = fcb_errors(_on_levels(cov_peak(pooled), z), truth, z, d, half)
     out["_truth"] = truth
@@ -170,9 +185,16 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
     zs = np.asarray(surf["z_m"], float)
     good = np.isfinite(xs) & np.isfinite(zs)
     try:
-        r = dilation_from_profiles(geom, float(discharge_of(e).volume_at(t)), zz, lo,
-                                   xs[good], zs[good],
-                                   e["fill_height_m"], fcb_right_m=hi)
+        r = dilation_from_profiles(
+            geom,
+            float(discharge_of(e).volume_at(t)),
+            zz,
+            lo,
+            xs[good],
+            zs[good],
+            e["fill_height_m"],
+            fcb_right_m=hi,
+        )
     except ValueError:
         return out | {"inferred": math.nan, "error": math.nan}
     return out | {"inferred": r["psi"], "error": r["psi"] - out["truth"], **r}
@@ -183,8 +205,13 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
     out = {"B_truth_m": B_truth(log)}
     try:
         p, _ = fit_engineering_model(table)
-        out |= {"B_fit_m": p["B_m"], "B_fit_ci95_m": p["B_m_ci95"], "top_layer_m": p["top_layer_m"],
-                "rms_s": p["rms_s"], "rms_share": p["rms_s"] / table.experiment["discharge_time_s"]}
+        out |= {
+            "B_fit_m": p["B_m"],
+            "B_fit_ci95_m": p["B_m_ci95"],
+            "top_layer_m": p["top_layer_m"],
+            "rms_s": p["rms_s"],
+            "rms_share": p["rms_s"] / table.experiment["discharge_time_s"],
+        }
     except FitError as exc:
         out |= {"B_fit_m": math.nan, "fit_error": str(exc)}
     try:
@@ -193,8 +220,11 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
     except FitError as exc:
         out |= {"B_centre_line_m": math.nan, "centre_line_error": str(exc)}
     for k in ("B_fit_m", "B_centre_line_m"):
-        out[k.replace("_m", "_rel_error")] = out[k] / out["B_truth_m"] - 1 \
-            if math.isfinite(out.get(k, math.nan)) and out["B_truth_m"] > 0 else math.nan
+        out[k.replace("_m", "_rel_error")] = (
+            out[k] / out["B_truth_m"] - 1
+            if math.isfinite(out.get(k, math.nan)) and out["B_truth_m"] > 0
+            else math.nan
+        )
     return out
 
 
@@ -205,10 +235,16 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     discharge = discharge_of(e)
     # the rate of the window the truth speeds average (the mean rate if there is none)
     frames = _window_frames(log)
-    t0, t1 = (log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"]) if len(frames) \
+    t0, t1 = (
+        (log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"])
+        if len(frames)
         else (0.0, 0.0)
-    rate = float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0)) if t1 > t0 \
+    )
+    rate = (
+        float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0))
+        if t1 > t0
         else float(e["discharge_rate_m3_s"])
+    )
     field = ResidenceField.from_table(table, e["discharge_time_s"], mode="jump")
     field = field.steady_equivalent(discharge, rate)
     try:
@@ -221,9 +257,14 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     # the profile a third of the way up the levels: inside the bed through the whole window
     # (higher levels may be reached by the falling surface at the walls)
     k = len(fan.z_m) // 3
-    out = {"converged": fan.converged, "fcb": edges, "rate_m3_s": rate,
-           "z_profile_m": float(fan.z_m[k]),
-           "speed_m_s": fan.speed_m_s[k], "mid_m": fan.mid_m[k]}
+    out = {
+        "converged": fan.converged,
+        "fcb": edges,
+        "rate_m3_s": rate,
+        "z_profile_m": float(fan.z_m[k]),
+        "speed_m_s": fan.speed_m_s[k],
+        "mid_m": fan.mid_m[k],
+    }
     if log.fields:
         w = speed_profile_truth(log, fan.z_m[k], fan.mid_m[k])
         out["speed_truth_m_s"] = w
@@ -232,19 +273,23 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
         peak = float(np.max(w)) if len(w) else 0.0
         v = np.asarray(fan.speed_m_s[k], float)
         J = len(v)
-        core = slice(J // 4, J - J // 4)       # the central half of the tubes
+        core = slice(J // 4, J - J // 4)  # the central half of the tubes
         # a tube squeezed to zero width has an unbounded speed: the fan is degenerate there,
         # and its RMS would say nothing but that (reported as such, not averaged)
         out["degenerate"] = bool(peak > 0 and not np.all(np.abs(v) < DEGENERATE_SPEED * peak))
-        rel = (lambda sl: float(np.sqrt(np.mean((v[sl] - w[sl]) ** 2))) / peak) \
-            if peak > 0 and not out["degenerate"] else (lambda sl: math.nan)
+        rel = (
+            (lambda sl: float(np.sqrt(np.mean((v[sl] - w[sl]) ** 2))) / peak)
+            if peak > 0 and not out["degenerate"]
+            else (lambda sl: math.nan)
+        )
         out["speed_rel_rms"] = rel(slice(None))
         out["speed_rel_rms_core"] = rel(core)
     return out
 
 
-def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
-                        shares=(0.05, 0.10)) -> dict:
+def score_inverse_early(
+    table: ResidenceTable, log: RunLog, dilation: float, shares=(0.05, 0.10)
+) -> dict:
     """The thesis's time-dependent FCB at early times against the truth (module docstring)."""
     from analysis.inverse.planar_fcb import planar_fcb_at_time
     from analysis.inverse.single_path import InverseError
@@ -273,20 +318,32 @@ def score_inverse_early(table: ResidenceTable, log: RunLog, dilation: float,
             out[key] = {"t_s": t, "error": "fewer than two levels below the crater"}
             continue
         try:
-            fcb = planar_fcb_at_time(geom, field, levels[::-1],
-                                     q_exit=float(discharge.volume_at(t)), discharge=discharge,
-                                     q_cone=q_cone, dilation=dilation,
-                                     fill_height_m=e["fill_height_m"],
-                                     repose_deg=e["angle_of_repose_deg"])
+            fcb = planar_fcb_at_time(
+                geom,
+                field,
+                levels[::-1],
+                q_exit=float(discharge.volume_at(t)),
+                discharge=discharge,
+                q_cone=q_cone,
+                dilation=dilation,
+                fill_height_m=e["fill_height_m"],
+                repose_deg=e["angle_of_repose_deg"],
+            )
         except InverseError as exc:
             out[key] = {"t_s": t, "error": str(exc)}
             continue
         z = fcb.left.z_m[:-1]
         truth = fcb_truth_at_levels(log, z, frames=[frame_at(log, t)])
-        res = BranchEstimates({"left": np.abs(fcb.left.r_m[:-1]),
-                               "right": np.abs(fcb.right.r_m[:-1])})
-        out[key] = {"t_s": t, "fraction": fcb.fraction, "dq": fcb.dq, "z_m": z,
-                    "fcb": fcb_errors(res, truth, z, d, log.geometry["width_m"] / 2)}
+        res = BranchEstimates(
+            {"left": np.abs(fcb.left.r_m[:-1]), "right": np.abs(fcb.right.r_m[:-1])}
+        )
+        out[key] = {
+            "t_s": t,
+            "fraction": fcb.fraction,
+            "dq": fcb.dq,
+            "z_m": z,
+            "fcb": fcb_errors(res, truth, z, d, log.geometry["width_m"] / 2),
+        }
     return out
 
 
@@ -296,16 +353,23 @@ def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None 
     psi = dil.get("inferred")
     if psi is None or not np.isfinite(psi) or psi <= 0:
         psi = dil.get("truth", 0.0)
-    return {"fcb": score_fcb_methods(table, log, pooled), "dilation": dil,
-            "kinematic": score_kinematic(table, log), "inverse": score_inverse(table, log),
-            "inverse_early": score_inverse_early(table, log, float(np.nan_to_num(psi)))}
+    return {
+        "fcb": score_fcb_methods(table, log, pooled),
+        "dilation": dil,
+        "kinematic": score_kinematic(table, log),
+        "inverse": score_inverse(table, log),
+        "inverse_early": score_inverse_early(table, log, float(np.nan_to_num(psi))),
+    }
 
 
 def stats(values) -> dict:
     """``mean``, ``sd`` (sample) and ``n`` of the finite values (NaN where too few)."""
     v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
-    return {"mean": float(v.mean()) if len(v) else math.nan,
-            "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan, "n": int(len(v))}
+    return {
+        "mean": float(v.mean()) if len(v) else math.nan,
+        "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan,
+        "n": int(len(v)),
+    }
 
 
 def aggregate(scores: list[dict]) -> dict:
@@ -315,19 +379,29 @@ def aggregate(scores: list[dict]) -> dict:
     for m in methods:
         out["fcb"][m] = {}
         for defn in scores[0]["fcb"][m]:
-            out["fcb"][m][defn] = {k: stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
-                                   for k in ("rms_d", "rms_half_width", "bias_d", "answered")}
+            out["fcb"][m][defn] = {
+                k: stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
+                for k in ("rms_d", "rms_half_width", "bias_d", "answered")
+            }
     out["fcb_per_level"] = per_level(scores, methods)
     out["dilation_error"] = stats([s["dilation"].get("error") for s in scores])
     out["dilation_truth"] = stats([s["dilation"].get("truth") for s in scores])
     out["dilation_inferred"] = stats([s["dilation"].get("inferred") for s in scores])
-    for k in ("B_truth_m", "B_fit_m", "B_centre_line_m", "B_fit_rel_error",
-              "B_centre_line_rel_error", "rms_s", "rms_share"):
+    for k in (
+        "B_truth_m",
+        "B_fit_m",
+        "B_centre_line_m",
+        "B_fit_rel_error",
+        "B_centre_line_rel_error",
+        "rms_s",
+        "rms_share",
+    ):
         out[k] = stats([s["kinematic"].get(k) for s in scores])
     inv = [s["inverse"] for s in scores if "fcb" in s["inverse"]]
     if inv:
-        out["inverse_fcb"] = {defn: {"rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv])}
-                              for defn in inv[0]["fcb"]}
+        out["inverse_fcb"] = {
+            defn: {"rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv])} for defn in inv[0]["fcb"]
+        }
         out["inverse_speed_rel_rms"] = stats([i.get("speed_rel_rms") for i in inv])
         out["inverse_speed_rel_rms_core"] = stats([i.get("speed_rel_rms_core") for i in inv])
         out["inverse_degenerate_runs"] = sum(bool(i.get("degenerate")) for i in inv)
@@ -336,8 +410,10 @@ def aggregate(scores: list[dict]) -> dict:
     for key in (k for k in (early[0] if early else {}) if isinstance(early[0][k], dict)):
         ok = [e_[key] for e_ in early if "fcb" in e_.get(key, {})]
         if ok:
-            out["inverse_early"][key] = {defn: {"rms_d": stats([o["fcb"][defn]["rms_d"] for o in ok])}
-                                         for defn in ok[0]["fcb"]} | {"runs": len(ok)}
+            out["inverse_early"][key] = {
+                defn: {"rms_d": stats([o["fcb"][defn]["rms_d"] for o in ok])}
+                for defn in ok[0]["fcb"]
+            } | {"runs": len(ok)}
     return out
 
 
@@ -352,8 +428,9 @@ def per_level(scores: list[dict], methods: list[str]) -> dict:
         for defn in scores[0]["fcb"][m]:
             runs = [s["fcb"][m][defn] for s in scores if m in s["fcb"]]
             # the union of (side, level height) over the runs: a run may lack a level
-            keys = sorted({(sd, round(float(z), 9)) for r in runs
-                           for sd, z in zip(r["side"], r["z_m"])})
+            keys = sorted(
+                {(sd, round(float(z), 9)) for r in runs for sd, z in zip(r["side"], r["z_m"])}
+            )
             E = np.full((len(runs), len(keys)), np.nan)
             col = {k: j for j, k in enumerate(keys)}
             for i, r in enumerate(runs):
@@ -365,7 +442,12 @@ def per_level(scores: list[dict], methods: list[str]) -> dict:
                 warnings.simplefilter("ignore", RuntimeWarning)  # levels no run answered
                 mean = np.nanmean(E, axis=0)
                 sd = np.where(n > 1, np.nanstd(E, axis=0, ddof=1), np.nan)
-            out[m][defn] = {"z_m": first["z_m"], "side": first["side"], "mean_d": mean / d,
-                            "sd_d": sd / d, "mean_half_width": mean / scores[0]["fcb"]["_half"],
-                            "n": n}
+            out[m][defn] = {
+                "z_m": first["z_m"],
+                "side": first["side"],
+                "mean_d": mean / d,
+                "sd_d": sd / d,
+                "mean_half_width": mean / scores[0]["fcb"]["_half"],
+                "n": n,
+            }
     return out

@@ -43,12 +43,18 @@ def particle_start_and_exit(log: RunLog) -> dict[str, np.ndarray]:
         k = pos.get(int(i))
         if k is not None:
             exit_s[k] = t
-    return {"id": ids, "x0_m": first["x_m"], "z0_m": first["z_m"], "exit_s": exit_s,
-            "radius_m": first["radius_m"]}
+    return {
+        "id": ids,
+        "x0_m": first["x_m"],
+        "z0_m": first["z_m"],
+        "exit_s": exit_s,
+        "radius_m": first["radius_m"],
+    }
 
 
-def synthetic_table(log: RunLog, points_z_m, points_offset_m, *, test: str,
-                    level_of_z: dict | None = None) -> ResidenceTable:
+def synthetic_table(
+    log: RunLog, points_z_m, points_offset_m, *, test: str, level_of_z: dict | None = None
+) -> ResidenceTable:
     """The residence-time table of markers at template points (``z`` [m], offset from the
     outlet axis [m]) for one run; the geometry and experiment headers are the run's own.
 
@@ -72,13 +78,27 @@ def synthetic_table(log: RunLog, points_z_m, points_offset_m, *, test: str,
         lv = level_of_z[round(zi, 9)]
         counter[lv] = counter.get(lv, 0) + 1
         t = p["exit_s"][ki]
-        rows.append({"test": test, "level": lv, "z_m": float(zi), "offset_m": float(oi),
-                     "tracer": counter[lv], "residence_s": None if not np.isfinite(t) else float(t)})
-    geom = geometry_dict("planar", width_m=g["width_m"], height_m=g.get("height_m", 0.0),
-                         outlet_centre_m=axis, outlet_width_m=g["outlet_width_m"])
+        rows.append(
+            {
+                "test": test,
+                "level": lv,
+                "z_m": float(zi),
+                "offset_m": float(oi),
+                "tracer": counter[lv],
+                "residence_s": None if not np.isfinite(t) else float(t),
+            }
+        )
+    geom = geometry_dict(
+        "planar",
+        width_m=g["width_m"],
+        height_m=g.get("height_m", 0.0),
+        outlet_centre_m=axis,
+        outlet_width_m=g["outlet_width_m"],
+    )
     exp = experiment_from_run_summary(log.summary or {}, discharge_frames=log.discharge)
-    return ResidenceTable.from_rows(rows, geometry=geom, meta={"source": f"synthetic {test}"},
-                                    experiment=exp)
+    return ResidenceTable.from_rows(
+        rows, geometry=geom, meta={"source": f"synthetic {test}"}, experiment=exp
+    )
 
 
 @dataclass(frozen=True)
@@ -93,28 +113,43 @@ class MeasurementModel:
         if self.timing_sd_s < 0 or not 0 <= self.lost_fraction < 1:
             raise ValueError("measurement: expected timing_sd_s >= 0 and 0 <= lost_fraction < 1")
         if self.dead_zone not in ("blank", "end_time"):
-            raise ValueError(f"measurement.dead_zone: expected blank or end_time, got {self.dead_zone!r}")
+            raise ValueError(
+                f"measurement.dead_zone: expected blank or end_time, got {self.dead_zone!r}"
+            )
 
     @property
     def is_perfect(self) -> bool:
         return self.timing_sd_s == 0 and self.lost_fraction == 0 and self.dead_zone == "blank"
 
-    def apply(self, table: ResidenceTable, rng: np.random.Generator,
-              end_time_s: float | None = None) -> ResidenceTable:
+    def apply(
+        self, table: ResidenceTable, rng: np.random.Generator, end_time_s: float | None = None
+    ) -> ResidenceTable:
         """A copy of ``table`` as an experimenter would have recorded it."""
         t = table.residence_s.copy()
         left = np.isfinite(t)
         if self.timing_sd_s > 0:
             # clipped at the stopwatch's resolution: a recorded time is never zero
-            t[left] = np.maximum(t[left] + rng.normal(0.0, self.timing_sd_s, left.sum()),
-                                 MIN_RECORDED_TIME_S)
+            t[left] = np.maximum(
+                t[left] + rng.normal(0.0, self.timing_sd_s, left.sum()), MIN_RECORDED_TIME_S
+            )
         if self.lost_fraction > 0:
             t[rng.random(len(t)) < self.lost_fraction] = np.nan
         if self.dead_zone == "end_time" and end_time_s is not None:
             t[~left] = end_time_s
-        rows = [{"test": a, "level": int(b), "z_m": float(c), "offset_m": float(d), "tracer": int(e),
-                 "ring": None if f < 0 else int(f), "residence_s": None if not np.isfinite(x) else float(x)}
-                for a, b, c, d, e, f, x in zip(table.test, table.level, table.z_m, table.offset_m,
-                                               table.tracer, table.ring, t)]
-        return ResidenceTable.from_rows(rows, geometry=table.geometry, meta=table.meta,
-                                        experiment=table.experiment)
+        rows = [
+            {
+                "test": a,
+                "level": int(b),
+                "z_m": float(c),
+                "offset_m": float(d),
+                "tracer": int(e),
+                "ring": None if f < 0 else int(f),
+                "residence_s": None if not np.isfinite(x) else float(x),
+            }
+            for a, b, c, d, e, f, x in zip(
+                table.test, table.level, table.z_m, table.offset_m, table.tracer, table.ring, t
+            )
+        ]
+        return ResidenceTable.from_rows(
+            rows, geometry=table.geometry, meta=table.meta, experiment=table.experiment
+        )

@@ -54,12 +54,17 @@ def fcb_truth_at_levels(log: RunLog, z_levels_m, frames=None) -> dict[str, dict[
             for side, key in (("left", "left_m"), ("right", "right_m")):
                 v = np.asarray(f["definitions"][name][key], float) - axis
                 ok = np.isfinite(v)
-                acc[side].append(np.interp(z_levels, z[ok], v[ok], left=np.nan, right=np.nan)
-                                 if ok.sum() >= 2 else np.full(len(z_levels), np.nan))
+                acc[side].append(
+                    np.interp(z_levels, z[ok], v[ok], left=np.nan, right=np.nan)
+                    if ok.sum() >= 2
+                    else np.full(len(z_levels), np.nan)
+                )
         with np.errstate(all="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)   # levels no frame reaches: NaN
-            out[name] = {s: np.nanmean(np.array(a), axis=0) if a else np.full(len(z_levels), np.nan)
-                         for s, a in acc.items()}
+            warnings.simplefilter("ignore", RuntimeWarning)  # levels no frame reaches: NaN
+            out[name] = {
+                s: np.nanmean(np.array(a), axis=0) if a else np.full(len(z_levels), np.nan)
+                for s, a in acc.items()
+            }
     return out
 
 
@@ -82,8 +87,9 @@ def B_truth(log: RunLog, t_ratio: float = 2.0) -> float:
     median to about 1 mm while its converging zone measures 13-50 mm."""
     kin = (log.summary or {}).get("kinematic_B") or {}
     B = np.array([np.nan if b is None else b for b in kin.get("B_m", [])], float)
-    se = np.array([np.nan if b is None else b for b in kin.get("stderr_m", [np.nan] * len(B))],
-                  float)
+    se = np.array(
+        [np.nan if b is None else b for b in kin.get("stderr_m", [np.nan] * len(B))], float
+    )
     ok = np.isfinite(B) & np.isfinite(se) & (np.abs(B) > t_ratio * se)
     return float(np.median(B[ok])) if ok.any() else float("nan")
 

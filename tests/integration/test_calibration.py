@@ -24,18 +24,32 @@ def _error(text: str) -> str:
     return msg
 
 
-@pytest.mark.parametrize("old, new, expected", [
-    ('base_scenario = "tiny"', "", r"\[calibration\]\.base_scenario: missing"),
-    ("high = 0.5", "high = 0.1", r"\[parameters\.material\.friction\]\.high: expected high > low"),
-    ("[targets.repose_deg]", "[targets.repose]", r"\[targets\.repose\]: unknown target"),
-    ('[companions.eccentric]\n"geometry.outlet_position" = "fully-eccentric"', "",
-     r"targets\.rate_ratio: expected a \[companions\.eccentric\] table"),
-    ("trials = 2", "trials = 0", r"\[proxy\]\.trials: expected a positive number"),
-    ("seeds = [1]\nheights_m", "seeds = [1.5]\nheights_m", r"\[proxy\]\.seeds: expected whole"),
-    ("[proxy]", "[proxy]\nrepeats = 3", r"\[proxy\]\.repeats: unknown key"),
-    ("sampler_seed = 3", 'sampler = "bogus"', r"\[calibration\]\.sampler: expected one of"),
-    ("sampler_seed = 3", 'sampler = "grid"', r"\[calibration\]\.sampler: expected \"grid\" only when every"),
-])
+@pytest.mark.parametrize(
+    "old, new, expected",
+    [
+        ('base_scenario = "tiny"', "", r"\[calibration\]\.base_scenario: missing"),
+        (
+            "high = 0.5",
+            "high = 0.1",
+            r"\[parameters\.material\.friction\]\.high: expected high > low",
+        ),
+        ("[targets.repose_deg]", "[targets.repose]", r"\[targets\.repose\]: unknown target"),
+        (
+            '[companions.eccentric]\n"geometry.outlet_position" = "fully-eccentric"',
+            "",
+            r"targets\.rate_ratio: expected a \[companions\.eccentric\] table",
+        ),
+        ("trials = 2", "trials = 0", r"\[proxy\]\.trials: expected a positive number"),
+        ("seeds = [1]\nheights_m", "seeds = [1.5]\nheights_m", r"\[proxy\]\.seeds: expected whole"),
+        ("[proxy]", "[proxy]\nrepeats = 3", r"\[proxy\]\.repeats: unknown key"),
+        ("sampler_seed = 3", 'sampler = "bogus"', r"\[calibration\]\.sampler: expected one of"),
+        (
+            "sampler_seed = 3",
+            'sampler = "grid"',
+            r"\[calibration\]\.sampler: expected \"grid\" only when every",
+        ),
+    ],
+)
 def test_bad_calibration_files_get_one_line_errors(old, new, expected):
     assert old in TINY
     assert re.search(expected, _error(TINY.replace(old, new, 1)))
@@ -43,6 +57,7 @@ def test_bad_calibration_files_get_one_line_errors(old, new, expected):
 
 def test_overrides_are_validated_as_scenarios():
     from dem.scenario import builtin_text
+
     text = apply_overrides(builtin_text("tiny"), [("material.friction", 0.7)])
     assert parse_scenario(text).material.friction == 0.7
     with pytest.raises(ScenarioError, match=r"\[material\]\.frction: unknown key"):
@@ -51,18 +66,24 @@ def test_overrides_are_validated_as_scenarios():
 
 def test_a_bad_parameter_key_fails_before_any_run(tmp_path):
     from silo.cli import main
+
     cfile = tmp_path / "c.toml"
-    cfile.write_text(TINY.replace('[parameters."material.friction"]',
-                                  '[parameters."material.frction"]'))
+    cfile.write_text(
+        TINY.replace('[parameters."material.friction"]', '[parameters."material.frction"]')
+    )
     assert main(["calibrate", str(cfile), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     assert not (tmp_path / "o").exists()
 
 
 def test_loss_is_the_weighted_sum_of_squared_tolerance_errors():
     cal = parse_calibration(TINY)
-    reg = {"fcb_halfwidth_m": {"displacement": [0.06 * 1.25, 0.09 * 0.75]},  # +-1 tolerance
-           "repose_deg": 34.0 + 4.0, "rate_m2_per_s": 0.01, "jammed": False,
-           "diameter_m": 0.01}
+    reg = {
+        "fcb_halfwidth_m": {"displacement": [0.06 * 1.25, 0.09 * 0.75]},  # +-1 tolerance
+        "repose_deg": 34.0 + 4.0,
+        "rate_m2_per_s": 0.01,
+        "jammed": False,
+        "diameter_m": 0.01,
+    }
     comp = {"eccentric": {"rate_m2_per_s": 0.01 * (1.0704225352112677 + 0.15)}}
     total, parts = loss(cal, reg, comp)
     assert parts == pytest.approx({"fcb_halfwidth": 1.0, "repose_deg": 2.0, "rate_ratio": 1.0})
@@ -73,6 +94,7 @@ def test_loss_is_the_weighted_sum_of_squared_tolerance_errors():
 
 def test_tiny_calibration_end_to_end_and_replayed_from_the_cache(tmp_path):
     from silo.cli import main
+
     cfile = tmp_path / "c.toml"
     cfile.write_text(TINY)
     out = tmp_path / "cal"
@@ -81,7 +103,7 @@ def test_tiny_calibration_end_to_end_and_replayed_from_the_cache(tmp_path):
         assert (out / f).stat().st_size > 0, f
     first = json.loads((out / "calibration.json").read_text())
     runs = sorted(p.name for p in (out / "runs").iterdir())
-    assert len(runs) == 4      # two proxy points, the full point and its eccentric companion
+    assert len(runs) == 4  # two proxy points, the full point and its eccentric companion
     # the best point's scenario is the base with the best parameters
     best = parse_scenario((out / "best.toml").read_text())
     assert best.material.friction == pytest.approx(first["best"]["params"]["material.friction"])
@@ -99,8 +121,12 @@ def test_tiny_calibration_end_to_end_and_replayed_from_the_cache(tmp_path):
     # one line
     assert main(["calibrate", str(cfile), "--out", str(out), "--quiet", "--cached-only"]) == 0
     assert json.loads((out / "calibration.json").read_text())["proxy"] == first["proxy"]
-    assert main(["calibrate", str(cfile), "--out", str(tmp_path / "empty"), "--quiet",
-                 "--cached-only"]) == 2
+    assert (
+        main(
+            ["calibrate", str(cfile), "--out", str(tmp_path / "empty"), "--quiet", "--cached-only"]
+        )
+        == 2
+    )
 
 
 def test_run_key_hashes_the_physics_not_the_wording():
@@ -108,10 +134,15 @@ def test_run_key_hashes_the_physics_not_the_wording():
     ignores the file read, the description and the material's note, not a parameter."""
     from dem.scenario import builtin_text
     from silo.validation import run_key
+
     base = builtin_text("tiny")
     a = parse_scenario(base, where="a.toml")
-    b = parse_scenario(apply_overrides(base, [("scenario.description", "reworded"),
-                                              ("material.note", "another note")]), where="b")
+    b = parse_scenario(
+        apply_overrides(
+            base, [("scenario.description", "reworded"), ("material.note", "another note")]
+        ),
+        where="b",
+    )
     c = parse_scenario(apply_overrides(base, [("material.friction", 0.31)]))
     assert run_key(a, 1) == run_key(b, 1) != run_key(c, 1)
     assert run_key(a, 1) != run_key(a, 2) and run_key(a, 1).endswith("-seed1")
@@ -123,6 +154,7 @@ def test_a_used_up_grid_does_not_end_the_calibration():
     import optuna
 
     from silo.calibration import _tell
+
     study = optuna.create_study(sampler=optuna.samplers.GridSampler({"x": [1.0]}, seed=1))
     trial = study.ask({"x": optuna.distributions.CategoricalDistribution([1.0])})
     _tell(study, trial, 0.5)

@@ -28,6 +28,7 @@ def earlier(tmp_path_factory):
 
 def _copy(earlier, tmp_path):
     import shutil
+
     out = tmp_path / "r"
     shutil.copytree(earlier, out)
     return out, {p.name: p.read_bytes() for p in out.iterdir()}
@@ -36,6 +37,7 @@ def _copy(earlier, tmp_path):
 def _interrupt_at(monkeypatch, target: str, attr: str, after_calls: int = 1):
     """Make ``target.attr`` raise KeyboardInterrupt (Ctrl-C) on its ``after_calls``-th call."""
     import importlib
+
     mod = importlib.import_module(target)
     real = getattr(mod, attr)
     calls = {"n": 0}
@@ -45,19 +47,25 @@ def _interrupt_at(monkeypatch, target: str, attr: str, after_calls: int = 1):
         if calls["n"] >= after_calls:
             raise KeyboardInterrupt
         return real(*a, **kw)
+
     monkeypatch.setattr(mod, attr, wrapper)
 
 
-@pytest.mark.parametrize("phase, target, attr, calls", [
-    ("start-up", "dem.scenario", "load_scenario", 1),
-    ("fill", "dem.simulation.Simulation", "_damp_spin", 300),
-    ("figure", "analysis.report.run_figures", "plot_run", 1),
-])
-def test_ctrl_c_in_each_phase_leaves_out_as_it_was(phase, target, attr, calls, earlier,
-                                                   tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize(
+    "phase, target, attr, calls",
+    [
+        ("start-up", "dem.scenario", "load_scenario", 1),
+        ("fill", "dem.simulation.Simulation", "_damp_spin", 300),
+        ("figure", "analysis.report.run_figures", "plot_run", 1),
+    ],
+)
+def test_ctrl_c_in_each_phase_leaves_out_as_it_was(
+    phase, target, attr, calls, earlier, tmp_path, monkeypatch, capsys
+):
     out, before = _copy(earlier, tmp_path)
-    if "." in target and target.split(".")[-1][0].isupper():       # a method
+    if "." in target and target.split(".")[-1][0].isupper():  # a method
         import importlib
+
         mod_name, cls_name = target.rsplit(".", 1)
         cls = getattr(importlib.import_module(mod_name), cls_name)
         real, n = getattr(cls, attr), {"k": 0}
@@ -67,6 +75,7 @@ def test_ctrl_c_in_each_phase_leaves_out_as_it_was(phase, target, attr, calls, e
             if n["k"] >= calls:
                 raise KeyboardInterrupt
             return real(self, *a, **kw)
+
         monkeypatch.setattr(cls, attr, method)
     else:
         _interrupt_at(monkeypatch, target, attr, calls)
@@ -76,7 +85,7 @@ def test_ctrl_c_in_each_phase_leaves_out_as_it_was(phase, target, attr, calls, e
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     kept = sorted(tmp_path.glob("r.interrupted-*"))
     if phase == "start-up":
-        assert kept == []                                 # nothing was started
+        assert kept == []  # nothing was started
         return
     assert len(kept) == 1 and str(kept[0]) in err
     info = inspect_run(kept[0] / "run.mcap")
@@ -90,9 +99,24 @@ def test_ctrl_c_in_each_phase_leaves_out_as_it_was(phase, target, attr, calls, e
 
 
 def _start(out, *extra):
-    return subprocess.Popen([sys.executable, "-m", "silo", "run", "tiny", "--out", str(out),
-                             "--quiet", "--overwrite", "--seed", "5", *extra],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "silo",
+            "run",
+            "tiny",
+            "--out",
+            str(out),
+            "--quiet",
+            "--overwrite",
+            "--seed",
+            "5",
+            *extra,
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
 
 
 def _wait_for_discharge(proc, stage, size=200_000, timeout_s=60):
@@ -127,20 +151,25 @@ def test_sigkill_in_discharge_leaves_out_as_it_was_and_a_truncated_readable_log(
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     info = inspect_run(stage / "run.mcap")
     assert info["integrity"] == "truncated" and info["frames"] > 0 and info["seed"] == 5
-    assert _run(out, "--overwrite", "--seed", "2") == 0         # the stale lock is taken over
+    assert _run(out, "--overwrite", "--seed", "2") == 0  # the stale lock is taken over
     assert read_run(out / "run.mcap", fields=False).seed == 2
 
 
 def test_two_runs_into_one_out_the_second_is_refused_while_the_first_holds_it(tmp_path, capsys):
     out = tmp_path / "r"
-    with locked(out):                  # what a running `silo run --out r` holds
+    with locked(out):  # what a running `silo run --out r` holds
         assert _run(out) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "r: in use by process" in err
 
 
-@pytest.mark.parametrize("argv", [["validate", "tiny", "--repeats", "1", "--quiet"],
-                                  ["calibrate", "tests/data/calibration-tiny.toml", "--quiet"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["validate", "tiny", "--repeats", "1", "--quiet"],
+        ["calibrate", "tests/data/calibration-tiny.toml", "--quiet"],
+    ],
+)
 def test_two_validations_or_calibrations_into_one_out_the_second_is_refused(argv, tmp_path, capsys):
     out = tmp_path / "v"
     with locked(out):
@@ -155,11 +184,22 @@ def test_settling_that_hits_its_limit_says_so(tmp_path, capsys):
     capsys.readouterr()
     from dem.scenario import builtin_text
     from silo.calibration import apply_overrides
+
     f = tmp_path / "s.toml"
-    f.write_text(apply_overrides(builtin_text("tiny"), [("filling.settle_time_limit_s", 0.05),
-                                                        ("discharge.time_limit_s", 0.5)]))
+    f.write_text(
+        apply_overrides(
+            builtin_text("tiny"),
+            [("filling.settle_time_limit_s", 0.05), ("discharge.time_limit_s", 0.5)],
+        )
+    )
     assert main(["run", str(f), "--out", str(tmp_path / "o2"), "--quiet"]) == 0
     err = capsys.readouterr().err
-    assert "warning: settling stopped at its time limit ([filling].settle_time_limit_s = 0.05 s)" in err
+    assert (
+        "warning: settling stopped at its time limit ([filling].settle_time_limit_s = 0.05 s)"
+        in err
+    )
     import json
-    assert json.loads((tmp_path / "o2" / "summary.json").read_text())["repeats"][0]["settled"] is False
+
+    assert (
+        json.loads((tmp_path / "o2" / "summary.json").read_text())["repeats"][0]["settled"] is False
+    )

@@ -9,11 +9,21 @@ from silo_io.run_log import RunLogError, inspect_run, read_run
 
 def _content(log):
     """Everything the analyses read of a log (particles and fields by count and a checksum)."""
-    return (log.scenario, log.seed, log.scenario_toml, log.geometry, log.tracers,
-            {k: np.asarray(v).tolist() for k, v in log.exits.items()}, log.discharge,
-            log.surface, log.fcb, log.dilation, log.summary,
-            [float(np.nansum(f["vz"])) for f in log.fields],
-            [float(np.sum(p["x_m"])) for p in log.particles])
+    return (
+        log.scenario,
+        log.seed,
+        log.scenario_toml,
+        log.geometry,
+        log.tracers,
+        {k: np.asarray(v).tolist() for k, v in log.exits.items()},
+        log.discharge,
+        log.surface,
+        log.fcb,
+        log.dilation,
+        log.summary,
+        [float(np.nansum(f["vz"])) for f in log.fields],
+        [float(np.sum(p["x_m"])) for p in log.particles],
+    )
 
 
 def test_random_corruption_never_reads_as_a_complete_log_with_other_data(tiny_run, tmp_path):
@@ -26,7 +36,7 @@ def test_random_corruption_never_reads_as_a_complete_log_with_other_data(tiny_ru
     for k in range(trials):
         buf = bytearray(data)
         at = int(rng.integers(0, len(buf) - 4))
-        buf[at:at + 4] = rng.integers(0, 256, 4, dtype=np.uint8).tobytes()
+        buf[at : at + 4] = rng.integers(0, 256, 4, dtype=np.uint8).tobytes()
         if bytes(buf) == data:
             continue
         path = tmp_path / f"c{k}.mcap"
@@ -54,8 +64,9 @@ def test_a_closed_log_cut_short_reads_as_truncated(tiny_run, tmp_path):
     path.write_bytes(data[: len(data) // 2])
     log = read_run(path, particles=False, fields=False)
     assert not log.complete and log.integrity == "truncated" and log.summary is None
-    assert 0 < log.reached_t_s < read_run(out / "run.mcap", particles=False,
-                                          fields=False).reached_t_s
+    assert (
+        0 < log.reached_t_s < read_run(out / "run.mcap", particles=False, fields=False).reached_t_s
+    )
     info = inspect_run(path)
     assert info["integrity"] == "truncated" and info["frames"] > 0
 
@@ -72,6 +83,7 @@ def test_silo_inspect_reports_and_flags_corruption(tiny_run, tmp_path, capsys):
     import json
 
     from silo.cli import main
+
     out, _ = tiny_run
     assert main(["inspect", str(out / "run.mcap"), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
@@ -80,7 +92,7 @@ def test_silo_inspect_reports_and_flags_corruption(tiny_run, tmp_path, capsys):
     assert info["exits"] == len(log.exits["id"]) and info["frames"] == len(log.discharge)
     bad = tmp_path / "bad.mcap"
     data = bytearray((out / "run.mcap").read_bytes())
-    data[len(data) // 3: len(data) // 3 + 4] = b"\xff\x00\xff\x00"
+    data[len(data) // 3 : len(data) // 3 + 4] = b"\xff\x00\xff\x00"
     bad.write_bytes(bytes(data))
     assert main(["inspect", str(bad)]) == 1
     assert "CORRUPTED" in capsys.readouterr().out

@@ -25,6 +25,7 @@ from silo_io.residence_table import read_table
 def eccentric_table(tmp_path_factory):
     """The tiny scenario with its outlet against the left wall ("fully-eccentric")."""
     from importlib import resources
+
     text = (resources.files("silo_scenarios") / "tiny.toml").read_text()
     text = text.replace('outlet_position = "concentric"', 'outlet_position = "fully-eccentric"')
     text = text.replace('name = "tiny"', 'name = "tiny-eccentric"')
@@ -48,8 +49,9 @@ def _check(table):
     naive = np.sqrt(np.mean((table.residence_s[ok] - table.residence_s[ok].mean()) ** 2))
     assert params["rms_s"] < naive
     inputs = model_inputs(table)
-    f = fcb_trajectory_type(g, np.unique(table.z_m), B_m=params["B_m"],
-                            top_layer_m=params["top_layer_m"], **inputs)
+    f = fcb_trajectory_type(
+        g, np.unique(table.z_m), B_m=params["B_m"], top_layer_m=params["top_layer_m"], **inputs
+    )
     assert set(f) == {"left", "right"}
     assert jump_rule(table, T).z_m.size == len(np.unique(table.level))
     return params
@@ -63,7 +65,7 @@ def test_concentric_planar_run(tiny_run):
 
 def test_eccentric_planar_run(eccentric_table):
     g = geometry_from_header(eccentric_table.geometry)
-    assert g.outlet_centre_m < 0.1 * g.width_m          # the outlet is at the left wall
+    assert g.outlet_centre_m < 0.1 * g.width_m  # the outlet is at the left wall
     _check(eccentric_table)
     # the model's paths converge on the eccentric outlet: a particle above it leaves first,
     # farther ones later or not at all (NaN: still inside when the recorded discharge ends)

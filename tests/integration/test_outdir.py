@@ -37,17 +37,34 @@ def test_a_file_as_out_is_one_line(tmp_path, capsys):
     f = tmp_path / "f"
     f.write_text("x")
     assert _run(f) == 2
-    assert capsys.readouterr().err.strip() == f"silo: error: --out {f}: is a file; expected a folder"
+    assert (
+        capsys.readouterr().err.strip() == f"silo: error: --out {f}: is a file; expected a folder"
+    )
 
 
 def test_ctrl_c_leaves_the_earlier_run_and_keeps_its_own_log_under_a_name_that_says_so(tmp_path):
     from silo_io.run_log import read_run
+
     out = tmp_path / "r"
     assert _run(out) == 0
     before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
-    proc = subprocess.Popen([sys.executable, "-m", "silo", "run", "tiny", "--out", str(out),
-                             "--quiet", "--overwrite", "--seed", "5"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "silo",
+            "run",
+            "tiny",
+            "--out",
+            str(out),
+            "--quiet",
+            "--overwrite",
+            "--seed",
+            "5",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     stage = tmp_path / f".r.partial-{proc.pid}" / "run.mcap"
     deadline = time.time() + 60
     while time.time() < deadline and not (stage.exists() and stage.stat().st_size > 200_000):
@@ -64,21 +81,32 @@ def test_ctrl_c_leaves_the_earlier_run_and_keeps_its_own_log_under_a_name_that_s
 
 def test_lock_refuses_a_second_writer_and_takes_over_a_stale_lock(tmp_path):
     target = tmp_path / "x"
-    with locked(target), pytest.raises(OutputError, match=r"x: in use by process \d+ on .*; wait for it"), \
-            locked(target, wait_s=0.2, poll_s=0.05):
+    with (
+        locked(target),
+        pytest.raises(OutputError, match=r"x: in use by process \d+ on .*; wait for it"),
+        locked(target, wait_s=0.2, poll_s=0.05),
+    ):
         pass
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     import socket
+
     (tmp_path / "x.lock").write_text(json.dumps({"pid": dead.pid, "host": socket.gethostname()}))
     with locked(target, wait_s=0):
         assert json.loads((tmp_path / "x.lock").read_text())["pid"] == os.getpid()
     assert not (tmp_path / "x.lock").exists()
 
 
-@pytest.mark.parametrize("name, want", [("model silo/1", "model-silo-1"), ("../../etc", "etc"),
-                                        ("a\nb", "a-b"), (".hidden", "hidden"),
-                                        ("tiny", "tiny")])
+@pytest.mark.parametrize(
+    "name, want",
+    [
+        ("model silo/1", "model-silo-1"),
+        ("../../etc", "etc"),
+        ("a\nb", "a-b"),
+        (".hidden", "hidden"),
+        ("tiny", "tiny"),
+    ],
+)
 def test_names_become_safe_file_names(name, want):
     assert slug(name) == want
 
@@ -94,6 +122,7 @@ def test_two_writers_of_one_cache_entry_run_it_once(tmp_path):
 
     from dem.scenario import builtin_text
     from silo.validation import simulate
+
     text = builtin_text("tiny").replace("fill_height_m = 0.20", "fill_height_m = 0.08")
     d = str(tmp_path / "runs" / "k")
     with ThreadPoolExecutor(2) as ex:
@@ -123,6 +152,7 @@ def test_waiting_for_another_writer_of_a_cache_entry_has_a_limit(tmp_path, monke
     run fails naming the holder (no endless wait on a wedged writer)."""
     from dem.scenario import builtin_text
     from silo.validation import simulate
+
     monkeypatch.setenv("SILO_CACHE_WAIT_S", "0.3")
     d = tmp_path / "runs" / "k"
     t0 = time.monotonic()

@@ -15,9 +15,16 @@ from dem.simulation import Simulation
 from silo_io.residence_table import read_table
 from silo_io.run_log import read_run
 
-SUMMARY_KEYS = ("particles_filled", "particles_discharged", "particles_remaining",
-                "discharge_time_s", "discharge_rate_particles_per_s", "angle_of_repose_deg",
-                "wall_time_s", "sim_steps")
+SUMMARY_KEYS = (
+    "particles_filled",
+    "particles_discharged",
+    "particles_remaining",
+    "discharge_time_s",
+    "discharge_rate_particles_per_s",
+    "angle_of_repose_deg",
+    "wall_time_s",
+    "sim_steps",
+)
 
 
 def test_cli_writes_the_three_outputs(tiny_run):
@@ -27,7 +34,10 @@ def test_cli_writes_the_three_outputs(tiny_run):
     for k in SUMMARY_KEYS:
         assert k in summary and summary[k] is not None
     # conservation at the end: filled = discharged + remaining
-    assert summary["particles_filled"] == summary["particles_discharged"] + summary["particles_remaining"]
+    assert (
+        summary["particles_filled"]
+        == summary["particles_discharged"] + summary["particles_remaining"]
+    )
     table = read_table(out / "residence_times.csv")
     assert len(table) == 88 and table.geometry["kind"] == "planar"
     png = (out / "run.png").read_bytes()
@@ -112,9 +122,12 @@ def test_deterministic(tmp_path):
 def test_recovery_after_kill(tmp_path):
     """SIGKILL a run mid-discharge: every frame and exit flushed so far reads back."""
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "silo", "run", "tiny", "--out", str(out),
-                             "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    mcap = tmp_path / f".killed.partial-{proc.pid}" / "run.mcap"   # the staging folder
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "silo", "run", "tiny", "--out", str(out), "--quiet"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    mcap = tmp_path / f".killed.partial-{proc.pid}" / "run.mcap"  # the staging folder
     deadline = time.time() + 60
     try:
         # wait until a good part of the discharge is on disk, then kill without warning
@@ -127,7 +140,7 @@ def test_recovery_after_kill(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert mcap.exists() and not out.exists()   # --out appears only when the run is whole
+    assert mcap.exists() and not out.exists()  # --out appears only when the run is whole
     log = read_run(mcap, fields=False)
     assert not log.complete and log.summary is None
     assert log.scenario["name"] == "tiny"
@@ -164,8 +177,9 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
 
     s = load_scenario("tiny")
     feeder = Feeder(times_s=(0.0, 3.0), rate_m2_per_s=(0.004, 0.010))  # bulk area per second
-    s = dataclasses.replace(s, discharge=dataclasses.replace(s.discharge, feeder=feeder,
-                                                             time_limit_s=3.0))
+    s = dataclasses.replace(
+        s, discharge=dataclasses.replace(s.discharge, feeder=feeder, time_limit_s=3.0)
+    )
     result = Simulation(s, progress=False).run(tmp_path / "f.mcap")
     log = read_run(tmp_path / "f.mcap", particles=False, fields=False)
     phi0 = log.dilation[0]["packing_fraction_initial"]
@@ -183,9 +197,14 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
     last = max(i for i, r in enumerate(log.discharge) if r["t_s"] <= rec["t_s"][-1])
     assert rec["volume_m3"][-1] == pytest.approx(
         log.discharge[last]["discharged_area_m2"] / result.summary["packing_fraction_initial"],
-        rel=1e-9)
+        rel=1e-9,
+    )
     from analysis.models.kinematic_fit import discharge_of
+
     d = discharge_of(result.table.experiment)
     tt = np.linspace(0.5, 2.5, 5)
-    np.testing.assert_allclose(d.rate_at(tt) * result.summary["packing_fraction_initial"] / phi0,
-                               0.004 + (0.010 - 0.004) / 3.0 * tt, rtol=0.10)
+    np.testing.assert_allclose(
+        d.rate_at(tt) * result.summary["packing_fraction_initial"] / phi0,
+        0.004 + (0.010 - 0.004) / 3.0 * tt,
+        rtol=0.10,
+    )

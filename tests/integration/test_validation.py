@@ -55,8 +55,10 @@ def test_synthetic_experiment_files(scorecard):
     for run in sorted((out / "runs").iterdir()):
         exp = read_experiment(out / "experiments" / run.name)
         summary = json.loads((run / "summary.json").read_text())
-        assert len(exp.table) > 0 and exp.table.experiment["discharge_time_s"] == \
-            summary["discharge_time_s"]
+        assert (
+            len(exp.table) > 0
+            and exp.table.experiment["discharge_time_s"] == summary["discharge_time_s"]
+        )
         assert exp.discharge_t_s[-1] >= summary["discharge_time_s"]
         assert len(exp.surface) > 10 and exp.discharge_volume_m3[0] == 0.0
         assert np.all(np.diff(exp.discharge_volume_m3) >= 0)
@@ -64,7 +66,8 @@ def test_synthetic_experiment_files(scorecard):
         frames = [r for r in log.discharge if r["t_s"] <= exp.discharge_t_s[-1] + 1e-9]
         assert len(exp.surface) == len(log.surface)
         assert exp.discharge_volume_m3[-1] == pytest.approx(
-            frames[-1]["discharged_area_m2"] / summary["packing_fraction_initial"], rel=1e-9)
+            frames[-1]["discharged_area_m2"] / summary["packing_fraction_initial"], rel=1e-9
+        )
 
 
 def test_finished_runs_are_reused(scorecard):
@@ -86,8 +89,11 @@ def test_methods_recover_the_truth(scorecard):
     assert a["inverse_speed_rel_rms"]["mean"] < 0.3
 
 
-@pytest.mark.xfail(strict=True, reason="tiny bed: B(z) measured in the flow grows 8-52 mm with "
-                   "height; the one B fitted to the residence times is 55-60 % below its median")
+@pytest.mark.xfail(
+    strict=True,
+    reason="tiny bed: B(z) measured in the flow grows 8-52 mm with "
+    "height; the one B fitted to the residence times is 55-60 % below its median",
+)
 def test_B_from_tracers_matches_the_measured_B(scorecard):
     _, card, _ = scorecard
     assert abs(card["aggregate"]["B_fit_rel_error"]["mean"]) < 0.25

@@ -5,11 +5,14 @@ import pytest
 from silo.cli import build_parser, main
 
 
-@pytest.mark.parametrize("argv,expect", [
-    (["run", "--repeats", "0"], "argument --repeats: expected a whole number >= 1, got 0"),
-    (["run", "--repeats", "two"], "argument --repeats: expected a whole number, got 'two'"),
-    (["run", "--seed", "-3"], "argument --seed: expected a seed >= 0, got -3"),
-])
+@pytest.mark.parametrize(
+    "argv,expect",
+    [
+        (["run", "--repeats", "0"], "argument --repeats: expected a whole number >= 1, got 0"),
+        (["run", "--repeats", "two"], "argument --repeats: expected a whole number, got 'two'"),
+        (["run", "--seed", "-3"], "argument --seed: expected a seed >= 0, got -3"),
+    ],
+)
 def test_bad_arguments(argv, expect, capsys):
     with pytest.raises(SystemExit) as exc:
         main(argv)
@@ -55,14 +58,25 @@ def test_thesis_report(tmp_path):
     for key in ("model_silo", "full_scale"):
         assert kin[key]["fits"]["B and h_t fitted"]["B_m"] > 0
         assert kin[key]["thesis_params_rms_s"] > 0
-        for fig in ("model_vs_measured", "velocity", "model_fcb", "trajectories", "fcb_sensitivity"):
+        for fig in (
+            "model_vs_measured",
+            "velocity",
+            "model_fcb",
+            "trajectories",
+            "fcb_sensitivity",
+        ):
             assert f"({key}_{fig}.png)" in report
     # chapters 7-8: both FCBs, the level-6 influx check, the stream tubes
     inv = numbers["inverse"]
-    assert inv["fcb_20s"]["to the outlet"]["chosen_r0_m"] == 0.15      # the thesis's 150 mm
+    assert inv["fcb_20s"]["to the outlet"]["chosen_r0_m"] == 0.15  # the thesis's 150 mm
     assert 0 < inv["influx_jump"]["relative_difference"] < 0.1
-    for png in ("inverse_scan_10s", "inverse_fcb_20s", "inverse_velocity_level6", "inverse_fields",
-                "inverse_stream_tubes"):
+    for png in (
+        "inverse_scan_10s",
+        "inverse_fcb_20s",
+        "inverse_velocity_level6",
+        "inverse_fields",
+        "inverse_stream_tubes",
+    ):
         assert f"({png}.png)" in report
 
 
@@ -75,18 +89,26 @@ def test_combined_scorecard_keeps_an_excluded_scenarios_last_one(tmp_path):
     for name in ("a", "b"):
         d = tmp_path / "out" / name
         d.mkdir(parents=True)
-        (d / "scorecard.md").write_text(f"# Validation scorecard: {name}\n\n## FCB\n\n"
-                                        f"![fig](fig.png)\n")
+        (d / "scorecard.md").write_text(
+            f"# Validation scorecard: {name}\n\n## FCB\n\n![fig](fig.png)\n"
+        )
         (d / "fig.png").write_bytes(b"\x89PNG")
     docs = tmp_path / "docs" / "validation.md"
     docs.parent.mkdir()
-    write_docs([tmp_path / "out" / "a" / "scorecard.md"], docs, excluded=["c"],
-               kept=[tmp_path / "out" / "b" / "scorecard.md"])
+    write_docs(
+        [tmp_path / "out" / "a" / "scorecard.md"],
+        docs,
+        excluded=["c"],
+        kept=[tmp_path / "out" / "b" / "scorecard.md"],
+    )
     text = docs.read_text()
     assert "## Validation scorecard: a" in text and "### FCB" in text
     assert "## Validation scorecard: b" in text and "Left out of the last `make validation`" in text
     assert "**c: left out of this run**" in text
-    assert "](validation/a/fig.png)" in text and (docs.parent / "validation" / "b" / "fig.png").exists()
+    assert (
+        "](validation/a/fig.png)" in text
+        and (docs.parent / "validation" / "b" / "fig.png").exists()
+    )
 
 
 def test_headline_table_reads_the_scorecards(tmp_path):
@@ -96,20 +118,31 @@ def test_headline_table_reads_the_scorecards(tmp_path):
     from analysis.report.validation import headline_table
 
     st = lambda m, sd: {"mean": m, "sd": sd, "n": 2}  # noqa: E731
-    fcb = {"jump rule": {"displacement": {"rms_d": st(8.3, 0.3), "answered": st(0.59, 0.0)}},
-           "inverted V": {"displacement": {"rms_d": st(10.8, 0.4)}},
-           "CoV peak": {"displacement": {"rms_d": st(19.0, 0.3)}}}
-    agg = {"fcb": fcb, "B_fit_m": st(0.0737, 0.0056), "B_centre_line_m": st(0.0511, 0.0006),
-           "B_truth_m": st(0.0536, 0.0048), "dilation_error": st(0.0001, 0.002),
-           "rms_share": st(0.083, 0.006), "inverse_speed_rel_rms_core": st(0.13, 0.05),
-           "inverse_fcb": {"displacement": {"rms_d": st(5.6, 0.4)}}}
+    fcb = {
+        "jump rule": {"displacement": {"rms_d": st(8.3, 0.3), "answered": st(0.59, 0.0)}},
+        "inverted V": {"displacement": {"rms_d": st(10.8, 0.4)}},
+        "CoV peak": {"displacement": {"rms_d": st(19.0, 0.3)}},
+    }
+    agg = {
+        "fcb": fcb,
+        "B_fit_m": st(0.0737, 0.0056),
+        "B_centre_line_m": st(0.0511, 0.0006),
+        "B_truth_m": st(0.0536, 0.0048),
+        "dilation_error": st(0.0001, 0.002),
+        "rms_share": st(0.083, 0.006),
+        "inverse_speed_rel_rms_core": st(0.13, 0.05),
+        "inverse_fcb": {"displacement": {"rms_d": st(5.6, 0.4)}},
+    }
     agg["fcb"]["jump rule"]["displacement"]["rms_d"] = st(None, None)  # no answer: JSON null
-    (tmp_path / "scorecard.json").write_text(json.dumps({"scenario": "s", "aggregate": agg,
-                                                         "regime_number": st(0.48, 0.02)}))
+    (tmp_path / "scorecard.json").write_text(
+        json.dumps({"scenario": "s", "aggregate": agg, "regime_number": st(0.48, 0.02)})
+    )
     lines = headline_table([tmp_path / "scorecard.md"])
-    assert lines[-2] == ("| s | 0.48 ± 0.02 | no answer | 10.8 ± 0.4 | 19.0 ± 0.3 | 5.6 ± 0.4 | "
-                         "73.7 ± 5.6 / 51.1 ± 0.6 / 53.6 ± 4.8 | +0.000 ± 0.002 | 8 ± 1 | "
-                         "0.13 ± 0.05 |")
+    assert lines[-2] == (
+        "| s | 0.48 ± 0.02 | no answer | 10.8 ± 0.4 | 19.0 ± 0.3 | 5.6 ± 0.4 | "
+        "73.7 ± 5.6 / 51.1 ± 0.6 / 53.6 ± 4.8 | +0.000 ± 0.002 | 8 ± 1 | "
+        "0.13 ± 0.05 |"
+    )
 
 
 def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
@@ -121,18 +154,34 @@ def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
 
     st = lambda m: {"mean": m, "sd": 0.0, "n": 2}  # noqa: E731
     for name, rn, err in (("funnel", 0.5, 4.0), ("plug", 1.0, 9.0)):
-        fcb = {m: {"displacement": {"rms_d": st(err), "rms_half_width": st(err / 36)}}
-               for m in ("jump rule", "inverted V", "CoV peak")}
+        fcb = {
+            m: {"displacement": {"rms_d": st(err), "rms_half_width": st(err / 36)}}
+            for m in ("jump rule", "inverted V", "CoV peak")
+        }
         d = tmp_path / name
         d.mkdir()
-        (d / "scorecard.json").write_text(json.dumps({
-            "scenario": name, "regime_number": st(rn),
-            "aggregate": {"fcb": fcb, "inverse_fcb": {"displacement": {"rms_d": st(err + 1)}}}}))
-    lines = regime_map([tmp_path / "plug" / "scorecard.md", tmp_path / "funnel" / "scorecard.md"],
-                       tmp_path / "map.png", "map.png")
+        (d / "scorecard.json").write_text(
+            json.dumps(
+                {
+                    "scenario": name,
+                    "regime_number": st(rn),
+                    "aggregate": {
+                        "fcb": fcb,
+                        "inverse_fcb": {"displacement": {"rms_d": st(err + 1)}},
+                    },
+                }
+            )
+        )
+    lines = regime_map(
+        [tmp_path / "plug" / "scorecard.md", tmp_path / "funnel" / "scorecard.md"],
+        tmp_path / "map.png",
+        "map.png",
+    )
     rows = [ln for ln in lines if ln.startswith("| funnel") or ln.startswith("| plug")]
-    assert rows == ["| funnel | 0.50 | 4.0 / 0.11 | 4.0 / 0.11 | 4.0 / 0.11 | 5.0 |",
-                    "| plug | 1.00 | 9.0 / 0.25 | 9.0 / 0.25 | 9.0 / 0.25 | 10.0 |"]
+    assert rows == [
+        "| funnel | 0.50 | 4.0 / 0.11 | 4.0 / 0.11 | 4.0 / 0.11 | 5.0 |",
+        "| plug | 1.00 | 9.0 / 0.25 | 9.0 / 0.25 | 9.0 / 0.25 | 10.0 |",
+    ]
     assert (tmp_path / "map.png").stat().st_size > 10_000
 
 
@@ -140,12 +189,20 @@ def test_rate_ratio_pairs_eccentric_with_concentric(tmp_path):
     import json
 
     from analysis.report.validation import rate_ratios
-    for name, rates in (("m-concentric", [1.0, 1.2]), ("m-eccentric", [1.65]),
-                        ("m-half-eccentric", [9.0])):
+
+    for name, rates in (
+        ("m-concentric", [1.0, 1.2]),
+        ("m-eccentric", [1.65]),
+        ("m-half-eccentric", [9.0]),
+    ):
         (tmp_path / name).mkdir()
-        (tmp_path / name / "scorecard.json").write_text(json.dumps(
-            {"scenario": name, "regime": [{"rate_m2_per_s": r} for r in rates]}))
-    lines = rate_ratios([tmp_path / n / "scorecard.md" for n in
-                         ("m-concentric", "m-eccentric", "m-half-eccentric")])
-    assert lines[0].startswith("Discharge-rate ratio m-eccentric / m-concentric: 1.50 (1 and 2 runs")
+        (tmp_path / name / "scorecard.json").write_text(
+            json.dumps({"scenario": name, "regime": [{"rate_m2_per_s": r} for r in rates]})
+        )
+    lines = rate_ratios(
+        [tmp_path / n / "scorecard.md" for n in ("m-concentric", "m-eccentric", "m-half-eccentric")]
+    )
+    assert lines[0].startswith(
+        "Discharge-rate ratio m-eccentric / m-concentric: 1.50 (1 and 2 runs"
+    )
     assert "1.07, §3.10" in lines[0] and len(lines) == 2

@@ -31,6 +31,7 @@ def test_estimate_counts_particles_steps_and_frames():
 def test_the_shipped_scenarios_are_all_accepted():
     ref = estimate(default_scenario())
     from dem.scenario import builtin_names
+
     for n in builtin_names():
         s = load_scenario(n)
         assert refusal(estimate(s), ref, s.numerics.time_step_s) is None, n
@@ -38,8 +39,9 @@ def test_the_shipped_scenarios_are_all_accepted():
 
 def test_far_beyond_the_machine_is_refused_naming_the_key():
     ref = estimate(default_scenario())
-    big = _scen(("geometry.width_m", 40.0), ("geometry.height_m", 40.0),
-                ("filling.fill_height_m", 30.0))
+    big = _scen(
+        ("geometry.width_m", 40.0), ("geometry.height_m", 40.0), ("filling.fill_height_m", 30.0)
+    )
     why = refusal(estimate(big), ref, big.numerics.time_step_s)
     assert why and "times the default scenario's" in why and "[filling].fill_height_m" in why
     assert estimate(big).particle_steps > MAX_PARTICLE_STEPS_FACTOR * ref.particle_steps
@@ -49,9 +51,18 @@ def test_far_beyond_the_machine_is_refused_naming_the_key():
 
 def test_silo_run_refuses_in_seconds_and_says_force(tmp_path, capsys):
     from silo.cli import main
+
     f = tmp_path / "big.toml"
-    f.write_text(apply_overrides(builtin_text("tiny"), [
-        ("geometry.width_m", 40.0), ("geometry.height_m", 40.0), ("filling.fill_height_m", 30.0)]))
+    f.write_text(
+        apply_overrides(
+            builtin_text("tiny"),
+            [
+                ("geometry.width_m", 40.0),
+                ("geometry.height_m", 40.0),
+                ("filling.fill_height_m", 30.0),
+            ],
+        )
+    )
     t0 = time.monotonic()
     assert main(["run", str(f), "--out", str(tmp_path / "o")]) == 2
     assert time.monotonic() - t0 < 20
@@ -61,10 +72,19 @@ def test_silo_run_refuses_in_seconds_and_says_force(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.parametrize("ov, msg", [
-    (("logging.frame_rate_hz", 2000.0), r"\[logging\]\.frame_rate_hz: expected at most one frame a step"),
-    (("filling.fill_height_m", 0.01), r"\[filling\]\.fill_height_m: expected a fill of at least 50"),
-])
+@pytest.mark.parametrize(
+    "ov, msg",
+    [
+        (
+            ("logging.frame_rate_hz", 2000.0),
+            r"\[logging\]\.frame_rate_hz: expected at most one frame a step",
+        ),
+        (
+            ("filling.fill_height_m", 0.01),
+            r"\[filling\]\.fill_height_m: expected a fill of at least 50",
+        ),
+    ],
+)
 def test_scenario_limits_are_one_line_errors(ov, msg):
     with pytest.raises(ScenarioError, match=msg):
         _scen(ov)

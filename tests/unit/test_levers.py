@@ -13,8 +13,10 @@ from dem.space import add_front_back_friction, add_particles, new_space, particl
 
 def _material(**kw):
     from silo.calibration import apply_overrides
-    return parse_scenario(apply_overrides(builtin_text("tiny"),
-                                          [(f"material.{k}", v) for k, v in kw.items()]))
+
+    return parse_scenario(
+        apply_overrides(builtin_text("tiny"), [(f"material.{k}", v) for k, v in kw.items()])
+    )
 
 
 def _one_particle(mu_fb: float, v0=(0.0, 0.0)):
@@ -81,22 +83,31 @@ def test_polygon_area_matches_pymunk_and_the_count_uses_it(sides):
     assert area == pytest.approx(poly.area, rel=1e-9)
     assert m.shape_area_factor == pytest.approx(area / (math.pi * 0.005**2), rel=1e-12)
     disk = _material()
-    ratio = scen.filling.count_for(scen.geometry, m) / disk.filling.count_for(disk.geometry,
-                                                                            disk.material)
+    ratio = scen.filling.count_for(scen.geometry, m) / disk.filling.count_for(
+        disk.geometry, disk.material
+    )
     assert ratio == pytest.approx(1 / m.shape_area_factor, rel=0.01)
 
 
 def test_front_back_friction_is_validated():
     from dem.scenario import ScenarioError
-    with pytest.raises(ScenarioError, match=r"\[material\]\.front_back_friction: expected a number in"):
+
+    with pytest.raises(
+        ScenarioError, match=r"\[material\]\.front_back_friction: expected a number in"
+    ):
         _material(front_back_friction=1.5)
 
 
 def _janssen_bed(length_m: float, mu_fb: float = 0.4):
     """A settled-looking square lattice, 5 columns x 20 rows of 10 mm disks."""
     from dem.space import FrontBackFriction
-    scen = _material(front_back_friction=mu_fb, front_back_janssen_length_m=length_m,
-                     polydispersity=0.0, diameter_m=0.01)
+
+    scen = _material(
+        front_back_friction=mu_fb,
+        front_back_janssen_length_m=length_m,
+        polydispersity=0.0,
+        diameter_m=0.01,
+    )
     xs, zs = np.meshgrid(0.005 + 0.01 * np.arange(5), 0.005 + 0.01 * np.arange(20))
     pos = np.column_stack([xs.ravel(), zs.ravel()])
     radii = np.full(len(pos), 0.005)
@@ -117,10 +128,11 @@ def test_janssen_front_back_friction_follows_the_depth():
     np.testing.assert_allclose(depth, 0.2 - pos[:, 1], atol=1e-12)
     fb.update(particle, pos[:, 0], pos[:, 1])
     limits = np.array([j.max_force for j in joints])
-    np.testing.assert_allclose(limits, mu_fb * mass * 9.81 * (1 - np.exp(-(0.2 - pos[:, 1]) / lam)),
-                               rtol=1e-12)
-    assert limits[pos[:, 1] < 0.01].min() > 0.97 * mu_fb * mass[0] * 9.81   # deep: saturated
-    assert limits[pos[:, 1] > 0.19].max() < 0.1 * mu_fb * mass[0] * 9.81    # top: nearly free
+    np.testing.assert_allclose(
+        limits, mu_fb * mass * 9.81 * (1 - np.exp(-(0.2 - pos[:, 1]) / lam)), rtol=1e-12
+    )
+    assert limits[pos[:, 1] < 0.01].min() > 0.97 * mu_fb * mass[0] * 9.81  # deep: saturated
+    assert limits[pos[:, 1] > 0.19].max() < 0.1 * mu_fb * mass[0] * 9.81  # top: nearly free
 
 
 def test_janssen_length_zero_keeps_the_weight_limit_and_a_crater_deepens_its_walls():
@@ -130,7 +142,7 @@ def test_janssen_length_zero_keeps_the_weight_limit_and_a_crater_deepens_its_wal
     fb.update(np.arange(len(pos)), pos[:, 0], pos[:, 1])
     np.testing.assert_allclose([j.max_force for j in joints], 0.4 * mass * 9.81, rtol=1e-12)
     fb, pos, mass, joints = _janssen_bed(0.05)
-    keep = ~((pos[:, 0] > 0.04) & (pos[:, 1] > 0.1))    # the last column half empty
+    keep = ~((pos[:, 0] > 0.04) & (pos[:, 1] > 0.1))  # the last column half empty
     particle = np.nonzero(keep)[0]
     depth = fb.depths_m(particle, pos[keep, 0], pos[keep, 1])
     np.testing.assert_allclose(depth, 0.2 - pos[keep, 1], atol=1e-12)
@@ -138,6 +150,7 @@ def test_janssen_length_zero_keeps_the_weight_limit_and_a_crater_deepens_its_wal
 
 def test_janssen_length_is_validated_and_reaches_the_run():
     from dem.scenario import ScenarioError
+
     with pytest.raises(ScenarioError, match=r"front_back_janssen_length_m: expected"):
         _material(front_back_janssen_length_m=-0.1)
     assert _material(front_back_janssen_length_m=0.1).material.front_back_janssen_length_m == 0.1

@@ -12,8 +12,10 @@ from silo_io.run_log import RunLogWriter, read_run
 def _write(path, frames=3, close=True):
     rng = np.random.default_rng(0)
     w = RunLogWriter(path)
-    w.metadata(C.METADATA_SCENARIO, {"scenario_json": json.dumps({"name": "x"}), "seed": "7",
-                                     "versions": "{}"})
+    w.metadata(
+        C.METADATA_SCENARIO,
+        {"scenario_json": json.dumps({"name": "x"}), "seed": "7", "versions": "{}"},
+    )
     w.attachment(C.ATTACHMENT_SCENARIO, "application/toml", b"[scenario]\nname='x'\n")
     w.write_json(C.TOPIC_GEOMETRY, 0.0, {"width_m": 0.3, "segments_m": [[[0, 0], [0, 1]]]})
     w.write(C.TOPIC_SCENE, 0.0, C.encode_scene([((0, 0), (0, 1))]))
@@ -24,14 +26,21 @@ def _write(path, frames=3, close=True):
         n = 50 - k
         x, z = rng.random(n), rng.random(n)
         sent.append((x, z))
-        w.write(C.TOPIC_PARTICLES, t, C.encode_particles(t, x, z, -x, -z, np.full(n, 0.005),
-                                                         np.arange(n)))
+        w.write(
+            C.TOPIC_PARTICLES,
+            t,
+            C.encode_particles(t, x, z, -x, -z, np.full(n, 0.005), np.arange(n)),
+        )
         grid = {name: rng.random((4, 5)) for name in C.GRID_FIELDS}
         w.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, 0.02, grid))
-        w.write_json(C.TOPIC_EXITS, t, {"t_s": [t], "id": [49 - k], "x0_m": [0.1], "z0_m": [np.nan],
-                                         "tracer": [""]})
-        w.write_json(C.TOPIC_DISCHARGE, t, {"t_s": t, "filled": 50, "discharged": k,
-                                             "remaining": n})
+        w.write_json(
+            C.TOPIC_EXITS,
+            t,
+            {"t_s": [t], "id": [49 - k], "x0_m": [0.1], "z0_m": [np.nan], "tracer": [""]},
+        )
+        w.write_json(
+            C.TOPIC_DISCHARGE, t, {"t_s": t, "filled": 50, "discharged": k, "remaining": n}
+        )
         w.flush()
     if close:
         w.write_json(C.TOPIC_SUMMARY, 0.3, {"ok": True})

@@ -15,7 +15,7 @@ def test_line_reporter_prints_at_most_once_a_period(monkeypatch):
 
 
 def test_progress_off_a_terminal_writes_lines_not_bars(monkeypatch):
-    err = io.StringIO()            # not a TTY
+    err = io.StringIO()  # not a TTY
     monkeypatch.setattr(sys, "stderr", err)
     with Progress(True, "x") as p:
         for k in range(500):
@@ -30,10 +30,23 @@ def test_an_unreachable_scheduler_is_one_line_within_the_timeout(monkeypatch, ca
     import time
 
     from silo.cli import main
+
     monkeypatch.setenv("SILO_SCHEDULER_TIMEOUT_S", "2")
     t0 = time.monotonic()
-    assert main(["validate", "tiny", "--scheduler", "tcp://127.0.0.1:1", "--quiet",
-                 "--out", "/tmp/silo-unreachable"]) == 2
+    assert (
+        main(
+            [
+                "validate",
+                "tiny",
+                "--scheduler",
+                "tcp://127.0.0.1:1",
+                "--quiet",
+                "--out",
+                "/tmp/silo-unreachable",
+            ]
+        )
+        == 2
+    )
     assert time.monotonic() - t0 < 15
     err = capsys.readouterr().err.strip()
     assert err.startswith("silo: error: --scheduler tcp://127.0.0.1:1: no Dask scheduler")

@@ -41,11 +41,19 @@ def _error(text: str) -> str:
 
 def test_shipped_scenarios_all_load():
     names = builtin_names()
-    for required in ("tiny", "model-silo-concentric", "model-silo-half-eccentric",
-                     "model-silo-eccentric", "model-silo-shallow", "disk-bed-concentric",
-                     "disk-bed-eccentric", "disk-bed-half-eccentric",
-                     "full-scale-concentric", "tall-silo",
-                     "mass-flow-hopper"):
+    for required in (
+        "tiny",
+        "model-silo-concentric",
+        "model-silo-half-eccentric",
+        "model-silo-eccentric",
+        "model-silo-shallow",
+        "disk-bed-concentric",
+        "disk-bed-eccentric",
+        "disk-bed-half-eccentric",
+        "full-scale-concentric",
+        "tall-silo",
+        "mass-flow-hopper",
+    ):
         assert required in names
     for n in names:
         s = load_scenario(n)
@@ -55,6 +63,7 @@ def test_shipped_scenarios_all_load():
 def test_resolved_scenario_is_immutable_and_has_thesis_template():
     s = parse_scenario(BASE)
     import dataclasses
+
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.geometry.width_m = 1.0  # frozen dataclass
     # thesis template: 8 levels x (centre + 5 offsets each side) = 88 tracers
@@ -63,24 +72,62 @@ def test_resolved_scenario_is_immutable_and_has_thesis_template():
     assert s.tracers.levels_m[0] == pytest.approx(100 / 870 * s.filling.fill_height_m, rel=1e-6)
 
 
-@pytest.mark.parametrize("section,key,value,expect", [
-    ("geometry", "width_mm", "300", r"\[geometry\]\.width_mm: unknown key \(wrong unit\?\); expected width_m"),
-    ("geometry", "colour", '"red"', r"\[geometry\]\.colour: unknown key"),
-    ("geometry", "width_m", '"wide"', r"\[geometry\]\.width_m: expected a number, got 'wide'"),
-    ("geometry", "width_m", "0", r"\[geometry\]\.width_m: expected a positive number"),
-    ("geometry", "height_m", "-1.0", r"\[geometry\]\.height_m: expected a positive number"),
-    ("material", "diameter_m", "0.0", r"\[material\]\.diameter_m: expected a positive number"),
-    ("material", "density_kg_m3", "-5", r"\[material\]\.density_kg_m3: expected a positive number"),
-    ("geometry", "outlet_width_m", "0.5", r"\[geometry\]\.outlet_width_m: expected at most width_m"),
-    ("geometry", "outlet_width_m", "0.02", r"outlet_width_m: expected at least 3 particle diameters"),
-    ("geometry", "outlet_position", '"sideways"', r"outlet_position: expected one of concentric"),
-    ("filling", "fill_height_m", "0.9", r"\[filling\]\.fill_height_m: expected the fill .* below the walls"),
-    ("filling", "method", '"poured"', r"\[filling\]\.method: expected one of 'distributed', 'concentric'"),
-    ("numerics", "seed", "1.5", r"\[numerics\]\.seed: expected an integer"),
-    ("numerics", "solver_iterations", "true", r"solver_iterations: expected an integer"),
-    ("logging", "particles", "1", r"\[logging\]\.particles: expected true or false"),
-    ("material", "rolling_resistance", "-0.1", r"rolling_resistance: expected a number >= 0"),
-])
+@pytest.mark.parametrize(
+    "section,key,value,expect",
+    [
+        (
+            "geometry",
+            "width_mm",
+            "300",
+            r"\[geometry\]\.width_mm: unknown key \(wrong unit\?\); expected width_m",
+        ),
+        ("geometry", "colour", '"red"', r"\[geometry\]\.colour: unknown key"),
+        ("geometry", "width_m", '"wide"', r"\[geometry\]\.width_m: expected a number, got 'wide'"),
+        ("geometry", "width_m", "0", r"\[geometry\]\.width_m: expected a positive number"),
+        ("geometry", "height_m", "-1.0", r"\[geometry\]\.height_m: expected a positive number"),
+        ("material", "diameter_m", "0.0", r"\[material\]\.diameter_m: expected a positive number"),
+        (
+            "material",
+            "density_kg_m3",
+            "-5",
+            r"\[material\]\.density_kg_m3: expected a positive number",
+        ),
+        (
+            "geometry",
+            "outlet_width_m",
+            "0.5",
+            r"\[geometry\]\.outlet_width_m: expected at most width_m",
+        ),
+        (
+            "geometry",
+            "outlet_width_m",
+            "0.02",
+            r"outlet_width_m: expected at least 3 particle diameters",
+        ),
+        (
+            "geometry",
+            "outlet_position",
+            '"sideways"',
+            r"outlet_position: expected one of concentric",
+        ),
+        (
+            "filling",
+            "fill_height_m",
+            "0.9",
+            r"\[filling\]\.fill_height_m: expected the fill .* below the walls",
+        ),
+        (
+            "filling",
+            "method",
+            '"poured"',
+            r"\[filling\]\.method: expected one of 'distributed', 'concentric'",
+        ),
+        ("numerics", "seed", "1.5", r"\[numerics\]\.seed: expected an integer"),
+        ("numerics", "solver_iterations", "true", r"solver_iterations: expected an integer"),
+        ("logging", "particles", "1", r"\[logging\]\.particles: expected true or false"),
+        ("material", "rolling_resistance", "-0.1", r"rolling_resistance: expected a number >= 0"),
+    ],
+)
 def test_bad_value_names_key(section, key, value, expect):
     assert re.search(expect, _error(_with(section, key, value)))
 
@@ -108,14 +155,18 @@ def test_tracer_outside_fill():
 
 
 def test_user_template_mirrored():
-    text = BASE + '\n[tracers]\ntemplate = "user"\nlevels_m = [0.05, 0.1]\noffsets_m = [0.0, 0.05]\n'
+    text = (
+        BASE + '\n[tracers]\ntemplate = "user"\nlevels_m = [0.05, 0.1]\noffsets_m = [0.0, 0.05]\n'
+    )
     s = parse_scenario(text)
     assert s.tracers.offsets_m == (-0.05, 0.0, 0.05)
     assert len(s.tracers.tracers(s.geometry)) == 6
 
 
 def test_feeder_lengths_must_match():
-    text = BASE.replace("[discharge]", "[discharge.feeder]\ntimes_s = [0, 1]\nrate_m2_per_s = [0.01]\n\n[discharge]")
+    text = BASE.replace(
+        "[discharge]", "[discharge.feeder]\ntimes_s = [0, 1]\nrate_m2_per_s = [0.01]\n\n[discharge]"
+    )
     assert "[discharge.feeder].rate_m2_per_s: expected 2 values" in _error(text)
 
 
@@ -136,7 +187,9 @@ def test_outlet_positions():
     assert s.geometry.outlet_left_m == pytest.approx(0.0)
     s = parse_scenario(_with("geometry", "outlet_centre_m", "0.1"))
     assert s.geometry.outlet_centre_m == 0.1 and s.geometry.outlet_position == "custom"
-    assert "outlet_centre_m: expected the outlet" in _error(_with("geometry", "outlet_centre_m", "0.38"))
+    assert "outlet_centre_m: expected the outlet" in _error(
+        _with("geometry", "outlet_centre_m", "0.38")
+    )
 
 
 def test_hopper_tracer_behind_wall():

@@ -32,7 +32,9 @@ def test_coarse_grain_conserves_area_and_momentum():
     mom = np.nansum(f["vx"] * f["packing_fraction"]) * cell_area
     assert mom == pytest.approx(np.sum(np.pi * r**2 * vx), rel=1e-9)
     # interior cells of a hexagonal bed: pi / (2 sqrt 3) within binning noise
-    assert truth.initial_packing_fraction(f) == pytest.approx(math.pi / (2 * math.sqrt(3)), abs=0.03)
+    assert truth.initial_packing_fraction(f) == pytest.approx(
+        math.pi / (2 * math.sqrt(3)), abs=0.03
+    )
 
 
 def test_fcb_from_manufactured_channel():
@@ -78,7 +80,7 @@ def test_kinematic_constant_recovers_B():
     X, Z = np.meshgrid(grid.x_centres, grid.z_centres)
     B = 0.006
     s2 = 4 * B * (Z + 0.05)
-    w = 0.1 / np.sqrt(np.pi * s2) * np.exp(-(X - 0.2) ** 2 / s2)  # planar kinematic solution
+    w = 0.1 / np.sqrt(np.pi * s2) * np.exp(-((X - 0.2) ** 2) / s2)  # planar kinematic solution
     u = B * np.gradient(w, grid.cell_x, axis=1)
     kin = truth.kinematic_constant(grid, u, -w, np.ones_like(w), diameter_m=1e-4)
     good = np.isfinite(kin["B_m"])
@@ -100,7 +102,9 @@ def test_repose_angle_of_manufactured_heaps():
     cliff = np.where(xs < 0.27, 0.10 + 0.05 * (0.27 - xs), 0.0)
     ang = truth.repose_angles(xs, cliff, 0.27, 0.33, 0.6, 0.01)
     h_wall = np.mean(cliff[(xs > 0.02) & (xs < 0.05)])
-    assert ang["left_deg"] == pytest.approx(math.degrees(math.atan(h_wall / (0.27 - 0.035))), abs=1e-9)
+    assert ang["left_deg"] == pytest.approx(
+        math.degrees(math.atan(h_wall / (0.27 - 0.035))), abs=1e-9
+    )
     assert ang["left_fit_deg"] == pytest.approx(math.degrees(math.atan(0.05)), abs=0.01)
     assert math.isnan(ang["right_deg"])  # no heap on the right
 

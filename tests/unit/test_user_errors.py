@@ -16,7 +16,10 @@ def test_binary_scenario_file(tmp_path, capsys):
     f = tmp_path / "s.toml"
     f.write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe\x00")
     assert main(["run", str(f), "--out", str(tmp_path / "o")]) == 2
-    assert _one_line(capsys) == f"silo: error: {f}: not a UTF-8 text file (byte 0); expected a scenario TOML"
+    assert (
+        _one_line(capsys)
+        == f"silo: error: {f}: not a UTF-8 text file (byte 0); expected a scenario TOML"
+    )
 
 
 def test_a_folder_given_as_scenario(tmp_path, capsys):
@@ -26,7 +29,9 @@ def test_a_folder_given_as_scenario(tmp_path, capsys):
 
 def test_unwritable_out(capsys):
     assert main(["run", "tiny", "--out", "/proc/silo-cannot-write/o", "--quiet"]) == 2
-    assert _one_line(capsys).startswith("silo: error: --out /proc/silo-cannot-write/o: cannot create folder")
+    assert _one_line(capsys).startswith(
+        "silo: error: --out /proc/silo-cannot-write/o: cannot create folder"
+    )
 
 
 def test_not_a_run_log(tmp_path, capsys):
@@ -47,5 +52,6 @@ def test_debug_shows_the_traceback(tmp_path):
     f = tmp_path / "x.mcap"
     f.write_text("hello")
     from silo_io.run_log import RunLogError
+
     with pytest.raises(RunLogError):
         main(["--debug", "regime", str(f), "--out", str(tmp_path / "o")])

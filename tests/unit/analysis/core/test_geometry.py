@@ -24,8 +24,9 @@ def test_planar_linear_channel_area():
     assert g.enclosed_volume(z, np.full_like(z, 1.0)) == pytest.approx(0.65 * 0.5)
     # eccentric outlet against the left wall: only the right branch counts
     ge = PlanarGeometry(0.65, 0.0325)
-    assert ge.enclosed_volume(z, -np.full_like(z, 0.1), np.full_like(z, 0.1)) == \
-        pytest.approx((0.0325 + 0.1) * 0.5)
+    assert ge.enclosed_volume(z, -np.full_like(z, 0.1), np.full_like(z, 0.1)) == pytest.approx(
+        (0.0325 + 0.1) * 0.5
+    )
 
 
 def test_planar_crater_and_flux():
@@ -65,8 +66,9 @@ def test_axisymmetric_and_half_cylinder():
 def test_header_and_bad_samples():
     g = geometry_from_header({"kind": "planar", "width_m": 0.4, "outlet_centre_m": 0.2})
     assert isinstance(g, PlanarGeometry) and g.wall_offsets_m == (-0.2, 0.2)
-    assert isinstance(geometry_from_header({"kind": "half-cylinder", "radius_m": 0.325}),
-                      HalfCylinderGeometry)
+    assert isinstance(
+        geometry_from_header({"kind": "half-cylinder", "radius_m": 0.325}), HalfCylinderGeometry
+    )
     with pytest.raises(ValueError, match="kind: expected planar"):
         geometry_from_header({"kind": "conical"})
     with pytest.raises(ValueError, match="z_m: expected strictly increasing"):
@@ -75,8 +77,12 @@ def test_header_and_bad_samples():
 
 # ---------------------------------------------------------------- the Geometry protocol
 
-GEOMETRIES = [PlanarGeometry(0.65, 0.325, 0.065), PlanarGeometry(0.4, 0.05, 0.07, depth_m=0.2),
-              AxisymmetricGeometry(0.3, 0.06), HalfCylinderGeometry(0.325, 0.065)]
+GEOMETRIES = [
+    PlanarGeometry(0.65, 0.325, 0.065),
+    PlanarGeometry(0.4, 0.05, 0.07, depth_m=0.2),
+    AxisymmetricGeometry(0.3, 0.06),
+    HalfCylinderGeometry(0.325, 0.065),
+]
 
 
 @pytest.mark.parametrize("g", GEOMETRIES, ids=lambda g: f"{g.kind}")
@@ -101,8 +107,11 @@ def test_every_geometry_implements_the_protocol_consistently(g):
     # the heap at 45 deg: triangles up to each wall (planar); the cylinder of height R less
     # Eq. (5.1)'s crater of depth R (cylindrical)
     R = g.outer_wall_m
-    want = (sum(w * w / 2 for w in (lo, hi)) * g.scale if g.coordinates == "cartesian"
-            else g.plan_area_m2() * R - g.cone_volume(R, 45.0))
+    want = (
+        sum(w * w / 2 for w in (lo, hi)) * g.scale
+        if g.coordinates == "cartesian"
+        else g.plan_area_m2() * R - g.cone_volume(R, 45.0)
+    )
     assert g.heap_volume(45.0) == pytest.approx(want, rel=1e-9)
 
 
@@ -116,8 +125,13 @@ def test_no_module_outside_the_geometry_module_tests_a_geometry_class():
     """Issue 13 item 2: methods ask the protocol, never isinstance(..., *Geometry)."""
     import re
     from pathlib import Path
+
     root = Path(__file__).resolve().parents[4] / "analysis"
-    hits = [f"{p.relative_to(root)}:{i + 1}" for p in root.rglob("*.py") if p.name != "geometry.py"
-            for i, line in enumerate(p.read_text().splitlines())
-            if re.search(r"isinstance\([^)]*Geometry", line)]
+    hits = [
+        f"{p.relative_to(root)}:{i + 1}"
+        for p in root.rglob("*.py")
+        if p.name != "geometry.py"
+        for i, line in enumerate(p.read_text().splitlines())
+        if re.search(r"isinstance\([^)]*Geometry", line)
+    ]
     assert hits == []

@@ -38,8 +38,17 @@ Z = np.arange(1, 9) / 10
 
 def _field(g, Q, offsets):
     S, ZZ = np.meshgrid(offsets, Z)
-    p = predict(g, S.ravel(), ZZ.ravel(), B_m=B, top_layer_m=0.0, fill_height_m=0.9,
-                repose_deg=30.0, discharge=Discharge(Q, 1e9), surface=False)
+    p = predict(
+        g,
+        S.ravel(),
+        ZZ.ravel(),
+        B_m=B,
+        top_layer_m=0.0,
+        fill_height_m=0.9,
+        repose_deg=30.0,
+        discharge=Discharge(Q, 1e9),
+        surface=False,
+    )
     return ResidenceField.from_grid(Z, offsets, p.residence_s.reshape(S.shape), 1e9)
 
 
@@ -59,12 +68,27 @@ def _true_streamlines(g, Q, psi_frac, share):
 
 #: geometry, rate, marker offsets, (tubes, levels) asserted, speed tolerance
 CASES = {
-    "planar-concentric": (PlanarGeometry(0.65, 0.325, 0.04), 1e-3, np.linspace(-0.3, 0.3, 25),
-                          (slice(2, 6), range(1, 8)), 0.12),
-    "planar-eccentric": (PlanarGeometry(0.65, 0.15, 0.04), 1e-3, np.linspace(-0.14, 0.48, 25),
-                         (slice(2, 6), range(1, 8)), 0.12),
-    "half-cylinder": (HalfCylinderGeometry(0.325, 0.0), 4.97e-4, np.linspace(0.0, 0.3, 13),
-                      (slice(0, 4), range(1, 6)), 0.15),
+    "planar-concentric": (
+        PlanarGeometry(0.65, 0.325, 0.04),
+        1e-3,
+        np.linspace(-0.3, 0.3, 25),
+        (slice(2, 6), range(1, 8)),
+        0.12,
+    ),
+    "planar-eccentric": (
+        PlanarGeometry(0.65, 0.15, 0.04),
+        1e-3,
+        np.linspace(-0.14, 0.48, 25),
+        (slice(2, 6), range(1, 8)),
+        0.12,
+    ),
+    "half-cylinder": (
+        HalfCylinderGeometry(0.325, 0.0),
+        4.97e-4,
+        np.linspace(0.0, 0.3, 13),
+        (slice(0, 4), range(1, 6)),
+        0.15,
+    ),
 }
 
 
@@ -97,9 +121,12 @@ def test_single_path_next_to_the_axis():
     assert p.v_z0 == pytest.approx(float(w), rel=0.03) and p.F < 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason="the single path's straight-segment parallel flow gives "
-                   "w = c/r along each segment, not the kinematic field: the times are fitted "
-                   "exactly (F = 0) on the wrong path, 30-80 % off in speed 30-70 mm off the axis")
+@pytest.mark.xfail(
+    strict=True,
+    reason="the single path's straight-segment parallel flow gives "
+    "w = c/r along each segment, not the kinematic field: the times are fitted "
+    "exactly (F = 0) on the wrong path, 30-80 % off in speed 30-70 mm off the axis",
+)
 def test_single_path_off_the_axis_axisymmetric():
     g, Q = HalfCylinderGeometry(0.325, 0.0), 4.97e-4
     field = _field(g, Q, np.linspace(0.0, 0.3, 13))
@@ -108,9 +135,12 @@ def test_single_path_off_the_axis_axisymmetric():
     np.testing.assert_allclose(v, velocity(g, r0, np.full(3, 0.6), Q, B)[1], rtol=0.15)
 
 
-@pytest.mark.xfail(strict=True, reason="planar single path: on a straight segment continuity "
-                   "makes w constant, so the path cannot speed up as it converges on the outlet; "
-                   "the fitted speeds are ~50 % above the field's even on the axis")
+@pytest.mark.xfail(
+    strict=True,
+    reason="planar single path: on a straight segment continuity "
+    "makes w constant, so the path cannot speed up as it converges on the outlet; "
+    "the fitted speeds are ~50 % above the field's even on the axis",
+)
 def test_single_path_planar():
     g, Q = PlanarGeometry(0.65, 0.325, 0.0), 1e-3
     field = _field(g, Q, np.linspace(-0.3, 0.3, 25))
@@ -123,6 +153,7 @@ def test_jump_preserving_field():
     """The jump interpolation holds each side's own trend up to the interval's middle (Fig. 8.12):
     Table 8.1 level 1 between r = 60 mm (2.6 s) and 120 mm (157 s)."""
     from analysis.thesis.tables import load_table_8_1
+
     t = load_table_8_1()
     f = ResidenceField.from_grid(t["z_m"], t["r_m"], t["residence_s"], 246.0, mode="jump")
     lin = f.with_mode("bilinear")
@@ -139,6 +170,7 @@ def test_varying_rate_7_21():
     constant rate leaves them unchanged, and q(t) = q0 (1 + t / T) maps a time t to
     t + t^2 / 2T."""
     from analysis.inverse.single_path import _measured
+
     g = HalfCylinderGeometry(0.325, 0.0)
     field = _field(g, 4.97e-4, np.linspace(0.0, 0.3, 13))
     r = np.array([0.05, 0.04, 0.03, 0.0])
@@ -161,13 +193,14 @@ def test_planar_fcb_volume_balance():
     trial whose dQ changes sign."""
     from analysis.inverse.planar_fcb import planar_flow_volume
     from analysis.inverse.single_path import PathFit
+
     g = PlanarGeometry(0.6, 0.3, 0.0)
     z = np.array([0.4, 0.2, 0.0])
     c = 0.1
     left = PathFit(np.array([-c, -c, -c]), z, 0.01, 0.0, None, None, None)
     right = PathFit(np.array([c, c, c]), z, 0.01, 0.0, None, None, None)
     H, beta = 0.6, 45.0
-    h_c = 0.1                                    # rims at +-0.1 m, at height 0.6 m
+    h_c = 0.1  # rims at +-0.1 m, at height 0.6 m
     got = planar_flow_volume(g, left, right, H, h_c, beta)
     # below z0: 2c x 0.4; z0 -> rim (0.4 -> 0.6) the width stays 2c (rims at +-c): 2c x 0.2
     assert got == pytest.approx(2 * c * 0.6, rel=1e-9)
@@ -177,6 +210,7 @@ def test_fully_developed_by_influx():
     """(7.20): the first time within eps_q of q_exit after (1 - psi); the thesis's own numbers
     (8.25)-(8.27), q = 5.83e5 mm^3/s at 20 s, psi = 17.7 %, q_exit = 4.97e5: 3.4 %."""
     from analysis.inverse.single_path import fully_developed_fcb
+
     fd = fully_developed_fcb({10: 3.0e-4, 20: 5.83e-4}, 0.177, 4.97e-4)
     assert fd["time_s"] == 20
     assert fd["checks"][20]["relative_difference"] == pytest.approx(0.034, abs=0.001)

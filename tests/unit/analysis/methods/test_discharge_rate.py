@@ -26,10 +26,16 @@ def test_range_of_differences():
     """3.8: "The difference is in the range of 2.7 % to 31.0 %" - reproduced as 2.6-31.3 % by
     the five correlations printed consistently; (3.7) as printed is dimensionally wrong
     (D/4 where pi/4 belongs, docs/thesis_data.md) and is checked in its corrected form."""
-    errs = [abs(_error(W)) for W in (dr.deming_mehring(D, X, RHO_B, BETA),
-                                     dr.fowler_glastonbury(D, X, RHO_B),
-                                     dr.beverloo(D, X, RHO_B), dr.brown_richards(D, X, RHO_S),
-                                     dr.harmens(D, X, RHO_S, BETA))]
+    errs = [
+        abs(_error(W))
+        for W in (
+            dr.deming_mehring(D, X, RHO_B, BETA),
+            dr.fowler_glastonbury(D, X, RHO_B),
+            dr.beverloo(D, X, RHO_B),
+            dr.brown_richards(D, X, RHO_S),
+            dr.harmens(D, X, RHO_S, BETA),
+        )
+    ]
     assert min(errs) == pytest.approx(0.027, abs=0.005)
     assert max(errs) == pytest.approx(0.310, abs=0.005)
     printed = abs(_error(dr.al_din_gunn(D, X, RHO_B)))

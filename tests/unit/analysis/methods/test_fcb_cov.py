@@ -11,7 +11,9 @@ from silo_io.residence_table import ResidenceTable, geometry_dict
 def test_weighting_formula():
     r = np.array([0.0, 0.06, 0.12, 0.18, 0.24])
     # symmetric neighbours: band centred on the peak
-    assert band_from_peak(r, np.array([1, 10, 30, 10, 1.0]), 0.06) == pytest.approx((0.12, 0.12, 0.03))
+    assert band_from_peak(r, np.array([1, 10, 30, 10, 1.0]), 0.06) == pytest.approx(
+        (0.12, 0.12, 0.03)
+    )
     # r_c = (20 (0.12 - 0.03) + 10 (0.12 + 0.03)) / 30 = 0.11: leans to the inner neighbour
     assert band_from_peak(r, np.array([1, 20, 30, 10, 1.0]), 0.06)[0] == pytest.approx(0.11)
     # peak at the last distance: only the inner neighbour weighs, band's centre at r_p - s/2
@@ -25,14 +27,27 @@ def test_planar_sides_from_pooled_tests():
         for n, x in enumerate((-0.15, -0.10, -0.05, 0.0, 0.05, 0.10, 0.15), start=1):
             base = 10.0 if abs(x) < 0.08 else 100.0
             spread = 0.5 if abs(x) == 0.10 else 0.01
-            rows.append({"test": test, "level": 1, "z_m": 0.1, "offset_m": x, "tracer": n,
-                         "residence_s": base * (1 + spread * (k - 1))})
-    t = ResidenceTable.from_rows(rows, geometry=geometry_dict("planar", width_m=0.4,
-                                                              outlet_centre_m=0.2))
+            rows.append(
+                {
+                    "test": test,
+                    "level": 1,
+                    "z_m": 0.1,
+                    "offset_m": x,
+                    "tracer": n,
+                    "residence_s": base * (1 + spread * (k - 1)),
+                }
+            )
+    t = ResidenceTable.from_rows(
+        rows, geometry=geometry_dict("planar", width_m=0.4, outlet_centre_m=0.2)
+    )
     r = cov_peak(t)
-    assert r.peak_m["left"][0] == pytest.approx(0.10) and r.peak_m["right"][0] == pytest.approx(0.10)
+    assert r.peak_m["left"][0] == pytest.approx(0.10) and r.peak_m["right"][0] == pytest.approx(
+        0.10
+    )
     # equal neighbour CoVs (1 %): centred on the peak, band 0.05 m wide
-    assert r.band_lo_m["right"][0] == pytest.approx(0.075) and r.band_hi_m["right"][0] == pytest.approx(0.125)
+    assert r.band_lo_m["right"][0] == pytest.approx(0.075) and r.band_hi_m["right"][
+        0
+    ] == pytest.approx(0.125)
 
 
 def test_concentric_level_1_band_contains_table_3_6():
@@ -41,7 +56,9 @@ def test_concentric_level_1_band_contains_table_3_6():
     and contains Table 3.6's fully developed FCB radius at z = 100 mm (88.2 mm)."""
     r = cov_peak(load_table_3_3())
     assert r.peak_m["radial"][0] == pytest.approx(0.060)
-    assert r.band_lo_m["radial"][0] <= load_table_3_6()["concentric_m"][0] <= r.band_hi_m["radial"][0]
+    assert (
+        r.band_lo_m["radial"][0] <= load_table_3_6()["concentric_m"][0] <= r.band_hi_m["radial"][0]
+    )
 
 
 def test_pooled_cov_result_is_aligned_to_a_run_missing_a_level():
@@ -51,9 +68,13 @@ def test_pooled_cov_result_is_aligned_to_a_run_missing_a_level():
 
     from analysis.methods.fcb_cov import CovPeakResult
     from analysis.validation.scorecard import _on_levels
-    r = CovPeakResult(z_m=np.array([0.1, 0.2, 0.3]), fcb_m={"left": np.array([1.0, 2.0, 3.0])},
-                      band_lo_m={"left": np.array([0.5, 1.5, 2.5])},
-                      band_hi_m={"left": np.array([1.5, 2.5, 3.5])})
+
+    r = CovPeakResult(
+        z_m=np.array([0.1, 0.2, 0.3]),
+        fcb_m={"left": np.array([1.0, 2.0, 3.0])},
+        band_lo_m={"left": np.array([0.5, 1.5, 2.5])},
+        band_hi_m={"left": np.array([1.5, 2.5, 3.5])},
+    )
     a = _on_levels(r, np.array([0.1, 0.3]))
     np.testing.assert_array_equal(a.fcb_m["left"], [1.0, 3.0])
     np.testing.assert_array_equal(a.band_hi_m["left"], [1.5, 3.5])

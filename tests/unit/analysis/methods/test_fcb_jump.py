@@ -30,10 +30,19 @@ def _planar_table(axis_shift: float) -> ResidenceTable:
         for n, x in enumerate(np.arange(-0.2, 0.2001, 0.05), start=1):
             off = float(x) - axis_shift
             t = (5.0 if abs(off) < 0.12 else 100.0) + z
-            rows.append({"test": "S", "level": level, "z_m": z, "offset_m": off, "tracer": n,
-                         "residence_s": None if (n == 1 and level == 1) else t})
-    return ResidenceTable.from_rows(rows, geometry=geometry_dict("planar", width_m=0.5,
-                                                                 outlet_centre_m=0.25))
+            rows.append(
+                {
+                    "test": "S",
+                    "level": level,
+                    "z_m": z,
+                    "offset_m": off,
+                    "tracer": n,
+                    "residence_s": None if (n == 1 and level == 1) else t,
+                }
+            )
+    return ResidenceTable.from_rows(
+        rows, geometry=geometry_dict("planar", width_m=0.5, outlet_centre_m=0.25)
+    )
 
 
 def test_planar_branches_and_blank_tracers():

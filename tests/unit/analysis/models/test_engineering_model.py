@@ -22,7 +22,9 @@ WIDE = PlanarGeometry(100.0, 50.0)
 ROUND = AxisymmetricGeometry(50.0)
 
 
-@pytest.mark.parametrize("geom,kind,factor", [(WIDE, "planar", 2 / 3), (ROUND, "axisymmetric", 0.5)])
+@pytest.mark.parametrize(
+    "geom,kind,factor", [(WIDE, "planar", 2 / 3), (ROUND, "axisymmetric", 0.5)]
+)
 def test_semi_infinite_residence_times(geom, kind, factor):
     """Integrated trajectories give T = (2/3) z/w (planar) and z/(2w) (axisymmetric) within
     1e-4 (solve_ivp rtol 1e-7; the start heights are far below the surface)."""
@@ -30,15 +32,34 @@ def test_semi_infinite_residence_times(geom, kind, factor):
     s0 = np.array([0.0, 0.02, 0.05, 0.08])
     z0 = np.array([0.5, 0.5, 0.8, 1.2])
     d = Discharge(q, 1e9)
-    p = predict(geom, s0, z0, B_m=B, top_layer_m=0.0, fill_height_m=20.0, repose_deg=30.0,
-                discharge=d, rtol=1e-7)
+    p = predict(
+        geom,
+        s0,
+        z0,
+        B_m=B,
+        top_layer_m=0.0,
+        fill_height_m=20.0,
+        repose_deg=30.0,
+        discharge=d,
+        rtol=1e-7,
+    )
     rate = q / geom.fraction if kind == "axisymmetric" else q
     _, w = semi_infinite_velocity(kind, s0, z0, rate, B)
     np.testing.assert_allclose(p.residence_s, factor * z0 / w, rtol=1e-4)
     assert not p.caught.any()
     # the path follows s = s0 sqrt(z/z0) (8.9)
-    paths = predict(geom, s0[2:3], z0[2:3], B_m=B, top_layer_m=0.0, fill_height_m=20.0,
-                    repose_deg=30.0, discharge=d, rtol=1e-7, paths=True).paths[0]
+    paths = predict(
+        geom,
+        s0[2:3],
+        z0[2:3],
+        B_m=B,
+        top_layer_m=0.0,
+        fill_height_m=20.0,
+        repose_deg=30.0,
+        discharge=d,
+        rtol=1e-7,
+        paths=True,
+    ).paths[0]
     s, z = paths[:, 0], paths[:, 1]
     np.testing.assert_allclose(s, s0[2] * np.sqrt(z / z0[2]), atol=1e-6)
 
@@ -54,7 +75,9 @@ def test_crater_depth_cylinder_5_1_and_5_2():
     for V in (0.2 * V_wall, 0.9 * V_wall):
         assert c.depth(V) == pytest.approx((3 * 2 * V / (math.pi / t**2)) ** (1 / 3), rel=1e-5)
     for V in (1.5 * V_wall, 0.1):
-        assert c.depth(V) == pytest.approx((2 * V + 2 / 3 * math.pi * R**3 * t) / (math.pi * R**2), rel=1e-5)
+        assert c.depth(V) == pytest.approx(
+            (2 * V + 2 / 3 * math.pi * R**3 * t) / (math.pi * R**2), rel=1e-5
+        )
 
 
 def test_crater_depth_planar_central_outlet():
@@ -72,15 +95,31 @@ def test_top_layer_catches_and_rolls_to_the_axis():
     sooner than one lower down that waits for the kinematic field (the 'peak' of 6.3)."""
     g = HalfCylinderGeometry(0.325, 0.065)
     d = Discharge(4.97e-4, 246.0)
-    p = predict(g, [0.3, 0.3, 0.0], [0.8, 0.3, 0.8], B_m=0.0066, top_layer_m=0.1,
-                fill_height_m=0.87, repose_deg=34.0, discharge=d)
+    p = predict(
+        g,
+        [0.3, 0.3, 0.0],
+        [0.8, 0.3, 0.8],
+        B_m=0.0066,
+        top_layer_m=0.1,
+        fill_height_m=0.87,
+        repose_deg=34.0,
+        discharge=d,
+    )
     assert list(p.caught) == [True, True, True]
     assert p.residence_s[0] < p.residence_s[1]
     # the centre-line particle (caught at once: it is within h_t of the apex) leaves on the axis
     assert p.caught_at_s[2] == 0.0
     # no top layer: the same wall particle is caught only when the surface itself reaches it
-    p0 = predict(g, [0.3], [0.8], B_m=0.0066, top_layer_m=0.0, fill_height_m=0.87,
-                 repose_deg=34.0, discharge=d)
+    p0 = predict(
+        g,
+        [0.3],
+        [0.8],
+        B_m=0.0066,
+        top_layer_m=0.0,
+        fill_height_m=0.87,
+        repose_deg=34.0,
+        discharge=d,
+    )
     assert p0.caught_at_s[0] > p.caught_at_s[0]
 
 
@@ -94,7 +133,8 @@ def test_varying_rate_maps_time_through_discharged_volume():
     const = predict(g, s0, z0, discharge=Discharge(q0, T), **kw)
 
     def q(t):
-        return q0 * (1 + t / T)                    # V(t) = q0 (t + t^2 / 2T)
+        return q0 * (1 + t / T)  # V(t) = q0 (t + t^2 / 2T)
+
     var = predict(g, s0, z0, discharge=Discharge(q, T), **kw)
     V = q0 * const.residence_s
     expect = T * (-1 + np.sqrt(1 + 2 * V / (q0 * T)))
@@ -110,8 +150,9 @@ def test_eccentric_planar_outlet():
     d = Discharge(1.5e-3, 300.0)
     s = np.array([0.0, -0.08, 0.08, 0.3, 0.5])
     z = np.array([0.4, 0.4, 0.4, 0.6, 0.75])
-    kw = dict(B_m=0.006, top_layer_m=0.05, fill_height_m=0.8, repose_deg=32.0, discharge=d,
-              rtol=1e-8)
+    kw = dict(
+        B_m=0.006, top_layer_m=0.05, fill_height_m=0.8, repose_deg=32.0, discharge=d, rtol=1e-8
+    )
     p, m = predict(left, s, z, **kw), predict(right, -s, z, **kw)
     assert p.residence_s[0] < np.nanmin(p.residence_s[1:])
     np.testing.assert_allclose(p.residence_s, m.residence_s, rtol=1e-6)
@@ -120,8 +161,16 @@ def test_eccentric_planar_outlet():
 
 def test_bad_start_height():
     with pytest.raises(ValueError, match="z0_m: expected start heights inside the fill"):
-        predict(HalfCylinderGeometry(0.325), [0.1], [0.9], B_m=0.0066, top_layer_m=0.1,
-                fill_height_m=0.87, repose_deg=34.0, discharge=Discharge(4.97e-4, 246.0))
+        predict(
+            HalfCylinderGeometry(0.325),
+            [0.1],
+            [0.9],
+            B_m=0.0066,
+            top_layer_m=0.1,
+            fill_height_m=0.87,
+            repose_deg=34.0,
+            discharge=Discharge(4.97e-4, 246.0),
+        )
 
 
 def test_discharge_from_record_recovers_a_cubic_rate_and_stays_non_negative():

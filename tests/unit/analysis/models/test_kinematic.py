@@ -16,8 +16,11 @@ from analysis.models import kinematic as K
 from analysis.models.kinematic import semi_infinite_velocity, series_terms, velocity
 
 B = 0.0066
-PLANAR = [PlanarGeometry(0.65, 0.325), PlanarGeometry(0.65, 0.2, 0.05),   # centred, off-centre
-          PlanarGeometry(0.65, 0.0325, 0.065)]                            # at the wall
+PLANAR = [
+    PlanarGeometry(0.65, 0.325),
+    PlanarGeometry(0.65, 0.2, 0.05),  # centred, off-centre
+    PlanarGeometry(0.65, 0.0325, 0.065),
+]  # at the wall
 HALF = HalfCylinderGeometry(0.325, 0.065)
 
 
@@ -43,8 +46,10 @@ def test_axisymmetric_flux_through_every_level(z):
 
 def _continuity(g, s, z, h=1e-6):
     """Residual of the continuity equation by central differences, relative to |dw/dz|."""
+
     def f(ss, zz):
         return velocity(g, ss, zz, 1e-3, B, tol=1e-12)
+
     u_p, _ = f(s + h, z)
     u_m, _ = f(s - h, z)
     _, w_p = f(s, z + h)
@@ -62,8 +67,11 @@ def test_continuity_residual(g):
     """du/ds (+ u/s) - dw/dz = 0 at points on both representations (images near the outlet,
     series above): residual below 1e-5 of the largest |dw/dz| (central differences, h = 1 um,
     truncation and round-off both ~1e-7 here)."""
-    s = np.array([0.01, 0.05, 0.1, 0.2]) if not isinstance(g, PlanarGeometry) else \
-        np.array([-0.1, -0.02, 0.01, 0.05, 0.2]) + 0.0 * g.outlet_centre_m
+    s = (
+        np.array([0.01, 0.05, 0.1, 0.2])
+        if not isinstance(g, PlanarGeometry)
+        else np.array([-0.1, -0.02, 0.01, 0.05, 0.2]) + 0.0 * g.outlet_centre_m
+    )
     lo, hi = (0.0, g.radius_m) if not isinstance(g, PlanarGeometry) else g.wall_offsets_m
     s = s[(s > lo + 1e-3) & (s < hi - 1e-3)]
     for z in (0.03, 0.3, 1.5):
@@ -75,7 +83,10 @@ def test_kinematic_relation():
     for g in (PLANAR[1], HALF):
         s, z, h = np.array([0.03, 0.08, 0.15]), 0.4, 1e-6
         u, _ = velocity(g, s, z, 1e-3, B, tol=1e-12)
-        dw = (velocity(g, s + h, z, 1e-3, B, tol=1e-12)[1] - velocity(g, s - h, z, 1e-3, B, tol=1e-12)[1]) / (2 * h)
+        dw = (
+            velocity(g, s + h, z, 1e-3, B, tol=1e-12)[1]
+            - velocity(g, s - h, z, 1e-3, B, tol=1e-12)[1]
+        ) / (2 * h)
         np.testing.assert_allclose(u, B * dw, rtol=1e-6)
 
 

@@ -23,21 +23,37 @@ from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_di
 
 
 def _table(geom_header, exp, s, z, t):
-    rows = [{"test": "M", "level": int(round(zz * 10)), "z_m": zz, "offset_m": ss, "tracer": i + 1,
-             "residence_s": None if not np.isfinite(tt) else tt}
-            for i, (ss, zz, tt) in enumerate(zip(s, z, t))]
+    rows = [
+        {
+            "test": "M",
+            "level": int(round(zz * 10)),
+            "z_m": zz,
+            "offset_m": ss,
+            "tracer": i + 1,
+            "residence_s": None if not np.isfinite(tt) else tt,
+        }
+        for i, (ss, zz, tt) in enumerate(zip(s, z, t))
+    ]
     return ResidenceTable.from_rows(rows, geometry=geom_header, experiment=exp)
 
 
 @pytest.fixture(scope="module")
 def planar_case():
     g = PlanarGeometry(0.4, 0.2, 0.07)
-    exp = experiment_dict(fill_height_m=0.45, discharge_rate_m3_s=0.02, discharge_time_s=7.0,
-                          angle_of_repose_deg=33.0)
+    exp = experiment_dict(
+        fill_height_m=0.45, discharge_rate_m3_s=0.02, discharge_time_s=7.0, angle_of_repose_deg=33.0
+    )
     S, Z = np.meshgrid(np.linspace(-0.18, 0.18, 7), np.arange(1, 5) / 10)
     true = dict(B_m=0.012, top_layer_m=0.05)
-    p = predict(g, S.ravel(), Z.ravel(), fill_height_m=0.45, repose_deg=33.0,
-                discharge=Discharge(0.02, 7.0), **true)
+    p = predict(
+        g,
+        S.ravel(),
+        Z.ravel(),
+        fill_height_m=0.45,
+        repose_deg=33.0,
+        discharge=Discharge(0.02, 7.0),
+        **true,
+    )
     hdr = geometry_dict("planar", width_m=0.4, outlet_centre_m=0.2, outlet_width_m=0.07)
     return g, _table(hdr, exp, S.ravel(), Z.ravel(), p.residence_s), true
 
@@ -57,11 +73,22 @@ def test_fit_intervals_cover_with_noise(planar_case):
     g, table, true = planar_case
     rng = np.random.default_rng(3)
     noisy = ResidenceTable.from_rows(
-        [{"test": "M", "level": int(lv), "z_m": z, "offset_m": s, "tracer": int(k),
-          "residence_s": None if not np.isfinite(t) else t + rng.normal(0, 0.05)}
-         for lv, z, s, k, t in zip(table.level, table.z_m, table.offset_m, table.tracer,
-                                  table.residence_s)], geometry=table.geometry,
-        experiment=table.experiment)
+        [
+            {
+                "test": "M",
+                "level": int(lv),
+                "z_m": z,
+                "offset_m": s,
+                "tracer": int(k),
+                "residence_s": None if not np.isfinite(t) else t + rng.normal(0, 0.05),
+            }
+            for lv, z, s, k, t in zip(
+                table.level, table.z_m, table.offset_m, table.tracer, table.residence_s
+            )
+        ],
+        geometry=table.geometry,
+        experiment=table.experiment,
+    )
     params, _ = fit_engineering_model(noisy, g, B0_m=0.009, top_layer0_m=0.03)
     assert abs(params["B_m"] - true["B_m"]) < 3 * params["B_m_stderr"]
     assert 1.96 < params["B_m_ci95"] / params["B_m_stderr"] < 2.1
@@ -71,6 +98,7 @@ def test_fit_raises_without_data(planar_case):
     g, table, _ = planar_case
     empty = table.select(np.zeros(len(table), bool))
     from analysis.core.tracer_groups import AnalysisInputError
+
     with pytest.raises(AnalysisInputError, match="engineering-model fit: the table has no rows"):
         fit_engineering_model(empty, g)
 
@@ -81,16 +109,18 @@ def test_centre_line_method_axisymmetric_and_planar():
     B, q = 0.0066, 4.97e-4
     half = HalfCylinderGeometry(0.325, 0.065)
     T = 2 * math.pi * B * z**2 / (q / 0.5)
-    exp = experiment_dict(fill_height_m=0.87, discharge_rate_m3_s=q, discharge_time_s=1e4,
-                          angle_of_repose_deg=34.0)
+    exp = experiment_dict(
+        fill_height_m=0.87, discharge_rate_m3_s=q, discharge_time_s=1e4, angle_of_repose_deg=34.0
+    )
     t = _table(geometry_dict("half-cylinder", radius_m=0.325), exp, np.zeros(5), z, T)
     p, res = centre_line_B(t, half)
     assert p["B_m"] == pytest.approx(B, rel=1e-6)
     np.testing.assert_allclose(p["B_per_level"]["B_m"], B, rtol=1e-6)
     Q = 0.02
     T = 2 / 3 * z**1.5 * np.sqrt(4 * math.pi * B) / Q
-    exp = experiment_dict(fill_height_m=0.87, discharge_rate_m3_s=Q, discharge_time_s=1e4,
-                          angle_of_repose_deg=34.0)
+    exp = experiment_dict(
+        fill_height_m=0.87, discharge_rate_m3_s=Q, discharge_time_s=1e4, angle_of_repose_deg=34.0
+    )
     t = _table(geometry_dict("planar", width_m=5.0, outlet_centre_m=2.5), exp, np.zeros(5), z, T)
     p, _ = centre_line_B(t, PlanarGeometry(5.0, 2.5))
     assert p["B_m"] == pytest.approx(B, rel=1e-6)
@@ -100,7 +130,7 @@ def test_model_fcb_definitions():
     half = HalfCylinderGeometry(0.325, 0.065)
     z = np.array([0.05, 0.1])
     B, q = 0.0066, 4.97e-4
-    expect = np.sqrt(4 * B * z * math.log(100))          # semi-infinite, far from the wall
+    expect = np.sqrt(4 * B * z * math.log(100))  # semi-infinite, far from the wall
     np.testing.assert_allclose(fcb_flux_streamline(half, z, q, B)["radial"], expect, rtol=1e-4)
     np.testing.assert_allclose(fcb_centre_line_fraction(half, z, q, B)["radial"], expect, rtol=1e-4)
     # the trajectory-type FCB widens with B (6.5.1) and is nearly insensitive to h_t (6.5.2)

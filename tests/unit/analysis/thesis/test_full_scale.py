@@ -17,7 +17,7 @@ from analysis.thesis.tables import load_table_4_2, thesis_facts
 @pytest.fixture(scope="module")
 def pcb():
     t = load_table_4_2()
-    return t.select(np.isfinite(t.residence_s))   # detected markers only (report, 4.4)
+    return t.select(np.isfinite(t.residence_s))  # detected markers only (report, 4.4)
 
 
 def test_jump_rule_levels_1_to_3(pcb):
@@ -26,10 +26,12 @@ def test_jump_rule_levels_1_to_3(pcb):
     assert (jr.inner_m["radial"][0], jr.outer_m["radial"][0]) == (rings[1], rings[2])
     for k in (1, 2):
         assert (jr.inner_m["radial"][k], jr.outer_m["radial"][k]) == (rings[2], rings[3])
+
     # the ring means give the thesis's differences within 0.01 hr (its rounding)
     def mean(lv, ring):
         m = (pcb.level == lv) & (pcb.ring == ring)
         return pcb.residence_s[m].mean() / 3600
+
     assert mean(1, 3) - mean(1, 2) == pytest.approx(3.28, abs=0.01)
     assert mean(2, 4) - mean(2, 3) == pytest.approx(2.22, abs=0.01)
     assert mean(3, 4) - mean(3, 3) == pytest.approx(1.93, abs=0.01)
@@ -45,4 +47,5 @@ def test_geometry_is_the_full_cylinder(pcb):
     assert g.kind == "axisymmetric" and g.radius_m == 2.1 and g.outlet_diameter_m == 0.48
     # its level fill holds what (6.3) starts from: pi 2.1^2 6.35 = 87.98 m^3 (88.2 in (6.3))
     from analysis.methods.dilation import fill_volume
+
     assert fill_volume(g, 6.35) == pytest.approx(88.2, rel=0.003)

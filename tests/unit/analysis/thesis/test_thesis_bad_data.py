@@ -80,7 +80,9 @@ def test_pcb_duplicated_marker():
 
 def test_pcb_more_markers_than_seeded():
     # ring 0.092 m had 4 holes (Sec. 4.2.3): a 5th time at level 3 is impossible
-    msg = _pcb_error(PCB.replace("0.092,4,,,0.30,,,,1.19", "0.092,4,,,0.30,,,,1.19\n0.092,5,,,0.31,,,,", 1))
+    msg = _pcb_error(
+        PCB.replace("0.092,4,,,0.30,,,,1.19", "0.092,4,,,0.30,,,,1.19\n0.092,5,,,0.31,,,,", 1)
+    )
     assert "column level3_hr: more than 4 markers on ring 0.092 m" in msg
 
 

@@ -32,9 +32,23 @@ from analysis.thesis.tables import (
 
 #: Table 4.3 cells outside 2 % that rounding Table 4.2 to 0.01 hr explains (the bound of
 #: cov_rounding_bound_pct, plus the 0.005 point of the printed CoV's own rounding)
-ROUNDING_4_3 = {(2, "cov", 4), (2, "cov", 5), (3, "cov", 1), (3, "cov", 2), (3, "cov", 4),
-                (4, "cov", 4), (4, "cov", 5), (5, "cov", 1), (5, "cov", 5), (6, "cov", 1),
-                (6, "cov", 2), (6, "cov", 4), (6, "cov", 5), (7, "cov", 1), (7, "cov", 2)}
+ROUNDING_4_3 = {
+    (2, "cov", 4),
+    (2, "cov", 5),
+    (3, "cov", 1),
+    (3, "cov", 2),
+    (3, "cov", 4),
+    (4, "cov", 4),
+    (4, "cov", 5),
+    (5, "cov", 1),
+    (5, "cov", 5),
+    (6, "cov", 1),
+    (6, "cov", 2),
+    (6, "cov", 4),
+    (6, "cov", 5),
+    (7, "cov", 1),
+    (7, "cov", 2),
+}
 #: ... and the one it does not: level 4, ring 2 (0.466 m), printed 20.45 %, ours 18.09 %
 UNEXPLAINED_4_3 = {(4, "cov", 2)}
 #: Table 8.1 cells (level, ring) outside 2 % of the mean of Table 3.3 (docs/thesis_data.md)
@@ -82,7 +96,9 @@ def test_table_3_2_from_table_3_1():
     off = {r["key"] for r in compare_cells(printed, ours) if not r["ok"]}
     # the diameters agree; the thickness statistics do not (Table 3.1 has 4.0 and 2.1 mm)
     assert off == {"thickness_max", "thickness_min", "thickness_mean", "thickness_cov"}
-    assert ours["thickness_max"] == pytest.approx(4.0e-3) and ours["thickness_min"] == pytest.approx(2.1e-3)
+    assert ours["thickness_max"] == pytest.approx(4.0e-3) and ours[
+        "thickness_min"
+    ] == pytest.approx(2.1e-3)
 
 
 def test_table_5_2_from_table_5_1():

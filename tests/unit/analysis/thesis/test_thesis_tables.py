@@ -14,21 +14,37 @@ from analysis.thesis.loaders import circle_of, load_table_3_3, load_table_3_4, r
 
 #: (level, statistic, circle) of the Table 3.4 cells our Table 3.3 does not reproduce within 2 %
 DOCUMENTED = {
-    (2, "average", 1), (2, "cov", 1), (2, "stdev", 1),      # Circle 1 at level 2: unexplained
-    (2, "average", 5), (2, "cov", 5),                       # thesis average 215.10 vs data 231.77
-    (3, "cov", 2), (3, "stdev", 2),                         # 2.6-2.8 %
-    (4, "average", 1), (4, "cov", 1), (4, "stdev", 1),
-    (5, "cov", 1), (5, "stdev", 1),
-    (5, "average", 2), (5, "cov", 2), (5, "stdev", 2),      # as if BDC2 tracer 16 (59 s) were left out
-    (5, "cov", 4), (5, "stdev", 4),
-    (8, "cov", 2), (8, "stdev", 2), (8, "stdev", 5),
+    (2, "average", 1),
+    (2, "cov", 1),
+    (2, "stdev", 1),  # Circle 1 at level 2: unexplained
+    (2, "average", 5),
+    (2, "cov", 5),  # thesis average 215.10 vs data 231.77
+    (3, "cov", 2),
+    (3, "stdev", 2),  # 2.6-2.8 %
+    (4, "average", 1),
+    (4, "cov", 1),
+    (4, "stdev", 1),
+    (5, "cov", 1),
+    (5, "stdev", 1),
+    (5, "average", 2),
+    (5, "cov", 2),
+    (5, "stdev", 2),  # as if BDC2 tracer 16 (59 s) were left out
+    (5, "cov", 4),
+    (5, "stdev", 4),
+    (8, "cov", 2),
+    (8, "stdev", 2),
+    (8, "stdev", 5),
 }
 
 
 def test_table_3_3_shape_and_units():
     t = load_table_3_3()
-    assert t.geometry == {"kind": "half-cylinder", "radius_m": 0.325, "outlet_diameter_m": 0.065,
-                          "outlet_offset_m": 0.0}
+    assert t.geometry == {
+        "kind": "half-cylinder",
+        "radius_m": 0.325,
+        "outlet_diameter_m": 0.065,
+        "outlet_offset_m": 0.0,
+    }
     # BDC1 and BDC2: 8 levels x 26 tracers; BDC3: 7 levels (no level-3 row) x 16 seeded tracers
     assert len(t.for_test("BDC1")) == 208 and len(t.for_test("BDC2")) == 208
     assert len(t.for_test("BDC3")) == 7 * 16
@@ -70,7 +86,9 @@ def test_eccentric_tables_and_their_corrections():
     # BDH corrections (data file): BDH1 level 1's last value is the centre, t25 blank;
     # BDH2 level 4 shifted left so t01 = 207 s
     h1 = bdh.select((bdh.test == "BDH1") & (bdh.level == 1))
-    assert h1.residence_s[h1.tracer == 26][0] == 206 and np.isnan(h1.residence_s[h1.tracer == 25][0])
+    assert h1.residence_s[h1.tracer == 26][0] == 206 and np.isnan(
+        h1.residence_s[h1.tracer == 25][0]
+    )
     h2 = bdh.select((bdh.test == "BDH2") & (bdh.level == 4))
     assert h2.residence_s[h2.tracer == 1][0] == 207 and h2.residence_s[h2.tracer == 26][0] == 112
     # physical sense of the offsets: at level 4, BDE's residence time rises with the distance

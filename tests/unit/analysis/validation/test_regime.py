@@ -30,7 +30,7 @@ def test_effective_B_recovers_the_kinematic_point_sink(B):
     Tuzun 1979); the Gaussian fit gives B back within 2 % on a 2 d grid."""
     z = 0.2
     x = (np.arange(-40, 41) + 0.5) * 0.01
-    w = 0.1 / math.sqrt(4 * math.pi * B * z) * np.exp(-x**2 / (4 * B * z))
+    w = 0.1 / math.sqrt(4 * math.pi * B * z) * np.exp(-(x**2) / (4 * B * z))
     assert gaussian_sigma(x, w) ** 2 / (2 * z) == pytest.approx(B, rel=0.02)
 
 
@@ -42,18 +42,24 @@ def test_effective_B_is_nan_without_a_peak():
 def _log_with_surface(z_over_outlet: float, t_end: float) -> RunLog:
     x = (np.arange(40) + 0.5) * 0.01
     z = np.where(np.abs(x - 0.2) < 0.035, z_over_outlet, 0.1)
-    return RunLog(scenario={"discharge": {"time_limit_s": 10.0}},
-                  geometry={"outlet_centre_m": 0.2, "outlet_width_m": 0.07,
-                            "outlet_left_m": 0.165, "outlet_right_m": 0.235},
-                  surface=[{"x_m": x.tolist(), "z_m": z.tolist()}],
-                  summary={"simulated_time_s": t_end})
+    return RunLog(
+        scenario={"discharge": {"time_limit_s": 10.0}},
+        geometry={
+            "outlet_centre_m": 0.2,
+            "outlet_width_m": 0.07,
+            "outlet_left_m": 0.165,
+            "outlet_right_m": 0.235,
+        },
+        surface=[{"x_m": x.tolist(), "z_m": z.tolist()}],
+        summary={"simulated_time_s": t_end},
+    )
 
 
 def test_jam_is_solid_standing_over_the_outlet_after_the_flow_stopped():
     d = 0.01
-    assert jammed(_log_with_surface(0.1, 5.0), d)            # an arch: solid over the outlet
-    assert not jammed(_log_with_surface(0.0, 5.0), d)        # emptied down to the heaps
-    assert not jammed(_log_with_surface(0.1, 10.0), d)       # stopped by the time limit
+    assert jammed(_log_with_surface(0.1, 5.0), d)  # an arch: solid over the outlet
+    assert not jammed(_log_with_surface(0.0, 5.0), d)  # emptied down to the heaps
+    assert not jammed(_log_with_surface(0.1, 10.0), d)  # stopped by the time limit
 
 
 def test_regime_of_the_tiny_run_is_consistent_with_its_summary(tiny_run):
@@ -63,10 +69,11 @@ def test_regime_of_the_tiny_run_is_consistent_with_its_summary(tiny_run):
     log = read_run(out / "run.mcap", particles=False, fields=True)
     r = measure_regime(log)
     s = log.summary
-    assert r.rate_m2_per_s == pytest.approx(s["discharge_rate_m2_per_s"]
-                                            / s["packing_fraction_initial"], rel=1e-12)
+    assert r.rate_m2_per_s == pytest.approx(
+        s["discharge_rate_m2_per_s"] / s["packing_fraction_initial"], rel=1e-12
+    )
     assert r.repose_deg == pytest.approx(s["angle_of_repose_deg"])
-    assert not r.jammed                      # 24 tiny fills, no jam (docs/calibration.md)
+    assert not r.jammed  # 24 tiny fills, no jam (docs/calibration.md)
     assert 0 <= r.stagnant_fraction < 1
     assert 0 < r.regime_number <= 1.0 + 1e-9
     assert r.discharged_fraction == pytest.approx(s["particles_discharged"] / s["particles_filled"])
@@ -85,6 +92,7 @@ def test_silo_regime_command_writes_table_figure_and_json(tiny_run, tmp_path):
     import json
 
     from silo.cli import main
+
     out, _ = tiny_run
     assert main(["regime", str(out / "run.mcap"), "--out", str(tmp_path)]) == 0
     text = (tmp_path / "regime.md").read_text()
@@ -108,6 +116,7 @@ def test_wall_distances_follow_a_hopper_wall():
     """A 30 deg hopper from a 0.1 m outlet at x = 0.15-0.25 m up to the walls of a 0.4 m silo:
     the left wall is the hopper's below its top (x = 0.15 (1 - z / h)), the vertical wall above."""
     from analysis.validation.regime import wall_distances
+
     h = 0.15 / math.tan(math.radians(30))
     segs = [((0, 0), (0, 1)), ((0.4, 0), (0.4, 1)), ((0.15, 0), (0, h)), ((0.25, 0), (0.4, h))]
     d = wall_distances(segs, 0.2, 0.4, [0.0, h / 2, 2 * h])

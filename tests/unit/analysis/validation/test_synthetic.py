@@ -11,11 +11,23 @@ from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_di
 def _table(n=4000):
     rng = np.random.default_rng(0)
     t = rng.uniform(1.0, 10.0, n)
-    t[::10] = np.nan                                      # 10 % never left
-    rows = [{"test": "A", "level": 1 + i // 100, "z_m": 0.1, "offset_m": 0.0, "tracer": i % 100 + 1,
-             "residence_s": None if not np.isfinite(x) else float(x)} for i, x in enumerate(t)]
-    return ResidenceTable.from_rows(rows, geometry=geometry_dict("planar", width_m=1.0),
-                                    experiment=experiment_dict(discharge_time_s=12.0))
+    t[::10] = np.nan  # 10 % never left
+    rows = [
+        {
+            "test": "A",
+            "level": 1 + i // 100,
+            "z_m": 0.1,
+            "offset_m": 0.0,
+            "tracer": i % 100 + 1,
+            "residence_s": None if not np.isfinite(x) else float(x),
+        }
+        for i, x in enumerate(t)
+    ]
+    return ResidenceTable.from_rows(
+        rows,
+        geometry=geometry_dict("planar", width_m=1.0),
+        experiment=experiment_dict(discharge_time_s=12.0),
+    )
 
 
 def test_perfect_model_changes_nothing():

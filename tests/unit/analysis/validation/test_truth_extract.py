@@ -11,8 +11,12 @@ from silo_io.run_log import RunLog
 
 def _log(B_mm, se_mm):
     log = RunLog()
-    log.summary = {"kinematic_B": {"B_m": [None if b is None else b / 1e3 for b in B_mm],
-                                   "stderr_m": [None if s is None else s / 1e3 for s in se_mm]}}
+    log.summary = {
+        "kinematic_B": {
+            "B_m": [None if b is None else b / 1e3 for b in B_mm],
+            "stderr_m": [None if s is None else s / 1e3 for s in se_mm],
+        }
+    }
     return log
 
 
