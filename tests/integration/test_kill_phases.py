@@ -203,3 +203,25 @@ def test_settling_that_hits_its_limit_says_so(tmp_path, capsys):
     assert (
         json.loads((tmp_path / "o2" / "summary.json").read_text())["repeats"][0]["settled"] is False
     )
+
+
+def test_sigkill_in_the_fill_leaves_out_as_it_was_and_a_log_that_says_it_is_truncated(
+    earlier, tmp_path
+):
+    """Killed before a single frame: --out untouched, the hidden staging log holds the
+    scenario and reads as truncated (or, killed before the header was flushed, as empty),
+    never as a finished run; the next run into --out works."""
+    out, before = _copy(earlier, tmp_path)
+    proc = _start(out)
+    stage = tmp_path / f".r.partial-{proc.pid}" / "run.mcap"
+    deadline = time.time() + 60
+    while time.time() < deadline and not stage.exists():
+        time.sleep(0.01)
+    time.sleep(0.3)  # inside the fill (it takes about 2 s)
+    proc.kill()
+    proc.wait(timeout=30)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    info = inspect_run(stage)
+    assert info["integrity"] in ("truncated", "empty"), info
+    assert not info.get("summary") and not info.get("frames")
+    assert _run(out, "--overwrite", "--seed", "3") == 0
