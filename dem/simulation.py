@@ -19,7 +19,7 @@ import platform
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -121,6 +121,59 @@ class _Bodies:
             self.space.remove(b, *b.shapes, *b.constraints)
             self.alive[i] = False
         self._index = None  # removal reorders the native body array
+
+
+@dataclass
+class _DischargeState:
+    """What the discharge carries from step to step and frame to frame (arrays by particle
+    index): the log, the truth grid, the settled positions [m], areas [m^2], exit times [s]
+    (NaN until a particle leaves), and what the frames accumulate."""
+
+    log: RunLogWriter
+    grid: truth.CellGrid
+    x0_m: np.ndarray
+    z0_m: np.ndarray
+    areas_m2: np.ndarray
+    fill_height_m: float
+    tracer_of: dict
+    t_s: float = 0.0
+    discharged_area_m2: float = 0.0
+    phi0: float | None = None  #: packing fraction of the settled bed (first frame)
+    mean_fields: list = field(default_factory=list)  #: per frame: vx, vz, packing fraction
+    frame_discharged: list = field(default_factory=list)  #: per frame: the discharge record
+    pending: list = field(default_factory=list)  #: exits not yet logged
+
+    def __post_init__(self):
+        self.exit_t_s = np.full(len(self.x0_m), np.nan)
+        self.r_eq_m = np.sqrt(self.areas_m2 / np.pi)  # area-equivalent radii [m]
+
+    @property
+    def n(self) -> int:
+        return len(self.x0_m)
+
+    def record_exits(self, gone: np.ndarray) -> None:
+        """Particles ``gone`` (sorted indices) left at ``t_s``."""
+        self.exit_t_s[gone] = self.t_s
+        self.discharged_area_m2 += float(self.areas_m2[gone].sum())
+        self.pending.append(gone)
+
+    def log_exits(self) -> None:
+        """One /exits message for the exits since the last frame (flushed with the frame)."""
+        if not self.pending:
+            return
+        ids = np.concatenate(self.pending)
+        self.log.write_json(
+            C.TOPIC_EXITS,
+            float(self.exit_t_s[ids].max()),
+            {
+                "t_s": self.exit_t_s[ids],
+                "id": ids,
+                "x0_m": self.x0_m[ids],
+                "z0_m": self.z0_m[ids],
+                "tracer": [self.tracer_of.get(int(i), "") for i in ids],
+            },
+        )
+        self.pending.clear()
 
 
 class Simulation:
@@ -354,11 +407,74 @@ class Simulation:
         self, log: RunLogWriter, progress: Progress, settled: np.ndarray, radii: np.ndarray
     ) -> RunResult:
         s = self.scenario
+        d, dt = s.discharge, s.numerics.time_step_s
+        st, space, handle, fb, tracers = self._open_discharge(log, settled, radii)
+        frame_every = max(1, int(round(1.0 / (s.logging.frame_rate_hz * dt))))
+        expected_out = max(1, st.n - _dead_zone_estimate(s, st.fill_height_m))
+        feeder_done = 0.0
+        step = 0
+        last_exit = 0.0
+        t_loop = time.perf_counter()
+        idx, rec = handle.read()
+        stale = False  # rec predates the last removal
+        while True:
+            if step % frame_every == 0:
+                if stale:
+                    idx, rec = handle.read()
+                    stale = False
+                st.log_exits()
+                live = idx >= 0
+                fb.update(idx[live], rec[live, 0], rec[live, 1])
+                self._frame(st, idx, rec)
+                left = int(handle.alive.sum())
+                progress.discharge(st.t_s, left, st.n - left, expected_out)
+                if self.on_frame is not None:
+                    self.on_frame(st.t_s, st.n - left)
+            t = st.t_s
+            if (
+                t >= d.time_limit_s
+                or not handle.alive.any()
+                or (t - last_exit >= d.stop_after_no_exit_s and t >= d.stop_after_no_exit_s)
+            ):
+                break
+            t0 = time.perf_counter()
+            space.step(dt)
+            self.timing["step_s"] += time.perf_counter() - t0
+            self.timing["steps"] += 1
+            step += 1
+            st.t_s = t = step * dt
+            idx, rec = handle.read()
+            self._damp_spin(handle, rec)
+            live = idx >= 0
+            if d.feeder is None:
+                gone = idx[live & (rec[:, 1] < 0.0)]
+            else:
+                # the feeder rate is bulk area; solid area = bulk x packing fraction
+                feeder_done += d.feeder.rate_at(t) * dt * (st.phi0 or PACKING_FRACTION_ESTIMATE)
+                gone = self._feed(idx, rec, feeder_done - st.discharged_area_m2, st.areas_m2)
+            if len(gone):
+                st.record_exits(np.sort(gone))
+                handle.remove(np.sort(gone))
+                last_exit = t
+                stale = True
+        st.log_exits()
+        self.timing["discharge_s"] = time.perf_counter() - t_loop
+        if stale:
+            idx, rec = handle.read()
+        summary = self._finish(st, idx, rec)
+        table = _table(s, tracers, st.exit_t_s, summary, st.frame_discharged)
+        out = np.isfinite(st.exit_t_s)
+        order = np.argsort(st.exit_t_s[out], kind="stable")
+        return RunResult(
+            summary, table, st.exit_t_s[out][order], np.nonzero(out)[0][order], st.x0_m, st.z0_m
+        )
+
+    def _open_discharge(self, log: RunLogWriter, settled: np.ndarray, radii: np.ndarray):
+        """Log the geometry and tracers, rebuild the space from the settled bed; returns
+        (state, space, bodies handle, front/back friction, tracers)."""
+        s = self.scenario
         g, m, d = s.geometry, s.material, s.discharge
-        n = len(radii)
-        dt = s.numerics.time_step_s
         areas = particle_areas(m, radii)
-        r_eq = np.sqrt(areas / np.pi)
         fill_height = float(np.percentile(settled[:, 1] + radii, 99))
         top = max(g.height_m, fill_height + 2 * m.max_diameter_m)
         segs = wall_segments(g, g.height_m)
@@ -379,138 +495,25 @@ class Simulation:
         log.write(C.TOPIC_SCENE, 0.0, C.encode_scene(segs))
 
         # Rebuild the space from the settled bed (faster than the one that ran the fill).
-        space = new_space(s, n)
+        space = new_space(s, len(radii))
         add_walls(space, g, m, top, with_gate=d.feeder is not None)  # the gate stays for a feeder
         bodies = add_particles(space, m, settled, radii)
-        fb = FrontBackFriction(
-            m,
-            add_particle_constraints(space, m, bodies, radii),
-            np.array([b.mass for b in bodies]),
-            radii,
-            g.width_m,
-        )
+        joints = add_particle_constraints(space, m, bodies, radii)
+        fb = FrontBackFriction(m, joints, np.array([b.mass for b in bodies]), radii, g.width_m)
         handle = _Bodies(space, bodies)
 
         tracers = self._seed_tracers(settled, radii)
         log.write_json(C.TOPIC_TRACERS, 0.0, {"tracers": tracers})
-        tracer_of = {tr["id"]: tr["label"] for tr in tracers if tr["id"] is not None}
-
-        grid = truth.CellGrid(g.width_m, top, s.cell_m)
-        x0, z0 = settled[:, 0].copy(), settled[:, 1].copy()
-        exit_t = np.full(n, np.nan)
-        frame_every = max(1, int(round(1.0 / (s.logging.frame_rate_hz * dt))))
-        dead_est = _dead_zone_estimate(s, fill_height)
-        expected_out = max(1, n - dead_est)
-        feeder_done = 0.0
-        step = 0
-        t = 0.0
-        last_exit = 0.0
-        discharged_area = 0.0
-        phi0 = None
-        mean_fields: list[dict] = []
-        # per frame: exits so far and the solid area they carried (the discharge record)
-        frame_discharged: list[dict] = []
-        t_loop = time.perf_counter()
-        idx, rec = handle.read()
-        stale = False  # rec predates the last removal
-        pending: list[np.ndarray] = []  # ids of exits not yet logged
-
-        def log_exits() -> None:
-            """One /exits message for the exits since the last frame (flushed with the frame)."""
-            if pending:
-                ids = np.concatenate(pending)
-                log.write_json(
-                    C.TOPIC_EXITS,
-                    float(exit_t[ids].max()),
-                    {
-                        "t_s": exit_t[ids],
-                        "id": ids,
-                        "x0_m": x0[ids],
-                        "z0_m": z0[ids],
-                        "tracer": [tracer_of.get(int(i), "") for i in ids],
-                    },
-                )
-                pending.clear()
-
-        while True:
-            if step % frame_every == 0:
-                if stale:
-                    idx, rec = handle.read()
-                    stale = False
-                log_exits()
-                live = idx >= 0
-                fb.update(idx[live], rec[live, 0], rec[live, 1])
-                phi0 = self._frame(
-                    log,
-                    grid,
-                    t,
-                    idx,
-                    rec,
-                    x0,
-                    z0,
-                    r_eq,
-                    exit_t,
-                    discharged_area,
-                    phi0,
-                    mean_fields,
-                    frame_discharged,
-                )
-                left = int(handle.alive.sum())
-                progress.discharge(t, left, n - left, expected_out)
-                if self.on_frame is not None:
-                    self.on_frame(t, n - left)
-            if (
-                t >= d.time_limit_s
-                or not handle.alive.any()
-                or (t - last_exit >= d.stop_after_no_exit_s and t >= d.stop_after_no_exit_s)
-            ):
-                break
-            t0 = time.perf_counter()
-            space.step(dt)
-            self.timing["step_s"] += time.perf_counter() - t0
-            self.timing["steps"] += 1
-            step += 1
-            t = step * dt
-            idx, rec = handle.read()
-            self._damp_spin(handle, rec)
-            live = idx >= 0
-            if d.feeder is None:
-                gone = idx[live & (rec[:, 1] < 0.0)]
-            else:
-                # the feeder rate is bulk area; solid area = bulk x packing fraction
-                feeder_done += d.feeder.rate_at(t) * dt * (phi0 or PACKING_FRACTION_ESTIMATE)
-                gone = self._feed(idx, rec, feeder_done - discharged_area, areas)
-            if len(gone):
-                gone = np.sort(gone)
-                exit_t[gone] = t
-                discharged_area += float(areas[gone].sum())
-                handle.remove(gone)
-                last_exit = t
-                pending.append(gone)
-                stale = True
-        log_exits()
-        self.timing["discharge_s"] = time.perf_counter() - t_loop
-        if stale:
-            idx, rec = handle.read()
-        summary = self._finish(
-            log,
-            grid,
-            t,
-            idx,
-            rec,
-            r_eq,
-            exit_t,
-            areas,
-            fill_height,
-            phi0,
-            mean_fields,
-            frame_discharged,
-            n,
+        st = _DischargeState(
+            log=log,
+            grid=truth.CellGrid(g.width_m, top, s.cell_m),
+            x0_m=settled[:, 0].copy(),
+            z0_m=settled[:, 1].copy(),
+            areas_m2=areas,
+            fill_height_m=fill_height,
+            tracer_of={tr["id"]: tr["label"] for tr in tracers if tr["id"] is not None},
         )
-        table = _table(s, tracers, exit_t, summary, frame_discharged)
-        out = np.isfinite(exit_t)
-        order = np.argsort(exit_t[out], kind="stable")
-        return RunResult(summary, table, exit_t[out][order], np.nonzero(out)[0][order], x0, z0)
+        return st, space, handle, fb, tracers
 
     def _feed(self, idx, rec, owed_m2: float, areas: np.ndarray) -> np.ndarray:
         """Controlled discharge: take the lowest particles resting on the gate while the solid
@@ -536,22 +539,11 @@ class Simulation:
         before = np.concatenate([[0.0], np.cumsum(areas[cand])[:-1]])
         return cand[before + areas[cand] / 2 <= owed_m2]
 
-    def _frame(
-        self,
-        log,
-        grid,
-        t,
-        idx,
-        rec,
-        x0,
-        z0,
-        r_eq,
-        exit_t,
-        discharged_area,
-        phi0,
-        mean_fields,
-        frame_discharged,
-    ):
+    def _frame(self, st: _DischargeState, idx: np.ndarray, rec: np.ndarray) -> None:
+        """Log one frame of the ground truth (particles, fields, FCB, surface, dilation,
+        discharge record) and keep its means for B(z)."""
+        log, grid, t, r_eq = st.log, st.grid, st.t_s, st.r_eq_m
+        x0, z0, exit_t = st.x0_m, st.z0_m, st.exit_t_s
         s = self.scenario
         g, m = s.geometry, s.material
         live = idx >= 0
@@ -561,12 +553,13 @@ class Simulation:
             log.write(C.TOPIC_PARTICLES, t, C.encode_particles(t, x, z, vx, vz, r_eq[p], p))
         displaced = np.hypot(x - x0[p], z - z0[p]) > m.diameter_m
         fields = truth.coarse_grain(grid, x, z, vx, vz, r_eq[p], displaced)
-        if phi0 is None:
-            phi0 = truth.initial_packing_fraction(fields)
-        mean_fields.append({k: fields[k] for k in ("vx", "vz", "packing_fraction")})
+        if st.phi0 is None:
+            st.phi0 = truth.initial_packing_fraction(fields)
+        phi0 = st.phi0
+        st.mean_fields.append({k: fields[k] for k in ("vx", "vz", "packing_fraction")})
         n_out = int(np.isfinite(exit_t).sum())
-        frame_discharged.append(
-            {"t_s": t, "discharged": n_out, "discharged_area_m2": discharged_area}
+        st.frame_discharged.append(
+            {"t_s": t, "discharged": n_out, "discharged_area_m2": st.discharged_area_m2}
         )
         if s.logging.fields:
             log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields))
@@ -585,29 +578,17 @@ class Simulation:
                 "filled": len(x0),
                 "discharged": n_out,
                 "remaining": int(live.sum()),
-                "discharged_area_m2": discharged_area,
+                "discharged_area_m2": st.discharged_area_m2,
                 "kinetic_energy_j_per_m": ke,
             },
         )
         log.flush()
-        return phi0
 
-    def _finish(
-        self,
-        log,
-        grid,
-        t,
-        idx,
-        rec,
-        r_eq,
-        exit_t,
-        areas,
-        fill_height,
-        phi0,
-        mean_fields,
-        frame_discharged,
-        n,
-    ) -> dict:
+    def _finish(self, st: _DischargeState, idx: np.ndarray, rec: np.ndarray) -> dict:
+        """The run's summary (logged as /summary and as metadata) from its final state."""
+        log, grid, t, r_eq, exit_t = st.log, st.grid, st.t_s, st.r_eq_m, st.exit_t_s
+        areas, fill_height, phi0, n = st.areas_m2, st.fill_height_m, st.phi0, st.n
+        mean_fields, frame_discharged = st.mean_fields, st.frame_discharged
         s = self.scenario
         g, m = s.geometry, s.material
         live = idx >= 0
