@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import OptimizeResult, least_squares
+from scipy.optimize import OptimizeResult, least_squares, minimize_scalar
 from scipy.stats import t as student_t
 
 from analysis.core.geometry import geometry_from_header
@@ -117,7 +117,7 @@ def fit_engineering_model(
     B0_m: float | None = None,
     top_layer0_m: float | None = None,
     rate=None,
-    starts: int = 3,
+    starts: int = 2,
     **model,
 ) -> tuple[dict, OptimizeResult]:
     """Fit ``B`` [m] (and ``h_t`` [m]) by least squares of the engineering model's residence
@@ -129,16 +129,17 @@ def fit_engineering_model(
     geometry : geometry object (default: from the table's header)
     fit_top_layer : fit h_t too (else it stays at ``top_layer0_m``)
     B0_m, top_layer0_m : starting values (default: the centre-line B, and H / 8)
-    starts : with ``fit_top_layer``, the number of starting h_t (``top_layer0_m`` times 1/2, 1,
-        2, ...): the capture events make the objective piecewise smooth, with local minima;
-        the best of the starts is returned
+    starts : with ``fit_top_layer``, least squares runs from this many of the best points of
+        the profile scan (:func:`_scan_and_refine`: the capture events make the objective
+        piecewise smooth, with local minima, so the scan, not the start, picks the basin)
     rate : discharge rate override (number or callable of t), e.g. (6.4)
     model : overrides of :func:`model_inputs` (``fill_height_m``, ``repose_deg``, ``discharge``)
 
     Returns
     -------
     params : ``B_m``, ``top_layer_m``, their ``_stderr`` and ``_ci95``, ``rms_s`` (root mean
-        square residual [s]), ``n`` (tracers used), ``predicted_s`` and ``measured_s`` arrays
+        square residual [s]), ``n`` (tracers used), ``predicted_s`` and ``measured_s`` arrays,
+        ``search`` (the scan: ``B_m``, ``top_layer_m``, ``rms_s`` per grid point, ``method``)
     result : the ``scipy.optimize.least_squares`` result
     """
     check_usable(table, "engineering-model fit")
@@ -155,14 +156,14 @@ def fit_engineering_model(
         return np.where(np.isfinite(p.residence_s), p.residence_s, t_end)
 
     # parameters in units of their starting values keep the problem well scaled
+    H = inputs["fill_height_m"]
     if fit_top_layer:
         names, scale = ["B_m", "top_layer_m"], np.array([B0_m, h0])
 
         def fun(x):
             return times(x[0] * B0_m, x[1] * h0) - data.residence_s
 
-        bounds = ([1e-3, 0.0], [100.0, inputs["fill_height_m"] / h0])
-        x0s = [np.array([1.0, f]) for f in (1.0, 0.5, 2.0, 0.25, 4.0)[: max(starts, 1)]]
+        bounds = ([1e-3, 0.0], [100.0, H / h0])
     else:
         names, scale = ["B_m"], np.array([B0_m])
 
@@ -170,18 +171,18 @@ def fit_engineering_model(
             return times(x[0] * B0_m, h0) - data.residence_s
 
         bounds = ([1e-3], [100.0])
-        x0s = [np.array([1.0])]
-    res = None
-    for x0 in x0s:
-        x0 = np.minimum(x0, np.asarray(bounds[1]) * 0.999)
-        r = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
-        if r.success and (res is None or r.cost < res.cost):
-            res = r
+    res, search = _scan_and_refine(fun, fit_top_layer, bounds, starts)
     if res is None:
-        raise FitError(f"engineering-model fit did not converge: {r.message}")
+        raise FitError("engineering-model fit did not converge from any start of the scan")
     params = dict(zip(names, (res.x * scale).tolist()))
     params.setdefault("top_layer_m", h0)
     params |= _intervals(res, names, scale)
+    params["search"] = {
+        "B_m": search["x"][:, 0] * B0_m,
+        "top_layer_m": search["x"][:, 1] * h0 if fit_top_layer else np.full(len(search["x"]), h0),
+        "rms_s": search["rms_s"],
+        "method": search["method"],
+    }
     params |= {
         "rms_s": float(np.sqrt(np.mean(res.fun**2))),
         "n": len(data),
@@ -191,6 +192,65 @@ def fit_engineering_model(
         "z_m": data.z_m,
     }
     return params, res
+
+
+#: The profile scan of :func:`fit_engineering_model`: B over 1/4-4 x its start (log-spaced);
+#: with h_t free, h_t at 1/4, 1/2, 1, 2, 4 x its start.
+SCAN_B_FACTORS = np.geomspace(0.25, 4.0, 41)
+SCAN_B_FACTORS_2D = np.geomspace(0.25, 4.0, 13)
+SCAN_H_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+
+
+def _scan_and_refine(fun, two_d: bool, bounds, starts: int) -> tuple[OptimizeResult | None, dict]:
+    """Minimise ``0.5 |fun(x)|^2`` over scaled parameters ``x`` (1 = the start) so that the
+    start does not decide the answer (issue 14 item 1).
+
+    The capture events of the engineering model (a tracer caught by the top flow layer or the
+    crater) make the residence times jump as B moves: the objective is piecewise smooth with
+    several local minima (BDC1-3 at h_t = 0.1 m: 4.7, 6.3 and 7.3 mm; ``docs/models.md``), and
+    a least-squares run stops in the basin it starts in. So: a profile scan over the grid
+    (:data:`SCAN_B_FACTORS`, x :data:`SCAN_H_FACTORS` when h_t is free); with one parameter a
+    bounded scalar search (``scipy.optimize.minimize_scalar``) between the neighbours of each of
+    the scan's three lowest local minima, with two, least squares from the ``starts`` best grid points; then least
+    squares from the best point found (it only takes steps that lower the cost) for the
+    Jacobian the intervals need. Returns that result (None if no run converged) and the scan.
+    """
+    lo, hi = np.asarray(bounds[0], float), np.asarray(bounds[1], float)
+    if two_d:
+        grid = np.array([[b, h] for b in SCAN_B_FACTORS_2D for h in SCAN_H_FACTORS if h <= hi[1]])
+    else:
+        grid = SCAN_B_FACTORS[:, None]
+    grid = np.clip(grid, lo, hi * 0.999)
+
+    def cost(x) -> float:
+        r = fun(np.asarray(x, float))
+        return 0.5 * float(r @ r)
+
+    costs = np.array([cost(x) for x in grid])
+    order = np.argsort(costs, kind="stable")
+    if two_d:
+        picks = [grid[k] for k in order[: max(starts, 1)]]
+        method = "grid scan of B x h_t, least squares from the best grid points"
+    else:
+        # each of the scan's lowest local minima (a basin can be narrower than the grid's
+        # spacing: BDC1-3's lowest ends in a jump) refined between its neighbours
+        c = np.concatenate([[np.inf], costs, [np.inf]])
+        local = [k for k in order if c[k + 1] <= c[k] and c[k + 1] <= c[k + 2]][:3]
+        picks = []
+        for i in local:
+            a, b = grid[max(i - 1, 0), 0], grid[min(i + 1, len(grid) - 1), 0]
+            ms = minimize_scalar(
+                lambda v: cost([v]), bounds=(a, b), method="bounded", options={"xatol": 1e-4}
+            )
+            picks.append(np.array([ms.x]) if ms.fun < costs[i] else grid[i])
+        method = "profile scan of B, bounded scalar search around its three lowest minima"
+    best = None
+    for x0 in picks:
+        r = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
+        if r.success and (best is None or r.cost < best.cost):
+            best = r
+    search = {"x": grid, "rms_s": np.sqrt(2 * costs / max(len(fun(grid[0])), 1)), "method": method}
+    return best, search
 
 
 def _axis_tracers(table: ResidenceTable) -> ResidenceTable:

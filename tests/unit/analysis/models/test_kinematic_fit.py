@@ -145,3 +145,51 @@ def test_model_fcb_definitions():
     g = PlanarGeometry(0.65, 0.2, 0.05)
     f = fcb_flux_streamline(g, [0.5], 1e-3, 0.0066)
     assert f["left"][0] < 0 < f["right"][0] and f["right"][0] > -f["left"][0]
+
+
+# ---------------------------------------------------------------- the fit finds its minimum
+# (issue 14 item 1): the objective is piecewise smooth, so the start must not decide
+
+
+@pytest.mark.parametrize("start", [0.3, 3.0])
+@pytest.mark.parametrize("free_top_layer", [False, True])
+def test_the_fit_recovers_B_from_starts_far_from_the_truth(planar_case, start, free_top_layer):
+    """Manufactured times with B = 12 mm, h_t = 50 mm: the fit gives B back within 1 % from
+    starts of 0.3 and 3 x the truth (h_t held at its truth, or free from 0.3 / 3 x too)."""
+    g, table, true = planar_case
+    h0 = true["top_layer_m"] * (start if free_top_layer else 1.0)
+    params, _ = fit_engineering_model(
+        table, g, B0_m=start * true["B_m"], top_layer0_m=h0, fit_top_layer=free_top_layer
+    )
+    assert params["B_m"] == pytest.approx(true["B_m"], rel=0.01)
+    assert params["rms_s"] < 0.01
+    if free_top_layer:
+        assert params["top_layer_m"] == pytest.approx(true["top_layer_m"], rel=0.05)
+
+
+def test_on_bdc1_3_with_h_t_fixed_the_fit_lands_on_the_minimum_of_a_fine_scan():
+    """BDC1-3 (Table 3.3) at h_t = 0.1 m: the RMS against B has local minima near 4.7, 6.3 and
+    7.3 mm (a single least-squares start stopped at 7.28 mm, RMS 36.8 s). The fit's RMS must
+    be no higher than the lowest point of a 0.02 mm scan over 4-8 mm (to 0.01 s), and its B
+    within one scan step of that point."""
+    from analysis.core.geometry import geometry_from_header
+    from analysis.models.kinematic_fit import _recorded, model_inputs
+    from analysis.thesis.loaders import load_table_3_3
+
+    bdc = load_table_3_3()
+    g = geometry_from_header(bdc.geometry)
+    params, _ = fit_engineering_model(bdc, g, fit_top_layer=False, top_layer0_m=0.1)
+    inputs = model_inputs(bdc)
+    data = _recorded(bdc, inputs["fill_height_m"])
+    t_end = inputs["discharge"].t_end_s
+
+    def rms(B):
+        p = predict(g, data.offset_m, data.z_m, B_m=B, top_layer_m=0.1, **inputs)
+        t = np.where(np.isfinite(p.residence_s), p.residence_s, t_end)
+        return float(np.sqrt(np.mean((t - data.residence_s) ** 2)))
+
+    Bs = np.arange(0.004, 0.008, 0.00002)
+    scan = np.array([rms(B) for B in Bs])
+    k = int(np.argmin(scan))
+    assert params["rms_s"] <= scan[k] + 0.01
+    assert abs(params["B_m"] - Bs[k]) <= 0.00002 + 1e-9
