@@ -64,8 +64,11 @@ def beverloo_2d(D, x, C, k):
     return C * math.sqrt(G) * np.clip(np.asarray(D, float) - k * x, 0, None) ** 1.5
 
 
-def fit_beverloo_2d(D_m, rate_m2_per_s, x_m: float) -> tuple[dict, OptimizeResult]:
+def fit_beverloo_2d(D_m, rate_m2_per_s, x_m: float, x0=(0.6, 1.5)) -> tuple[dict, OptimizeResult]:
     """Fit C and k of the slot form to measured rates at several outlet widths.
+
+    ``x0``: the start (C, k); the rate is linear in C and monotonic in k, so the start does not
+    matter within the bounds (tested from 0.3 and 3 x the answer).
 
     Returns ``({"C", "k", "C_stderr", "k_stderr"}, OptimizeResult)``; raises RuntimeError when
     the fit fails or fewer than three widths are given.
@@ -77,7 +80,7 @@ def fit_beverloo_2d(D_m, rate_m2_per_s, x_m: float) -> tuple[dict, OptimizeResul
         )
     res = least_squares(
         lambda p: beverloo_2d(D, x_m, p[0], p[1]) - Q,
-        x0=[0.6, 1.5],
+        x0=np.clip(np.asarray(x0, float), [1e-6, 0.0], [10.0, D.min() / x_m * 0.999]),
         bounds=([0, 0], [10, D.min() / x_m]),
     )
     if not res.success:

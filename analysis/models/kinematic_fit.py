@@ -274,7 +274,11 @@ def _semi_infinite_volume(geometry, s0, z0, B):
 
 
 def centre_line_B(
-    table: ResidenceTable, geometry=None, inputs: dict | None = None, method: str = "semi-infinite"
+    table: ResidenceTable,
+    geometry=None,
+    inputs: dict | None = None,
+    method: str = "semi-infinite",
+    B0_m: float = 0.005,
 ) -> tuple[dict, OptimizeResult]:
     """The centre-line method: ``B`` [m] from the tracers nearest the outlet axis (module
     docstring). Returns ``params`` with ``B_m``, ``B_m_stderr``, ``B_m_ci95``, ``rms_s`` and
@@ -309,10 +313,11 @@ def centre_line_B(
 
     def fit(sel):
         T = axis.residence_s[sel]
-        # start from the axisymmetric / planar closed form at the mean point
-        B0 = 0.005
+        # one parameter, log B: the semi-infinite times grow monotonically with B (T = 2 pi B
+        # z^2 / q, (2/3) z^1.5 sqrt(4 pi B) / Q), so the start B0_m does not matter (tested
+        # from 0.3 and 3 x the answer, both methods)
         r = least_squares(
-            lambda x: times(math.exp(x[0]), sel) - T, [math.log(B0)], xtol=1e-10, ftol=1e-12
+            lambda x: times(math.exp(x[0]), sel) - T, [math.log(B0_m)], xtol=1e-10, ftol=1e-12
         )
         if not r.success:
             raise FitError(f"centre-line fit did not converge: {r.message}")

@@ -54,3 +54,17 @@ def test_fit_beverloo_2d_recovers_manufactured_constants():
     assert p["k"] == pytest.approx(1.6, abs=3 * p["k_stderr"] + 0.05)
     with pytest.raises(RuntimeError, match="3 or more outlet widths"):
         dr.fit_beverloo_2d(widths[:2], q[:2], x)
+
+
+@pytest.mark.parametrize("factor", [0.3, 3.0])
+def test_fit_beverloo_2d_does_not_depend_on_its_start(factor):
+    """Issue 14 item 1: from 0.3 and 3 x the answer the fit lands on the same C and k (1e-4)."""
+    x = 0.009
+    widths = np.array([0.045, 0.055, 0.065, 0.08, 0.1])
+    q = dr.beverloo_2d(widths, x, 0.62, 1.6) * (
+        1 + 0.01 * np.random.default_rng(0).standard_normal(5)
+    )
+    ref, _ = dr.fit_beverloo_2d(widths, q, x)
+    p, _ = dr.fit_beverloo_2d(widths, q, x, x0=(factor * ref["C"], factor * ref["k"]))
+    assert p["C"] == pytest.approx(ref["C"], rel=1e-4)
+    assert p["k"] == pytest.approx(ref["k"], rel=1e-4)

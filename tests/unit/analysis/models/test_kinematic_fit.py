@@ -193,3 +193,20 @@ def test_on_bdc1_3_with_h_t_fixed_the_fit_lands_on_the_minimum_of_a_fine_scan():
     k = int(np.argmin(scan))
     assert params["rms_s"] <= scan[k] + 0.01
     assert abs(params["B_m"] - Bs[k]) <= 0.00002 + 1e-9
+
+
+@pytest.mark.parametrize("method", ["semi-infinite", "kinematic"])
+@pytest.mark.parametrize("factor", [0.3, 3.0])
+def test_centre_line_B_does_not_depend_on_its_start(method, factor):
+    """Issue 14 item 1: log B from 0.3 and 3 x the answer gives the same B (1e-5)."""
+    z = np.array([0.1, 0.2, 0.3, 0.4, 0.5])
+    B, q = 0.0066, 4.97e-4
+    half = HalfCylinderGeometry(0.325, 0.065)
+    exp = experiment_dict(
+        fill_height_m=0.87, discharge_rate_m3_s=q, discharge_time_s=1e4, angle_of_repose_deg=34.0
+    )
+    T = 2 * math.pi * B * z**2 / (q / 0.5) * (1 + 0.02 * np.sin(np.arange(5)))
+    t = _table(geometry_dict("half-cylinder", radius_m=0.325), exp, np.zeros(5), z, T)
+    ref, _ = centre_line_B(t, half, method=method)
+    p, _ = centre_line_B(t, half, method=method, B0_m=factor * ref["B_m"])
+    assert p["B_m"] == pytest.approx(ref["B_m"], rel=1e-5)
