@@ -126,15 +126,19 @@ def _wait_for_discharge(proc, stage, size=200_000, timeout_s=60):
     assert stage.exists(), "the run never reached its discharge"
 
 
-def test_sigterm_in_discharge_closes_the_log_and_keeps_it(earlier, tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_or_sigterm_in_discharge_keeps_out_and_the_runs_own_log(sig, earlier, tmp_path):
+    """A real signal to a running `silo run`: exit 130, --out as it was, and the run's own
+    log (every frame so far, closed cleanly) under ``r.interrupted-<time>``."""
     out, before = _copy(earlier, tmp_path)
     proc = _start(out)
     _wait_for_discharge(proc, tmp_path / f".r.partial-{proc.pid}" / "run.mcap")
-    proc.send_signal(signal.SIGTERM)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130 and b"interrupted" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     kept = next(tmp_path.glob("r.interrupted-*"))
+    assert str(kept).encode() in err
     log = read_run(kept / "run.mcap", fields=False)
     assert log.seed == 5 and len(log.particles) > 0
 

@@ -2,7 +2,6 @@
 
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -40,43 +39,6 @@ def test_a_file_as_out_is_one_line(tmp_path, capsys):
     assert (
         capsys.readouterr().err.strip() == f"silo: error: --out {f}: is a file; expected a folder"
     )
-
-
-def test_ctrl_c_leaves_the_earlier_run_and_keeps_its_own_log_under_a_name_that_says_so(tmp_path):
-    from silo_io.run_log import read_run
-
-    out = tmp_path / "r"
-    assert _run(out) == 0
-    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "silo",
-            "run",
-            "tiny",
-            "--out",
-            str(out),
-            "--quiet",
-            "--overwrite",
-            "--seed",
-            "5",
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-    stage = tmp_path / f".r.partial-{proc.pid}" / "run.mcap"
-    deadline = time.time() + 60
-    while time.time() < deadline and not (stage.exists() and stage.stat().st_size > 200_000):
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=30)
-    assert proc.returncode == 130
-    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
-    kept = [p for p in tmp_path.iterdir() if p.name.startswith("r.interrupted-")]
-    assert len(kept) == 1 and str(kept[0]) in err.decode()
-    log = read_run(kept[0] / "run.mcap", fields=False)
-    assert log.seed == 5 and len(log.particles) > 0
 
 
 def test_lock_refuses_a_second_writer_and_takes_over_a_stale_lock(tmp_path):
