@@ -118,6 +118,7 @@ def write_report(
                 ["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"]
             )
     rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
+    interval_table(rep, agg)
     level_table(rep, agg["fcb_per_level"])
     level_figure(rep, agg["fcb_per_level"])
     rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
@@ -375,6 +376,45 @@ def error_bar_figure(rep: Report, agg: dict) -> None:
         ax.set_xticks(x, methods)
         ax.set_ylabel("RMS error [particle diameters]")
         ax.legend(fontsize=8)
+
+
+#: the coverage an interval must reach to be called calibrated (issue 14 item 4)
+COVERAGE_TARGET = (0.8, 0.95)
+
+
+def interval_table(rep: Report, agg: dict) -> None:
+    """The FCB intervals' coverage of the truth, pooled over levels, sides and repeats, and
+    their mean width (issue 14 items 2 and 4; :mod:`analysis.methods.intervals`)."""
+    lo, hi = COVERAGE_TARGET
+    rep.section(
+        "FCB intervals: how often they hold the truth",
+        "Each method's stated interval (the jump rule's and the inverted V's bracketing rings, "
+        "the CoV band) against each truth definition: the share of levels and sides, pooled "
+        f"over the repeats, where the truth lies inside; calibrated when it is {lo}-{hi}.",
+    )
+    rows = []
+    for m, defs in agg["fcb"].items():
+        for defn in DEFINITIONS:
+            c = defs[defn].get("coverage", {})
+            if not c.get("interval"):
+                continue
+            share = c["share"]
+            ok = (
+                "yes"
+                if lo <= share <= hi
+                else ("no (too narrow)" if share < lo else "no (too wide)")
+            )
+            rows.append(
+                [
+                    m,
+                    c["interval"],
+                    defn,
+                    f"{share:.2f} ({c['covered']}/{c['n']})" if c["n"] else "-",
+                    _ms(defs[defn]["interval_width_d"], ".1f"),
+                    ok if c["n"] else "-",
+                ]
+            )
+    rep.table(["method", "interval", "truth", "coverage", "width [d]", "calibrated"], rows)
 
 
 def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:

@@ -52,6 +52,7 @@ from analysis.methods.dilation import dilation_from_profiles
 from analysis.methods.fcb_cov import cov_peak
 from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
+from analysis.methods.intervals import coverage, fcb_interval
 from analysis.models.kinematic_fit import (
     FitError,
     centre_line_B,
@@ -103,7 +104,18 @@ def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) 
         e = np.concatenate(errs)
         ok = np.isfinite(e)
         rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
+        interval = fcb_interval(result)
+        cov = (
+            coverage(interval, {b: sides[_branch_side(b)] for b in result.fcb_m})
+            if interval is not None
+            else {"covered": 0, "n": 0, "coverage": math.nan, "width_m": math.nan}
+        )
         out[defn] = {
+            "interval": interval.how if interval is not None else None,
+            "covered": cov["covered"],
+            "covered_n": cov["n"],
+            "coverage": cov["coverage"],
+            "interval_width_d": cov["width_m"] / d,
             "error_m": e,
             "estimate_m": np.concatenate(ests),
             "z_m": np.concatenate(zs),
@@ -379,9 +391,18 @@ def aggregate(scores: list[dict]) -> dict:
     for m in methods:
         out["fcb"][m] = {}
         for defn in scores[0]["fcb"][m]:
+            runs = [s["fcb"][m][defn] for s in scores if m in s["fcb"]]
             out["fcb"][m][defn] = {
-                k: stats([s["fcb"][m][defn][k] for s in scores if m in s["fcb"]])
-                for k in ("rms_d", "rms_half_width", "bias_d", "answered")
+                k: stats([r[k] for r in runs])
+                for k in ("rms_d", "rms_half_width", "bias_d", "answered", "interval_width_d")
+            }
+            # coverage pooled over levels, sides and repeats (issue 14 item 4)
+            covered, n = (sum(r.get(k, 0) for r in runs) for k in ("covered", "covered_n"))
+            out["fcb"][m][defn]["coverage"] = {
+                "covered": covered,
+                "n": n,
+                "share": covered / n if n else math.nan,
+                "interval": runs[0].get("interval") if runs else None,
             }
     out["fcb_per_level"] = per_level(scores, methods)
     out["dilation_error"] = stats([s["dilation"].get("error") for s in scores])

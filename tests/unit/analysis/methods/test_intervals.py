@@ -1,0 +1,95 @@
+"""FCB intervals and their coverage (issue 14 items 2 and 4, analysis.methods.intervals)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.methods.fcb_jump import jump_rule
+from analysis.methods.intervals import FcbInterval, coverage, fcb_interval
+from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+
+
+def _step_table(edge_m: float, rings=(0.0, 0.02, 0.04, 0.06, 0.08, 0.1)):
+    """Markers on rings both sides of the axis at one level: fast inside ``edge_m``, slow
+    outside (a sharp FCB between two rings)."""
+    rows, k = [], 0
+    for side in (-1, 1):
+        for r in rings:
+            if side < 0 and r == 0:
+                continue
+            k += 1
+            rows.append(
+                {
+                    "test": "A",
+                    "level": 1,
+                    "z_m": 0.1,
+                    "offset_m": side * r,
+                    "tracer": k,
+                    "residence_s": 2.0 if r < edge_m else 9.0,
+                }
+            )
+    return ResidenceTable.from_rows(
+        rows,
+        geometry=geometry_dict("planar", width_m=0.3, outlet_centre_m=0.15),
+        experiment=experiment_dict(discharge_time_s=10.0),
+    )
+
+
+def test_the_jump_rule_states_its_bracketing_rings():
+    """An FCB at 50 mm between rings at 40 and 60 mm: the interval is [40, 60] mm each side."""
+    iv = fcb_interval(jump_rule(_step_table(0.05), 10.0))
+    assert iv.how == "bracketing rings"
+    for b in ("left", "right"):
+        np.testing.assert_allclose([iv.lo_m[b][0], iv.hi_m[b][0]], [0.04, 0.06], atol=1e-12)
+
+
+@pytest.mark.parametrize("truth, covered", [(0.05, 2), (0.045, 2), (0.07, 0), (0.03, 0)])
+def test_coverage_counts_truths_inside_the_interval(truth, covered):
+    iv = fcb_interval(jump_rule(_step_table(0.05), 10.0))
+    c = coverage(iv, {"left": np.array([-truth]), "right": np.array([truth])})
+    assert (c["covered"], c["n"]) == (covered, 2)
+    assert c["coverage"] == covered / 2 and c["width_m"] == pytest.approx(0.02)
+
+
+def test_coverage_skips_levels_without_an_interval_or_a_truth():
+    iv = FcbInterval(
+        np.array([0.1, 0.2]), {"r": np.array([0.01, np.nan])}, {"r": np.array([0.03, 0.05])}, "test"
+    )
+    c = coverage(iv, {"r": np.array([0.02, 0.04])})
+    assert (c["covered"], c["n"]) == (1, 1)
+    c = coverage(iv, {"r": np.array([np.nan, 0.04])})
+    assert c["n"] == 0 and math.isnan(c["coverage"]) and math.isnan(c["width_m"])
+
+
+def test_a_result_without_an_interval_states_none():
+    class Fan:
+        z_m, fcb_m = np.array([0.1]), {"left": np.array([0.05])}
+
+    assert fcb_interval(Fan()) is None
+
+
+def test_the_scorecard_table_reads_the_coverage_from_the_result(tmp_path):
+    """The rendered row changes with the aggregate it is given (no number typed into prose)."""
+    from analysis.report.tools import Report
+    from analysis.report.validation import interval_table
+
+    def agg(covered):
+        c = {"covered": covered, "n": 20, "share": covered / 20, "interval": "bracketing rings"}
+        w = {"mean": 3.0, "sd": 0.1, "n": 2}
+        return {
+            "fcb": {
+                "jump rule": {
+                    d: {"coverage": c, "interval_width_d": w}
+                    for d in ("displacement", "relative_speed", "absolute_speed")
+                }
+            }
+        }
+
+    texts = []
+    for covered in (18, 5):
+        rep = Report(tmp_path, "t")
+        interval_table(rep, agg(covered))
+        texts.append("\n".join(rep.md))
+    assert "0.90 (18/20)" in texts[0] and "| yes |" in texts[0]
+    assert "0.25 (5/20)" in texts[1] and "no (too narrow)" in texts[1]
