@@ -199,7 +199,7 @@ class PlanarGeometry:
 
     def cone_volume(self, depth_m: float, angle_deg: float) -> float:
         """Volume of a V-shaped crater of the given depth below the level, apex on the outlet
-        axis, sides at ``angle_deg``, clipped by the walls (planar form of (5.1)) [m^2 x depth]."""
+        axis, sides at ``angle_deg``, clipped by the walls (planar form of Eq. (5.1)) [m^2 x depth]."""
         t = math.tan(math.radians(angle_deg))
         total = 0.0
         for wall in self.wall_offsets_m:
@@ -298,7 +298,7 @@ class AxisymmetricGeometry:
         return float(trapezoid(2 * np.pi * r * np.asarray(w_m_per_s, float), r)) * self.fraction
 
     def cone_volume(self, depth_m: float, angle_deg: float) -> float:
-        """Inverted cone of the given depth at ``angle_deg``, clipped by the wall (5.1) [m^3]."""
+        """Inverted cone of the given depth at ``angle_deg``, clipped by the wall Eq. (5.1) [m^3]."""
         t = math.tan(math.radians(angle_deg))
         reach = min(depth_m / t, self.radius_m)
         # int_0^reach 2 pi r (depth - t r) dr

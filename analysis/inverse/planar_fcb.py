@@ -1,4 +1,4 @@
-"""The thesis's time-dependent FCB (7.16)-(7.17) carried to planar data, so the scorecard can
+"""The thesis's time-dependent FCB Eqs. (7.16)-(7.17) carried to planar data, so the scorecard can
 measure how it does there.
 
 In a planar silo the FCB at time ``T'`` has two branches. Each is fitted as the thesis fits
@@ -81,7 +81,7 @@ def planar_fcb_at_time(
 ) -> PlanarFCB:
     """The planar FCB at one time by the thesis's method (module docstring). ``discharge``
     (a :class:`~analysis.models.engineering_model.Discharge`): a varying rate, the path times then
-    taken by (7.21); ``None``: a constant rate."""
+    taken by Eq. (7.21); ``None``: a constant rate."""
     fractions = np.linspace(0.1, 0.9, 7) if fractions is None else fractions
     lo, hi = geometry.wall_offsets_m
     h_c = float(Crater(geometry, repose_deg, fill_height_m).depth(q_cone))

@@ -5,7 +5,7 @@ signed ``x`` for planar data). Pooled over the tests, each grid node holds the m
 residence time (a marker that never left counts as leaving at the end of discharge, like the
 FCB methods). Two interpolations:
 
-- ``"bilinear"`` (7.1)-(7.2): ``T = sum_i N_i T_i``, ``N_i = (1 + xi_i xi)(1 + eta_i eta)/4`` on
+- ``"bilinear"`` Eqs. (7.1)-(7.2): ``T = sum_i N_i T_i``, ``N_i = (1 + xi_i xi)(1 + eta_i eta)/4`` on
   the four surrounding nodes, i.e. linear in ``s`` and in ``z``. Across the FCB it blends the
   short core times into the long feeding-zone ones, so a core path that crosses the blend sees
   times too long for its position and the inferred fully developed FCB is pulled inward
@@ -87,7 +87,7 @@ class ResidenceField:
         ``V`` the volume ``discharge`` (:class:`~analysis.models.engineering_model.Discharge`) had
         discharged by ``T``. In a kinematic flow that scales with the rate this is the time the
         marker would have taken at the constant rate ``rate_ref`` [m^3/s; planar m^2/s] (the
-        device of (7.21)), so steady methods apply to a varying-rate experiment."""
+        device of Eq. (7.21)), so steady methods apply to a varying-rate experiment."""
         V = np.asarray(discharge.volume_at(np.nan_to_num(self.T_s, nan=0.0)), float)
         T = np.where(np.isfinite(self.T_s), V / rate_ref, np.nan)
         total = float(discharge.volume_at(self.total_time_s)) / rate_ref

@@ -6,13 +6,13 @@ dimensionally consistent form.
 is straight, ``dr/dz = m_i`` on segment ``i`` (node ``i-1`` to node ``i``).
 
 **Speed on a segment.** The thesis assumes the flow near a segment is parallel to it,
-``v_r = m_i v_z`` (7.3). With the downward speed ``w = -v_z``, continuity (7.4) becomes
+``v_r = m_i v_z`` Eq. (7.3). With the downward speed ``w = -v_z``, continuity Eq. (7.4) becomes
 ``m_i (dw/dr + w/r) + dw/dz = 0``, whose characteristics are the lines ``dr/dz = m_i``, along
 which ``d(r w) = 0``. So on segment ``i``
 
 .. math::  w = c_i / r \\quad\\text{(axisymmetric)}, \\qquad w = c_i \\quad\\text{(planar)}
 
-with one constant per segment. The thesis's (7.5)-(7.8) write this constant inside an
+with one constant per segment. The thesis's Eqs. (7.5)-(7.8) write this constant inside an
 exponential of lengths, ``exp(r - ln r - tan(theta) z)``, which has no value in any unit; the
 form above is what continuity gives. The segment's time is then closed-form:
 
@@ -23,12 +23,12 @@ form above is what continuity gives. The segment's time is then closed-form:
 consistent form): ``c_{i+1} = c_i sqrt((1 + m_i^2) / (1 + m_{i+1}^2))``. With the start speed
 ``v_z0`` (``c_1 = v_z0 r_0``, planar ``c_1 = v_z0``) every ``c_i`` follows.
 
-**Fit (7.13).** ``x = [v_z0, r_1 .. r_{n-1}]`` minimises
+**Fit Eq. (7.13).** ``x = [v_z0, r_1 .. r_{n-1}]`` minimises
 ``F = sum_{j=1}^{n} (dt_{0,j} - dt'_{0,j})^2``, the computed against the "measured" moving times
 from the start to each node: ``dt'_{0,j} = (T_0 - T_s) - T_j`` (7.11, 7.15), ``T`` from the
 residence-time field, ``T_s`` the time the starting particle stood still (the nodes below lie in
 the early channel: their particles moved from the start; ``T_n = 0`` at the outlet). With a
-varying rate (7.21) the times are measured in discharged volume over the initial rate,
+varying rate Eq. (7.21) the times are measured in discharged volume over the initial rate,
 ``(V(T) - V(T_s)) / q_0``. Solved with ``scipy.optimize.least_squares`` (bounds keep radii
 inside the silo, speeds positive).
 
@@ -37,7 +37,7 @@ converge and speed up towards the outlet, which real planar flow does. The singl
 kept for planar data only to show that failure (see the tests); use the stream tubes
 (:mod:`analysis.inverse.stream_tubes`).
 
-**Time-dependent FCB (7.16)-(7.17).** The FCB at time ``T'`` is the outermost core path: add
+**Time-dependent FCB Eqs. (7.16)-(7.17).** The FCB at time ``T'`` is the outermost core path: add
 ``r_0`` (at the level where FCB and top layer meet) to the unknowns and require
 ``Q_exit = Q_cone + psi Q_flow``. ``Q_flow`` is the volume inside the FCB: the path's surface of
 revolution up to ``z_0``, then a straight line from ``(r_0, z_0)`` to the crater's rim (the top
@@ -45,7 +45,7 @@ flow layer's lower edge, *assumed* straight), up to the initial surface, less th
 ``Q_cone``. Two solutions: the thesis's trial scan (least squares per trial ``r_0``, the trial
 with the smallest ``|dQ|/Q_exit`` kept, 8.5) and one constrained solve (SLSQP, ``dQ = 0``).
 
-**Fully developed FCB (7.18)-(7.20).** The velocity profile at a level from paths started at
+**Fully developed FCB Eqs. (7.18)-(7.20).** The velocity profile at a level from paths started at
 several radii (``v_z0`` of each), the influx ``q = int_0^{r_FCB} pi r v_z dr`` (half cylinder;
 ``2 pi r`` full), ``q_1 = (1 - psi) q`` against ``q_exit``.
 """
@@ -94,7 +94,7 @@ def node_speeds(geometry, v_z0: float, r, z) -> np.ndarray:
 @dataclass
 class PathFit:
     """One fitted path: ``r_m``, ``z_m`` (nodes, outlet last), ``v_z0`` [m/s], ``F`` [s^2]
-    (7.13), ``measured_s`` and ``computed_s`` (moving times from the start to each node),
+    Eq. (7.13), ``measured_s`` and ``computed_s`` (moving times from the start to each node),
     ``result`` (the scipy result)."""
 
     r_m: np.ndarray
@@ -109,7 +109,7 @@ class PathFit:
 def _measured(
     field: ResidenceField, r, z, T_s: float, discharge: Discharge | None, to_outlet: bool = True
 ):
-    """Moving times from node 0 to each node j >= 1 (7.11, 7.15; (7.21) with a rate). With
+    """Moving times from node 0 to each node j >= 1 (7.11, 7.15; Eq. (7.21) with a rate). With
     ``to_outlet`` the last node is the outlet (time 0); else it is a marker level."""
     if to_outlet:
         T = np.concatenate([field.at_levels_z(r[:-1], z[:-1]), [0.0]])
@@ -161,16 +161,16 @@ def fit_path(
     to_outlet: bool = True,
 ) -> PathFit:
     """Fit the path started at ``(r0_m, z_nodes_m[0])`` through the levels ``z_nodes_m``
-    (descending) to the residence-time field (7.13).
+    (descending) to the residence-time field Eq. (7.13).
 
     ``to_outlet=True`` (default) ends the path at the outlet ``(0, 0)``, so the totals are the
     full residence times and the problem is determined (n residuals, n unknowns).
-    ``to_outlet=False`` is the thesis's own form (8.7): the path ends at the lowest marker level
+    ``to_outlet=False`` is the thesis's own form Eq. (8.7): the path ends at the lowest marker level
     with its radius there free, and the residuals are the times from each node to that last
     node. That leaves one unknown more than residuals: least squares returns the solution
     nearest its start, as the thesis's GRG did, so the result depends on the starting point.
-    ``x0``: starting ``[v_z0, r_1 .. r_n]`` (default: 20 mm/s (8.10) and the semi-infinite path
-    ``r = r_0 sqrt(z / z_0)`` (8.9)). Raises :class:`InverseError` on failure."""
+    ``x0``: starting ``[v_z0, r_1 .. r_n]`` (default: 20 mm/s Eq. (8.10) and the semi-infinite path
+    ``r = r_0 sqrt(z / z_0)`` Eq. (8.9)). Raises :class:`InverseError` on failure."""
     z = np.asarray(z_nodes_m, float)
     if to_outlet:
         z = np.concatenate([z, [0.0]])
@@ -253,7 +253,7 @@ def fcb_at_time(
     constrained: bool = True,
     to_outlet: bool = True,
 ) -> FCBAtTime:
-    """(7.16)-(7.17) at one time: the trial scan over ``r0_trials_m`` and one constrained solve.
+    """Eqs. (7.16)-(7.17) at one time: the trial scan over ``r0_trials_m`` and one constrained solve.
 
     ``q_exit_m3``: volume discharged by then; ``q_cone_m3``: the crater's volume (measured);
     ``dilation``: psi."""
@@ -320,7 +320,7 @@ def velocity_profile(
     to_outlet: bool = True,
 ) -> tuple[np.ndarray, list[PathFit]]:
     """The downward speed [m/s] at the level ``z_nodes_m[0]`` at radii ``r0_m``: each radius's
-    fitted ``v_z0`` (8.21)-(8.24), with the stationary times ``T_s_s`` [s] (8.23)."""
+    fitted ``v_z0`` Eqs. (8.21)-(8.24), with the stationary times ``T_s_s`` [s] Eq. (8.23)."""
     T_s = np.zeros(len(r0_m)) if T_s_s is None else np.asarray(T_s_s, float)
     fits = [
         fit_path(
@@ -338,7 +338,7 @@ def velocity_profile(
 
 
 def influx(geometry, r_m, v_m_s) -> float:
-    """(7.18), (8.25): ``int_0^r pi r v dr`` for the half cylinder (``2 pi r`` for a full one;
+    """Eq. (7.18), Eq. (8.25): ``int_0^r pi r v dr`` for the half cylinder (``2 pi r`` for a full one;
     planar: ``int v ds``) by the trapezoid rule from the axis (the first point's speed held to
     r = 0) [m^3/s]."""
     r = np.concatenate([[0.0], np.asarray(r_m, float)])
@@ -347,7 +347,7 @@ def influx(geometry, r_m, v_m_s) -> float:
 
 
 def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: float) -> dict:
-    """(7.19)-(7.20): ``q_1 = (1 - psi) q`` and ``|q_1 - q_exit| / q_exit``."""
+    """Eqs. (7.19)-(7.20): ``q_1 = (1 - psi) q`` and ``|q_1 - q_exit| / q_exit``."""
     q1 = (1 - dilation) * q_influx_m3_s
     return {
         "q_influx_m3_s": q_influx_m3_s,
@@ -359,9 +359,9 @@ def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: fl
 def fully_developed_fcb(
     influx_by_time: dict, dilation: float, q_exit_m3_s: float, eps_q: float = 0.05
 ) -> dict:
-    """(7.20): the first time whose influx through the chosen level, converted to the packed
+    """Eq. (7.20): the first time whose influx through the chosen level, converted to the packed
     state, is within ``eps_q`` of ``q_exit``: ``{"time_s", "checks"}`` (``time_s`` None when no
-    time qualifies). ``influx_by_time``: ``{T': q [m^3/s]}`` (7.18) inside that time's FCB.
+    time qualifies). ``influx_by_time``: ``{T': q [m^3/s]}`` Eq. (7.18) inside that time's FCB.
     The thesis does not state its ``eps_q``; 5 % is taken here (its 20 s check gave 3.4 %)."""
     checks = {
         t: fully_developed_check(q, dilation, q_exit_m3_s)

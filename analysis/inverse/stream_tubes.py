@@ -24,7 +24,7 @@ inside it (``w = dPsi/dA``). Discretised with ``J`` tubes between streamlines
 
 ``V_j`` the tube's volume below ``z`` (second-order accurate at the tube's middle flux). The
 fluxes sum to the flowing solid's volume rate, the dilation-corrected discharge rate
-``q_exit / (1 - psi)`` (7.19). The unknowns are the streamlines' offsets at the marker levels
+``q_exit / (1 - psi)`` Eq. (7.19). The unknowns are the streamlines' offsets at the marker levels
 (the fan's shape); non-crossing is built in by writing them as cumulative sums of positive
 widths (axisymmetric: of positive areas). The residuals are, at every level and streamline,
 each tube's transit time ``V_j / dPsi_j`` (a flux mean over the tube) minus the flux mean of
@@ -196,7 +196,7 @@ def fit_stream_tubes(
         is sensitive to its start in the fan's outermost tubes, whose lateral spread the times
         determine only weakly)
     flux_share : the share of the flow the fan holds, used only to shape the starting fan
-    stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still (7.15)
+    stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still Eq. (7.15)
     smoothing : weight of the streamlines' curvature penalty (0: none)
     max_nfev : evaluation budget; a fit that runs out of it is returned with ``converged``
         False (noisy synthetic data can leave a flat valley the optimiser crawls along)

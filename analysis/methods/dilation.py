@@ -10,11 +10,11 @@
 
     \\rho_{flow} = \\rho_b (1 - \\psi)                                \\qquad (3.12)
 
-``Q_flow`` is the volume inside the FCB (``geometry.enclosed_volume``, (3.8)) and ``Q_cone``
+``Q_flow`` is the volume inside the FCB (``geometry.enclosed_volume``, Eq. (3.8)) and ``Q_cone``
 the volume displaced below the initial surface (``geometry.displaced_volume``). The thesis's
-(3.10) is the half-cylinder case, ``V_dead = (pi R^2 / 2)(2/3) R tan(beta)``: the solid below a
+Eq. (3.10) is the half-cylinder case, ``V_dead = (pi R^2 / 2)(2/3) R tan(beta)``: the solid below a
 cone at the angle of repose rising from the outlet axis to the wall. Here ``V_dead`` is that cone
-in any geometry (planar: a triangle against each wall, the outlet taken as a line, as in (3.10)).
+in any geometry (planar: a triangle against each wall, the outlet taken as a line, as in Eq. (3.10)).
 Volumes are [m^3] (planar: [m^2] per unit depth), rates per second.
 """
 
@@ -34,21 +34,21 @@ def fill_volume(geometry, fill_height_m: float) -> float:
 def mean_discharge_rate(
     geometry, fill_height_m: float, repose_deg: float, total_time_s: float
 ) -> float:
-    """(3.10): the whole discharge's mean volumetric rate [m^3/s]."""
+    """Eq. (3.10): the whole discharge's mean volumetric rate [m^3/s]."""
     return (
         fill_volume(geometry, fill_height_m) - dead_zone_volume(geometry, repose_deg)
     ) / total_time_s
 
 
 def dilation(q_exit: float, q_cone: float, q_flow: float) -> float:
-    """(3.11): expansive volume strain of the flowing solid [-]."""
+    """Eq. (3.11): expansive volume strain of the flowing solid [-]."""
     if q_flow <= 0:
         raise ValueError(f"q_flow: expected a positive volume inside the FCB, got {q_flow}")
     return (q_exit - q_cone) / q_flow
 
 
 def flowing_bulk_density(bulk_density_kg_m3: float, psi: float) -> float:
-    """(3.12): bulk density of the flowing solid [kg/m^3]."""
+    """Eq. (3.12): bulk density of the flowing solid [kg/m^3]."""
     return bulk_density_kg_m3 * (1 - psi)
 
 
@@ -62,12 +62,12 @@ def dilation_from_profiles(
     initial_surface_z_m: float,
     fcb_right_m=None,
 ) -> dict:
-    """(3.8)-(3.11) from measured profiles at one instant, in any geometry.
+    """Eqs. (3.8)-(3.11) from measured profiles at one instant, in any geometry.
 
     Parameters
     ----------
     geometry : any :class:`~analysis.core.geometry.Geometry` (planar, axisymmetric, half cylinder)
-    q_exit_m3 : volume discharged so far [m^3] (planar: [m^2] per unit depth), e.g. ``q t`` (3.9)
+    q_exit_m3 : volume discharged so far [m^3] (planar: [m^2] per unit depth), e.g. ``q t`` Eq. (3.9)
     fcb_z_m, fcb_m : the FCB as heights [m] and its radius (axisymmetric) or left-branch offset
         (planar, signed) [m] at each height; ``fcb_right_m`` the planar right branch (omitted:
         symmetric, ``fcb_m`` then being the half width)
@@ -76,7 +76,7 @@ def dilation_from_profiles(
 
     Returns
     -------
-    dict with ``q_flow`` (volume inside the FCB, (3.8)), ``q_cone`` (volume displaced below the
+    dict with ``q_flow`` (volume inside the FCB, Eq. (3.8)), ``q_cone`` (volume displaced below the
     initial surface), ``q_exit`` and ``psi`` ((3.11)), volumes in [m^3] (planar per unit depth).
     """
     q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m, fcb_right_m)

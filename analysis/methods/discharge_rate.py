@@ -1,8 +1,8 @@
-"""Discharge-rate correlations (Zhang 1997, 3.8, eqs. (3.1)-(3.7)) and the 2-D Beverloo fit.
+"""Discharge-rate correlations (Zhang 1997, §3.8, Eqs. (3.1)-(3.7)) and the 2-D Beverloo fit.
 
 Mass rates W [kg/s] for a circular outlet of diameter D [m]; x is the mean particle size [m],
 rho_b the bulk and rho_s the particle density [kg/m^3], beta the angle of repose [deg].
-The thesis's rule for its semicircular outlet (3.8): the volumetric rate is 80 % of half the
+The thesis's rule for its semicircular outlet (§3.8): the volumetric rate is 80 % of half the
 circular outlet's (:func:`semicircle_volume_rate`), with rho_b = 0.52 rho_s.
 
 For planar silos the slot form ``Q = C sqrt(g) (D - k x)^1.5`` [m^2/s per unit depth] is fitted
@@ -20,7 +20,7 @@ G = 9.81
 
 
 def deming_mehring(D, x, rho_b, beta_deg, alpha_deg=None):
-    """(3.1), with (3.2) alpha = 180 - 2 beta for a flat bottom when alpha is not given."""
+    """Eq. (3.1), with Eq. (3.2) alpha = 180 - 2 beta for a flat bottom when alpha is not given."""
     a = 180.0 - 2 * beta_deg if alpha_deg is None else alpha_deg
     tb = math.tan(math.radians(beta_deg))
     den = (34.6 + (67.4 + 444 * math.sin(math.radians(a / 2))) * (x / D + 0.130 - 0.161 * tb)) * tb
@@ -28,34 +28,34 @@ def deming_mehring(D, x, rho_b, beta_deg, alpha_deg=None):
 
 
 def fowler_glastonbury(D, x, rho_b):
-    """(3.3) as printed: 0.059 pi D^2 sqrt(2 g D) rho_b (D/x)^0.185 (rho_b outside the root)."""
+    """Eq. (3.3) as printed: 0.059 pi D^2 sqrt(2 g D) rho_b (D/x)^0.185 (rho_b outside the root)."""
     return 0.059 * math.pi * D**2 * math.sqrt(2 * G * D) * rho_b * (D / x) ** 0.185
 
 
 def beverloo(D, x, rho_b, k=1.4, C=0.58):
-    """(3.4): C rho_b sqrt(g) (D - k x)^2.5."""
+    """Eq. (3.4): C rho_b sqrt(g) (D - k x)^2.5."""
     return C * rho_b * math.sqrt(G) * (D - k * x) ** 2.5
 
 
 def brown_richards(D, x, rho_s, k=1.4):
-    """(3.5): (sqrt 2 / 15) pi rho_s sqrt(g) (D - k x)^2.5."""
+    """Eq. (3.5): (sqrt 2 / 15) pi rho_s sqrt(g) (D - k x)^2.5."""
     return math.sqrt(2) / 15 * math.pi * rho_s * math.sqrt(G) * (D - k * x) ** 2.5
 
 
 def harmens(D, x, rho_s, beta_deg):
-    """(3.6)."""
+    """Eq. (3.6)."""
     r = (x / D) ** 1.5
     bracket = 0.505 - 0.160 * math.tan(math.radians(beta_deg)) - 0.38 * r / (0.045 + r)
     return 0.25 * math.pi * D**2 * rho_s * math.sqrt(G * D) * bracket
 
 
 def al_din_gunn(D, x, rho_b, Fp=1.0):
-    """(3.7) as printed: 0.406 Fp rho_b sqrt(g) (D/4) (D - x)^2.5 (D/x)^0.154."""
+    """Eq. (3.7) as printed: 0.406 Fp rho_b sqrt(g) (D/4) (D - x)^2.5 (D/x)^0.154."""
     return 0.406 * Fp * rho_b * math.sqrt(G) * D / 4 * (D - x) ** 2.5 * (D / x) ** 0.154
 
 
 def semicircle_volume_rate(W_circular: float, rho_b: float) -> float:
-    """The thesis's semicircular-outlet rule (3.8): 80 % of half the circular rate [m^3/s]."""
+    """The thesis's semicircular-outlet rule (§3.8): 80 % of half the circular rate [m^3/s]."""
     return 0.8 * 0.5 * W_circular / rho_b
 
 

@@ -7,7 +7,7 @@ The model, as implemented (choices where the thesis is silent are marked *):
 - **Surface.** The fill starts level at ``H``. After a volume ``V`` has left, the surface is an
   inverted cone (planar: a V) at the repose angle ``beta`` with its apex on the outlet axis,
   ``h_c(V)`` below ``H``, clipped by the walls and by the level ``H``; ``h_c`` solves
-  ``geometry.cone_volume(h_c, beta) = V`` ((5.1)-(5.2) for the cylinder; numerically for any
+  ``geometry.cone_volume(h_c, beta) = V`` ((5.1)-Eq. (5.2) for the cylinder; numerically for any
   geometry, so an eccentric planar outlet gets an asymmetric V).
 - **Top flow layer.** A particle is caught when it comes within ``h_t`` (*measured vertically*)
   below the surface's slope line ``H - h_c + tan(beta) |s|``. It then moves instantaneously
@@ -103,7 +103,7 @@ class Discharge:
 
         The record (a load cell's, or the simulator's) is a staircase of single exits, so it is
         smoothed, not interpolated: ``V(t)`` is fitted by least squares with a polynomial of
-        ``degree`` (default 4: the rate is a cubic in ``t``, the form of the thesis's (6.4)) in
+        ``degree`` (default 4: the rate is a cubic in ``t``, the form of the thesis's Eq. (6.4)) in
         Bernstein form on ``[0, t_end_s]`` with ``V(0) = 0`` and non-decreasing coefficients
         (``scipy.optimize.nnls`` on their increments), so the rate is >= 0 everywhere by
         construction. Samples after ``t_end_s`` are ignored.

@@ -25,12 +25,12 @@ outlet::
 (the Gaussian ``exp(-xi^2/4Bz)/sqrt(4 pi B z)`` for a point outlet). Both representations are
 exact; the images are used where ``sqrt(2Bz) < W/4``.
 
-Axisymmetric (5.6), point outlet on the axis of a cylinder of radius R, full-cylinder rate q::
+Axisymmetric Eq. (5.6), point outlet on the axis of a cylinder of radius R, full-cylinder rate q::
 
     w = q/(pi R^2) sum_n J0(l_n r) / J0(l_n R)^2 exp(-l_n^2 B z),   J1(l_n R) = 0, l_1 = 0
     u = B dw/dr = -B q/(pi R^2) sum_n l_n J1(l_n r) / J0(l_n R)^2 exp(-l_n^2 B z)
 
-The thesis's (5.7) drops the factor ``l_n`` that differentiating ``J0(l_n r)`` gives (and has
+The thesis's Eq. (5.7) drops the factor ``l_n`` that differentiating ``J0(l_n r)`` gives (and has
 the opposite sign convention); the form here is the derivative. A half cylinder (the thesis's
 model silo) carries half the full cylinder's flux: its field is the full one for ``q / 0.5``.
 
@@ -188,7 +188,7 @@ def _axi_series(r, z, q, B, R, n):
 def axisymmetric_velocity(
     geometry: AxisymmetricGeometry, r_m, z_m, rate_m3_s: float, B_m: float, tol: float = 1e-6
 ):
-    """``(u, w)`` [m/s] of the axisymmetric kinematic field (5.6) at radii ``r_m`` and heights
+    """``(u, w)`` [m/s] of the axisymmetric kinematic field Eq. (5.6) at radii ``r_m`` and heights
     ``z_m`` [m]; ``rate_m3_s`` is the geometry's rate (a half cylinder's is half the full one)."""
     r, z = _arrays(np.abs(np.asarray(r_m, float)), z_m)
     R = geometry.radius_m

@@ -45,7 +45,7 @@ class FitError(RuntimeError):
 def model_inputs(table: ResidenceTable, rate=None) -> dict:
     """The engineering model's inputs recorded with a table (its ``experiment`` header):
     ``fill_height_m``, ``repose_deg`` and a :class:`Discharge`: ``rate`` if given (e.g. Test
-    PCB's (6.4)), else the header's discharge record when it has one (smoothed by
+    PCB's Eq. (6.4)), else the header's discharge record when it has one (smoothed by
     :meth:`Discharge.from_record`: a feeder's varying rate), else its mean rate."""
     e = table.experiment
     for key in ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg"):
@@ -132,7 +132,7 @@ def fit_engineering_model(
     starts : with ``fit_top_layer``, least squares runs from this many of the best points of
         the profile scan (:func:`_scan_and_refine`: the capture events make the objective
         piecewise smooth, with local minima, so the scan, not the start, picks the basin)
-    rate : discharge rate override (number or callable of t), e.g. (6.4)
+    rate : discharge rate override (number or callable of t), e.g. Eq. (6.4)
     model : overrides of :func:`model_inputs` (``fill_height_m``, ``repose_deg``, ``discharge``)
 
     Returns

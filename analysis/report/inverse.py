@@ -1,5 +1,5 @@
 """Report section: the inverse analysis of chapter 8 on Table 8.1, beside the thesis's numbers
-(Tables 8.2-8.4, (8.17), (8.20), (8.24)-(8.27)), with figures in the manner of Figs 8.3-8.15;
+(Tables 8.2-8.4, Eq. (8.17), Eq. (8.20), Eqs. (8.24)-(8.27)), with figures in the manner of Figs 8.3-8.15;
 and the stream-tube formulation on the same data."""
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from analysis.report.tools import Report, fmt
 from analysis.thesis.loaders import load_table_3_6
 from analysis.thesis.tables import load_inverse_table, load_table_8_1, thesis_facts
 
-#: (8.23): stationary times at level 6 for r0 = 10 ... 150 mm [s]
+#: Eq. (8.23): stationary times at level 6 for r0 = 10 ... 150 mm [s]
 T_S_8_23 = [0, 0, 0, 0, 0, 0, 4, 6, 8, 10, 12, 14, 16, 18, 20]
-#: (8.24): the thesis's level-6 velocity profile [mm/s]
+#: Eq. (8.24): the thesis's level-6 velocity profile [mm/s]
 V_8_24 = [21.4, 21.4, 21.3, 21.3, 20.8, 20.1, 20.1, 19.6, 19.2, 18.8, 17.5, 15.8, 12.0, 9.4, 7.7]
 #: 8.5.1-8.5.2: measured Q_exit and Q_cone at 10 s and 20 s [m^3] (mm^3 in the text)
 VOLUMES = {10: (4.97e-3, 2.65e-3), 20: (9.94e-3, 5.90e-3)}
@@ -54,11 +54,11 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         "(`analysis/inverse/single_path.py`): w = c/r on each straight segment. Two "
         "variants: **to the outlet** (the path ends at the outlet, so the totals are "
         "the full residence times: n residuals for n unknowns, the default) and "
-        "**thesis** (the path ends at level 1, as (8.7): one unknown more than "
+        "**thesis** (the path ends at level 1, as Eq. (8.7): one unknown more than "
         "residuals, so least squares, like the thesis's GRG, returns the solution "
         "nearest its start). Q_flow inside the FCB: the path's surface of revolution, "
         "closed above its top node by a straight line to the crater's rim (an "
-        "assumption: the thesis's (8.8) integrates an FCB profile it does not print).",
+        "assumption: the thesis's §8.8 integrates an FCB profile it does not print).",
     )
     thesis_tables = {10: load_inverse_table("8.2"), 20: load_inverse_table("8.3")}
     thesis_choice = {10: 0.100, 20: 0.150}
@@ -102,7 +102,7 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
             rows.append(row)
         rep.md += [
             f"**FCB at {T} s** (start at level {top}; thesis Table 8.{2 if T == 10 else 3}; "
-            f"radii at levels {top - 1}..1 [mm], v_z0 [mm/s], F [s^2], dQ/Q_exit (8.16)):",
+            f"radii at levels {top - 1}..1 [mm], v_z0 [mm/s], F [s^2], dQ/Q_exit Eq. (8.16)):",
             "",
         ]
         header = ["r0", "thesis v_z0", "thesis radii", "thesis F"]
@@ -152,7 +152,7 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
             ax.legend(fontsize=8)
         with rep.figure(
             f"inverse_fcb_{T}s.png",
-            f"FCB at {T} s: initial (8.9), ours and the "
+            f"FCB at {T} s: initial Eq. (8.9), ours and the "
             f"thesis's (cf. Figs {'8.5-8.6' if T == 10 else '8.9-8.10'})",
             size=(5.5, 6),
         ) as (fig, ax):
@@ -162,7 +162,7 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
                 1000 * np.concatenate([[trials[k]], tt["initial"][k, 1:], [0.0]]),
                 zz,
                 "k:",
-                label="initial (8.9)",
+                label="initial Eq. (8.9)",
             )
             ax.plot(
                 1000 * np.concatenate([[trials[k]], tt["optimum"][k, 1:], [0.0]]),
@@ -189,7 +189,7 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         except InverseError as exc:
             rep.md.append(f"velocity profile ({mode} field): {exc}")
     q_exit = ms["discharge_rate_concentric_m3_s"]
-    # (7.18)-(7.20): the influx through level 6 inside the 10 s and the 20 s FCB (10 s: the
+    # Eqs. (7.18)-(7.20): the influx through level 6 inside the 10 s and the 20 s FCB (10 s: the
     # profile up to that FCB's level-6 radius), the first within eps_q is the fully developed
     r6 = {}
     for T in VOLUMES:
@@ -205,7 +205,7 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
             if (r0 <= r + 1e-9).any()
         }
         numbers[f"fully_developed_{mode}"] = fully_developed_fcb(flux, ms["dilation"], q_exit)
-    rows = [["thesis (8.24)-(8.27)", "21.4 ... 7.7", "5.83e5", "4.80e5", "3.4 %"]]
+    rows = [["thesis Eqs. (8.24)-(8.27)", "21.4 ... 7.7", "5.83e5", "4.80e5", "3.4 %"]]
     for mode, (v, _) in profiles.items():
         chk = fully_developed_check(influx(g, r0, v), ms["dilation"], q_exit)
         numbers[f"influx_{mode}"] = chk | {"v_m_s": v}
@@ -219,9 +219,9 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
             ]
         )
     rep.md += [
-        "**Level 6 at 20 s** (starts r0 = 10-150 mm, stationary times (8.23)): velocity "
-        "[mm/s], influx (8.25) and after dilation (8.26) [mm^3/s], difference from "
-        "q_exit = 4.97e5 mm^3/s (8.27):",
+        "**Level 6 at 20 s** (starts r0 = 10-150 mm, stationary times Eq. (8.23)): velocity "
+        "[mm/s], influx Eq. (8.25) and after dilation Eq. (8.26) [mm^3/s], difference from "
+        "q_exit = 4.97e5 mm^3/s Eq. (8.27):",
         "",
     ]
     rep.table(
@@ -231,7 +231,7 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         fd = numbers.get(f"fully_developed_{mode}")
         if fd:
             rep.md.append(
-                f"Influx criterion (7.20), eps_q = {fd['eps_q']:.0%}, {mode} field: "
+                f"Influx criterion Eq. (7.20), eps_q = {fd['eps_q']:.0%}, {mode} field: "
                 + ", ".join(
                     f"{t} s inside r = {1000 * r6[t]:.0f} mm: "
                     f"{100 * c['relative_difference']:.1f} %"
@@ -250,7 +250,7 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         "8.14a), with the kinematic field for comparison (cf. Fig. 8.15)",
         size=(6, 4),
     ) as (fig, ax):
-        ax.plot(1000 * r0, V_8_24, "ks-", label="thesis (8.24)")
+        ax.plot(1000 * r0, V_8_24, "ks-", label="thesis Eq. (8.24)")
         for mode, (v, _) in profiles.items():
             ax.plot(1000 * r0, 1000 * v, "o-", label=f"ours, {mode} field")
         if B_kinematic_m:

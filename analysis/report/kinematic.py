@@ -185,7 +185,7 @@ def kinematic_section(
             legend_size=6,
         )
 
-    # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as (6.5))
+    # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as Eq. (6.5))
     q_mean = inputs["discharge"].volume_end / t_end
     area = geometry.plan_area_m2()
     norm = area / q_mean
@@ -213,8 +213,8 @@ def kinematic_section(
         if geometry.coordinates == "cartesian":
             semi = area / np.sqrt(4 * math.pi * B * zc)
         else:
-            semi = (half / (4 * B)) * half / zc  # (6.7)
-        axes.flat[1].plot(zc / half, semi, "--", label="semi-infinite (6.7)")
+            semi = (half / (4 * B)) * half / zc  # Eq. (6.7)
+        axes.flat[1].plot(zc / half, semi, "--", label="semi-infinite Eq. (6.7)")
         axes.flat[1].set_xlabel("z / R (planar: z / half width)")
         axes.flat[1].set_ylabel("w A / q on the axis")
         axes.flat[1].set_yscale("log")

@@ -1,9 +1,9 @@
 """``silo thesis``: every analysis of this package on the thesis's own data, each number beside
 the thesis's, written as ``report.md`` + PNG figures + ``report.json`` (every number).
 
-Sections: the transcription self-checks (Tables 3.2, 3.4, 4.3, 5.2, 8.1, (6.3)); the three FCB
+Sections: the transcription self-checks (Tables 3.2, 3.4, 4.3, 5.2, 8.1, Eq. (6.3)); the three FCB
 methods on the concentric (BDC1-3), fully eccentric (BDE1-2), half eccentric (BDH1-2) and
-full-scale (PCB) data; dilation (Table 3.8); discharge-rate correlations (3.8); the engineering
+full-scale (PCB) data; dilation (Table 3.8); discharge-rate correlations (§3.8); the engineering
 model of chapters 5-6 fitted to the model silo and to Test PCB; the inverse analysis of chapters
 7-8 on Table 8.1, by the thesis's single paths and by stream tubes.
 """
@@ -163,9 +163,9 @@ def _checks_section(rep: Report, bdc) -> None:
         )
     rows = pcb_volume_checks()
     rep.numbers["pcb_volume_checks"] = rows
-    rep.md += ["**Test PCB's remaining-volume polynomial (6.3) against the text:**", ""]
+    rep.md += ["**Test PCB's remaining-volume polynomial Eq. (6.3) against the text:**", ""]
     rep.table(
-        ["check", "text", "(6.3)/(6.4)", "difference"],
+        ["check", "text", "Eq. (6.3)/Eq. (6.4)", "difference"],
         [
             [
                 r["what"],
@@ -259,7 +259,7 @@ def _model_silo_sections(rep: Report, bdc) -> None:
 
 def _full_scale_section(rep: Report) -> None:
     f = thesis_facts()["full_scale_silo"]
-    # An undetected PCB marker either stayed in the silo or left unseen beside another (4.4):
+    # An undetected PCB marker either stayed in the silo or left unseen beside another §4.4:
     # it is no evidence of staying, so the methods use the detected markers only, as 4.5.2
     # does (level 2's four centre markers were all missed, yet the centre left first).
     full = load_table_4_2()
@@ -268,7 +268,7 @@ def _full_scale_section(rep: Report) -> None:
         "Full-scale test PCB (Chapter 4)",
         "Level heights: Levels 3 and 5 from the text (2.60, 4.84 m), the others "
         "assumed (`thesis_facts.toml`). Times in hours. Only the 161 detected markers "
-        "are used: an undetected one may have left unseen (4.4), so it is not counted "
+        "are used: an undetected one may have left unseen §4.4, so it is not counted "
         "as having stayed.",
     )
     num = dataset_section(
@@ -341,7 +341,9 @@ def _dilation_and_rates(rep: Report) -> None:
         "dilation.png", "Dilation of the flowing solid against time (cf. Fig. 3.47)", size=(6, 4)
     ) as (fig, ax):
         ax.plot([d["t_s"] for d in dil], [d["thesis_pct"] for d in dil], "ks-", label="Table 3.8")
-        ax.plot([d["t_s"] for d in dil], [d["ours_pct"] for d in dil], "o--", label="ours (3.11)")
+        ax.plot(
+            [d["t_s"] for d in dil], [d["ours_pct"] for d in dil], "o--", label="ours Eq. (3.11)"
+        )
         ax.set_xlabel("time [s]")
         ax.set_ylabel("dilation psi [%]")
         ax.set_ylim(0, 25)
@@ -357,15 +359,15 @@ def _dilation_and_rates(rep: Report) -> None:
     )
     rb = 0.52 * rs
     preds = {
-        "Deming-Mehring (3.1)": dr.deming_mehring(D, x, rb, beta),
-        "Fowler-Glastonbury (3.3)": dr.fowler_glastonbury(D, x, rb),
-        "Beverloo (3.4)": dr.beverloo(D, x, rb),
-        "Brown-Richards (3.5)": dr.brown_richards(D, x, rs),
-        "Harmens (3.6)": dr.harmens(D, x, rs, beta),
-        "Al-Din-Gunn (3.7), pi/4 for D/4": dr.al_din_gunn(D, x, rb) * math.pi / D,
+        "Deming-Mehring Eq. (3.1)": dr.deming_mehring(D, x, rb, beta),
+        "Fowler-Glastonbury Eq. (3.3)": dr.fowler_glastonbury(D, x, rb),
+        "Beverloo Eq. (3.4)": dr.beverloo(D, x, rb),
+        "Brown-Richards Eq. (3.5)": dr.brown_richards(D, x, rs),
+        "Harmens Eq. (3.6)": dr.harmens(D, x, rs, beta),
+        "Al-Din-Gunn Eq. (3.7), pi/4 for D/4": dr.al_din_gunn(D, x, rb) * math.pi / D,
     }
     rep.section(
-        "Discharge rate (3.8): predicted against the measured 4.97e-4 m^3/s",
+        "Discharge rate (§3.8): predicted against the measured 4.97e-4 m^3/s",
         "Semicircular outlet: 80 % of half the circular-outlet rate (the thesis's rule); "
         "x = 3.3 mm.",
     )
@@ -396,7 +398,7 @@ def _engineering_model_sections(rep: Report, bdc) -> None:
     rep.section(
         "Engineering model (Chapters 5-6): model silo, BDC1-3",
         "The thesis chose B = 2 x 3.3 = 6.6 mm and h_t = 100 mm by comparing figures "
-        "(6.3); here B and h_t are fitted by least squares (`analysis/models/kinematic_fit.py`) "
+        "(§6.3); here B and h_t are fitted by least squares (`analysis/models/kinematic_fit.py`) "
         "and the thesis's pair is scored by the same residual.",
     )
     kinematic_section(
@@ -420,7 +422,7 @@ def _engineering_model_sections(rep: Report, bdc) -> None:
     pcb = full.select(np.isfinite(full.residence_s))
     rep.section(
         "Engineering model (Chapters 5-6): full-scale Test PCB",
-        "With the varying discharge rate (6.4) (`pcb_discharge_rate_m3_s`); level "
+        "With the varying discharge rate Eq. (6.4) (`pcb_discharge_rate_m3_s`); level "
         "heights as assumed in `thesis_facts.toml`. Times in hours.",
     )
     kinematic_section(

@@ -126,7 +126,7 @@ def write_report(
         ["quantity", "inferred", "truth", "error"],
         [
             [
-                "dilation psi (3.11), inverted-V FCB",
+                "dilation psi Eq. (3.11), inverted-V FCB",
                 _ms(agg["dilation_inferred"], ".3f"),
                 _ms(agg["dilation_truth"], ".3f"),
                 _ms(agg["dilation_error"], "+.3f"),
@@ -167,7 +167,7 @@ def write_report(
     early = agg.get("inverse_early", {})
     if early:
         rep.md += [
-            "The thesis's time-dependent FCB (7.16)-(7.17), carried to planar data "
+            "The thesis's time-dependent FCB Eqs. (7.16)-(7.17), carried to planar data "
             "(`analysis/inverse/planar_fcb.py`), at two early times, RMS error [d] against "
             "the truth FCB of that moment:",
             "",

@@ -121,27 +121,27 @@ def table_5_2_from_5_1() -> tuple[dict, dict]:
 
 
 def pcb_volume_checks() -> list[dict]:
-    """(6.3)-(6.4) against the facts the text states about Test PCB's discharge: each row
+    """Eqs. (6.3)-(6.4) against the facts the text states about Test PCB's discharge: each row
     ``{what, thesis, ours, diff_pct}``."""
     f = thesis_facts()["full_scale_silo"]
     rows = [
         (
-            "initial volume pi R^2 H [m^3] vs (6.3) at t = 0",
+            "initial volume pi R^2 H [m^3] vs Eq. (6.3) at t = 0",
             math.pi * f["radius_m"] ** 2 * f["fill_height_m"],
             float(pcb_remaining_volume_m3(0.0)),
         ),
         (
-            "remaining at the end, 3.5 hr [m^3] (6.2.1.1) vs (6.3)",
+            "remaining at the end, 3.5 hr [m^3] (§6.2.1.1) vs Eq. (6.3)",
             f["remaining_volume_end_m3"],
             float(pcb_remaining_volume_m3(f["discharge_time_s"])),
         ),
         (
-            "rate in the first 2.5 hr, about 12 m^3/hr (4.5.1) vs (6.4) at 2.5 hr",
+            "rate in the first 2.5 hr, about 12 m^3/hr (§4.5.1) vs Eq. (6.4) at 2.5 hr",
             12.0,
             float(pcb_discharge_rate_m3_s(2.5 * 3600) * 3600),
         ),
         (
-            "rate in the last hour, about 40 m^3/hr (4.5.1) vs (6.4) at 3.0 hr",
+            "rate in the last hour, about 40 m^3/hr (§4.5.1) vs Eq. (6.4) at 3.0 hr",
             40.0,
             float(pcb_discharge_rate_m3_s(3.0 * 3600) * 3600),
         ),

@@ -1,7 +1,7 @@
 """Loaders for the thesis tables other than the model silo's residence times (those are in
-:mod:`analysis.thesis.loaders`): pellet sizes and properties (3.1, 3.2), the full-scale test PCB
-(4.1-4.3, and the remaining-volume polynomial (6.3)), kinematic constants (5.1, 5.2), the
-inverse-analysis input and results (8.1-8.4), and the scalar facts (``thesis_facts.toml``).
+:mod:`analysis.thesis.loaders`): pellet sizes and properties (Tables 3.1, 3.2), the full-scale test PCB
+(Tables 4.1-4.3, and the remaining-volume polynomial Eq. (6.3)), kinematic constants (Tables 5.1, 5.2), the
+inverse-analysis input and results (Tables 8.1-8.4), and the scalar facts (``thesis_facts.toml``).
 
 Every loader returns SI units: the files keep the units printed in the thesis, named by a
 suffix on each column (``_mm``, ``_hr``, ...), and :func:`require_columns` rejects a file whose
@@ -167,13 +167,13 @@ def thesis_facts() -> dict[str, dict]:
 
 
 def pcb_remaining_volume_m3(t_s) -> np.ndarray:
-    """(6.3): the solid remaining in the full-scale silo at time ``t_s`` [s] [m^3]."""
+    """Eq. (6.3): the solid remaining in the full-scale silo at time ``t_s`` [s] [m^3]."""
     c = thesis_facts()["full_scale_silo"]["remaining_volume_coeffs_m3_per_hr_k"]
     return np.polynomial.Polynomial(c)(np.asarray(t_s, float) / 3600.0)
 
 
 def pcb_discharge_rate_m3_s(t_s) -> np.ndarray:
-    """(6.4) = -d(6.3)/dt: the volumetric discharge rate of Test PCB [m^3/s] at ``t_s`` [s]."""
+    """Eq. (6.4) = -d(6.3)/dt: the volumetric discharge rate of Test PCB [m^3/s] at ``t_s`` [s]."""
     c = thesis_facts()["full_scale_silo"]["remaining_volume_coeffs_m3_per_hr_k"]
     rate_m3_hr = -np.polynomial.Polynomial(c).deriv()(np.asarray(t_s, float) / 3600.0)
     return rate_m3_hr / 3600.0
@@ -247,7 +247,7 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
         outlet_diameter_m=facts["outlet_diameter_m"],
         outlet_offset_m=0.0,
     )
-    # the rate varies ((6.3)-(6.4), pcb_discharge_rate_m3_s); the header carries its mean
+    # the rate varies ((6.3)-Eq. (6.4), pcb_discharge_rate_m3_s); the header carries its mean
     mean_rate = (
         float(pcb_remaining_volume_m3(0.0) - pcb_remaining_volume_m3(facts["discharge_time_s"]))
         / facts["discharge_time_s"]

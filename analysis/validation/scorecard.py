@@ -8,7 +8,7 @@ Per run (:func:`score_run`):
   (positive: the method puts the FCB too far out) against each truth definition, in particle
   diameters and as a fraction of the half width; the RMS over the levels where both exist,
   and the share of levels the method answers.
-- **Dilation** by (3.8)-(3.11) from the inverted-V FCB, the surface (the log's surface profile,
+- **Dilation** by Eqs. (3.8)-(3.11) from the inverted-V FCB, the surface (the log's surface profile,
   as a researcher would trace it through the wall) and ``Q_exit``, the volume discharged by
   then, at the middle of the fully developed window, against the simulator's flowing-zone
   dilation.
@@ -28,12 +28,12 @@ Per run (:func:`score_run`):
   discharge (the thesis's 10 s and 20 s are 4 % and 8 % of 246 s), by its method carried to
   planar data (:mod:`analysis.inverse.planar_fcb`): started on the highest level below the
   crater's apex, ``Q_cone`` from the log's surface profile at that time, ``psi`` the dilation
-  inferred above (the truth's if that failed), the path times by (7.21) from the discharge
+  inferred above (the truth's if that failed), the path times by Eq. (7.21) from the discharge
   record, against the truth FCB of the frame nearest that time.
 
 Wherever a rate enters, it is the synthetic experiment's discharge record (smoothed,
 :func:`analysis.models.kinematic_fit.discharge_of`), so a feeder's varying rate is handled as the
-thesis handled Test PCB's (6.4); tables without a record use the mean rate.
+thesis handled Test PCB's Eq. (6.4); tables without a record use the mean rate.
 """
 
 from __future__ import annotations
@@ -173,7 +173,7 @@ def score_fcb_methods(
 
 
 def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
-    """Dilation (3.11) from the inverted-V FCB and the surface, against the truth."""
+    """Dilation Eq. (3.11) from the inverted-V FCB and the surface, against the truth."""
     geom = geometry_from_header(table.geometry)
     e = table.experiment
     iv = inverted_v(table, e["discharge_time_s"])
