@@ -15,15 +15,18 @@ CoV peak        the CoV band: the peak ring's neighbourhood, ``band_lo_m`` to
 ==============  =====================================================================
 
 None of these is a probability interval: a bracket at the ring resolution claims that the
-boundary lies between two rings, nothing about how often. The scorecard therefore measures
+boundary lies between two rings, nothing about how often. The scorecard therefore states the
+jump rule's bracket, and for the inverted V and the CoV peak a percentile bootstrap over
+markers (:func:`bootstrap_interval`, nominal 90 %). The scorecard therefore measures
 each one's coverage against the truth (:func:`coverage`), and reports it beside the width in
 particle diameters; an interval whose measured coverage misses 0.8-0.95 is reported as
-uncalibrated with that number (``docs/validation.md``). Bootstrap intervals for the pooled
-methods and the stream-tube fan are the next step (issue 14).
+uncalibrated with that number (``docs/validation.md``). The stream-tube fan's interval is
+the next step (issue 14).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,3 +90,78 @@ def coverage(interval: FcbInterval, truth_m: dict) -> dict:
         "coverage": covered / n if n else float("nan"),
         "width_m": float(np.mean(widths)) if widths else float("nan"),
     }
+
+
+#: Bootstrap resamples per interval, and the interval's nominal coverage.
+N_BOOT = 200
+LEVEL = 0.9
+
+
+def bootstrap_interval(
+    method, table, *, n_boot: int = N_BOOT, level: float = LEVEL, seed: int = 0
+) -> FcbInterval:
+    """A percentile bootstrap interval over markers for an FCB method (issue 14 item 2).
+
+    The markers of each level (all tests pooled in the table) are resampled with replacement,
+    as many as the level has, the method is run on each resample, and the interval is the
+    ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles of the resampled FCB distances per
+    level and branch (NaN where fewer than half the resamples give an answer). It carries both
+    the scatter of the times (the lines of the inverted V, the CoVs) and the ring resolution
+    (a resample that drops a ring moves the boundary to the next one).
+
+    Parameters
+    ----------
+    method : callable of a :class:`~silo_io.residence_table.ResidenceTable` returning a result
+        with ``z_m`` and ``fcb_m`` (e.g. ``lambda t: inverted_v(t, T)``)
+    table : the markers
+    n_boot, level, seed : resamples, nominal coverage [-], random seed (deterministic)
+    """
+    rng = np.random.default_rng(seed)
+    groups = [np.nonzero(table.level == lv)[0] for lv in np.unique(table.level)]
+    base = method(table)
+    z = np.asarray(base.z_m, float)
+    draws = {b: np.full((n_boot, len(z)), np.nan) for b in base.fcb_m}
+    for k in range(n_boot):
+        idx = np.concatenate([rng.choice(g, size=len(g), replace=True) for g in groups])
+        try:
+            res = method(table.select(np.sort(idx)))
+        except ValueError:  # a resample the method cannot answer from (too few distances)
+            continue
+        zr = np.asarray(res.z_m, float)
+        for b, v in res.fcb_m.items():
+            if b in draws:
+                draws[b][k] = (
+                    np.interp(z, zr, np.abs(v), left=np.nan, right=np.nan) if len(zr) else np.nan
+                )
+    q = ((1 - level) / 2 * 100, (1 + level) / 2 * 100)
+    lo, hi = {}, {}
+    for b, d in draws.items():
+        ok = np.isfinite(d).sum(0) >= n_boot / 2
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN levels
+            qs = np.nanpercentile(d, q, axis=0)
+        lo[b] = np.where(ok, qs[0], np.nan)
+        hi[b] = np.where(ok, qs[1], np.nan)
+    return FcbInterval(z, lo, hi, f"bootstrap over markers, {level:.0%}")
+
+
+def on_levels(interval: FcbInterval, z_m) -> FcbInterval:
+    """The interval at the heights ``z_m`` [m] (NaN at a height it does not have): a pooled
+    method's interval on one run's levels."""
+    z = np.asarray(z_m, float)
+    idx = [
+        int(np.argmin(np.abs(interval.z_m - zi)))
+        if len(interval.z_m) and np.min(np.abs(interval.z_m - zi)) < 1e-9
+        else -1
+        for zi in z
+    ]
+
+    def pick(v):
+        return np.array([v[i] if i >= 0 else np.nan for i in idx])
+
+    return FcbInterval(
+        z,
+        {b: pick(v) for b, v in interval.lo_m.items()},
+        {b: pick(v) for b, v in interval.hi_m.items()},
+        interval.how,
+    )

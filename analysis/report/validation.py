@@ -388,8 +388,8 @@ def interval_table(rep: Report, agg: dict) -> None:
     lo, hi = COVERAGE_TARGET
     rep.section(
         "FCB intervals: how often they hold the truth",
-        "Each method's stated interval (the jump rule's and the inverted V's bracketing rings, "
-        "the CoV band) against each truth definition: the share of levels and sides, pooled "
+        "Each method's stated interval (the jump rule's bracketing rings; for the inverted V "
+        "and the CoV peak a 90 % bootstrap over markers) against each truth definition: the share of levels and sides, pooled "
         f"over the repeats, where the truth lies inside; calibrated when it is {lo}-{hi}.",
     )
     rows = []

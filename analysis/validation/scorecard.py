@@ -52,7 +52,7 @@ from analysis.methods.dilation import dilation_from_profiles
 from analysis.methods.fcb_cov import cov_peak
 from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
-from analysis.methods.intervals import coverage, fcb_interval
+from analysis.methods.intervals import bootstrap_interval, coverage, fcb_interval, on_levels
 from analysis.models.kinematic_fit import (
     FitError,
     centre_line_B,
@@ -90,8 +90,11 @@ def _branch_side(name: str) -> str:
     return {"left": "left", "right": "right"}.get(name, "right")
 
 
-def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) -> dict:
-    """Errors of one method's result against every truth definition (module docstring)."""
+def fcb_errors(
+    result, truth: dict, z: np.ndarray, d: float, half_width: float, interval=None
+) -> dict:
+    """Errors of one method's result against every truth definition (module docstring), and
+    the coverage of its interval (``interval``, default: the one the result states)."""
     out = {}
     for defn, sides in truth.items():
         errs, ests, zs, side = [], [], [], []
@@ -104,7 +107,7 @@ def fcb_errors(result, truth: dict, z: np.ndarray, d: float, half_width: float) 
         e = np.concatenate(errs)
         ok = np.isfinite(e)
         rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
-        interval = fcb_interval(result)
+        interval = fcb_interval(result) if interval is None else interval
         cov = (
             coverage(interval, {b: sides[_branch_side(b)] for b in result.fcb_m})
             if interval is not None
@@ -160,12 +163,18 @@ def score_fcb_methods(
     T = table.experiment.get("discharge_time_s") or float(np.nanmax(table.residence_s))
     _, z = level_heights(table)
     truth = fcb_truth_at_levels(log, z)
+    # intervals (issue 14 item 2): the jump rule's bracketing rings; a bootstrap over markers
+    # for the inverted V and (on the pooled repeats) the CoV peak
+    iv_interval = bootstrap_interval(lambda t: inverted_v(t, T), table)
     out = {
         "jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
-        "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half),
+        "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half, iv_interval),
     }
     if pooled is not None:
-        out["CoV peak"] = fcb_errors(_on_levels(cov_peak(pooled), z), truth, z, d, half)
+        cov_interval = on_levels(bootstrap_interval(cov_peak, pooled), z)
+        out["CoV peak"] = fcb_errors(
+            _on_levels(cov_peak(pooled), z), truth, z, d, half, cov_interval
+        )
     out["_truth"] = truth
     out["_z"] = z
     out["_d"], out["_half"] = d, half

@@ -93,3 +93,61 @@ def test_the_scorecard_table_reads_the_coverage_from_the_result(tmp_path):
         texts.append("\n".join(rep.md))
     assert "0.90 (18/20)" in texts[0] and "| yes |" in texts[0]
     assert "0.25 (5/20)" in texts[1] and "no (too narrow)" in texts[1]
+
+
+def _noisy_levels(seed: int, sd_s: float = 0.3):
+    """Three levels, rings every 20 mm both sides, a sharp FCB at 50 mm, noisy times."""
+    rng = np.random.default_rng(seed)
+    rows, k = [], 0
+    for lv, z in enumerate((0.1, 0.2, 0.3), start=1):
+        for side in (-1, 1):
+            for r in (0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.12):
+                if side < 0 and r == 0:
+                    continue
+                k += 1
+                t = (2.0 + 10 * z if r < 0.05 else 9.0 + 5 * z) + rng.normal(0, sd_s)
+                rows.append(
+                    {
+                        "test": "A",
+                        "level": lv,
+                        "z_m": z,
+                        "offset_m": side * r,
+                        "tracer": k,
+                        "residence_s": t,
+                    }
+                )
+    return ResidenceTable.from_rows(
+        rows,
+        geometry=geometry_dict("planar", width_m=0.3, outlet_centre_m=0.15),
+        experiment=experiment_dict(discharge_time_s=20.0),
+    )
+
+
+def test_the_bootstrap_interval_is_deterministic_and_holds_the_estimate():
+    from analysis.methods.fcb_inverted_v import inverted_v
+    from analysis.methods.intervals import bootstrap_interval
+
+    table = _noisy_levels(1)
+    a = bootstrap_interval(lambda t: inverted_v(t, 20.0), table, n_boot=60, seed=3)
+    b = bootstrap_interval(lambda t: inverted_v(t, 20.0), table, n_boot=60, seed=3)
+    est = inverted_v(table, 20.0)
+    assert a.how == "bootstrap over markers, 90%"
+    for br in ("left", "right"):
+        np.testing.assert_array_equal(a.lo_m[br], b.lo_m[br])
+        ok = np.isfinite(est.fcb_m[br])
+        assert ok.all()
+        assert np.all(a.lo_m[br][ok] <= np.abs(est.fcb_m[br][ok]) + 1e-12)
+        assert np.all(a.hi_m[br][ok] >= np.abs(est.fcb_m[br][ok]) - 1e-12)
+        # the truth (50 mm) lies inside at every level of this clean step
+        assert np.all((a.lo_m[br] <= 0.05) & (a.hi_m[br] >= 0.05))
+
+
+def test_the_bootstrap_widens_with_the_scatter_of_the_times():
+    from analysis.methods.fcb_inverted_v import inverted_v
+    from analysis.methods.intervals import bootstrap_interval
+
+    def width(sd):
+        iv = bootstrap_interval(lambda t: inverted_v(t, 20.0), _noisy_levels(2, sd), n_boot=60)
+        return np.nanmean([iv.hi_m[b] - iv.lo_m[b] for b in ("left", "right")])
+
+    assert width(4.0) > width(0.1)
