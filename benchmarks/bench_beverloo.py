@@ -63,7 +63,7 @@ def main(argv=None) -> int:
 
     from dem.scenario import builtin_text, parse_scenario
     from silo.calibration import apply_overrides, run_point
-    from silo.validation import _progress_loop, client_for, run_key
+    from silo.validation import client_for, progress_loop, run_key
 
     path = Path(args.scenario)
     base = path.read_text() if path.is_file() else builtin_text(args.scenario)
@@ -89,7 +89,7 @@ def main(argv=None) -> int:
                 f = client.submit(run_point, text, s, str(out / "runs" / key), None, pure=False)
                 futs[f], dirs[key] = key, str(out / "runs" / key)
                 jobs.append((D, s, f))
-        _progress_loop(futs, dirs, quiet=not sys.stderr.isatty())
+        progress_loop(futs, dirs, quiet=not sys.stderr.isatty())
         rows = [(D, s, f.result()) for D, s, f in jobs]
     finally:
         client.close()

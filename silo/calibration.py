@@ -189,7 +189,7 @@ def _run_batch(
     and their keys returned."""
     from dem.scenario import parse_scenario
 
-    from .validation import _progress_loop, run_key
+    from .validation import progress_loop, run_key
 
     jobs = []  # (point, companion name or "", seed, key, future)
     futs, dirs, by_key = {}, {}, {}
@@ -216,7 +216,7 @@ def _run_batch(
                     dirs[key] = d
                 f = by_key[key]
                 jobs.append((pt, comp, seed, key, f))
-    _progress_loop(futs, dirs, quiet)
+    progress_loop(futs, dirs, quiet)
     for pt, comp, _seed, key, f in jobs:
         reg = f.result()
         if comp:

@@ -160,14 +160,21 @@ def regime_of(run_dir: str) -> dict:
 
 
 def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
-    """Template points dense around the pilot's inverted-V FCB: at each level the centre and,
-    per side, markers at the pilot's FCB +- 0.5, 1.5, ... fine spacings, the fine spacing a
-    third of the standard template's (never beyond the walls). Same number of markers a level
-    as the standard template."""
+    """Template points spread over the pilot's FCB interval (issue 14 item 5).
+
+    The pilot is the inverted V with its 90 % bootstrap interval over markers
+    (:func:`analysis.methods.intervals.bootstrap_interval`: the interval whose coverage of the
+    truth the scorecard measures best calibrated). At each level: the centre and, per side,
+    markers evenly over the interval widened by one fine spacing at each end (so the rings
+    straddle the boundary), the fine spacing a third of the standard template's; where the
+    pilot has no interval, around its FCB at that spacing, or around half the way to the wall.
+    Never beyond the walls; the same number of markers a level as the standard template."""
     from analysis.methods.fcb_inverted_v import inverted_v
+    from analysis.methods.intervals import bootstrap_interval
 
     T = pilot_table.experiment["discharge_time_s"]
     iv = inverted_v(pilot_table, T)
+    ivb = bootstrap_interval(lambda t: inverted_v(t, T), pilot_table)
     levels = np.unique(pilot_table.level)
     lo_wall = -geometry["outlet_centre_m"]
     hi_wall = geometry["width_m"] - geometry["outlet_centre_m"]
@@ -181,19 +188,23 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
         k = (n - 1) // 2
         pts = [0.0]
         for side, wall in (("left", lo_wall), ("right", hi_wall)):
+            lo = ivb.lo_m.get(side, np.full(len(levels), np.nan))[i]
+            hi = ivb.hi_m.get(side, np.full(len(levels), np.nan))[i]
             f = iv.fcb_m.get(side, np.full(len(levels), np.nan))[i]
-            centre = abs(f) if np.isfinite(f) else abs(wall) / 2
-            sign = -1.0 if side == "left" else 1.0
-            cand = centre + fine * (np.arange(k) - (k - 1) / 2)
+            if np.isfinite(lo) and np.isfinite(hi) and k > 1:
+                cand = np.linspace(lo - fine, hi + fine, k)
+            else:
+                centre = abs(f) if np.isfinite(f) else abs(wall) / 2
+                cand = centre + fine * (np.arange(k) - (k - 1) / 2)
             cand = np.clip(cand, fine / 2, abs(wall) - fine / 2)
-            pts += list(sign * cand)
+            pts += list((-1.0 if side == "left" else 1.0) * cand)
         pts = sorted(set(np.round(pts, 6)))[:n]
         zs += [z] * len(pts)
         offs += pts
     return np.array(zs), np.array(offs)
 
 
-def _progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
+def progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
     """Bars per run (from their status.json) and overall, until every future is done; returns
     each run's outcome ("simulated" or "reused")."""
     from tqdm import tqdm
@@ -343,7 +354,7 @@ def _validate(
             client.submit(simulate, text, s, d, pure=False): k
             for (k, d), s in zip(run_dirs.items(), seeds)
         }
-        outcomes = _progress_loop(futs, run_dirs, quiet)
+        outcomes = progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
         # the standard template: each run scored; CoV on the pooled repeats
         tables = client.gather(

@@ -17,7 +17,7 @@ import numpy as np
 
 from analysis.report.tools import Report, fmt, plt
 from analysis.validation.scorecard import aggregate, stats
-from analysis.validation.truth_extract import _window_frames
+from analysis.validation.truth_extract import window_frames
 from silo_io.run_log import read_run
 
 DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
@@ -271,7 +271,7 @@ def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
     log = read_run(Path(run_dir) / "run.mcap", particles=False, fields=True)
     table = score["table"]
     axis = log.geometry["outlet_centre_m"]
-    frames = [i for i in _window_frames(log) if i < len(log.fields)]
+    frames = [i for i in window_frames(log) if i < len(log.fields)]
     with rep.figure(
         "fcb_over_flow.png",
         "Run 1: truth FCB (three definitions) and the inferred "

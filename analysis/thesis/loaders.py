@@ -34,7 +34,7 @@ def circle_of(tracer: int) -> int:
     return 0 if tracer == 26 else 5 - (tracer - 1) // 5
 
 
-def _data_path(name: str):
+def data_path(name: str):
     return resources.files("analysis.thesis") / "data" / name
 
 
@@ -45,7 +45,7 @@ def read_data_file(
 
     ``text`` replaces the shipped file's content (for checking edited copies)."""
     if text is None:
-        text = _data_path(name).read_text()
+        text = data_path(name).read_text()
     comments, body, linenos = [], [], []
     for i, line in enumerate(text.splitlines(), start=1):
         if line.startswith("#"):
@@ -58,7 +58,7 @@ def read_data_file(
     return comments, rows, linenos[1:]
 
 
-def _number(raw: str, name: str, lineno: int, column: str, what: str = "a time") -> float:
+def parse_number(raw: str, name: str, lineno: int, column: str, what: str = "a time") -> float:
     """A cell as a float >= 0, NaN when blank; a one-line error naming file, row and column
     (``what`` names the quantity in the message)."""
     raw = (raw or "").strip()
@@ -142,7 +142,7 @@ def _load_wide(
     out, seen = [], set()
     for row, lineno in zip(rows, linenos):
         test = row["test"].strip()
-        level = int(_number(row["level"], name, lineno, "level"))
+        level = int(parse_number(row["level"], name, lineno, "level"))
         if (test, level) in seen:
             raise TableError(
                 f"{name}: row {lineno}, column level: test {test} level {level} given twice"
@@ -150,7 +150,7 @@ def _load_wide(
         seen.add((test, level))
         for tracer in range(1, 27):
             col = f"t{tracer:02d}"
-            t = _number(row[col], name, lineno, col)
+            t = parse_number(row[col], name, lineno, col)
             if not seeded(test, tracer):
                 if not math.isnan(t):
                     raise TableError(
@@ -216,7 +216,7 @@ def load_table_3_4() -> dict[tuple[int, str, int], float]:
     _, rows, linenos = read_data_file(name)
     out = {}
     for row, lineno in zip(rows, linenos):
-        level = int(_number(row["level"], name, lineno, "level"))
+        level = int(parse_number(row["level"], name, lineno, "level"))
         stat = row["statistic"].strip()
         if stat not in ("stdev", "average", "cov"):
             raise TableError(
@@ -224,7 +224,7 @@ def load_table_3_4() -> dict[tuple[int, str, int], float]:
                 f"or cov, got {stat!r}"
             )
         for c in range(1, 6):
-            v = _number(row[f"circle{c}"], name, lineno, f"circle{c}")
+            v = parse_number(row[f"circle{c}"], name, lineno, f"circle{c}")
             if not math.isnan(v):
                 out[(level, stat, c)] = v
     return out
@@ -254,7 +254,7 @@ def load_table_3_6() -> dict[str, np.ndarray]:
     _, rows, linenos = read_data_file(name)
     cols = {"z_m": "z_mm", "concentric_m": "concentric_mm", "eccentric_m": "eccentric_mm"}
     return {
-        k: np.array([_number(r[c], name, n, c) / 1000 for r, n in zip(rows, linenos)])
+        k: np.array([parse_number(r[c], name, n, c) / 1000 for r, n in zip(rows, linenos)])
         for k, c in cols.items()
     }
 

@@ -16,7 +16,7 @@ from functools import cache
 
 import numpy as np
 
-from analysis.thesis.loaders import _data_path, _number, read_data_file
+from analysis.thesis.loaders import data_path, parse_number, read_data_file
 from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
 
 #: column-name unit suffixes understood in the data files, and their factor to SI
@@ -58,7 +58,7 @@ def require_columns(name: str, header: list[str], expected: list[str]) -> None:
 
 
 def _cell(raw: str, name: str, lineno: int, column: str) -> float:
-    return _number(raw, name, lineno, column, what="a finite number")
+    return parse_number(raw, name, lineno, column, what="a finite number")
 
 
 def load_numeric(
@@ -163,7 +163,7 @@ def load_table_5_2() -> dict[str, np.ndarray]:
 def thesis_facts() -> dict[str, dict]:
     """``thesis_facts.toml``: ``model_silo`` and ``full_scale_silo`` facts in SI units (each key
     names its unit; the source is the comment above it in the file)."""
-    return tomllib.loads(_data_path("thesis_facts.toml").read_text())
+    return tomllib.loads(data_path("thesis_facts.toml").read_text())
 
 
 def pcb_remaining_volume_m3(t_s) -> np.ndarray:

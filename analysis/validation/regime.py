@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import curve_fit
 
-from analysis.validation.truth_extract import _window_frames, fcb_truth_at_levels
+from analysis.validation.truth_extract import fcb_truth_at_levels, window_frames
 from silo_io.run_log import RunLog
 
 #: The thesis's model-silo marker levels 1-5 [m] (§3.2.3) and its fill height [m].
@@ -307,7 +307,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     summ = log.summary or {}
     fill = float(summ.get("fill_height_m") or scen["filling"].get("fill_height_m") or 0.0)
     z = standard_heights(fill) if heights_m is None else np.asarray(heights_m, float)
-    frames = _window_frames(log)
+    frames = window_frames(log)
     mf = _mean_field(log, frames)
     cell = mf["cell_m"]
     nz, nx = mf["vz"].shape

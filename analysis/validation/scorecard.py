@@ -61,10 +61,10 @@ from analysis.models.kinematic_fit import (
 )
 from analysis.validation.truth_extract import (
     B_truth,
-    _window_frames,
     dilation_truth,
     fcb_truth_at_levels,
     speed_profile_truth,
+    window_frames,
 )
 from silo_io.residence_table import ResidenceTable
 from silo_io.run_log import RunLog
@@ -186,7 +186,7 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
     geom = geometry_from_header(table.geometry)
     e = table.experiment
     iv = inverted_v(table, e["discharge_time_s"])
-    frames = _window_frames(log)
+    frames = window_frames(log)
     k = int(frames[len(frames) // 2])
     t = log.fcb[k]["t_s"]
     surf = min(log.surface, key=lambda s: abs(s["t_s"] - t))
@@ -255,7 +255,7 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     e = table.experiment
     discharge = discharge_of(e)
     # the rate of the window the truth speeds average (the mean rate if there is none)
-    frames = _window_frames(log)
+    frames = window_frames(log)
     t0, t1 = (
         (log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"])
         if len(frames)

@@ -28,7 +28,7 @@ from silo_io.run_log import RunLog
 WINDOW = (0.2, 0.6)
 
 
-def _window_frames(log: RunLog, window=WINDOW) -> np.ndarray:
+def window_frames(log: RunLog, window=WINDOW) -> np.ndarray:
     """Indices of the /truth frames in the discharge window (by share of the final exits)."""
     out = np.array([d["discharged"] for d in log.discharge], float)
     total = out[-1] if len(out) else 0.0
@@ -42,7 +42,7 @@ def _window_frames(log: RunLog, window=WINDOW) -> np.ndarray:
 def fcb_truth_at_levels(log: RunLog, z_levels_m, frames=None) -> dict[str, dict[str, np.ndarray]]:
     """``{definition: {"left": offsets, "right": offsets}}`` [m from the outlet axis] at the
     levels, averaged over ``frames`` (default: the fully developed window)."""
-    frames = _window_frames(log) if frames is None else np.atleast_1d(frames)
+    frames = window_frames(log) if frames is None else np.atleast_1d(frames)
     axis = log.geometry["outlet_centre_m"]
     z_levels = np.asarray(z_levels_m, float)
     out = {}
@@ -74,7 +74,7 @@ def frame_at(log: RunLog, t_s: float) -> int:
 
 def dilation_truth(log: RunLog) -> float:
     """Mean flowing-zone dilation over the fully developed window [-]."""
-    vals = [log.dilation[i]["dilation"] for i in _window_frames(log)]
+    vals = [log.dilation[i]["dilation"] for i in window_frames(log)]
     vals = [v for v in vals if v is not None and np.isfinite(v)]
     return float(np.mean(vals)) if vals else float("nan")
 
@@ -99,7 +99,7 @@ def speed_profile_truth(log: RunLog, z_m: float, offsets_m) -> np.ndarray:
     nearest ``z_m`` (fully developed window); needs the log read with fields."""
     if not log.fields:
         raise ValueError("run log: no /truth/fields frames (read it with fields=True)")
-    frames = [i for i in _window_frames(log) if i < len(log.fields)]
+    frames = [i for i in window_frames(log) if i < len(log.fields)]
     f0 = log.fields[frames[0]] if frames else log.fields[0]
     cell = float(f0.get("cell_m", np.nan))
     nz, nx = f0["vz"].shape

@@ -18,3 +18,20 @@ def test_import_contracts_are_kept():
     out = subprocess.run([exe], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     assert "0 broken" in out.stdout
+
+
+def test_no_private_name_is_imported_across_modules():
+    """Issue 13 item 3: a name with a leading underscore stays in its module (tests aside)."""
+    import ast
+
+    hits = []
+    for pkg in ("analysis", "dem", "silo_io", "silo", "benchmarks"):
+        for p in (ROOT / pkg).rglob("*.py"):
+            for node in ast.walk(ast.parse(p.read_text())):
+                if isinstance(node, ast.ImportFrom) and node.module != "__future__":
+                    hits += [
+                        f"{p.relative_to(ROOT)}:{node.lineno} {a.name}"
+                        for a in node.names
+                        if a.name.startswith("_")
+                    ]
+    assert hits == []

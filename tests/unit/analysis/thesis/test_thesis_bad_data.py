@@ -2,10 +2,10 @@
 
 import pytest
 
-from analysis.thesis.loaders import _data_path, load_table_3_3
+from analysis.thesis.loaders import data_path, load_table_3_3
 from silo_io.residence_table import TableError
 
-GOOD = _data_path("table_3_3_bdc.csv").read_text()
+GOOD = data_path("table_3_3_bdc.csv").read_text()
 
 
 def _edit(old: str, new: str) -> str:
@@ -50,7 +50,7 @@ def test_unseeded_bdc3_tracer():
 
 from analysis.thesis.tables import load_table_3_1, load_table_4_2  # noqa: E402
 
-PCB = _data_path("table_4_2_pcb.csv").read_text()
+PCB = data_path("table_4_2_pcb.csv").read_text()
 
 
 def _pcb_error(text: str) -> str:
@@ -87,7 +87,7 @@ def test_pcb_more_markers_than_seeded():
 
 
 def test_pellet_table_duplicate_and_unit():
-    good = _data_path("table_3_1_pellet_sizes.csv").read_text()
+    good = data_path("table_3_1_pellet_sizes.csv").read_text()
     with pytest.raises(TableError, match=r"column pellet: pellet 7 given twice"):
         load_table_3_1(good.replace("\n8,4.8,4.0", "\n7,4.8,4.0", 1))
     with pytest.raises(TableError, match=r"column diameter_m: expected unit mm"):
