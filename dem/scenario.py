@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .toml_section import ScenarioError, _Section, parse_top
+from .toml_section import ScenarioError, Section, parse_top
 
 #: Packing fraction of a settled bed (measured: 0.89-0.91 at 10 solver iterations, with mean
 #: overlaps of 4 % of a diameter), used only to turn a fill height
@@ -360,7 +360,7 @@ def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
     return _resolve_and_check(scen, where)
 
 
-def _read_geometry(g: _Section) -> Geometry:
+def _read_geometry(g: Section) -> Geometry:
     width = g.get("width_m", float, positive=True)
     height = g.get("height_m", float, positive=True)
     outlet_w = g.get("outlet_width_m", float, positive=True)
@@ -398,7 +398,7 @@ def _read_geometry(g: _Section) -> Geometry:
     return Geometry(width, height, outlet_w, centre, pos, wall, hopper)
 
 
-def _read_material(m: _Section) -> Material:
+def _read_material(m: Section) -> Material:
     shape = m.get("shape", str, "disk", choices=("disk", "polygon"))
     sides = m.get("polygon_sides", int, 6)
     if not 3 <= sides <= 12:  # checked for disks too: a typo must not wait for a shape
@@ -423,7 +423,7 @@ def _read_material(m: _Section) -> Material:
     return mat
 
 
-def _read_filling(f: _Section) -> Filling:
+def _read_filling(f: Section) -> Filling:
     method = f.get("method", str, "distributed", choices=("distributed", "concentric"))
     height = f.get("fill_height_m", float, None, positive=True)
     count = f.get("particle_count", int, None, positive=True)
@@ -441,7 +441,7 @@ def _read_filling(f: _Section) -> Filling:
     return fill
 
 
-def _read_tracers(t: _Section | None, where: str) -> TracerTemplate:
+def _read_tracers(t: Section | None, where: str) -> TracerTemplate:
     if t is None:
         return TracerTemplate("thesis", (), ())
     kind = t.get("template", str, "thesis", choices=("thesis", "user"))
@@ -458,9 +458,9 @@ def _read_tracers(t: _Section | None, where: str) -> TracerTemplate:
     return TracerTemplate(kind, levels, offsets)
 
 
-def _read_discharge(d: _Section | None, where: str) -> Discharge:
+def _read_discharge(d: Section | None, where: str) -> Discharge:
     if d is None:
-        d = _Section(where, "discharge", {})
+        d = Section(where, "discharge", {})
     stop = d.get("stop_after_no_exit_s", float, 2.0, positive=True)
     limit = d.get("time_limit_s", float, 120.0, positive=True)
     fd = d.sub("feeder")
@@ -480,9 +480,9 @@ def _read_discharge(d: _Section | None, where: str) -> Discharge:
     return Discharge(stop, limit, feeder)
 
 
-def _read_logging(lg: _Section | None, where: str) -> Logging:
+def _read_logging(lg: Section | None, where: str) -> Logging:
     if lg is None:
-        lg = _Section(where, "logging", {})
+        lg = Section(where, "logging", {})
     out = Logging(
         frame_rate_hz=lg.get("frame_rate_hz", float, 10.0, positive=True),
         particles=lg.get("particles", bool, True),
@@ -493,9 +493,9 @@ def _read_logging(lg: _Section | None, where: str) -> Logging:
     return out
 
 
-def _read_numerics(n: _Section | None, where: str) -> Numerics:
+def _read_numerics(n: Section | None, where: str) -> Numerics:
     if n is None:
-        n = _Section(where, "numerics", {})
+        n = Section(where, "numerics", {})
     out = Numerics(
         time_step_s=n.get("time_step_s", float, 1e-3, positive=True),
         solver_iterations=n.get("solver_iterations", int, 10, positive=True),

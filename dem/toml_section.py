@@ -11,7 +11,7 @@ class ScenarioError(ValueError):
     """A scenario file is malformed or describes an impossible set-up."""
 
 
-class _Section:
+class Section:
     """Reads keys from one TOML table, remembering which were used."""
 
     def __init__(self, where: str, name: str, table: Any):
@@ -82,11 +82,11 @@ class _Section:
             self.fail(key, f"expected numbers >= 0, got {value!r}")
         return tuple(float(v) for v in value)
 
-    def sub(self, key: str) -> _Section | None:
+    def sub(self, key: str) -> Section | None:
         self.used.add(key)
         if key not in self.table:
             return None
-        return _Section(self.where, f"{self.name}.{key}" if self.name else key, self.table[key])
+        return Section(self.where, f"{self.name}.{key}" if self.name else key, self.table[key])
 
     def done(self):
         for key in self.table:
@@ -94,13 +94,13 @@ class _Section:
                 self.fail(key, _unknown_key_hint(key, self.used))
 
 
-def parse_top(text: str, where: str) -> _Section:
+def parse_top(text: str, where: str) -> Section:
     """The top level of a TOML text as a section (one-line error for invalid TOML)."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{where}: not valid TOML ({exc})") from None
-    return _Section(where, "", doc)
+    return Section(where, "", doc)
 
 
 def _kind_name(kind: type) -> str:

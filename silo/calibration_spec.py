@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dem.toml_section import ScenarioError, _Section, parse_top
+from dem.toml_section import ScenarioError, Section, parse_top
 
 #: Regime targets a calibration may name, with their defaults: (value, tolerance, weight).
 #: Values from the thesis (analysis.validation.regime): Table 3.6, §6.3, §3.3.3, §3.10.
@@ -113,7 +113,7 @@ def load_calibration(path: str | Path) -> Calibration:
     return parse_calibration(text, where=str(path))
 
 
-def _overrides(sec: _Section, key: str) -> tuple[tuple[str, Any], ...]:
+def _overrides(sec: Section, key: str) -> tuple[tuple[str, Any], ...]:
     sec.used.add(key)
     raw = sec.table.get(key, {})
     if not isinstance(raw, dict):
@@ -124,8 +124,8 @@ def _overrides(sec: _Section, key: str) -> tuple[tuple[str, Any], ...]:
     return tuple(sorted(raw.items()))
 
 
-def _stage(sec: _Section | None, where: str, name: str, full: bool) -> Stage:
-    sec = sec or _Section(where, name, {})
+def _stage(sec: Section | None, where: str, name: str, full: bool) -> Stage:
+    sec = sec or Section(where, name, {})
     seeds = sec.numbers("seeds", (1, 2, 3) if full else (1,), nonneg=True)
     if any(s != int(s) for s in seeds):
         sec.fail("seeds", f"expected whole numbers, got {list(seeds)}")
@@ -141,7 +141,7 @@ def _stage(sec: _Section | None, where: str, name: str, full: bool) -> Stage:
     return st
 
 
-def _parameter(key: str, sec: _Section) -> Parameter:
+def _parameter(key: str, sec: Section) -> Parameter:
     if key.count(".") < 1:
         sec.fail("", f'expected a parameter named "section.key", got {key!r}')
     if "choices" in sec.table:
@@ -163,7 +163,7 @@ def _parameter(key: str, sec: _Section) -> Parameter:
     return p
 
 
-def _target(kind: str, sec: _Section) -> Target:
+def _target(kind: str, sec: Section) -> Target:
     from analysis.validation.regime import (
         THESIS_B_OVER_D,
         THESIS_FCB_RADIUS_M,
