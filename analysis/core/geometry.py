@@ -25,6 +25,8 @@ References: Zhang (1997) Eq. (3.8) (volume within the FCB), Eqs. (5.1)-(5.2) (co
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
@@ -318,6 +320,18 @@ def header_coordinates(header: dict) -> str:
     """ "cartesian" for a planar ``# geometry`` header, "cylindrical" for the others, read off
     the header's kind alone (hand-made tables may give no dimensions to build the object)."""
     return "cartesian" if header.get("kind") == "planar" else "cylindrical"
+
+
+def geometry_of(table) -> Geometry:
+    """The geometry object of a residence-time table's ``# geometry`` header, built once per
+    distinct header (the objects are immutable, so every method reading the same table, or a
+    table with the same header, shares one)."""
+    return _geometry_cached(json.dumps(table.geometry, sort_keys=True, default=float))
+
+
+@functools.lru_cache(maxsize=64)
+def _geometry_cached(header_json: str) -> Geometry:
+    return geometry_from_header(json.loads(header_json))
 
 
 def geometry_from_header(header: dict):

@@ -31,7 +31,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult, least_squares, minimize_scalar
 from scipy.stats import t as student_t
 
-from analysis.core.geometry import geometry_from_header
+from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import check_usable, distances
 from analysis.models.engineering_model import Discharge, predict
 from analysis.models.kinematic import semi_infinite_velocity
@@ -143,7 +143,7 @@ def fit_engineering_model(
     result : the ``scipy.optimize.least_squares`` result
     """
     check_usable(table, "engineering-model fit")
-    geometry = geometry or geometry_from_header(table.geometry)
+    geometry = geometry or geometry_of(table)
     inputs = model_inputs(table, rate) | model
     data = _recorded(table, inputs["fill_height_m"])
     t_end = inputs["discharge"].t_end_s
@@ -287,7 +287,7 @@ def centre_line_B(
     ``method``: ``"semi-infinite"`` (closed form, the thesis's) or ``"kinematic"`` (the
     wall-bounded field, no surface, by :func:`engineering_model.predict`)."""
     check_usable(table, "centre-line B")
-    geometry = geometry or geometry_from_header(table.geometry)
+    geometry = geometry or geometry_of(table)
     inputs = inputs or model_inputs(table)
     axis = _axis_tracers(table.select(np.isfinite(table.residence_s)))
     if len(axis) == 0:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.core.geometry import geometry_from_header
+from analysis.core.geometry import geometry_of
 from analysis.methods import discharge_rate as dr
 from analysis.methods.dilation import dilation, flowing_bulk_density
 from analysis.methods.fcb_cov import cov_peak
@@ -406,7 +406,7 @@ def _engineering_model_sections(rep: Report, bdc) -> None:
         "model_silo",
         "Model silo (BDC1-3)",
         bdc,
-        geometry_from_header(bdc.geometry),
+        geometry_of(bdc),
         thesis={"B_m": ms["kinematic_constant_m"], "top_layer_m": ms["top_layer_thickness_m"]},
         figs={
             "times": "6.4",
@@ -430,7 +430,7 @@ def _engineering_model_sections(rep: Report, bdc) -> None:
         "full_scale",
         "Test PCB",
         pcb,
-        geometry_from_header(pcb.geometry),
+        geometry_of(pcb),
         thesis={"B_m": fs["kinematic_constant_m"], "top_layer_m": fs["top_layer_thickness_m"]},
         rate=pcb_discharge_rate_m3_s,
         time_scale=3600.0,

@@ -44,7 +44,7 @@ import warnings
 
 import numpy as np
 
-from analysis.core.geometry import geometry_from_header
+from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import level_heights
 from analysis.inverse.residence_field import ResidenceField
 from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
@@ -183,7 +183,7 @@ def score_fcb_methods(
 
 def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
     """Dilation Eq. (3.11) from the inverted-V FCB and the surface, against the truth."""
-    geom = geometry_from_header(table.geometry)
+    geom = geometry_of(table)
     e = table.experiment
     iv = inverted_v(table, e["discharge_time_s"])
     frames = window_frames(log)
@@ -251,7 +251,7 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
 
 def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     """The stream-tube fan against the truth FCB and speed profile (module docstring)."""
-    geom = geometry_from_header(table.geometry)
+    geom = geometry_of(table)
     e = table.experiment
     discharge = discharge_of(e)
     # the rate of the window the truth speeds average (the mean rate if there is none)
@@ -316,7 +316,7 @@ def score_inverse_early(
     from analysis.inverse.single_path import InverseError
     from analysis.validation.truth_extract import frame_at
 
-    geom = geometry_from_header(table.geometry)
+    geom = geometry_of(table)
     e = table.experiment
     if "angle_of_repose_deg" not in e:
         return {"error": "no angle of repose recorded (no dead zone): the crater is undefined"}

@@ -135,3 +135,19 @@ def test_no_module_outside_the_geometry_module_tests_a_geometry_class():
         if re.search(r"isinstance\([^)]*Geometry", line)
     ]
     assert hits == []
+
+
+def test_a_tables_geometry_is_built_once_per_header():
+    """Issue 13 item 2: every method reading a table shares one parsed geometry object."""
+    from analysis.core.geometry import geometry_of
+    from silo_io.residence_table import ResidenceTable, geometry_dict
+
+    hdr = geometry_dict("planar", width_m=0.4, outlet_centre_m=0.2, outlet_width_m=0.07)
+    rows = [{"test": "a", "level": 1, "z_m": 0.1, "offset_m": 0.0, "tracer": 1, "residence_s": 1.0}]
+    a = ResidenceTable.from_rows(rows, geometry=hdr)
+    b = ResidenceTable.from_rows(rows, geometry=dict(hdr))
+    assert geometry_of(a) is geometry_of(b)
+    assert geometry_of(a) == PlanarGeometry(0.4, 0.2, 0.07)
+    bad = ResidenceTable.from_rows(rows, geometry={"kind": "planar", "width_m": 0.4})
+    with pytest.raises(ValueError, match=r"geometry header \(planar\): missing outlet_centre_m"):
+        geometry_of(bad)
