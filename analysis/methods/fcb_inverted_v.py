@@ -109,7 +109,7 @@ def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
             k = 0
             while k + 1 < len(r) and is_core[k + 1]:
                 k += 1
-            if not is_core[0] or k + 1 >= len(r):
+            if not len(r) or not is_core[0] or k + 1 >= len(r):  # no markers on this side
                 missing.append(int(lv))
                 continue
             inner[i], outer_d[i] = r[k], r[k + 1]

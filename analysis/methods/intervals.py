@@ -102,8 +102,8 @@ def bootstrap_interval(
 ) -> FcbInterval:
     """A percentile bootstrap interval over markers for an FCB method (issue 14 item 2).
 
-    The markers of each level (all tests pooled in the table) are resampled with replacement,
-    as many as the level has, the method is run on each resample, and the interval is the
+    The markers of each level and side of the axis (all tests pooled in the table) are
+    resampled with replacement, as many as the stratum has, the method is run on each resample, and the interval is the
     ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles of the resampled FCB distances per
     level and branch (NaN where fewer than half the resamples give an answer). It carries both
     the scatter of the times (the lines of the inverted V, the CoVs) and the ring resolution
@@ -117,7 +117,15 @@ def bootstrap_interval(
     n_boot, level, seed : resamples, nominal coverage [-], random seed (deterministic)
     """
     rng = np.random.default_rng(seed)
-    groups = [np.nonzero(table.level == lv)[0] for lv in np.unique(table.level)]
+    # strata: each level's left markers, axis markers and right markers, so a resample keeps
+    # the template's balance across the axis
+    side = np.sign(np.round(np.asarray(table.offset_m, float), 9))
+    groups = [
+        g
+        for lv in np.unique(table.level)
+        for sd in (-1.0, 0.0, 1.0)
+        if len(g := np.nonzero((table.level == lv) & (side == sd))[0])
+    ]
     base = method(table)
     z = np.asarray(base.z_m, float)
     draws = {b: np.full((n_boot, len(z)), np.nan) for b in base.fcb_m}

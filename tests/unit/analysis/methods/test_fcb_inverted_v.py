@@ -26,3 +26,35 @@ def test_manufactured_inverted_v_recovered_exactly():
     core, cl, fl = classify(z, t, x == 0, x == 0.20)
     np.testing.assert_array_equal(core, core_true)
     assert cl == pytest.approx((2.0, 40.0)) and fl == pytest.approx((200.0, -300.0))
+
+
+def test_a_level_with_no_markers_on_one_side_has_no_answer_there():
+    """A resample (or a damaged template) can leave a side of a level empty: no answer on that
+    side, not an IndexError (found by the bootstrap on the full-height model silo)."""
+    import numpy as np
+
+    from analysis.methods.fcb_inverted_v import inverted_v
+    from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+
+    rows, k = [], 0
+    for lv, z in ((1, 0.1), (2, 0.2)):
+        for r in (0.0, 0.02, 0.04, 0.06, 0.08) if lv == 1 else (-0.02, -0.04, -0.06):
+            k += 1
+            rows.append(
+                {
+                    "test": "A",
+                    "level": lv,
+                    "z_m": z,
+                    "offset_m": r,
+                    "tracer": k,
+                    "residence_s": 2.0 + 10 * z if abs(r) < 0.05 else 9.0,
+                }
+            )
+    t = ResidenceTable.from_rows(
+        rows,
+        geometry=geometry_dict("planar", width_m=0.3, outlet_centre_m=0.15),
+        experiment=experiment_dict(discharge_time_s=20.0),
+    )
+    res = inverted_v(t, 20.0)
+    assert np.isfinite(res.fcb_m["right"][0])
+    assert 2 in res.no_answer["right"] or not np.isfinite(res.fcb_m["right"][1])
