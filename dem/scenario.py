@@ -549,6 +549,13 @@ def _resolve_and_check(s: Scenario, where: str) -> Scenario:
             f"sqrt(d/g) = {math.sqrt(m.diameter_m / 9.81):.3g} s, got {s.numerics.time_step_s} s",
         )
 
+    if s.discharge.time_limit_s * s.logging.frame_rate_hz < 2.0:
+        # a discharge record (and every truth average) needs two frames at least
+        fail(
+            "[discharge].time_limit_s",
+            f"expected room for at least two frames (>= {2 / s.logging.frame_rate_hz:g} s at "
+            f"frame_rate_hz = {s.logging.frame_rate_hz:g}), got {s.discharge.time_limit_s:g} s",
+        )
     if s.logging.frame_rate_hz * s.numerics.time_step_s > 1.0:
         fail(
             "[logging].frame_rate_hz",

@@ -223,6 +223,11 @@ def scenario_cases() -> list[Case]:
             r"\[logging\]\.frame_rate_hz: expected",
         ),
         _scenario_case(
+            "discharge shorter than two frames",
+            _set("discharge", "time_limit_s", 0.05),
+            r"\[discharge\]\.time_limit_s: expected room for at least two frames",
+        ),
+        _scenario_case(
             "time step 1e-6",
             _set("numerics", "time_step_s", 1e-6),
             r"refused: \[numerics\]\.time_step_s = 1e-06 s is below",
