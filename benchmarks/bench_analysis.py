@@ -3,7 +3,7 @@
 - predicting every tracer of the model silo (Table 3.3: 8 levels x 26 tracers x 3 tests, the
   thesis's B = 6.6 mm, h_t = 100 mm) by the engineering model;
 - fitting B and h_t to BDC1-3 (three starts) and B alone;
-- fitting B and h_t to Test PCB with the varying rate (6.4).
+- fitting B and h_t to Test PCB with the varying rate Eq. (6.4).
 
 Each timing is the best of ``--repeat`` runs (the machine's noise is one-sided).
 
@@ -61,16 +61,26 @@ def main(argv=None) -> int:
     )
     t, (par, res) = best(lambda: fit_engineering_model(bdc, g), a.repeat)
     rows.append(
-        (f"fit B and h_t to BDC1-3 (3 starts, {res.nfev} evaluations in the best)", t, "< 10 s")
+        (
+            f"fit B and h_t to BDC1-3 (scan 13 B x 5 h_t, least squares from the 2 best; {res.nfev} evaluations in the last)",
+            t,
+            "< 10 s",
+        )
     )
     t, _ = best(
         lambda: fit_engineering_model(bdc, g, fit_top_layer=False, top_layer0_m=0.1), a.repeat
     )
-    rows.append(("fit B alone to BDC1-3 (h_t = 100 mm)", t, "< 10 s"))
+    rows.append(
+        (
+            "fit B alone to BDC1-3 (h_t = 100 mm; scan of 41 B, bounded search at 3 minima)",
+            t,
+            "< 10 s",
+        )
+    )
     full = load_table_4_2()
     pcb = full.select(np.isfinite(full.residence_s))
     t, _ = best(lambda: fit_engineering_model(pcb, rate=pcb_discharge_rate_m3_s), a.repeat)
-    rows.append(("fit B and h_t to Test PCB, varying rate (6.4)", t, "-"))
+    rows.append(("fit B and h_t to Test PCB, varying rate Eq. (6.4)", t, "-"))
     # inverse analysis on Table 8.1 (issue 5 item 6)
     from analysis.core.geometry import HalfCylinderGeometry
     from analysis.inverse.residence_field import ResidenceField
