@@ -222,8 +222,11 @@ def _scan_and_refine(fun, two_d: bool, bounds, starts: int) -> tuple[OptimizeRes
         grid = SCAN_B_FACTORS[:, None]
     grid = np.clip(grid, lo, hi * 0.999)
 
+    n_resid = []
+
     def cost(x) -> float:
         r = fun(np.asarray(x, float))
+        n_resid[:] = [len(r)]
         return 0.5 * float(r @ r)
 
     costs = np.array([cost(x) for x in grid])
@@ -249,7 +252,7 @@ def _scan_and_refine(fun, two_d: bool, bounds, starts: int) -> tuple[OptimizeRes
         r = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
         if r.success and (best is None or r.cost < best.cost):
             best = r
-    search = {"x": grid, "rms_s": np.sqrt(2 * costs / max(len(fun(grid[0])), 1)), "method": method}
+    search = {"x": grid, "rms_s": np.sqrt(2 * costs / max(n_resid[0], 1)), "method": method}
     return best, search
 
 
