@@ -4,8 +4,9 @@ A column of the shipped hexagons (0.15 m wide, the model silo's 0.87 m fill) is 
 settled, then discharged for 0.25 s; the packing fraction of its first frame
 (``summary.packing_fraction_initial``, the solid area over the cell area of the occupied
 truth cells) and the settled fill height are printed per solver-iteration count and particle
-size. Rigid polygons cannot fill more than the plane (packing 1); a random hexagon bed packs
-at about 0.85. A value near or above 1 means the particles overlap: the impulse solver has
+size. Rigid polygons cannot fill more than the plane (packing 1), and the shipped hexagons
+converge to about 0.915 with the iterations (0.918 at 80, 0.915 at 160). A value above that
+means the particles overlap: the impulse solver has
 not converged under the weight of the layers above, and the deeper the bed in diameters,
 the more it gives.
 
