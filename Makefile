@@ -70,6 +70,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_analysis.py --out docs/performance_analysis.md
 	$(BIN)/python benchmarks/bench_material.py disk-bed-concentric model-silo-concentric \
 		--out docs/performance_material.md
+	$(BIN)/python benchmarks/bench_compaction.py --iterations 10 40 80 160 --diameters 0.009
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
