@@ -159,3 +159,20 @@ def test_a_used_up_grid_does_not_end_the_calibration():
     trial = study.ask({"x": optuna.distributions.CategoricalDistribution([1.0])})
     _tell(study, trial, 0.5)
     assert [t.state.name for t in study.trials] == ["COMPLETE"] and study.best_value == 0.5
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((Path(__file__).resolve().parents[2] / "scenarios" / "calibration").glob("*.toml")),
+    ids=lambda p: p.stem,
+)
+def test_every_shipped_calibration_loads_and_its_points_are_valid_scenarios(path):
+    """Each shipped calibration parses, and every stage at the ranges' ends is a valid
+    scenario (the pre-flight check `silo calibrate` runs before any cluster starts)."""
+    from dem.scenario import builtin_text
+    from silo.calibration import _preflight
+    from silo.calibration_spec import load_calibration
+
+    cal = load_calibration(path)
+    _preflight(cal, builtin_text(cal.base_scenario))
+    assert cal.parameters and cal.targets
