@@ -279,12 +279,7 @@ class Simulation:
                     space, m, rows, radii[sl], None if angles is None else angles[sl]
                 )
                 new_joints = add_particle_constraints(space, m, new, radii[sl])
-                if not fb.joints and new_joints:  # the first row of a pour
-                    fb = FrontBackFriction(
-                        m, new_joints, np.array([b.mass for b in new]), radii[sl], g.width_m
-                    )
-                else:
-                    fb.extend(new_joints, np.array([b.mass for b in new]), radii[sl])
+                fb.extend(new_joints, np.array([b.mass for b in new]), radii[sl])
                 for b in new:
                     b.velocity = (0.0, -1.0)
                 handle.extend(new)
@@ -453,8 +448,9 @@ class Simulation:
                 feeder_done += d.feeder.rate_at(t) * dt * (st.phi0 or PACKING_FRACTION_ESTIMATE)
                 gone = self._feed(idx, rec, feeder_done - st.discharged_area_m2, st.areas_m2)
             if len(gone):
-                st.record_exits(np.sort(gone))
-                handle.remove(np.sort(gone))
+                gone = np.sort(gone)
+                st.record_exits(gone)
+                handle.remove(gone)
                 last_exit = t
                 stale = True
         st.log_exits()

@@ -228,7 +228,7 @@ class FrontBackFriction:
         width_m: float,
     ):
         self.joints = list(joints)
-        self.length_m = m.front_back_janssen_length_m if joints else 0.0
+        self.length_m = m.front_back_janssen_length_m
         self.mu_fb = m.front_back_friction
         self.limit_n = m.front_back_friction * np.asarray(masses_kg, float) * 9.81
         self.radii_m = np.asarray(radii_m, float)
@@ -257,7 +257,7 @@ class FrontBackFriction:
 
     def update(self, particle: np.ndarray, x_m: np.ndarray, z_m: np.ndarray) -> None:
         """Set each listed particle's limit from its depth (positions [m])."""
-        if self.length_m <= 0 or len(particle) == 0:
+        if self.length_m <= 0 or not self.joints or len(particle) == 0:
             return
         h = self.depths_m(particle, x_m, z_m)
         limits = self.limit_n[particle] * -np.expm1(-h / self.length_m)
