@@ -76,6 +76,18 @@ def level_heights(table: ResidenceTable) -> tuple[np.ndarray, np.ndarray]:
     return levels, np.array([table.z_m[table.level == lv][0] for lv in levels])
 
 
+def on_heights(values, z_from_m, z_to_m) -> np.ndarray:
+    """``values`` given at heights ``z_from_m`` [m], taken at the heights ``z_to_m`` [m] that
+    match one of them exactly (to 1 nm); NaN at the others (a pooled result on one run's
+    levels: a run may lack a level the others have)."""
+    zf, v = np.asarray(z_from_m, float), np.asarray(values, float)
+    out = np.full(len(np.atleast_1d(z_to_m)), np.nan)
+    for k, zi in enumerate(np.atleast_1d(np.asarray(z_to_m, float))):
+        if len(zf) and np.min(np.abs(zf - zi)) < 1e-9:
+            out[k] = v[int(np.argmin(np.abs(zf - zi)))]
+    return out
+
+
 def times_or_total(table: ResidenceTable, total_time_s: float) -> np.ndarray:
     """Residence times [s] with never-left tracers (blank, NaN) counted as having stayed to the
     end of the discharge, ``total_time_s``."""

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from analysis.core.tracer_groups import on_heights
+
 
 @dataclass(frozen=True)
 class FcbInterval:
@@ -157,15 +159,9 @@ def on_levels(interval: FcbInterval, z_m) -> FcbInterval:
     """The interval at the heights ``z_m`` [m] (NaN at a height it does not have): a pooled
     method's interval on one run's levels."""
     z = np.asarray(z_m, float)
-    idx = [
-        int(np.argmin(np.abs(interval.z_m - zi)))
-        if len(interval.z_m) and np.min(np.abs(interval.z_m - zi)) < 1e-9
-        else -1
-        for zi in z
-    ]
 
     def pick(v):
-        return np.array([v[i] if i >= 0 else np.nan for i in idx])
+        return on_heights(v, interval.z_m, z)
 
     return FcbInterval(
         z,

@@ -45,7 +45,7 @@ import warnings
 import numpy as np
 
 from analysis.core.geometry import geometry_of
-from analysis.core.tracer_groups import level_heights
+from analysis.core.tracer_groups import level_heights, on_heights
 from analysis.inverse.residence_field import ResidenceField
 from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
 from analysis.methods.dilation import dilation_from_profiles
@@ -95,6 +95,7 @@ def fcb_errors(
 ) -> dict:
     """Errors of one method's result against every truth definition (module docstring), and
     the coverage of its interval (``interval``, default: the one the result states)."""
+    interval = fcb_interval(result) if interval is None else interval
     out = {}
     for defn, sides in truth.items():
         errs, ests, zs, side = [], [], [], []
@@ -107,7 +108,6 @@ def fcb_errors(
         e = np.concatenate(errs)
         ok = np.isfinite(e)
         rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
-        interval = fcb_interval(result) if interval is None else interval
         cov = (
             coverage(interval, {b: sides[_branch_side(b)] for b in result.fcb_m})
             if interval is not None
@@ -138,12 +138,10 @@ def _on_levels(result, z: np.ndarray):
     no level at that height; a run may lack a level the others have, e.g. an upper level
     that lies above its settled surface). ``fcb_m`` and the band ends are aligned; ``peak_m``
     and ``cov`` stay on the pooled levels."""
-    zp = np.asarray(result.z_m, float)
-    idx = [
-        int(np.argmin(np.abs(zp - zi))) if len(zp) and np.min(np.abs(zp - zi)) < 1e-9 else -1
-        for zi in z
-    ]
-    pick = lambda v: np.array([v[i] if i >= 0 else np.nan for i in idx])  # noqa: E731
+
+    def pick(v):
+        return on_heights(v, result.z_m, z)
+
     return dataclasses.replace(
         result,
         z_m=np.asarray(z, float),

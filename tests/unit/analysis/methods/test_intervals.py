@@ -151,3 +151,12 @@ def test_the_bootstrap_widens_with_the_scatter_of_the_times():
         return np.nanmean([iv.hi_m[b] - iv.lo_m[b] for b in ("left", "right")])
 
     assert width(4.0) > width(0.1)
+
+
+def test_values_move_to_the_heights_that_match_and_nan_elsewhere():
+    from analysis.core.tracer_groups import on_heights
+
+    got = on_heights([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], [0.3, 0.15, 0.1])
+    np.testing.assert_array_equal(got[[0, 2]], [3.0, 1.0])
+    assert math.isnan(got[1])
+    assert np.isnan(on_heights([], [], [0.1])).all()
