@@ -122,11 +122,10 @@ def _check_discharge(path: Path, dis: dict) -> None:
 def _check_surface(path: Path, surf: dict, geometry: dict) -> None:
     """Surface traces: times >= 0, x across the silo (inside its width when the table's
     geometry gives one), heights >= 0."""
-    width = geometry.get("width_m", geometry.get("radius_m"))
-    width = 2 * width if "radius_m" in geometry and "width_m" not in geometry else width
+    width = geometry.get("width_m") or 2 * geometry.get("radius_m", math.inf)
     for col, lo, hi in (
         ("t_s", 0.0, math.inf),
-        ("x_m", 0.0, width or math.inf),
+        ("x_m", 0.0, width),
         ("z_m", 0.0, math.inf),
     ):
         v = surf[col]

@@ -35,11 +35,18 @@ def _copy(earlier, tmp_path):
 
 
 def _interrupt_at(monkeypatch, target: str, attr: str, after_calls: int = 1):
-    """Make ``target.attr`` raise KeyboardInterrupt (Ctrl-C) on its ``after_calls``-th call."""
+    """Make ``target.attr`` raise KeyboardInterrupt (Ctrl-C) on its ``after_calls``-th call;
+    ``target`` is a module or ``module.Class`` (a plain function set on a class is a method:
+    it receives ``self`` among its arguments)."""
     import importlib
 
-    mod = importlib.import_module(target)
-    real = getattr(mod, attr)
+    mod_name, _, last = target.rpartition(".")
+    owner = (
+        getattr(importlib.import_module(mod_name), last)
+        if last[0].isupper()
+        else importlib.import_module(target)
+    )
+    real = getattr(owner, attr)
     calls = {"n": 0}
 
     def wrapper(*a, **kw):
@@ -48,7 +55,7 @@ def _interrupt_at(monkeypatch, target: str, attr: str, after_calls: int = 1):
             raise KeyboardInterrupt
         return real(*a, **kw)
 
-    monkeypatch.setattr(mod, attr, wrapper)
+    monkeypatch.setattr(owner, attr, wrapper)
 
 
 @pytest.mark.parametrize(
@@ -63,22 +70,7 @@ def test_ctrl_c_in_each_phase_leaves_out_as_it_was(
     phase, target, attr, calls, earlier, tmp_path, monkeypatch, capsys
 ):
     out, before = _copy(earlier, tmp_path)
-    if "." in target and target.split(".")[-1][0].isupper():  # a method
-        import importlib
-
-        mod_name, cls_name = target.rsplit(".", 1)
-        cls = getattr(importlib.import_module(mod_name), cls_name)
-        real, n = getattr(cls, attr), {"k": 0}
-
-        def method(self, *a, **kw):
-            n["k"] += 1
-            if n["k"] >= calls:
-                raise KeyboardInterrupt
-            return real(self, *a, **kw)
-
-        monkeypatch.setattr(cls, attr, method)
-    else:
-        _interrupt_at(monkeypatch, target, attr, calls)
+    _interrupt_at(monkeypatch, target, attr, calls)
     assert _run(out, "--overwrite", "--seed", "7") == 130
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and err.startswith("silo: interrupted"), err
