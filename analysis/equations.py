@@ -63,31 +63,20 @@ def index(root: Path = ROOT) -> dict:
             for x in t:
                 tabs[x].add(name)
             if e or t:
-                names.append(name)
+                names.append((name, module))
     tests = defaultdict(set)
     test_text = {p: p.read_text() for p in sorted((root / "tests").rglob("test_*.py"))}
-    modules = {n for n in names if n.count(".") >= 1}
-    for name in names:
-        # the module part of the name, and what a test must mention to exercise it
-        parts = name.split(".")
-        module = next(
-            ".".join(parts[:k])
-            for k in range(len(parts), 0, -1)
-            if ".".join(parts[:k]) in modules
-            or k == 2
-            or (root / Path(*parts[:k])).with_suffix(".py").exists()
-        )
-        attr = parts[len(module.split(".")) :]
+    for name, module in names:
+        # a test exercises a name when it imports its module (dotted, or "from parent import
+        # module") and, for a function or class, names it
+        parent, _, leaf = module.rpartition(".")
+        attr = name[len(module) + 1 :].split(".")[0]
         for p, text in test_text.items():
-            parent, _, leaf = module.rpartition(".")
             imported = re.search(rf"\b{re.escape(module)}\b", text) or re.search(
                 rf"from {re.escape(parent)} import [^\n]*\b{leaf}\b", text
             )
-            if not imported:
-                continue  # the test does not import the module
-            if attr and not all(re.search(rf"\b{re.escape(a)}\b", text) for a in attr[:1]):
-                continue  # nor name the function or class
-            tests[name].add(str(p.relative_to(root)))
+            if imported and (not attr or re.search(rf"\b{re.escape(attr)}\b", text)):
+                tests[name].add(str(p.relative_to(root)))
     key = lambda s: tuple(int(v) for v in s.split("."))  # noqa: E731
     return {
         "equations": {k: sorted(v) for k, v in sorted(eqs.items(), key=lambda kv: key(kv[0]))},
