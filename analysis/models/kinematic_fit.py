@@ -171,7 +171,7 @@ def fit_engineering_model(
             return times(x[0] * B0_m, h0) - data.residence_s
 
         bounds = ([1e-3], [100.0])
-    res, search = _scan_and_refine(fun, fit_top_layer, bounds, starts)
+    res, search = _scan_and_refine(fun, fit_top_layer, bounds, starts, len(data))
     if res is None:
         raise FitError("engineering-model fit did not converge from any start of the scan")
     params = dict(zip(names, (res.x * scale).tolist()))
@@ -201,7 +201,9 @@ SCAN_B_FACTORS_2D = np.geomspace(0.25, 4.0, 13)
 SCAN_H_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
 
 
-def _scan_and_refine(fun, two_d: bool, bounds, starts: int) -> tuple[OptimizeResult | None, dict]:
+def _scan_and_refine(
+    fun, two_d: bool, bounds, starts: int, n_residuals: int
+) -> tuple[OptimizeResult | None, dict]:
     """Minimise ``0.5 |fun(x)|^2`` over scaled parameters ``x`` (1 = the start) so that the
     start does not decide the answer (issue 14 item 1).
 
@@ -222,11 +224,8 @@ def _scan_and_refine(fun, two_d: bool, bounds, starts: int) -> tuple[OptimizeRes
         grid = SCAN_B_FACTORS[:, None]
     grid = np.clip(grid, lo, hi * 0.999)
 
-    n_resid = []
-
     def cost(x) -> float:
         r = fun(np.asarray(x, float))
-        n_resid[:] = [len(r)]
         return 0.5 * float(r @ r)
 
     costs = np.array([cost(x) for x in grid])
@@ -252,7 +251,7 @@ def _scan_and_refine(fun, two_d: bool, bounds, starts: int) -> tuple[OptimizeRes
         r = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
         if r.success and (best is None or r.cost < best.cost):
             best = r
-    search = {"x": grid, "rms_s": np.sqrt(2 * costs / max(n_resid[0], 1)), "method": method}
+    search = {"x": grid, "rms_s": np.sqrt(2 * costs / max(n_residuals, 1)), "method": method}
     return best, search
 
 
