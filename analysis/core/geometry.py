@@ -100,7 +100,7 @@ class Geometry(Protocol):
     def enclosed_volume(self, z_m, left_m, right_m=None) -> float: ...
     def displaced_volume(self, s_m, surface_z_m, initial_z_m: float) -> float: ...
     def flux(self, s_m, w_m_per_s) -> float: ...
-    def cone_volume(self, depth_m: float, angle_deg: float) -> float: ...
+    def cone_volume(self, depth_m, angle_deg: float): ...
     def heap_volume(self, angle_deg: float) -> float: ...
 
 
@@ -199,15 +199,17 @@ class PlanarGeometry:
         s = _check(s_m, "s_m")
         return float(trapezoid(np.asarray(w_m_per_s, float), s)) * self.depth_m
 
-    def cone_volume(self, depth_m: float, angle_deg: float) -> float:
-        """Volume of a V-shaped crater of the given depth below the level, apex on the outlet
-        axis, sides at ``angle_deg``, clipped by the walls (planar form of Eq. (5.1)) [m^2 x depth]."""
+    def cone_volume(self, depth_m, angle_deg: float):
+        """Volume of a V-shaped crater of the given depth(s) [m] below the level, apex on the
+        outlet axis, sides at ``angle_deg``, clipped by the walls (planar form of Eq. (5.1))
+        [m^2 x depth]; an array of depths gives an array."""
         t = math.tan(math.radians(angle_deg))
+        depth = np.asarray(depth_m, float)
         total = 0.0
         for wall in self.wall_offsets_m:
-            reach = min(depth_m / t, abs(wall))  # horizontal reach of this side's slope
+            reach = np.minimum(depth / t, abs(wall))  # horizontal reach of this side's slope
             # area of depth - t*s over 0 <= s <= reach
-            total += depth_m * reach - t * reach**2 / 2
+            total = total + depth * reach - t * reach**2 / 2
         return total * self.depth_m
 
 
@@ -299,10 +301,12 @@ class AxisymmetricGeometry:
         r = _check(r_m, "r_m")
         return float(trapezoid(2 * np.pi * r * np.asarray(w_m_per_s, float), r)) * self.fraction
 
-    def cone_volume(self, depth_m: float, angle_deg: float) -> float:
-        """Inverted cone of the given depth at ``angle_deg``, clipped by the wall Eq. (5.1) [m^3]."""
+    def cone_volume(self, depth_m, angle_deg: float):
+        """Inverted cone of the given depth(s) [m] at ``angle_deg``, clipped by the wall
+        Eq. (5.1) [m^3]; an array of depths gives an array."""
         t = math.tan(math.radians(angle_deg))
-        reach = min(depth_m / t, self.radius_m)
+        depth_m = np.asarray(depth_m, float)
+        reach = np.minimum(depth_m / t, self.radius_m)
         # int_0^reach 2 pi r (depth - t r) dr
         return (math.pi * depth_m * reach**2 - 2 * math.pi * t * reach**3 / 3) * self.fraction
 

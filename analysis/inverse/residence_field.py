@@ -95,72 +95,85 @@ class ResidenceField:
 
     def level_profile(self, k: int, s) -> np.ndarray:
         """Times at level ``k`` (index) and offsets ``s`` [m], by the field's mode."""
-        s = np.asarray(s, float)
+        if self.mode not in ("bilinear", "jump"):
+            raise ValueError(f"mode: expected bilinear or jump, got {self.mode!r}")
+        return np.interp(np.asarray(s, float), *self._profile(k))
+
+    def _profile(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Level ``k``'s profile as the nodes of a piecewise-linear function (a jump is two
+        nodes one float apart), built once per level: every evaluation is one ``np.interp``.
+        A fit calls the field thousands of times (issue 14, scoring in seconds)."""
+        cache = self.__dict__.setdefault("_profiles", {})
+        if k not in cache:
+            cache[k] = self._build_profile(k)
+        return cache[k]
+
+    def _build_profile(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         row = self.T_s[k]
         ok = np.isfinite(row)
         x, y = self.s_m[ok], row[ok]
-        if len(x) == 1:
-            return np.full_like(s, y[0])
-        lin = np.interp(s, x, y)
-        if self.mode == "bilinear":
-            return lin
-        if self.mode != "jump":
-            raise ValueError(f"mode: expected bilinear or jump, got {self.mode!r}")
-        out = lin.copy()
+        if len(x) == 0:
+            raise ValueError(f"level {k}: no marker with a time")
+        if self.mode == "bilinear" or len(x) == 1:
+            return x, y
         big = np.abs(np.diff(y)) > self.jump_fraction * self.total_time_s
-        for j in np.nonzero(big)[0]:
+        xs, ys = [x[0]], [y[0]]
+        for j in range(len(x) - 1):
             a, b = x[j], x[j + 1]
-            mid = (a + b) / 2
-            # each half of the interval continues the trend of the nodes on its own side
-            for side in ("left", "right"):
-                if side == "left":
-                    m = (s >= a) & (s < mid)
-                    src = (j - 1, j) if j >= 1 else None
-                else:
-                    m = (s >= mid) & (s <= b)
-                    src = (j + 1, j + 2) if j + 2 < len(x) else None
-                if not m.any():
-                    continue
-                if (
-                    src is None
-                    or abs(y[src[1]] - y[src[0]]) > self.jump_fraction * self.total_time_s
-                ):
-                    out[m] = y[j] if side == "left" else y[j + 1]  # hold the node's value
-                else:
-                    i0, i1 = src
-                    slope = (y[i1] - y[i0]) / (x[i1] - x[i0])
-                    ref = j if side == "left" else j + 1
-                    out[m] = y[ref] + slope * (s[m] - x[ref])
-        return out
+            if big[j]:
+                mid = (a + b) / 2
+                # each half of the interval continues the trend of the nodes on its own side;
+                # a side whose own neighbour is across another jump holds the node's value
+                sl = (y[j] - y[j - 1]) / (x[j] - x[j - 1]) if j >= 1 and not big[j - 1] else 0.0
+                sr = (
+                    (y[j + 2] - y[j + 1]) / (x[j + 2] - x[j + 1])
+                    if j + 2 < len(x) and not big[j + 1]
+                    else 0.0
+                )
+                left_end = np.nextafter(mid, -np.inf)
+                xs += [left_end, mid]
+                ys += [y[j] + sl * (left_end - a), y[j + 1] + sr * (mid - b)]
+            xs.append(b)
+            ys.append(y[j + 1])
+        return np.array(xs), np.array(ys)
 
     def __call__(self, s, z) -> np.ndarray:
         """Interpolated residence time [s] at offsets ``s`` and heights ``z`` [m]."""
         s, z = np.broadcast_arrays(np.asarray(s, float), np.asarray(z, float))
-        out = np.empty(s.shape)
-        flat_s, flat_z, flat = s.ravel(), z.ravel(), out.ravel()
+        flat_s, flat_z = s.ravel(), z.ravel()
         zk = self.z_m
-        for i, (x, h) in enumerate(zip(flat_s, flat_z)):
-            if h <= zk[0]:
-                flat[i] = float(self.level_profile(0, [x])[0]) * max(h, 0.0) / zk[0]
-                continue
-            k = min(int(np.searchsorted(zk, h)) - 1, len(zk) - 2)
-            f = (h - zk[k]) / (zk[k + 1] - zk[k])
-            f = min(max(f, 0.0), 1.0)
-            lo = float(self.level_profile(k, [x])[0])
-            hi = float(self.level_profile(k + 1, [x])[0])
-            flat[i] = (1 - f) * lo + f * hi
-        return out
+        out = np.empty(flat_s.shape)
+        below = flat_z <= zk[0]
+        if len(zk) == 1:  # one level: above it, that level's profile
+            out[~below] = self.level_profile(0, flat_s[~below])
+        else:
+            k = np.clip(np.searchsorted(zk, flat_z) - 1, 0, len(zk) - 2)
+            f = np.clip((flat_z - zk[k]) / (zk[k + 1] - zk[k]), 0.0, 1.0)
+        for kk in np.unique(k[~below]) if len(zk) > 1 else []:
+            m = ~below & (k == kk)
+            lo = self.level_profile(kk, flat_s[m])
+            hi = self.level_profile(kk + 1, flat_s[m])
+            out[m] = (1 - f[m]) * lo + f[m] * hi
+        if below.any():
+            out[below] = (
+                self.level_profile(0, flat_s[below]) * np.maximum(flat_z[below], 0.0) / zk[0]
+            )
+        return out.reshape(s.shape)
 
     def at_levels_z(self, s, z) -> np.ndarray:
         """Times at nodes ``(s[i], z[i])``; nodes on a marker level use that level's profile
         directly (the common case of a path's nodes)."""
+        s, z = np.asarray(s, float), np.asarray(z, float)
+        hit = np.abs(z[:, None] - self.z_m[None, :]) <= 1e-9
+        on = hit.any(axis=1)
         out = np.empty(len(s))
-        for i, (x, h) in enumerate(zip(s, z)):
-            k = np.nonzero(np.isclose(self.z_m, h, rtol=0, atol=1e-9))[0]
-            out[i] = self.level_profile(int(k[0]), [x])[0] if len(k) else float(self(x, h))
+        for i in np.nonzero(on)[0]:
+            out[i] = np.interp(s[i], *self._profile(int(np.argmax(hit[i]))))
+        if not on.all():
+            out[~on] = self(s[~on], z[~on])
         return out
 
     def at_levels(self, s_by_level: np.ndarray) -> np.ndarray:
         """Times at the levels themselves: ``s_by_level[k]`` offsets at level ``k`` (fast path
         of :meth:`__call__` for nodes on the marker levels)."""
-        return np.array([self.level_profile(k, [x])[0] for k, x in enumerate(s_by_level)])
+        return np.array([np.interp(x, *self._profile(k)) for k, x in enumerate(s_by_level)])

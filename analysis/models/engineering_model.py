@@ -57,6 +57,12 @@ class Discharge:
     t_end_s: float
 
     def _grid(self):
+        # built once: fits and path solves ask for volumes thousands of times (issue 14)
+        if "_grid_cache" not in self.__dict__:
+            self.__dict__["_grid_cache"] = self._build_grid()
+        return self.__dict__["_grid_cache"]
+
+    def _build_grid(self):
         t = np.linspace(0.0, self.t_end_s, 4001)
         q = (
             np.asarray(self.rate(t), float)
@@ -144,7 +150,7 @@ class Crater:
         reach = max(abs(w) for w in _wall_offsets(geometry))
         h_max = 2 * fill_height_m + reach * self.tan
         self.h = np.concatenate([np.linspace(0.0, 1.0, 3001) ** 2 * h_max])
-        self.v = np.array([geometry.cone_volume(h, repose_deg) for h in self.h])
+        self.v = np.asarray(geometry.cone_volume(self.h, repose_deg), float)
 
     def depth(self, volume) -> np.ndarray:
         return np.interp(volume, self.v, self.h)

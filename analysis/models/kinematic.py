@@ -135,20 +135,21 @@ def _planar_series(x, z, Q, B, W, a, D, n):
 def _planar_images(x, z, Q, B, W, a, D):
     sig = np.sqrt(4 * B * z)
     K = int(np.ceil(np.max(5 * sig) / (2 * W))) + 1
-    w = np.zeros_like(x)
-    dw = np.zeros_like(x)
-    for k in range(-K, K + 2):
-        for c in (a + 2 * k * W, -a + 2 * k * W):
-            xi = x - c
-            if D > 0:
-                w += (erf((xi + D / 2) / sig) - erf((xi - D / 2) / sig)) / (2 * D)
-                dw += (
-                    np.exp(-(((xi + D / 2) / sig) ** 2)) - np.exp(-(((xi - D / 2) / sig) ** 2))
-                ) / (D * np.sqrt(np.pi) * sig)
-            else:
-                g = np.exp(-((xi / sig) ** 2)) / (np.sqrt(np.pi) * sig)
-                w += g
-                dw += -2 * xi / sig**2 * g
+    c = np.array([[a + 2 * k * W, -a + 2 * k * W] for k in range(-K, K + 2)]).ravel()
+    # images more than 7 sigma (plus half the outlet) from every point add < 1e-21 of the
+    # main term: dropped, and the rest summed in one broadcast (a fit calls this ~10^4 times)
+    reach = 7 * float(np.max(sig)) + D / 2
+    c = c[(c >= float(np.min(x)) - reach) & (c <= float(np.max(x)) + reach)]
+    xi = x[..., None] - c
+    sg = sig[..., None]
+    if D > 0:
+        hi, lo = (xi + D / 2) / sg, (xi - D / 2) / sg
+        w = np.sum(erf(hi) - erf(lo), axis=-1) / (2 * D)
+        dw = np.sum(np.exp(-(hi**2)) - np.exp(-(lo**2)), axis=-1) / (D * np.sqrt(np.pi) * sig)
+    else:
+        g = np.exp(-((xi / sg) ** 2)) / (np.sqrt(np.pi) * sg)
+        w = np.sum(g, axis=-1)
+        dw = np.sum(-2 * xi / sg**2 * g, axis=-1)
     return Q * B * dw, Q * w
 
 

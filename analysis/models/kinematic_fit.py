@@ -151,8 +151,8 @@ def fit_engineering_model(
         B0_m = centre_line_B(data, geometry, inputs)[0]["B_m"]
     h0 = inputs["fill_height_m"] / 8 if top_layer0_m is None else top_layer0_m
 
-    def times(B, h):
-        p = predict(geometry, data.offset_m, data.z_m, B_m=B, top_layer_m=h, **inputs)
+    def times(B, h, rtol=1e-5):
+        p = predict(geometry, data.offset_m, data.z_m, B_m=B, top_layer_m=h, rtol=rtol, **inputs)
         return np.where(np.isfinite(p.residence_s), p.residence_s, t_end)
 
     # parameters in units of their starting values keep the problem well scaled
@@ -160,18 +160,20 @@ def fit_engineering_model(
     if fit_top_layer:
         names, scale = ["B_m", "top_layer_m"], np.array([B0_m, h0])
 
-        def fun(x):
-            return times(x[0] * B0_m, x[1] * h0) - data.residence_s
+        def fun(x, rtol=1e-5):
+            return times(x[0] * B0_m, x[1] * h0, rtol) - data.residence_s
 
         bounds = ([1e-3, 0.0], [100.0, H / h0])
     else:
         names, scale = ["B_m"], np.array([B0_m])
 
-        def fun(x):
-            return times(x[0] * B0_m, h0) - data.residence_s
+        def fun(x, rtol=1e-5):
+            return times(x[0] * B0_m, h0, rtol) - data.residence_s
 
         bounds = ([1e-3], [100.0])
-    res, search = _scan_and_refine(fun, fit_top_layer, bounds, starts, len(data))
+    res, search = _scan_and_refine(
+        fun, fit_top_layer, bounds, starts, len(data), scan_fun=lambda x: fun(x, SCAN_RTOL)
+    )
     if res is None:
         raise FitError("engineering-model fit did not converge from any start of the scan")
     params = dict(zip(names, (res.x * scale).tolist()))
@@ -199,13 +201,18 @@ def fit_engineering_model(
 SCAN_B_FACTORS = np.geomspace(0.25, 4.0, 41)
 SCAN_B_FACTORS_2D = np.geomspace(0.25, 4.0, 13)
 SCAN_H_FACTORS = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: Path-integration tolerance of the grid scan, which only picks the basins (the refinement
+#: keeps the model's default 1e-5): on the tiny scenario's 65 tracers it moves a predicted time
+#: by at most 6e-5 s and takes 40 % off a prediction (issue 14 item 6).
+SCAN_RTOL = 1e-4
 
 
 def _scan_and_refine(
-    fun, two_d: bool, bounds, starts: int, n_residuals: int
+    fun, two_d: bool, bounds, starts: int, n_residuals: int, scan_fun=None
 ) -> tuple[OptimizeResult | None, dict]:
     """Minimise ``0.5 |fun(x)|^2`` over scaled parameters ``x`` (1 = the start) so that the
-    start does not decide the answer (issue 14 item 1).
+    start does not decide the answer (issue 14 item 1). ``scan_fun``: a cheaper residual for
+    the grid scan alone (default ``fun``).
 
     The capture events of the engineering model (a tracer caught by the top flow layer or the
     crater) make the residence times jump as B moves: the objective is piecewise smooth with
@@ -224,11 +231,11 @@ def _scan_and_refine(
         grid = SCAN_B_FACTORS[:, None]
     grid = np.clip(grid, lo, hi * 0.999)
 
-    def cost(x) -> float:
-        r = fun(np.asarray(x, float))
+    def cost(x, f=fun) -> float:
+        r = f(np.asarray(x, float))
         return 0.5 * float(r @ r)
 
-    costs = np.array([cost(x) for x in grid])
+    costs = np.array([cost(x, scan_fun or fun) for x in grid])
     order = np.argsort(costs, kind="stable")
     if two_d:
         picks = [grid[k] for k in order[: max(starts, 1)]]
