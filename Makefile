@@ -66,6 +66,7 @@ test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
 
 bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_scoring.py tiny model-silo-shallow --out docs/performance_scoring.md
 	$(BIN)/python benchmarks/bench_dem.py --out docs/performance_table.md
 	$(BIN)/python benchmarks/bench_analysis.py --out docs/performance_analysis.md
 	$(BIN)/python benchmarks/bench_material.py disk-bed-concentric model-silo-concentric \

@@ -37,26 +37,21 @@ def time_parts(run_dir: Path, repeat: int) -> list[tuple[str, float]]:
 
     best: dict[str, float] = {}
 
-    def clock(name, fn):
+    def clock(name, fn, *args, **kw):
         t0 = time.perf_counter()
-        out = fn()
+        out = fn(*args, **kw)
         best[name] = min(best.get(name, float("inf")), time.perf_counter() - t0)
         return out
 
     for _ in range(repeat):
-        log = clock(
-            "read the log", lambda: read_run(run_dir / "run.mcap", particles="first", fields=True)
-        )
-        table = clock(
-            "synthetic experiment",
-            lambda: build_table(str(run_dir), MeasurementModel(), 1, None, log),
-        )
-        clock("FCB rules and fan", lambda: sc.score_fcb_methods(table, log))
-        dil = clock("dilation", lambda: sc.score_dilation(table, log))
-        clock("engineering-model fit", lambda: sc.score_kinematic(table, log))
-        clock("stream tubes and paths", lambda: sc.score_inverse(table, log))
+        log = clock("read the log", read_run, run_dir / "run.mcap", particles="first", fields=True)
+        table = clock("synthetic experiment", build_table, str(run_dir), MeasurementModel(), 1)
+        clock("FCB rules and fan", sc.score_fcb_methods, table, log)
+        dil = clock("dilation", sc.score_dilation, table, log)
+        clock("engineering-model fit", sc.score_kinematic, table, log)
+        clock("stream tubes and paths", sc.score_inverse, table, log)
         psi = dil.get("inferred") or dil.get("truth", 0.0)
-        clock("planar time-dependent FCB", lambda: sc.score_inverse_early(table, log, psi))
+        clock("planar time-dependent FCB", sc.score_inverse_early, table, log, psi)
     return list(best.items())
 
 
