@@ -185,8 +185,8 @@ class Prediction:
     paths: list | None = None
 
 
-def _unit_field(geometry, s, z, B_m, tol):
-    return velocity(geometry, s, z, 1.0, B_m, tol)
+def _unit_field(geometry, s, z, B_m, tol, B_height_m=math.inf):
+    return velocity(geometry, s, z, 1.0, B_m, tol, B_height_m)
 
 
 def _mean_unit_speed(geometry) -> float:
@@ -208,6 +208,7 @@ def predict(
     tol: float = 1e-6,
     paths: bool = False,
     surface: bool = True,
+    B_height_m: float = math.inf,
 ) -> Prediction:
     """Residence times (and optionally trajectories) of particles starting at offsets
     ``s0_m`` from the outlet axis and heights ``z0_m`` [m], by the engineering model.
@@ -224,6 +225,9 @@ def predict(
     tol : accuracy of the velocity series (:mod:`analysis.models.kinematic`)
     paths : also return each trajectory
     surface : False for the steady kinematic model alone (no crater, no top flow layer)
+    B_height_m : height scale of a kinematic constant growing with height,
+        ``B(z) = B_m (1 + z / B_height_m)`` [m] (default: infinite, constant ``B``;
+        :func:`analysis.models.kinematic.velocity`)
     """
     s_all, z_all = np.broadcast_arrays(
         np.atleast_1d(np.asarray(s0_m, float)), np.atleast_1d(np.asarray(z0_m, float))
@@ -246,6 +250,7 @@ def predict(
             tol=tol,
             paths=paths,
             surface=surface,
+            B_height_m=B_height_m,
         )
         back = back.ravel()
         return Prediction(
@@ -275,7 +280,7 @@ def predict(
     def rhs(sig, y):
         s = y[:n]
         z = np.maximum(sig * sig * z0, eps)
-        u, w = _unit_field(geometry, s, z, B_m, tol)
+        u, w = _unit_field(geometry, s, z, B_m, tol, B_height_m)
         w = np.maximum(w, w_floor)
         dz = 2 * sig * z0
         return np.concatenate([-(u / w) * dz, -dz / w])
@@ -318,11 +323,11 @@ def predict(
     # kinematic exits: the rest of the way from eps to the floor at the local speed
     s_end, V_end = y[:n], y[n:]
     z_end = np.maximum(sig_end**2 * z0, eps)
-    _, w_end = _unit_field(geometry, s_end, z_end, B_m, tol)
+    _, w_end = _unit_field(geometry, s_end, z_end, B_m, tol, B_height_m)
     exit_V = np.where(caught, np.nan, V_end + z_end / np.maximum(w_end, 1e-300))
     # caught particles: roll to the axis, then down it
     if caught.any():
-        axis = _AxisDescent(geometry, B_m, tol, crater, H, eps, discharge.volume_end)
+        axis = _AxisDescent(geometry, B_m, tol, crater, H, eps, discharge.volume_end, B_height_m)
         for i in np.nonzero(caught)[0]:
             exit_V[i] = axis.exit_volume(cap_z[i] - tanb * abs(cap_s[i]), cap_V[i])
     t_exit = discharge.time_of(exit_V)
@@ -347,9 +352,9 @@ class _AxisDescent:
     faster than the apex (the apex slows as the crater widens, the axis speeds up downwards,
     so the particle never meets it again)."""
 
-    def __init__(self, geometry, B_m, tol, crater: Crater, H, eps, V_limit):
+    def __init__(self, geometry, B_m, tol, crater: Crater, H, eps, V_limit, B_height_m):
         self.z = np.logspace(math.log10(eps), math.log10(2 * H), 1200)
-        _, w0 = _unit_field(geometry, np.zeros_like(self.z), self.z, B_m, tol)
+        _, w0 = _unit_field(geometry, np.zeros_like(self.z), self.z, B_m, tol, B_height_m)
         self.w0 = np.maximum(w0, 1e-300)
         self.F = cumulative_trapezoid(1.0 / self.w0, self.z, initial=0.0) + eps / self.w0[0]
         self.crater, self.H, self.eps, self.V_limit = crater, H, eps, V_limit

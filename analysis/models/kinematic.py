@@ -227,11 +227,27 @@ def semi_infinite_velocity(kind: str, s_m, z_m, rate: float, B_m: float):
     return -s / (2 * z) * w, w
 
 
-def velocity(geometry, s_m, z_m, rate: float, B_m: float, tol: float = 1e-6):
+def velocity(
+    geometry, s_m, z_m, rate: float, B_m: float, tol: float = 1e-6, B_height_m: float = math.inf
+):
     """``(u, w)`` [m/s] of the kinematic field of ``geometry`` (planar, axisymmetric or half
-    cylinder) for the geometry's volumetric rate ``rate`` [m^3/s; planar m^2/s per depth]."""
+    cylinder) for the geometry's volumetric rate ``rate`` [m^3/s; planar m^2/s per depth].
+
+    ``B_height_m`` (default: infinite, a constant ``B``): the kinematic constant grows with
+    height, ``B(z) = B_m (1 + z / B_height_m)``, as the diffusion length Choi, Kudrolli and
+    Bazant (2005) measured does. With ``dw/dz = B(z) lap_s w`` the height enters only through
+    ``zeta = int_0^z B dz = B_m z_eq``, ``z_eq = z + z^2 / (2 B_height_m)``, so the field is
+    the constant-``B_m`` one at the equivalent height ``z_eq``, its ``u = B(z) dw/ds`` scaled
+    by ``B(z) / B_m``: exact, for every geometry and representation above.
+    """
     if B_m <= 0:
         raise ValueError(f"B_m: expected a kinematic constant > 0, got {B_m}")
+    if not B_height_m > 0:
+        raise ValueError(f"B_height_m: expected a height scale > 0 [m], got {B_height_m}")
+    if math.isfinite(B_height_m):
+        z = np.asarray(z_m, float)
+        u, w = velocity(geometry, s_m, z + z * z / (2 * B_height_m), rate, B_m, tol)
+        return u * (1 + z / B_height_m), w
     # the one switch on the geometry: the planar and the cylindrical kinematic solutions
     if geometry.coordinates == "cartesian":
         return planar_velocity(geometry, s_m, z_m, rate, B_m, tol)

@@ -17,6 +17,8 @@ axis, offsets signed; axisymmetric: ``radial``):
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
@@ -62,22 +64,28 @@ def fcb_trajectory_type(
     return out
 
 
-def _profile(geometry, z, rate, B_m, n=4001):
+def _profile(geometry, z, rate, B_m, B_height_m=math.inf, n=4001):
     out = {}
     for name, wall in _branches(geometry).items():
         s = np.linspace(0.0, wall, n)
-        u, w = velocity(geometry, s, np.full(n, z), rate, B_m)
+        u, w = velocity(geometry, s, np.full(n, z), rate, B_m, B_height_m=B_height_m)
         out[name] = (s, w)
     return out
 
 
 def fcb_flux_streamline(
-    geometry, z_levels_m, rate: float, B_m: float, fraction: float = 0.99
+    geometry,
+    z_levels_m,
+    rate: float,
+    B_m: float,
+    fraction: float = 0.99,
+    B_height_m: float = math.inf,
 ) -> dict[str, np.ndarray]:
-    """The streamline(s) enclosing ``fraction`` of the flow at each height [m offsets]."""
+    """The streamline(s) enclosing ``fraction`` of the flow at each height [m offsets];
+    ``B_height_m``: a ``B`` growing with height (:func:`analysis.models.kinematic.velocity`)."""
     out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
     for i, z in enumerate(z_levels_m):
-        prof = _profile(geometry, z, rate, B_m)
+        prof = _profile(geometry, z, rate, B_m, B_height_m)
         # flux beyond the streamline on each branch = (1 - f) / (number of branches) of the total
         total = sum(
             np.trapezoid(ww * geometry.flux_weight(ss), np.abs(ss)) for ss, ww in prof.values()
@@ -90,13 +98,19 @@ def fcb_flux_streamline(
 
 
 def fcb_centre_line_fraction(
-    geometry, z_levels_m, rate: float, B_m: float, fraction: float = 0.01
+    geometry,
+    z_levels_m,
+    rate: float,
+    B_m: float,
+    fraction: float = 0.01,
+    B_height_m: float = math.inf,
 ) -> dict[str, np.ndarray]:
     """Where the downward speed falls to ``fraction`` of the outlet axis's at each height (the
-    first such offset going out from the axis; NaN if it never falls that far)."""
+    first such offset going out from the axis; NaN if it never falls that far);
+    ``B_height_m``: a ``B`` growing with height (:func:`analysis.models.kinematic.velocity`)."""
     out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
     for i, z in enumerate(z_levels_m):
-        for name, (s, w) in _profile(geometry, z, rate, B_m).items():
+        for name, (s, w) in _profile(geometry, z, rate, B_m, B_height_m).items():
             below = np.nonzero(w < fraction * w[0])[0]
             if len(below):
                 k = below[0]

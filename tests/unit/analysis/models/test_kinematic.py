@@ -126,3 +126,39 @@ def test_bad_arguments():
         velocity(HALF, 0.1, 0.1, 1e-3, 0.0)
     with pytest.raises(ValueError, match="z_m: expected heights > 0"):
         velocity(HALF, 0.1, 0.0, 1e-3, B)
+
+
+@pytest.mark.parametrize("g", [PLANAR[1], HALF], ids=["planar-offcentre", "half-cyl"])
+def test_B_growing_with_height_solves_its_equations(g):
+    """B(z) = B0 (1 + z / z_B) (Choi, Kudrolli and Bazant 2005): the field satisfies continuity
+    and u = B(z) dw/ds at the local B, and so dw/dz = B(z) lap w, by central differences
+    (residual below 1e-5 of |dw/dz|, as for constant B); the rate passes every level; a very
+    large z_B is the constant-B field."""
+    zB, h = 0.3, 1e-6
+    s = np.array([0.03, 0.08, 0.15])
+
+    def f(ss, zz):
+        return velocity(g, ss, zz, 1e-3, B, tol=1e-12, B_height_m=zB)
+
+    for z in (0.05, 0.4, 1.2):
+        u, _ = f(s, z)
+        dwds = (f(s + h, z)[1] - f(s - h, z)[1]) / (2 * h)
+        # 1e-6 of the largest |u| (central differences of a far tail are round-off)
+        np.testing.assert_allclose(
+            u, B * (1 + z / zB) * dwds, rtol=1e-6, atol=1e-6 * np.max(np.abs(u))
+        )
+        dwdz = (f(s, z + h)[1] - f(s, z - h)[1]) / (2 * h)
+        u_p, u_m = f(s + h, z)[0], f(s - h, z)[0]
+        if isinstance(g, PlanarGeometry):
+            div = (u_p - u_m) / (2 * h)
+        else:
+            div = ((s + h) * u_p - (s - h) * u_m) / (2 * h * s)
+        assert np.max(np.abs(div - dwdz)) < 1e-5 * np.max(np.abs(dwdz))
+    lo, hi = g.wall_offsets_m
+    ss = np.linspace(0.0 if not isinstance(g, PlanarGeometry) else lo, hi, 40001)
+    assert g.flux(ss, f(ss, 0.5)[1]) == pytest.approx(1e-3, rel=5e-6)
+    np.testing.assert_allclose(
+        velocity(g, s, 0.4, 1e-3, B, B_height_m=1e9)[1], velocity(g, s, 0.4, 1e-3, B)[1], rtol=1e-8
+    )
+    with pytest.raises(ValueError, match="B_height_m"):
+        velocity(g, s, 0.4, 1e-3, B, B_height_m=0.0)
