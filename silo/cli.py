@@ -149,6 +149,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="DIR",
         help="output directory, created if needed (default: ./out/thesis)",
     )
+    th.add_argument(
+        "--posterior",
+        action="store_true",
+        help="also the Bayesian kinematic inversion of BDC1-3 and Test PCB "
+        "(emcee, 10-30 min a chain; chains cached in DIR/posterior): DIR/posterior.md",
+    )
 
     v = sub.add_parser(
         "validate",
@@ -343,6 +349,12 @@ def _dispatch(args) -> int:
             from analysis.report.thesis import run_thesis_report
 
             print(f"wrote {run_thesis_report(args.out)}")
+            if args.posterior:
+                from analysis.report.posterior import write_posterior_report
+
+                print(
+                    f"wrote {write_posterior_report(args.out, progress=sys.stderr.isatty() or 'log')}"
+                )
             return 0
         if args.command == "validate":
             return cmd_validate(args)

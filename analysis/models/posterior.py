@@ -39,6 +39,7 @@ level and branch.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -191,7 +192,7 @@ def sample_kinematic_posterior(
     burn: int = 200,
     seed: int = 1,
     rate=None,
-    progress: bool = False,
+    progress: bool | str = False,
 ) -> KinematicPosterior:
     """Sample the engineering model's posterior (module docstring) for one table.
 
@@ -206,7 +207,7 @@ def sample_kinematic_posterior(
     walkers, steps, burn : the ensemble's size, its length and the steps dropped
     seed : the sampler's seed (same seed, same chain)
     rate : a discharge rate override, as for the least-squares fit (e.g. Eq. (6.4))
-    progress : emcee's progress bar
+    progress : True: emcee's progress bar; ``"log"``: a line every 50 steps; False: quiet
 
     Returns
     -------
@@ -236,7 +237,13 @@ def sample_kinematic_posterior(
     start = np.clip(x0 + width * rng.standard_normal((walkers, len(free))), post.lo, post.hi)
     sampler = emcee.EnsembleSampler(walkers, len(free), post)
     sampler.random_state = np.random.RandomState(seed).get_state()
-    sampler.run_mcmc(start, steps, progress=progress)
+    if progress == "log":  # short periodic lines for a log file
+        for i, _ in enumerate(sampler.sample(start, iterations=steps), 1):
+            if i % 50 == 0 or i == steps:
+                acc = float(np.mean(sampler.acceptance_fraction))
+                print(f"posterior: step {i}/{steps}, acceptance {acc:.2f}", flush=True)
+    else:
+        sampler.run_mcmc(start, steps, progress=bool(progress))
     chain = sampler.get_chain(discard=burn, flat=True)
     lp = sampler.get_log_prob(discard=burn, flat=True)
     try:
@@ -278,7 +285,9 @@ def _start(table, geometry, inputs, rate, free, fixed, post) -> np.ndarray:
 @dataclass(frozen=True)
 class FcbBand:
     """A model FCB's posterior band per branch: ``z_m`` (K,) levels [m]; ``median``, ``lo``,
-    ``hi``: {branch: (K,) offsets [m]}; ``definition`` and ``level``; ``draws`` used."""
+    ``hi``: {branch: (K,) offsets [m]}, NaN at a level where no draw has a boundary (the
+    flow fills the silo there by that definition); ``definition`` and ``level``; ``draws``
+    used."""
 
     z_m: np.ndarray
     median: dict
@@ -325,7 +334,9 @@ def fcb_band(
     q = [(1 - level) / 2, 0.5, (1 + level) / 2]
     out = {}
     for name in runs[0]:
-        out[name] = np.nanquantile(np.array([r[name] for r in runs]), q, axis=0)
+        with warnings.catch_warnings():  # a level where no draw has a boundary stays NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            out[name] = np.nanquantile(np.array([r[name] for r in runs]), q, axis=0)
     return FcbBand(
         z,
         {k: v[1] for k, v in out.items()},
