@@ -11,6 +11,7 @@ not converged under the weight of the layers above, and the deeper the bed in di
 the more it gives.
 
     python benchmarks/bench_compaction.py --iterations 10 40 --diameters 0.009 0.0045
+    python benchmarks/bench_compaction.py --iterations 10 --diameters 0.009 --time-steps 0.001 0.0005
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import time
 from pathlib import Path
 
 
-def settle(iterations: int, diameter_m: float) -> dict:
+def settle(iterations: int, diameter_m: float, time_step_s: float = 0.001) -> dict:
     from dem.scenario import builtin_text, parse_scenario
     from dem.simulation import Simulation
     from silo.calibration import apply_overrides
@@ -33,6 +34,7 @@ def settle(iterations: int, diameter_m: float) -> dict:
             [
                 ("geometry.width_m", 0.15),
                 ("numerics.solver_iterations", iterations),
+                ("numerics.time_step_s", time_step_s),
                 ("material.diameter_m", diameter_m),
                 ("discharge.time_limit_s", 0.25),
             ],
@@ -43,6 +45,7 @@ def settle(iterations: int, diameter_m: float) -> dict:
         r = Simulation(s, progress=False).run(Path(tmp) / "run.mcap")
     return {
         "iterations": iterations,
+        "time_step_ms": time_step_s * 1000,
         "diameter_mm": diameter_m * 1000,
         "particles": r.summary["particles_filled"],
         "layers": round(0.87 / diameter_m),
@@ -56,20 +59,23 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--iterations", type=int, nargs="+", default=[10, 40])
     ap.add_argument("--diameters", type=float, nargs="+", default=[0.009, 0.0045])
+    ap.add_argument("--time-steps", type=float, nargs="+", default=[0.001], metavar="DT_S")
     args = ap.parse_args(argv)
     print(
-        "| d [mm] | layers | solver iterations | packing fraction | fill height [m] (target 0.87) | wall [s] |"
+        "| d [mm] | layers | time step [ms] | solver iterations | packing fraction "
+        "| fill height [m] (target 0.87) | wall [s] |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for d in args.diameters:
-        for it in args.iterations:
-            r = settle(it, d)
-            print(
-                f"| {r['diameter_mm']:g} | {r['layers']} | {it} | {r['packing_fraction']} | "
-                f"{r['fill_height_m']} | {r['wall_s']} |",
-                flush=True,
-            )
-            print(json.dumps(r), file=__import__("sys").stderr)
+        for dt in args.time_steps:
+            for it in args.iterations:
+                r = settle(it, d, dt)
+                print(
+                    f"| {r['diameter_mm']:g} | {r['layers']} | {r['time_step_ms']:g} | {it} | "
+                    f"{r['packing_fraction']} | {r['fill_height_m']} | {r['wall_s']} |",
+                    flush=True,
+                )
+                print(json.dumps(r), file=__import__("sys").stderr)
 
 
 if __name__ == "__main__":
