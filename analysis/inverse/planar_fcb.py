@@ -87,11 +87,30 @@ def planar_fcb_at_time(
     h_c = float(Crater(geometry, repose_deg, fill_height_m).depth(q_cone))
     z = np.asarray(z_nodes_m, float)
 
+    solved: dict[float, tuple] = {}
+    last: dict[str, tuple[float, np.ndarray]] = {}
+
+    def start(side: str, f: float):
+        """The nearest trial's solution, its radii scaled to the new start: the fit then
+        takes a few iterations instead of some fifty from the semi-infinite guess."""
+        if side not in last:
+            return None
+        f0, x = last[side]
+        return np.concatenate([[x[0]], x[1:] * (f / f0)])
+
     def solve(f):
-        left = fit_path(geometry, field, f * lo, z, discharge=discharge)
-        right = fit_path(geometry, field, f * hi, z, discharge=discharge)
+        if f in solved:  # brentq's root is one of its evaluations
+            return solved[f]
+        paths = {}
+        for side, wall in (("left", lo), ("right", hi)):
+            paths[side] = fit_path(
+                geometry, field, f * wall, z, discharge=discharge, x0=start(side, f)
+            )
+            last[side] = (f, paths[side].result.x)
+        left, right = paths["left"], paths["right"]
         q_flow = planar_flow_volume(geometry, left, right, fill_height_m, h_c, repose_deg) - q_cone
-        return left, right, 1 - (q_cone + dilation * q_flow) / q_exit
+        solved[f] = (left, right, 1 - (q_cone + dilation * q_flow) / q_exit)
+        return solved[f]
 
     trials = []
     for f in fractions:
