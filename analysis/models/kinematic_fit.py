@@ -176,6 +176,12 @@ def fit_engineering_model(
     )
     if res is None:
         raise FitError("engineering-model fit did not converge from any start of the scan")
+    return _fit_params(res, search, names, scale, B0_m, h0, fit_top_layer, data), res
+
+
+def _fit_params(res, search, names, scale, B0_m, h0, fit_top_layer, data) -> dict:
+    """The fit's parameters, their intervals, the scan and the residuals (the ``params`` of
+    :func:`fit_engineering_model`)."""
     params = dict(zip(names, (res.x * scale).tolist()))
     params.setdefault("top_layer_m", h0)
     params |= _intervals(res, names, scale)
@@ -185,7 +191,7 @@ def fit_engineering_model(
         "rms_s": search["rms_s"],
         "method": search["method"],
     }
-    params |= {
+    return params | {
         "rms_s": float(np.sqrt(np.mean(res.fun**2))),
         "n": len(data),
         "predicted_s": res.fun + data.residence_s,
@@ -193,7 +199,6 @@ def fit_engineering_model(
         "offset_m": data.offset_m,
         "z_m": data.z_m,
     }
-    return params, res
 
 
 #: The profile scan of :func:`fit_engineering_model`: B over 1/4-4 x its start (log-spaced);

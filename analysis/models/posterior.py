@@ -237,6 +237,11 @@ def sample_kinematic_posterior(
     start = np.clip(x0 + width * rng.standard_normal((walkers, len(free))), post.lo, post.hi)
     sampler = emcee.EnsembleSampler(walkers, len(free), post)
     sampler.random_state = np.random.RandomState(seed).get_state()
+    _run_chain(sampler, start, steps, progress)
+    return _posterior_of(sampler, post, burn, timing_sd_s)
+
+
+def _run_chain(sampler, start, steps: int, progress) -> None:
     if progress == "log":  # short periodic lines for a log file
         for i, _ in enumerate(sampler.sample(start, iterations=steps), 1):
             if i % 50 == 0 or i == steps:
@@ -244,23 +249,29 @@ def sample_kinematic_posterior(
                 print(f"posterior: step {i}/{steps}, acceptance {acc:.2f}", flush=True)
     else:
         sampler.run_mcmc(start, steps, progress=bool(progress))
+
+
+def _posterior_of(sampler, post: _LogPosterior, burn: int, timing_sd_s: float):
+    """The finished chain as a :class:`KinematicPosterior`, in physical units."""
+    import emcee
+
     chain = sampler.get_chain(discard=burn, flat=True)
     lp = sampler.get_log_prob(discard=burn, flat=True)
     try:
         tau = sampler.get_autocorr_time(discard=burn, quiet=True)
     except emcee.autocorr.AutocorrError:
-        tau = np.full(len(free), np.nan)
-    phys = np.array([[post.theta(x)[n] for n in free] for x in chain])
+        tau = np.full(len(post.free), np.nan)
+    phys = np.array([[post.theta(x)[n] for n in post.free] for x in chain])
     return KinematicPosterior(
-        names=tuple(free),
+        names=tuple(post.free),
         samples=phys,
         log_prob=lp,
-        fixed=fixed,
+        fixed=post.fixed,
         acceptance_fraction=float(np.mean(sampler.acceptance_fraction)),
         autocorr_steps=np.asarray(tau, float),
-        steps=steps,
+        steps=sampler.iteration,
         burn=burn,
-        walkers=walkers,
+        walkers=sampler.nwalkers,
         timing_sd_s=float(timing_sd_s),
         n_recorded=int(post.rec.sum()),
         n_censored=int((~post.rec).sum()),

@@ -298,6 +298,40 @@ def _rate_cov(log: RunLog) -> float:
     return float(counts.std(ddof=1) / counts.mean()) if counts.mean() > 0 else float("nan")
 
 
+def _speed_ratios(w, occ, xc, rows, z, axis, width, d, cell):
+    """Per standard height: axis/mean and wall/axis downward speed, and the effective B of
+    the speed profile's Gaussian width (NaN where the axis cell is empty or at rest)."""
+    a_m, w_a, B = (np.full(len(z), np.nan) for _ in range(3))
+    near_wall = (
+        ((xc > d) & (xc < 3 * d + cell))
+        if axis > width / 2
+        else ((xc < width - d) & (xc > width - 3 * d - cell))
+    )
+    j0 = int(np.argmin(abs(xc - axis)))
+    for k, i in enumerate(rows):
+        row_occ = occ[i]
+        if not row_occ[j0] or w[i, j0] <= 0:
+            continue
+        a_m[k] = w[i, j0] / np.mean(w[i, row_occ])
+        w_a[k] = (
+            np.mean(w[i, near_wall & row_occ]) / w[i, j0] if np.any(near_wall & row_occ) else np.nan
+        )
+        B[k] = gaussian_sigma(xc[row_occ] - axis, w[i, row_occ]) ** 2 / (2 * z[k])
+    return a_m, w_a, B
+
+
+def _converging_B(w, occ, xc, zr, conv, axis, width, d, fill, cell) -> np.ndarray:
+    """The effective B of every grid row in the converging zone: rows whose relative-speed
+    FCB ``conv`` (per frame average) stays off both walls, above 2 d and below 0.8 H."""
+    j0 = int(np.argmin(abs(xc - axis)))
+    off = (np.abs(conv["left"]) < axis - cell) & (np.abs(conv["right"]) < width - axis - cell)
+    Bc = []
+    for i in np.nonzero(off & (zr > 2 * d) & (zr < 0.8 * fill))[0]:
+        if occ[i, j0] and w[i, j0] > 0:
+            Bc.append(gaussian_sigma(xc[occ[i]] - axis, w[i, occ[i]]) ** 2 / (2 * zr[i]))
+    return np.array([b for b in Bc if np.isfinite(b)])
+
+
 def measure_regime(log: RunLog, heights_m=None) -> Regime:
     """The regime of one run (module docstring); ``log`` read with ``fields=True``."""
     scen = log.scenario
@@ -325,32 +359,11 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
         walls[name] = (left >= dist[:, 0] - cell) | (right >= dist[:, 1] - cell)
 
     rows = np.clip((z / cell).astype(int), 0, nz - 1)
-    a_m, w_a, B = (np.full(len(z), np.nan) for _ in range(3))
-    near_wall = (
-        ((xc > d) & (xc < 3 * d + cell))
-        if axis > width / 2
-        else ((xc < width - d) & (xc > width - 3 * d - cell))
-    )
-    for k, i in enumerate(rows):
-        row_occ = occ[i]
-        if not row_occ[j0] or w[i, j0] <= 0:
-            continue
-        a_m[k] = w[i, j0] / np.mean(w[i, row_occ])
-        w_a[k] = (
-            np.mean(w[i, near_wall & row_occ]) / w[i, j0] if np.any(near_wall & row_occ) else np.nan
-        )
-        B[k] = gaussian_sigma(xc[row_occ] - axis, w[i, row_occ]) ** 2 / (2 * z[k])
+    a_m, w_a, B = _speed_ratios(w, occ, xc, rows, z, axis, width, d, cell)
 
-    # converging zone: rows whose relative-speed FCB (per frame average) stays off both walls
     zr = (np.arange(nz) + 0.5) * cell
     rows_fcb = fcb_truth_at_levels(log, zr, frames)  # every row: the figure and B's zone
-    conv = rows_fcb["relative_speed"]
-    off = (np.abs(conv["left"]) < axis - cell) & (np.abs(conv["right"]) < width - axis - cell)
-    Bc = []
-    for i in np.nonzero(off & (zr > 2 * d) & (zr < 0.8 * fill))[0]:
-        if occ[i, j0] and w[i, j0] > 0:
-            Bc.append(gaussian_sigma(xc[occ[i]] - axis, w[i, occ[i]]) ** 2 / (2 * zr[i]))
-    Bc = np.array([b for b in Bc if np.isfinite(b)])
+    Bc = _converging_B(w, occ, xc, zr, rows_fcb["relative_speed"], axis, width, d, fill, cell)
 
     # stagnant share of the occupied cells below the surface
     below = occ & (zr[:, None] < 0.9 * fill)
