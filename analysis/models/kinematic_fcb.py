@@ -116,3 +116,22 @@ def fcb_centre_line_fraction(
                 k = below[0]
                 out[name][i] = np.interp(fraction * w[0], [w[k], w[k - 1]], [s[k], s[k - 1]])
     return out
+
+
+def semi_infinite_fcb_halfwidth(z_m, B_m, fraction: float = 0.01) -> np.ndarray:
+    """Half-width [m] of the 1 %-speed FCB (``fraction`` of the axis speed) at heights ``z_m``
+    [m] above a point outlet in a semi-infinite bed: ``w / w_axis = exp(-s^2 / 4 B z)``, the
+    same Gaussian planar and axisymmetric (:func:`analysis.models.kinematic.semi_infinite_velocity`),
+    so ``s = sqrt(4 B z ln(1 / fraction))``. The channel grows as ``sqrt(B z)``: at a fixed
+    B/d, its width in millimetres grows as the square root of the particle size."""
+    z = np.asarray(z_m, float)
+    return np.sqrt(4 * np.asarray(B_m, float) * z * math.log(1 / fraction))
+
+
+def B_for_fcb_halfwidth(halfwidth_m, z_m, fraction: float = 0.01) -> np.ndarray:
+    """The kinematic constant [m] whose semi-infinite 1 %-speed FCB has half-width
+    ``halfwidth_m`` [m] at height ``z_m`` [m]: the inverse of
+    :func:`semi_infinite_fcb_halfwidth`, ``B = s^2 / (4 z ln(1 / fraction))``. Table 3.6 at
+    z = 100-500 mm asks for B = 3.5-5.4 mm (issue 11: ``docs/calibration.md``)."""
+    s, z = np.asarray(halfwidth_m, float), np.asarray(z_m, float)
+    return s * s / (4 * z * math.log(1 / fraction))

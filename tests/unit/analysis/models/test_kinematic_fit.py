@@ -210,3 +210,23 @@ def test_centre_line_B_does_not_depend_on_its_start(method, factor):
     ref, _ = centre_line_B(t, half, method=method)
     p, _ = centre_line_B(t, half, method=method, B0_m=factor * ref["B_m"])
     assert p["B_m"] == pytest.approx(ref["B_m"], rel=1e-5)
+
+
+def test_semi_infinite_fcb_halfwidth_and_the_B_table_3_6_asks_for():
+    """s = sqrt(4 B z ln 100) is where the semi-infinite planar field falls to 1 % of the
+    axis speed (semi_infinite_velocity, the Gaussian of SPEC 4.4); its inverse on Table 3.6
+    (88.2-179.4 mm at z = 100-500 mm) gives B = 3.5-5.4 mm."""
+    from analysis.models.kinematic import semi_infinite_velocity
+    from analysis.models.kinematic_fcb import B_for_fcb_halfwidth, semi_infinite_fcb_halfwidth
+    from analysis.thesis.loaders import load_table_3_6
+
+    z, B = np.array([0.1, 0.3, 0.5]), 0.0066
+    s = semi_infinite_fcb_halfwidth(z, B)
+    for kind in ("planar", "axisymmetric"):
+        w_edge = semi_infinite_velocity(kind, s, z, 1.0, B)[1]
+        w_axis = semi_infinite_velocity(kind, 0.0 * s, z, 1.0, B)[1]
+        np.testing.assert_allclose(w_edge / w_axis, 0.01, rtol=1e-12)
+    np.testing.assert_allclose(B_for_fcb_halfwidth(s, z), B, rtol=1e-12)
+    t = load_table_3_6()
+    need = B_for_fcb_halfwidth(t["concentric_m"], t["z_m"])
+    np.testing.assert_allclose(need, [4.22e-3, 5.41e-3, 5.08e-3, 4.23e-3, 3.49e-3], rtol=2e-3)
