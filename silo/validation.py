@@ -326,6 +326,51 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
         return _validate(scenario_name, repeats, out, **options)
 
 
+def _score_standard(client, run_dirs: dict, seeds: list, measurement, out: Path) -> list:
+    """The standard template on the workers: each run's experiment written and scored, the
+    CoV peak on the pooled repeats."""
+    from silo_io.residence_table import ResidenceTable
+
+    tables = client.gather(
+        [
+            client.submit(
+                build_table, d, measurement, s, None, None, str(out / "experiments" / k), pure=False
+            )
+            for (k, d), s in zip(run_dirs.items(), seeds)
+        ]
+    )
+    pooled = ResidenceTable.concat(tables)
+    return client.gather(
+        [
+            client.submit(score, d, measurement, s, None, pooled, pure=False)
+            for d, s in zip(run_dirs.values(), seeds)
+        ]
+    )
+
+
+def _score_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_table) -> dict:
+    """The adaptive template (its points from the first run's experiment, the pilot) on the
+    other runs, the CoV peak on their pooled experiments."""
+    from silo_io.residence_table import ResidenceTable
+
+    pts = adaptive_points(pilot_table, pilot_table.geometry)
+    dirs = list(run_dirs.values())[1:]
+    tables = client.gather(
+        [
+            client.submit(build_table, d, measurement, s, pts, pure=False)
+            for d, s in zip(dirs, seeds[1:])
+        ]
+    )
+    pooled = ResidenceTable.concat(tables)
+    scores = client.gather(
+        [
+            client.submit(score, d, measurement, s, pts, pooled, pure=False)
+            for d, s in zip(dirs, seeds[1:])
+        ]
+    )
+    return {"points": pts, "scores": scores}
+
+
 def _validate(
     scenario_name: str,
     repeats: int,
@@ -356,48 +401,12 @@ def _validate(
         }
         outcomes = progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
-        # the standard template: each run scored; CoV on the pooled repeats
-        tables = client.gather(
-            [
-                client.submit(
-                    build_table,
-                    d,
-                    measurement,
-                    s,
-                    None,
-                    None,
-                    str(out / "experiments" / k),
-                    pure=False,
-                )
-                for (k, d), s in zip(run_dirs.items(), seeds)
-            ]
+        scores = _score_standard(client, run_dirs, seeds, measurement, out)
+        adaptive_scores = (
+            _score_adaptive(client, run_dirs, seeds, measurement, scores[0]["table"])
+            if adaptive and repeats >= 2
+            else None
         )
-        from silo_io.residence_table import ResidenceTable
-
-        pooled = ResidenceTable.concat(tables)
-        scores = client.gather(
-            [
-                client.submit(score, d, measurement, s, None, pooled, pure=False)
-                for d, s in zip(run_dirs.values(), seeds)
-            ]
-        )
-        adaptive_scores = None
-        if adaptive and repeats >= 2:
-            pts = adaptive_points(scores[0]["table"], scores[0]["table"].geometry)
-            ad1 = client.gather(
-                [
-                    client.submit(build_table, d, measurement, s, pts, pure=False)
-                    for d, s in zip(list(run_dirs.values())[1:], seeds[1:])
-                ]
-            )
-            pooled_ad = ResidenceTable.concat(ad1)
-            adaptive_scores = client.gather(
-                [
-                    client.submit(score, d, measurement, s, pts, pooled_ad, pure=False)
-                    for d, s in zip(list(run_dirs.values())[1:], seeds[1:])
-                ]
-            )
-            adaptive_scores = {"points": pts, "scores": adaptive_scores}
         regimes = client.gather(
             [client.submit(regime_of, d, pure=False) for d in run_dirs.values()]
         )
