@@ -26,6 +26,7 @@ flow regime on Dask.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import time
@@ -274,67 +275,18 @@ def _calibrate(
     _preflight(cal, base_text)
     out.mkdir(parents=True, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    if cal.sampler == "grid":
-        sampler = optuna.samplers.GridSampler(
-            {p.key: list(p.choices) for p in cal.parameters}, seed=cal.sampler_seed
-        )
-    elif cal.sampler == "qmc":
-        sampler = optuna.samplers.QMCSampler(qmc_type="sobol", scramble=True, seed=cal.sampler_seed)
-    else:
-        sampler = optuna.samplers.TPESampler(
-            seed=cal.sampler_seed, n_startup_trials=max(2, cal.proxy.trials // 3)
-        )
-    study = optuna.create_study(direction="minimize", sampler=sampler)
-    dists = _distributions(cal)
+    study = optuna.create_study(direction="minimize", sampler=_sampler(cal))
     t0 = time.perf_counter()
     client, cluster = client_for(scheduler)
-    proxy: list[Point] = []
     missing: list[str] = []
     try:
-        batch = max(1, len(client.scheduler_info().get("workers", {})) or os.cpu_count() or 1)
-        while len(proxy) < cal.proxy.trials:
-            n = min(batch, cal.proxy.trials - len(proxy))
-            trials = [study.ask(dists) for _ in range(n)]
-            pts = [Point(dict(t.params), "proxy", t.number) for t in trials]
-            missing += _run_batch(
-                client,
-                cal,
-                base_text,
-                pts,
-                cal.proxy,
-                out,
-                quiet,
-                companions=False,
-                cached_only=cached_only,
-            )
-            for t, pt in zip(trials, pts):
-                _tell(study, t, pt.loss)
-            proxy += [pt for pt in pts if pt.runs]
-            if any(not pt.runs for pt in pts):
-                break  # cached only: the replay ends here
-            best = min(proxy, key=lambda p: p.loss)
-            log(
-                f"proxy: {len(proxy)}/{cal.proxy.trials} points, best loss {best.loss:.3g} "
-                f"at {_fmt(best.params)} ({time.perf_counter() - t0:.0f} s)"
-            )
-        full = []
-        seen = set()
-        for pt in sorted(proxy, key=lambda p: p.loss):
-            sig = json.dumps(pt.params, sort_keys=True)
-            if sig not in seen and len(full) < cal.full.keep:
-                seen.add(sig)
-                full.append(Point(dict(pt.params), "full", pt.trial))
-        missing += _run_batch(
-            client,
-            cal,
-            base_text,
-            full,
-            cal.full,
-            out,
-            quiet,
-            companions=True,
-            cached_only=cached_only,
+        run = functools.partial(
+            _run_batch, client, cal, base_text, out=out, quiet=quiet, cached_only=cached_only
         )
+        batch = max(1, len(client.scheduler_info().get("workers", {})) or os.cpu_count() or 1)
+        proxy = _proxy_stage(study, cal, run, batch, missing, log, t0)
+        full = _full_points(proxy, cal.full.keep)
+        missing += run(full, cal.full, companions=True)
         log(
             f"full: {len(full)} points x {len(cal.full.seeds)} seeds done "
             f"({time.perf_counter() - t0:.0f} s)"
@@ -350,6 +302,66 @@ def _calibrate(
         )
     full = [p for p in full if p.runs]
     best = min(full, key=lambda p: p.loss)
+    _write_best(out, path, base_text, cal, best)
+    from analysis.report.regime import write_calibration_report
+
+    return write_calibration_report(
+        out, cal, proxy, full, best, wall_s=time.perf_counter() - t0, missing=missing
+    )
+
+
+def _sampler(cal):
+    """The calibration's optuna sampler, seeded: a grid, a scrambled Sobol sequence or TPE."""
+    import optuna
+
+    if cal.sampler == "grid":
+        return optuna.samplers.GridSampler(
+            {p.key: list(p.choices) for p in cal.parameters}, seed=cal.sampler_seed
+        )
+    if cal.sampler == "qmc":
+        return optuna.samplers.QMCSampler(qmc_type="sobol", scramble=True, seed=cal.sampler_seed)
+    return optuna.samplers.TPESampler(
+        seed=cal.sampler_seed, n_startup_trials=max(2, cal.proxy.trials // 3)
+    )
+
+
+def _proxy_stage(study, cal, run, batch: int, missing: list, log, t0: float) -> list[Point]:
+    """The proxy stage: batches of ``batch`` points (the cluster's workers) asked of the
+    study, run (``run``: :func:`_run_batch` with the client bound; the keys it could not find
+    in the cache go to ``missing``) and told their loss."""
+    dists = _distributions(cal)
+    proxy: list[Point] = []
+    while len(proxy) < cal.proxy.trials:
+        n = min(batch, cal.proxy.trials - len(proxy))
+        trials = [study.ask(dists) for _ in range(n)]
+        pts = [Point(dict(t.params), "proxy", t.number) for t in trials]
+        missing += run(pts, cal.proxy, companions=False)
+        for t, pt in zip(trials, pts):
+            _tell(study, t, pt.loss)
+        proxy += [pt for pt in pts if pt.runs]
+        if any(not pt.runs for pt in pts):
+            break  # cached only: the replay ends here
+        best = min(proxy, key=lambda p: p.loss)
+        log(
+            f"proxy: {len(proxy)}/{cal.proxy.trials} points, best loss {best.loss:.3g} "
+            f"at {_fmt(best.params)} ({time.perf_counter() - t0:.0f} s)"
+        )
+    return proxy
+
+
+def _full_points(proxy: list[Point], keep: int) -> list[Point]:
+    """The ``keep`` best distinct proxy points, for the full stage."""
+    full, seen = [], set()
+    for pt in sorted(proxy, key=lambda p: p.loss):
+        sig = json.dumps(pt.params, sort_keys=True)
+        if sig not in seen and len(full) < keep:
+            seen.add(sig)
+            full.append(Point(dict(pt.params), "full", pt.trial))
+    return full
+
+
+def _write_best(out: Path, path, base_text: str, cal, best: Point) -> None:
+    """``best.toml`` (the base scenario with the best point's values) and its companions."""
     best_ov = tuple(best.params.items()) + tuple(cal.full.overrides)
     head = f"# calibrated by silo calibrate {path} (best full-stage point, trial {best.trial})\n"
     (out / "best.toml").write_text(head + apply_overrides(base_text, best_ov))
@@ -358,11 +370,6 @@ def _calibrate(
             head.replace(")\n", f", companion {name})\n")
             + apply_overrides(base_text, best_ov + tuple(ov))
         )
-    from analysis.report.regime import write_calibration_report
-
-    return write_calibration_report(
-        out, cal, proxy, full, best, wall_s=time.perf_counter() - t0, missing=missing
-    )
 
 
 def _tell(study, trial, loss: float) -> None:
