@@ -518,11 +518,22 @@ def _hopper_dead_area(g: Geometry, up_to_m: float) -> float:
 
 
 def _resolve_and_check(s: Scenario, where: str) -> Scenario:
-    g, m, f = s.geometry, s.material, s.filling
+    """The scenario with its tracer template resolved, after the checks that need more than
+    one key (each failure names its key: :class:`ScenarioError`)."""
 
     def fail(loc: str, what: str):
         raise ScenarioError(f"{where}: {loc}: {what}")
 
+    fill_h = _check_sizes(s, fail)
+    tr = _resolved_tracers(s, fill_h, fail)
+    _check_hopper_tracers(s.geometry, tr, fail)
+    return dataclasses.replace(s, tracers=tr)
+
+
+def _check_sizes(s: Scenario, fail) -> float:
+    """Outlet, particles, fill, time step and frame rate against each other; returns the
+    fill height estimate [m]."""
+    g, m, f = s.geometry, s.material, s.filling
     if g.outlet_width_m < 3 * m.diameter_m:
         fail(
             "[geometry].outlet_width_m",
@@ -571,6 +582,13 @@ def _resolve_and_check(s: Scenario, where: str) -> Scenario:
             f"expected a fill of at least {MIN_PARTICLES} particles, got about {n}",
         )
 
+    return fill_h
+
+
+def _resolved_tracers(s: Scenario, fill_h: float, fail) -> TracerTemplate:
+    """The thesis template scaled to the fill and the silo, or the given levels and offsets
+    checked to lie inside them."""
+    g, m = s.geometry, s.material
     tr = s.tracers
     if tr.kind == "thesis":
         tr = TracerTemplate(
@@ -600,6 +618,11 @@ def _resolve_and_check(s: Scenario, where: str) -> Scenario:
                     f"expected offsets within the walls "
                     f"(|offset| < {g.width_m / 2:.4g} m from the centre line), got {o} m",
                 )
+    return tr
+
+
+def _check_hopper_tracers(g, tr: TracerTemplate, fail) -> None:
+    """No tracer behind a hopper wall."""
     if g.hopper is not None:
         for tracer in tr.tracers(g):
             for (x0, _), (x1, h) in g.hopper_segments():
@@ -615,4 +638,3 @@ def _resolve_and_check(s: Scenario, where: str) -> Scenario:
                             f"{tracer.label} at x = {tracer.x_m:.4g} m, z = {tracer.z_m:.4g} m "
                             f"lies behind a hopper wall",
                         )
-    return dataclasses.replace(s, tracers=tr)
