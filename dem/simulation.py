@@ -242,18 +242,7 @@ class Simulation:
         pitch = m.max_diameter_m * LATTICE_PITCH
         space = new_space(s, n)
         dt = s.numerics.time_step_s
-        if f.method == "distributed":
-            # Uniform rain over the whole width: a loose column collapses onto the floor.
-            pos = self._lattice(n, rng, 0.0, g.width_m, 0.0)
-            top = max(g.height_m, float(pos[:, 1].max()) + pitch)
-            add_walls(space, g, m, top, with_gate=True)
-        else:
-            # Concentric pour: a stream from a narrow spout over the silo's centre line.
-            band = min(g.width_m, POUR_SPOUT_DIAMETERS * m.max_diameter_m)  # a narrow spout
-            x_c = min(max(g.width_m / 2, band / 2), g.width_m - band / 2)
-            spawn_z = g.height_m + 2 * pitch
-            pos = self._lattice(n, rng, x_c - band / 2, x_c + band / 2, spawn_z)
-            add_walls(space, g, m, spawn_z + 4 * pitch, with_gate=True)
+        pos, spawn_z, band = self._fill_layout(rng, n, space)
         angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
         if f.method == "distributed":
             bodies = add_particles(space, m, pos, radii, angles)
@@ -272,17 +261,9 @@ class Simulation:
         while True:
             if f.method == "concentric" and added < n and t >= next_spawn:
                 k = min(per_row, n - added)
-                sl = slice(added, added + k)
-                rows = pos[sl].copy()
-                rows[:, 1] = spawn_z + (rows[:, 1] - rows[:, 1].min())
-                new = add_particles(
-                    space, m, rows, radii[sl], None if angles is None else angles[sl]
+                self._pour_row(
+                    space, fb, handle, pos, radii, angles, slice(added, added + k), spawn_z
                 )
-                new_joints = add_particle_constraints(space, m, new, radii[sl])
-                fb.extend(new_joints, np.array([b.mass for b in new]), radii[sl])
-                for b in new:
-                    b.velocity = (0.0, -1.0)
-                handle.extend(new)
                 added += k
                 next_spawn += k / f.pour_rate_particles_per_s
             t0 = time.perf_counter()
@@ -319,6 +300,38 @@ class Simulation:
                 file=sys.stderr,
             )
         return settled, radii
+
+    def _fill_layout(self, rng, n: int, space) -> tuple[np.ndarray, float, float]:
+        """The particles' starting lattice and the walls for the fill: (positions (n, 2),
+        the pour's spawn height [m], the spout's width [m]; both 0 for a distributed fill)."""
+        g, m, f = self.scenario.geometry, self.scenario.material, self.scenario.filling
+        pitch = m.max_diameter_m * LATTICE_PITCH
+        if f.method == "distributed":
+            # Uniform rain over the whole width: a loose column collapses onto the floor.
+            pos = self._lattice(n, rng, 0.0, g.width_m, 0.0)
+            top = max(g.height_m, float(pos[:, 1].max()) + pitch)
+            add_walls(space, g, m, top, with_gate=True)
+            return pos, 0.0, 0.0
+        # Concentric pour: a stream from a narrow spout over the silo's centre line.
+        band = min(g.width_m, POUR_SPOUT_DIAMETERS * m.max_diameter_m)  # a narrow spout
+        x_c = min(max(g.width_m / 2, band / 2), g.width_m - band / 2)
+        spawn_z = g.height_m + 2 * pitch
+        pos = self._lattice(n, rng, x_c - band / 2, x_c + band / 2, spawn_z)
+        add_walls(space, g, m, spawn_z + 4 * pitch, with_gate=True)
+        return pos, spawn_z, band
+
+    def _pour_row(self, space, fb, handle, pos, radii, angles, sl: slice, spawn_z: float) -> None:
+        """One row of the concentric pour: the particles ``sl`` of the lattice put in at the
+        spout's height, falling at 1 m/s."""
+        m = self.scenario.material
+        rows = pos[sl].copy()
+        rows[:, 1] = spawn_z + (rows[:, 1] - rows[:, 1].min())
+        new = add_particles(space, m, rows, radii[sl], None if angles is None else angles[sl])
+        new_joints = add_particle_constraints(space, m, new, radii[sl])
+        fb.extend(new_joints, np.array([b.mass for b in new]), radii[sl])
+        for b in new:
+            b.velocity = (0.0, -1.0)
+        handle.extend(new)
 
     def _damp_spin(self, handle: _Bodies, rec: np.ndarray) -> None:
         """Angular damping, ``omega <- omega exp(-c dt)`` on every body, vectorised."""
