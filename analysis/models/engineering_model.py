@@ -33,6 +33,7 @@ capture by ``scipy.optimize.brentq`` on the dense output; the descent along the 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -237,29 +238,10 @@ def predict(
     # tracers at one position (rings of a circle, repeated tests) are one path
     pairs, back = np.unique(np.column_stack([s_all, z_all]), axis=0, return_inverse=True)
     if len(pairs) < len(s_all):
-        one = predict(
-            geometry,
-            pairs[:, 0],
-            pairs[:, 1],
-            B_m=B_m,
-            top_layer_m=top_layer_m,
-            fill_height_m=fill_height_m,
-            repose_deg=repose_deg,
-            discharge=discharge,
-            rtol=rtol,
-            tol=tol,
-            paths=paths,
-            surface=surface,
-            B_height_m=B_height_m,
-        )
-        back = back.ravel()
-        return Prediction(
-            one.residence_s[back],
-            one.caught[back],
-            one.caught_at_s[back],
-            one.exit_volume[back],
-            None if one.paths is None else [one.paths[i] for i in back],
-        )
+        kw = dict(B_m=B_m, top_layer_m=top_layer_m, fill_height_m=fill_height_m)
+        kw |= dict(repose_deg=repose_deg, discharge=discharge, rtol=rtol, tol=tol)
+        kw |= dict(paths=paths, surface=surface, B_height_m=B_height_m)
+        return _expanded(predict(geometry, pairs[:, 0], pairs[:, 1], **kw), back.ravel())
     s0, z0 = s_all.copy(), z_all.copy()
     if np.any(z0 <= 0) or np.any(z0 > fill_height_m * (1 + 1e-9)):
         raise ValueError("z0_m: expected start heights inside the fill, 0 < z0 <= fill_height_m")
@@ -275,50 +257,11 @@ def predict(
             return np.full(np.shape(z), -1.0)
         return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
 
-    w_floor = 1e-9 * _mean_unit_speed(geometry)  # slower than this never leaves: cap 1/w
-
-    def rhs(sig, y):
-        s = y[:n]
-        z = np.maximum(sig * sig * z0, eps)
-        u, w = _unit_field(geometry, s, z, B_m, tol, B_height_m)
-        w = np.maximum(w, w_floor)
-        dz = 2 * sig * z0
-        return np.concatenate([-(u / w) * dz, -dz / w])
-
-    # every path to the outlet at once, in sigma = sqrt(z/z0) (one adaptive solve, vectorised)
-    sig_end = math.sqrt(eps / z0.min())
-    scale = max(abs(w) for w in _wall_offsets(geometry))
-    V_scale = max(discharge.volume_end, 1e-30)
-    sol = solve_ivp(
-        rhs,
-        (1.0, sig_end),
-        np.concatenate([s0, np.zeros(n)]),
-        method="RK45",
-        rtol=rtol,
-        atol=np.concatenate([np.full(n, 1e-9 * scale), np.full(n, 1e-9 * V_scale)]),
-        dense_output=True,
-    )
-    if not sol.success:
-        raise RuntimeError(f"engineering model: path integration failed ({sol.message})")
-    # capture: the first sigma at which the capture function turns >= 0 along each path
+    field = functools.partial(_unit_field, geometry, B_m=B_m, tol=tol, B_height_m=B_height_m)
+    sol, sig_end = _kinematic_paths(geometry, field, s0, z0, eps, rtol, discharge.volume_end)
     grid = np.unique(np.concatenate([sol.t, np.linspace(sig_end, 1.0, 801)]))[::-1]
     Y = sol.sol(grid)
-    G = capture(Y[:n], np.maximum(grid[None, :] ** 2 * z0[:, None], eps), Y[n:])
-    caught = (G >= 0).any(axis=1)
-    cap_s, cap_z, cap_V = (np.full(n, np.nan) for _ in range(3))
-    for i in np.nonzero(caught)[0]:
-        k = int(np.argmax(G[i] >= 0))
-        if k == 0:
-            sc = 1.0
-        else:
-
-            def g_i(x, i=i):
-                y = sol.sol(x)
-                return float(capture(y[i], max(x * x * z0[i], eps), y[n + i]))
-
-            sc = brentq(g_i, grid[k], grid[k - 1], xtol=1e-12)
-        y = sol.sol(sc)
-        cap_s[i], cap_z[i], cap_V[i] = y[i], max(sc * sc * z0[i], eps), y[n + i]
+    caught, cap_s, cap_z, cap_V = _captures(sol, grid, Y, capture, z0, eps)
     y = sol.y[:, -1]
     # kinematic exits: the rest of the way from eps to the floor at the local speed
     s_end, V_end = y[:n], y[n:]
@@ -343,6 +286,73 @@ def predict(
             Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n
         )
     return out
+
+
+def _kinematic_paths(geometry, field, s0, z0, eps: float, rtol: float, V_end: float):
+    """Every path to the outlet at once, in ``sigma = sqrt(z / z0)`` from 1 to
+    ``sqrt(eps / z0)``: one adaptive RK45 solve of the stacked states (offset, discharged
+    volume) with the vectorised unit-rate ``field(s, z) -> (u, w)``; returns the solution
+    (dense output) and the final sigma."""
+    n = len(z0)
+    w_floor = 1e-9 * _mean_unit_speed(geometry)  # slower than this never leaves: cap 1/w
+
+    def rhs(sig, y):
+        z = np.maximum(sig * sig * z0, eps)
+        u, w = field(y[:n], z)
+        w = np.maximum(w, w_floor)
+        dz = 2 * sig * z0
+        return np.concatenate([-(u / w) * dz, -dz / w])
+
+    sig_end = math.sqrt(eps / z0.min())
+    scale = max(abs(w) for w in _wall_offsets(geometry))
+    V_scale = max(V_end, 1e-30)
+    sol = solve_ivp(
+        rhs,
+        (1.0, sig_end),
+        np.concatenate([s0, np.zeros(n)]),
+        method="RK45",
+        rtol=rtol,
+        atol=np.concatenate([np.full(n, 1e-9 * scale), np.full(n, 1e-9 * V_scale)]),
+        dense_output=True,
+    )
+    if not sol.success:
+        raise RuntimeError(f"engineering model: path integration failed ({sol.message})")
+    return sol, sig_end
+
+
+def _expanded(one: Prediction, back: np.ndarray) -> Prediction:
+    """A prediction of the distinct start points handed back to every tracer."""
+    return Prediction(
+        one.residence_s[back],
+        one.caught[back],
+        one.caught_at_s[back],
+        one.exit_volume[back],
+        None if one.paths is None else [one.paths[i] for i in back],
+    )
+
+
+def _captures(sol, grid, Y, capture, z0, eps):
+    """Which paths the top flow layer catches, and where: the first sigma along each path at
+    which ``capture`` turns >= 0 (on the grid, then ``brentq`` on the dense output); returns
+    ``caught`` and the capture's offset, height and discharged volume (NaN if not caught)."""
+    n = len(z0)
+    G = capture(Y[:n], np.maximum(grid[None, :] ** 2 * z0[:, None], eps), Y[n:])
+    caught = (G >= 0).any(axis=1)
+    cap_s, cap_z, cap_V = (np.full(n, np.nan) for _ in range(3))
+    for i in np.nonzero(caught)[0]:
+        k = int(np.argmax(G[i] >= 0))
+        if k == 0:
+            sc = 1.0
+        else:
+
+            def g_i(x, i=i):
+                y = sol.sol(x)
+                return float(capture(y[i], max(x * x * z0[i], eps), y[n + i]))
+
+            sc = brentq(g_i, grid[k], grid[k - 1], xtol=1e-12)
+        y = sol.sol(sc)
+        cap_s[i], cap_z[i], cap_V[i] = y[i], max(sc * sc * z0[i], eps), y[n + i]
+    return caught, cap_s, cap_z, cap_V
 
 
 class _AxisDescent:
