@@ -10,7 +10,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint format test-slow bench validation validation-full-scale calibrate beverloo clean
+.PHONY: run test lint format docs test-slow bench validation validation-full-scale calibrate beverloo clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -64,6 +64,11 @@ format: $(STAMP)
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow
+
+# the HTML API reference (docs/api: autodoc + numpydoc) into out/docs_html; -W: a warning fails
+docs: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	$(BIN)/python -m sphinx -b html -q -W --keep-going docs/api out/docs_html
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_scoring.py tiny model-silo-shallow --out docs/performance_scoring.md

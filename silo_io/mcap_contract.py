@@ -6,24 +6,24 @@ outlet opened, in nanoseconds. Positions are in the silo frame of ``SPEC.md`` se
 silo's vertical ``z`` is the message frame's ``y`` axis, and the message pose turns that
 frame by +90 degrees about ``x`` so that the silo stands upright in Foxglove's 3-D panel.
 
-========================= =================== =====================================================
-topic                      schema              content
-========================= =================== =====================================================
-``/silo/geometry``         json                walls, floor, outlet, hopper segments; once
-``/silo/scene``            foxglove.SceneUpdate the same as lines, for display; once
-``/tracers``               json                template tracers: label, level, number, nominal and
+======================== ===================== =====================================================
+topic                    schema                content
+======================== ===================== =====================================================
+``/silo/geometry``       json                  walls, floor, outlet, hopper segments; once
+``/silo/scene``          foxglove.SceneUpdate  the same as lines, for display; once
+``/tracers``             json                  template tracers: label, level, number, nominal and
                                                actual initial position, particle id; once
-``/particles``             foxglove.PointCloud per frame: x, y (= z), vx, vy (= vz), radius, id
-``/exits``                 json                per frame: the exits since the last frame: ids,
+``/particles``           foxglove.PointCloud   per frame: x, y (= z), vx, vy (= vz), radius, id
+``/exits``               json                  per frame: the exits since the last frame: ids,
                                                exit times, initial positions, tracer labels
-``/truth/discharge``       json                per frame: filled, discharged, remaining, area
-``/truth/surface``         json                per frame: top-surface profile z(x)
-``/truth/fcb``             json                per frame: FCB left/right x per row, 3 definitions
-``/truth/dilation``        json                per frame: packing fractions, dilation psi
-``/truth/fields``          foxglove.Grid       per frame: coarse-grained vx, vz, packing fraction,
+``/truth/discharge``     json                  per frame: filled, discharged, remaining, area
+``/truth/surface``       json                  per frame: top-surface profile z(x)
+``/truth/fcb``           json                  per frame: FCB left/right x per row, 3 definitions
+``/truth/dilation``      json                  per frame: packing fractions, dilation psi
+``/truth/fields``        foxglove.Grid         per frame: coarse-grained vx, vz, packing fraction,
                                                displaced fraction, one cell per grid cell
-``/truth/summary``         json                once at the end: repose angle, B(z), dead zone, ...
-========================= =================== =====================================================
+``/truth/summary``       json                  once at the end: repose angle, B(z), dead zone, ...
+======================== ===================== =====================================================
 
 Metadata record ``scenario`` holds the resolved scenario (JSON), the seed and the software
 versions; metadata ``run_summary`` the end-of-run summary; attachment ``scenario.toml`` the

@@ -2,20 +2,20 @@
 
 One row per seeded tracer per test. Columns (SI units, names carry the unit):
 
-========== ======= ==========================================================================
-column     type    meaning
-========== ======= ==========================================================================
-test       str     test name (``BDC1`` ..., or ``<scenario>-seed<N>`` for a synthetic run)
-level      int     seeding level, 1 = lowest
-z_m        float   nominal height of the level above the floor [m]
-offset_m   float   horizontal position from the outlet centre line [m]: signed ``x`` in planar
-                   data, the radius ``r`` (>= 0) in axisymmetric data
-tracer     int     tracer number within its level (thesis numbering, or left to right)
-residence_s float  time from opening the outlet to the tracer leaving [s]; empty = never left
-                   or not recovered (never zero, never a number standing for "missing")
-ring       int     optional: index of the offset magnitude (0 = centre line); the thesis's
-                   "circle"; empty when not applicable
-========== ======= ==========================================================================
+=========== ======= ==========================================================================
+column      type    meaning
+=========== ======= ==========================================================================
+test        str     test name (``BDC1`` ..., or ``<scenario>-seed<N>`` for a synthetic run)
+level       int     seeding level, 1 = lowest
+z_m         float   nominal height of the level above the floor [m]
+offset_m    float   horizontal position from the outlet centre line [m]: signed ``x`` in planar
+                    data, the radius ``r`` (>= 0) in axisymmetric data
+tracer      int     tracer number within its level (thesis numbering, or left to right)
+residence_s float   time from opening the outlet to the tracer leaving [s]; empty = never left
+                    or not recovered (never zero, never a number standing for "missing")
+ring        int     optional: index of the offset magnitude (0 = centre line); the thesis's
+                    "circle"; empty when not applicable
+=========== ======= ==========================================================================
 
 A CSV file may start with ``# key: value`` lines: ``# geometry: {json}`` carries the geometry
 the offsets refer to (see :func:`geometry_dict`), ``# experiment: {json}`` what an

@@ -229,7 +229,7 @@ def flow_volume(geometry, r, z, H: float, crater_depth: float, repose_deg: float
 @dataclass
 class FCBAtTime:
     """The time-dependent FCB: ``trials`` (r0 [m], PathFit, dQ/Q_exit) of the scan, ``chosen``
-    (the trial with the smallest |dQ|), ``constrained`` (PathFit of the SLSQP solve, with its
+    (the trial with the smallest ``|dQ|``), ``constrained`` (PathFit of the SLSQP solve, with its
     ``r_m[0]``) and ``constrained_dq``."""
 
     trials: list

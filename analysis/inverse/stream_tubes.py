@@ -64,8 +64,10 @@ class StreamTubeError(RuntimeError):
 
 @dataclass
 class StreamTubeFit:
-    """Attributes (levels ascending, ``K`` levels, ``J`` tubes):
+    """The fitted stream tubes (levels ascending, ``K`` levels, ``J`` tubes).
 
+    Attributes
+    ----------
     z_m : (K,) marker levels [m]
     streamlines_m : (K, J+1) streamline offsets [m] (planar signed; axisymmetric radii, the
         first the axis)

@@ -2,7 +2,7 @@
 outlet position: the kinematic velocity field, a top surface falling as a crater at the angle
 of repose, a top flow layer of thickness ``h_t`` and the roll-to-the-axis rule.
 
-The model, as implemented (choices where the thesis is silent are marked *):
+The model, as implemented (choices where the thesis is silent are marked (*)):
 
 - **Surface.** The fill starts level at ``H``. After a volume ``V`` has left, the surface is an
   inverted cone (planar: a V) at the repose angle ``beta`` with its apex on the outlet axis,

@@ -6,9 +6,9 @@ the wall, stagnant solid between it and the wall (Zhang 1997, §3.5-3.6, Table 3
 measures, from one run's log (:class:`silo_io.run_log.RunLog`, read with fields), every
 number that decides the regime, and compares them with the thesis's.
 
-Definitions (all over the fully developed window, 20-60 % of the final exits,
-:data:`analysis.validation.truth_extract.WINDOW`)
-----------------------------------------------------------------------------------
+**Definitions** (all over the fully developed window, 20-60 % of the final exits,
+:data:`analysis.validation.truth_extract.WINDOW`):
+
 Standard heights
     The thesis's marker levels 1-5 scaled to the run's fill height, ``z = (100..500 mm) x
     H_fill / 870 mm`` (§3.2.3): exactly 100-500 mm in the model silo.

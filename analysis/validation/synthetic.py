@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
+from scipy import spatial
 
 from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
 from silo_io.run_log import RunLog
@@ -62,7 +62,7 @@ def synthetic_table(
     p = particle_start_and_exit(log)
     g = log.geometry
     axis = g["outlet_centre_m"]
-    tree = cKDTree(np.column_stack([p["x0_m"], p["z0_m"]]))
+    tree = spatial.cKDTree(np.column_stack([p["x0_m"], p["z0_m"]]))
     d_mean = 2 * float(np.mean(p["radius_m"]))
     z = np.asarray(points_z_m, float)
     off = np.asarray(points_offset_m, float)

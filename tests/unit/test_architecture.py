@@ -35,3 +35,23 @@ def test_no_private_name_is_imported_across_modules():
                         if a.name.startswith("_")
                     ]
     assert hits == []
+
+
+def test_the_api_reference_lists_every_module():
+    """docs/api/index.rst (make docs) has an automodule for every module of analysis/ and
+    silo_io/, so a new module is not left out of the reference."""
+    import pkgutil
+    from pathlib import Path
+
+    import analysis
+    import silo_io
+
+    index = (Path(__file__).parents[2] / "docs" / "api" / "index.rst").read_text()
+    listed = {ln.split("::")[1].strip() for ln in index.splitlines() if "automodule::" in ln}
+    modules = {
+        m.name
+        for pkg in (analysis, silo_io)
+        for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + ".")
+        if not m.ispkg
+    }
+    assert modules - listed == set(), f"add to docs/api/index.rst: {sorted(modules - listed)}"
