@@ -91,8 +91,9 @@ def planar_fcb_at_time(
     last: dict[str, tuple[float, np.ndarray]] = {}
 
     def start(side: str, f: float):
-        """The nearest trial's solution, its radii scaled to the new start: the fit then
-        takes a few iterations instead of some fifty from the semi-infinite guess."""
+        """The nearest trial's solution, its radii scaled to the new start: a continuation
+        (the fit takes a few iterations instead of some fifty from the semi-infinite guess,
+        and stays on the branch of solutions the first trial's multi-start chose)."""
         if side not in last:
             return None
         f0, x = last[side]
@@ -103,8 +104,10 @@ def planar_fcb_at_time(
             return solved[f]
         paths = {}
         for side, wall in (("left", lo), ("right", hi)):
+            x0 = start(side, f)
+            # the first trial searches (multi-start); the others continue from its solution
             paths[side] = fit_path(
-                geometry, field, f * wall, z, discharge=discharge, x0=start(side, f)
+                geometry, field, f * wall, z, discharge=discharge, x0=x0, multi_start=x0 is None
             )
             last[side] = (f, paths[side].result.x)
         left, right = paths["left"], paths["right"]

@@ -126,6 +126,13 @@ def _measured(
     return (V[0] - float(discharge.volume_at(T_s)) - V[1:]) / q0
 
 
+#: The other starts of :func:`fit_path`'s multi-start: the first start (speed and radii) scaled.
+START_FACTORS = (0.3, 3.0)
+#: A path fit whose F is below this share of F at its start fits the times exactly: no other
+#: start can do better, so none is tried.
+EXACT_FIT = 1e-12
+
+
 def _radius_bound(geometry) -> float:
     return geometry.outer_wall_m
 
@@ -159,6 +166,7 @@ def fit_path(
     x0=None,
     discharge: Discharge | None = None,
     to_outlet: bool = True,
+    multi_start: bool = True,
 ) -> PathFit:
     """Fit the path started at ``(r0_m, z_nodes_m[0])`` through the levels ``z_nodes_m``
     (descending) to the residence-time field Eq. (7.13).
@@ -170,7 +178,10 @@ def fit_path(
     node. That leaves one unknown more than residuals: least squares returns the solution
     nearest its start, as the thesis's GRG did, so the result depends on the starting point.
     ``x0``: starting ``[v_z0, r_1 .. r_n]`` (default: 20 mm/s Eq. (8.10) and the semi-infinite path
-    ``r = r_0 sqrt(z / z_0)`` Eq. (8.9)). Raises :class:`InverseError` on failure."""
+    ``r = r_0 sqrt(z / z_0)`` Eq. (8.9)); unless that start fits the times exactly, the start
+    scaled by each of :data:`START_FACTORS` is tried too and the lowest F kept (a multi-start:
+    F has several minima; ``multi_start=False``: the one start, for a continuation from a
+    neighbouring path's solution). Raises :class:`InverseError` on failure."""
     z = np.asarray(z_nodes_m, float)
     if to_outlet:
         z = np.concatenate([z, [0.0]])
@@ -190,16 +201,28 @@ def fit_path(
     lo_r = -R if geometry.coordinates == "cartesian" else 1e-6  # a radius stays off the axis
     lo = np.concatenate([[1e-6], np.full(n_free, lo_r)])
     hi = np.concatenate([[10.0], np.full(n_free, R)])
-    res = least_squares(
-        resid,
-        np.clip(x0, lo, hi),
-        bounds=(lo, hi),
-        x_scale="jac",
-        xtol=1e-9,
-        ftol=1e-10,
-        gtol=1e-10,
-        max_nfev=3000,
-    )
+
+    def solve(x_start):
+        return least_squares(
+            resid,
+            np.clip(x_start, lo, hi),
+            bounds=(lo, hi),
+            x_scale="jac",
+            xtol=1e-9,
+            ftol=1e-10,
+            gtol=1e-10,
+            max_nfev=3000,
+        )
+
+    res = solve(x0)
+    # multi-start (issue 14 item 1): F has other minima (Table 8.1 from r0 = 50 mm: F = 0.41 s^2
+    # from the documented start, 0.14 from 0.3 x it), so unless the first solve fits the times
+    # exactly, the start scaled by each of START_FACTORS is tried too and the lowest F kept
+    scale_t = float(np.sum(resid(np.clip(x0, lo, hi)) ** 2)) or 1.0
+    for f in START_FACTORS if multi_start and 2 * res.cost > EXACT_FIT * scale_t else ():
+        other = solve(x0 * f)
+        if other.success and (not res.success or other.cost < res.cost):
+            res = other
     if not res.success:
         raise InverseError(f"path fit from r0 = {r0_m:.4f} m did not converge: {res.message}")
     r = nodes(res.x)

@@ -215,3 +215,30 @@ def test_fully_developed_by_influx():
     assert fd["time_s"] == 20
     assert fd["checks"][20]["relative_difference"] == pytest.approx(0.034, abs=0.001)
     assert fully_developed_fcb({10: 3.0e-4}, 0.177, 4.97e-4)["time_s"] is None
+
+
+@pytest.mark.parametrize("r0", [0.05, 0.10, 0.15])
+def test_path_fit_multi_start_keeps_the_lowest_F(r0):
+    """Issue 14 item 1: F Eq. (7.13) has several minima on Table 8.1 (from r0 = 50 mm: 0.41 s^2
+    from the documented start, 0.14 from 0.3 x it), so fit_path searches from the start and
+    from it scaled by 0.3 and 3: its F is at most the single start's (1e-9 relative), and a
+    restart from 0.3 x or 3 x its own solution lowers F by under 1 % (the piecewise-linear
+    field makes F non-smooth where a node crosses a marker column, so the solver stops
+    within about 0.1 % of the basin's floor)."""
+    from analysis.core.geometry import HalfCylinderGeometry
+    from analysis.thesis.tables import load_table_8_1
+
+    t81 = load_table_8_1()
+    field = ResidenceField.from_grid(t81["z_m"], t81["r_m"], t81["residence_s"], 246.0)
+    half = HalfCylinderGeometry(0.325, 0.065)
+    zn = np.arange(7, 0, -1) / 10
+    best = fit_path(half, field, r0, zn)
+    single = fit_path(half, field, r0, zn, multi_start=False)
+    assert best.F <= single.F * (1 + 1e-9)
+    x = best.result.x
+    for f in (0.3, 3.0):
+        x0 = np.concatenate([[x[0] * f], np.clip(x[1:] * f, 1e-6, 0.325)])
+        other = fit_path(half, field, r0, zn, x0=x0, multi_start=False)
+        assert best.F <= other.F * 1.01 + 1e-12
+    if r0 == 0.05:
+        assert single.F > 0.4 and best.F < 0.14
