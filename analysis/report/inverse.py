@@ -372,8 +372,10 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         "the top node (a straight line to the crater's rim) is smaller than the thesis's "
         "unprinted one, so every trial's dQ is larger by about 0.07.",
         "- The level-6 profile and its influx depend on the interpolation across the "
-        "FCB: the bilinear field gives an influx 20 % below q_exit, the jump-preserving "
-        "one 4.8 % above (thesis 3.4 %), as Fig. 8.12 and 8.5.3 anticipate.",
+        "FCB and on which minimum each path fit finds (`fit_path` multi-starts, issue 14): "
+        f"q_1 is {_versus(numbers['influx_bilinear'], q_exit)} q_exit with the bilinear "
+        f"field, {_versus(numbers['influx_jump'], q_exit)} with the jump-preserving one "
+        "(thesis 3.4 % above, Eq. (8.27)).",
         "- The stream-tube fan is steady: it reads the waiting of the feeding zone as "
         "slow flow, so its edge is not the FCB near the top or at level 1; at "
         "0.2-0.5 m it lies 27-38 mm inside Table 3.6.",
@@ -381,3 +383,9 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
     ]
     rep.numbers["inverse"] = numbers
     return numbers
+
+
+def _versus(check: dict, q_exit: float) -> str:
+    """``"8.0 % above"``: an influx check's q_1 against q_exit, read from the result."""
+    d = (check["q1_m3_s"] - q_exit) / q_exit
+    return f"{100 * abs(d):.1f} % {'above' if d > 0 else 'below'}"
