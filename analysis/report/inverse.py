@@ -60,125 +60,166 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         "closed above its top node by a straight line to the crater's rim (an "
         "assumption: the thesis's §8.8 integrates an FCB profile it does not print).",
     )
+    _fcb_at_times(rep, g, fields, kw, numbers)
+    _level6(rep, g, fields, ms, numbers, B_kinematic_m)
+    _axis_speeds(rep, g, fields, numbers)
+    _fields_figure(rep, fields, t81)
+    _stream_tubes(rep, g, fields, ms, numbers)
+    _why_ours_differ(rep, numbers, ms["discharge_rate_concentric_m3_s"])
+    rep.numbers["inverse"] = numbers
+    return numbers
+
+
+def _fcb_at_times(rep: Report, g, fields: dict, kw: dict, numbers: dict) -> None:
+    """The time-dependent FCB at 10 s and 20 s (Tables 8.2-8.3), both path variants."""
     thesis_tables = {10: load_inverse_table("8.2"), 20: load_inverse_table("8.3")}
     thesis_choice = {10: 0.100, 20: 0.150}
     for T, (q_exit, q_cone) in VOLUMES.items():
-        top = 7 if T == 10 else 6
-        zn = np.arange(top, 0, -1) / 10
-        trials = thesis_tables[T]["r0_m"]
-        res = {}
-        for mode_name, to_outlet in (("to the outlet", True), ("thesis", False)):
-            try:
-                res[mode_name] = fcb_at_time(
-                    g,
-                    fields["bilinear"],
-                    zn,
-                    trials,
-                    q_exit_m3=q_exit,
-                    q_cone_m3=q_cone,
-                    constrained=to_outlet,
-                    to_outlet=to_outlet,
-                    **kw,
-                )
-            except InverseError as exc:
-                rep.md.append(f"{T} s, {mode_name}: {exc}")
-        tt = thesis_tables[T]
-        rows = []
-        for i, r0 in enumerate(trials):
-            row = [
-                fmt(r0, ".0f", 1000),
-                fmt(tt["optimum"][i, 0], ".1f", 1000),
-                " ".join(fmt(x, ".1f", 1000) for x in tt["optimum"][i, 1:]),
-                fmt(tt["optimum_F"][i], ".1f"),
-            ]
-            for name in res:
-                _, p, dq = res[name].trials[i]
-                row += [
-                    fmt(p.v_z0, ".1f", 1000),
-                    " ".join(fmt(x, ".1f", 1000) for x in p.r_m[1 : len(zn)]),
-                    fmt(p.F, ".2g"),
-                    fmt(dq, "+.3f"),
-                ]
-            rows.append(row)
-        rep.md += [
-            f"**FCB at {T} s** (start at level {top}; thesis Table 8.{2 if T == 10 else 3}; "
-            f"radii at levels {top - 1}..1 [mm], v_z0 [mm/s], F [s^2], dQ/Q_exit Eq. (8.16)):",
-            "",
-        ]
-        header = ["r0", "thesis v_z0", "thesis radii", "thesis F"]
-        for name in res:
-            header += [f"{name}: v_z0", "radii", "F", "dQ/Q"]
-        rep.table(header, rows)
-        summary = {}
-        for name, r in res.items():
-            summary[name] = {
-                "chosen_r0_m": r.chosen[0],
-                "chosen_dq": r.chosen[2],
-                "chosen_v_z0": r.chosen[1].v_z0,
-                "chosen_r_m": r.chosen[1].r_m,
-            }
-            if r.constrained is not None:
-                summary[name] |= {
-                    "constrained_r_m": r.constrained.r_m,
-                    "constrained_v_z0": r.constrained.v_z0,
-                    "constrained_dq": r.constrained_dq,
-                }
-        numbers[f"fcb_{T}s"] = summary
-        rep.md += [
-            f"Chosen start (smallest |dQ|): thesis {thesis_choice[T] * 1000:.0f} mm; "
-            + "; ".join(
-                f"{n}: {fmt(v['chosen_r0_m'], '.0f', 1000)} mm (dQ/Q {v['chosen_dq']:+.3f})"
-                for n, v in summary.items()
-            )
-            + (
-                f"; one constrained solve (SLSQP, dQ = 0): r0 = "
-                f"{fmt(summary['to the outlet']['constrained_r_m'][0], '.1f', 1000)} mm."
-                if "constrained_r_m" in summary.get("to the outlet", {})
-                else ""
-            ),
-            "",
-        ]
-        with rep.figure(
-            f"inverse_scan_{T}s.png",
-            f"dQ/Q_exit against the trial start at {T} s (cf. Fig. {'8.3' if T == 10 else '8.7'})",
-            size=(6, 4),
-        ) as (fig, ax):
-            for name, r in res.items():
-                ax.plot([1000 * x[0] for x in r.trials], [x[2] for x in r.trials], "o-", label=name)
-            ax.axhline(0, color="k", lw=0.8)
-            ax.axvline(1000 * thesis_choice[T], color="C3", ls=":", label="thesis's choice")
-            ax.set_xlabel("trial r0 [mm]")
-            ax.set_ylabel("dQ / Q_exit")
-            ax.legend(fontsize=8)
-        with rep.figure(
-            f"inverse_fcb_{T}s.png",
-            f"FCB at {T} s: initial Eq. (8.9), ours and the "
-            f"thesis's (cf. Figs {'8.5-8.6' if T == 10 else '8.9-8.10'})",
-            size=(5.5, 6),
-        ) as (fig, ax):
-            k = int(np.argmin(abs(trials - thesis_choice[T])))
-            zz = np.concatenate([zn, [0.0]])
-            ax.plot(
-                1000 * np.concatenate([[trials[k]], tt["initial"][k, 1:], [0.0]]),
-                zz,
-                "k:",
-                label="initial Eq. (8.9)",
-            )
-            ax.plot(
-                1000 * np.concatenate([[trials[k]], tt["optimum"][k, 1:], [0.0]]),
-                zz,
-                "ks-",
-                label=f"thesis (r0 = {thesis_choice[T] * 1000:.0f} mm)",
-            )
-            for name, r in res.items():
-                p = r.constrained or r.chosen[1]
-                rr = p.r_m if len(p.r_m) == len(zz) else np.concatenate([p.r_m, [0.0]])
-                ax.plot(1000 * rr, zz, "o-", label=f"ours, {name}")
-            ax.set_xlabel("r [mm]")
-            ax.set_ylabel("z [m]")
-            ax.set_xlim(0, 325)
-            ax.legend(fontsize=8)
+        _fcb_at_time(rep, g, fields, kw, numbers, T, q_exit, q_cone, thesis_tables, thesis_choice)
 
+
+def _fcb_at_time(
+    rep: Report, g, fields, kw, numbers, T, q_exit, q_cone, thesis_tables, thesis_choice
+) -> None:
+    """One time's FCB (the trial scan of its thesis table), its table, figure and numbers."""
+    top = 7 if T == 10 else 6
+    zn = np.arange(top, 0, -1) / 10
+    trials = thesis_tables[T]["r0_m"]
+    res = {}
+    for mode_name, to_outlet in (("to the outlet", True), ("thesis", False)):
+        try:
+            res[mode_name] = fcb_at_time(
+                g,
+                fields["bilinear"],
+                zn,
+                trials,
+                q_exit_m3=q_exit,
+                q_cone_m3=q_cone,
+                constrained=to_outlet,
+                to_outlet=to_outlet,
+                **kw,
+            )
+        except InverseError as exc:
+            rep.md.append(f"{T} s, {mode_name}: {exc}")
+    tt = thesis_tables[T]
+    rows = _trial_rows(res, trials, tt, zn)
+    rep.md += [
+        f"**FCB at {T} s** (start at level {top}; thesis Table 8.{2 if T == 10 else 3}; "
+        f"radii at levels {top - 1}..1 [mm], v_z0 [mm/s], F [s^2], dQ/Q_exit Eq. (8.16)):",
+        "",
+    ]
+    header = ["r0", "thesis v_z0", "thesis radii", "thesis F"]
+    for name in res:
+        header += [f"{name}: v_z0", "radii", "F", "dQ/Q"]
+    rep.table(header, rows)
+    summary = _fcb_summary(res)
+    numbers[f"fcb_{T}s"] = summary
+    rep.md += [
+        f"Chosen start (smallest |dQ|): thesis {thesis_choice[T] * 1000:.0f} mm; "
+        + "; ".join(
+            f"{n}: {fmt(v['chosen_r0_m'], '.0f', 1000)} mm (dQ/Q {v['chosen_dq']:+.3f})"
+            for n, v in summary.items()
+        )
+        + (
+            f"; one constrained solve (SLSQP, dQ = 0): r0 = "
+            f"{fmt(summary['to the outlet']['constrained_r_m'][0], '.1f', 1000)} mm."
+            if "constrained_r_m" in summary.get("to the outlet", {})
+            else ""
+        ),
+        "",
+    ]
+    _fcb_figures(rep, T, res, trials, tt, zn, thesis_choice[T])
+
+
+def _trial_rows(res: dict, trials, tt: dict, zn) -> list[list[str]]:
+    """The trial table's rows: the thesis's optimum beside each variant's fit per trial."""
+    rows = []
+    for i, r0 in enumerate(trials):
+        row = [
+            fmt(r0, ".0f", 1000),
+            fmt(tt["optimum"][i, 0], ".1f", 1000),
+            " ".join(fmt(x, ".1f", 1000) for x in tt["optimum"][i, 1:]),
+            fmt(tt["optimum_F"][i], ".1f"),
+        ]
+        for name in res:
+            _, p, dq = res[name].trials[i]
+            row += [
+                fmt(p.v_z0, ".1f", 1000),
+                " ".join(fmt(x, ".1f", 1000) for x in p.r_m[1 : len(zn)]),
+                fmt(p.F, ".2g"),
+                fmt(dq, "+.3f"),
+            ]
+        rows.append(row)
+    return rows
+
+
+def _fcb_summary(res: dict) -> dict:
+    """Each variant's chosen start (and constrained solve) as numbers."""
+    summary = {}
+    for name, r in res.items():
+        summary[name] = {
+            "chosen_r0_m": r.chosen[0],
+            "chosen_dq": r.chosen[2],
+            "chosen_v_z0": r.chosen[1].v_z0,
+            "chosen_r_m": r.chosen[1].r_m,
+        }
+        if r.constrained is not None:
+            summary[name] |= {
+                "constrained_r_m": r.constrained.r_m,
+                "constrained_v_z0": r.constrained.v_z0,
+                "constrained_dq": r.constrained_dq,
+            }
+    return summary
+
+
+def _fcb_figures(rep: Report, T, res: dict, trials, tt: dict, zn, choice_m: float) -> None:
+    """dQ/Q_exit against the trial start (Fig. 8.3 / 8.7) and the FCB against the thesis's
+    (Figs 8.5-8.6 / 8.9-8.10)."""
+    with rep.figure(
+        f"inverse_scan_{T}s.png",
+        f"dQ/Q_exit against the trial start at {T} s (cf. Fig. {'8.3' if T == 10 else '8.7'})",
+        size=(6, 4),
+    ) as (fig, ax):
+        for name, r in res.items():
+            ax.plot([1000 * x[0] for x in r.trials], [x[2] for x in r.trials], "o-", label=name)
+        ax.axhline(0, color="k", lw=0.8)
+        ax.axvline(1000 * choice_m, color="C3", ls=":", label="thesis's choice")
+        ax.set_xlabel("trial r0 [mm]")
+        ax.set_ylabel("dQ / Q_exit")
+        ax.legend(fontsize=8)
+    with rep.figure(
+        f"inverse_fcb_{T}s.png",
+        f"FCB at {T} s: initial Eq. (8.9), ours and the "
+        f"thesis's (cf. Figs {'8.5-8.6' if T == 10 else '8.9-8.10'})",
+        size=(5.5, 6),
+    ) as (fig, ax):
+        k = int(np.argmin(abs(trials - choice_m)))
+        zz = np.concatenate([zn, [0.0]])
+        ax.plot(
+            1000 * np.concatenate([[trials[k]], tt["initial"][k, 1:], [0.0]]),
+            zz,
+            "k:",
+            label="initial Eq. (8.9)",
+        )
+        ax.plot(
+            1000 * np.concatenate([[trials[k]], tt["optimum"][k, 1:], [0.0]]),
+            zz,
+            "ks-",
+            label=f"thesis (r0 = {choice_m * 1000:.0f} mm)",
+        )
+        for name, r in res.items():
+            p = r.constrained or r.chosen[1]
+            rr = p.r_m if len(p.r_m) == len(zz) else np.concatenate([p.r_m, [0.0]])
+            ax.plot(1000 * rr, zz, "o-", label=f"ours, {name}")
+        ax.set_xlabel("r [mm]")
+        ax.set_ylabel("z [m]")
+        ax.set_xlim(0, 325)
+        ax.legend(fontsize=8)
+
+
+def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m) -> None:
+    """The level-6 velocity profile at 20 s, its influx and the fully developed check
+    Eqs. (7.18)-(7.20), (8.24)-(8.27), with the figures."""
     # the level-6 velocity profile at 20 s and the influx check
     r0 = np.arange(10, 151, 10) / 1000
     profiles = {}
@@ -244,6 +285,12 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
                 )
             )
     rep.md.append("")
+    _level6_figures(rep, g, fields, profiles, r0, q_exit, B_kinematic_m)
+
+
+def _level6_figures(rep: Report, g, fields, profiles, r0, q_exit, B_kinematic_m) -> None:
+    """The level-6 velocity against the thesis's Eq. (8.24) and the kinematic field (Figs
+    8.14a, 8.15), and the inferred paths from level 6 (Fig. 8.13a)."""
     with rep.figure(
         "inverse_velocity_level6.png",
         "Vertical velocity at level 6, 20 s (cf. Fig. "
@@ -276,6 +323,10 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
             ax.set_xlabel("r [mm]")
             ax.set_ylabel("z [m]")
             ax.legend(fontsize=8)
+
+
+def _axis_speeds(rep: Report, g, fields: dict, numbers: dict) -> None:
+    """Speeds 10 mm from the axis at levels 6, 4 and 3 (Figs 8.14b-c)."""
     # levels 4 and 3 (Figs 8.14b-c): axis speeds (thesis: 26.3 and 35.1 mm/s, 21.2 at level 6)
     axis = {}
     for lv in (6, 4, 3):
@@ -291,6 +342,10 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         + " (thesis 8.7.1: 21.2, 26.3, 35.1 mm/s at levels 6, 4, 3).",
         "",
     ]
+
+
+def _fields_figure(rep: Report, fields: dict, t81: dict) -> None:
+    """The bilinear and jump-preserving interpolations between markers (Fig. 8.12)."""
     # Fig. 8.12: the two interpolations at the levels where the FCB crosses between markers
     with rep.figure(
         "inverse_fields.png",
@@ -314,6 +369,10 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         ax.set_ylabel("residence time [s]")
         ax.legend(fontsize=7)
 
+
+def _stream_tubes(rep: Report, g, fields: dict, ms: dict, numbers: dict) -> None:
+    """The stream-tube fan on Table 8.1 against Table 3.6 (and Fig. 8.15's kinematic B)."""
+    q_exit = ms["discharge_rate_concentric_m3_s"]
     # stream tubes on the same data (steady core, no stationary times)
     q_flow = q_exit / (1 - ms["dilation"])
     t36 = load_table_3_6()
@@ -359,6 +418,10 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
             ax.legend(fontsize=8)
     except StreamTubeError as exc:
         rep.md.append(f"Stream tubes on Table 8.1: {exc}")
+
+
+def _why_ours_differ(rep: Report, numbers: dict, q_exit: float) -> None:
+    """The section's closing reasons, their numbers read from ``numbers``."""
     rep.md += [
         "**Why ours differ from the thesis's.**",
         "- The fits are exact or nearly (F ~ 0 s^2 against the thesis's 0.7-95 s^2): "
@@ -381,8 +444,6 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         "0.2-0.5 m it lies 27-38 mm inside Table 3.6.",
         "",
     ]
-    rep.numbers["inverse"] = numbers
-    return numbers
 
 
 def _versus(check: dict, q_exit: float) -> str:
