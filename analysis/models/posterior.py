@@ -16,6 +16,8 @@ variance ``sigma_t^2 + sigma_d^2``:
 
 A marker that never left (the feeding zone's last material, recorded blank) is *censored*: its
 likelihood is the probability ``P(T_i + e_i > T_end)``, a predicted non-exit counting as 1.
+Where a blank may also be a marker that left unseen (Test PCB, §4.4), ``censored=False`` drops
+the blanks instead.
 
 **Parameters and priors** (flat in the sampled variables, inside the bounds):
 
@@ -192,6 +194,7 @@ def sample_kinematic_posterior(
     burn: int = 200,
     seed: int = 1,
     rate=None,
+    censored: bool = True,
     progress: bool | str = False,
 ) -> KinematicPosterior:
     """Sample the engineering model's posterior (module docstring) for one table.
@@ -207,6 +210,8 @@ def sample_kinematic_posterior(
     walkers, steps, burn : the ensemble's size, its length and the steps dropped
     seed : the sampler's seed (same seed, same chain)
     rate : a discharge rate override, as for the least-squares fit (e.g. Eq. (6.4))
+    censored : a blank time means the marker never left (the likelihood's censored term);
+        False where a blank may be a marker that left unseen (Test PCB, §4.4): blanks dropped
     progress : True: emcee's progress bar; ``"log"``: a line every 50 steps; False: quiet
 
     Returns
@@ -222,6 +227,8 @@ def sample_kinematic_posterior(
         raise ValueError(f"burn: expected fewer burn-in steps than steps ({steps}), got {burn}")
     geometry = geometry or geometry_of(table)
     inputs = model_inputs(table, rate)
+    if not censored:
+        table = table.select(np.isfinite(table.residence_s))
     free = ["B0_m"] + (["B_growth_per_m"] if vary_B else [])
     free += (["top_layer_m"] if fit_top_layer else []) + ["discrepancy_s"]
     fixed = {"B_growth_per_m": 0.0, "top_layer_m": top_layer_m}

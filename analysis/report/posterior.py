@@ -75,7 +75,8 @@ def thesis_cases() -> list[Case]:
             "Full-scale Test PCB, constant B, rate Eq. (6.4)",
             pcb,
             pcb_discharge_rate_m3_s,
-            {"timing_sd_s": FULL_SCALE_TIMING_SD_S, "vary_B": False},
+            # a blank is undetected, not necessarily stayed (§4.4): detected markers only
+            {"timing_sd_s": FULL_SCALE_TIMING_SD_S, "vary_B": False, "censored": False},
             *full,
         ),
     ]

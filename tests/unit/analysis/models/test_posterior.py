@@ -108,6 +108,12 @@ def test_same_seed_same_chain_and_bad_arguments(constant_B):
     a = sample_kinematic_posterior(table, G, **kw)
     b = sample_kinematic_posterior(table, G, **kw)
     np.testing.assert_array_equal(a.samples, b.samples)
+    # blanks that may be markers that left unseen (Test PCB) are dropped, not censored
+    c = sample_kinematic_posterior(table, G, **kw, censored=False)
+    assert c.n_censored == 0 and c.n_recorded == a.n_recorded == int(
+        np.isfinite(table.residence_s).sum()
+    )
+    assert a.n_censored == len(table) - a.n_recorded
     with pytest.raises(ValueError, match="burn"):
         sample_kinematic_posterior(table, G, timing_sd_s=0.1, steps=10, burn=10)
     with pytest.raises(ValueError, match="walkers"):
