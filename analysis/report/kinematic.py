@@ -7,6 +7,7 @@ planar synthetic experiments."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,6 +27,30 @@ from analysis.models.kinematic_fit import (
 )
 from analysis.report.tools import Report, finish_level_grid, fmt, level_grid
 from silo_io.residence_table import ResidenceTable
+
+
+@dataclass(frozen=True)
+class _Context:
+    """What every figure of one kinematic section shares: the report, the data, the fitted
+    B and h_t [m], the levels and the display units."""
+
+    rep: object
+    tag: object
+    label: object
+    figs: object
+    L: object
+    Lu: object
+    geometry: object
+    inputs: object
+    table: object
+    thesis: object
+    time_scale: object
+    time_unit: object
+    B: object
+    h: object
+    levels: object
+    z: object
+    wall: object
 
 
 def _rms(pred: np.ndarray, meas: np.ndarray, t_end: float) -> float:
@@ -66,6 +91,61 @@ def kinematic_section(
     numbers: dict = {}
     cl, _ = centre_line_B(table, geometry, inputs)
     numbers["centre_line"] = cl
+    fits = numbers["fits"] = _fits(rep, table, geometry, rate, thesis)
+    best = fits.get("B and h_t fitted") or next(iter(fits.values()))
+    B, h = best["B_m"], best["top_layer_m"]
+    levels, z = level_heights(table)
+    dist = distances(table)
+    tag = key.lower()
+    wall = _wall(geometry)
+    c = _Context(
+        rep,
+        tag,
+        label,
+        figs,
+        L,
+        Lu,
+        geometry,
+        inputs,
+        table,
+        thesis,
+        time_scale,
+        time_unit,
+        B,
+        h,
+        levels,
+        z,
+        wall,
+    )
+    _fits_table(c, cl, fits, numbers, t_end)
+
+    _figure_model_vs_measured(c, dist)
+
+    # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as Eq. (6.5))
+    q_mean = inputs["discharge"].volume_end / t_end
+    area = geometry.plan_area_m2()
+    norm = area / q_mean
+    half = wall
+    _figure_velocity(c, half, q_mean, norm, area)
+    numbers["R_over_B"] = half / B
+
+    # Fig 6.9: the FCB by the three model definitions, with the measured one
+    zf = np.linspace(max(0.02, 0.05 * z.min()), inputs["fill_height_m"] * 0.98, 14)
+    tt = fcb_trajectory_type(geometry, zf, B_m=B, top_layer_m=h, **inputs)
+    fl = fcb_flux_streamline(geometry, zf, q_mean, B)
+    cf = fcb_centre_line_fraction(geometry, zf, q_mean, B)
+    numbers["fcb"] = {"z_m": zf, "trajectory_type_m": tt, "flux_99_m": fl, "centre_1pct_m": cf}
+    _figure_model_fcb(c, tt, fl, cf, zf, measured_fcb)
+
+    _figure_trajectories(c)
+
+    _figure_sensitivity(c, sensitivity, zf, numbers)
+    rep.numbers.setdefault("kinematic", {})[key] = numbers
+    return numbers
+
+
+def _fits(rep: Report, table, geometry, rate, thesis) -> dict:
+    """B and h_t fitted; with the thesis's h_t, B fitted alone (a failed fit is reported)."""
     fits = {}
     try:
         fits["B and h_t fitted"] = fit_engineering_model(table, geometry, rate=rate)[0]
@@ -75,7 +155,14 @@ def kinematic_section(
         fits["B fitted, h_t as thesis"] = fit_engineering_model(
             table, geometry, rate=rate, fit_top_layer=False, top_layer0_m=thesis["top_layer_m"]
         )[0]
-    numbers["fits"] = fits
+    return fits
+
+
+def _fits_table(c: _Context, cl, fits, numbers, t_end) -> None:
+    """The fitted estimates (B, h_t, RMS) beside the thesis's, and the centre-line B per level."""
+    L, time_scale, table, thesis = c.L, c.time_scale, c.table, c.thesis
+    geometry, inputs, rep, Lu = c.geometry, c.inputs, c.rep, c.Lu
+    time_unit = c.time_unit
     rows = [
         [
             "centre line (semi-infinite), pooled",
@@ -135,15 +222,17 @@ def kinematic_section(
         + f" {Lu}.",
         "",
     ]
-    best = fits.get("B and h_t fitted") or next(iter(fits.values()))
-    B, h = best["B_m"], best["top_layer_m"]
-    levels, z = level_heights(table)
-    dist = distances(table)
-    tag = key.lower()
 
+
+def _figure_model_vs_measured(c: _Context, dist) -> None:
+    """Figs 6.3-6.4: predicted against measured residence times, level by level."""
+    levels, wall, rep, tag = c.levels, c.wall, c.rep, c.tag
+    label, figs, B, h = c.label, c.figs, c.B, c.h
+    thesis, z, geometry, inputs = c.thesis, c.z, c.geometry, c.inputs
+    table, L, time_scale, Lu = c.table, c.L, c.time_scale, c.Lu
+    time_unit = c.time_unit
     # Figs 6.3-6.4: predicted against measured, level by level
     ncols, nrows = level_grid(len(levels))
-    wall = _wall(geometry)
     s_curve = np.linspace(0, wall * 0.999, 40)
     with rep.figure(
         f"{tag}_model_vs_measured.png",
@@ -185,11 +274,12 @@ def kinematic_section(
             legend_size=6,
         )
 
-    # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as Eq. (6.5))
-    q_mean = inputs["discharge"].volume_end / t_end
-    area = geometry.plan_area_m2()
-    norm = area / q_mean
-    half = wall
+
+def _figure_velocity(c: _Context, half, q_mean, norm, area) -> None:
+    """Figs 6.6-6.8: normalised velocity profiles at the levels and down the axis, Eq. (6.5)."""
+    rep, tag, label, figs = c.rep, c.tag, c.label, c.figs
+    B, L, Lu, z = c.B, c.L, c.Lu, c.z
+    geometry, inputs = c.geometry, c.inputs
     with rep.figure(
         f"{tag}_velocity.png",
         f"{label}: normalised downward speed w A / q at the "
@@ -219,14 +309,12 @@ def kinematic_section(
         axes.flat[1].set_ylabel("w A / q on the axis")
         axes.flat[1].set_yscale("log")
         axes.flat[1].legend(fontsize=8)
-    numbers["R_over_B"] = half / B
 
-    # Fig 6.9: the FCB by the three model definitions, with the measured one
-    zf = np.linspace(max(0.02, 0.05 * z.min()), inputs["fill_height_m"] * 0.98, 14)
-    tt = fcb_trajectory_type(geometry, zf, B_m=B, top_layer_m=h, **inputs)
-    fl = fcb_flux_streamline(geometry, zf, q_mean, B)
-    cf = fcb_centre_line_fraction(geometry, zf, q_mean, B)
-    numbers["fcb"] = {"z_m": zf, "trajectory_type_m": tt, "flux_99_m": fl, "centre_1pct_m": cf}
+
+def _figure_model_fcb(c: _Context, tt, fl, cf, zf, measured_fcb) -> None:
+    """Fig 6.9: the FCB by the three model definitions, with the measured one."""
+    rep, tag, label, figs = c.rep, c.tag, c.label, c.figs
+    L, Lu = c.L, c.Lu
     with rep.figure(
         f"{tag}_model_fcb.png",
         f"{label}: FCB of the fitted model: trajectory type "
@@ -247,6 +335,13 @@ def kinematic_section(
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
 
+
+def _figure_trajectories(c: _Context) -> None:
+    """Fig 6.10: predicted trajectories from two levels."""
+    levels, rep, tag, label = c.levels, c.rep, c.tag, c.label
+    figs, z, geometry, wall = c.figs, c.z, c.geometry, c.wall
+    B, h, inputs, L = c.B, c.h, c.inputs, c.L
+    Lu = c.Lu
     # Fig 6.10: trajectories from two levels
     pick = [levels[len(levels) // 3], levels[-2] if len(levels) > 2 else levels[-1]]
     with rep.figure(
@@ -269,6 +364,12 @@ def kinematic_section(
         ax.set_xlabel(f"offset from the outlet axis [{Lu}]")
         ax.set_ylabel("z [m]")
 
+
+def _figure_sensitivity(c: _Context, sensitivity, zf, numbers) -> None:
+    """Figs 6.11-6.12: sensitivity of the trajectory-type FCB to B and h_t."""
+    rep, tag, label, figs = c.rep, c.tag, c.label, c.figs
+    B, h, thesis, geometry = c.B, c.h, c.thesis, c.geometry
+    inputs, L, Lu = c.inputs, c.L, c.Lu
     # Figs 6.11-6.12: sensitivity of the trajectory-type FCB to B and h_t
     if sensitivity:
         sens = {}
@@ -295,5 +396,3 @@ def kinematic_section(
                 ax.legend(fontsize=8)
                 ax.grid(alpha=0.3)
         numbers["fcb_sensitivity"] = sens
-    rep.numbers.setdefault("kinematic", {})[key] = numbers
-    return numbers

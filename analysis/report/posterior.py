@@ -189,7 +189,8 @@ def posterior_section(
         "The engineering model as a likelihood of the residence times "
         "(`analysis/models/posterior.py`): timing noise given (the stop watch, "
         f"{THESIS_TIMING_SD_S} s; Test PCB {FULL_SCALE_TIMING_SD_S:g} s), a model-discrepancy sd "
-        "fitted, never-left markers censored; emcee's ensemble sampler. Medians and 90 % "
+        "fitted, never-left markers censored (Test PCB: detected markers only, §4.4); "
+        "emcee's ensemble sampler. Medians and 90 % "
         "intervals; B in mm, g in 1/m, h_t in mm, discrepancy in s.",
     )
     rows, numbers = [], {}

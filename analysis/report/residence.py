@@ -4,6 +4,8 @@ each beside a measured FCB when one is given."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from analysis.core.tracer_groups import distances, level_heights, times_or_total
@@ -12,6 +14,27 @@ from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
 from analysis.report.tools import Report, finish_level_grid, fmt, level_grid
 from silo_io.residence_table import ResidenceTable
+
+
+@dataclass(frozen=True)
+class _Context:
+    """What every figure of one data set's section shares: the report, the table, its levels and distances, the times and the display units."""
+
+    rep: object
+    tag: object
+    label: object
+    figs: object
+    table: object
+    levels: object
+    z: object
+    dist: object
+    t_all: object
+    unit: object
+    unit_name: object
+    time_unit: object
+    time_scale: object
+    ncols: object
+    nrows: object
 
 
 def _mean_curves(
@@ -73,121 +96,46 @@ def dataset_section(
     ncols, nrows = level_grid(len(levels))
     tag = key.lower().replace(" ", "_")
     spec = ".0f" if unit_name == "mm" else ".3f"
+    c = _Context(
+        rep,
+        tag,
+        label,
+        figs,
+        table,
+        levels,
+        z,
+        dist,
+        t_all,
+        unit,
+        unit_name,
+        time_unit,
+        time_scale,
+        ncols,
+        nrows,
+    )
 
-    if "tests" in figs and len(table.tests) > 1:
-        with rep.figure(
-            f"{tag}_tests.png",
-            f"{label}: residence time against distance from the "
-            f"outlet axis, test by test (cf. Fig. {figs['tests']})",
-            size=(3.2 * ncols, 2.6 * nrows),
-            ncols=ncols,
-            nrows=nrows,
-            sharex=True,
-        ) as (fig, axes):
-            for i, lv in enumerate(levels):
-                ax = axes.flat[i]
-                for test in table.tests:
-                    m = (table.level == lv) & (table.test == test)
-                    o = np.argsort(dist[m])
-                    ax.plot(unit * dist[m][o], t_all[m][o], "o", ms=3, label=test)
-                ax.set_title(f"level {lv} (z = {fmt(z[i], '.2f')} m)", fontsize=8)
-            finish_level_grid(
-                fig,
-                axes,
-                len(levels),
-                f"distance from outlet axis [{unit_name}]",
-                f"residence time [{time_unit}] (never left: total)",
-            )
-
-    if "radial" in figs:
-        with rep.figure(
-            f"{tag}_radial.png",
-            f"{label}: mean residence time against distance "
-            f"from the outlet axis (cf. Fig. {figs['radial']})",
-        ) as (fig, ax):
-            _mean_curves(
-                ax,
-                table,
-                dist,
-                t_all,
-                levels,
-                unit,
-                f"distance from outlet axis [{unit_name}]",
-                f"mean residence time [{time_unit}]",
-            )
-
-    if "front" in figs and front_wall is not None:
-        x = front_wall(table)
-        with rep.figure(
-            f"{tag}_front_wall.png",
-            f"{label}: residence time along the front wall (cf. Fig. {figs['front']})",
-        ) as (fig, ax):
-            _mean_curves(
-                ax,
-                table,
-                x,
-                t_all,
-                levels,
-                unit,
-                f"position on the front wall [{unit_name}] (0 = silo axis)",
-                f"mean residence time [{time_unit}]",
-            )
-
-    iv = res["inverted V"]
-    if "height" in figs:
-        with rep.figure(
-            f"{tag}_inverted_v.png",
-            f"{label}: residence time against initial "
-            f"height, the two classified bands (cf. Fig. {figs['height']})",
-        ) as (fig, ax):
-            ax.scatter(table.z_m[iv.core], t_all[iv.core], s=10, label="core (classified)")
-            ax.scatter(table.z_m[~iv.core], t_all[~iv.core], s=10, label="feeding zone")
-            zz = np.linspace(z.min(), z.max(), 10)
-            ax.plot(zz, (iv.core_line[0] + iv.core_line[1] * zz) / time_scale, "C0-")
-            ax.plot(zz, (iv.feed_line[0] + iv.feed_line[1] * zz) / time_scale, "C1-")
-            ax.set_xlabel("initial height z [m]")
-            ax.set_ylabel(f"residence time [{time_unit}]")
-            ax.legend(fontsize=8)
-
-    if "zones" in figs:
-        with rep.figure(
-            f"{tag}_zones.png",
-            f"{label}: tracers in the two flow zones, and the "
-            f"inverted-V FCB (cf. Fig. {figs['zones']})",
-            size=(6, 6),
-        ) as (fig, ax):
-            frac = {}
-            for lv in levels:
-                for d in np.unique(dist[table.level == lv]):
-                    m = (table.level == lv) & (dist == d)
-                    frac[(lv, d)] = iv.core[m].mean()
-            pts = np.array(
-                [(unit * d, table.z_m[table.level == lv][0], f) for (lv, d), f in frac.items()]
-            )
-            sc = ax.scatter(
-                pts[:, 0], pts[:, 1], c=pts[:, 2], cmap="coolwarm_r", vmin=0, vmax=1, s=30
-            )
-            fig.colorbar(sc, ax=ax, label="share of the pooled tracers classified core")
-            for name, f in iv.fcb_m.items():
-                ax.plot(unit * np.abs(f), z, "k--", label=f"inverted-V FCB ({name})")
-            ax.set_xlabel(f"distance from outlet axis [{unit_name}]")
-            ax.set_ylabel("z [m]")
-            ax.legend(fontsize=8)
-
-    cp = res["CoV peak"]
-    if "cov" in figs:
-        with rep.figure(
-            f"{tag}_cov.png",
-            f"{label}: CoV of the pooled residence times against distance (cf. Fig. {figs['cov']})",
-        ) as (fig, ax):
-            for (r, c), lv in zip(next(iter(cp.cov.values())), levels):
-                ax.plot(unit * r, c, "o-", ms=4, label=f"level {lv}")
-            ax.set_xlabel(f"distance from outlet axis [{unit_name}]")
-            ax.set_ylabel("coefficient of variation [%]")
-            ax.legend(fontsize=7)
-            ax.grid(alpha=0.3)
-
+    _figure_tests(c)
+    _figure_radial(c)
+    _figure_front_wall(c, front_wall)
+    _figure_height(c, res["inverted V"])
+    _figure_zones(c, res["inverted V"])
+    _figure_cov(c, res["CoV peak"])
     # the FCB table and figure
+    numbers, header, rows = _fcb_table(res, z, measured, measured_label, unit, unit_name, spec)
+    rep.md.append(
+        f"FCB per level [{unit_name} from the outlet axis]; '-' = no answer at that "
+        "level. Methods: `analysis/methods/fcb_jump.py`, `fcb_inverted_v.py`, `fcb_cov.py`."
+    )
+    rep.md.append("")
+    rep.table(header, rows)
+    _figure_fcb(c, measured, measured_label, numbers)
+    rep.numbers.setdefault("datasets", {})[key] = numbers
+    return numbers
+
+
+def _fcb_table(res, z, measured, measured_label, unit, unit_name, spec):
+    """The FCB of every method per level, with its interval and (given a measured FCB) the
+    difference: (numbers, table header, table rows)."""
     numbers = {"z_m": z, "methods": {}}
     header = ["z [m]"] + ([f"{measured_label} [{unit_name}]"] if measured is not None else [])
     rows = [[fmt(zz, ".2f")] for zz in z]
@@ -217,12 +165,160 @@ def dataset_section(
                 ]
                 if measured is not None:
                     rows[i].append(fmt(abs(f[i]) - meas_at[i], "+" + spec, unit))
-    rep.md.append(
-        f"FCB per level [{unit_name} from the outlet axis]; '-' = no answer at that "
-        "level. Methods: `analysis/methods/fcb_jump.py`, `fcb_inverted_v.py`, `fcb_cov.py`."
-    )
-    rep.md.append("")
-    rep.table(header, rows)
+    return numbers, header, rows
+
+
+def _figure_tests(c: _Context) -> None:
+    """Each test's residence times against the distance from the axis, level by level."""
+    figs, table, rep, tag = c.figs, c.table, c.rep, c.tag
+    label, ncols, nrows, levels = c.label, c.ncols, c.nrows, c.levels
+    dist, unit, t_all, z = c.dist, c.unit, c.t_all, c.z
+    unit_name, time_unit = c.unit_name, c.time_unit
+    if "tests" in figs and len(table.tests) > 1:
+        with rep.figure(
+            f"{tag}_tests.png",
+            f"{label}: residence time against distance from the "
+            f"outlet axis, test by test (cf. Fig. {figs['tests']})",
+            size=(3.2 * ncols, 2.6 * nrows),
+            ncols=ncols,
+            nrows=nrows,
+            sharex=True,
+        ) as (fig, axes):
+            for i, lv in enumerate(levels):
+                ax = axes.flat[i]
+                for test in table.tests:
+                    m = (table.level == lv) & (table.test == test)
+                    o = np.argsort(dist[m])
+                    ax.plot(unit * dist[m][o], t_all[m][o], "o", ms=3, label=test)
+                ax.set_title(f"level {lv} (z = {fmt(z[i], '.2f')} m)", fontsize=8)
+            finish_level_grid(
+                fig,
+                axes,
+                len(levels),
+                f"distance from outlet axis [{unit_name}]",
+                f"residence time [{time_unit}] (never left: total)",
+            )
+
+
+def _figure_radial(c: _Context) -> None:
+    """Mean residence time against radius per level."""
+    figs, rep, tag, label = c.figs, c.rep, c.tag, c.label
+    table, dist, t_all, levels = c.table, c.dist, c.t_all, c.levels
+    unit, unit_name, time_unit = c.unit, c.unit_name, c.time_unit
+    if "radial" in figs:
+        with rep.figure(
+            f"{tag}_radial.png",
+            f"{label}: mean residence time against distance "
+            f"from the outlet axis (cf. Fig. {figs['radial']})",
+        ) as (fig, ax):
+            _mean_curves(
+                ax,
+                table,
+                dist,
+                t_all,
+                levels,
+                unit,
+                f"distance from outlet axis [{unit_name}]",
+                f"mean residence time [{time_unit}]",
+            )
+
+
+def _figure_front_wall(c: _Context, front_wall) -> None:
+    """Mean residence time along the front-wall diameter."""
+    figs, table, rep, tag = c.figs, c.table, c.rep, c.tag
+    label, t_all, levels, unit = c.label, c.t_all, c.levels, c.unit
+    unit_name, time_unit = c.unit_name, c.time_unit
+    if "front" in figs and front_wall is not None:
+        x = front_wall(table)
+        with rep.figure(
+            f"{tag}_front_wall.png",
+            f"{label}: residence time along the front wall (cf. Fig. {figs['front']})",
+        ) as (fig, ax):
+            _mean_curves(
+                ax,
+                table,
+                x,
+                t_all,
+                levels,
+                unit,
+                f"position on the front wall [{unit_name}] (0 = silo axis)",
+                f"mean residence time [{time_unit}]",
+            )
+
+
+def _figure_height(c: _Context, iv) -> None:
+    """The inverted V: residence time against distance, per level, with its lines."""
+    figs, rep, tag, label = c.figs, c.rep, c.tag, c.label
+    table, t_all, z, time_scale = c.table, c.t_all, c.z, c.time_scale
+    time_unit = c.time_unit
+    if "height" in figs:
+        with rep.figure(
+            f"{tag}_inverted_v.png",
+            f"{label}: residence time against initial "
+            f"height, the two classified bands (cf. Fig. {figs['height']})",
+        ) as (fig, ax):
+            ax.scatter(table.z_m[iv.core], t_all[iv.core], s=10, label="core (classified)")
+            ax.scatter(table.z_m[~iv.core], t_all[~iv.core], s=10, label="feeding zone")
+            zz = np.linspace(z.min(), z.max(), 10)
+            ax.plot(zz, (iv.core_line[0] + iv.core_line[1] * zz) / time_scale, "C0-")
+            ax.plot(zz, (iv.feed_line[0] + iv.feed_line[1] * zz) / time_scale, "C1-")
+            ax.set_xlabel("initial height z [m]")
+            ax.set_ylabel(f"residence time [{time_unit}]")
+            ax.legend(fontsize=8)
+
+
+def _figure_zones(c: _Context, iv) -> None:
+    """The zones of the inverted V against height."""
+    figs, rep, tag, label = c.figs, c.rep, c.tag, c.label
+    levels, dist, table, unit = c.levels, c.dist, c.table, c.unit
+    z, unit_name = c.z, c.unit_name
+    if "zones" in figs:
+        with rep.figure(
+            f"{tag}_zones.png",
+            f"{label}: tracers in the two flow zones, and the "
+            f"inverted-V FCB (cf. Fig. {figs['zones']})",
+            size=(6, 6),
+        ) as (fig, ax):
+            frac = {}
+            for lv in levels:
+                for d in np.unique(dist[table.level == lv]):
+                    m = (table.level == lv) & (dist == d)
+                    frac[(lv, d)] = iv.core[m].mean()
+            pts = np.array(
+                [(unit * d, table.z_m[table.level == lv][0], f) for (lv, d), f in frac.items()]
+            )
+            sc = ax.scatter(
+                pts[:, 0], pts[:, 1], c=pts[:, 2], cmap="coolwarm_r", vmin=0, vmax=1, s=30
+            )
+            fig.colorbar(sc, ax=ax, label="share of the pooled tracers classified core")
+            for name, f in iv.fcb_m.items():
+                ax.plot(unit * np.abs(f), z, "k--", label=f"inverted-V FCB ({name})")
+            ax.set_xlabel(f"distance from outlet axis [{unit_name}]")
+            ax.set_ylabel("z [m]")
+            ax.legend(fontsize=8)
+
+
+def _figure_cov(c: _Context, cp) -> None:
+    """The CoV of the times against distance, per level."""
+    figs, rep, tag, label = c.figs, c.rep, c.tag, c.label
+    levels, unit, unit_name = c.levels, c.unit, c.unit_name
+    if "cov" in figs:
+        with rep.figure(
+            f"{tag}_cov.png",
+            f"{label}: CoV of the pooled residence times against distance (cf. Fig. {figs['cov']})",
+        ) as (fig, ax):
+            for (r, c), lv in zip(next(iter(cp.cov.values())), levels):
+                ax.plot(unit * r, c, "o-", ms=4, label=f"level {lv}")
+            ax.set_xlabel(f"distance from outlet axis [{unit_name}]")
+            ax.set_ylabel("coefficient of variation [%]")
+            ax.legend(fontsize=7)
+            ax.grid(alpha=0.3)
+
+
+def _figure_fcb(c: _Context, measured, measured_label, numbers) -> None:
+    """The three FCB rules against height, with the measured FCB."""
+    figs, rep, tag, label = c.figs, c.rep, c.tag, c.label
+    unit, z, unit_name = c.unit, c.z, c.unit_name
     if "fcb" in figs:
         with rep.figure(
             f"{tag}_fcb.png",
@@ -248,5 +344,3 @@ def dataset_section(
             ax.set_ylabel("z [m]")
             ax.legend(fontsize=8)
             ax.grid(alpha=0.3)
-    rep.numbers.setdefault("datasets", {})[key] = numbers
-    return numbers
