@@ -92,166 +92,9 @@ def write_report(
     ]
     if regimes:
         regime_section(rep, regimes)
-    rep.section(
-        "FCB: RMS error over the levels against each truth definition",
-        "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
-        "'answered': the share of levels and sides with an estimate.",
-    )
-    rows = []
-    for m, defs in agg["fcb"].items():
-        for defn in DEFINITIONS:
-            st = defs[defn]
-            rows.append(
-                [
-                    m,
-                    defn,
-                    _ms(st["rms_d"], ".1f"),
-                    _ms(st["rms_half_width"], ".2f"),
-                    _ms(st["bias_d"], "+.1f"),
-                    _ms(st["answered"], ".2f"),
-                ]
-            )
-    inv = agg.get("inverse_fcb", {})
-    for defn in DEFINITIONS:
-        if defn in inv:
-            rows.append(
-                ["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"]
-            )
-    rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
-    interval_table(rep, agg)
-    level_table(rep, agg["fcb_per_level"])
-    level_figure(rep, agg["fcb_per_level"])
-    rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
-    rep.table(
-        ["quantity", "inferred", "truth", "error"],
-        [
-            [
-                "dilation psi Eq. (3.11), inverted-V FCB",
-                _ms(agg["dilation_inferred"], ".3f"),
-                _ms(agg["dilation_truth"], ".3f"),
-                _ms(agg["dilation_error"], "+.3f"),
-            ],
-            [
-                "B, engineering-model fit [mm]",
-                _ms(agg["B_fit_m"], ".1f", 1000),
-                _ms(agg["B_truth_m"], ".1f", 1000),
-                _ms(agg["B_fit_rel_error"], "+.2f") + " (relative)",
-            ],
-            [
-                "B, centre-line method [mm]",
-                _ms(agg["B_centre_line_m"], ".1f", 1000),
-                _ms(agg["B_truth_m"], ".1f", 1000),
-                _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)",
-            ],
-            [
-                "engineering model, residence-time RMS [s]",
-                _ms(agg["rms_s"], ".2f"),
-                "-",
-                _ms(agg["rms_share"], ".2f") + " of the discharge time",
-            ],
-            [
-                "stream tubes, speeds a third of the way up (RMS / peak truth speed): all tubes",
-                "-",
-                "-",
-                _ms(agg.get("inverse_speed_rel_rms", {}), ".2f") + _degenerate(agg, len(scores)),
-            ],
-            [
-                "stream tubes, the same over the central half of the tubes",
-                "-",
-                "-",
-                _ms(agg.get("inverse_speed_rel_rms_core", {}), ".2f")
-                + _degenerate(agg, len(scores)),
-            ],
-        ],
-    )
-    early = agg.get("inverse_early", {})
-    if early:
-        rep.md += [
-            "The thesis's time-dependent FCB Eqs. (7.16)-(7.17), carried to planar data "
-            "(`analysis/inverse/planar_fcb.py`), at two early times, RMS error [d] against "
-            "the truth FCB of that moment:",
-            "",
-        ]
-        rep.table(
-            ["time (share of the discharge)"] + list(DEFINITIONS) + ["runs"],
-            [
-                [k] + [_ms(v[defn]["rms_d"], ".1f") for defn in DEFINITIONS] + [v["runs"]]
-                for k, v in early.items()
-            ],
-        )
-    if adaptive:
-        rep.section(
-            "Adaptive seeding",
-            "Run 1 is the pilot: its inverted-V FCB places the same number of markers a "
-            "level densely around it (`silo/validation.py: adaptive_points`). The other "
-            "runs are read again at those points; the FCB methods' RMS errors [d] on the "
-            "same runs, standard template against adaptive:",
-        )
-        std = aggregate([s for s in scores[1:]]) if len(scores) > 1 else agg
-        ad = {"fcb": {}}
-        for m in adaptive["scores"][0]["fcb"]:
-            if m.startswith("_"):
-                continue
-            ad["fcb"][m] = {
-                defn: {
-                    k: stats([a["fcb"][m][defn][k] for a in adaptive["scores"]])
-                    for k in ("rms_d", "answered")
-                }
-                for defn in DEFINITIONS
-            }
-        rows, gains = [], {}
-        for m in ad["fcb"]:
-            for defn in DEFINITIONS:
-                a, s = (
-                    ad["fcb"][m][defn]["rms_d"],
-                    std["fcb"].get(m, {}).get(defn, {}).get("rms_d", {}),
-                )
-                g = (
-                    (1 - a["mean"] / s["mean"])
-                    if s and s.get("mean") and math.isfinite(a["mean"])
-                    else math.nan
-                )
-                gains[f"{m} / {defn}"] = g
-                rows.append(
-                    [
-                        m,
-                        defn,
-                        _ms(s, ".1f"),
-                        _ms(std["fcb"][m][defn]["answered"], ".2f"),
-                        _ms(a, ".1f"),
-                        _ms(ad["fcb"][m][defn]["answered"], ".2f"),
-                        fmt(100 * g, "+.0f") + " %",
-                    ]
-                )
-        rep.table(
-            [
-                "method",
-                "truth",
-                "standard [d]",
-                "answered",
-                "adaptive [d]",
-                "answered",
-                "error reduced by",
-            ],
-            rows,
-        )
-        rep.md += [
-            "An RMS over few answered levels is not comparable with one over all of them: "
-            "read the gain with the 'answered' columns. Dense markers make neighbours' "
-            "times differ by less than a third of the discharge, so the jump rule often "
-            "has no answer on an adaptive template; the CoV peak needs at least two "
-            "adaptive runs to pool (three repeats).",
-            "",
-        ]
-        adaptive_json = {
-            "points_z_m": adaptive["points"][0],
-            "points_offset_m": adaptive["points"][1],
-            "standard": std["fcb"],
-            "adaptive": ad["fcb"],
-            "gain": gains,
-        }
-    else:
-        adaptive_json = None
+    _fcb_section(rep, agg)
+    _models_section(rep, agg, scores)
+    adaptive_json = _adaptive_section(rep, adaptive, scores, agg)
     _figures(rep, run_dirs[0], scores[0], d)
     error_bar_figure(rep, agg)
     rep.numbers = {
@@ -657,3 +500,177 @@ def rate_ratios(reports: list[Path]) -> list[str]:
                     f"model silo: {THESIS_RATE_RATIO_ECC_CONC:.2f}, §3.10)."
                 )
     return out + ([""] if out else [])
+
+
+def _fcb_section(rep, agg) -> None:
+    """The FCB methods' RMS error against each truth definition, their intervals and per-level errors."""
+    rep.section(
+        "FCB: RMS error over the levels against each truth definition",
+        "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
+        "'answered': the share of levels and sides with an estimate.",
+    )
+    rows = []
+    for m, defs in agg["fcb"].items():
+        for defn in DEFINITIONS:
+            st = defs[defn]
+            rows.append(
+                [
+                    m,
+                    defn,
+                    _ms(st["rms_d"], ".1f"),
+                    _ms(st["rms_half_width"], ".2f"),
+                    _ms(st["bias_d"], "+.1f"),
+                    _ms(st["answered"], ".2f"),
+                ]
+            )
+    inv = agg.get("inverse_fcb", {})
+    for defn in DEFINITIONS:
+        if defn in inv:
+            rows.append(
+                ["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"]
+            )
+    rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
+    interval_table(rep, agg)
+    level_table(rep, agg["fcb_per_level"])
+    level_figure(rep, agg["fcb_per_level"])
+
+
+def _models_section(rep, agg, scores) -> None:
+    """Dilation, the kinematic constant, the engineering model, the inverse analysis and the early-time planar FCB."""
+    rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
+    rep.table(
+        ["quantity", "inferred", "truth", "error"],
+        [
+            [
+                "dilation psi Eq. (3.11), inverted-V FCB",
+                _ms(agg["dilation_inferred"], ".3f"),
+                _ms(agg["dilation_truth"], ".3f"),
+                _ms(agg["dilation_error"], "+.3f"),
+            ],
+            [
+                "B, engineering-model fit [mm]",
+                _ms(agg["B_fit_m"], ".1f", 1000),
+                _ms(agg["B_truth_m"], ".1f", 1000),
+                _ms(agg["B_fit_rel_error"], "+.2f") + " (relative)",
+            ],
+            [
+                "B, centre-line method [mm]",
+                _ms(agg["B_centre_line_m"], ".1f", 1000),
+                _ms(agg["B_truth_m"], ".1f", 1000),
+                _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)",
+            ],
+            [
+                "engineering model, residence-time RMS [s]",
+                _ms(agg["rms_s"], ".2f"),
+                "-",
+                _ms(agg["rms_share"], ".2f") + " of the discharge time",
+            ],
+            [
+                "stream tubes, speeds a third of the way up (RMS / peak truth speed): all tubes",
+                "-",
+                "-",
+                _ms(agg.get("inverse_speed_rel_rms", {}), ".2f") + _degenerate(agg, len(scores)),
+            ],
+            [
+                "stream tubes, the same over the central half of the tubes",
+                "-",
+                "-",
+                _ms(agg.get("inverse_speed_rel_rms_core", {}), ".2f")
+                + _degenerate(agg, len(scores)),
+            ],
+        ],
+    )
+    early = agg.get("inverse_early", {})
+    if early:
+        rep.md += [
+            "The thesis's time-dependent FCB Eqs. (7.16)-(7.17), carried to planar data "
+            "(`analysis/inverse/planar_fcb.py`), at two early times, RMS error [d] against "
+            "the truth FCB of that moment:",
+            "",
+        ]
+        rep.table(
+            ["time (share of the discharge)"] + list(DEFINITIONS) + ["runs"],
+            [
+                [k] + [_ms(v[defn]["rms_d"], ".1f") for defn in DEFINITIONS] + [v["runs"]]
+                for k, v in early.items()
+            ],
+        )
+
+
+def _adaptive_section(rep: Report, adaptive: dict | None, scores: list[dict], agg: dict):
+    """The adaptive template against the standard one (gains per method and truth); returns
+    what the scorecard JSON keeps of it (None without an adaptive template)."""
+    if adaptive:
+        rep.section(
+            "Adaptive seeding",
+            "Run 1 is the pilot: its inverted-V FCB places the same number of markers a "
+            "level densely around it (`silo/validation.py: adaptive_points`). The other "
+            "runs are read again at those points; the FCB methods' RMS errors [d] on the "
+            "same runs, standard template against adaptive:",
+        )
+        std = aggregate([s for s in scores[1:]]) if len(scores) > 1 else agg
+        ad = {"fcb": {}}
+        for m in adaptive["scores"][0]["fcb"]:
+            if m.startswith("_"):
+                continue
+            ad["fcb"][m] = {
+                defn: {
+                    k: stats([a["fcb"][m][defn][k] for a in adaptive["scores"]])
+                    for k in ("rms_d", "answered")
+                }
+                for defn in DEFINITIONS
+            }
+        rows, gains = [], {}
+        for m in ad["fcb"]:
+            for defn in DEFINITIONS:
+                a, s = (
+                    ad["fcb"][m][defn]["rms_d"],
+                    std["fcb"].get(m, {}).get(defn, {}).get("rms_d", {}),
+                )
+                g = (
+                    (1 - a["mean"] / s["mean"])
+                    if s and s.get("mean") and math.isfinite(a["mean"])
+                    else math.nan
+                )
+                gains[f"{m} / {defn}"] = g
+                rows.append(
+                    [
+                        m,
+                        defn,
+                        _ms(s, ".1f"),
+                        _ms(std["fcb"][m][defn]["answered"], ".2f"),
+                        _ms(a, ".1f"),
+                        _ms(ad["fcb"][m][defn]["answered"], ".2f"),
+                        fmt(100 * g, "+.0f") + " %",
+                    ]
+                )
+        rep.table(
+            [
+                "method",
+                "truth",
+                "standard [d]",
+                "answered",
+                "adaptive [d]",
+                "answered",
+                "error reduced by",
+            ],
+            rows,
+        )
+        rep.md += [
+            "An RMS over few answered levels is not comparable with one over all of them: "
+            "read the gain with the 'answered' columns. Dense markers make neighbours' "
+            "times differ by less than a third of the discharge, so the jump rule often "
+            "has no answer on an adaptive template; the CoV peak needs at least two "
+            "adaptive runs to pool (three repeats).",
+            "",
+        ]
+        adaptive_json = {
+            "points_z_m": adaptive["points"][0],
+            "points_offset_m": adaptive["points"][1],
+            "standard": std["fcb"],
+            "adaptive": ad["fcb"],
+            "gain": gains,
+        }
+    else:
+        adaptive_json = None
+    return adaptive_json
