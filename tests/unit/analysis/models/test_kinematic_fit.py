@@ -21,20 +21,7 @@ from analysis.models.kinematic_fcb import (
 from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model
 from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
 
-
-def _table(geom_header, exp, s, z, t):
-    rows = [
-        {
-            "test": "M",
-            "level": int(round(zz * 10)),
-            "z_m": zz,
-            "offset_m": ss,
-            "tracer": i + 1,
-            "residence_s": None if not np.isfinite(tt) else tt,
-        }
-        for i, (ss, zz, tt) in enumerate(zip(s, z, t))
-    ]
-    return ResidenceTable.from_rows(rows, geometry=geom_header, experiment=exp)
+from .manufactured import residence_table
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +42,7 @@ def planar_case():
         **true,
     )
     hdr = geometry_dict("planar", width_m=0.4, outlet_centre_m=0.2, outlet_width_m=0.07)
-    return g, _table(hdr, exp, S.ravel(), Z.ravel(), p.residence_s), true
+    return g, residence_table(hdr, exp, S.ravel(), Z.ravel(), p.residence_s), true
 
 
 def test_fit_recovers_B_and_top_layer(planar_case):
@@ -112,7 +99,7 @@ def test_centre_line_method_axisymmetric_and_planar():
     exp = experiment_dict(
         fill_height_m=0.87, discharge_rate_m3_s=q, discharge_time_s=1e4, angle_of_repose_deg=34.0
     )
-    t = _table(geometry_dict("half-cylinder", radius_m=0.325), exp, np.zeros(5), z, T)
+    t = residence_table(geometry_dict("half-cylinder", radius_m=0.325), exp, np.zeros(5), z, T)
     p, res = centre_line_B(t, half)
     assert p["B_m"] == pytest.approx(B, rel=1e-6)
     np.testing.assert_allclose(p["B_per_level"]["B_m"], B, rtol=1e-6)
@@ -121,7 +108,9 @@ def test_centre_line_method_axisymmetric_and_planar():
     exp = experiment_dict(
         fill_height_m=0.87, discharge_rate_m3_s=Q, discharge_time_s=1e4, angle_of_repose_deg=34.0
     )
-    t = _table(geometry_dict("planar", width_m=5.0, outlet_centre_m=2.5), exp, np.zeros(5), z, T)
+    t = residence_table(
+        geometry_dict("planar", width_m=5.0, outlet_centre_m=2.5), exp, np.zeros(5), z, T
+    )
     p, _ = centre_line_B(t, PlanarGeometry(5.0, 2.5))
     assert p["B_m"] == pytest.approx(B, rel=1e-6)
 
@@ -206,7 +195,7 @@ def test_centre_line_B_does_not_depend_on_its_start(method, factor):
         fill_height_m=0.87, discharge_rate_m3_s=q, discharge_time_s=1e4, angle_of_repose_deg=34.0
     )
     T = 2 * math.pi * B * z**2 / (q / 0.5) * (1 + 0.02 * np.sin(np.arange(5)))
-    t = _table(geometry_dict("half-cylinder", radius_m=0.325), exp, np.zeros(5), z, T)
+    t = residence_table(geometry_dict("half-cylinder", radius_m=0.325), exp, np.zeros(5), z, T)
     ref, _ = centre_line_B(t, half, method=method)
     p, _ = centre_line_B(t, half, method=method, B0_m=factor * ref["B_m"])
     assert p["B_m"] == pytest.approx(ref["B_m"], rel=1e-5)

@@ -15,7 +15,9 @@ from analysis.core.geometry import PlanarGeometry
 from analysis.models.engineering_model import Discharge, predict
 from analysis.models.kinematic_fcb import fcb_centre_line_fraction
 from analysis.models.posterior import fcb_band, sample_kinematic_posterior
-from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+from silo_io.residence_table import experiment_dict, geometry_dict
+
+from .manufactured import residence_table
 
 G = PlanarGeometry(0.4, 0.2, 0.07)
 NOISE_S = 0.05
@@ -36,17 +38,6 @@ def _manufactured(B0_m, top_layer_m, B_growth_per_m=0.0):
         discharge=Discharge(0.02, T_END_S),
     )
     t = p.residence_s + NOISE_S * np.random.default_rng(7).standard_normal(len(p.residence_s))
-    rows = [
-        {
-            "test": "M",
-            "level": int(round(zz * 10)),
-            "z_m": zz,
-            "offset_m": ss,
-            "tracer": i + 1,
-            "residence_s": None if not np.isfinite(tt) else tt,
-        }
-        for i, (ss, zz, tt) in enumerate(zip(S.ravel(), Z.ravel(), t))
-    ]
     hdr = geometry_dict("planar", width_m=0.4, outlet_centre_m=0.2, outlet_width_m=0.07)
     exp = experiment_dict(
         fill_height_m=0.45,
@@ -54,7 +45,7 @@ def _manufactured(B0_m, top_layer_m, B_growth_per_m=0.0):
         discharge_time_s=T_END_S,
         angle_of_repose_deg=33.0,
     )
-    return ResidenceTable.from_rows(rows, geometry=hdr, experiment=exp)
+    return residence_table(hdr, exp, S.ravel(), Z.ravel(), t)
 
 
 @pytest.fixture(scope="module")
