@@ -115,8 +115,7 @@ class KinematicPosterior:
         return np.full(len(self.samples), float(self.fixed[name]))
 
     def interval(self, name: str, level: float = 0.9) -> Interval:
-        """The central ``level`` interval of one parameter (or B at a height: ``"B_at_<z>"``
-        is not a name; use :meth:`B_interval`)."""
+        """The central ``level`` interval of one parameter (B at a height: :meth:`B_interval`)."""
         v = self.values(name)
         lo, med, hi = np.quantile(v, [(1 - level) / 2, 0.5, (1 + level) / 2])
         return Interval(float(med), float(lo), float(hi), level)
