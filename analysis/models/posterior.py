@@ -17,7 +17,8 @@ variance ``sigma_t^2 + sigma_d^2``:
 A marker that never left (the feeding zone's last material, recorded blank) is *censored*: its
 likelihood is the probability ``P(T_i + e_i > T_end)``, a predicted non-exit counting as 1.
 Where a blank may also be a marker that left unseen (Test PCB, §4.4), ``censored=False`` drops
-the blanks instead.
+the blanks instead. A parameter set under which the model keeps a marker that the experiment
+saw leave has probability 0 (the least-squares fit instead counts it as leaving at the end).
 
 **Parameters and priors** (flat in the sampled variables, inside the bounds):
 
@@ -170,9 +171,11 @@ class _LogPosterior:
             rtol=LIKELIHOOD_RTOL,
             **self.inputs,
         )
-        var = self.var_t + th["discrepancy_s"] ** 2
         T_pred = p.residence_s
-        r = self.t[self.rec] - np.where(np.isfinite(T_pred[self.rec]), T_pred[self.rec], 1e12)
+        if not np.all(np.isfinite(T_pred[self.rec])):
+            return -math.inf  # the model keeps a marker the experiment saw leave
+        var = self.var_t + th["discrepancy_s"] ** 2
+        r = self.t[self.rec] - T_pred[self.rec]
         ll = -0.5 * float(np.sum(r * r)) / var - 0.5 * len(r) * math.log(2 * math.pi * var)
         cens = T_pred[~self.rec]
         # P(T_pred + e > T_end); a predicted non-exit has probability 1
