@@ -111,11 +111,15 @@ def _start(out, *extra):
     )
 
 
-def _wait_for_discharge(proc, stage, size=200_000, timeout_s=60):
+def _wait_for_discharge(proc, stage, size=200_000, timeout_s=300):
+    """Until the run's log holds ``size`` bytes (frames of the discharge). A loaded machine
+    is slower, not different: the signal must not go out during the fill instead, so the
+    wait asserts the size, not only that the log exists."""
     deadline = time.time() + timeout_s
     while time.time() < deadline and not (stage.exists() and stage.stat().st_size > size):
+        assert proc.poll() is None, "the run ended before its discharge"
         time.sleep(0.05)
-    assert stage.exists(), "the run never reached its discharge"
+    assert stage.exists() and stage.stat().st_size > size, "the run never reached its discharge"
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
