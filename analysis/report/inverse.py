@@ -219,7 +219,7 @@ def _fcb_figures(rep: Report, T, res: dict, trials, tt: dict, zn, choice_m: floa
 
 def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m) -> None:
     """The level-6 velocity profile at 20 s, its influx and the fully developed check
-    Eqs. (7.18)-(7.20), (8.24)-(8.27), with the figures."""
+    Eqs. (7.18)-(7.20) and Eqs. (8.24)-(8.27), with the figures."""
     # the level-6 velocity profile at 20 s and the influx check
     r0 = np.arange(10, 151, 10) / 1000
     profiles = {}

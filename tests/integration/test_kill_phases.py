@@ -90,6 +90,12 @@ def test_ctrl_c_in_each_phase_leaves_out_as_it_was(
         assert info["frames"] > 0 and info["summary"]
 
 
+def _sigint_default():
+    """Ctrl-C back to its default in the child: a test run from a background job inherits
+    SIGINT ignored (POSIX, asynchronous commands), and Python then installs no handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(out, *extra):
     return subprocess.Popen(
         [
@@ -108,6 +114,7 @@ def _start(out, *extra):
         ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
+        preexec_fn=_sigint_default,
     )
 
 

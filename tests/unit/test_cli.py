@@ -69,7 +69,18 @@ def test_thesis_report(tmp_path):
     # chapters 7-8: both FCBs, the level-6 influx check, the stream tubes
     inv = numbers["inverse"]
     assert inv["fcb_20s"]["to the outlet"]["chosen_r0_m"] == 0.15  # the thesis's 150 mm
-    assert 0 < inv["influx_jump"]["relative_difference"] < 0.1
+    # the level-6 influx check, Eqs. (8.26)-(8.27), read back (which minimum the path fits
+    # find moves the values themselves: docs/inverse.md), and the prose quoting them
+    from analysis.thesis.tables import thesis_facts
+
+    ms = thesis_facts()["model_silo"]
+    for mode in ("bilinear", "jump"):
+        chk = inv[f"influx_{mode}"]
+        assert chk["q1_m3_s"] == pytest.approx((1 - ms["dilation"]) * chk["q_influx_m3_s"])
+        q_exit = ms["discharge_rate_concentric_m3_s"]
+        d = (chk["q1_m3_s"] - q_exit) / q_exit
+        assert chk["relative_difference"] == pytest.approx(abs(d))
+        assert f"{100 * abs(d):.1f} % {'above' if d > 0 else 'below'}" in report
     for png in (
         "inverse_scan_10s",
         "inverse_fcb_20s",
