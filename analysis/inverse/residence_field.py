@@ -146,14 +146,14 @@ class ResidenceField:
         below = flat_z <= zk[0]
         if len(zk) == 1:  # one level: above it, that level's profile
             out[~below] = self.level_profile(0, flat_s[~below])
-        else:
+        else:  # linear in z between the levels around each point
             k = np.clip(np.searchsorted(zk, flat_z) - 1, 0, len(zk) - 2)
             f = np.clip((flat_z - zk[k]) / (zk[k + 1] - zk[k]), 0.0, 1.0)
-        for kk in np.unique(k[~below]) if len(zk) > 1 else []:
-            m = ~below & (k == kk)
-            lo = self.level_profile(kk, flat_s[m])
-            hi = self.level_profile(kk + 1, flat_s[m])
-            out[m] = (1 - f[m]) * lo + f[m] * hi
+            for kk in np.unique(k[~below]):
+                m = ~below & (k == kk)
+                lo = self.level_profile(kk, flat_s[m])
+                hi = self.level_profile(kk + 1, flat_s[m])
+                out[m] = (1 - f[m]) * lo + f[m] * hi
         if below.any():
             out[below] = (
                 self.level_profile(0, flat_s[below]) * np.maximum(flat_z[below], 0.0) / zk[0]

@@ -57,13 +57,8 @@ class Discharge:
     rate: float | Callable
     t_end_s: float
 
+    @functools.cached_property  # built once: fits ask for volumes thousands of times
     def _grid(self):
-        # built once: fits and path solves ask for volumes thousands of times (issue 14)
-        if "_grid_cache" not in self.__dict__:
-            self.__dict__["_grid_cache"] = self._build_grid()
-        return self.__dict__["_grid_cache"]
-
-    def _build_grid(self):
         t = np.linspace(0.0, self.t_end_s, 4001)
         q = (
             np.asarray(self.rate(t), float)
@@ -79,7 +74,7 @@ class Discharge:
         """Volume discharged by ``t_end_s``."""
         if not callable(self.rate):
             return float(self.rate) * self.t_end_s
-        return float(self._grid()[1][-1])
+        return float(self._grid[1][-1])
 
     def time_of(self, volume) -> np.ndarray:
         """Time [s] at which ``volume`` had left (``inf`` beyond the end)."""
@@ -87,14 +82,14 @@ class Discharge:
         if not callable(self.rate):
             t = v / float(self.rate)
         else:
-            tg, vg = self._grid()
+            tg, vg = self._grid
             t = np.interp(v, vg, tg)
         return np.where(v > self.volume_end * (1 + 1e-12), np.inf, t)
 
     def volume_at(self, t_s) -> np.ndarray:
         if not callable(self.rate):
             return float(self.rate) * np.asarray(t_s, float)
-        tg, vg = self._grid()
+        tg, vg = self._grid
         return np.interp(t_s, tg, vg)
 
     def rate_at(self, t_s) -> np.ndarray:
@@ -266,11 +261,11 @@ def predict(
     # kinematic exits: the rest of the way from eps to the floor at the local speed
     s_end, V_end = y[:n], y[n:]
     z_end = np.maximum(sig_end**2 * z0, eps)
-    _, w_end = _unit_field(geometry, s_end, z_end, B_m, tol, B_height_m)
+    _, w_end = field(s_end, z_end)
     exit_V = np.where(caught, np.nan, V_end + z_end / np.maximum(w_end, 1e-300))
     # caught particles: roll to the axis, then down it
     if caught.any():
-        axis = _AxisDescent(geometry, B_m, tol, crater, H, eps, discharge.volume_end, B_height_m)
+        axis = _AxisDescent(field, crater, H, eps, discharge.volume_end)
         for i in np.nonzero(caught)[0]:
             exit_V[i] = axis.exit_volume(cap_z[i] - tanb * abs(cap_s[i]), cap_V[i])
     t_exit = discharge.time_of(exit_V)
@@ -362,9 +357,9 @@ class _AxisDescent:
     faster than the apex (the apex slows as the crater widens, the axis speeds up downwards,
     so the particle never meets it again)."""
 
-    def __init__(self, geometry, B_m, tol, crater: Crater, H, eps, V_limit, B_height_m):
+    def __init__(self, field, crater: Crater, H, eps, V_limit):
         self.z = np.logspace(math.log10(eps), math.log10(2 * H), 1200)
-        _, w0 = _unit_field(geometry, np.zeros_like(self.z), self.z, B_m, tol, B_height_m)
+        _, w0 = field(np.zeros_like(self.z), self.z)
         self.w0 = np.maximum(w0, 1e-300)
         self.F = cumulative_trapezoid(1.0 / self.w0, self.z, initial=0.0) + eps / self.w0[0]
         self.crater, self.H, self.eps, self.V_limit = crater, H, eps, V_limit
