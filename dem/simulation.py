@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from silo_io import mcap_contract as C
 from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
 from silo_io.run_log import RunLogWriter
+from silo_io.summary import KinematicB, ReposeAngles, RunSummary
 
 from . import truth
 from .progress import Progress
@@ -58,19 +59,23 @@ LATTICE_PITCH = 1.35
 POUR_SPOUT_DIAMETERS = 3
 
 
+#: the keys of dem.truth.kinematic_constant, in KinematicB's order
+_KIN_KEYS = ("z_m", "B_m", "stderr_m", "cells")
+
+
 @dataclass
 class RunResult:
     """What one run produced.
 
     Attributes
     ----------
-    summary : dict, the keys of ``summary.json`` (see :meth:`Simulation.run`)
+    summary : :class:`silo_io.summary.RunSummary`, what ``summary.json`` holds
     table : ResidenceTable of the template tracers
     exit_t_s, exit_id : every particle that left: exit time [s] since opening, particle id
     x0_m, z0_m : (N,) every particle's position when the outlet opened [m]
     """
 
-    summary: dict
+    summary: RunSummary
     table: ResidenceTable
     exit_t_s: np.ndarray
     exit_id: np.ndarray
@@ -377,13 +382,9 @@ class Simulation:
     def run(self, out_path, scenario_text: str | None = None) -> RunResult:
         """Fill, settle, discharge and log to ``out_path`` (an .mcap file).
 
-        The summary has ``particles_filled``, ``particles_discharged``, ``particles_remaining``,
-        ``discharge_time_s`` (last exit), ``discharge_rate_particles_per_s`` and
-        ``discharge_rate_m2_per_s`` (steady rate over the middle 80 % of the exits, with
-        ``discharge_rate_r2``), ``angle_of_repose_deg`` (mean of the dead zones, with
-        ``angle_of_repose`` per side), ``fill_height_m``, ``packing_fraction_initial``,
-        ``dilation_mean``, ``kinematic_B`` (B(z) per row), ``wall_time_s``, ``sim_steps``,
-        ``step_time_fraction`` and timing per phase.
+        The result's summary is a :class:`silo_io.summary.RunSummary` (its attributes say what
+        each number is); the log holds it without ``wall_time_s`` and ``step_time_fraction``,
+        which are known only once the log is closed.
         """
         s = self.scenario
         wall0 = time.perf_counter()
@@ -407,9 +408,11 @@ class Simulation:
             settled, radii = self._fill(rng, progress)
             self.timing["fill_s"] = time.perf_counter() - t_fill
             result = self._discharge(log, progress, settled, radii)
-        result.summary["wall_time_s"] = time.perf_counter() - wall0
-        result.summary["step_time_fraction"] = self.timing["step_s"] / result.summary["wall_time_s"]
-        return result
+        wall = time.perf_counter() - wall0
+        summary = result.summary.replace(
+            wall_time_s=wall, step_time_fraction=self.timing["step_s"] / wall
+        )
+        return dataclasses.replace(result, summary=summary)
 
     def _discharge(
         self, log: RunLogWriter, progress: Progress, settled: np.ndarray, radii: np.ndarray
@@ -622,34 +625,34 @@ class Simulation:
                 vzm = np.nansum([f["vz"] * f["packing_fraction"] for f in sel], axis=0) / w_.sum(0)
             kin = truth.kinematic_constant(grid, vxm, vzm, pf, m.diameter_m)
         mean_area = float(np.mean(areas))
-        summary = {
-            "scenario": s.name,
-            "seed": s.numerics.seed,
-            "particles_filled": n,
-            "particles_discharged": n_out,
-            "particles_remaining": int(live.sum()),
-            "discharge_time_s": float(out_t.max()) if n_out else 0.0,
-            "simulated_time_s": t,
-            "discharge_rate_particles_per_s": rate["rate_per_s"],
-            "discharge_rate_m2_per_s": rate["rate_per_s"] * mean_area,
-            "discharge_rate_r2": rate["r2"],
-            "angle_of_repose_deg": repose["mean_deg"],
-            "angle_of_repose_target_deg": m.angle_of_repose_target_deg,
-            "angle_of_repose": repose,
-            "remaining_area_fraction": float(areas[p].sum() / areas.sum()),
-            "fill_height_m": fill_height,
-            "settle_time_s": self.settle_time_s,
-            "settle_rms_speed_m_per_s": self.settle_rms_m_per_s,
-            "settled": bool(self.settle_rms_m_per_s < s.filling.settle_speed_m_per_s),
-            "packing_fraction_initial": phi0,
-            "kinematic_B": kin,
-            "sim_steps": self.timing["steps"],
-            "fill_wall_time_s": self.timing["fill_s"],
-            "discharge_wall_time_s": self.timing["discharge_s"],
-            "step_wall_time_s": self.timing["step_s"],
-        }
-        log.write_json(C.TOPIC_SUMMARY, t, summary)
-        log.metadata(C.METADATA_SUMMARY, {"summary_json": C.encode_json(summary).decode()})
+        summary = RunSummary(
+            scenario=s.name,
+            seed=s.numerics.seed,
+            particles_filled=n,
+            particles_discharged=n_out,
+            particles_remaining=int(live.sum()),
+            discharge_time_s=float(out_t.max()) if n_out else 0.0,
+            simulated_time_s=t,
+            discharge_rate_particles_per_s=rate["rate_per_s"],
+            discharge_rate_m2_per_s=rate["rate_per_s"] * mean_area,
+            discharge_rate_r2=rate["r2"],
+            angle_of_repose_deg=repose["mean_deg"],
+            angle_of_repose_target_deg=m.angle_of_repose_target_deg,
+            angle_of_repose=ReposeAngles(**repose),
+            remaining_area_fraction=float(areas[p].sum() / areas.sum()),
+            fill_height_m=fill_height,
+            settle_time_s=self.settle_time_s,
+            settle_rms_speed_m_per_s=self.settle_rms_m_per_s,
+            settled=bool(self.settle_rms_m_per_s < s.filling.settle_speed_m_per_s),
+            packing_fraction_initial=phi0,
+            kinematic_B=KinematicB(*(tuple(np.asarray(kin[k]).tolist()) for k in _KIN_KEYS)),
+            sim_steps=self.timing["steps"],
+            fill_wall_time_s=self.timing["fill_s"],
+            discharge_wall_time_s=self.timing["discharge_s"],
+            step_wall_time_s=self.timing["step_s"],
+        )
+        log.write_json(C.TOPIC_SUMMARY, t, summary.to_dict())
+        log.metadata(C.METADATA_SUMMARY, {"summary_json": summary.to_json(indent=None)})
         return summary
 
 
@@ -680,7 +683,7 @@ def _dead_zone_estimate(s: Scenario, fill_height: float) -> int:
 
 
 def _table(
-    s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: dict, frames: list[dict]
+    s: Scenario, tracers: list[dict], exit_t: np.ndarray, summary: RunSummary, frames: list[dict]
 ) -> ResidenceTable:
     """The synthetic experiment's residence times, with what an experimenter records beside
     them: fill height, the bulk discharge rate (solid area rate over the fill's packing

@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from silo_io.summary import RunSummary
+
 from .calibration_spec import Calibration, Target
 
 
@@ -80,7 +82,7 @@ def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
     simulate(scenario_text, seed, run_dir)
     log = read_run(d / "run.mcap", particles=False, fields=True)
     reg = measure_regime(log, heights_m).to_dict()
-    reg["wall_time_s"] = json.loads((d / "summary.json").read_text()).get("wall_time_s")
+    reg["wall_time_s"] = RunSummary.read(d / "summary.json").wall_time_s
     tmp = cached.with_suffix(".tmp")
     tmp.write_text(json.dumps(reg, allow_nan=True))
     tmp.replace(cached)

@@ -21,8 +21,6 @@ import signal
 import sys
 from pathlib import Path
 
-import numpy as np
-
 
 class CliError(Exception):
     """A bad command line; printed as one line with exit status 2."""
@@ -571,12 +569,12 @@ def cmd_run(args) -> int:
         return 1
     s = summaries[-1]
     print(
-        f"{scenario.name}: {s['particles_discharged']} of {s['particles_filled']} particles "
-        f"discharged in {s['discharge_time_s']:.1f} s simulated "
-        f"({s['discharge_rate_particles_per_s']:.0f} /s), repose {s['angle_of_repose_deg']:.1f} deg, "
-        f"wall time {s['wall_time_s']:.0f} s"
+        f"{scenario.name}: {s.particles_discharged} of {s.particles_filled} particles "
+        f"discharged in {s.discharge_time_s:.1f} s simulated "
+        f"({s.discharge_rate_particles_per_s:.0f} /s), repose {s.angle_of_repose_deg:.1f} deg, "
+        f"wall time {s.wall_time_s:.0f} s"
     )
-    files = ", ".join(f"{out}/{Path(x[k]).name}" for x in summaries for k in ("mcap", "figure"))
+    files = ", ".join(f"{out}/{name}" for x in summaries for name in (x.mcap, x.figure))
     print(f"wrote {out}/summary.json, {out}/residence_times.csv, {files}")
     return 0
 
@@ -600,14 +598,12 @@ def check_cost(scenario, force: bool, repeats: int = 1, quiet: bool = False) -> 
         )
 
 
-def _run_repeats(
-    scenario, text: str, stage: Path, seed0: int, repeats: int, quiet: bool
-) -> list[dict]:
+def _run_repeats(scenario, text: str, stage: Path, seed0: int, repeats: int, quiet: bool) -> list:
     """Every repeat into the staging folder, the table and summary rewritten after each."""
     from analysis.report.run_figures import plot_run
     from dem.simulation import Simulation
-    from silo_io.mcap_contract import jsonable
     from silo_io.residence_table import ResidenceTable, write_table
+    from silo_io.summary import RepeatsSummary
 
     summaries, tables = [], []
     for k in range(repeats):
@@ -616,48 +612,12 @@ def _run_repeats(
         result = Simulation(scenario.with_seed(seed), progress=not quiet).run(
             mcap_path, scenario_text=text
         )
-        result.summary["mcap"] = mcap_path.name
-        result.summary["figure"] = Path(plot_run(mcap_path, mcap_path.with_suffix(".png"))).name
-        summaries.append(result.summary)
+        figure = Path(plot_run(mcap_path, mcap_path.with_suffix(".png"))).name
+        summaries.append(result.summary.replace(mcap=mcap_path.name, figure=figure))
         tables.append(result.table)
         write_table(ResidenceTable.concat(tables), stage / "residence_times.csv")
-        (stage / "summary.json").write_text(
-            json.dumps(jsonable(_summary(summaries)), indent=2) + "\n"
-        )
+        RepeatsSummary(scenario.name, tuple(summaries)).write(stage / "summary.json")
     return summaries
-
-
-_MEAN_KEYS = (
-    "particles_filled",
-    "particles_discharged",
-    "particles_remaining",
-    "discharge_time_s",
-    "discharge_rate_particles_per_s",
-    "discharge_rate_m2_per_s",
-    "angle_of_repose_deg",
-    "wall_time_s",
-    "sim_steps",
-)
-
-
-def _mean(values: list) -> float:
-    """Mean of the finite values; NaN (not a warning) when there are none (e.g. no dead zone)."""
-    v = np.asarray(values, float)
-    v = v[np.isfinite(v)]
-    return float(v.mean()) if len(v) else float("nan")
-
-
-def _summary(runs: list[dict]) -> dict:
-    """Top level: the mean over repeats of each headline number (the value itself for one
-    run); ``repeats``: every run's full summary."""
-    top = {k: _mean([r[k] for r in runs]) for k in _MEAN_KEYS}
-    for k in ("particles_filled", "particles_discharged", "particles_remaining", "sim_steps"):
-        if len(runs) == 1:
-            top[k] = int(runs[0][k])
-    top["scenario"] = runs[0]["scenario"]
-    top["seeds"] = [r["seed"] for r in runs]
-    top["repeats"] = runs
-    return top
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.validation.synthetic import MeasurementModel
+from silo_io.summary import RunSummary
 
 #: Keys added after runs were cached, with the default that reproduces the earlier physics:
 #: left out of the hash at that default, so a new key does not orphan every finished run.
@@ -88,7 +89,6 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
 def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     from dem.scenario import parse_scenario
     from dem.simulation import Simulation
-    from silo_io.mcap_contract import jsonable
     from silo_io.residence_table import write_table
 
     d.mkdir(parents=True, exist_ok=True)
@@ -98,7 +98,7 @@ def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     )
     write_table(result.table, d / "residence_times.csv")
     # written last: its presence marks the run finished
-    (d / "summary.json").write_text(json.dumps(jsonable(result.summary), indent=1) + "\n")
+    result.summary.write(d / "summary.json")
     (d / "status.json").write_text(json.dumps({"phase": "done"}))
     return "simulated"
 
@@ -415,12 +415,12 @@ def _validate(
         client.close()
         if cluster is not None:
             cluster.close()
-    summaries = [json.loads((Path(d) / "summary.json").read_text()) for d in run_dirs.values()]
+    summaries = [RunSummary.read(Path(d) / "summary.json") for d in run_dirs.values()]
     timing = {
         "wall_s": t_all,
         "simulate_wall_s": t_sim,
         "reused_runs": outcomes.count("reused"),
-        "run_wall_s": [s.get("wall_time_s") for s in summaries],
+        "run_wall_s": [s.wall_time_s for s in summaries],
         "workers": (os.cpu_count() if scheduler is None else None),
     }
     return write_report(

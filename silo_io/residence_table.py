@@ -37,6 +37,8 @@ from typing import Any
 
 import numpy as np
 
+from silo_io.summary import RunSummary
+
 REQUIRED_COLUMNS = ("test", "level", "z_m", "offset_m", "tracer", "residence_s")
 OPTIONAL_COLUMNS = ("ring",)
 COLUMNS = REQUIRED_COLUMNS + OPTIONAL_COLUMNS
@@ -240,7 +242,7 @@ def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> dic
 
 
 def experiment_from_run_summary(
-    summary: dict,
+    summary: RunSummary | None,
     packing_fraction_default: float = 0.89,
     discharge_frames: list[dict] | None = None,
 ) -> dict:
@@ -249,14 +251,19 @@ def experiment_from_run_summary(
     packing, as a surface survey gives it), the discharge time and the dead zone's angle; and,
     from ``discharge_frames`` (the log's ``/truth/discharge`` messages, keys ``t_s`` and
     ``discharged_area_m2``), the discharge record up to the last exit, in bulk volume at the
-    same packing. Used by the simulator and by every synthetic table built from its log."""
-    phi = summary.get("packing_fraction_initial") or packing_fraction_default
-    values = {
-        "fill_height_m": summary.get("fill_height_m"),
-        "discharge_rate_m3_s": (summary.get("discharge_rate_m2_per_s") or float("nan")) / phi,
-        "discharge_time_s": summary.get("discharge_time_s"),
-        "angle_of_repose_deg": summary.get("angle_of_repose_deg"),
-    }
+    same packing. Used by the simulator and by every synthetic table built from its log.
+    ``summary`` None (a run that did not finish): the record alone."""
+    values = {}
+    phi = packing_fraction_default
+    if summary is not None:
+        if math.isfinite(summary.packing_fraction_initial) and summary.packing_fraction_initial:
+            phi = summary.packing_fraction_initial
+        values = {
+            "fill_height_m": summary.fill_height_m,
+            "discharge_rate_m3_s": summary.discharge_rate_m2_per_s / phi,
+            "discharge_time_s": summary.discharge_time_s,
+            "angle_of_repose_deg": summary.angle_of_repose_deg,
+        }
     values = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
     if discharge_frames:
         t = np.array([f["t_s"] for f in discharge_frames], float)

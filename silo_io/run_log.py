@@ -35,6 +35,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from . import mcap_contract as C
+from .summary import RunSummary, SummaryError
 
 
 class RunLogWriter:
@@ -119,7 +120,7 @@ class RunLog:
     particles : list of dicts of arrays, see :func:`silo_io.mcap_contract.decode_particles`
     discharge, surface, fcb, dilation : lists of per-frame dicts
     fields : list of dicts of 2-D arrays (:func:`silo_io.mcap_contract.decode_fields`)
-    summary : dict or None (None when the run did not finish)
+    summary : :class:`silo_io.summary.RunSummary` or None (None when the run did not finish)
     complete : bool, False when the file ends without a footer (a killed run)
     """
 
@@ -136,7 +137,7 @@ class RunLog:
     fcb: list = field(default_factory=list)
     dilation: list = field(default_factory=list)
     fields: list = field(default_factory=list)
-    summary: dict | None = None
+    summary: RunSummary | None = None
     complete: bool = False
     integrity: str = "truncated"  #: "complete" or "truncated" (module docstring)
     reached_t_s: float = 0.0  #: latest message time read [s]
@@ -185,7 +186,7 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
                         log.seed = int(rec.metadata["seed"])
                         log.versions = json.loads(rec.metadata.get("versions", "{}"))
                     elif rec.name == C.METADATA_SUMMARY and log.summary is None:
-                        log.summary = json.loads(rec.metadata["summary_json"])
+                        log.summary = _summary(rec.metadata["summary_json"])
                 elif isinstance(rec, Attachment) and rec.name == C.ATTACHMENT_SCENARIO:
                     log.scenario_toml = rec.data.decode()
                 elif isinstance(rec, Footer):
@@ -194,6 +195,8 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
             # The end of a killed run's file; in a closed file, a damaged length or record.
             if closed:
                 raise RunLogError(_damage(path, f.tell(), exc)) from None
+        except SummaryError as exc:  # a summary that breaks its contract: name the key
+            raise RunLogError(f"{path}: {exc}") from None
         except Exception as exc:  # a CRC mismatch, undecodable data: damage, never a log
             raise RunLogError(_damage(path, f.tell(), exc)) from None
     log.integrity = "complete" if log.complete else "truncated"
@@ -204,6 +207,10 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
         for k, v in exits.items()
     }
     return log
+
+
+def _summary(text: str) -> RunSummary:
+    return RunSummary.from_dict(json.loads(text), f"metadata {C.METADATA_SUMMARY}")
 
 
 class RunLogError(ValueError):
@@ -252,7 +259,7 @@ def _dispatch(
         elif topic == C.TOPIC_DILATION:
             log.dilation.append(msg)
         elif topic == C.TOPIC_SUMMARY:
-            log.summary = msg
+            log.summary = RunSummary.from_dict(msg, f"topic {C.TOPIC_SUMMARY}")
 
 
 def inspect_run(path: str | Path) -> dict:

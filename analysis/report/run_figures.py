@@ -118,14 +118,13 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     pl = log.particles[-1]
     _disks(ax, pl, "0.6")
     _outline(ax, log)
-    s = log.summary or {}
-    rep = s.get("angle_of_repose", {})
+    s = log.summary
     g = log.geometry
     for side, x_edge, x_wall in (
         ("left", g["outlet_left_m"], 0.0),
         ("right", g["outlet_right_m"], g["width_m"]),
     ):
-        ang = rep.get(f"{side}_deg")
+        ang = getattr(s.angle_of_repose, f"{side}_deg") if s else None
         if ang is not None and np.isfinite(ang):
             h = abs(x_wall - x_edge) * math.tan(math.radians(ang))
             ax.plot([x_edge, x_wall], [0, h], color="tab:orange", lw=2)
@@ -137,15 +136,15 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
                 ha="center",
             )
     ax.set_ylim(-0.02 * top, top)
-    tgt = s.get("angle_of_repose_target_deg")
+    tgt = s.angle_of_repose_target_deg if s else None
     ax.set_title(f"final state: dead zone (target {tgt}\u00b0)" if tgt else "final state")
 
     ax = axes[1, 1]
     t = np.sort(log.exits["t_s"])
     ax.plot(t, np.arange(1, len(t) + 1), color="k", lw=1, label="particles out")
-    if s.get("discharge_rate_particles_per_s") and len(t) > 10:
+    if s and s.discharge_rate_particles_per_s and len(t) > 10:
         a, b = int(0.1 * len(t)), int(0.9 * len(t))
-        rate = s["discharge_rate_particles_per_s"]
+        rate = s.discharge_rate_particles_per_s
         # the summary's fit (linear regression over the middle 80 % of the exits)
         n = np.arange(a, b) + 1
         icpt = float(np.mean(n) - rate * np.mean(t[a:b]))
@@ -154,7 +153,7 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
             icpt + rate * t[[a, b - 1]],
             color="tab:orange",
             lw=2,
-            label=f"steady rate {rate:.0f} /s, R\u00b2 = {s.get('discharge_rate_r2', float('nan')):.4f}",
+            label=f"steady rate {rate:.0f} /s, R\u00b2 = {s.discharge_rate_r2:.4f}",
         )
     ax.set_xlabel("time since opening [s]")
     ax.set_ylabel("particles discharged")

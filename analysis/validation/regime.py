@@ -231,7 +231,7 @@ def jammed(log: RunLog, diameter_m: float) -> bool:
         return False
     g = log.geometry
     limit = float(log.scenario["discharge"]["time_limit_s"])
-    if float(log.summary.get("simulated_time_s", limit)) >= limit - 1e-9:
+    if log.summary.simulated_time_s >= limit - 1e-9:
         return False  # still flowing when the run was stopped
     if log.scenario["discharge"].get("feeder"):
         return False  # a feeder decides when solid leaves
@@ -338,8 +338,10 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     d = float(scen["material"]["diameter_m"])
     g = log.geometry
     axis, width = float(g["outlet_centre_m"]), float(g["width_m"])
-    summ = log.summary or {}
-    fill = float(summ.get("fill_height_m") or scen["filling"].get("fill_height_m") or 0.0)
+    summ = log.summary
+    fill = float(
+        (summ.fill_height_m if summ else None) or scen["filling"].get("fill_height_m") or 0.0
+    )
     z = standard_heights(fill) if heights_m is None else np.asarray(heights_m, float)
     frames = window_frames(log)
     mf = _mean_field(log, frames)
@@ -372,8 +374,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     stagnant = below & (speed < 0.01 * axis_speed)
 
     prof = {k: (np.abs(v["left"]) + np.abs(v["right"])) / 2 for k, v in rows_fcb.items()}
-    n_fill = float(summ.get("particles_filled") or 0)
-    phi0 = summ.get("packing_fraction_initial") or 0.85
+    phi0 = (summ.packing_fraction_initial if summ else None) or 0.85
     return Regime(
         name=f"{scen.get('name', '?')}-seed{log.seed}",
         diameter_m=d,
@@ -389,12 +390,12 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
         B_eff_m=B,
         B_eff_converging_m=float(np.median(Bc)) if len(Bc) else float("nan"),
         stagnant_fraction=float(stagnant.sum() / below.sum()) if below.any() else float("nan"),
-        rate_m2_per_s=_num(summ.get("discharge_rate_m2_per_s")) / phi0,
+        rate_m2_per_s=(summ.discharge_rate_m2_per_s if summ else float("nan")) / phi0,
         rate_cov=_rate_cov(log),
-        repose_deg=_num(summ.get("angle_of_repose_deg")),  # None: no heap
+        repose_deg=summ.angle_of_repose_deg if summ else float("nan"),  # NaN: no heap
         jammed=jammed(log, d),
-        discharged_fraction=float(summ.get("particles_discharged", 0)) / n_fill
-        if n_fill
+        discharged_fraction=summ.particles_discharged / summ.particles_filled
+        if summ and summ.particles_filled
         else float("nan"),
         profile_z_m=zr,
         fcb_profile_m=prof,

@@ -95,7 +95,7 @@ def synthetic_table(
         outlet_centre_m=axis,
         outlet_width_m=g["outlet_width_m"],
     )
-    exp = experiment_from_run_summary(log.summary or {}, discharge_frames=log.discharge)
+    exp = experiment_from_run_summary(log.summary, discharge_frames=log.discharge)
     return ResidenceTable.from_rows(
         rows, geometry=geom, meta={"source": f"synthetic {test}"}, experiment=exp
     )

@@ -85,11 +85,10 @@ def B_truth(log: RunLog, t_ratio: float = 2.0) -> float:
     flow (a tall silo's upper part, where the channel fills the width) have ``u`` and
     ``dw/dx`` both near zero, so their B is noise about 0; counting them took the tall silo's
     median to about 1 mm while its converging zone measures 13-50 mm."""
-    kin = (log.summary or {}).get("kinematic_B") or {}
-    B = np.array([np.nan if b is None else b for b in kin.get("B_m", [])], float)
-    se = np.array(
-        [np.nan if b is None else b for b in kin.get("stderr_m", [np.nan] * len(B))], float
-    )
+    if log.summary is None:
+        return float("nan")
+    B = np.array(log.summary.kinematic_B.B_m, float)
+    se = np.array(log.summary.kinematic_B.stderr_m, float)
     ok = np.isfinite(B) & np.isfinite(se) & (np.abs(B) > t_ratio * se)
     return float(np.median(B[ok])) if ok.any() else float("nan")
 

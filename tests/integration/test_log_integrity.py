@@ -20,7 +20,7 @@ def _content(log):
         log.surface,
         log.fcb,
         log.dilation,
-        log.summary,
+        log.summary and log.summary.to_dict(),  # NaN as null: comparable
         [float(np.nansum(f["vz"])) for f in log.fields],
         [float(np.sum(p["x_m"])) for p in log.particles],
     )

@@ -21,9 +21,9 @@ def test_default_scenario_discharges_to_its_dead_zone():
     s = default_scenario()
     r = Simulation(s, progress=False).run(os.devnull)
     S = r.summary
-    assert S["particles_filled"] == S["particles_discharged"] + S["particles_remaining"]
-    assert S["discharge_rate_r2"] >= 0.98
-    assert S["angle_of_repose_deg"] == pytest.approx(34.0, abs=3.0)
+    assert S.particles_filled == S.particles_discharged + S.particles_remaining
+    assert S.discharge_rate_r2 >= 0.98
+    assert S.angle_of_repose_deg == pytest.approx(34.0, abs=3.0)
     # no jam: what stays is the dead zone, two triangles from the outlet edges at the measured
     # angle, as a share of the fill (within 25 %: the heaps' surfaces are not straight lines)
     g = s.geometry

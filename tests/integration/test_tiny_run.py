@@ -101,9 +101,9 @@ def test_funnel_flow_dead_zone_at_target_repose():
     angles, remaining = [], []
     for seed in (31, 32, 33, 34, 35, 36):
         r = Simulation(s.with_seed(seed), progress=False).run(os.devnull)
-        angles.append(r.summary["angle_of_repose_deg"])
-        remaining.append(r.summary["remaining_area_fraction"])
-        assert r.summary["simulated_time_s"] < s.discharge.time_limit_s  # stopped by itself
+        angles.append(r.summary.angle_of_repose_deg)
+        remaining.append(r.summary.remaining_area_fraction)
+        assert r.summary.simulated_time_s < s.discharge.time_limit_s  # stopped by itself
     assert np.mean(angles) == pytest.approx(s.material.angle_of_repose_target_deg, abs=3.0)
     assert all(0.05 < f < 0.5 for f in remaining)  # a real dead zone, not an empty silo
 
@@ -196,7 +196,7 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
     rec = result.table.experiment["discharge_record"]
     last = max(i for i, r in enumerate(log.discharge) if r["t_s"] <= rec["t_s"][-1])
     assert rec["volume_m3"][-1] == pytest.approx(
-        log.discharge[last]["discharged_area_m2"] / result.summary["packing_fraction_initial"],
+        log.discharge[last]["discharged_area_m2"] / result.summary.packing_fraction_initial,
         rel=1e-9,
     )
     from analysis.models.kinematic_fit import discharge_of
@@ -204,7 +204,7 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
     d = discharge_of(result.table.experiment)
     tt = np.linspace(0.5, 2.5, 5)
     np.testing.assert_allclose(
-        d.rate_at(tt) * result.summary["packing_fraction_initial"] / phi0,
+        d.rate_at(tt) * result.summary.packing_fraction_initial / phi0,
         0.004 + (0.010 - 0.004) / 3.0 * tt,
         rtol=0.10,
     )

@@ -7,6 +7,7 @@ import pytest
 
 from silo_io import mcap_contract as C
 from silo_io.run_log import RunLogWriter, read_run
+from tests.summaries import summary
 
 
 def _write(path, frames=3, close=True):
@@ -43,7 +44,7 @@ def _write(path, frames=3, close=True):
         )
         w.flush()
     if close:
-        w.write_json(C.TOPIC_SUMMARY, 0.3, {"ok": True})
+        w.write_json(C.TOPIC_SUMMARY, 0.3, summary(seed=7).to_dict())
         w.close()
     return w, sent
 
@@ -62,7 +63,7 @@ def test_round_trip(tmp_path):
     assert log.fields[0]["packing_fraction"].shape == (4, 5)
     np.testing.assert_array_equal(log.exits["id"], [49, 48, 47])
     assert np.isnan(log.exits["z0_m"][0])  # NaN -> null -> NaN
-    assert log.summary == {"ok": True}
+    assert log.summary.to_dict() == summary(seed=7).to_dict()
 
 
 def test_truncated_file_keeps_flushed_frames(tmp_path):
@@ -89,3 +90,19 @@ def test_contract_field_mismatch_raises():
     msg.fields.add(name="x", offset=0, type=7)
     with pytest.raises(ValueError, match="do not match contract"):
         C.decode_particles(msg.SerializeToString())
+
+
+def test_a_log_whose_summary_breaks_the_contract_names_the_file_and_key(tmp_path):
+    """The summary topic is read through silo_io.summary: a missing key is one line naming
+    the log and the key, not a log read as if it were whole."""
+    from silo_io.run_log import RunLogError
+
+    path = tmp_path / "s.mcap"
+    bad = summary().to_dict()
+    del bad["particles_filled"]
+    with RunLogWriter(path) as w:
+        w.write_json(C.TOPIC_SUMMARY, 0.3, bad)
+    with pytest.raises(RunLogError) as err:
+        read_run(path)
+    msg = str(err.value)
+    assert str(path) in msg and "'particles_filled' missing" in msg and "\n" not in msg

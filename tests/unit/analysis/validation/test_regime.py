@@ -15,6 +15,7 @@ from analysis.validation.regime import (
     standard_heights,
 )
 from silo_io.run_log import RunLog, read_run
+from tests.summaries import summary
 
 
 def test_thesis_targets_are_table_3_6_and_section_3_10():
@@ -51,7 +52,7 @@ def _log_with_surface(z_over_outlet: float, t_end: float) -> RunLog:
             "outlet_right_m": 0.235,
         },
         surface=[{"x_m": x.tolist(), "z_m": z.tolist()}],
-        summary={"simulated_time_s": t_end},
+        summary=summary(simulated_time_s=t_end),
     )
 
 
@@ -70,13 +71,13 @@ def test_regime_of_the_tiny_run_is_consistent_with_its_summary(tiny_run):
     r = measure_regime(log)
     s = log.summary
     assert r.rate_m2_per_s == pytest.approx(
-        s["discharge_rate_m2_per_s"] / s["packing_fraction_initial"], rel=1e-12
+        s.discharge_rate_m2_per_s / s.packing_fraction_initial, rel=1e-12
     )
-    assert r.repose_deg == pytest.approx(s["angle_of_repose_deg"])
+    assert r.repose_deg == pytest.approx(s.angle_of_repose_deg)
     assert not r.jammed  # 24 tiny fills, no jam (docs/calibration.md)
     assert 0 <= r.stagnant_fraction < 1
     assert 0 < r.regime_number <= 1.0 + 1e-9
-    assert r.discharged_fraction == pytest.approx(s["particles_discharged"] / s["particles_filled"])
+    assert r.discharged_fraction == pytest.approx(s.particles_discharged / s.particles_filled)
     # the channel near the floor is narrower than higher up (a converging flow)
     hw = r.fcb_halfwidth_m["displacement"]
     assert hw[0] < hw[-1] + 1e-9
@@ -108,7 +109,7 @@ def test_a_run_without_dead_zone_has_a_nan_repose(tiny_run):
     """A hopper leaves no heap: the summary's angle is null, the regime's NaN (no crash)."""
     out, _ = tiny_run
     log = read_run(out / "run.mcap", particles=False, fields=True)
-    log.summary = {**log.summary, "angle_of_repose_deg": None}
+    log.summary = log.summary.replace(angle_of_repose_deg=math.nan)
     assert math.isnan(measure_regime(log).repose_deg)
 
 

@@ -7,16 +7,15 @@ import pytest
 
 from analysis.validation.truth_extract import B_truth
 from silo_io.run_log import RunLog
+from silo_io.summary import KinematicB
+from tests.summaries import summary
 
 
 def _log(B_mm, se_mm):
     log = RunLog()
-    log.summary = {
-        "kinematic_B": {
-            "B_m": [None if b is None else b / 1e3 for b in B_mm],
-            "stderr_m": [None if s is None else s / 1e3 for s in se_mm],
-        }
-    }
+    B = tuple(math.nan if b is None else b / 1e3 for b in B_mm)
+    se = tuple(math.nan if s is None else s / 1e3 for s in se_mm)
+    log.summary = summary(kinematic_B=KinematicB(B, B, se, (10,) * len(B)))
     return log
 
 
