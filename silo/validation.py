@@ -126,7 +126,7 @@ def build_table(
         points = (std.z_m, std.offset_m)
     table = synthetic_table(log, points[0], points[1], test=d.name)
     rng = np.random.default_rng(seed)
-    table = measurement.apply(table, rng, table.experiment.get("discharge_time_s"))
+    table = measurement.apply(table, rng, table.experiment.discharge_time_s)
     if write_to is not None:
         from silo_io.experiment_files import write_experiment
 
@@ -172,7 +172,7 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
     from analysis.methods.fcb_inverted_v import inverted_v
     from analysis.methods.intervals import bootstrap_interval
 
-    T = pilot_table.experiment["discharge_time_s"]
+    T = pilot_table.experiment.discharge_time_s
     iv = inverted_v(pilot_table, T)
     ivb = bootstrap_interval(lambda t: inverted_v(t, T), pilot_table)
     levels = np.unique(pilot_table.level)

@@ -60,8 +60,9 @@ def write_experiment(folder: str | Path, table: ResidenceTable, surface: list[di
     d = Path(folder)
     d.mkdir(parents=True, exist_ok=True)
     write_table(table, d / RESIDENCE_FILE)
-    rec = table.experiment.get("discharge_record", {"t_s": [], "volume_m3": []})
-    _write_columns(d / DISCHARGE_FILE, ("t_s", "volume_m3"), zip(rec["t_s"], rec["volume_m3"]))
+    rec = table.experiment.discharge_record
+    samples = zip(rec.t_s, rec.volume_m3) if rec is not None else ()
+    _write_columns(d / DISCHARGE_FILE, ("t_s", "volume_m3"), samples)
     rows = ((s["t_s"], x, z) for s in surface for x, z in zip(s["x_m"], s["z_m"]))
     _write_columns(d / SURFACE_FILE, ("t_s", "x_m", "z_m"), rows)
     return d

@@ -19,7 +19,7 @@ ring        int     optional: index of the offset magnitude (0 = centre line); t
 
 A CSV file may start with ``# key: value`` lines: ``# geometry: {json}`` carries the geometry
 the offsets refer to (see :func:`geometry_dict`), ``# experiment: {json}`` what an
-experimenter records beside the times (see :func:`experiment_dict`), ``# source:`` where the
+experimenter records beside the times (see :class:`Experiment`), ``# source:`` where the
 numbers came from.
 Both writer and reader live here, so the thesis loader and ``silo run`` cannot drift apart.
 """
@@ -81,7 +81,7 @@ class ResidenceTable:
     ring : (n,) int, -1 where not applicable
     geometry : dict, see :func:`geometry_dict`
     meta : dict of further ``# key: value`` header lines
-    experiment : dict, see :func:`experiment_dict` (empty when not recorded)
+    experiment : :class:`Experiment` (every field None when not recorded)
     """
 
     test: np.ndarray
@@ -93,7 +93,7 @@ class ResidenceTable:
     ring: np.ndarray
     geometry: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
-    experiment: dict = field(default_factory=dict)
+    experiment: Experiment = field(default_factory=lambda: Experiment())
 
     def __len__(self) -> int:
         return len(self.test)
@@ -119,7 +119,7 @@ class ResidenceTable:
         rows: Iterable[dict[str, Any]],
         geometry: dict | None = None,
         meta: dict | None = None,
-        experiment: dict | None = None,
+        experiment: Experiment | None = None,
     ) -> ResidenceTable:
         rows = list(rows)
         cols = {}
@@ -137,7 +137,7 @@ class ResidenceTable:
             **cols,
             geometry=dict(geometry or {}),
             meta=dict(meta or {}),
-            experiment=dict(experiment or {}),
+            experiment=experiment or Experiment(),
         )
 
     @classmethod
@@ -182,31 +182,97 @@ EXPERIMENT_KEYS = {
 RECORD_MAX_POINTS = 201
 
 
-def experiment_dict(**values) -> dict:
-    """The experiment header of a table: what was measured beside the residence times.
+@dataclass(frozen=True)
+class DischargeRecord:
+    """A load cell's discharge record (:func:`discharge_record` validates and thins one).
 
-    Keys (all optional, SI): see :data:`EXPERIMENT_KEYS`. A key outside them is an error; every
-    value is a finite number >= 0 except ``discharge_record`` (see :func:`discharge_record`).
+    Attributes
+    ----------
+    t_s : times since opening the outlet [s], strictly increasing
+    volume_m3 : bulk volume at rest packing discharged by then [m^3; planar m^2 per metre of
+        depth], non-decreasing
     """
-    out = {}
-    for k, v in values.items():
-        if k not in EXPERIMENT_KEYS:
-            raise ValueError(f"experiment key {k!r}: expected one of {', '.join(EXPERIMENT_KEYS)}")
-        if k == "discharge_record":
-            if not isinstance(v, dict) or set(v) != {"t_s", "volume_m3"}:
+
+    t_s: tuple[float, ...]
+    volume_m3: tuple[float, ...]
+
+    def to_dict(self) -> dict[str, list[float]]:
+        return {"t_s": list(self.t_s), "volume_m3": list(self.volume_m3)}
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """The experiment header of a table: what was measured beside the residence times. Every
+    field is optional (None: not recorded); see :data:`EXPERIMENT_KEYS` for what each holds.
+
+    Attributes
+    ----------
+    fill_height_m : height of the level fill before discharge [m]
+    discharge_rate_m3_s : mean volumetric rate at rest packing [m^3/s; planar m^2/s per metre]
+    discharge_time_s : time from opening the outlet to the end of discharge [s]
+    angle_of_repose_deg : angle of the top surface / dead zone [deg]
+    discharge_record : :class:`DischargeRecord` (a mapping with ``t_s`` and ``volume_m3`` is
+        validated into one)
+
+    A number that is not finite and >= 0 is a ``ValueError`` naming the key.
+    """
+
+    fill_height_m: float | None = None
+    discharge_rate_m3_s: float | None = None
+    discharge_time_s: float | None = None
+    angle_of_repose_deg: float | None = None
+    discharge_record: DischargeRecord | None = None
+
+    def __post_init__(self):
+        for k in _NUMBER_KEYS:
+            v = getattr(self, k)
+            if v is None:
+                continue
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float))
+                or not math.isfinite(v)
+                or v < 0
+            ):
+                raise ValueError(f"experiment {k}: expected a finite number >= 0, got {v!r}")
+            object.__setattr__(self, k, float(v))
+        rec = self.discharge_record
+        if rec is not None and not isinstance(rec, DischargeRecord):
+            if not isinstance(rec, dict) or set(rec) != {"t_s", "volume_m3"}:
                 raise ValueError(
                     "experiment discharge_record: expected an object with the keys "
                     "t_s and volume_m3"
                 )
-            out[k] = discharge_record(v["t_s"], v["volume_m3"])
-            continue
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-            raise ValueError(f"experiment {k}: expected a finite number >= 0, got {v!r}")
-        out[k] = float(v)
-    return out
+            object.__setattr__(self, "discharge_record", discharge_record(**rec))
+
+    def __bool__(self) -> bool:
+        """True when anything was recorded."""
+        return any(getattr(self, k) is not None for k in EXPERIMENT_KEYS)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form of the header: the recorded keys only."""
+        out: dict[str, Any] = {k: getattr(self, k) for k in _NUMBER_KEYS}
+        if self.discharge_record is not None:
+            out["discharge_record"] = self.discharge_record.to_dict()
+        return {k: v for k, v in out.items() if v is not None}
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Experiment:
+        """The header from its JSON form; a key outside :data:`EXPERIMENT_KEYS` is an error."""
+        if not isinstance(values, dict):
+            raise ValueError(f"experiment: expected a JSON object, got {type(values).__name__}")
+        for k in values:
+            if k not in EXPERIMENT_KEYS:
+                raise ValueError(
+                    f"experiment key {k!r}: expected one of {', '.join(EXPERIMENT_KEYS)}"
+                )
+        return cls(**values)
 
 
-def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> dict:
+_NUMBER_KEYS = ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg")
+
+
+def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> DischargeRecord:
     """A validated discharge record: times [s] since opening, strictly increasing and >= 0, and
     the bulk volume discharged by then [m^3; planar m^2 per metre], non-decreasing and >= 0,
     at least two samples of each. Longer records are thinned evenly to ``max_points`` samples
@@ -238,14 +304,14 @@ def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> dic
         keep = np.unique(np.round(np.linspace(0, len(t) - 1, max_points)).astype(int))
         t, v = t[keep], v[keep]
     # times to the nanosecond: frame times are sums of steps (0.35000000000000003)
-    return {"t_s": [round(float(x), 9) for x in t], "volume_m3": [float(x) for x in v]}
+    return DischargeRecord(tuple(round(float(x), 9) for x in t), tuple(float(x) for x in v))
 
 
 def experiment_from_run_summary(
     summary: RunSummary | None,
     packing_fraction_default: float = 0.89,
     discharge_frames: list[dict] | None = None,
-) -> dict:
+) -> Experiment:
     """The experiment header of a synthetic experiment from a run's summary: fill height, the
     bulk discharge rate (solid area rate over the fill's packing fraction: the rate at rest
     packing, as a surface survey gives it), the discharge time and the dead zone's angle; and,
@@ -274,8 +340,8 @@ def experiment_from_run_summary(
         # up to the first frame at or after the last exit (the rest is the run-out wait)
         n = int(np.searchsorted(t, end, side="left")) + 1
         if n >= 2:
-            values["discharge_record"] = {"t_s": t[:n], "volume_m3": a[:n] / phi}
-    return experiment_dict(**values)
+            values["discharge_record"] = discharge_record(t[:n], a[:n] / phi)
+    return Experiment(**values)
 
 
 def _fmt(value: Any, column: str) -> str:
@@ -297,7 +363,7 @@ def write_table(table: ResidenceTable, path: str | Path) -> None:
     if table.geometry:
         buf.write(f"# geometry: {json.dumps(table.geometry, sort_keys=True)}\n")
     if table.experiment:
-        buf.write(f"# experiment: {json.dumps(table.experiment, sort_keys=True)}\n")
+        buf.write(f"# experiment: {json.dumps(table.experiment.to_dict(), sort_keys=True)}\n")
     for k, v in table.meta.items():
         if k != "rows":
             buf.write(f"# {k}: {v}\n")
@@ -334,7 +400,7 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
             body_start = i + 1
         else:
             break
-    geometry, experiment = {}, {}
+    geometry, experiment = {}, Experiment()
     if "geometry" in meta:
         try:
             geometry = json.loads(meta.pop("geometry"))
@@ -346,7 +412,7 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
             )
     if "experiment" in meta:
         try:
-            experiment = experiment_dict(**json.loads(meta.pop("experiment")))
+            experiment = Experiment.from_dict(json.loads(meta.pop("experiment")))
         except json.JSONDecodeError as exc:
             raise TableError(f"{where}: header 'experiment': expected JSON ({exc.msg})") from None
         except (ValueError, TypeError) as exc:
@@ -408,7 +474,7 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
 HORIZON_FACTOR = 2.0
 
 
-def _check_row(row: dict, geometry: dict, experiment: dict, where: str, rowno: int) -> None:
+def _check_row(row: dict, geometry: dict, experiment: Experiment, where: str, rowno: int) -> None:
     """Cells that are well-formed but impossible: offsets outside the silo, residence times
     far beyond the discharge."""
     off = row["offset_m"]
@@ -427,7 +493,7 @@ def _check_row(row: dict, geometry: dict, experiment: dict, where: str, rowno: i
                 f"{where}: row {rowno}, column offset_m: expected |offset| <= "
                 f"{r:.4g} m (the silo's radius), got {off!r}"
             )
-    t, T = row.get("residence_s"), experiment.get("discharge_time_s")
+    t, T = row.get("residence_s"), experiment.discharge_time_s
     if t is not None and T and t > HORIZON_FACTOR * T:
         raise TableError(
             f"{where}: row {rowno}, column residence_s: {t!r} s is beyond "

@@ -667,7 +667,7 @@ def analysis_cases() -> list[Case]:
     def table(times, offsets=None):
         import numpy as np
 
-        from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+        from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
 
         offsets = np.linspace(-0.15, 0.15, len(times)) if offsets is None else offsets
         rows = [
@@ -684,7 +684,7 @@ def analysis_cases() -> list[Case]:
         return ResidenceTable.from_rows(
             rows,
             geometry=geometry_dict("planar", width_m=0.4, outlet_centre_m=0.2),
-            experiment=experiment_dict(discharge_time_s=8.0),
+            experiment=Experiment(discharge_time_s=8.0),
         )
 
     def case(cid, fn, expect):

@@ -35,7 +35,7 @@ from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import check_usable, distances
 from analysis.models.engineering_model import Discharge, predict
 from analysis.models.kinematic import semi_infinite_velocity
-from silo_io.residence_table import ResidenceTable
+from silo_io.residence_table import Experiment, ResidenceTable
 
 
 class FitError(RuntimeError):
@@ -49,27 +49,27 @@ def model_inputs(table: ResidenceTable, rate=None) -> dict:
     :meth:`Discharge.from_record`: a feeder's varying rate), else its mean rate."""
     e = table.experiment
     for key in ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg"):
-        if key not in e:
+        if getattr(e, key) is None:
             raise FitError(f"table experiment header: missing {key} (needed by the model)")
     return {
-        "fill_height_m": e["fill_height_m"],
-        "repose_deg": e["angle_of_repose_deg"],
+        "fill_height_m": e.fill_height_m,
+        "repose_deg": e.angle_of_repose_deg,
         "discharge": discharge_of(e, rate),
     }
 
 
-def discharge_of(experiment: dict, rate=None) -> Discharge:
+def discharge_of(experiment: Experiment, rate=None) -> Discharge:
     """The discharge an experiment header describes (see :func:`model_inputs`)."""
-    T = experiment["discharge_time_s"]
+    T = experiment.discharge_time_s
     if rate is not None:
         return Discharge(rate, T)
-    rec = experiment.get("discharge_record")
+    rec = experiment.discharge_record
     if rec is not None:
         try:
-            return Discharge.from_record(rec["t_s"], rec["volume_m3"], T)
+            return Discharge.from_record(np.array(rec.t_s), np.array(rec.volume_m3), T)
         except ValueError:
             pass  # too short a record (a run of a few frames): the mean rate
-    return Discharge(experiment["discharge_rate_m3_s"], T)
+    return Discharge(experiment.discharge_rate_m3_s, T)
 
 
 def _recorded(table: ResidenceTable, fill_height_m: float) -> ResidenceTable:

@@ -90,7 +90,9 @@ def _key(case: Case) -> str:
         "s": np.asarray(tab.offset_m).tolist(),
         "t": [None if not np.isfinite(v) else float(v) for v in tab.residence_s],
         "geometry": tab.geometry,
-        "experiment": {k: v for k, v in tab.experiment.items() if k != "discharge_record"},
+        "experiment": {
+            k: v for k, v in tab.experiment.to_dict().items() if k != "discharge_record"
+        },
         "rate": None if case.rate is None else getattr(case.rate, "__name__", "rate"),
         "options": case.options,
         "chain": CHAIN,
@@ -196,7 +198,7 @@ def posterior_section(
     rows, numbers = [], {}
     for case in cases:
         p = posteriors[case.key]
-        H = case.table.experiment["fill_height_m"]
+        H = case.table.experiment.fill_height_m
         rows.append(_row(case, p, H))
         numbers[case.key] = {
             n: vars(p.interval(n))
@@ -227,8 +229,8 @@ def posterior_section(
         if not case.key.startswith("model_silo"):
             continue
         g = geometry_of(case.table)
-        rate = case.table.experiment["discharge_rate_m3_s"]
-        z = np.linspace(0.05, case.table.experiment["fill_height_m"], 18)
+        rate = case.table.experiment.discharge_rate_m3_s
+        z = np.linspace(0.05, case.table.experiment.fill_height_m, 18)
         band = fcb_band(posteriors[case.key], g, z, rate, draws=FCB_DRAWS)
         with rep.figure(
             f"posterior_fcb_{case.key}.png",

@@ -17,7 +17,7 @@ from importlib import resources
 
 import numpy as np
 
-from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
+from silo_io.residence_table import Experiment, ResidenceTable, TableError, geometry_dict
 
 #: The model silo (Sec. 3.2.1.2): half cylinder of 650 mm diameter, semicircular 65 mm outlet.
 MODEL_SILO_RADIUS_M = 0.325
@@ -179,7 +179,7 @@ def _load_wide(
         out,
         geometry=geom,
         meta={"source": source},
-        experiment=experiment_dict(**EXPERIMENT[outlet]),
+        experiment=Experiment(**EXPERIMENT[outlet]),
     )
 
 

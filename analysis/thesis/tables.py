@@ -17,7 +17,7 @@ from functools import cache
 import numpy as np
 
 from analysis.thesis.loaders import data_path, parse_number, read_data_file
-from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
+from silo_io.residence_table import Experiment, ResidenceTable, TableError, geometry_dict
 
 #: column-name unit suffixes understood in the data files, and their factor to SI
 UNIT_FACTORS = {
@@ -252,7 +252,7 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
         float(pcb_remaining_volume_m3(0.0) - pcb_remaining_volume_m3(facts["discharge_time_s"]))
         / facts["discharge_time_s"]
     )
-    exp = experiment_dict(
+    exp = Experiment(
         fill_height_m=facts["fill_height_m"],
         discharge_rate_m3_s=mean_rate,
         discharge_time_s=facts["discharge_time_s"],

@@ -158,7 +158,7 @@ def score_fcb_methods(
     g = log.geometry
     d = _diameter(log)
     half = g["width_m"] / 2
-    T = table.experiment.get("discharge_time_s") or float(np.nanmax(table.residence_s))
+    T = table.experiment.discharge_time_s or float(np.nanmax(table.residence_s))
     _, z = level_heights(table)
     truth = fcb_truth_at_levels(log, z)
     # intervals (issue 14 item 2): the jump rule's bracketing rings; a bootstrap over markers
@@ -183,7 +183,7 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
     """Dilation Eq. (3.11) from the inverted-V FCB and the surface, against the truth."""
     geom = geometry_of(table)
     e = table.experiment
-    iv = inverted_v(table, e["discharge_time_s"])
+    iv = inverted_v(table, e.discharge_time_s)
     frames = window_frames(log)
     k = int(frames[len(frames) // 2])
     t = log.fcb[k]["t_s"]
@@ -211,7 +211,7 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
             lo,
             xs[good],
             zs[good],
-            e["fill_height_m"],
+            e.fill_height_m,
             fcb_right_m=hi,
         )
     except ValueError:
@@ -229,7 +229,7 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
             "B_fit_ci95_m": p["B_m_ci95"],
             "top_layer_m": p["top_layer_m"],
             "rms_s": p["rms_s"],
-            "rms_share": p["rms_s"] / table.experiment["discharge_time_s"],
+            "rms_share": p["rms_s"] / table.experiment.discharge_time_s,
         }
     except FitError as exc:
         out |= {"B_fit_m": math.nan, "fit_error": str(exc)}
@@ -262,9 +262,9 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     rate = (
         float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0))
         if t1 > t0
-        else float(e["discharge_rate_m3_s"])
+        else float(e.discharge_rate_m3_s)
     )
-    field = ResidenceField.from_table(table, e["discharge_time_s"], mode="jump")
+    field = ResidenceField.from_table(table, e.discharge_time_s, mode="jump")
     field = field.steady_equivalent(discharge, rate)
     try:
         fan = fit_stream_tubes(geom, field, rate, n_tubes=n_tubes)
@@ -316,9 +316,9 @@ def score_inverse_early(
 
     geom = geometry_of(table)
     e = table.experiment
-    if "angle_of_repose_deg" not in e:
+    if e.angle_of_repose_deg is None:
         return {"error": "no angle of repose recorded (no dead zone): the crater is undefined"}
-    T = e["discharge_time_s"]
+    T = e.discharge_time_s
     discharge = discharge_of(e)
     field = ResidenceField.from_table(table, T)
     d = _diameter(log)
@@ -329,8 +329,8 @@ def score_inverse_early(
         surf = min(log.surface, key=lambda s_: abs(s_["t_s"] - t))
         xs, zs = np.asarray(surf["x_m"], float) - axis, np.asarray(surf["z_m"], float)
         ok = np.isfinite(xs) & np.isfinite(zs)
-        q_cone = geom.displaced_volume(xs[ok], zs[ok], e["fill_height_m"])
-        apex = float(np.min(zs[ok])) if ok.any() else e["fill_height_m"]
+        q_cone = geom.displaced_volume(xs[ok], zs[ok], e.fill_height_m)
+        apex = float(np.min(zs[ok])) if ok.any() else e.fill_height_m
         levels = field.z_m[field.z_m < apex - 1e-9]
         key = f"{int(round(100 * share))}%"
         if len(levels) < 2:
@@ -345,8 +345,8 @@ def score_inverse_early(
                 discharge=discharge,
                 q_cone=q_cone,
                 dilation=dilation,
-                fill_height_m=e["fill_height_m"],
-                repose_deg=e["angle_of_repose_deg"],
+                fill_height_m=e.fill_height_m,
+                repose_deg=e.angle_of_repose_deg,
             )
         except InverseError as exc:
             out[key] = {"t_s": t, "error": str(exc)}

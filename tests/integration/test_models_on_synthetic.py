@@ -38,12 +38,12 @@ def eccentric_table(tmp_path_factory):
 def _check(table):
     g = geometry_from_header(table.geometry)
     d = load_scenario("tiny").material.diameter_m
-    assert g.kind == "planar" and table.experiment["discharge_rate_m3_s"] > 0
+    assert g.kind == "planar" and table.experiment.discharge_rate_m3_s > 0
     cl, _ = centre_line_B(table, g)
     params, res = fit_engineering_model(table, g)
     assert res.success
     assert 0.5 * d < params["B_m"] < 20 * d and 0.5 * d < cl["B_m"] < 20 * d
-    T = table.experiment["discharge_time_s"]
+    T = table.experiment.discharge_time_s
     assert params["rms_s"] < 0.25 * T
     ok = np.isfinite(table.residence_s)
     naive = np.sqrt(np.mean((table.residence_s[ok] - table.residence_s[ok].mean()) ** 2))
@@ -87,9 +87,9 @@ def test_inverse_formulations_on_planar_runs(tiny_run, eccentric_table):
     out, _ = tiny_run
     for table in (read_table(out / "residence_times.csv"), eccentric_table):
         g = geometry_from_header(table.geometry)
-        T = table.experiment["discharge_time_s"]
+        T = table.experiment.discharge_time_s
         field = ResidenceField.from_table(table, T, mode="jump")
-        q = table.experiment["discharge_rate_m3_s"]
+        q = table.experiment.discharge_rate_m3_s
         fan = fit_stream_tubes(g, field, q, n_tubes=4)
         lo, hi = g.wall_offsets_m
         assert fan.converged and fan.flux.sum() == pytest.approx(q)

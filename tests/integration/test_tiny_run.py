@@ -193,9 +193,9 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
     # the synthetic experiment's discharge record is the same numbers (bulk volume, up to the
     # last exit), and the engineering model's Discharge smoothed from it follows q(t) within
     # 10 % (discreteness: ~40 particles a second) over the middle of the run
-    rec = result.table.experiment["discharge_record"]
-    last = max(i for i, r in enumerate(log.discharge) if r["t_s"] <= rec["t_s"][-1])
-    assert rec["volume_m3"][-1] == pytest.approx(
+    rec = result.table.experiment.discharge_record
+    last = max(i for i, r in enumerate(log.discharge) if r["t_s"] <= rec.t_s[-1])
+    assert rec.volume_m3[-1] == pytest.approx(
         log.discharge[last]["discharged_area_m2"] / result.summary.packing_fraction_initial,
         rel=1e-9,
     )

@@ -57,7 +57,7 @@ def test_synthetic_experiment_files(scorecard):
         summary = json.loads((run / "summary.json").read_text())
         assert (
             len(exp.table) > 0
-            and exp.table.experiment["discharge_time_s"] == summary["discharge_time_s"]
+            and exp.table.experiment.discharge_time_s == summary["discharge_time_s"]
         )
         assert exp.discharge_t_s[-1] >= summary["discharge_time_s"]
         assert len(exp.surface) > 10 and exp.discharge_volume_m3[0] == 0.0

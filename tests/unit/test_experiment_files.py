@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from silo_io.experiment_files import SURFACE_FILE, read_experiment, write_experiment
-from silo_io.residence_table import ResidenceTable, TableError, experiment_dict, geometry_dict
+from silo_io.residence_table import Experiment, ResidenceTable, TableError, geometry_dict
 
 ROWS = [
     {
@@ -21,7 +21,7 @@ ROWS = [
 
 
 def test_round_trip(tmp_path):
-    exp = experiment_dict(
+    exp = Experiment(
         discharge_time_s=8.0,
         discharge_record={"t_s": [0.0, 1.0, 2.0], "volume_m3": [0.0, 0.01, 0.025]},
     )

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from silo_io.residence_table import (
+    Experiment,
     ResidenceTable,
     TableError,
-    experiment_dict,
     geometry_dict,
     parse_table,
     read_table,
@@ -49,12 +49,13 @@ def test_round_trip(tmp_path):
         ROWS,
         geometry=geometry_dict("planar", width_m=0.65),
         meta={"source": "unit test"},
-        experiment=experiment_dict(fill_height_m=0.87, discharge_rate_m3_s=4.97e-4),
+        experiment=Experiment(fill_height_m=0.87, discharge_rate_m3_s=4.97e-4),
     )
     write_table(t, tmp_path / "t.csv")
     back = read_table(tmp_path / "t.csv")
     assert back.geometry == {"kind": "planar", "width_m": 0.65}
-    assert back.experiment == {"fill_height_m": 0.87, "discharge_rate_m3_s": 4.97e-4}
+    assert back.experiment.to_dict() == {"fill_height_m": 0.87, "discharge_rate_m3_s": 4.97e-4}
+    assert back.experiment == t.experiment and back.experiment.discharge_time_s is None
     assert back.select(back.level == 1).experiment == back.experiment
     assert back.meta["source"] == "unit test"
     np.testing.assert_array_equal(back.test, t.test)
@@ -119,21 +120,21 @@ def test_discharge_record_round_trip_and_errors(tmp_path):
     t = np.linspace(0.0, 10.0, 1001)
     rec = {"t_s": t, "volume_m3": 0.01 * t}
     tab = ResidenceTable.from_rows(
-        ROWS, experiment=experiment_dict(discharge_time_s=10.0, discharge_record=rec)
+        ROWS, experiment=Experiment(discharge_time_s=10.0, discharge_record=rec)
     )
     write_table(tab, tmp_path / "t.csv")
-    back = read_table(tmp_path / "t.csv").experiment["discharge_record"]
-    assert len(back["t_s"]) == 201 and back["t_s"][0] == 0.0 and back["t_s"][-1] == 10.0
-    np.testing.assert_allclose(back["volume_m3"], 0.01 * np.array(back["t_s"]), rtol=1e-12)
+    back = read_table(tmp_path / "t.csv").experiment.discharge_record
+    assert len(back.t_s) == 201 and back.t_s[0] == 0.0 and back.t_s[-1] == 10.0
+    np.testing.assert_allclose(back.volume_m3, 0.01 * np.array(back.t_s), rtol=1e-12)
     with pytest.raises(
         ValueError,
         match="discharge_record sample 2: expected t_s increasing and volume_m3 non-decreasing",
     ):
-        experiment_dict(discharge_record={"t_s": [0, 1, 2], "volume_m3": [0, 0.2, 0.1]})
+        Experiment(discharge_record={"t_s": [0, 1, 2], "volume_m3": [0, 0.2, 0.1]})
     with pytest.raises(ValueError, match="discharge_record: expected an object with the keys"):
-        experiment_dict(discharge_record=[0, 1])
+        Experiment(discharge_record=[0, 1])
     with pytest.raises(ValueError, match="sample 1: expected finite t_s and volume_m3 >= 0"):
-        experiment_dict(discharge_record={"t_s": [0, float("nan")], "volume_m3": [0, 1]})
+        Experiment(discharge_record={"t_s": [0, float("nan")], "volume_m3": [0, 1]})
 
 
 @pytest.mark.parametrize(
@@ -186,3 +187,18 @@ def test_a_written_table_cut_at_a_line_boundary_is_refused(tmp_path):
     (tmp_path / "cut.csv").write_text("".join(lines[:-1]))
     with pytest.raises(TableError, match="header 'rows' says 3 rows, the file has 2"):
         read_table(tmp_path / "cut.csv")
+
+
+def test_the_experiment_header_is_typed_and_checked():
+    """The header is an Experiment (fields None when not recorded); a number that is not
+    finite and >= 0 names its key; the JSON form holds the recorded keys only."""
+    e = Experiment(fill_height_m=1, discharge_time_s=10.0)
+    assert e.fill_height_m == 1.0 and isinstance(e.fill_height_m, float)
+    assert e.angle_of_repose_deg is None and bool(e) and not Experiment()
+    assert e.to_dict() == {"fill_height_m": 1.0, "discharge_time_s": 10.0}
+    assert Experiment.from_dict(e.to_dict()) == e
+    for bad in (-1.0, float("nan"), True, "0.87"):
+        with pytest.raises(ValueError, match=r"^experiment fill_height_m: expected a finite"):
+            Experiment(fill_height_m=bad)
+    with pytest.raises(ValueError, match=r"^experiment: expected a JSON object, got list"):
+        Experiment.from_dict([1, 2])

@@ -34,7 +34,7 @@ def test_a_level_with_no_markers_on_one_side_has_no_answer_there():
     import numpy as np
 
     from analysis.methods.fcb_inverted_v import inverted_v
-    from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+    from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
 
     rows, k = [], 0
     for lv, z in ((1, 0.1), (2, 0.2)):
@@ -53,7 +53,7 @@ def test_a_level_with_no_markers_on_one_side_has_no_answer_there():
     t = ResidenceTable.from_rows(
         rows,
         geometry=geometry_dict("planar", width_m=0.3, outlet_centre_m=0.15),
-        experiment=experiment_dict(discharge_time_s=20.0),
+        experiment=Experiment(discharge_time_s=20.0),
     )
     res = inverted_v(t, 20.0)
     assert np.isfinite(res.fcb_m["right"][0])

@@ -7,7 +7,7 @@ import pytest
 
 from analysis.methods.fcb_jump import jump_rule
 from analysis.methods.intervals import FcbInterval, coverage, fcb_interval
-from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
 
 
 def _step_table(edge_m: float, rings=(0.0, 0.02, 0.04, 0.06, 0.08, 0.1)):
@@ -32,7 +32,7 @@ def _step_table(edge_m: float, rings=(0.0, 0.02, 0.04, 0.06, 0.08, 0.1)):
     return ResidenceTable.from_rows(
         rows,
         geometry=geometry_dict("planar", width_m=0.3, outlet_centre_m=0.15),
-        experiment=experiment_dict(discharge_time_s=10.0),
+        experiment=Experiment(discharge_time_s=10.0),
     )
 
 
@@ -119,7 +119,7 @@ def _noisy_levels(seed: int, sd_s: float = 0.3):
     return ResidenceTable.from_rows(
         rows,
         geometry=geometry_dict("planar", width_m=0.3, outlet_centre_m=0.15),
-        experiment=experiment_dict(discharge_time_s=20.0),
+        experiment=Experiment(discharge_time_s=20.0),
     )
 
 

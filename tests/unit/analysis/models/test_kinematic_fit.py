@@ -19,7 +19,7 @@ from analysis.models.kinematic_fcb import (
     fcb_trajectory_type,
 )
 from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model
-from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
 
 from .manufactured import residence_table
 
@@ -27,7 +27,7 @@ from .manufactured import residence_table
 @pytest.fixture(scope="module")
 def planar_case():
     g = PlanarGeometry(0.4, 0.2, 0.07)
-    exp = experiment_dict(
+    exp = Experiment(
         fill_height_m=0.45, discharge_rate_m3_s=0.02, discharge_time_s=7.0, angle_of_repose_deg=33.0
     )
     S, Z = np.meshgrid(np.linspace(-0.18, 0.18, 7), np.arange(1, 5) / 10)
@@ -96,7 +96,7 @@ def test_centre_line_method_axisymmetric_and_planar():
     B, q = 0.0066, 4.97e-4
     half = HalfCylinderGeometry(0.325, 0.065)
     T = 2 * math.pi * B * z**2 / (q / 0.5)
-    exp = experiment_dict(
+    exp = Experiment(
         fill_height_m=0.87, discharge_rate_m3_s=q, discharge_time_s=1e4, angle_of_repose_deg=34.0
     )
     t = residence_table(geometry_dict("half-cylinder", radius_m=0.325), exp, np.zeros(5), z, T)
@@ -105,7 +105,7 @@ def test_centre_line_method_axisymmetric_and_planar():
     np.testing.assert_allclose(p["B_per_level"]["B_m"], B, rtol=1e-6)
     Q = 0.02
     T = 2 / 3 * z**1.5 * np.sqrt(4 * math.pi * B) / Q
-    exp = experiment_dict(
+    exp = Experiment(
         fill_height_m=0.87, discharge_rate_m3_s=Q, discharge_time_s=1e4, angle_of_repose_deg=34.0
     )
     t = residence_table(
@@ -191,7 +191,7 @@ def test_centre_line_B_does_not_depend_on_its_start(method, factor):
     z = np.array([0.1, 0.2, 0.3, 0.4, 0.5])
     B, q = 0.0066, 4.97e-4
     half = HalfCylinderGeometry(0.325, 0.065)
-    exp = experiment_dict(
+    exp = Experiment(
         fill_height_m=0.87, discharge_rate_m3_s=q, discharge_time_s=1e4, angle_of_repose_deg=34.0
     )
     T = 2 * math.pi * B * z**2 / (q / 0.5) * (1 + 0.02 * np.sin(np.arange(5)))

@@ -15,7 +15,7 @@ from analysis.core.geometry import PlanarGeometry
 from analysis.models.engineering_model import Discharge, predict
 from analysis.models.kinematic_fcb import fcb_centre_line_fraction
 from analysis.models.posterior import fcb_band, sample_kinematic_posterior
-from silo_io.residence_table import experiment_dict, geometry_dict
+from silo_io.residence_table import Experiment, geometry_dict
 
 from .manufactured import residence_table
 
@@ -39,7 +39,7 @@ def _manufactured(B0_m, top_layer_m, B_growth_per_m=0.0):
     )
     t = p.residence_s + NOISE_S * np.random.default_rng(7).standard_normal(len(p.residence_s))
     hdr = geometry_dict("planar", width_m=0.4, outlet_centre_m=0.2, outlet_width_m=0.07)
-    exp = experiment_dict(
+    exp = Experiment(
         fill_height_m=0.45,
         discharge_rate_m3_s=0.02,
         discharge_time_s=T_END_S,

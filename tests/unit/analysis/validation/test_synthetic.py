@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from analysis.validation.synthetic import MeasurementModel
-from silo_io.residence_table import ResidenceTable, experiment_dict, geometry_dict
+from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
 
 
 def _table(n=4000):
@@ -26,7 +26,7 @@ def _table(n=4000):
     return ResidenceTable.from_rows(
         rows,
         geometry=geometry_dict("planar", width_m=1.0),
-        experiment=experiment_dict(discharge_time_s=12.0),
+        experiment=Experiment(discharge_time_s=12.0),
     )
 
 
