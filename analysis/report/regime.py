@@ -3,9 +3,11 @@ calibration report of ``silo calibrate``.
 
 The table compares, per run, the FCB half-width at the standard heights (displacement and 1 %
 relative-speed definitions) with Table 3.6, the effective B over the particle diameter with
-the thesis's 2 (§6.3), the dead-zone angle with 34 deg (§3.3.3), the stagnant share, the
+the thesis's 2 (§6.3), the converging zone's B(z) as ``B0 (1 + g z)`` with the thesis's
+constant 6.6 mm (§6.3), the dead-zone angle with 34 deg (§3.3.3), the stagnant share, the
 wall/axis speed and the discharge rate; the figure draws the channel half-width against
-height (each truth definition) beside Table 3.6.
+height (each truth definition) beside Table 3.6, and B(z) beside the thesis's B and the B
+that Table 3.6's FCB asks of the kinematic model (``B_for_fcb_halfwidth``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.models.kinematic_fcb import B_for_fcb_halfwidth
 from analysis.validation.regime import (
+    THESIS_B_M,
     THESIS_B_OVER_D,
     THESIS_FCB_RADIUS_M,
     THESIS_LEVELS_M,
@@ -40,16 +44,17 @@ def regime_table(regimes: list[Regime]) -> list[str]:
     zh = " / ".join(f"{1000 * v:.0f}" for v in z)
     lines = [
         f"| run | FCB half-width, displacement [mm] at z = {zh} mm | FCB half-width, 1 % "
-        f"speed [mm] | axis to wall [mm] | B/d | repose [deg] | stagnant | wall/axis speed | "
-        f"rate [m^2/s] (CoV over 1 s) | jam |",
-        "|---" * 10 + "|",
+        f"speed [mm] | axis to wall [mm] | B/d | B(z) = B0 (1 + g z): B0 [mm], g [1/m] | "
+        f"repose [deg] | stagnant | wall/axis speed | rate [m^2/s] (CoV over 1 s) | jam |",
+        "|---" * 11 + "|",
     ]
     for r in regimes:
+        B0, g = r.B_linear()
         lines.append(
             f"| {r.name} | {' / '.join(_mm(v) for v in r.fcb_halfwidth_m['displacement'])} | "
             f"{' / '.join(_mm(v) for v in r.fcb_halfwidth_m['relative_speed'])} | "
             f"{_mm(r.half_width_m)} | {_n(r.B_eff_converging_m / r.diameter_m)} | "
-            f"{_n(r.repose_deg, '{:.1f}')} | {_n(r.stagnant_fraction)} | "
+            f"{_n(1000 * B0, '{:.1f}')}, {_n(g, '{:.1f}')} | {_n(r.repose_deg, '{:.1f}')} | {_n(r.stagnant_fraction)} | "
             f"{_n(float(np.nanmean(r.wall_over_axis)) if np.isfinite(r.wall_over_axis).any() else np.nan, '{:.3f}')} | "
             f"{_n(r.rate_m2_per_s, '{:.4f}')} ({_n(r.rate_cov)}) | {'yes' if r.jammed else 'no'} |"
         )
@@ -58,7 +63,8 @@ def regime_table(regimes: list[Regime]) -> list[str]:
     lines.append(
         f"| thesis (Table 3.6 at the same z; §6.3; §3.3.3) | "
         f"{' / '.join(_mm(v) for v in at)} | - | 325 | "
-        f"{THESIS_B_OVER_D:.0f} | {THESIS_REPOSE_DEG:.0f} | - | ~0 | - | no |"
+        f"{THESIS_B_OVER_D:.0f} | {1000 * THESIS_B_M:.1f}, 0 | {THESIS_REPOSE_DEG:.0f} | - | ~0 | "
+        "- | no |"
     )
     return lines
 
@@ -71,7 +77,7 @@ def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharey=True)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 5), sharey=True)
     styles = {"displacement": "-", "relative_speed": "--", "absolute_speed": ":"}
     for k, r in enumerate(regimes):
         c = f"C{k % 10}"
@@ -84,6 +90,8 @@ def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = 
             kw = {"label": lab} if dname == "displacement" else {}
             axes[0].plot(1000 * hw[ok], 1000 * r.profile_z_m[ok], ls, color=c, lw=1.3, **kw)
             axes[1].plot(hw[ok] / r.half_width_m, 1000 * r.profile_z_m[ok], ls, color=c, lw=1.3)
+        if len(r.B_profile_m):
+            axes[2].plot(1000 * r.B_profile_m, 1000 * r.B_profile_z_m, "o-", color=c, ms=3, lw=1)
     tz = 1000 * np.asarray(THESIS_LEVELS_M)
     axes[0].plot(1000 * np.asarray(THESIS_FCB_RADIUS_M), tz, "ks", ms=7, label="Table 3.6")
     axes[0].fill_betweenx(
@@ -95,6 +103,11 @@ def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = 
         label="Table 3.6 +- 25 %",
     )
     axes[1].plot(np.asarray(THESIS_FCB_RADIUS_M) / 0.325, tz, "ks", ms=7)
+    axes[2].axvline(1000 * THESIS_B_M, color="k", lw=1, label="thesis B = 6.6 mm (§6.3)")
+    B36 = B_for_fcb_halfwidth(np.asarray(THESIS_FCB_RADIUS_M), np.asarray(THESIS_LEVELS_M))
+    axes[2].plot(1000 * B36, tz, "ks", ms=7, label="B that Table 3.6 asks (1 % speed)")
+    axes[2].set_xlabel("effective B in the converging zone [mm]")
+    axes[2].legend(fontsize=7, loc="upper right")
     axes[0].set_xlabel("FCB half-width [mm]")
     axes[1].set_xlabel("FCB half-width / axis-to-wall distance [-]")
     axes[0].set_ylabel("z [mm]")

@@ -28,7 +28,10 @@ Effective B
     comes from a least-squares Gaussian fit (``scipy.optimize.curve_fit``) to ``w(x)`` of the
     row; ``B_eff = sigma^2 / (2 z)`` [m] with ``z`` from the floor. The converging zone is
     the rows whose relative-speed FCB stays off both walls; ``B_eff_converging_m`` is the
-    median there.
+    median there, and ``B_profile_m`` the profile B(z) over those rows, summarised by the
+    straight line ``B(z) = B0 (1 + g z)`` (:meth:`Regime.B_linear`, least squares): the form
+    of the Bayesian inversion's B(z) (:mod:`analysis.models.posterior`), so that a run's B(z)
+    reads beside the posterior on the thesis's data.
 Stagnant fraction
     The share of the occupied cells below the surface whose mean speed is below 1 % of the
     axis speed of their row (the relative-speed definition): the solid that does not take
@@ -67,6 +70,8 @@ THESIS_REPOSE_DEG = 34.0
 #: Volumetric rates of the model silo: fully eccentric 5.32e-4, concentric 4.97e-4 m^3/s
 #: (§3.10, remark 2: "5 % higher"; §3.6 gives 5.3e-4).
 THESIS_RATE_RATIO_ECC_CONC = 5.32 / 4.97
+#: The kinematic constant the thesis fitted to its model silo [m] (§6.3), constant in height.
+THESIS_B_M = 0.0066
 
 
 @dataclass(frozen=True)
@@ -85,6 +90,8 @@ class Regime:
     axis_over_mean, wall_over_axis : (n,) speed ratios [-]
     B_eff_m : (n,) effective kinematic constant at the heights [m]
     B_eff_converging_m : median effective B over the converging zone [m]
+    B_profile_z_m, B_profile_m : (k,) heights [m] and effective B [m] of the converging zone's
+        rows (:meth:`B_linear` fits a line to them)
     stagnant_fraction : [-]
     rate_m2_per_s : steady bulk discharge rate per unit depth [m^2/s]
     rate_cov : coefficient of variation of the rate over 1 s intervals [-]
@@ -122,6 +129,18 @@ class Regime:
     fcb_profile_m: dict = field(repr=False, default_factory=dict)
     profile_x_m: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     profile_w_m_per_s: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
+    B_profile_z_m: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
+    B_profile_m: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
+
+    def B_linear(self) -> tuple[float, float]:
+        """``(B0 [m], g [1/m])`` of the least-squares line ``B(z) = B0 (1 + g z)`` through the
+        converging zone's B profile (NaN with fewer than three rows)."""
+        z, B = np.asarray(self.B_profile_z_m, float), np.asarray(self.B_profile_m, float)
+        ok = np.isfinite(z) & np.isfinite(B)
+        if ok.sum() < 3:
+            return float("nan"), float("nan")
+        slope, B0 = np.polyfit(z[ok], B[ok], 1)
+        return float(B0), float(slope / B0) if B0 != 0 else float("nan")
 
     @property
     def half_width_m(self) -> float:
@@ -169,6 +188,8 @@ class Regime:
             "discharged_fraction": self.discharged_fraction,
             "profile_z_m": self.profile_z_m.tolist(),
             "fcb_profile_m": {k: v.tolist() for k, v in self.fcb_profile_m.items()},
+            "B_profile_z_m": np.asarray(self.B_profile_z_m).tolist(),
+            "B_profile_m": np.asarray(self.B_profile_m).tolist(),
         }
 
     @classmethod
@@ -198,6 +219,9 @@ class Regime:
             discharged_fraction=_num(d["discharged_fraction"]),
             profile_z_m=arr(d["profile_z_m"]),
             fcb_profile_m={k: arr(v) for k, v in d["fcb_profile_m"].items()},
+            # cached before the profile was measured: empty
+            B_profile_z_m=arr(d.get("B_profile_z_m", [])),
+            B_profile_m=arr(d.get("B_profile_m", [])),
         )
 
 
@@ -320,16 +344,20 @@ def _speed_ratios(w, occ, xc, rows, z, axis, width, d, cell):
     return a_m, w_a, B
 
 
-def _converging_B(w, occ, xc, zr, conv, axis, width, d, fill, cell) -> np.ndarray:
-    """The effective B of every grid row in the converging zone: rows whose relative-speed
-    FCB ``conv`` (per frame average) stays off both walls, above 2 d and below 0.8 H."""
+def _converging_B(w, occ, xc, zr, conv, axis, width, d, fill, cell):
+    """Heights [m] and effective B [m] of every grid row in the converging zone: rows whose
+    relative-speed FCB ``conv`` (per frame average) stays off both walls, above 2 d and below
+    0.8 H."""
     j0 = int(np.argmin(abs(xc - axis)))
     off = (np.abs(conv["left"]) < axis - cell) & (np.abs(conv["right"]) < width - axis - cell)
-    Bc = []
+    zs, Bc = [], []
     for i in np.nonzero(off & (zr > 2 * d) & (zr < 0.8 * fill))[0]:
         if occ[i, j0] and w[i, j0] > 0:
-            Bc.append(gaussian_sigma(xc[occ[i]] - axis, w[i, occ[i]]) ** 2 / (2 * zr[i]))
-    return np.array([b for b in Bc if np.isfinite(b)])
+            B = gaussian_sigma(xc[occ[i]] - axis, w[i, occ[i]]) ** 2 / (2 * zr[i])
+            if np.isfinite(B):
+                zs.append(zr[i])
+                Bc.append(B)
+    return np.array(zs, float), np.array(Bc, float)
 
 
 def measure_regime(log: RunLog, heights_m=None) -> Regime:
@@ -365,7 +393,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
 
     zr = (np.arange(nz) + 0.5) * cell
     rows_fcb = fcb_truth_at_levels(log, zr, frames)  # every row: the figure and B's zone
-    Bc = _converging_B(w, occ, xc, zr, rows_fcb["relative_speed"], axis, width, d, fill, cell)
+    zc, Bc = _converging_B(w, occ, xc, zr, rows_fcb["relative_speed"], axis, width, d, fill, cell)
 
     # stagnant share of the occupied cells below the surface
     below = occ & (zr[:, None] < 0.9 * fill)
@@ -401,4 +429,6 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
         fcb_profile_m=prof,
         profile_x_m=xc - axis,
         profile_w_m_per_s=w[rows],
+        B_profile_z_m=zc,
+        B_profile_m=Bc,
     )

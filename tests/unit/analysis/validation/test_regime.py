@@ -122,3 +122,25 @@ def test_wall_distances_follow_a_hopper_wall():
     segs = [((0, 0), (0, 1)), ((0.4, 0), (0.4, 1)), ((0.15, 0), (0, h)), ((0.25, 0), (0.4, h))]
     d = wall_distances(segs, 0.2, 0.4, [0.0, h / 2, 2 * h])
     np.testing.assert_allclose(d, [[0.05, 0.05], [0.125, 0.125], [0.2, 0.2]], atol=1e-12)
+
+
+def test_B_profile_of_the_tiny_run_and_its_straight_line(tiny_run):
+    """The converging zone's B(z): its median is the run's B_eff_converging_m (the same rows),
+    it survives the JSON round trip, a regime cached before it was measured reads with an
+    empty profile (NaN line), and B_linear recovers B0 (1 + g z) from an exact profile to
+    1e-12 (numpy.polyfit on a straight line)."""
+    from dataclasses import replace
+
+    out, _ = tiny_run
+    r = measure_regime(read_run(out / "run.mcap", particles=False, fields=True))
+    assert len(r.B_profile_m) >= 3 and np.all(r.B_profile_m > 0)
+    assert float(np.median(r.B_profile_m)) == pytest.approx(r.B_eff_converging_m, rel=1e-12)
+    back = Regime.from_dict(r.to_dict())
+    np.testing.assert_allclose(back.B_profile_m, r.B_profile_m)
+    old = r.to_dict()
+    del old["B_profile_z_m"], old["B_profile_m"]
+    assert all(math.isnan(v) for v in Regime.from_dict(old).B_linear())
+    z = np.linspace(0.02, 0.3, 12)
+    line = replace(r, B_profile_z_m=z, B_profile_m=0.00516 * (1 + 2.42 * z))
+    B0, g = line.B_linear()
+    assert B0 == pytest.approx(0.00516, rel=1e-12) and g == pytest.approx(2.42, rel=1e-12)
