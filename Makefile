@@ -50,8 +50,10 @@ beverloo: $(STAMP)
 	$(BIN)/python benchmarks/bench_beverloo.py model-silo-concentric --out out/beverloo \
 		--md docs/beverloo.md
 
+# on every core (pytest-xdist); `make test PYTEST_WORKERS=0` runs it in one process
+PYTEST_WORKERS ?= auto
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
