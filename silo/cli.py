@@ -212,6 +212,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     v.add_argument("--no-adaptive", action="store_true", help="skip the adaptive seeding")
     v.add_argument(
+        "--posterior",
+        action="store_true",
+        help="also the Bayesian kinematic inversion and its coverage of the truth B(z) and "
+        "FCB (an emcee chain a run: minutes each)",
+    )
+    v.add_argument(
         "--force",
         action="store_true",
         help="run even a workload far beyond this machine (see the cost estimate)",
@@ -411,6 +417,7 @@ def cmd_validate(args) -> int:
                     seed0=args.seed,
                     quiet=args.quiet,
                     adaptive=not args.no_adaptive,
+                    posterior=args.posterior,
                 )
             except Exception as exc:  # one scenario's failure must not lose the others
                 if not args.all:

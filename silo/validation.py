@@ -135,10 +135,16 @@ def build_table(
 
 
 def score(
-    run_dir: str, measurement: MeasurementModel, seed: int, points=None, pooled_table=None
+    run_dir: str,
+    measurement: MeasurementModel,
+    seed: int,
+    points=None,
+    pooled_table=None,
+    posterior: bool = False,
 ) -> dict:
     """Read one run, build its synthetic experiment, score every method (on a worker); with
-    ``points`` (an adaptive template) only the FCB methods."""
+    ``points`` (an adaptive template) only the FCB methods; with ``posterior`` also the
+    Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run)."""
     from analysis.validation.scorecard import score_fcb_methods, score_run
     from silo_io.run_log import read_run
 
@@ -146,7 +152,14 @@ def score(
     table = build_table(run_dir, measurement, seed, points, log)
     if points is not None:
         return {"table": table, "fcb": score_fcb_methods(table, log, pooled_table)}
-    return {"table": table, **score_run(table, log, pooled_table)}
+    out = {"table": table, **score_run(table, log, pooled_table)}
+    if posterior:
+        from analysis.validation.posterior_score import score_posterior
+
+        out["posterior"] = score_posterior(
+            table, log, timing_sd_s=measurement.timing_sd_s, seed=seed
+        )
+    return out
 
 
 def regime_of(run_dir: str) -> dict:
@@ -326,7 +339,9 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
         return _validate(scenario_name, repeats, out, **options)
 
 
-def _score_standard(client, run_dirs: dict, seeds: list, measurement, out: Path) -> list:
+def _score_standard(
+    client, run_dirs: dict, seeds: list, measurement, out: Path, posterior: bool = False
+) -> list:
     """The standard template on the workers: each run's experiment written and scored, the
     CoV peak on the pooled repeats."""
     from silo_io.residence_table import ResidenceTable
@@ -342,7 +357,7 @@ def _score_standard(client, run_dirs: dict, seeds: list, measurement, out: Path)
     pooled = ResidenceTable.concat(tables)
     return client.gather(
         [
-            client.submit(score, d, measurement, s, None, pooled, pure=False)
+            client.submit(score, d, measurement, s, None, pooled, posterior, pure=False)
             for d, s in zip(run_dirs.values(), seeds)
         ]
     )
@@ -381,6 +396,7 @@ def _validate(
     seed0: int | None = None,
     quiet: bool = False,
     adaptive: bool = True,
+    posterior: bool = False,
 ) -> Path:
     measurement = MeasurementModel() if measurement is None else measurement
     from analysis.report.validation import write_report
@@ -401,7 +417,7 @@ def _validate(
         }
         outcomes = progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
-        scores = _score_standard(client, run_dirs, seeds, measurement, out)
+        scores = _score_standard(client, run_dirs, seeds, measurement, out, posterior)
         adaptive_scores = (
             _score_adaptive(client, run_dirs, seeds, measurement, scores[0]["table"])
             if adaptive and repeats >= 2

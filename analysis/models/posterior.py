@@ -251,6 +251,11 @@ def sample_kinematic_posterior(
 
 
 def _run_chain(sampler, start, steps: int, progress) -> None:
+    # emcee compares the log posteriors of a proposal and its walker; two -inf (a marker the
+    # model keeps, both times) give inf - inf: a NaN that emcee rejects, and a warning a step
+    warnings.filterwarnings(
+        "ignore", "invalid value encountered in scalar subtract", RuntimeWarning, "emcee"
+    )
     if progress == "log":  # short periodic lines for a log file
         for i, _ in enumerate(sampler.sample(start, iterations=steps), 1):
             if i % 50 == 0 or i == steps:

@@ -580,6 +580,7 @@ def _models_section(rep, agg, scores) -> None:
             ],
         ],
     )
+    _posterior_rows(rep, agg.get("posterior"))
     early = agg.get("inverse_early", {})
     if early:
         rep.md += [
@@ -595,6 +596,42 @@ def _models_section(rep, agg, scores) -> None:
                 for k, v in early.items()
             ],
         )
+
+
+def _share(c: dict) -> str:
+    return f"{c['covered']} of {c['n']} ({c['covered'] / c['n']:.2f})" if c["n"] else "-"
+
+
+def _posterior_rows(rep, post: dict | None) -> None:
+    """The Bayesian inversion's coverage (``silo validate --posterior``; issue 14 items 3-4)."""
+    if not post:
+        return
+    rep.md += [
+        "The Bayesian kinematic inversion (`--posterior`, "
+        "`analysis/validation/posterior_score.py`): B(z) = B0 (1 + g z) and h_t sampled, "
+        f"{post['runs']} run(s); the share of the truth inside its 90 % bands:",
+        "",
+    ]
+    rep.table(
+        ["quantity", "posterior median (mean over runs)", "truth in the 90 % band"],
+        [
+            [
+                "B(z), the simulator's B per field row between the marker levels",
+                "-",
+                _share(post["B"]),
+            ],
+            ["B0 [mm]", _ms(post["B0_m"], ".2f", 1000), "-"],
+            ["g [1/m]", _ms(post["B_growth_per_m"], ".2f"), "-"],
+            ["h_t [mm]", _ms(post["top_layer_m"], ".1f", 1000), "-"],
+            ["model discrepancy [s]", _ms(post["discrepancy_s"], ".2f"), "-"],
+            ["the chain's acceptance (0.2-0.5 healthy)", _ms(post["acceptance"], ".2f"), "-"],
+            [
+                "FCB, 1 % of the axis speed, against the truth's relative-speed FCB",
+                "-",
+                _share(post["fcb"]),
+            ],
+        ],
+    )
 
 
 def _adaptive_section(rep: Report, adaptive: dict | None, scores: list[dict], agg: dict):

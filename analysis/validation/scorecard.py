@@ -433,6 +433,23 @@ def aggregate(scores: list[dict]) -> dict:
         out["inverse_speed_rel_rms"] = stats([i.get("speed_rel_rms") for i in inv])
         out["inverse_speed_rel_rms_core"] = stats([i.get("speed_rel_rms_core") for i in inv])
         out["inverse_degenerate_runs"] = sum(bool(i.get("degenerate")) for i in inv)
+    post = [s["posterior"] for s in scores if "B_n" in s.get("posterior", {})]
+    if post:
+        out["posterior"] = (
+            {
+                key: {
+                    "covered": sum(p[f"{key}_covered"] for p in post),
+                    "n": sum(p[f"{key}_n"] for p in post),
+                }
+                for key in ("B", "fcb")
+            }
+            | {
+                name: stats([p[name]["median"] for p in post])
+                for name in ("B0_m", "B_growth_per_m", "top_layer_m", "discrepancy_s")
+            }
+            | {"acceptance": stats([p.get("acceptance") for p in post])}
+            | {"runs": len(post), "errors": sum("error" in s.get("posterior", {}) for s in scores)}
+        )
     early = [s.get("inverse_early", {}) for s in scores]
     out["inverse_early"] = {}
     for key in (k for k in (early[0] if early else {}) if isinstance(early[0][k], dict)):

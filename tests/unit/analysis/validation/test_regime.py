@@ -142,5 +142,5 @@ def test_B_profile_of_the_tiny_run_and_its_straight_line(tiny_run):
     assert all(math.isnan(v) for v in Regime.from_dict(old).B_linear())
     z = np.linspace(0.02, 0.3, 12)
     line = replace(r, B_profile_z_m=z, B_profile_m=0.00516 * (1 + 2.42 * z))
-    B0, g = line.B_linear()
-    assert B0 == pytest.approx(0.00516, rel=1e-12) and g == pytest.approx(2.42, rel=1e-12)
+    b0, g = line.B_linear()
+    assert b0 == pytest.approx(0.00516, rel=1e-12) and g == pytest.approx(2.42, rel=1e-12)

@@ -1,0 +1,112 @@
+"""The Bayesian kinematic inversion on a synthetic experiment, scored against the truth (issue
+14 items 3-4): does its 90 % band hold the simulator's B(z), and does the model FCB's band hold
+the truth FCB?
+
+The posterior is :func:`analysis.models.posterior.sample_kinematic_posterior` with B growing
+with height, ``B(z) = B0 (1 + g z)``, and ``h_t`` free, the timing noise the measurement
+model's (a perfect clock: 0, the discrepancy term carries the model's error).
+
+Truth and coverage:
+
+- **B(z)**: the simulator's B per field row, regressed from its time-averaged velocity field
+  (:func:`dem.truth.kinematic_constant`, the summary's ``kinematic_B``), on the rows where the
+  regression resolves it (``|B| > 2`` stderr, as :func:`~analysis.validation.truth_extract.B_truth`)
+  between the lowest and the highest marker level; a row is covered when its B lies in the
+  posterior's 90 % band of ``B(z)`` at its height.
+- **FCB**: the posterior band of the 1 %-of-the-axis-speed FCB (Watson and Rotter's
+  definition, :func:`analysis.models.posterior.fcb_band`) against the truth's
+  ``relative_speed`` FCB (the same 1 % rule on the simulator's field) at the marker levels,
+  each side; covered when the truth's offset lies in the band.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from analysis.core.geometry import geometry_of
+from analysis.core.tracer_groups import level_heights
+from analysis.models.kinematic_fit import FitError
+from analysis.models.posterior import fcb_band, sample_kinematic_posterior
+from analysis.validation.truth_extract import fcb_truth_at_levels
+from silo_io.residence_table import ResidenceTable
+from silo_io.run_log import RunLog
+
+#: The chain of a scored posterior: smaller than the thesis report's (16 x 600) to keep a
+#: synthetic experiment's score to minutes; ``score_posterior`` takes others.
+WALKERS, STEPS, BURN = 12, 300, 100
+LEVEL = 0.9
+
+
+def score_posterior(
+    table: ResidenceTable,
+    log: RunLog,
+    *,
+    timing_sd_s: float = 0.0,
+    walkers: int = WALKERS,
+    steps: int = STEPS,
+    burn: int = BURN,
+    seed: int = 1,
+) -> dict:
+    """The posterior's intervals on one synthetic experiment and their coverage of the truth
+    (module docstring).
+
+    Returns
+    -------
+    dict with ``acceptance`` (the walkers' mean acceptance), ``B0_m``, ``B_growth_per_m``, ``top_layer_m``, ``discrepancy_s`` (each
+    ``{"median", "lo", "hi"}``, 90 %); ``B_rows`` (``z_m``, ``truth_m``, ``lo_m``, ``hi_m``
+    per resolved truth row [m]); ``B_covered``, ``B_n``; ``fcb_covered``, ``fcb_n``; or
+    ``{"error": message}`` when the model cannot be fitted
+    """
+    try:
+        post = sample_kinematic_posterior(
+            table,
+            timing_sd_s=timing_sd_s,
+            vary_B=True,
+            walkers=walkers,
+            steps=steps,
+            burn=burn,
+            seed=seed,
+        )
+    except (FitError, ValueError) as exc:
+        return {"error": str(exc)}
+    # whether the chain moved: a posterior of a chain that did not mix is its start
+    out = {"acceptance": post.acceptance_fraction, "steps": steps, "walkers": walkers}
+    for name in ("B0_m", "B_growth_per_m", "top_layer_m", "discrepancy_s"):
+        iv = post.interval(name, LEVEL)
+        out[name] = {"median": iv.median, "lo": iv.lo, "hi": iv.hi}
+    _, z_levels = level_heights(table)
+    out |= _B_rows(post, log, float(np.min(z_levels)), float(np.max(z_levels)))
+    out |= _fcb_coverage(post, table, log, z_levels)
+    return out
+
+
+def _B_rows(post, log: RunLog, z_lo: float, z_hi: float) -> dict:
+    kin = log.summary.kinematic_B if log.summary is not None else None
+    z = np.asarray(kin.z_m if kin else (), float)
+    B = np.asarray(kin.B_m if kin else (), float)
+    se = np.asarray(kin.stderr_m if kin else (), float)
+    ok = np.isfinite(B) & np.isfinite(se) & (np.abs(B) > 2 * se) & (z >= z_lo) & (z <= z_hi)
+    rows = {"z_m": z[ok], "truth_m": B[ok], "lo_m": [], "hi_m": []}
+    for zk in rows["z_m"]:
+        iv = post.B_interval(float(zk), LEVEL)
+        rows["lo_m"].append(iv.lo)
+        rows["hi_m"].append(iv.hi)
+    lo, hi = np.asarray(rows["lo_m"], float), np.asarray(rows["hi_m"], float)
+    inside = (rows["truth_m"] >= lo) & (rows["truth_m"] <= hi)
+    return {"B_rows": rows, "B_covered": int(inside.sum()), "B_n": int(ok.sum())}
+
+
+def _fcb_coverage(post, table: ResidenceTable, log: RunLog, levels: np.ndarray) -> dict:
+    geom = geometry_of(table)
+    # the 1 %-of-axis-speed boundary depends on B alone; the rate only scales the field
+    band = fcb_band(post, geom, levels, table.experiment.discharge_rate_m3_s, level=LEVEL)
+    truth = fcb_truth_at_levels(log, levels)["relative_speed"]
+    covered = n = 0
+    for side in ("left", "right"):
+        t = np.abs(np.asarray(truth[side], float))
+        lo, hi = np.abs(band.lo[side]), np.abs(band.hi[side])
+        lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+        ok = np.isfinite(t) & np.isfinite(lo) & np.isfinite(hi)
+        covered += int(((t >= lo) & (t <= hi) & ok).sum())
+        n += int(ok.sum())
+    return {"fcb_covered": covered, "fcb_n": n}
