@@ -18,7 +18,12 @@ A marker that never left (the feeding zone's last material, recorded blank) is *
 likelihood is the probability ``P(T_i + e_i > T_end)``, a predicted non-exit counting as 1.
 Where a blank may also be a marker that left unseen (Test PCB, §4.4), ``censored=False`` drops
 the blanks instead. A parameter set under which the model keeps a marker that the experiment
-saw leave has probability 0 (the least-squares fit instead counts it as leaving at the end).
+saw leave has probability 0 by default (``kept_recorded="impossible"``), or, with
+``kept_recorded="at_end"``, the marker counts as predicted to leave at the end of the
+discharge, as the least-squares fit counts it. The second is for data whose stagnant zone the
+model's crater does not reproduce: on the tiny scenario's synthetic experiments every
+parameter set kept some recorded marker, so the strict form had probability 0 everywhere and
+the chain never moved (acceptance 0.00, measured).
 
 **Parameters and priors** (flat in the sampled variables, inside the bounds):
 
@@ -133,7 +138,8 @@ class _LogPosterior:
     fixed ones left out). A class, not a closure: emcee calls it ~10^4 times and the model's
     inputs are built once."""
 
-    def __init__(self, table, geometry, inputs, timing_sd_s, free, fixed):
+    def __init__(self, table, geometry, inputs, timing_sd_s, free, fixed, at_end=False):
+        self.at_end = at_end
         H, T = inputs["fill_height_m"], inputs["discharge"].t_end_s
         self.geometry, self.inputs, self.free, self.fixed = geometry, inputs, free, fixed
         ok = (table.z_m > 0) & (table.z_m <= H)
@@ -173,7 +179,9 @@ class _LogPosterior:
         )
         T_pred = p.residence_s
         if not np.all(np.isfinite(T_pred[self.rec])):
-            return -math.inf  # the model keeps a marker the experiment saw leave
+            if not self.at_end:
+                return -math.inf  # the model keeps a marker the experiment saw leave
+            T_pred = np.where(np.isfinite(T_pred) | ~self.rec, T_pred, self.T_end)
         var = self.var_t + th["discrepancy_s"] ** 2
         r = self.t[self.rec] - T_pred[self.rec]
         ll = -0.5 * float(np.sum(r * r)) / var - 0.5 * len(r) * math.log(2 * math.pi * var)
@@ -197,6 +205,7 @@ def sample_kinematic_posterior(
     seed: int = 1,
     rate=None,
     censored: bool = True,
+    kept_recorded: str = "impossible",
     progress: bool | str = False,
 ) -> KinematicPosterior:
     """Sample the engineering model's posterior (module docstring) for one table.
@@ -214,6 +223,8 @@ def sample_kinematic_posterior(
     rate : a discharge rate override, as for the least-squares fit (e.g. Eq. (6.4))
     censored : a blank time means the marker never left (the likelihood's censored term);
         False where a blank may be a marker that left unseen (Test PCB, §4.4): blanks dropped
+    kept_recorded : a recorded marker the model keeps: ``"impossible"`` (probability 0) or
+        ``"at_end"`` (predicted to leave at the end; module docstring)
     progress : True: emcee's progress bar; ``"log"``: a line every 50 steps; False: quiet
 
     Returns
@@ -239,7 +250,11 @@ def sample_kinematic_posterior(
         raise ValueError(
             f"walkers: expected at least {2 * len(free)} (2 x parameters), got {walkers}"
         )
-    post = _LogPosterior(table, geometry, inputs, timing_sd_s, tuple(free), fixed)
+    if kept_recorded not in ("impossible", "at_end"):
+        raise ValueError(f"kept_recorded: expected impossible or at_end, got {kept_recorded!r}")
+    post = _LogPosterior(
+        table, geometry, inputs, timing_sd_s, tuple(free), fixed, kept_recorded == "at_end"
+    )
     x0 = _start(table, geometry, inputs, rate, free, fixed, post)
     rng = np.random.default_rng(seed)
     width = np.minimum(0.02 * (post.hi - post.lo), 0.05)

@@ -4,7 +4,10 @@ the truth FCB?
 
 The posterior is :func:`analysis.models.posterior.sample_kinematic_posterior` with B growing
 with height, ``B(z) = B0 (1 + g z)``, and ``h_t`` free, the timing noise the measurement
-model's (a perfect clock: 0, the discrepancy term carries the model's error).
+model's (a perfect clock: 0, the discrepancy term carries the model's error), and a recorded
+marker that the model keeps counted as leaving at the end (``kept_recorded="at_end"``: the
+simulator's dead zone is not the model's crater, and the strict form had probability 0 for
+every parameter set on the tiny scenario's experiments).
 
 Truth and coverage:
 
@@ -66,6 +69,7 @@ def score_posterior(
             steps=steps,
             burn=burn,
             seed=seed,
+            kept_recorded="at_end",
         )
     except (FitError, ValueError) as exc:
         return {"error": str(exc)}

@@ -129,3 +129,45 @@ def test_B_growing_with_height_and_h_t_intervals_hold_the_truth():
     assert b.median == pytest.approx(0.012 * (1 + 2.0 * 0.25), rel=0.1)
     assert post.interval("discrepancy_s").median < 0.02 * T_END_S
     assert 0.15 < post.acceptance_fraction < 0.7
+
+
+def test_a_recorded_marker_the_model_keeps_is_impossible_or_leaves_at_the_end():
+    """One marker in the model's dead zone (by the wall, near the floor: predicted never to
+    leave) recorded at 6 s: the strict likelihood gives every parameter set probability 0, so
+    no step is ever accepted; ``kept_recorded="at_end"`` counts it as leaving at the end and the
+    chain moves."""
+    from dataclasses import replace
+
+    table = _manufactured(0.004, 0.05)
+    kept = predict(
+        G,
+        [-0.19],
+        [0.02],
+        B_m=0.004,
+        top_layer_m=0.05,
+        fill_height_m=0.45,
+        repose_deg=33.0,
+        discharge=Discharge(0.02, T_END_S),
+    )
+    assert not np.isfinite(kept.residence_s[0])
+    cols = {
+        c: np.append(getattr(table, c), v)
+        for c, v in (
+            ("offset_m", -0.19),
+            ("z_m", 0.02),
+            ("residence_s", 6.0),
+            ("level", 0),
+            ("tracer", 99),
+            ("ring", -1),
+            ("test", table.test[0]),
+        )
+    }
+    table = replace(table, **cols)
+    kw = dict(timing_sd_s=NOISE_S, vary_B=False, fit_top_layer=False, top_layer_m=0.05)
+    kw |= dict(walkers=4, steps=12, burn=4, seed=3)
+    strict = sample_kinematic_posterior(table, G, **kw)
+    assert strict.acceptance_fraction == 0.0
+    lenient = sample_kinematic_posterior(table, G, kept_recorded="at_end", **kw)
+    assert lenient.acceptance_fraction > 0.1
+    with pytest.raises(ValueError, match="kept_recorded: expected impossible or at_end"):
+        sample_kinematic_posterior(table, G, kept_recorded="drop", **kw)
