@@ -153,11 +153,7 @@ class RunSummary:
     @classmethod
     def read(cls, path: str | Path) -> RunSummary:
         """Read ``summary.json``; :class:`SummaryError` names the file and the key."""
-        try:
-            d = json.loads(Path(path).read_text())
-        except json.JSONDecodeError as exc:
-            raise SummaryError(f"{path}: expected a JSON summary ({exc.msg})") from None
-        return cls.from_dict(d, str(path))
+        return cls.from_dict(_read_json(path), str(path))
 
     @classmethod
     def from_dict(cls, d: Any, where: str = "summary") -> RunSummary:
@@ -183,6 +179,13 @@ class RunSummary:
                 raise SummaryError(f"{where}: summary key {name!r} missing (expected {kind})")
             values[name] = _value(d[name], kind, f"{where}: summary key {name!r}")
         return cls(**values)
+
+
+def _read_json(path: str | Path) -> Any:
+    try:
+        return json.loads(Path(path).read_text())
+    except json.JSONDecodeError as exc:
+        raise SummaryError(f"{path}: expected a JSON summary ({exc.msg})") from None
 
 
 def _value(v: Any, kind: str, where: str) -> Any:
@@ -293,10 +296,7 @@ class RepeatsSummary:
 
     @classmethod
     def read(cls, path: str | Path) -> RepeatsSummary:
-        try:
-            d = json.loads(Path(path).read_text())
-        except json.JSONDecodeError as exc:
-            raise SummaryError(f"{path}: expected a JSON summary ({exc.msg})") from None
+        d = _read_json(path)
         if not isinstance(d, dict) or not isinstance(d.get("repeats"), list) or not d["repeats"]:
             raise SummaryError(f"{path}: summary key 'repeats': expected a list of run summaries")
         runs = tuple(

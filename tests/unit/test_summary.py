@@ -59,3 +59,10 @@ def test_repeats_summary_means_over_repeats_and_reads_back(tmp_path):
     assert back.seeds == (1, 2) and back.repeats[1] == b
     one = RepeatsSummary("made-up", (a,)).to_dict()
     assert one["particles_filled"] == 1000 and isinstance(one["particles_filled"], int)
+
+
+def test_a_summary_file_that_is_not_json_names_the_file(tmp_path):
+    for cls in (RunSummary, RepeatsSummary):
+        (tmp_path / "summary.json").write_text('{"scenario": ')
+        with pytest.raises(SummaryError, match=r"summary.json: expected a JSON summary"):
+            cls.read(tmp_path / "summary.json")
