@@ -34,7 +34,7 @@ from analysis.validation.truth_extract import fcb_truth_at_levels
 from silo_io.residence_table import ResidenceTable
 from silo_io.run_log import RunLog
 
-#: The chain of a scored posterior: smaller than the thesis report's (16 x 600) to keep a
+#: The chain of a scored posterior: shorter than the thesis report's (12 x 400) to keep a
 #: synthetic experiment's score to minutes; ``score_posterior`` takes others.
 WALKERS, STEPS, BURN = 12, 300, 100
 LEVEL = 0.9
