@@ -59,10 +59,6 @@ LATTICE_PITCH = 1.35
 POUR_SPOUT_DIAMETERS = 3
 
 
-#: the keys of dem.truth.kinematic_constant, in KinematicB's order
-_KIN_KEYS = ("z_m", "B_m", "stderr_m", "cells")
-
-
 @dataclass
 class RunResult:
     """What one run produced.
@@ -645,7 +641,7 @@ class Simulation:
             settle_rms_speed_m_per_s=self.settle_rms_m_per_s,
             settled=bool(self.settle_rms_m_per_s < s.filling.settle_speed_m_per_s),
             packing_fraction_initial=phi0,
-            kinematic_B=KinematicB(*(tuple(np.asarray(kin[k]).tolist()) for k in _KIN_KEYS)),
+            kinematic_B=KinematicB(**{k: tuple(np.asarray(v).tolist()) for k, v in kin.items()}),
             sim_steps=self.timing["steps"],
             fill_wall_time_s=self.timing["fill_s"],
             discharge_wall_time_s=self.timing["discharge_s"],

@@ -267,17 +267,19 @@ def sample_kinematic_posterior(
 
 def _run_chain(sampler, start, steps: int, progress) -> None:
     # emcee compares the log posteriors of a proposal and its walker; two -inf (a marker the
-    # model keeps, both times) give inf - inf: a NaN that emcee rejects, and a warning a step
-    warnings.filterwarnings(
-        "ignore", "invalid value encountered in scalar subtract", RuntimeWarning, "emcee"
-    )
-    if progress == "log":  # short periodic lines for a log file
-        for i, _ in enumerate(sampler.sample(start, iterations=steps), 1):
-            if i % 50 == 0 or i == steps:
-                acc = float(np.mean(sampler.acceptance_fraction))
-                print(f"posterior: step {i}/{steps}, acceptance {acc:.2f}", flush=True)
-    else:
-        sampler.run_mcmc(start, steps, progress=bool(progress))
+    # model keeps, both times) give inf - inf: a NaN that emcee rejects, and a warning a step.
+    # Silenced for the chain only, not for the caller's process.
+    with warnings.catch_warnings():
+        warnings.filterwarnings(
+            "ignore", "invalid value encountered in scalar subtract", RuntimeWarning, "emcee"
+        )
+        if progress == "log":  # short periodic lines for a log file
+            for i, _ in enumerate(sampler.sample(start, iterations=steps), 1):
+                if i % 50 == 0 or i == steps:
+                    acc = float(np.mean(sampler.acceptance_fraction))
+                    print(f"posterior: step {i}/{steps}, acceptance {acc:.2f}", flush=True)
+        else:
+            sampler.run_mcmc(start, steps, progress=bool(progress))
 
 
 def _posterior_of(sampler, post: _LogPosterior, burn: int, timing_sd_s: float):

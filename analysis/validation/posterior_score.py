@@ -30,7 +30,7 @@ from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import level_heights
 from analysis.models.kinematic_fit import FitError
 from analysis.models.posterior import fcb_band, sample_kinematic_posterior
-from analysis.validation.truth_extract import fcb_truth_at_levels
+from analysis.validation.truth_extract import fcb_truth_at_levels, resolved_B_rows
 from silo_io.residence_table import ResidenceTable
 from silo_io.run_log import RunLog
 
@@ -85,11 +85,8 @@ def score_posterior(
 
 
 def _B_rows(post, log: RunLog, z_lo: float, z_hi: float) -> dict:
-    kin = log.summary.kinematic_B if log.summary is not None else None
-    z = np.asarray(kin.z_m if kin else (), float)
-    B = np.asarray(kin.B_m if kin else (), float)
-    se = np.asarray(kin.stderr_m if kin else (), float)
-    ok = np.isfinite(B) & np.isfinite(se) & (np.abs(B) > 2 * se) & (z >= z_lo) & (z <= z_hi)
+    z, B = resolved_B_rows(log)
+    ok = (z >= z_lo) & (z <= z_hi)
     rows = {"z_m": z[ok], "truth_m": B[ok], "lo_m": [], "hi_m": []}
     for zk in rows["z_m"]:
         iv = post.B_interval(float(zk), LEVEL)

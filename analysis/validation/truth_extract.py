@@ -79,18 +79,25 @@ def dilation_truth(log: RunLog) -> float:
     return float(np.mean(vals)) if vals else float("nan")
 
 
+def resolved_B_rows(log: RunLog, t_ratio: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """Heights [m] and B [m] of the summary's B(z) rows where the regression ``u = B dw/dx``
+    resolves B, ``|B| / stderr > t_ratio`` (empty without a summary)."""
+    if log.summary is None:
+        return np.zeros(0), np.zeros(0)
+    kin = log.summary.kinematic_B
+    z, B, se = (np.array(v, float) for v in (kin.z_m, kin.B_m, kin.stderr_m))
+    ok = np.isfinite(B) & np.isfinite(se) & (np.abs(B) > t_ratio * se)
+    return z[ok], B[ok]
+
+
 def B_truth(log: RunLog, t_ratio: float = 2.0) -> float:
     """The simulator's measured kinematic constant [m]: the median of its B(z) over the rows
     where the regression ``u = B dw/dx`` resolves B, ``|B| / stderr > t_ratio``. Rows of plug
     flow (a tall silo's upper part, where the channel fills the width) have ``u`` and
     ``dw/dx`` both near zero, so their B is noise about 0; counting them took the tall silo's
     median to about 1 mm while its converging zone measures 13-50 mm."""
-    if log.summary is None:
-        return float("nan")
-    B = np.array(log.summary.kinematic_B.B_m, float)
-    se = np.array(log.summary.kinematic_B.stderr_m, float)
-    ok = np.isfinite(B) & np.isfinite(se) & (np.abs(B) > t_ratio * se)
-    return float(np.median(B[ok])) if ok.any() else float("nan")
+    _, B = resolved_B_rows(log, t_ratio)
+    return float(np.median(B)) if len(B) else float("nan")
 
 
 def speed_profile_truth(log: RunLog, z_m: float, offsets_m) -> np.ndarray:
