@@ -113,6 +113,9 @@ class Material:
     #: every depth, > 0: ``mu_fb m g (1 - exp(-h / lambda))`` at depth ``h`` below the local
     #: free surface (dem.space.FrontBackFriction)
     front_back_janssen_length_m: float = 0.0
+    #: granular Bond number of the contact cohesion: every particle-particle contact attracts
+    #: with ``Bo m_mean g`` (dem.cohesion.Cohesion); 0: cohesionless [-]
+    cohesion_bond_number: float = 0.0
 
     @property
     def max_diameter_m(self) -> float:
@@ -415,6 +418,7 @@ def _read_material(m: Section) -> Material:
         rolling_resistance=m.get("rolling_resistance", float, 0.0, nonneg=True),
         front_back_friction=m.get("front_back_friction", float, 0.0, lo=0.0, hi=1.0),
         front_back_janssen_length_m=m.get("front_back_janssen_length_m", float, 0.0, nonneg=True),
+        cohesion_bond_number=m.get("cohesion_bond_number", float, 0.0, lo=0.0, hi=50.0),
         angular_damping_per_s=m.get("angular_damping_per_s", float, 0.0, nonneg=True),
         angle_of_repose_target_deg=m.get("angle_of_repose_target_deg", float, lo=0.0, hi=89.0),
         note=m.get("note", str, ""),

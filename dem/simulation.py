@@ -33,6 +33,7 @@ from silo_io.run_log import RunLogWriter
 from silo_io.summary import KinematicB, ReposeAngles, RunSummary
 
 from . import truth
+from .cohesion import Cohesion
 from .progress import Progress
 from .scenario import PACKING_FRACTION_ESTIMATE, Scenario
 from .space import (
@@ -108,9 +109,15 @@ class _Bodies:
         rec = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, 5)
         if self._index is None or len(self._index) != len(rec):
             ids = np.frombuffer(self._buf.int_buf(), dtype=np.uintp).astype(np.uint64)
-            pos = np.clip(np.searchsorted(self._sorted, ids), 0, len(self._sorted) - 1)
-            self._index = np.where(self._sorted[pos] == ids, self._order[pos], -1)
+            self._index = self.particles_of(ids)
         return self._index, rec
+
+    def particles_of(self, ids: np.ndarray) -> np.ndarray:
+        """Particle index of each pymunk body id (uint64), -1 for a body that is not one."""
+        if len(self._sorted) == 0:
+            return np.full(len(ids), -1, dtype=np.int64)
+        pos = np.clip(np.searchsorted(self._sorted, ids), 0, len(self._sorted) - 1)
+        return np.where(self._sorted[pos] == ids, self._order[pos], -1)
 
     def set_spin(self, omega: np.ndarray) -> None:
         self._spin_buf.set_float_buf(np.ascontiguousarray(omega, dtype=np.float64))
@@ -254,11 +261,13 @@ class Simulation:
         fb = FrontBackFriction(
             m, joints, np.array([b.mass for b in bodies]), radii[: len(bodies)], g.width_m
         )
+        cohesion = Cohesion(m, space)
         t = 0.0
         added = len(bodies)
         per_row = max(1, int(round(band / pitch))) if f.method == "concentric" else 0
         next_spawn = 0.0
         t_min = 0.5 * math.sqrt(2 * max(g.height_m, 0.1) / 9.81)  # at least a fall time
+        idx, rec = handle.read()
         while True:
             if f.method == "concentric" and added < n and t >= next_spawn:
                 k = min(per_row, n - added)
@@ -267,6 +276,8 @@ class Simulation:
                 )
                 added += k
                 next_spawn += k / f.pour_rate_particles_per_s
+                idx, rec = handle.read()  # the pour changed the native body order
+            cohesion.apply(handle.particles_of, idx, handle.alive)
             t0 = time.perf_counter()
             space.step(dt)
             self.timing["step_s"] += time.perf_counter() - t0
@@ -416,6 +427,7 @@ class Simulation:
         s = self.scenario
         d, dt = s.discharge, s.numerics.time_step_s
         st, space, handle, fb, tracers = self._open_discharge(log, settled, radii)
+        cohesion = Cohesion(s.material, space)
         frame_every = max(1, int(round(1.0 / (s.logging.frame_rate_hz * dt))))
         expected_out = max(1, st.n - _dead_zone_estimate(s, st.fill_height_m))
         feeder_done = 0.0
@@ -444,6 +456,11 @@ class Simulation:
                 or (t - last_exit >= d.stop_after_no_exit_s and t >= d.stop_after_no_exit_s)
             ):
                 break
+            if cohesion.on:
+                if stale:
+                    idx, rec = handle.read()
+                    stale = False
+                cohesion.apply(handle.particles_of, idx, handle.alive)
             t0 = time.perf_counter()
             space.step(dt)
             self.timing["step_s"] += time.perf_counter() - t0

@@ -154,3 +154,68 @@ def test_janssen_length_is_validated_and_reaches_the_run():
     with pytest.raises(ScenarioError, match=r"front_back_janssen_length_m: expected"):
         _material(front_back_janssen_length_m=-0.1)
     assert _material(front_back_janssen_length_m=0.1).material.front_back_janssen_length_m == 0.1
+
+
+def _hanging_pair(bond_number: float, under_wall: bool = False):
+    """A particle hanging under a pinned one (or under a static ceiling), just touching."""
+    import pymunk.batch as pb
+
+    from dem.cohesion import Cohesion
+
+    scen = _material(cohesion_bond_number=bond_number, polydispersity=0.0)
+    m = scen.material
+    r = m.diameter_m / 2
+    space = new_space(scen, 2)
+    overlap = 0.01 * r
+    if under_wall:
+        top = pymunk.Segment(space.static_body, (0.1, 1.0 + r), (0.3, 1.0 + r), 0.0)
+        space.add(top)
+        bodies = add_particles(space, m, np.array([[0.2, 1.0 - overlap]]), np.array([r]))
+    else:
+        bodies = add_particles(
+            space, m, np.array([[0.2, 1.0], [0.2, 1.0 - 2 * r + overlap]]), np.array([r, r])
+        )
+        space.add(pymunk.PivotJoint(space.static_body, bodies[0], (0.2, 1.0)))
+    ids = np.array([b.id for b in bodies], dtype=np.uint64)
+
+    def particle_of_id(query):
+        found = [int(np.nonzero(ids == q)[0][0]) if q in ids else -1 for q in query]
+        return np.array(found, dtype=np.int64)
+
+    buf = pb.Buffer()
+    cohesion = Cohesion(m, space)
+    for _ in range(500):
+        buf.clear()
+        pb.get_space_bodies(space, pb.BodyFields.BODY_ID, buf)
+        native = particle_of_id(np.frombuffer(buf.int_buf(), dtype=np.uintp).astype(np.uint64))
+        cohesion.apply(particle_of_id, native, np.ones(len(bodies), bool))
+        space.step(1e-3)
+    return bodies[-1], r, cohesion
+
+
+@pytest.mark.parametrize(("bond_number", "holds"), [(1.5, True), (0.5, False), (0.0, False)])
+def test_cohesion_holds_a_hanging_particle_when_the_bond_number_exceeds_one(bond_number, holds):
+    """Two equal particles in contact attract with Bo m g (dem.cohesion): the lower one
+    hangs from a pinned one for Bo > 1 and falls for Bo < 1 (force balance, 0.5 s)."""
+    body, r, cohesion = _hanging_pair(bond_number)
+    drop = (1.0 - 2 * r) - body.position.y
+    if holds:
+        assert abs(drop) < 0.05 * r and cohesion.contacts == 1
+    else:
+        # free fall from the moment the contact breaks: g t^2 / 2 over most of the 0.5 s
+        assert drop > 0.5 * 9.81 * 0.4**2
+
+
+def test_walls_are_not_cohesive():
+    """A particle touching a static ceiling falls even at Bo = 5: walls do not attract."""
+    body, r, cohesion = _hanging_pair(5.0, under_wall=True)
+    assert 1.0 - body.position.y > 0.5 * 9.81 * 0.4**2 and cohesion.contacts == 0
+
+
+def test_cohesion_bond_number_is_validated():
+    from dem.scenario import ScenarioError
+
+    with pytest.raises(
+        ScenarioError, match=r"cohesion_bond_number: expected a number in \[0.0, 50.0\]"
+    ):
+        _material(cohesion_bond_number=-1.0)
