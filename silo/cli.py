@@ -84,7 +84,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="show the traceback of an error instead of its one-line message",
     )
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
+    _add_run_command(sub)
+    _add_thesis_command(sub)
+    _add_validate_command(sub)
+    _add_regime_commands(sub)
+    sub.add_parser("scenarios", help="list the shipped scenarios")
+    return p
 
+
+def _add_run_command(sub) -> None:
     r = sub.add_parser(
         "run",
         help="simulate a scenario and write its MCAP log, residence-time table and summary",
@@ -133,6 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="replace a --out that already holds a run (refused otherwise)",
     )
 
+
+def _add_thesis_command(sub) -> None:
     th = sub.add_parser(
         "thesis",
         help="run the analyses on the thesis's own data and write the "
@@ -154,6 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
         "(emcee, 10-30 min a chain; chains cached in DIR/posterior): DIR/posterior.md",
     )
 
+
+def _add_validate_command(sub) -> None:
     v = sub.add_parser(
         "validate",
         help="repeated synthetic experiments of a scenario on Dask, "
@@ -190,6 +202,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="a running Dask scheduler (default: a LocalCluster, one worker per core)",
     )
     v.add_argument("--seed", type=_seed, default=None, metavar="N", help="first seed")
+    _add_measurement_options(v)
+    _add_validate_scope_options(v)
+    v.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _add_measurement_options(v) -> None:
+    """The measurement model and the methods' options of ``silo validate``."""
     v.add_argument(
         "--timing-sd",
         type=_nonnegative_float,
@@ -217,6 +236,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="also the Bayesian kinematic inversion and its coverage of the truth B(z) and "
         "FCB (an emcee chain a run: minutes each)",
     )
+
+
+def _add_validate_scope_options(v) -> None:
+    """Which scenarios ``silo validate`` runs, and where the combined scorecard goes."""
     v.add_argument(
         "--force",
         action="store_true",
@@ -241,11 +264,6 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="with --all: the combined markdown scorecard (e.g. docs/validation.md)",
     )
-    v.add_argument("--quiet", action="store_true", help="no progress bars")
-
-    _add_regime_commands(sub)
-    sub.add_parser("scenarios", help="list the shipped scenarios")
-    return p
 
 
 def _add_regime_commands(sub) -> None:

@@ -204,89 +204,102 @@ def fit_stream_tubes(
         False (noisy synthetic data can leave a flat valley the optimiser crawls along)
     """
     z = np.asarray(field.z_m, float)
-    K, J = len(z), int(n_tubes)
-    planar = geometry.coordinates == "cartesian"
+    J = int(n_tubes)
+    fan = _Fan(geometry, len(z))
     # finer tubes where the transit time changes fastest across the flow: at both edges of a
     # planar fan, at the outer edge of an axisymmetric one
     j = np.arange(J + 1) / J
-    psi_frac = (1 - np.cos(np.pi * j)) / 2 if planar else np.sin(np.pi * j / 2)
+    psi_frac = (1 - np.cos(np.pi * j)) / 2 if fan.planar else np.sin(np.pi * j / 2)
     dpsi = flux_total * np.diff(psi_frac)
     if B0_m is None:
         B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
-    L0 = _initial_lines(geometry, z, psi_frac, B0_m, flux_share)
-    lo_wall, hi_wall = geometry.wall_offsets_m if planar else (0.0, geometry.outer_wall_m)
-
-    # parameters: planar: left edge + log widths; axisymmetric: log areas (r^2 increments)
-    if planar:
-        x0 = np.concatenate(
-            [L0[:, :1], np.log(np.maximum(np.diff(L0, axis=1), 1e-9))], axis=1
-        ).ravel()
-    else:
-        x0 = np.log(np.maximum(np.diff(L0**2, axis=1), 1e-12)).ravel()
-
-    def lines_of(x):
-        x = x.reshape(K, -1)
-        if planar:
-            return np.concatenate(
-                [x[:, :1], x[:, :1] + np.cumsum(np.exp(x[:, 1:]), axis=1)], axis=1
-            )
-        return np.sqrt(np.concatenate([np.zeros((K, 1)), np.cumsum(np.exp(x), axis=1)], axis=1))
-
-    def middles(lines):
-        if planar:
-            return (lines[:, :-1] + lines[:, 1:]) / 2
-        return np.sqrt((lines[:, :-1] ** 2 + lines[:, 1:] ** 2) / 2)
-
-    def measured(points):
-        T = np.array([field.level_profile(k, points[k]) for k in range(K)])
-        if stationary_s is not None:
-            T = T - stationary_s(points, z[:, None] * np.ones_like(points))
-        return T
+    x0 = fan.parameters(_initial_lines(geometry, z, psi_frac, B0_m, flux_share))
 
     def model(lines):
         return tube_volumes(geometry, z, lines, psi_frac) / dpsi[None, :]
 
-    # each tube's flux-mean measured time, from five equal-flux samples across it (inside a
-    # tube the speed is uniform, so a flux maps linearly to an offset, or to r^2)
-    frac = (np.arange(5) + 0.5) / 5
-
-    def samples(lines):
-        a, b = lines[:, :-1, None], lines[:, 1:, None]
-        if planar:
-            pts = a + frac[None, None, :] * (b - a)
-        else:
-            pts = np.sqrt(a**2 + frac[None, None, :] * (b**2 - a**2))
-        return pts.reshape(K, -1)
-
     def tube_means(lines):
-        return measured(samples(lines)).reshape(K, J, len(frac)).mean(axis=2)
-
-    half = geometry.wall_offsets_m[1] - geometry.wall_offsets_m[0] if planar else geometry.radius_m
+        T = np.array([field.level_profile(k, p) for k, p in enumerate(fan.samples(lines))])
+        if stationary_s is not None:
+            pts = fan.samples(lines)
+            T = T - stationary_s(pts, z[:, None] * np.ones_like(pts))
+        return T.reshape(len(z), J, len(_TUBE_SAMPLES)).mean(axis=2)
 
     def resid(x):
-        lines = lines_of(x)
+        lines = fan.lines(x)
         T = tube_means(lines)
         # relative residuals: the long times of the outer tubes would otherwise dominate
         r = [((model(lines) - T) / np.maximum(np.abs(T), 1e-9)).ravel()]
-        if K > 2 and smoothing > 0:
-            # a weak curvature penalty, level to level, on every streamline (in silo widths)
-            # and on every tube's log-width (so on its log-speed): it settles the one
-            # direction per level the times leave free, and keeps speeds from zig-zagging
-            r.append(smoothing * (np.diff(lines, 2, axis=0) / half).ravel())
-            logA = np.log(np.maximum(_areas(geometry, lines), 1e-300))
-            r.append(smoothing * 0.1 * np.diff(logA, 2, axis=0).ravel())
-        over = np.concatenate(
-            [np.maximum(lines[:, -1] - hi_wall, 0.0), np.maximum(lo_wall - lines[:, 0], 0.0)]
-        )
-        return np.concatenate(r + [1e4 * over])
+        return np.concatenate(r + fan.penalties(lines, smoothing))
 
     res = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
     if res.status < 0:
         raise StreamTubeError(f"stream-tube fit failed: {res.message}")
     # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
-    lines = np.clip(lines_of(res.x), lo_wall, hi_wall)
+    lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
     A = _areas(geometry, lines)
-    mid = middles(lines)
+    mid = fan.middles(lines)
     return StreamTubeFit(
-        z, lines, dpsi, dpsi[None, :] / A, mid, model(lines), tube_means(lines), res, planar
+        z, lines, dpsi, dpsi[None, :] / A, mid, model(lines), tube_means(lines), res, fan.planar
     )
+
+
+#: where a tube's flux-mean measured time is sampled: five equal-flux points across it
+#: (inside a tube the speed is uniform, so a flux maps linearly to an offset, or to r^2)
+_TUBE_SAMPLES = (np.arange(5) + 0.5) / 5
+
+
+class _Fan:
+    """The fan's parametrisation on ``K`` levels: planar, each level's left edge and its
+    tubes' log widths; axisymmetric, the log increments of r^2 (tube areas)."""
+
+    def __init__(self, geometry, K: int):
+        self.geometry, self.K = geometry, K
+        self.planar = geometry.coordinates == "cartesian"
+        lo, hi = geometry.wall_offsets_m
+        self.lo_wall, self.hi_wall = (lo, hi) if self.planar else (0.0, geometry.outer_wall_m)
+        self.half_m = hi - lo if self.planar else geometry.radius_m
+
+    def parameters(self, lines: np.ndarray) -> np.ndarray:
+        if self.planar:
+            widths = np.log(np.maximum(np.diff(lines, axis=1), 1e-9))
+            return np.concatenate([lines[:, :1], widths], axis=1).ravel()
+        return np.log(np.maximum(np.diff(lines**2, axis=1), 1e-12)).ravel()
+
+    def lines(self, x: np.ndarray) -> np.ndarray:
+        x = x.reshape(self.K, -1)
+        if self.planar:
+            return np.concatenate(
+                [x[:, :1], x[:, :1] + np.cumsum(np.exp(x[:, 1:]), axis=1)], axis=1
+            )
+        zeros = np.zeros((self.K, 1))
+        return np.sqrt(np.concatenate([zeros, np.cumsum(np.exp(x), axis=1)], axis=1))
+
+    def middles(self, lines: np.ndarray) -> np.ndarray:
+        if self.planar:
+            return (lines[:, :-1] + lines[:, 1:]) / 2
+        return np.sqrt((lines[:, :-1] ** 2 + lines[:, 1:] ** 2) / 2)
+
+    def samples(self, lines: np.ndarray) -> np.ndarray:
+        a, b = lines[:, :-1, None], lines[:, 1:, None]
+        f = _TUBE_SAMPLES[None, None, :]
+        pts = a + f * (b - a) if self.planar else np.sqrt(a**2 + f * (b**2 - a**2))
+        return pts.reshape(self.K, -1)
+
+    def penalties(self, lines: np.ndarray, smoothing: float) -> list[np.ndarray]:
+        """Curvature penalties and the stiff wall penalty of the residual vector."""
+        r = []
+        if self.K > 2 and smoothing > 0:
+            # a weak curvature penalty, level to level, on every streamline (in silo widths)
+            # and on every tube's log-width (so on its log-speed): it settles the one
+            # direction per level the times leave free, and keeps speeds from zig-zagging
+            r.append(smoothing * (np.diff(lines, 2, axis=0) / self.half_m).ravel())
+            logA = np.log(np.maximum(_areas(self.geometry, lines), 1e-300))
+            r.append(smoothing * 0.1 * np.diff(logA, 2, axis=0).ravel())
+        over = np.concatenate(
+            [
+                np.maximum(lines[:, -1] - self.hi_wall, 0.0),
+                np.maximum(self.lo_wall - lines[:, 0], 0.0),
+            ]
+        )
+        return r + [1e4 * over]

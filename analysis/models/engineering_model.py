@@ -238,14 +238,9 @@ def predict(
         kw |= dict(paths=paths, surface=surface, B_height_m=B_height_m)
         return _expanded(predict(geometry, pairs[:, 0], pairs[:, 1], **kw), back.ravel())
     s0, z0 = s_all.copy(), z_all.copy()
-    if np.any(z0 <= 0) or np.any(z0 > fill_height_m * (1 + 1e-9)):
-        raise ValueError("z0_m: expected start heights inside the fill, 0 < z0 <= fill_height_m")
-    if B_m <= 0 or top_layer_m < 0:
-        raise ValueError(f"B_m > 0 and top_layer_m >= 0 expected, got {B_m}, {top_layer_m}")
-    n = len(s0)
-    H, crater = fill_height_m, Crater(geometry, repose_deg, fill_height_m)
-    tanb = crater.tan
-    eps = 1e-6 * H
+    _check_model_inputs(z0, fill_height_m, B_m, top_layer_m)
+    n, H, crater = len(s0), fill_height_m, Crater(geometry, repose_deg, fill_height_m)
+    tanb, eps = crater.tan, 1e-6 * fill_height_m
 
     def capture(s, z, V):
         if not surface:
@@ -257,21 +252,15 @@ def predict(
     grid = np.unique(np.concatenate([sol.t, np.linspace(sig_end, 1.0, 801)]))[::-1]
     Y = sol.sol(grid)
     caught, cap_s, cap_z, cap_V = _captures(sol, grid, Y, capture, z0, eps)
-    y = sol.y[:, -1]
-    # kinematic exits: the rest of the way from eps to the floor at the local speed
-    s_end, V_end = y[:n], y[n:]
-    z_end = np.maximum(sig_end**2 * z0, eps)
-    _, w_end = field(s_end, z_end)
-    exit_V = np.where(caught, np.nan, V_end + z_end / np.maximum(w_end, 1e-300))
+    exit_V = _exit_volumes(field, sol.y[:, -1], sig_end**2 * z0, eps, caught)
     # caught particles: roll to the axis, then down it
     if caught.any():
         axis = _AxisDescent(field, crater, H, eps, discharge.volume_end)
         for i in np.nonzero(caught)[0]:
             exit_V[i] = axis.exit_volume(cap_z[i] - tanb * abs(cap_s[i]), cap_V[i])
     t_exit = discharge.time_of(exit_V)
-    residence = np.where(np.isfinite(t_exit), t_exit, np.nan)
     out = Prediction(
-        residence_s=residence,
+        residence_s=np.where(np.isfinite(t_exit), t_exit, np.nan),
         caught=caught,
         caught_at_s=np.where(caught, discharge.time_of(np.nan_to_num(cap_V)), np.nan),
         exit_volume=exit_V,
@@ -281,6 +270,24 @@ def predict(
             Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n
         )
     return out
+
+
+def _check_model_inputs(z0: np.ndarray, fill_height_m: float, B_m: float, top_m: float) -> None:
+    if np.any(z0 <= 0) or np.any(z0 > fill_height_m * (1 + 1e-9)):
+        raise ValueError("z0_m: expected start heights inside the fill, 0 < z0 <= fill_height_m")
+    if B_m <= 0 or top_m < 0:
+        raise ValueError(f"B_m > 0 and top_layer_m >= 0 expected, got {B_m}, {top_m}")
+
+
+def _exit_volumes(field, y_end: np.ndarray, z_end, eps: float, caught) -> np.ndarray:
+    """Discharged volume at each kinematic exit (NaN for a caught particle): the paths end
+    at height ``z_end`` (state ``y_end`` = offsets, then volumes) and go the rest of the way
+    to the floor at the local speed."""
+    n = len(caught)
+    s_end, V_end = y_end[:n], y_end[n:]
+    z_end = np.maximum(z_end, eps)
+    _, w_end = field(s_end, z_end)
+    return np.where(caught, np.nan, V_end + z_end / np.maximum(w_end, 1e-300))
 
 
 def _kinematic_paths(geometry, field, s0, z0, eps: float, rtol: float, V_end: float):

@@ -137,13 +137,27 @@ def write_calibration_report(
     """
     import json
 
-    regs = [Regime.from_dict(r) for r in best.runs]
     cands = [Regime.from_dict(p.runs[0]) for p in full if p.runs]
     regime_figure(
         cands,
         out / "regime.png",
         labels=[f"trial {p.trial} (loss {p.loss:.2g})" for p in full if p.runs],
     )
+    lines = _calibration_header(cal, proxy, full, wall_s, missing)
+    lines += _best_point_lines(best)
+    lines += _full_stage_lines(full)
+    lines += _proxy_stage_lines(proxy)
+    (out / "calibration.md").write_text("\n".join(lines) + "\n")
+    (out / "calibration.json").write_text(
+        json.dumps(
+            _calibration_record(cal, proxy, full, best, wall_s, missing), indent=1, default=float
+        )
+    )
+    return out / "calibration.md"
+
+
+def _calibration_header(cal, proxy: list, full: list, wall_s: float, missing) -> list[str]:
+    """Title, stages, wall time and targets; the runs left out of a cache-only report."""
     lines = [
         f"# Calibration {cal.name}",
         "",
@@ -158,17 +172,21 @@ def write_calibration_report(
             for t in cal.targets
         ),
         "",
-        *(
-            [
-                f"**Report from the cache only** (`--cached-only`): {len(missing)} run(s) of "
-                f"this calibration were not made and are left out: "
-                + ", ".join(f"`{k}`" for k in missing)
-                + ".",
-                "",
-            ]
-            if missing
-            else []
-        ),
+    ]
+    if missing:
+        lines += [
+            f"**Report from the cache only** (`--cached-only`): {len(missing)} run(s) of "
+            f"this calibration were not made and are left out: "
+            + ", ".join(f"`{k}`" for k in missing)
+            + ".",
+            "",
+        ]
+    return lines
+
+
+def _best_point_lines(best) -> list[str]:
+    """The best point's parameters and loss, its regime table and its companions."""
+    lines = [
         "## Best point",
         "",
         f"Trial {best.trial}: "
@@ -180,11 +198,13 @@ def write_calibration_report(
         f"`best.toml`.",
         "",
     ]
-    lines += regime_table(regs)
-    lines += [
-        "",
-        _companion_line(best),
-        "",
+    lines += regime_table([Regime.from_dict(r) for r in best.runs])
+    return lines + ["", _companion_line(best), ""]
+
+
+def _full_stage_lines(full: list) -> list[str]:
+    """One row per full-stage candidate: loss, FCB error, B/d, repose, rate ratio, jams."""
+    lines = [
         "## Full-stage candidates",
         "",
         "| trial | parameters | loss (mean ± sd over seeds) | FCB error [tol] | B/d | "
@@ -201,10 +221,12 @@ def write_calibration_report(
             if rr
             else f"| {p.trial} | {_params(p.params)} | {_ms(p.losses)} | | | | | |"
         )
-    lines += [
-        "",
-        "![regime](regime.png)",
-        "",
+    return lines + ["", "![regime](regime.png)", ""]
+
+
+def _proxy_stage_lines(proxy: list) -> list[str]:
+    """One row per proxy trial: loss, displacement FCB half-widths, B/d, repose, jam."""
+    lines = [
         "## Proxy trials",
         "",
         "| trial | parameters | loss | FCB half-width [mm] | B/d | repose [deg] | jam |",
@@ -217,34 +239,29 @@ def write_calibration_report(
             f"| {p.trial} | {_params(p.params)} | {p.loss:.3g} | {fcb} | {_b(r):.2f} | "
             f"{_n(r['repose_deg'], '{:.1f}')} | {'yes' if r['jammed'] else 'no'} |"
         )
-    (out / "calibration.md").write_text("\n".join(lines) + "\n")
-    (out / "calibration.json").write_text(
-        json.dumps(
-            {
-                "calibration": cal.name,
-                "best": {
-                    "trial": best.trial,
-                    "params": best.params,
-                    "losses": best.losses,
-                    "runs": best.runs,
-                    "companions": best.companions,
-                },
-                "full": [
-                    {"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
-                    for p in full
-                ],
-                "proxy": [
-                    {"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
-                    for p in proxy
-                ],
-                "wall_s": wall_s,
-                "missing_runs": missing or [],
-            },
-            indent=1,
-            default=float,
-        )
-    )
-    return out / "calibration.md"
+    return lines
+
+
+def _calibration_record(cal, proxy: list, full: list, best, wall_s: float, missing) -> dict:
+    """Everything ``calibration.json`` keeps: the best point with its runs, every stage's points."""
+
+    def point(p) -> dict:
+        return {"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
+
+    return {
+        "calibration": cal.name,
+        "best": {
+            "trial": best.trial,
+            "params": best.params,
+            "losses": best.losses,
+            "runs": best.runs,
+            "companions": best.companions,
+        },
+        "full": [point(p) for p in full],
+        "proxy": [point(p) for p in proxy],
+        "wall_s": wall_s,
+        "missing_runs": missing or [],
+    }
 
 
 def _target_value(t) -> str:

@@ -60,10 +60,20 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     out_png = Path(out_png)
     fig, axes = plt.subplots(2, 2, figsize=(12, 10))
     top = max(float(np.max(log.particles[0]["z_m"] + log.particles[0]["radius_m"])) * 1.05, 0.05)
+    _settled_panel(axes[0, 0], log, top)
+    _flow_panel(fig, axes[0, 1], log, top)
+    _dead_zone_panel(axes[1, 0], log, top)
+    _discharge_panel(axes[1, 1], log)
+    fig.suptitle(f"{log.scenario.get('name', '')}, seed {log.seed}")
+    fig.tight_layout()
+    fig.savefig(out_png, dpi=110)
+    plt.close(fig)
+    return out_png
 
-    ax = axes[0, 0]
-    p0 = log.particles[0]
-    _disks(ax, p0, "0.8")
+
+def _settled_panel(ax, log: RunLog, top: float) -> None:
+    """The settled bed with the template's tracers."""
+    _disks(ax, log.particles[0], "0.8")
     tr = [t for t in log.tracers if t.get("id") is not None]
     ax.scatter(
         [t["x0_m"] for t in tr],
@@ -77,7 +87,9 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     ax.set_title("settled bed and tracer template")
     ax.legend(loc="upper right", fontsize=8)
 
-    ax = axes[0, 1]
+
+def _flow_panel(fig, ax, log: RunLog, top: float) -> None:
+    """A third of the way through the discharge: speed field and the three truth FCBs."""
     k = _mid_frame(log)
     p = log.particles[k]
     speed = np.hypot(p["vx_m_s"], p["vz_m_s"])
@@ -114,9 +126,10 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     ax.set_title(f"t = {p['t_s']:.1f} s: truth FCB by three definitions")
     ax.legend(loc="upper right", fontsize=8)
 
-    ax = axes[1, 0]
-    pl = log.particles[-1]
-    _disks(ax, pl, "0.6")
+
+def _dead_zone_panel(ax, log: RunLog, top: float) -> None:
+    """The final state with the measured angle of repose on each side."""
+    _disks(ax, log.particles[-1], "0.6")
     _outline(ax, log)
     s = log.summary
     g = log.geometry
@@ -139,7 +152,10 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     tgt = s.angle_of_repose_target_deg if s else None
     ax.set_title(f"final state: dead zone (target {tgt}\u00b0)" if tgt else "final state")
 
-    ax = axes[1, 1]
+
+def _discharge_panel(ax, log: RunLog) -> None:
+    """Particles out against time, with the summary's steady-rate fit."""
+    s = log.summary
     t = np.sort(log.exits["t_s"])
     ax.plot(t, np.arange(1, len(t) + 1), color="k", lw=1, label="particles out")
     if s and s.discharge_rate_particles_per_s and len(t) > 10:
@@ -160,12 +176,6 @@ def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
     ax.set_title("discharge record")
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
-
-    fig.suptitle(f"{log.scenario.get('name', '')}, seed {log.seed}")
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=110)
-    plt.close(fig)
-    return out_png
 
 
 def _mid_frame(log: RunLog) -> int:

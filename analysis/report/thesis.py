@@ -60,6 +60,15 @@ def _checks_section(rep: Report, bdc) -> None:
         "Each thesis summary recomputed from our transcription of its source table; "
         "cells beyond 2 % are explained in `docs/thesis_data.md`.",
     )
+    _check_table_3_4(rep, bdc)
+    _check_table_4_3(rep)
+    _check_table_8_1(rep, bdc)
+    _check_derived_tables(rep)
+    _check_pcb_volume(rep)
+
+
+def _check_table_3_4(rep: Report, bdc) -> None:
+    """Table 3.4 (ring statistics) recomputed from Table 3.3."""
     ref, ours = load_table_3_4(), ring_statistics(bdc, ddof=1)
     rows = compare_cells(ref, ours)
     off = [r for r in rows if not r["ok"]]
@@ -94,6 +103,9 @@ def _checks_section(rep: Report, bdc) -> None:
         ],
     )
 
+
+def _check_table_4_3(rep: Report) -> None:
+    """Table 4.3 recomputed from Table 4.2, with the bound rounding Table 4.2 can explain."""
     ours43, bound = recompute_table_4_3(load_table_4_2())
     rows = compare_cells(load_table_4_3(), ours43)
     rep.numbers["table_4_3"] = rows
@@ -120,6 +132,9 @@ def _checks_section(rep: Report, bdc) -> None:
         ],
     )
 
+
+def _check_table_8_1(rep: Report, bdc) -> None:
+    """Table 8.1 (mean residence time per ring) recomputed from Table 3.3."""
     rows = compare_cells(table_8_1_as_cells(load_table_8_1()), recompute_table_8_1(bdc))
     rep.numbers["table_8_1"] = rows
     off = [r for r in rows if not r["ok"]]
@@ -142,6 +157,9 @@ def _checks_section(rep: Report, bdc) -> None:
         ],
     )
 
+
+def _check_derived_tables(rep: Report) -> None:
+    """Tables 3.2 and 5.2, derived in the thesis from Tables 3.1 and 5.1."""
     for title, (printed, ours), scale in (
         ("Table 3.2 from Table 3.1", table_3_2_from_3_1(), 1000),
         ("Table 5.2 (k) from Table 5.1", table_5_2_from_5_1(), 1),
@@ -161,6 +179,10 @@ def _checks_section(rep: Report, bdc) -> None:
                 for r in rows
             ],
         )
+
+
+def _check_pcb_volume(rep: Report) -> None:
+    """Test PCB's remaining-volume polynomial, Eq. (6.3), against the thesis's text."""
     rows = pcb_volume_checks()
     rep.numbers["pcb_volume_checks"] = rows
     rep.md += ["**Test PCB's remaining-volume polynomial Eq. (6.3) against the text:**", ""]

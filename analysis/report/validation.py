@@ -112,7 +112,13 @@ def write_report(
 
 def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
     log = read_run(Path(run_dir) / "run.mcap", particles=False, fields=True)
-    table = score["table"]
+    _fcb_over_flow_figure(rep, log, score)
+    _velocity_profile_figure(rep, log, score.get("inverse", {}))
+    _residence_field_figure(rep, score["table"])
+
+
+def _fcb_over_flow_figure(rep: Report, log, score: dict) -> None:
+    """Run 1's truth FCBs and the inferred ones over the fully developed speed field."""
     axis = log.geometry["outlet_centre_m"]
     frames = [i for i in window_frames(log) if i < len(log.fields)]
     with rep.figure(
@@ -153,34 +159,43 @@ def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
         ax.set_xlabel("offset from the outlet axis [m]")
         ax.set_ylabel("z [m]")
         ax.legend(fontsize=7, loc="upper right")
-    inv = score.get("inverse", {})
-    if "speed_m_s" in inv and log.fields:
-        from analysis.validation.truth_extract import speed_profile_truth
 
-        half = log.geometry["width_m"]
-        x = np.linspace(-axis, half - axis, 200)
-        with rep.figure(
-            "velocity_profile.png",
-            f"Run 1: downward speed at z = "
-            f"{inv['z_profile_m']:.3f} m, the stream-tube fan's (one point per tube, "
-            "at its middle) against the simulator's time-averaged profile over the "
-            "fully developed window",
-            size=(7, 4),
-        ) as (fig, ax):
-            w = speed_profile_truth(log, inv["z_profile_m"], x)
-            ax.plot(x, w, "k-", lw=1.2, label="truth (coarse-grained field)")
-            if inv.get("degenerate"):
-                ax.set_ylim(0, 2.5 * float(np.max(w)))  # a degenerate tube would flatten the rest
-            ax.plot(
-                inv["mid_m"],
-                inv["speed_m_s"],
-                "o",
-                color="C3",
-                label=f"stream tubes (RMS {fmt(inv.get('speed_rel_rms'), '.2f')} of the peak)",
-            )
-            ax.set_xlabel("offset from the outlet axis [m]")
-            ax.set_ylabel("downward speed [m/s]")
-            ax.legend(fontsize=8)
+
+def _velocity_profile_figure(rep: Report, log, inv: dict) -> None:
+    """The stream-tube fan's speeds against the truth profile at one height (if fitted)."""
+    if "speed_m_s" not in inv or not log.fields:
+        return
+    from analysis.validation.truth_extract import speed_profile_truth
+
+    axis = log.geometry["outlet_centre_m"]
+    half = log.geometry["width_m"]
+    x = np.linspace(-axis, half - axis, 200)
+    with rep.figure(
+        "velocity_profile.png",
+        f"Run 1: downward speed at z = "
+        f"{inv['z_profile_m']:.3f} m, the stream-tube fan's (one point per tube, "
+        "at its middle) against the simulator's time-averaged profile over the "
+        "fully developed window",
+        size=(7, 4),
+    ) as (fig, ax):
+        w = speed_profile_truth(log, inv["z_profile_m"], x)
+        ax.plot(x, w, "k-", lw=1.2, label="truth (coarse-grained field)")
+        if inv.get("degenerate"):
+            ax.set_ylim(0, 2.5 * float(np.max(w)))  # a degenerate tube would flatten the rest
+        ax.plot(
+            inv["mid_m"],
+            inv["speed_m_s"],
+            "o",
+            color="C3",
+            label=f"stream tubes (RMS {fmt(inv.get('speed_rel_rms'), '.2f')} of the peak)",
+        )
+        ax.set_xlabel("offset from the outlet axis [m]")
+        ax.set_ylabel("downward speed [m/s]")
+        ax.legend(fontsize=8)
+
+
+def _residence_field_figure(rep: Report, table) -> None:
+    """The synthetic experiment's residence times against offset, one line a level."""
     with rep.figure(
         "residence_field.png",
         "Run 1: the synthetic experiment's residence times, level by level",
