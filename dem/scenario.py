@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from .schema import from_plain, key, key_reference, read_fields
 from .toml_section import ScenarioError, Section, parse_top
 
 #: Packing fraction of a settled bed (measured: 0.89-0.91 at 10 solver iterations, with mean
@@ -51,25 +52,31 @@ MIN_PARTICLES = 50
 # --------------------------------------------------------------------------- typed objects
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Hopper:
-    """Straight hopper walls from the outlet edges up to the vertical walls.
+    """Straight hopper walls from the outlet edges up to the vertical walls."""
 
-    half_angle_deg : hopper wall angle from the vertical [deg]
-    """
-
-    half_angle_deg: float
+    half_angle_deg: float = key("hopper wall angle from the vertical", unit="deg", lo=1.0, hi=80.0)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Geometry:
-    width_m: float
-    height_m: float
-    outlet_width_m: float
-    outlet_centre_m: float  #: x of the outlet centre line [m]
-    outlet_position: str  #: name given, or "custom"
-    wall_thickness_m: float
-    hopper: Hopper | None = None
+    width_m: float = key("silo width, wall to wall", unit="m", positive=True)
+    height_m: float = key("height of the vertical walls", unit="m", positive=True)
+    outlet_width_m: float = key("outlet width, at most width_m", unit="m", positive=True)
+    #: x of the outlet centre line [m] (resolved from outlet_position when not given)
+    outlet_centre_m: float | None = key(
+        "x of the outlet centre line from the left wall; given, it overrides outlet_position",
+        None,
+        unit="m",
+    )
+    outlet_position: str = key(
+        "outlet by name (SPEC section 2): `concentric`, `half-eccentric` (eccentricity 0.5) or "
+        "`fully-eccentric` (outlet edge at the left wall); `custom` when outlet_centre_m is given",
+        "concentric",
+    )
+    wall_thickness_m: float = key("wall thickness (drawing only)", 0.0, unit="m", nonneg=True)
+    hopper: Hopper | None = key("a `[geometry.hopper]` table: straight hopper walls", None)
 
     @property
     def outlet_left_m(self) -> float:
@@ -92,30 +99,62 @@ class Geometry:
         ]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Material:
-    shape: str  #: "disk" or "polygon"
-    polygon_sides: int
-    diameter_m: float  #: mean particle diameter [m]
-    polydispersity: float  #: half-width of the uniform diameter spread, fraction of the mean [-]
-    density_kg_m3: float  #: solid density [kg/m^3]; mass per unit depth = density * area
-    friction: float  #: particle-particle Coulomb coefficient [-]
-    wall_friction: float  #: particle-wall Coulomb coefficient [-]
-    restitution: float  #: [-]
-    rolling_resistance: float  #: rolling-resistance coefficient mu_r [-]
-    #: quasi-2-D friction against the front and back walls, as a force limit of
-    #: ``front_back_friction * m g`` on each particle's velocity (dem.space.add_front_back_friction) [-]
-    front_back_friction: float
-    angular_damping_per_s: float  #: [1/s]
-    angle_of_repose_target_deg: float  #: what the material is meant to give [deg]
-    note: str = ""
-    #: Janssen length of the front/back-wall friction [m]; 0: the limit is ``mu_fb m g`` at
-    #: every depth, > 0: ``mu_fb m g (1 - exp(-h / lambda))`` at depth ``h`` below the local
-    #: free surface (dem.space.FrontBackFriction)
-    front_back_janssen_length_m: float = 0.0
-    #: granular Bond number of the contact cohesion: every particle-particle contact attracts
-    #: with ``Bo m_mean g`` (dem.cohesion.Cohesion); 0: cohesionless [-]
-    cohesion_bond_number: float = 0.0
+    shape: str = key("particle shape", "disk", choices=("disk", "polygon"))
+    # checked for disks too: a typo must not wait for a shape
+    polygon_sides: int = key("sides of a regular-polygon particle", 6, lo=3, hi=12)
+    diameter_m: float = key(
+        "mean particle diameter (of the circumscribed disk for a polygon)", unit="m", positive=True
+    )
+    polydispersity: float = key(
+        "half-width of the uniform diameter spread, fraction of the mean", 0.0, lo=0.0, hi=0.9
+    )
+    density_kg_m3: float = key(
+        "solid density; mass per unit depth = density x area", unit="kg/m^3", positive=True
+    )
+    friction: float = key("particle-particle Coulomb coefficient", 0.5, nonneg=True)
+    wall_friction: float = key("particle-wall Coulomb coefficient", 0.2, nonneg=True)
+    restitution: float = key("coefficient of restitution", 0.1, lo=0.0, hi=1.0)
+    rolling_resistance: float = key(
+        "rolling-resistance coefficient mu_r, a torque-limited motor of mu_r R m g a particle "
+        "(dem.space.add_rolling_resistance)",
+        0.0,
+        nonneg=True,
+    )
+    front_back_friction: float = key(
+        "quasi-2-D friction against the front and back walls, a force limit of "
+        "front_back_friction x m g on each particle's velocity "
+        "(dem.space.add_front_back_friction)",
+        0.0,
+        lo=0.0,
+        hi=1.0,
+    )
+    front_back_janssen_length_m: float = key(
+        "Janssen length of the front/back friction: 0, the limit is mu_fb m g at every depth; "
+        "> 0, mu_fb m g (1 - exp(-h / lambda)) at depth h below the local free surface "
+        "(dem.space.FrontBackFriction)",
+        0.0,
+        unit="m",
+        nonneg=True,
+    )
+    cohesion_bond_number: float = key(
+        "granular Bond number of the contact cohesion: every particle-particle contact "
+        "attracts with Bo m_mean g (dem.cohesion.Cohesion); 0: cohesionless",
+        0.0,
+        lo=0.0,
+        hi=50.0,
+    )
+    angular_damping_per_s: float = key(
+        "angular damping, omega <- omega exp(-c dt) each step", 0.0, unit="1/s", nonneg=True
+    )
+    angle_of_repose_target_deg: float = key(
+        "the angle of repose the material is meant to give (reported beside the measured one)",
+        unit="deg",
+        lo=0.0,
+        hi=89.0,
+    )
+    note: str = key("where the material's values come from", "")
 
     @property
     def max_diameter_m(self) -> float:
@@ -143,14 +182,30 @@ class Material:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Filling:
-    method: str  #: "distributed" or "concentric"
-    fill_height_m: float | None
-    particle_count: int | None
-    settle_speed_m_per_s: float  #: settled when the rms particle speed falls below this [m/s]
-    settle_time_limit_s: float  #: [s]
-    pour_rate_particles_per_s: float  #: concentric pour only
+    method: str = key(
+        "`distributed` (a rain over the whole width, the thesis's reservoir board) or "
+        "`concentric` (a pour from a spout over the centre line)",
+        "distributed",
+        choices=("distributed", "concentric"),
+    )
+    fill_height_m: float | None = key(
+        "level fill height (exactly one of fill_height_m and particle_count)",
+        None,
+        unit="m",
+        positive=True,
+    )
+    particle_count: int | None = key("number of particles", None, positive=True)
+    settle_speed_m_per_s: float = key(
+        "settled when the rms particle speed falls below this", 0.005, unit="m/s", positive=True
+    )
+    settle_time_limit_s: float = key(
+        "longest settling (then the run goes on with a warning)", 6.0, unit="s", positive=True
+    )
+    pour_rate_particles_per_s: float = key(
+        "pour rate of a concentric fill", 500.0, unit="1/s", positive=True
+    )
 
     def count_for(self, geometry: Geometry, material: Material) -> int:
         """Particles needed for the fill height (or the count given)."""
@@ -181,11 +236,23 @@ class Tracer:
         return f"L{self.level}T{self.number:02d}"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TracerTemplate:
-    kind: str  #: "thesis" or "user"
-    levels_m: tuple[float, ...]
-    offsets_m: tuple[float, ...]  #: signed offsets from the silo centre line [m]
+    kind: str = key(
+        "`thesis` (§3.2.3's template scaled to the fill and the silo) or `user`",
+        "thesis",
+        choices=("thesis", "user"),
+        toml="template",
+    )
+    levels_m: tuple[float, ...] = key(
+        "marker levels above the floor (`user` template only)", (), unit="m", nonneg=True
+    )
+    offsets_m: tuple[float, ...] = key(
+        "signed marker offsets from the silo centre line; all >= 0 are mirrored to both sides "
+        "(`user` template only)",
+        (),
+        unit="m",
+    )
 
     def tracers(self, geometry: Geometry) -> tuple[Tracer, ...]:
         mags = sorted({round(abs(o), 12) for o in self.offsets_m})
@@ -197,54 +264,72 @@ class TracerTemplate:
         return tuple(out)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Feeder:
     """A controlled discharge rate, piecewise linear in time since opening."""
 
-    times_s: tuple[float, ...]
-    rate_m2_per_s: tuple[float, ...]  #: bulk-solid area per unit depth per second [m^2/s]
-    source: str = ""
+    times_s: tuple[float, ...] = key(
+        "times since opening, strictly increasing", unit="s", nonneg=True
+    )
+    rate_m2_per_s: tuple[float, ...] = key(
+        "bulk-solid area per unit depth per second, one per time", unit="m^2/s", nonneg=True
+    )
+    source: str = key("where the feeder's rates come from", "")
 
     def rate_at(self, t_s: float) -> float:
         """Feeder rate at ``t_s`` [s] since opening [m^2/s]; constant beyond the table's ends."""
         return float(np.interp(t_s, self.times_s, self.rate_m2_per_s))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Discharge:
-    stop_after_no_exit_s: float  #: flow has stopped when nothing left for this long [s]
-    time_limit_s: float  #: [s]
-    feeder: Feeder | None = None
+    stop_after_no_exit_s: float = key(
+        "the flow has stopped when nothing left for this long", 2.0, unit="s", positive=True
+    )
+    time_limit_s: float = key("longest discharge", 120.0, unit="s", positive=True)
+    feeder: Feeder | None = key(
+        "a `[discharge.feeder]` table: a controlled rate instead of free discharge", None
+    )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Logging:
-    frame_rate_hz: float
-    particles: bool
-    fields: bool
-    field_cell_m: float  #: coarse-graining cell size [m]; 0 -> two mean diameters
+    frame_rate_hz: float = key("truth frames per simulated second", 10.0, unit="Hz", positive=True)
+    particles: bool = key("log every particle in every frame", True)
+    fields: bool = key("log the coarse-grained fields in every frame", True)
+    field_cell_m: float = key(
+        "coarse-graining cell size; 0: two mean diameters", 0.0, unit="m", nonneg=True
+    )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Numerics:
-    time_step_s: float
-    solver_iterations: int
-    collision_slop_m: float  #: 0 -> 1 % of the mean diameter
-    seed: int
+    time_step_s: float = key("time step", 1e-3, unit="s", positive=True)
+    solver_iterations: int = key("pymunk's contact-solver iterations a step", 10, positive=True)
+    collision_slop_m: float = key(
+        "pymunk's collision slop; 0: 1 % of the mean diameter", 0.0, unit="m", nonneg=True
+    )
+    seed: int = key("random seed of the fill and the tracer draw", 1, nonneg=True)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Scenario:
-    name: str
-    description: str
+    name: str = key("scenario name (file names, the log's title): one printable line")
+    description: str = key("one line on what the scenario is for", "")
     geometry: Geometry
     material: Material
     filling: Filling
-    tracers: TracerTemplate
-    discharge: Discharge
-    logging: Logging
-    numerics: Numerics
+    tracers: TracerTemplate = TracerTemplate()
+    discharge: Discharge = Discharge()
+    logging: Logging = Logging()
+    numerics: Numerics = Numerics()
     source: str = ""  #: the file it was read from
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Scenario:
+        """The scenario from :meth:`to_dict`'s output (e.g. the resolved scenario a log
+        stores); keys added since the log was written take their defaults."""
+        return from_plain(cls, data)
 
     def with_seed(self, seed: int) -> Scenario:
         return dataclasses.replace(self, numerics=dataclasses.replace(self.numerics, seed=seed))
@@ -331,65 +416,57 @@ def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
     top = parse_top(text, where)
 
     s = top.sub("scenario") or top.fail("scenario", "missing table")
-    name = s.get("name", str)
+    head = read_fields(Scenario, s)
     # a name becomes file names (silo.outdir.slug) and the log's title: one printable line
     # with a letter or digit
+    name = head["name"]
     if not any(c.isalnum() for c in name) or any(not c.isprintable() for c in name):
         s.fail("name", f"expected a name with letters or digits on one line, got {name!r}")
-    description = s.get("description", str, "")
     s.done()
 
-    geometry = _read_geometry(top.sub("geometry") or top.fail("geometry", "missing table"))
-    material = _read_material(top.sub("material") or top.fail("material", "missing table"))
-    filling = _read_filling(top.sub("filling") or top.fail("filling", "missing table"))
-    tracers = _read_tracers(top.sub("tracers"), where)
-    discharge = _read_discharge(top.sub("discharge"), where)
-    logging = _read_logging(top.sub("logging"), where)
-    numerics = _read_numerics(top.sub("numerics"), where)
-    top.done()
-
     scen = Scenario(
-        name,
-        description,
-        geometry,
-        material,
-        filling,
-        tracers,
-        discharge,
-        logging,
-        numerics,
+        **head,
+        geometry=_read_geometry(top.sub("geometry") or top.fail("geometry", "missing table")),
+        material=_read_simple(
+            Material, top.sub("material") or top.fail("material", "missing table")
+        ),
+        filling=_read_filling(top.sub("filling") or top.fail("filling", "missing table")),
+        tracers=_read_tracers(top.sub("tracers"), where),
+        discharge=_read_discharge(top.sub("discharge"), where),
+        logging=_read_simple(Logging, top.sub("logging") or Section(where, "logging", {})),
+        numerics=_read_simple(Numerics, top.sub("numerics") or Section(where, "numerics", {})),
         source=where,
     )
+    top.done()
     return _resolve_and_check(scen, where)
 
 
+def _read_simple(cls, sec: Section):
+    """A section whose keys need no check across keys: read, refuse unknown keys, build."""
+    values = read_fields(cls, sec)
+    sec.done()
+    return cls(**values)
+
+
 def _read_geometry(g: Section) -> Geometry:
-    width = g.get("width_m", float, positive=True)
-    height = g.get("height_m", float, positive=True)
-    outlet_w = g.get("outlet_width_m", float, positive=True)
-    pos = g.get("outlet_position", str, "concentric")
-    centre = g.get("outlet_centre_m", float, None)
-    if centre is None:
+    v = read_fields(Geometry, g)
+    g.done()
+    width, outlet_w, pos = v["width_m"], v["outlet_width_m"], v["outlet_position"]
+    if v["outlet_centre_m"] is None:
         if pos not in OUTLET_POSITIONS:
             g.fail(
                 "outlet_position",
                 f"expected one of {', '.join(OUTLET_POSITIONS)} "
                 f"(or give outlet_centre_m), got {pos!r}",
             )
-        centre = {
+        v["outlet_centre_m"] = {
             "concentric": width / 2,
             "half-eccentric": width / 4 + outlet_w / 4,
             "fully-eccentric": outlet_w / 2,
         }[pos]
     else:
-        pos = "custom"
-    wall = g.get("wall_thickness_m", float, 0.0, nonneg=True)
-    hop = g.sub("hopper")
-    hopper = None
-    if hop is not None:
-        hopper = Hopper(hop.get("half_angle_deg", float, lo=1.0, hi=80.0))
-        hop.done()
-    g.done()
+        v["outlet_position"] = "custom"
+    centre = v["outlet_centre_m"]
     if outlet_w > width:
         g.fail("outlet_width_m", f"expected at most width_m = {width} m, got {outlet_w} m")
     if centre - outlet_w / 2 < -1e-12 or centre + outlet_w / 2 > width + 1e-12:
@@ -398,116 +475,85 @@ def _read_geometry(g: Section) -> Geometry:
             f"expected the outlet [{centre - outlet_w / 2:.4g}, "
             f"{centre + outlet_w / 2:.4g}] m inside the floor [0, {width}] m",
         )
-    return Geometry(width, height, outlet_w, centre, pos, wall, hopper)
-
-
-def _read_material(m: Section) -> Material:
-    shape = m.get("shape", str, "disk", choices=("disk", "polygon"))
-    sides = m.get("polygon_sides", int, 6)
-    if not 3 <= sides <= 12:  # checked for disks too: a typo must not wait for a shape
-        m.fail("polygon_sides", f"expected an integer in [3, 12], got {sides}")
-    mat = Material(
-        shape=shape,
-        polygon_sides=sides,
-        diameter_m=m.get("diameter_m", float, positive=True),
-        polydispersity=m.get("polydispersity", float, 0.0, lo=0.0, hi=0.9),
-        density_kg_m3=m.get("density_kg_m3", float, positive=True),
-        friction=m.get("friction", float, 0.5, nonneg=True),
-        wall_friction=m.get("wall_friction", float, 0.2, nonneg=True),
-        restitution=m.get("restitution", float, 0.1, lo=0.0, hi=1.0),
-        rolling_resistance=m.get("rolling_resistance", float, 0.0, nonneg=True),
-        front_back_friction=m.get("front_back_friction", float, 0.0, lo=0.0, hi=1.0),
-        front_back_janssen_length_m=m.get("front_back_janssen_length_m", float, 0.0, nonneg=True),
-        cohesion_bond_number=m.get("cohesion_bond_number", float, 0.0, lo=0.0, hi=50.0),
-        angular_damping_per_s=m.get("angular_damping_per_s", float, 0.0, nonneg=True),
-        angle_of_repose_target_deg=m.get("angle_of_repose_target_deg", float, lo=0.0, hi=89.0),
-        note=m.get("note", str, ""),
-    )
-    m.done()
-    return mat
+    return Geometry(**v)
 
 
 def _read_filling(f: Section) -> Filling:
-    method = f.get("method", str, "distributed", choices=("distributed", "concentric"))
-    height = f.get("fill_height_m", float, None, positive=True)
-    count = f.get("particle_count", int, None, positive=True)
-    if (height is None) == (count is None):
+    v = read_fields(Filling, f)
+    if (v["fill_height_m"] is None) == (v["particle_count"] is None):
         f.fail("fill_height_m", "expected exactly one of fill_height_m or particle_count")
-    fill = Filling(
-        method=method,
-        fill_height_m=height,
-        particle_count=count,
-        settle_speed_m_per_s=f.get("settle_speed_m_per_s", float, 0.005, positive=True),
-        settle_time_limit_s=f.get("settle_time_limit_s", float, 6.0, positive=True),
-        pour_rate_particles_per_s=f.get("pour_rate_particles_per_s", float, 500.0, positive=True),
-    )
     f.done()
-    return fill
+    return Filling(**v)
 
 
 def _read_tracers(t: Section | None, where: str) -> TracerTemplate:
     if t is None:
-        return TracerTemplate("thesis", (), ())
-    kind = t.get("template", str, "thesis", choices=("thesis", "user"))
-    if kind == "user":
-        levels = t.numbers("levels_m", nonneg=True)
-        offsets = t.numbers("offsets_m")
+        return TracerTemplate()
+    v = read_fields(TracerTemplate, t, only=("kind",))
+    if v["kind"] == "user":
+        for name in ("levels_m", "offsets_m"):
+            if name not in t.table:
+                t.fail(name, "missing; expected a list of numbers")
+        v |= read_fields(TracerTemplate, t, only=("levels_m", "offsets_m"))
+        offsets = v["offsets_m"]
         if all(o >= 0 for o in offsets):  # mirror a half template to both sides
             offsets = tuple(sorted({-o for o in offsets} | set(offsets)))
         if len(set(offsets)) != len(offsets):
             t.fail("offsets_m", "expected distinct offsets")
-    else:
-        levels, offsets = (), ()
+        v["offsets_m"] = offsets
     t.done()
-    return TracerTemplate(kind, levels, offsets)
+    return TracerTemplate(**v)
 
 
 def _read_discharge(d: Section | None, where: str) -> Discharge:
     if d is None:
         d = Section(where, "discharge", {})
-    stop = d.get("stop_after_no_exit_s", float, 2.0, positive=True)
-    limit = d.get("time_limit_s", float, 120.0, positive=True)
+    v = read_fields(Discharge, d)
     fd = d.sub("feeder")
-    feeder = None
     if fd is not None:
-        times = fd.numbers("times_s", nonneg=True)
-        rates = fd.numbers("rate_m2_per_s", nonneg=True)
+        fv = read_fields(Feeder, fd)
+        times, rates = fv["times_s"], fv["rate_m2_per_s"]
         if len(times) != len(rates):
             fd.fail(
                 "rate_m2_per_s", f"expected {len(times)} values (one per times_s), got {len(rates)}"
             )
         if any(b <= a for a, b in zip(times, times[1:])):
             fd.fail("times_s", "expected strictly increasing times")
-        feeder = Feeder(times, rates, fd.get("source", str, ""))
         fd.done()
+        v["feeder"] = Feeder(**fv)
     d.done()
-    return Discharge(stop, limit, feeder)
+    return Discharge(**v)
 
 
-def _read_logging(lg: Section | None, where: str) -> Logging:
-    if lg is None:
-        lg = Section(where, "logging", {})
-    out = Logging(
-        frame_rate_hz=lg.get("frame_rate_hz", float, 10.0, positive=True),
-        particles=lg.get("particles", bool, True),
-        fields=lg.get("fields", bool, True),
-        field_cell_m=lg.get("field_cell_m", float, 0.0, nonneg=True),
-    )
-    lg.done()
-    return out
+#: The scenario file's sections and the objects they become (the key reference's order).
+SECTIONS = (
+    ("scenario", Scenario),
+    ("geometry", Geometry),
+    ("geometry.hopper", Hopper),
+    ("material", Material),
+    ("filling", Filling),
+    ("tracers", TracerTemplate),
+    ("discharge", Discharge),
+    ("discharge.feeder", Feeder),
+    ("logging", Logging),
+    ("numerics", Numerics),
+)
 
 
-def _read_numerics(n: Section | None, where: str) -> Numerics:
-    if n is None:
-        n = Section(where, "numerics", {})
-    out = Numerics(
-        time_step_s=n.get("time_step_s", float, 1e-3, positive=True),
-        solver_iterations=n.get("solver_iterations", int, 10, positive=True),
-        collision_slop_m=n.get("collision_slop_m", float, 0.0, nonneg=True),
-        seed=n.get("seed", int, 1, nonneg=True),
-    )
-    n.done()
-    return out
+def scenario_key_reference() -> str:
+    """Markdown reference of every scenario key (``docs/scenario_keys.md``,
+    ``silo scenarios --keys``), from the one declaration of each (:mod:`dem.schema`)."""
+    lines = [
+        "# Scenario keys",
+        "",
+        "Every key of a scenario TOML file, from its one declaration in `dem/scenario.py`",
+        "(`dem.schema`): type, default, SI unit, limits and meaning. Written by",
+        "`silo scenarios --keys`; `tests/unit/test_scenario.py` checks this page is current.",
+        "Checks across keys (outlet against particle size, fill against wall height, the",
+        "tracer template against the fill) are in `dem.scenario._resolve_and_check`.",
+        "",
+    ]
+    return "\n".join(lines + key_reference(list(SECTIONS)))
 
 
 def _hopper_dead_area(g: Geometry, up_to_m: float) -> float:
@@ -596,9 +642,9 @@ def _resolved_tracers(s: Scenario, fill_h: float, fail) -> TracerTemplate:
     tr = s.tracers
     if tr.kind == "thesis":
         tr = TracerTemplate(
-            "thesis",
-            tuple(round(fr * fill_h, 9) for fr in THESIS_LEVEL_FRACTIONS),
-            tuple(
+            kind="thesis",
+            levels_m=tuple(round(fr * fill_h, 9) for fr in THESIS_LEVEL_FRACTIONS),
+            offsets_m=tuple(
                 sorted(
                     {
                         round(sgn * fr * g.width_m / 2, 9)

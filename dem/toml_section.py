@@ -60,7 +60,7 @@ class Section:
             if nonneg and value < 0:
                 self.fail(key, f"expected a number >= 0, got {value!r}")
             if lo is not None and value < lo or hi is not None and value > hi:
-                self.fail(key, f"expected a number in [{lo}, {hi}], got {value!r}")
+                self.fail(key, f"expected {_kind_name(kind)} in [{lo}, {hi}], got {value!r}")
         if choices is not None and value not in choices:
             self.fail(key, f"expected one of {', '.join(map(repr, choices))}, got {value!r}")
         return value

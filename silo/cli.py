@@ -88,7 +88,13 @@ def build_parser() -> argparse.ArgumentParser:
     _add_thesis_command(sub)
     _add_validate_command(sub)
     _add_regime_commands(sub)
-    sub.add_parser("scenarios", help="list the shipped scenarios")
+    sc = sub.add_parser(
+        "scenarios",
+        help="list the shipped scenarios (--keys: every scenario key)",
+        description="List the shipped scenarios, or with --keys print the reference of every "
+        "scenario key (type, default, SI unit, limits, meaning; docs/scenario_keys.md).",
+    )
+    sc.add_argument("--keys", action="store_true", help="print every scenario key, in markdown")
     return p
 
 
@@ -366,7 +372,7 @@ def _dispatch(args) -> int:
         if args.command == "run":
             return cmd_run(args)
         if args.command == "scenarios":
-            return cmd_scenarios()
+            return cmd_scenarios(args.keys)
         if args.command == "thesis":
             from analysis.report.thesis import run_thesis_report
 
@@ -546,9 +552,12 @@ def cmd_inspect(args) -> int:
     return 1 if info["integrity"] in ("corrupted", "empty") else 0
 
 
-def cmd_scenarios() -> int:
-    from dem.scenario import builtin_names, load_builtin
+def cmd_scenarios(keys: bool = False) -> int:
+    from dem.scenario import builtin_names, load_builtin, scenario_key_reference
 
+    if keys:
+        print(scenario_key_reference())
+        return 0
     for name in builtin_names():
         print(f"{name:28s} {load_builtin(name).description}")
     return 0

@@ -196,3 +196,66 @@ def test_hopper_tracer_behind_wall():
     text = _with("geometry", "hopper", None) + "\n[geometry.hopper]\nhalf_angle_deg = 20.0\n"
     # the default template has tracers near the walls at the lowest level: behind a 20 deg hopper
     assert "lies behind a hopper wall" in _error(text)
+
+
+def test_key_reference_page_is_current():
+    """docs/scenario_keys.md is what `silo scenarios --keys` prints from the one declaration
+    of each key (dem.schema): rewrite it with that command when a key changes."""
+    from pathlib import Path
+
+    from dem.scenario import scenario_key_reference
+
+    page = Path(__file__).parents[2] / "docs" / "scenario_keys.md"
+    assert page.read_text() == scenario_key_reference() + "\n"
+
+
+def test_every_key_read_is_declared_and_documented():
+    """Each key a shipped scenario uses has a row in the reference (one declaration: a key
+    read but not declared would be missing from the page)."""
+    import tomllib
+
+    from dem.scenario import scenario_key_reference
+
+    page = scenario_key_reference()
+    for name in builtin_names():
+        doc = tomllib.loads(builtin_text(name))
+        for section, table in doc.items():
+            for k, v in table.items():
+                if not isinstance(v, dict):
+                    assert f"| `{k}` |" in page, f"{name}: [{section}].{k} not in the reference"
+
+
+def test_resolved_scenario_round_trips_through_json_and_a_log(tiny_run):
+    """Scenario -> JSON -> Scenario is the identity for every shipped scenario, and the
+    resolved scenario a run log stores reads back as the scenario that ran."""
+    import json
+
+    from dem.scenario import Scenario, load_builtin
+    from silo_io.run_log import read_run
+
+    for name in builtin_names():
+        s = load_builtin(name)
+        assert Scenario.from_dict(json.loads(s.to_json())) == s, name
+    out, status = tiny_run
+    assert status == 0
+    stored = read_run(out / "run.mcap", particles=False, fields=False).scenario
+    assert Scenario.from_dict(stored) == load_builtin("tiny").with_seed(stored["numerics"]["seed"])
+
+
+def test_keys_default_and_limits_come_from_one_declaration():
+    """The dataclass default is the TOML default, and a field's limit is what the reader
+    enforces (here: friction's default 0.5 and cohesion's upper limit 50)."""
+    import dataclasses
+
+    from dem.scenario import Material
+
+    fields = {f.name: f for f in dataclasses.fields(Material)}
+    assert fields["friction"].default == 0.5
+    assert load_scenario_text_without("friction").material.friction == 0.5
+    assert fields["cohesion_bond_number"].metadata["key"].hi == 50.0
+    msg = _error(_with("material", "cohesion_bond_number", "50.5"))
+    assert "[material].cohesion_bond_number: expected a number in [0.0, 50.0], got 50.5" in msg
+
+
+def load_scenario_text_without(key: str):
+    return parse_scenario(_with("material", key, None), where="s.toml")
