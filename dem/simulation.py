@@ -30,7 +30,7 @@ from scipy.spatial import cKDTree
 from silo_io import mcap_contract as C
 from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
 from silo_io.run_log import RunLogWriter
-from silo_io.summary import KinematicB, ReposeAngles, RunSummary
+from silo_io.summary import KinematicB, RunSummary
 
 from . import truth
 from .cohesion import Cohesion
@@ -581,19 +581,23 @@ class Simulation:
         if st.phi0 is None:
             st.phi0 = truth.initial_packing_fraction(fields)
         phi0 = st.phi0
-        st.mean_fields.append({k: fields[k] for k in ("vx", "vz", "packing_fraction")})
+        st.mean_fields.append(
+            {"vx": fields.vx, "vz": fields.vz, "packing_fraction": fields.packing_fraction}
+        )
         n_out = int(np.isfinite(exit_t).sum())
         st.frame_discharged.append(
             {"t_s": t, "discharged": n_out, "discharged_area_m2": st.discharged_area_m2}
         )
         if s.logging.fields:
-            log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields))
+            log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields.grids()))
         fcb = truth.fcb_truth(grid, fields, g.outlet_centre_m, m.diameter_m)
-        log.write_json(C.TOPIC_FCB, t, {"t_s": t, "z_m": grid.z_centres, "definitions": fcb})
+        log.write_json(
+            C.TOPIC_FCB, t, {"t_s": t, "z_m": grid.z_centres, "definitions": fcb.to_dict()}
+        )
         xs, zs = truth.surface_profile(x, z, r_eq[p], g.width_m, m.diameter_m)
         log.write_json(C.TOPIC_SURFACE, t, {"t_s": t, "x_m": xs, "z_m": zs})
         dil = truth.dilation(fields, phi0, m.diameter_m)
-        log.write_json(C.TOPIC_DILATION, t, {"t_s": t, **dil})
+        log.write_json(C.TOPIC_DILATION, t, {"t_s": t, **dataclasses.asdict(dil)})
         ke = 0.5 * float(np.sum(m.density_kg_m3 * np.pi * r_eq[p] ** 2 * (vx**2 + vz**2)))
         log.write_json(
             C.TOPIC_DISCHARGE,
@@ -628,7 +632,7 @@ class Simulation:
         # B(z) from the velocity field averaged over the steady part (10-80 % of the exits).
         fd = np.array([f["discharged"] for f in frame_discharged])
         steady = (fd >= 0.1 * n_out) & (fd <= 0.8 * n_out)
-        kin = {"z_m": [], "B_m": [], "stderr_m": [], "cells": []}
+        kin = KinematicB()
         if steady.sum() >= 2:
             sel = [mean_fields[i] for i in np.nonzero(steady)[0]]
             pf = np.mean([f["packing_fraction"] for f in sel], axis=0)
@@ -636,7 +640,10 @@ class Simulation:
             with np.errstate(invalid="ignore"):
                 vxm = np.nansum([f["vx"] * f["packing_fraction"] for f in sel], axis=0) / w_.sum(0)
                 vzm = np.nansum([f["vz"] * f["packing_fraction"] for f in sel], axis=0) / w_.sum(0)
-            kin = truth.kinematic_constant(grid, vxm, vzm, pf, m.diameter_m)
+            prof = truth.kinematic_constant(grid, vxm, vzm, pf, m.diameter_m)
+            kin = KinematicB(
+                **{k: tuple(np.asarray(v).tolist()) for k, v in dataclasses.asdict(prof).items()}
+            )
         mean_area = float(np.mean(areas))
         summary = RunSummary(
             scenario=s.name,
@@ -646,19 +653,19 @@ class Simulation:
             particles_remaining=int(live.sum()),
             discharge_time_s=float(out_t.max()) if n_out else 0.0,
             simulated_time_s=t,
-            discharge_rate_particles_per_s=rate["rate_per_s"],
-            discharge_rate_m2_per_s=rate["rate_per_s"] * mean_area,
-            discharge_rate_r2=rate["r2"],
-            angle_of_repose_deg=repose["mean_deg"],
+            discharge_rate_particles_per_s=rate.rate_per_s,
+            discharge_rate_m2_per_s=rate.rate_per_s * mean_area,
+            discharge_rate_r2=rate.r2,
+            angle_of_repose_deg=repose.mean_deg,
             angle_of_repose_target_deg=m.angle_of_repose_target_deg,
-            angle_of_repose=ReposeAngles(**repose),
+            angle_of_repose=repose,
             remaining_area_fraction=float(areas[p].sum() / areas.sum()),
             fill_height_m=fill_height,
             settle_time_s=self.settle_time_s,
             settle_rms_speed_m_per_s=self.settle_rms_m_per_s,
             settled=bool(self.settle_rms_m_per_s < s.filling.settle_speed_m_per_s),
             packing_fraction_initial=phi0,
-            kinematic_B=KinematicB(**{k: tuple(np.asarray(v).tolist()) for k, v in kin.items()}),
+            kinematic_B=kin,
             sim_steps=self.timing["steps"],
             fill_wall_time_s=self.timing["fill_s"],
             discharge_wall_time_s=self.timing["discharge_s"],

@@ -36,11 +36,14 @@ Angle of repose
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats
+
+from silo_io.summary import ReposeAngles
 
 OCCUPIED_FRACTION = 0.25
 RELATIVE_SPEED_FRACTION = 0.01
@@ -84,13 +87,110 @@ class CellGrid:
         return i * self.nx + j, ok
 
 
-def coarse_grain(grid: CellGrid, x, z, vx, vz, radius, displaced=None) -> dict[str, np.ndarray]:
-    """Coarse-grained fields on ``grid``, arrays of shape (nz, nx), row 0 at the floor.
+@dataclass(frozen=True)
+class CellFields:
+    """Coarse-grained fields on a :class:`CellGrid`, arrays of shape (nz, nx), row 0 at the
+    floor (:func:`coarse_grain`).
 
-    Returns ``vx``, ``vz`` [m/s] (area-weighted), ``packing_fraction`` [-],
-    ``displaced_fraction`` [-] (fraction of particles with ``displaced`` true; NaN in empty
-    cells) and ``count``. Points outside the grid are ignored.
+    Attributes
+    ----------
+    vx, vz : area-weighted mean velocity [m/s] (NaN in empty cells)
+    packing_fraction : particle area over cell area [-]
+    displaced_fraction : share of the cell's particles displaced more than a diameter [-]
+        (NaN in empty cells, or when no displacement was given)
+    count : particles per cell [-]
     """
+
+    vx: np.ndarray
+    vz: np.ndarray
+    packing_fraction: np.ndarray
+    displaced_fraction: np.ndarray
+    count: np.ndarray
+
+    def grids(self) -> dict[str, np.ndarray]:
+        """The fields by name, for the MCAP grid encoder (:data:`silo_io.mcap_contract.GRID_FIELDS`)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """One FCB definition's boundary per grid row: ``left_m``, ``right_m`` [m] (NaN: none)."""
+
+    left_m: np.ndarray
+    right_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class FcbTruth:
+    """The truth FCB by its three definitions (module docstring), per grid row."""
+
+    displacement: Boundary
+    relative_speed: Boundary
+    absolute_speed: Boundary
+
+    def to_dict(self) -> dict[str, dict[str, np.ndarray]]:
+        """``{definition: {"left_m", "right_m"}}``, the ``/truth/fcb`` message's layout."""
+        return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}
+
+
+@dataclass(frozen=True)
+class Dilation:
+    """The flowing zone's packing at one frame (:func:`dilation`).
+
+    Attributes
+    ----------
+    packing_fraction_initial : the settled bed's interior packing fraction [-]
+    packing_fraction_flowing : the interior flowing cells' packing fraction [-] (NaN: fewer
+        than three flowing cells)
+    dilation : ``psi = 1 - phi_flowing / phi_initial`` [-], Eq. (3.12)
+    flowing_cells : cells counted as flowing [-]
+    """
+
+    packing_fraction_initial: float
+    packing_fraction_flowing: float
+    dilation: float
+    flowing_cells: int
+
+
+@dataclass(frozen=True)
+class KinematicProfile:
+    """B(z) regressed per grid row (:func:`kinematic_constant`).
+
+    Attributes
+    ----------
+    z_m : row centres [m]
+    B_m : kinematic constant [m] (NaN where the row does not resolve it)
+    stderr_m : its standard error [m]
+    cells : cells used per row [-]
+    """
+
+    z_m: np.ndarray
+    B_m: np.ndarray
+    stderr_m: np.ndarray
+    cells: np.ndarray
+
+
+@dataclass(frozen=True)
+class DischargeRate:
+    """The steady discharge rate of :func:`discharge_rate`.
+
+    Attributes
+    ----------
+    rate_per_s : particles per second [1/s] (NaN: fewer than ten exits, or all in one step)
+    r2 : the linear fit's R^2 [-]
+    t_lo_s, t_hi_s : the fitted interval of exit times [s]
+    """
+
+    rate_per_s: float
+    r2: float
+    t_lo_s: float
+    t_hi_s: float
+
+
+def coarse_grain(grid: CellGrid, x, z, vx, vz, radius, displaced=None) -> CellFields:
+    """Coarse-grained fields on ``grid`` (:class:`CellFields`): velocities area-weighted,
+    packing fraction, the share of ``displaced`` particles per cell. Points outside the
+    grid are ignored. Positions and radii [m], velocities [m/s]."""
     idx, ok = grid.flat_index(np.asarray(x), np.asarray(z))
     idx = idx[ok]
     area = np.pi * np.asarray(radius)[ok] ** 2
@@ -108,13 +208,13 @@ def coarse_grain(grid: CellGrid, x, z, vx, vz, radius, displaced=None) -> dict[s
                 / count
             )
     shape = (grid.nz, grid.nx)
-    return {
-        "vx": u.reshape(shape),
-        "vz": w.reshape(shape),
-        "packing_fraction": (a_sum / grid.cell_x**2).reshape(shape),
-        "displaced_fraction": dfrac.reshape(shape),
-        "count": count.reshape(shape),
-    }
+    return CellFields(
+        vx=u.reshape(shape),
+        vz=w.reshape(shape),
+        packing_fraction=(a_sum / grid.cell_x**2).reshape(shape),
+        displaced_fraction=dfrac.reshape(shape),
+        count=count.reshape(shape),
+    )
 
 
 def surface_profile(x, z, radius, width_m: float, bin_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -163,28 +263,27 @@ def boundary_by_threshold(
     return left, right
 
 
-def fcb_truth(
-    grid: CellGrid, fields: dict[str, np.ndarray], axis_x: float, diameter_m: float
-) -> dict[str, dict[str, np.ndarray]]:
-    """The FCB by the three definitions: ``{name: {"left_m", "right_m"}}`` per row."""
-    occ = fields["packing_fraction"] >= OCCUPIED_FRACTION
-    speed = np.hypot(np.nan_to_num(fields["vx"]), np.nan_to_num(fields["vz"]))
+def fcb_truth(grid: CellGrid, fields: CellFields, axis_x: float, diameter_m: float) -> FcbTruth:
+    """The FCB by the three definitions, per row; outlet axis ``axis_x`` and the particle
+    diameter [m] (the absolute-speed threshold is one diameter per second)."""
+    occ = fields.packing_fraction >= OCCUPIED_FRACTION
+    speed = np.hypot(np.nan_to_num(fields.vx), np.nan_to_num(fields.vz))
     j0 = int(np.argmin(np.abs(grid.x_centres - axis_x)))
     centre_speed = np.where(occ[:, j0], speed[:, j0], np.inf)
     out = {}
     for name, vals, thr in (
-        ("displacement", np.nan_to_num(fields["displaced_fraction"]), DISPLACED_FRACTION),
+        ("displacement", np.nan_to_num(fields.displaced_fraction), DISPLACED_FRACTION),
         ("relative_speed", speed, RELATIVE_SPEED_FRACTION * centre_speed),
         ("absolute_speed", speed, diameter_m / 1.0),
     ):
         left, right = boundary_by_threshold(vals, thr, occ, grid.x_centres, axis_x, grid.width_m)
-        out[name] = {"left_m": left, "right_m": right}
-    return out
+        out[name] = Boundary(left, right)
+    return FcbTruth(**out)
 
 
-def interior_mask(fields: dict[str, np.ndarray]) -> np.ndarray:
+def interior_mask(fields: CellFields) -> np.ndarray:
     """Cells that are full and whose four neighbours are full (away from surface and walls)."""
-    occ = fields["packing_fraction"] >= OCCUPIED_FRACTION
+    occ = fields.packing_fraction >= OCCUPIED_FRACTION
     inner = occ.copy()
     inner[0, :] = inner[-1, :] = False
     inner[:, 0] = inner[:, -1] = False
@@ -192,26 +291,26 @@ def interior_mask(fields: dict[str, np.ndarray]) -> np.ndarray:
     return inner
 
 
-def initial_packing_fraction(fields: dict[str, np.ndarray]) -> float:
+def initial_packing_fraction(fields: CellFields) -> float:
     """Mean packing fraction of the interior cells of the settled bed [-]."""
     m = interior_mask(fields)
     # the floor row is excluded too (wall ordering); interior_mask drops row 0 already
-    return float(np.mean(fields["packing_fraction"][m])) if m.any() else float("nan")
+    return float(np.mean(fields.packing_fraction[m])) if m.any() else float("nan")
 
 
-def dilation(fields: dict[str, np.ndarray], phi_initial: float, diameter_m: float) -> dict:
+def dilation(fields: CellFields, phi_initial: float, diameter_m: float) -> Dilation:
     """Packing fraction of the flowing zone and the dilation ``psi`` [-] at one frame."""
     inner = interior_mask(fields)
-    speed = np.hypot(np.nan_to_num(fields["vx"]), np.nan_to_num(fields["vz"]))
+    speed = np.hypot(np.nan_to_num(fields.vx), np.nan_to_num(fields.vz))
     flowing = inner & (speed > diameter_m / 1.0)
-    phi = fields["packing_fraction"]
+    phi = fields.packing_fraction
     phi_flow = float(np.mean(phi[flowing])) if flowing.sum() >= 3 else float("nan")
-    return {
-        "packing_fraction_initial": phi_initial,
-        "packing_fraction_flowing": phi_flow,
-        "dilation": 1 - phi_flow / phi_initial if np.isfinite(phi_flow) else float("nan"),
-        "flowing_cells": int(flowing.sum()),
-    }
+    return Dilation(
+        packing_fraction_initial=phi_initial,
+        packing_fraction_flowing=phi_flow,
+        dilation=1 - phi_flow / phi_initial if np.isfinite(phi_flow) else float("nan"),
+        flowing_cells=int(flowing.sum()),
+    )
 
 
 def kinematic_constant(
@@ -221,12 +320,10 @@ def kinematic_constant(
     packing: np.ndarray,
     diameter_m: float,
     min_cells: int = 4,
-) -> dict[str, np.ndarray]:
-    """B(z) from a (time-averaged) velocity field, by regressing ``u`` on ``dw/dx`` per row.
-
-    Returns ``z_m`` (row centres), ``B_m`` [m], ``stderr_m`` [m] and ``cells`` per row; NaN
-    where fewer than ``min_cells`` flowing cells with flowing neighbours carry a gradient.
-    """
+) -> KinematicProfile:
+    """B(z) from a (time-averaged) velocity field [m/s], by regressing ``u`` on ``dw/dx``
+    per row (:class:`KinematicProfile`); NaN where fewer than ``min_cells`` flowing cells
+    with flowing neighbours carry a gradient."""
     w = -np.nan_to_num(vz)
     u = np.nan_to_num(vx)
     g = np.gradient(w, grid.cell_x, axis=1)
@@ -250,7 +347,7 @@ def kinematic_constant(
         B[i] = float(np.sum(ui * gi)) / den
         resid = ui - B[i] * gi
         se[i] = math.sqrt(float(np.sum(resid**2)) / max(n[i] - 1, 1) / den)
-    return {"z_m": grid.z_centres, "B_m": B, "stderr_m": se, "cells": n}
+    return KinematicProfile(z_m=grid.z_centres, B_m=B, stderr_m=se, cells=n)
 
 
 def repose_angles(
@@ -260,7 +357,7 @@ def repose_angles(
     outlet_right_m: float,
     width_m: float,
     diameter_m: float,
-) -> dict:
+) -> ReposeAngles:
     """Angle of repose of each dead zone from the final surface profile [deg].
 
     Two measures per side:
@@ -313,36 +410,20 @@ def repose_angles(
         else:
             out[f"{name}_fit_deg"] = out[f"{name}_fit_r2"] = float("nan")
     out["mean_deg"] = float(np.mean(angles)) if angles else float("nan")
-    return out
+    return ReposeAngles(**out)
 
 
-def discharge_rate(exit_times_s: np.ndarray, lo: float = 0.1, hi: float = 0.9) -> dict:
-    """Steady discharge rate from exit times: linear fit of the exit count against time over
-    the exits between fractions ``lo`` and ``hi`` of all exits (the middle 80 % by default).
-
-    Returns ``rate_per_s`` [particles/s], ``r2`` and the fitted interval.
-    """
+def discharge_rate(exit_times_s: np.ndarray, lo: float = 0.1, hi: float = 0.9) -> DischargeRate:
+    """Steady discharge rate from exit times [s]: linear fit of the exit count against time
+    over the exits between fractions ``lo`` and ``hi`` of all exits (the middle 80 % by
+    default)."""
     t = np.sort(np.asarray(exit_times_s, float))
     n = len(t)
+    nan = float("nan")
     if n < 10:
-        return {
-            "rate_per_s": float("nan"),
-            "r2": float("nan"),
-            "t_lo_s": float("nan"),
-            "t_hi_s": float("nan"),
-        }
+        return DischargeRate(nan, nan, nan, nan)
     a, b = int(lo * n), int(hi * n)
     if t[b - 1] <= t[a]:  # every exit in one step (a broken bed, not a discharge): no rate
-        return {
-            "rate_per_s": float("nan"),
-            "r2": float("nan"),
-            "t_lo_s": float(t[a]),
-            "t_hi_s": float(t[b - 1]),
-        }
+        return DischargeRate(nan, nan, float(t[a]), float(t[b - 1]))
     fit = stats.linregress(t[a:b], np.arange(a, b) + 1)
-    return {
-        "rate_per_s": float(fit.slope),
-        "r2": float(fit.rvalue**2),
-        "t_lo_s": float(t[a]),
-        "t_hi_s": float(t[b - 1]),
-    }
+    return DischargeRate(float(fit.slope), float(fit.rvalue**2), float(t[a]), float(t[b - 1]))

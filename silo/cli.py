@@ -105,7 +105,8 @@ def _add_run_command(sub) -> None:
         description="Fill, settle, seed tracers, discharge and log the ground "
         "truth of one scenario. Writes DIR/run.mcap and its overview figure "
         "DIR/run.png (run_seed<N>.mcap/.png per repeat when --repeats > 1), "
-        "DIR/residence_times.csv and DIR/summary.json.",
+        "DIR/residence_times.csv and DIR/summary.json. Every scenario key, with its "
+        "unit, default and limits: 'silo scenarios --keys' (docs/scenario_keys.md).",
     )
     r.add_argument(
         "scenario",

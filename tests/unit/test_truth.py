@@ -28,8 +28,8 @@ def test_coarse_grain_conserves_area_and_momentum():
     grid = truth.CellGrid(0.4, 0.32, 0.02)
     f = truth.coarse_grain(grid, x, z, vx, vz, r)
     cell_area = grid.cell_x**2
-    assert f["packing_fraction"].sum() * cell_area == pytest.approx(np.sum(np.pi * r**2), rel=1e-12)
-    mom = np.nansum(f["vx"] * f["packing_fraction"]) * cell_area
+    assert f.packing_fraction.sum() * cell_area == pytest.approx(np.sum(np.pi * r**2), rel=1e-12)
+    mom = np.nansum(f.vx * f.packing_fraction) * cell_area
     assert mom == pytest.approx(np.sum(np.pi * r**2 * vx), rel=1e-9)
     # interior cells of a hexagonal bed: pi / (2 sqrt 3) within binning noise
     assert truth.initial_packing_fraction(f) == pytest.approx(
@@ -55,7 +55,7 @@ def test_fcb_from_manufactured_channel():
     # outward. Either way plus the boundary's slope across one row (0.3 * 0.01 m).
     slope = 0.3 * grid.cell_x / 2
     for name, tol in (("displacement", 0.015), ("relative_speed", 0.02), ("absolute_speed", 0.02)):
-        left, right = fcb[name]["left_m"][rows], fcb[name]["right_m"][rows]
+        left, right = getattr(fcb, name).left_m[rows], getattr(fcb, name).right_m[rows]
         np.testing.assert_allclose(a - left, want, atol=tol + slope + 1e-9)
         np.testing.assert_allclose(right - a, want, atol=tol + slope + 1e-9)
 
@@ -71,7 +71,7 @@ def test_dilation_of_a_thinned_channel():
     vz = np.where(inside, -0.3, 0.0)
     f1 = truth.coarse_grain(grid, x[keep], z[keep], 0 * x[keep], vz[keep], r[keep])
     dil = truth.dilation(f1, phi0, 0.01)
-    assert dil["dilation"] == pytest.approx(0.2, abs=0.04)
+    assert dil.dilation == pytest.approx(0.2, abs=0.04)
 
 
 def test_kinematic_constant_recovers_B():
@@ -83,9 +83,9 @@ def test_kinematic_constant_recovers_B():
     w = 0.1 / np.sqrt(np.pi * s2) * np.exp(-((X - 0.2) ** 2) / s2)  # planar kinematic solution
     u = B * np.gradient(w, grid.cell_x, axis=1)
     kin = truth.kinematic_constant(grid, u, -w, np.ones_like(w), diameter_m=1e-4)
-    good = np.isfinite(kin["B_m"])
+    good = np.isfinite(kin.B_m)
     assert good.sum() >= 15
-    np.testing.assert_allclose(kin["B_m"][good], B, rtol=1e-9)
+    np.testing.assert_allclose(kin.B_m[good], B, rtol=1e-9)
 
 
 def test_repose_angle_of_manufactured_heaps():
@@ -96,23 +96,21 @@ def test_repose_angle_of_manufactured_heaps():
     ang = truth.repose_angles(xs, left + right, 0.27, 0.33, 0.6, 0.01)
     # both measures are exact on a straight heap (the wall band mean is the band-centre height)
     for k in ("left_deg", "right_deg", "left_fit_deg", "right_fit_deg"):
-        assert ang[k] == pytest.approx(32, abs=0.01)
+        assert getattr(ang, k) == pytest.approx(32, abs=0.01)
     # a heap with a vertical cliff at the outlet edge and a plateau: the toe-to-wall angle is
     # the triangle of the same height at the wall; the fit reads the plateau's slope
     cliff = np.where(xs < 0.27, 0.10 + 0.05 * (0.27 - xs), 0.0)
     ang = truth.repose_angles(xs, cliff, 0.27, 0.33, 0.6, 0.01)
     h_wall = np.mean(cliff[(xs > 0.02) & (xs < 0.05)])
-    assert ang["left_deg"] == pytest.approx(
-        math.degrees(math.atan(h_wall / (0.27 - 0.035))), abs=1e-9
-    )
-    assert ang["left_fit_deg"] == pytest.approx(math.degrees(math.atan(0.05)), abs=0.01)
-    assert math.isnan(ang["right_deg"])  # no heap on the right
+    assert ang.left_deg == pytest.approx(math.degrees(math.atan(h_wall / (0.27 - 0.035))), abs=1e-9)
+    assert ang.left_fit_deg == pytest.approx(math.degrees(math.atan(0.05)), abs=0.01)
+    assert math.isnan(ang.right_deg)  # no heap on the right
 
 
 def test_discharge_rate_linear():
     t = np.arange(1000) / 250.0
     r = truth.discharge_rate(t)
-    assert r["rate_per_s"] == pytest.approx(250.0, rel=1e-6) and r["r2"] > 0.9999
+    assert r.rate_per_s == pytest.approx(250.0, rel=1e-6) and r.r2 > 0.9999
 
 
 def test_surface_profile():
@@ -126,4 +124,4 @@ def test_discharge_rate_of_exits_all_in_one_step_is_nan_not_a_crash():
     """A bed that left in one step (particles through a wall) has no steady rate; the run
     must still finish and say so (it used to raise in scipy's linregress)."""
     r = truth.discharge_rate(np.full(500, 0.001))
-    assert math.isnan(r["rate_per_s"]) and math.isnan(r["r2"])
+    assert math.isnan(r.rate_per_s) and math.isnan(r.r2)
