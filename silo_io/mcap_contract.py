@@ -32,6 +32,7 @@ scenario file as given.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from typing import Any
@@ -170,7 +171,10 @@ def json_schema(topic: str) -> tuple[str, bytes]:
 
 
 def jsonable(value: Any) -> Any:
-    """NaN and inf become null (JSON has neither); numpy values become Python ones."""
+    """NaN and inf become null (JSON has neither); numpy values become Python ones; a
+    dataclass result becomes the mapping of its fields (one level at a time)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return jsonable({f.name: getattr(value, f.name) for f in dataclasses.fields(value)})
     if isinstance(value, dict):
         return {str(k) if isinstance(k, np.str_) else k: jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):

@@ -369,26 +369,48 @@ def influx(geometry, r_m, v_m_s) -> float:
     return float(trapezoid(geometry.flux_weight(r) * v, r))
 
 
-def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: float) -> dict:
+@dataclass(frozen=True)
+class InfluxCheck:
+    """Eqs. (7.19)-(7.20) at one time.
+
+    Attributes
+    ----------
+    q_influx_m3_s : the influx through the level inside the FCB, Eq. (7.18) [m^3/s]
+    q1_m3_s : that influx in the packed state, ``(1 - psi) q`` [m^3/s]
+    relative_difference : ``|q_1 - q_exit| / q_exit`` [-]
+    """
+
+    q_influx_m3_s: float
+    q1_m3_s: float
+    relative_difference: float
+
+
+@dataclass(frozen=True)
+class FullyDeveloped:
+    """Eq. (7.20)'s answer: ``time_s``, the first time within ``eps_q`` [-] of ``q_exit``
+    (None when none qualifies), and every time's :class:`InfluxCheck` in ``checks`` [s ->]."""
+
+    time_s: float | None
+    checks: dict
+    eps_q: float
+
+
+def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: float) -> InfluxCheck:
     """Eqs. (7.19)-(7.20): ``q_1 = (1 - psi) q`` and ``|q_1 - q_exit| / q_exit``."""
     q1 = (1 - dilation) * q_influx_m3_s
-    return {
-        "q_influx_m3_s": q_influx_m3_s,
-        "q1_m3_s": q1,
-        "relative_difference": abs(q1 - q_exit_m3_s) / q_exit_m3_s,
-    }
+    return InfluxCheck(q_influx_m3_s, q1, abs(q1 - q_exit_m3_s) / q_exit_m3_s)
 
 
 def fully_developed_fcb(
     influx_by_time: dict, dilation: float, q_exit_m3_s: float, eps_q: float = 0.05
-) -> dict:
+) -> FullyDeveloped:
     """Eq. (7.20): the first time whose influx through the chosen level, converted to the packed
-    state, is within ``eps_q`` of ``q_exit``: ``{"time_s", "checks"}`` (``time_s`` None when no
-    time qualifies). ``influx_by_time``: ``{T': q [m^3/s]}`` Eq. (7.18) inside that time's FCB.
-    The thesis does not state its ``eps_q``; 5 % is taken here (its 20 s check gave 3.4 %)."""
+    state, is within ``eps_q`` of ``q_exit`` (:class:`FullyDeveloped`). ``influx_by_time``:
+    ``{T': q [m^3/s]}`` Eq. (7.18) inside that time's FCB. The thesis does not state its
+    ``eps_q``; 5 % is taken here (its 20 s check gave 3.4 %)."""
     checks = {
         t: fully_developed_check(q, dilation, q_exit_m3_s)
         for t, q in sorted(influx_by_time.items())
     }
-    first = next((t for t, c in checks.items() if c["relative_difference"] <= eps_q), None)
-    return {"time_s": first, "checks": checks, "eps_q": eps_q}
+    first = next((t for t, c in checks.items() if c.relative_difference <= eps_q), None)
+    return FullyDeveloped(first, checks, eps_q)

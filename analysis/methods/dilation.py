@@ -20,6 +20,8 @@ Volumes are [m^3] (planar: [m^2] per unit depth), rates per second.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 
 def dead_zone_volume(geometry, repose_deg: float) -> float:
     """Solid left below a repose-angle surface rising from the outlet axis to the walls."""
@@ -61,7 +63,7 @@ def dilation_from_profiles(
     surface_z_m,
     initial_surface_z_m: float,
     fcb_right_m=None,
-) -> dict:
+) -> DilationEstimate:
     """Eqs. (3.8)-(3.11) from measured profiles at one instant, in any geometry.
 
     Parameters
@@ -76,14 +78,26 @@ def dilation_from_profiles(
 
     Returns
     -------
-    dict with ``q_flow`` (volume inside the FCB, Eq. (3.8)), ``q_cone`` (volume displaced below the
-    initial surface), ``q_exit`` and ``psi`` ((3.11)), volumes in [m^3] (planar per unit depth).
+    DilationEstimate
     """
     q_flow = geometry.enclosed_volume(fcb_z_m, fcb_m, fcb_right_m)
     q_cone = geometry.displaced_volume(surface_s_m, surface_z_m, initial_surface_z_m)
-    return {
-        "q_flow": q_flow,
-        "q_cone": q_cone,
-        "q_exit": q_exit_m3,
-        "psi": dilation(q_exit_m3, q_cone, q_flow),
-    }
+    return DilationEstimate(q_flow, q_cone, q_exit_m3, dilation(q_exit_m3, q_cone, q_flow))
+
+
+@dataclass(frozen=True)
+class DilationEstimate:
+    """The dilation from one instant's profiles (:func:`dilation_from_profiles`).
+
+    Attributes
+    ----------
+    q_flow : volume inside the FCB, Eq. (3.8) [m^3; planar m^2 per unit depth]
+    q_cone : volume displaced below the initial surface [m^3; planar m^2]
+    q_exit : volume discharged [m^3; planar m^2], Eq. (3.9)
+    psi : the dilation, Eq. (3.11) [-]
+    """
+
+    q_flow: float
+    q_cone: float
+    q_exit: float
+    psi: float

@@ -62,7 +62,29 @@ def fcb_interval(result) -> FcbInterval | None:
     )
 
 
-def coverage(interval: FcbInterval, truth_m: dict) -> dict:
+@dataclass(frozen=True)
+class Coverage:
+    """How often an interval holds the truth (:func:`coverage`).
+
+    Attributes
+    ----------
+    covered : levels and branches whose interval holds the truth [-]
+    n : levels and branches where both the interval and the truth exist [-]
+    coverage : ``covered / n`` [-] (NaN when ``n`` is 0)
+    width_m : mean width of those intervals [m]
+    """
+
+    covered: int
+    n: int
+    coverage: float
+    width_m: float
+
+
+#: No interval, or nothing to score it on.
+NO_COVERAGE = Coverage(0, 0, float("nan"), float("nan"))
+
+
+def coverage(interval: FcbInterval, truth_m: dict) -> Coverage:
     """How often the interval holds the truth.
 
     Parameters
@@ -73,9 +95,7 @@ def coverage(interval: FcbInterval, truth_m: dict) -> dict:
 
     Returns
     -------
-    dict with ``covered`` and ``n`` (levels and branches where both the interval and the truth
-    exist), ``coverage`` (their ratio, NaN when ``n`` is 0) and ``width_m`` (the mean width of
-    those intervals [m])
+    Coverage
     """
     covered, n, widths = 0, 0, []
     for branch, lo in interval.lo_m.items():
@@ -86,12 +106,12 @@ def coverage(interval: FcbInterval, truth_m: dict) -> dict:
         covered += int(np.sum((tr[ok] >= a[ok]) & (tr[ok] <= b[ok])))
         n += int(ok.sum())
         widths += (b[ok] - a[ok]).tolist()
-    return {
-        "covered": covered,
-        "n": n,
-        "coverage": covered / n if n else float("nan"),
-        "width_m": float(np.mean(widths)) if widths else float("nan"),
-    }
+    return Coverage(
+        covered,
+        n,
+        covered / n if n else float("nan"),
+        float(np.mean(widths)) if widths else float("nan"),
+    )
 
 
 #: Bootstrap resamples per interval, and the interval's nominal coverage.

@@ -4,6 +4,7 @@ and the stream-tube formulation on the same data."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -249,14 +250,14 @@ def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m
     rows = [["thesis Eqs. (8.24)-(8.27)", "21.4 ... 7.7", "5.83e5", "4.80e5", "3.4 %"]]
     for mode, (v, _) in profiles.items():
         chk = fully_developed_check(influx(g, r0, v), ms["dilation"], q_exit)
-        numbers[f"influx_{mode}"] = chk | {"v_m_s": v}
+        numbers[f"influx_{mode}"] = dataclasses.asdict(chk) | {"v_m_s": v}
         rows.append(
             [
                 f"ours, {mode} field",
                 f"{v[0] * 1000:.1f} ... {v[-1] * 1000:.1f}",
-                f"{chk['q_influx_m3_s'] * 1e9:.3g}",
-                f"{chk['q1_m3_s'] * 1e9:.3g}",
-                f"{100 * chk['relative_difference']:.1f} %",
+                f"{chk.q_influx_m3_s * 1e9:.3g}",
+                f"{chk.q1_m3_s * 1e9:.3g}",
+                f"{100 * chk.relative_difference:.1f} %",
             ]
         )
     rep.md += [
@@ -272,15 +273,15 @@ def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m
         fd = numbers.get(f"fully_developed_{mode}")
         if fd:
             rep.md.append(
-                f"Influx criterion Eq. (7.20), eps_q = {fd['eps_q']:.0%}, {mode} field: "
+                f"Influx criterion Eq. (7.20), eps_q = {fd.eps_q:.0%}, {mode} field: "
                 + ", ".join(
                     f"{t} s inside r = {1000 * r6[t]:.0f} mm: "
-                    f"{100 * c['relative_difference']:.1f} %"
-                    for t, c in fd["checks"].items()
+                    f"{100 * c.relative_difference:.1f} %"
+                    for t, c in fd.checks.items()
                 )
                 + (
-                    f"; fully developed at {fd['time_s']} s (thesis: 20 s)."
-                    if fd["time_s"]
+                    f"; fully developed at {fd.time_s} s (thesis: 20 s)."
+                    if fd.time_s
                     else "; no time qualifies (thesis: 20 s)."
                 )
             )

@@ -52,7 +52,13 @@ from analysis.methods.dilation import dilation_from_profiles
 from analysis.methods.fcb_cov import cov_peak
 from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
-from analysis.methods.intervals import bootstrap_interval, coverage, fcb_interval, on_levels
+from analysis.methods.intervals import (
+    NO_COVERAGE,
+    bootstrap_interval,
+    coverage,
+    fcb_interval,
+    on_levels,
+)
 from analysis.models.kinematic_fit import (
     FitError,
     centre_line_B,
@@ -111,14 +117,14 @@ def fcb_errors(
         cov = (
             coverage(interval, {b: sides[_branch_side(b)] for b in result.fcb_m})
             if interval is not None
-            else {"covered": 0, "n": 0, "coverage": math.nan, "width_m": math.nan}
+            else NO_COVERAGE
         )
         out[defn] = {
             "interval": interval.how if interval is not None else None,
-            "covered": cov["covered"],
-            "covered_n": cov["n"],
-            "coverage": cov["coverage"],
-            "interval_width_d": cov["width_m"] / d,
+            "covered": cov.covered,
+            "covered_n": cov.n,
+            "coverage": cov.coverage,
+            "interval_width_d": cov.width_m / d,
             "error_m": e,
             "estimate_m": np.concatenate(ests),
             "z_m": np.concatenate(zs),
@@ -216,7 +222,7 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
         )
     except ValueError:
         return out | {"inferred": math.nan, "error": math.nan}
-    return out | {"inferred": r["psi"], "error": r["psi"] - out["truth"], **r}
+    return out | {"inferred": r.psi, "error": r.psi - out["truth"], **dataclasses.asdict(r)}
 
 
 def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:

@@ -212,9 +212,9 @@ def test_fully_developed_by_influx():
     from analysis.inverse.single_path import fully_developed_fcb
 
     fd = fully_developed_fcb({10: 3.0e-4, 20: 5.83e-4}, 0.177, 4.97e-4)
-    assert fd["time_s"] == 20
-    assert fd["checks"][20]["relative_difference"] == pytest.approx(0.034, abs=0.001)
-    assert fully_developed_fcb({10: 3.0e-4}, 0.177, 4.97e-4)["time_s"] is None
+    assert fd.time_s == 20
+    assert fd.checks[20].relative_difference == pytest.approx(0.034, abs=0.001)
+    assert fully_developed_fcb({10: 3.0e-4}, 0.177, 4.97e-4).time_s is None
 
 
 @pytest.mark.parametrize("r0", [0.05, 0.10, 0.15])

@@ -73,14 +73,14 @@ def test_dilation_from_profiles_planar_and_axisymmetric():
     q_flow, q_cone = 2 * c * H, h * h  # rectangle; triangle h x 2h / 2
     q_exit = q_cone + 0.15 * q_flow
     got = dilation_from_profiles(planar, q_exit, z, np.full_like(z, c), s, surf, z0)
-    assert got["q_flow"] == pytest.approx(q_flow, rel=1e-9)
-    assert got["q_cone"] == pytest.approx(q_cone, rel=1e-4)
-    assert got["psi"] == pytest.approx(0.15, rel=1e-3)
+    assert got.q_flow == pytest.approx(q_flow, rel=1e-9)
+    assert got.q_cone == pytest.approx(q_cone, rel=1e-4)
+    assert got.psi == pytest.approx(0.15, rel=1e-3)
     # asymmetric branches: left at -c, right at 2c -> area 3 c H
     got = dilation_from_profiles(
         planar, q_exit, z, np.full_like(z, -c), s, surf, z0, fcb_right_m=np.full_like(z, 2 * c)
     )
-    assert got["q_flow"] == pytest.approx(3 * c * H, rel=1e-9)
+    assert got.q_flow == pytest.approx(3 * c * H, rel=1e-9)
     # half cylinder: cylinder of radius c (pi c^2 H / 2), cone of depth h at 45 deg (pi h^3 / 6)
     half = HalfCylinderGeometry(radius_m=0.325)
     r = np.linspace(0.0, 0.3, 3001)
@@ -89,5 +89,5 @@ def test_dilation_from_profiles_planar_and_axisymmetric():
     got = dilation_from_profiles(
         half, q_cone + 0.177 * q_flow, z, np.full_like(z, c), r, surf_r, z0
     )
-    assert got["q_cone"] == pytest.approx(q_cone, rel=1e-4)
-    assert got["psi"] == pytest.approx(0.177, rel=1e-3)
+    assert got.q_cone == pytest.approx(q_cone, rel=1e-4)
+    assert got.psi == pytest.approx(0.177, rel=1e-3)

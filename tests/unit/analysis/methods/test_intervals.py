@@ -48,8 +48,8 @@ def test_the_jump_rule_states_its_bracketing_rings():
 def test_coverage_counts_truths_inside_the_interval(truth, covered):
     iv = fcb_interval(jump_rule(_step_table(0.05), 10.0))
     c = coverage(iv, {"left": np.array([-truth]), "right": np.array([truth])})
-    assert (c["covered"], c["n"]) == (covered, 2)
-    assert c["coverage"] == covered / 2 and c["width_m"] == pytest.approx(0.02)
+    assert (c.covered, c.n) == (covered, 2)
+    assert c.coverage == covered / 2 and c.width_m == pytest.approx(0.02)
 
 
 def test_coverage_skips_levels_without_an_interval_or_a_truth():
@@ -57,9 +57,9 @@ def test_coverage_skips_levels_without_an_interval_or_a_truth():
         np.array([0.1, 0.2]), {"r": np.array([0.01, np.nan])}, {"r": np.array([0.03, 0.05])}, "test"
     )
     c = coverage(iv, {"r": np.array([0.02, 0.04])})
-    assert (c["covered"], c["n"]) == (1, 1)
+    assert (c.covered, c.n) == (1, 1)
     c = coverage(iv, {"r": np.array([np.nan, 0.04])})
-    assert c["n"] == 0 and math.isnan(c["coverage"]) and math.isnan(c["width_m"])
+    assert c.n == 0 and math.isnan(c.coverage) and math.isnan(c.width_m)
 
 
 def test_a_result_without_an_interval_states_none():
