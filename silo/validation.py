@@ -35,7 +35,10 @@ from silo_io.summary import RunSummary
 
 #: Keys added after runs were cached, with the default that reproduces the earlier physics:
 #: left out of the hash at that default, so a new key does not orphan every finished run.
-HASH_OMIT_AT_DEFAULT = {("material", "front_back_janssen_length_m"): 0.0}
+HASH_OMIT_AT_DEFAULT = {
+    ("material", "front_back_janssen_length_m"): 0.0,
+    ("material", "cohesion_bond_number"): 0.0,
+}
 
 
 def run_key(scenario, seed: int) -> str:

@@ -53,9 +53,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 from scipy.optimize import OptimizeResult, least_squares
 
 from analysis.inverse.residence_field import ResidenceField
+from analysis.methods.intervals import FcbInterval
 
 
 class StreamTubeError(RuntimeError):
@@ -99,6 +101,44 @@ class StreamTubeFit:
         if not self.planar:
             return {"radial": self.streamlines_m[:, -1]}
         return {"left": self.streamlines_m[:, 0], "right": self.streamlines_m[:, -1]}
+
+    def edge_interval(self, level: float = 0.9) -> FcbInterval:
+        """A ``level`` interval on the fan's edges (:attr:`fcb_m`), linearised at the fit.
+
+        The parameters' covariance is ``s^2 (J^T J)^+`` with ``J`` the fit's Jacobian and
+        ``s^2 = sum(r^2) / (m - n)`` the residual scatter (relative time residuals and the
+        smoothing penalties, ``m`` of them, ``n`` parameters); an edge's variance is
+        ``g^T C g`` with ``g`` its gradient in the parameters (planar: the left edge is a
+        parameter, the right one the left edge plus the tubes' widths ``exp(x)``;
+        axisymmetric: ``r = sqrt(sum exp(x))``), and the interval is the edge +- Student's
+        ``t`` quantile x its standard deviation, clipped to the walls. It is the cheap
+        alternative to a bootstrap over markers (a refit per resample: 0.9 s each); the
+        scorecard measures whether it holds the truth as often as it says.
+        """
+        res = self.result
+        K = len(self.z_m)
+        x = np.asarray(res.x, float).reshape(K, -1)
+        jac = np.asarray(res.jac, float)
+        m, n = jac.shape
+        dof = max(m - n, 1)
+        cov = (2 * float(res.cost) / dof) * np.linalg.pinv(jac.T @ jac)
+        q = float(stats.t.ppf(0.5 + level / 2, dof))
+        per = x.shape[1]
+        lo, hi = {}, {}
+        for branch, edge in self.fcb_m.items():
+            grad = np.zeros((K, n))
+            for k in range(K):
+                cols = slice(k * per, (k + 1) * per)
+                if not self.planar:
+                    grad[k, cols] = np.exp(x[k]) / (2 * max(edge[k], 1e-12))
+                elif branch == "left":
+                    grad[k, k * per] = 1.0
+                else:
+                    grad[k, cols] = np.concatenate([[1.0], np.exp(x[k, 1:])])
+            sd = np.sqrt(np.maximum(np.einsum("kn,nm,km->k", grad, cov, grad), 0.0))
+            lo[branch] = np.abs(edge) - q * sd
+            hi[branch] = np.abs(edge) + q * sd
+        return FcbInterval(np.asarray(self.z_m, float), lo, hi, f"linearised {level:.0%}")
 
 
 def _areas(geometry, lines: np.ndarray) -> np.ndarray:

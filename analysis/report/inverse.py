@@ -275,8 +275,7 @@ def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m
             rep.md.append(
                 f"Influx criterion Eq. (7.20), eps_q = {fd.eps_q:.0%}, {mode} field: "
                 + ", ".join(
-                    f"{t} s inside r = {1000 * r6[t]:.0f} mm: "
-                    f"{100 * c.relative_difference:.1f} %"
+                    f"{t} s inside r = {1000 * r6[t]:.0f} mm: {100 * c.relative_difference:.1f} %"
                     for t, c in fd.checks.items()
                 )
                 + (

@@ -247,12 +247,19 @@ def interval_table(rep: Report, agg: dict) -> None:
     rep.section(
         "FCB intervals: how often they hold the truth",
         "Each method's stated interval (the jump rule's bracketing rings; for the inverted V "
-        "and the CoV peak a 90 % bootstrap over markers) against each truth definition: the share of levels and sides, pooled "
+        "and the CoV peak a 90 % bootstrap over markers; for the stream-tube fan's edges a "
+        "90 % interval linearised at the fit) against each truth definition: the share of "
+        "levels and sides, pooled "
         f"over the repeats, where the truth lies inside; calibrated when it is {lo}-{hi}.",
     )
     rows = []
-    for m, defs in agg["fcb"].items():
+    methods = dict(agg["fcb"])
+    if "inverse_fcb" in agg:
+        methods["stream-tube fan"] = agg["inverse_fcb"]
+    for m, defs in methods.items():
         for defn in DEFINITIONS:
+            if defn not in defs:
+                continue
             c = defs[defn].get("coverage", {})
             if not c.get("interval"):
                 continue

@@ -278,7 +278,14 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
         return {"error": str(exc)}
     d = _diameter(log)
     truth = fcb_truth_at_levels(log, fan.z_m)
-    edges = fcb_errors(BranchEstimates(fan.fcb_m), truth, fan.z_m, d, log.geometry["width_m"] / 2)
+    edges = fcb_errors(
+        BranchEstimates(fan.fcb_m),
+        truth,
+        fan.z_m,
+        d,
+        log.geometry["width_m"] / 2,
+        interval=fan.edge_interval(),
+    )
     # the profile a third of the way up the levels: inside the bed through the whole window
     # (higher levels may be reached by the falling surface at the walls)
     k = len(fan.z_m) // 3
@@ -409,14 +416,7 @@ def aggregate(scores: list[dict]) -> dict:
                 k: stats([r[k] for r in runs])
                 for k in ("rms_d", "rms_half_width", "bias_d", "answered", "interval_width_d")
             }
-            # coverage pooled over levels, sides and repeats (issue 14 item 4)
-            covered, n = (sum(r.get(k, 0) for r in runs) for k in ("covered", "covered_n"))
-            out["fcb"][m][defn]["coverage"] = {
-                "covered": covered,
-                "n": n,
-                "share": covered / n if n else math.nan,
-                "interval": runs[0].get("interval") if runs else None,
-            }
+            out["fcb"][m][defn]["coverage"] = pooled_coverage(runs)
     out["fcb_per_level"] = per_level(scores, methods)
     out["dilation_error"] = stats([s["dilation"].get("error") for s in scores])
     out["dilation_truth"] = stats([s["dilation"].get("truth") for s in scores])
@@ -434,7 +434,12 @@ def aggregate(scores: list[dict]) -> dict:
     inv = [s["inverse"] for s in scores if "fcb" in s["inverse"]]
     if inv:
         out["inverse_fcb"] = {
-            defn: {"rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv])} for defn in inv[0]["fcb"]
+            defn: {
+                "rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv]),
+                "interval_width_d": stats([i["fcb"][defn].get("interval_width_d") for i in inv]),
+                "coverage": pooled_coverage([i["fcb"][defn] for i in inv]),
+            }
+            for defn in inv[0]["fcb"]
         }
         out["inverse_speed_rel_rms"] = stats([i.get("speed_rel_rms") for i in inv])
         out["inverse_speed_rel_rms_core"] = stats([i.get("speed_rel_rms_core") for i in inv])
@@ -466,6 +471,19 @@ def aggregate(scores: list[dict]) -> dict:
                 for defn in ok[0]["fcb"]
             } | {"runs": len(ok)}
     return out
+
+
+def pooled_coverage(runs: list[dict]) -> dict:
+    """An interval's coverage pooled over levels, sides and repeats (issue 14 item 4):
+    ``covered``, ``n``, their ratio ``share`` and the interval's name, from
+    :func:`fcb_errors`' entries of each repeat."""
+    covered, n = (sum(r.get(k, 0) for r in runs) for k in ("covered", "covered_n"))
+    return {
+        "covered": covered,
+        "n": n,
+        "share": covered / n if n else math.nan,
+        "interval": runs[0].get("interval") if runs else None,
+    }
 
 
 def per_level(scores: list[dict], methods: list[str]) -> dict:

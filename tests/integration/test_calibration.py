@@ -146,6 +146,16 @@ def test_run_key_hashes_the_physics_not_the_wording():
     c = parse_scenario(apply_overrides(base, [("material.friction", 0.31)]))
     assert run_key(a, 1) == run_key(b, 1) != run_key(c, 1)
     assert run_key(a, 1) != run_key(a, 2) and run_key(a, 1).endswith("-seed1")
+    # a key added later (cohesion) is hashed only away from the default that keeps the
+    # earlier physics: finished cohesionless runs keep their keys, cohesive ones get new ones
+    from silo.validation import HASH_OMIT_AT_DEFAULT
+
+    assert (
+        HASH_OMIT_AT_DEFAULT[("material", "cohesion_bond_number")]
+        == a.material.cohesion_bond_number
+    )
+    d = parse_scenario(apply_overrides(base, [("material.cohesion_bond_number", 0.5)]))
+    assert run_key(d, 1) != run_key(a, 1)
 
 
 def test_a_used_up_grid_does_not_end_the_calibration():
