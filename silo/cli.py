@@ -16,6 +16,7 @@ scenarios  list the shipped scenarios
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import signal
 import sys
@@ -538,19 +539,19 @@ def cmd_inspect(args) -> int:
         raise CliError(f"{args.log}: no such run log")
     info = inspect_run(args.log)
     if args.json:
-        print(json.dumps(info, indent=1))
-    elif info["integrity"] in ("corrupted", "empty"):
-        print(f"{info['file']}: {info['integrity'].upper()}: {info['error']}")
+        print(json.dumps(dataclasses.asdict(info), indent=1))
+    elif info.integrity in ("corrupted", "empty"):
+        print(f"{info.file}: {info.integrity.upper()}: {info.error}")
     else:
         print(
-            f"{info['file']}: {info['integrity']}"
-            + ("" if info["complete"] else f" (reaches t = {info['reached_t_s']:.2f} s)")
-            + f"; scenario {info['scenario']}, seed {info['seed']}; {info['frames']} frames, "
-            f"{info['exits']} exits, summary {'yes' if info['summary'] else 'no'}"
+            f"{info.file}: {info.integrity}"
+            + ("" if info.complete else f" (reaches t = {info.reached_t_s:.2f} s)")
+            + f"; scenario {info.scenario}, seed {info.seed}; {info.frames} frames, "
+            f"{info.exits} exits, summary {'yes' if info.summary else 'no'}"
         )
-        for topic, n in info["messages"].items():
+        for topic, n in info.messages.items():
             print(f"  {topic:22s} {n:7d} messages")
-    return 1 if info["integrity"] in ("corrupted", "empty") else 0
+    return 1 if info.integrity in ("corrupted", "empty") else 0
 
 
 def cmd_scenarios(keys: bool = False) -> int:

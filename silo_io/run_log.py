@@ -262,30 +262,57 @@ def _dispatch(
             log.summary = RunSummary.from_dict(msg, f"topic {C.TOPIC_SUMMARY}")
 
 
-def inspect_run(path: str | Path) -> dict:
-    """A run log's vital signs without decoding the bulky topics: ``integrity`` ("complete",
-    "truncated", "corrupted" or "empty", the last two with ``error``), message count per topic, time span [s],
-    frames, exits, and the scenario's name and seed (``silo inspect``)."""
+@dataclass(frozen=True)
+class RunInspection:
+    """A run log's vital signs (:func:`inspect_run`, ``silo inspect``).
+
+    Attributes
+    ----------
+    file : the log's path
+    integrity : "complete", "truncated", "corrupted" or "empty"
+    error : what is wrong with a corrupted or empty log (None otherwise)
+    complete : the log was closed by its writer
+    reached_t_s : the last simulated time it holds [s]
+    messages : message count per topic
+    frames : truth frames (particle snapshots) [-]
+    exits : particles recorded leaving [-]
+    scenario, seed : the run's scenario name and seed
+    summary : the log holds a run summary
+    """
+
+    file: str
+    integrity: str
+    error: str | None = None
+    complete: bool = False
+    reached_t_s: float = 0.0
+    messages: dict = field(default_factory=dict)
+    frames: int = 0
+    exits: int = 0
+    scenario: str | None = None
+    seed: int | None = None
+    summary: bool = False
+
+
+def inspect_run(path: str | Path) -> RunInspection:
+    """A run log's vital signs without decoding the bulky topics (:class:`RunInspection`)."""
     try:
         log = read_run(path, particles=False, fields=False)
     except RunLogError as exc:
-        return {"file": str(path), "integrity": "corrupted", "error": str(exc)}
+        return RunInspection(str(path), "corrupted", str(exc))
     if not sum(log.messages.values()) and not log.scenario:
         # a valid start and nothing after it: killed at once, or not a run log at all
-        return {
-            "file": str(path),
-            "integrity": "empty",
-            "error": "an MCAP file without a message or a scenario; nothing to read",
-        }
-    return {
-        "file": str(path),
-        "integrity": log.integrity,
-        "complete": log.complete,
-        "reached_t_s": log.reached_t_s,
-        "messages": dict(sorted(log.messages.items())),
-        "frames": log.messages.get(C.TOPIC_PARTICLES, 0),
-        "exits": int(len(log.exits.get("id", []))),
-        "scenario": log.scenario.get("name"),
-        "seed": log.seed,
-        "summary": log.summary is not None,
-    }
+        return RunInspection(
+            str(path), "empty", "an MCAP file without a message or a scenario; nothing to read"
+        )
+    return RunInspection(
+        file=str(path),
+        integrity=log.integrity,
+        complete=log.complete,
+        reached_t_s=log.reached_t_s,
+        messages=dict(sorted(log.messages.items())),
+        frames=log.messages.get(C.TOPIC_PARTICLES, 0),
+        exits=int(len(log.exits.get("id", []))),
+        scenario=log.scenario.get("name"),
+        seed=log.seed,
+        summary=log.summary is not None,
+    )

@@ -83,11 +83,11 @@ def test_ctrl_c_in_each_phase_leaves_out_as_it_was(
     info = inspect_run(kept[0] / "run.mcap")
     # the file is whole (closed on the way out); in the fill it holds the scenario and no
     # frame, in the figure phase the finished run with its summary
-    assert info["integrity"] == "complete" and info["seed"] == 7
+    assert info.integrity == "complete" and info.seed == 7
     if phase == "fill":
-        assert info["frames"] == 0 and not info["summary"]
+        assert info.frames == 0 and not info.summary
     else:
-        assert info["frames"] > 0 and info["summary"]
+        assert info.frames > 0 and info.summary
 
 
 def _sigint_default():
@@ -157,7 +157,7 @@ def test_sigkill_in_discharge_leaves_out_as_it_was_and_a_truncated_readable_log(
     proc.wait(timeout=30)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     info = inspect_run(stage / "run.mcap")
-    assert info["integrity"] == "truncated" and info["frames"] > 0 and info["seed"] == 5
+    assert info.integrity == "truncated" and info.frames > 0 and info.seed == 5
     assert _run(out, "--overwrite", "--seed", "2") == 0  # the stale lock is taken over
     assert read_run(out / "run.mcap", fields=False).seed == 2
 
@@ -229,6 +229,6 @@ def test_sigkill_in_the_fill_leaves_out_as_it_was_and_a_log_that_says_it_is_trun
     proc.wait(timeout=30)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     info = inspect_run(stage)
-    assert info["integrity"] in ("truncated", "empty"), info
-    assert not info.get("summary") and not info.get("frames")
+    assert info.integrity in ("truncated", "empty"), info
+    assert not info.summary and not info.frames
     assert _run(out, "--overwrite", "--seed", "3") == 0

@@ -68,7 +68,7 @@ def test_a_closed_log_cut_short_reads_as_truncated(tiny_run, tmp_path):
         0 < log.reached_t_s < read_run(out / "run.mcap", particles=False, fields=False).reached_t_s
     )
     info = inspect_run(path)
-    assert info["integrity"] == "truncated" and info["frames"] > 0
+    assert info.integrity == "truncated" and info.frames > 0
 
 
 def test_not_an_mcap_file_is_one_line(tmp_path):
@@ -76,7 +76,7 @@ def test_not_an_mcap_file_is_one_line(tmp_path):
     path.write_text("this is not a run log\n" * 20)
     with pytest.raises(RunLogError, match=r"notes\.mcap: not an MCAP run log \(bad magic"):
         read_run(path)
-    assert inspect_run(path)["integrity"] == "corrupted"
+    assert inspect_run(path).integrity == "corrupted"
 
 
 def test_silo_inspect_reports_and_flags_corruption(tiny_run, tmp_path, capsys):
