@@ -24,9 +24,9 @@ from pathlib import Path
 
 
 def settle(iterations: int, diameter_m: float, time_step_s: float = 0.001) -> dict:
-    from dem.scenario import builtin_text, parse_scenario
     from dem.simulation import Simulation
     from silo.calibration import apply_overrides
+    from silo_io.scenario import builtin_text, parse_scenario
 
     s = parse_scenario(
         apply_overrides(

@@ -17,8 +17,8 @@ import re
 import sys
 from pathlib import Path
 
-from dem.scenario import DEFAULT_SCENARIO, builtin_text, default_scenario, parse_scenario
 from dem.simulation import Simulation
+from silo_io.scenario import DEFAULT_SCENARIO, builtin_text, default_scenario, parse_scenario
 
 
 def sized_scenario(n: int, discharge_s: float):

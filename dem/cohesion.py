@@ -32,7 +32,7 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from .scenario import Material
+from silo_io.scenario import Material
 
 GRAVITY_M_S2 = 9.81
 

@@ -30,12 +30,12 @@ from scipy.spatial import cKDTree
 from silo_io import mcap_contract as C
 from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
 from silo_io.run_log import RunLogWriter
+from silo_io.scenario import PACKING_FRACTION_ESTIMATE, Scenario
 from silo_io.summary import KinematicB, RunSummary
 
 from . import truth
 from .cohesion import Cohesion
 from .progress import Progress
-from .scenario import PACKING_FRACTION_ESTIMATE, Scenario
 from .space import (
     FrontBackFriction,
     add_particle_constraints,

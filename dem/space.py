@@ -22,7 +22,7 @@ import math
 import numpy as np
 import pymunk
 
-from .scenario import Geometry, Material, Scenario
+from silo_io.scenario import Geometry, Material, Scenario
 
 #: Rounding radius of the wall segments [m] (pymunk segments are capsules).
 WALL_RADIUS_FACTOR = 0.25  # of the mean particle diameter

@@ -50,7 +50,7 @@ def apply_overrides(text: str, overrides) -> str:
     """The scenario TOML ``text`` with ``("section.key", value)`` overrides set, validated."""
     import tomli_w
 
-    from dem.scenario import parse_scenario
+    from silo_io.scenario import parse_scenario
 
     doc = tomllib.loads(text)
     for key, value in overrides:
@@ -190,7 +190,7 @@ def _run_batch(
     """Run every seed (and companion) of ``points`` on the cluster; fill their runs and
     losses. With ``cached_only`` nothing is simulated: runs not in the cache are left out
     and their keys returned."""
-    from dem.scenario import parse_scenario
+    from silo_io.scenario import parse_scenario
 
     from .validation import progress_loop, run_key
 
@@ -263,7 +263,7 @@ def _calibrate(
 ) -> Path:
     import optuna
 
-    from dem.scenario import ScenarioError, builtin_text
+    from silo_io.scenario import ScenarioError, builtin_text
 
     from .calibration_spec import load_calibration
     from .validation import client_for

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dem.toml_section import ScenarioError, Section, parse_top
+from silo_io.toml_section import ScenarioError, Section, parse_top
 
 #: Regime targets a calibration may name, with their defaults: (value, tolerance, weight).
 #: Values from the thesis (analysis.validation.regime): Table 3.6, §6.3, §3.3.3, §3.10.

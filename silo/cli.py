@@ -411,8 +411,8 @@ def _dispatch(args) -> int:
 
 def cmd_validate(args) -> int:
     from analysis.validation.synthetic import MeasurementModel
-    from dem.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
     from silo.validation import validate, write_docs
+    from silo_io.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
 
     model = MeasurementModel(args.timing_sd, args.lost, args.dead_zone)
     names = (
@@ -470,9 +470,9 @@ def cmd_validate(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from dem.scenario import ScenarioError
     from silo.calibration import CalibrationError, calibrate
     from silo.calibration_spec import load_calibration
+    from silo_io.scenario import ScenarioError
 
     try:
         cal = load_calibration(args.calibration)
@@ -555,7 +555,7 @@ def cmd_inspect(args) -> int:
 
 
 def cmd_scenarios(keys: bool = False) -> int:
-    from dem.scenario import builtin_names, load_builtin, scenario_key_reference
+    from silo_io.scenario import builtin_names, load_builtin, scenario_key_reference
 
     if keys:
         print(scenario_key_reference())
@@ -570,8 +570,8 @@ def _sigterm(signum, frame):
 
 
 def cmd_run(args) -> int:
-    from dem.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_text, load_scenario
     from silo.outdir import InterruptedRun, OutputError, staged
+    from silo_io.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_text, load_scenario
 
     name = args.scenario or DEFAULT_SCENARIO
     try:
@@ -619,7 +619,7 @@ def check_cost(scenario, force: bool, repeats: int = 1, quiet: bool = False) -> 
     """Print the run's cost estimate (unless ``quiet``); refuse one far beyond the machine
     unless ``force``."""
     from dem.cost import estimate, refusal
-    from dem.scenario import default_scenario
+    from silo_io.scenario import default_scenario
 
     cost = estimate(scenario)
     if not quiet:

@@ -90,9 +90,9 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
 
 
 def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
-    from dem.scenario import parse_scenario
     from dem.simulation import Simulation
     from silo_io.residence_table import write_table
+    from silo_io.scenario import parse_scenario
 
     d.mkdir(parents=True, exist_ok=True)
     scen = parse_scenario(scenario_text).with_seed(seed)
@@ -403,7 +403,7 @@ def _validate(
 ) -> Path:
     measurement = MeasurementModel() if measurement is None else measurement
     from analysis.report.validation import write_report
-    from dem.scenario import builtin_text, load_scenario
+    from silo_io.scenario import builtin_text, load_scenario
 
     scenario = load_scenario(scenario_name)
     path = Path(scenario_name)

@@ -23,6 +23,7 @@ corrupted, or not an MCAP at all
 
 from __future__ import annotations
 
+import functools
 import json
 import struct
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
 from . import mcap_contract as C
+from .scenario import Scenario
 from .summary import RunSummary, SummaryError
 
 
@@ -111,7 +113,8 @@ class RunLog:
 
     Attributes
     ----------
-    scenario : dict, the resolved scenario; ``seed``, ``versions`` from the same metadata
+    scenario : dict, the resolved scenario as stored (JSON); :attr:`resolved_scenario` is it
+        as a :class:`silo_io.scenario.Scenario`; ``seed``, ``versions`` from the same metadata
     scenario_toml : str, the scenario file as given (attachment)
     geometry : dict, ``/silo/geometry``
     tracers : list of dict, ``/tracers``
@@ -146,6 +149,16 @@ class RunLog:
     @property
     def frame_t_s(self) -> np.ndarray:
         return np.array([p["t_s"] for p in self.particles])
+
+    @functools.cached_property
+    def resolved_scenario(self) -> Scenario:
+        """The stored scenario as the :class:`~silo_io.scenario.Scenario` that ran (keys added
+        since the log was written take their defaults); a stored scenario that is not one is
+        a :class:`RunLogError` naming what is wrong."""
+        try:
+            return Scenario.from_dict(self.scenario)
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise RunLogError(f"the log's stored scenario is not a scenario ({exc})") from None
 
 
 def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = True) -> RunLog:

@@ -254,10 +254,10 @@ def jammed(log: RunLog, diameter_m: float) -> bool:
     if not log.surface or not log.summary:
         return False
     g = log.geometry
-    limit = float(log.scenario["discharge"]["time_limit_s"])
+    limit = log.resolved_scenario.discharge.time_limit_s
     if log.summary.simulated_time_s >= limit - 1e-9:
         return False  # still flowing when the run was stopped
-    if log.scenario["discharge"].get("feeder"):
+    if log.resolved_scenario.discharge.feeder is not None:
         return False  # a feeder decides when solid leaves
     x = np.asarray(log.surface[-1]["x_m"], float)
     z = np.asarray(log.surface[-1]["z_m"], float)

@@ -89,7 +89,7 @@ class BranchEstimates:
 
 def _diameter(log: RunLog) -> float:
     """The scenario's particle diameter [m], the unit of the FCB errors."""
-    return float(log.scenario["material"]["diameter_m"])
+    return log.resolved_scenario.material.diameter_m
 
 
 def _branch_side(name: str) -> str:

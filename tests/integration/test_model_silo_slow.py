@@ -12,8 +12,8 @@ import os
 import numpy as np
 import pytest
 
-from dem.scenario import default_scenario
 from dem.simulation import Simulation
+from silo_io.scenario import default_scenario
 
 
 @pytest.mark.slow

@@ -16,9 +16,9 @@ from analysis.methods.fcb_jump import jump_rule
 from analysis.models.engineering_model import predict
 from analysis.models.kinematic_fcb import fcb_trajectory_type
 from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model, model_inputs
-from dem.scenario import load_scenario, parse_scenario
 from dem.simulation import Simulation
 from silo_io.residence_table import read_table
+from silo_io.scenario import load_scenario, parse_scenario
 
 
 @pytest.fixture(scope="session")

@@ -82,8 +82,8 @@ def test_two_writers_of_one_cache_entry_run_it_once(tmp_path):
     """Two validations into one --out: the second waits on the run's lock, then reuses it."""
     from concurrent.futures import ThreadPoolExecutor
 
-    from dem.scenario import builtin_text
     from silo.validation import simulate
+    from silo_io.scenario import builtin_text
 
     text = builtin_text("tiny").replace("fill_height_m = 0.20", "fill_height_m = 0.08")
     d = str(tmp_path / "runs" / "k")
@@ -112,8 +112,8 @@ def test_a_run_into_a_folder_with_other_contents_leaves_them(tmp_path):
 def test_waiting_for_another_writer_of_a_cache_entry_has_a_limit(tmp_path, monkeypatch):
     """A cache entry held by a live process is waited for at most SILO_CACHE_WAIT_S, then the
     run fails naming the holder (no endless wait on a wedged writer)."""
-    from dem.scenario import builtin_text
     from silo.validation import simulate
+    from silo_io.scenario import builtin_text
 
     monkeypatch.setenv("SILO_CACHE_WAIT_S", "0.3")
     d = tmp_path / "runs" / "k"

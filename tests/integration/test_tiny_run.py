@@ -10,10 +10,10 @@ import time
 import numpy as np
 import pytest
 
-from dem.scenario import load_scenario
 from dem.simulation import Simulation
 from silo_io.residence_table import read_table
 from silo_io.run_log import read_run
+from silo_io.scenario import load_scenario
 
 SUMMARY_KEYS = (
     "particles_filled",
@@ -173,7 +173,7 @@ def test_feeder_sets_the_discharge_rate(tmp_path):
     integral of the prescribed rate q(t) (the full-scale test's varying rate, 6.4)."""
     import dataclasses
 
-    from dem.scenario import Feeder
+    from silo_io.scenario import Feeder
 
     s = load_scenario("tiny")
     feeder = Feeder(times_s=(0.0, 3.0), rate_m2_per_s=(0.004, 0.010))  # bulk area per second

@@ -4,7 +4,13 @@ import re
 
 import pytest
 
-from dem.scenario import ScenarioError, builtin_names, builtin_text, load_scenario, parse_scenario
+from silo_io.scenario import (
+    ScenarioError,
+    builtin_names,
+    builtin_text,
+    load_scenario,
+    parse_scenario,
+)
 
 BASE = builtin_text("tiny")
 
@@ -200,10 +206,10 @@ def test_hopper_tracer_behind_wall():
 
 def test_key_reference_page_is_current():
     """docs/scenario_keys.md is what `silo scenarios --keys` prints from the one declaration
-    of each key (dem.schema): rewrite it with that command when a key changes."""
+    of each key (silo_io.schema): rewrite it with that command when a key changes."""
     from pathlib import Path
 
-    from dem.scenario import scenario_key_reference
+    from silo_io.scenario import scenario_key_reference
 
     page = Path(__file__).parents[2] / "docs" / "scenario_keys.md"
     assert page.read_text() == scenario_key_reference() + "\n"
@@ -214,7 +220,7 @@ def test_every_key_read_is_declared_and_documented():
     read but not declared would be missing from the page)."""
     import tomllib
 
-    from dem.scenario import scenario_key_reference
+    from silo_io.scenario import scenario_key_reference
 
     page = scenario_key_reference()
     for name in builtin_names():
@@ -230,8 +236,8 @@ def test_resolved_scenario_round_trips_through_json_and_a_log(tiny_run):
     resolved scenario a run log stores reads back as the scenario that ran."""
     import json
 
-    from dem.scenario import Scenario, load_builtin
     from silo_io.run_log import read_run
+    from silo_io.scenario import Scenario, load_builtin
 
     for name in builtin_names():
         s = load_builtin(name)
@@ -247,7 +253,7 @@ def test_keys_default_and_limits_come_from_one_declaration():
     enforces (here: friction's default 0.5 and cohesion's upper limit 50)."""
     import dataclasses
 
-    from dem.scenario import Material
+    from silo_io.scenario import Material
 
     fields = {f.name: f for f in dataclasses.fields(Material)}
     assert fields["friction"].default == 0.5

@@ -40,11 +40,22 @@ def test_effective_B_is_nan_without_a_peak():
     assert math.isnan(gaussian_sigma(x, np.zeros_like(x)))
 
 
+def _tiny_with_time_limit(limit_s: float) -> dict:
+    """The stored (resolved) scenario of a tiny run with a given time limit [s]."""
+    import dataclasses
+
+    from silo_io.scenario import load_builtin
+
+    s = load_builtin("tiny")
+    s = dataclasses.replace(s, discharge=dataclasses.replace(s.discharge, time_limit_s=limit_s))
+    return s.to_dict()
+
+
 def _log_with_surface(z_over_outlet: float, t_end: float) -> RunLog:
     x = (np.arange(40) + 0.5) * 0.01
     z = np.where(np.abs(x - 0.2) < 0.035, z_over_outlet, 0.1)
     return RunLog(
-        scenario={"discharge": {"time_limit_s": 10.0}},
+        scenario=_tiny_with_time_limit(10.0),
         geometry={
             "outlet_centre_m": 0.2,
             "outlet_width_m": 0.07,

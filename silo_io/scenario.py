@@ -1,5 +1,9 @@
 """Scenario files: TOML validated on load into immutable, typed objects.
 
+A contract (issue 13 item 3): the simulator (``dem/``) runs a :class:`Scenario` and stores it
+resolved in every log; the analyses read it back as the same type
+(:attr:`silo_io.run_log.RunLog.resolved_scenario`, :meth:`Scenario.from_dict`).
+
 A scenario describes one planar (2-D, unit depth) silo experiment: geometry, material,
 filling, tracer template, discharge, logging and numerics. Every key carries its SI unit in
 its name (``width_m``, ``time_step_s``, ``angle_of_repose_target_deg``); nothing is converted
@@ -542,15 +546,15 @@ SECTIONS = (
 
 def scenario_key_reference() -> str:
     """Markdown reference of every scenario key (``docs/scenario_keys.md``,
-    ``silo scenarios --keys``), from the one declaration of each (:mod:`dem.schema`)."""
+    ``silo scenarios --keys``), from the one declaration of each (:mod:`silo_io.schema`)."""
     lines = [
         "# Scenario keys",
         "",
-        "Every key of a scenario TOML file, from its one declaration in `dem/scenario.py`",
-        "(`dem.schema`): type, default, SI unit, limits and meaning. Written by",
+        "Every key of a scenario TOML file, from its one declaration in `silo_io/scenario.py`",
+        "(`silo_io.schema`): type, default, SI unit, limits and meaning. Written by",
         "`silo scenarios --keys`; `tests/unit/test_scenario.py` checks this page is current.",
         "Checks across keys (outlet against particle size, fill against wall height, the",
-        "tracer template against the fill) are in `dem.scenario._resolve_and_check`.",
+        "tracer template against the fill) are in `silo_io.scenario._resolve_and_check`.",
         "",
     ]
     return "\n".join(lines + key_reference(list(SECTIONS)))

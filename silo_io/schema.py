@@ -4,7 +4,7 @@
 One declaration drives everything a key needs (issue 13 item 5):
 
 - reading and validating a TOML table, with the one-line errors of
-  :class:`~dem.toml_section.Section` (:func:`read_fields`);
+  :class:`~silo_io.toml_section.Section` (:func:`read_fields`);
 - the JSON round trip between a scenario object and the resolved scenario stored in every
   log (:func:`from_plain`, the inverse of :func:`dataclasses.asdict`);
 - the reference page of every key, ``docs/scenario_keys.md``, and ``silo scenarios --keys``
@@ -13,10 +13,11 @@ One declaration drives everything a key needs (issue 13 item 5):
 Why a field table and not pydantic (or attrs/cattrs): the scenario's checks that matter most
 are across keys (outlet against particle size, fill against wall height, the tracer template
 against the fill), which stay hand-written either way; the per-key checks are five kinds of
-limit that :class:`~dem.toml_section.Section` already words as one-line errors naming
+limit that :class:`~silo_io.toml_section.Section` already words as one-line errors naming
 ``[section].key``, with the "wrong unit" hint, and the tests hold those words. A field table
 on the standard library's dataclasses keeps them, keeps the frozen dataclasses every module
-already uses (``dataclasses.replace``, ``asdict``), and adds no dependency to ``dem/``.
+already uses (``dataclasses.replace``, ``asdict``), and adds no dependency to the contracts
+(``silo_io/``), which the simulator and every analysis share.
 """
 
 from __future__ import annotations
