@@ -30,9 +30,28 @@ from silo_io.run_log import RunLog
 MIN_RECORDED_TIME_S = 1e-3
 
 
-def particle_start_and_exit(log: RunLog) -> dict[str, np.ndarray]:
-    """``id``, ``x0_m``, ``z0_m`` (when the outlet opened) and ``exit_s`` (NaN: never left) of
-    every particle, from the first /particles frame and /exits."""
+@dataclass(frozen=True)
+class ParticleStarts:
+    """Every particle's start and exit (:func:`particle_start_and_exit`).
+
+    Attributes
+    ----------
+    id : particle ids [-]
+    x0_m, z0_m : positions when the outlet opened [m]
+    exit_s : exit time since opening [s] (NaN: never left)
+    radius_m : radii [m]
+    """
+
+    id: np.ndarray
+    x0_m: np.ndarray
+    z0_m: np.ndarray
+    exit_s: np.ndarray
+    radius_m: np.ndarray
+
+
+def particle_start_and_exit(log: RunLog) -> ParticleStarts:
+    """Every particle's position when the outlet opened and its exit time, from the first
+    /particles frame and /exits."""
     if not log.particles:
         raise ValueError("run log: no /particles frame (read it with particles='first')")
     first = log.particles[0]
@@ -43,13 +62,7 @@ def particle_start_and_exit(log: RunLog) -> dict[str, np.ndarray]:
         k = pos.get(int(i))
         if k is not None:
             exit_s[k] = t
-    return {
-        "id": ids,
-        "x0_m": first["x_m"],
-        "z0_m": first["z_m"],
-        "exit_s": exit_s,
-        "radius_m": first["radius_m"],
-    }
+    return ParticleStarts(ids, first["x_m"], first["z_m"], exit_s, first["radius_m"])
 
 
 def synthetic_table(
@@ -62,8 +75,8 @@ def synthetic_table(
     p = particle_start_and_exit(log)
     g = log.geometry
     axis = g["outlet_centre_m"]
-    tree = spatial.cKDTree(np.column_stack([p["x0_m"], p["z0_m"]]))
-    d_mean = 2 * float(np.mean(p["radius_m"]))
+    tree = spatial.cKDTree(np.column_stack([p.x0_m, p.z0_m]))
+    d_mean = 2 * float(np.mean(p.radius_m))
     z = np.asarray(points_z_m, float)
     off = np.asarray(points_offset_m, float)
     dist, k = tree.query(np.column_stack([off + axis, z]))
@@ -77,7 +90,7 @@ def synthetic_table(
         used.add(int(ki))
         lv = level_of_z[round(zi, 9)]
         counter[lv] = counter.get(lv, 0) + 1
-        t = p["exit_s"][ki]
+        t = p.exit_s[ki]
         rows.append(
             {
                 "test": test,
