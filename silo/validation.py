@@ -165,14 +165,13 @@ def score(
     return out
 
 
-def regime_of(run_dir: str) -> dict:
-    """The measured flow regime of one run at the standard heights (on a worker)."""
+def regime_of(run_dir: str):
+    """The measured flow regime of one run at the standard heights (on a worker): a
+    :class:`analysis.validation.regime.Regime`."""
     from analysis.validation.regime import measure_regime
     from silo_io.run_log import read_run
 
-    return measure_regime(
-        read_run(Path(run_dir) / "run.mcap", particles=False, fields=True)
-    ).to_dict()
+    return measure_regime(read_run(Path(run_dir) / "run.mcap", particles=False, fields=True))
 
 
 def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):

@@ -63,10 +63,10 @@ def write_report(
     adaptive: dict | None,
     measurement,
     timing: dict,
-    regimes: list[dict] | None = None,
+    regimes: list | None = None,
 ) -> Path:
     """Write ``OUT/scorecard.md``, its figures and ``OUT/scorecard.json``; returns the .md.
-    ``regimes``: each run's measured flow regime (:meth:`analysis.validation.regime.Regime.to_dict`)."""
+    ``regimes``: each run's measured flow regime (:class:`analysis.validation.regime.Regime`)."""
     out = Path(out)
     rep = Report(out, f"Validation scorecard: {scenario.name}")
     agg = aggregate(scores)
@@ -104,8 +104,8 @@ def write_report(
         "aggregate": agg,
         "runs": [_strip(s) for s in scores],
         "adaptive": adaptive_json,
-        "regime": regimes or [],
-        "regime_number": stats([r["regime_number"] for r in regimes or []]),
+        "regime": [r.to_dict() for r in regimes or []],
+        "regime_number": stats([r.regime_number for r in regimes or []]),
     }
     return rep.write("scorecard")  # scorecard.md and scorecard.json
 
@@ -407,12 +407,12 @@ def headline_table(reports: list[Path]) -> list[str]:
     ]
 
 
-def regime_section(rep: Report, regimes: list[dict]) -> None:
-    """The runs' measured flow regime beside the thesis's (:mod:`analysis.report.regime`)."""
+def regime_section(rep: Report, regimes: list) -> None:
+    """The runs' measured flow regime (:class:`~analysis.validation.regime.Regime` each)
+    beside the thesis's (:mod:`analysis.report.regime`)."""
     from analysis.report.regime import regime_figure, regime_table
-    from analysis.validation.regime import Regime
 
-    regs = [Regime.from_dict(r) for r in regimes]
+    regs = list(regimes)
     rep.section(
         "Flow regime (measured from the truth)",
         "Fully developed window (20-60 % of the exits); the thesis's model silo had "
