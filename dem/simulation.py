@@ -267,7 +267,7 @@ class Simulation:
         per_row = max(1, int(round(band / pitch))) if f.method == "concentric" else 0
         next_spawn = 0.0
         t_min = 0.5 * math.sqrt(2 * max(g.height_m, 0.1) / 9.81)  # at least a fall time
-        idx, rec = handle.read()
+        idx, rec = handle.read() if cohesion.on else (None, None)
         while True:
             if f.method == "concentric" and added < n and t >= next_spawn:
                 k = min(per_row, n - added)
@@ -276,7 +276,8 @@ class Simulation:
                 )
                 added += k
                 next_spawn += k / f.pour_rate_particles_per_s
-                idx, rec = handle.read()  # the pour changed the native body order
+                if cohesion.on:
+                    idx, rec = handle.read()  # the pour changed the native body order
             cohesion.apply(handle.particles_of, idx, handle.alive)
             t0 = time.perf_counter()
             space.step(dt)

@@ -168,6 +168,27 @@ def test_concentric_pour_builds_a_central_heap(tmp_path):
     assert log.discharge[0]["filled"] == s.filling.count_for(s.geometry, s.material)
 
 
+def test_cohesion_steepens_the_dead_zone_through_a_whole_run(tmp_path, tiny_run):
+    """Contact cohesion (dem.cohesion) acts in the fill and the discharge of a real run,
+    a concentric pour included: at Bo = 2 the tiny silo's dead zone stands steeper than
+    without (measured 41.1 against 33.6 deg for a distributed fill; asserted: 3 deg more)
+    and the stored scenario carries the Bond number."""
+    import dataclasses
+
+    out, status = tiny_run
+    assert status == 0
+    flat = read_run(out / "run.mcap", particles=False, fields=False).summary
+    s = load_scenario("tiny")
+    s = dataclasses.replace(s, material=dataclasses.replace(s.material, cohesion_bond_number=2.0))
+    Simulation(s, progress=False).run(tmp_path / "b.mcap")
+    log = read_run(tmp_path / "b.mcap", particles=False, fields=False)
+    assert log.resolved_scenario.material.cohesion_bond_number == 2.0
+    assert log.summary.angle_of_repose_deg > flat.angle_of_repose_deg + 3.0
+    pour = dataclasses.replace(s, filling=dataclasses.replace(s.filling, method="concentric"))
+    Simulation(pour, progress=False).run(tmp_path / "p.mcap")
+    assert read_run(tmp_path / "p.mcap", particles=False, fields=False).summary is not None
+
+
 def test_feeder_sets_the_discharge_rate(tmp_path):
     """With a feeder below the outlet's free-flow rate the bulk volume discharged follows the
     integral of the prescribed rate q(t) (the full-scale test's varying rate, 6.4)."""
