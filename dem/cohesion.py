@@ -105,6 +105,10 @@ class Cohesion:
         ok[ok] &= alive[a[ok]] & alive[b[ok]]
         a, b = a[ok], b[ok]
         nx, nz = floats[touching][ok, _NX], floats[touching][ok, _NX + 1]
+        # pymunk lists its arbiters in hash-set order (shape addresses), which differs from
+        # process to process: sum in the pairs' order instead, so a run is deterministic
+        order = np.lexsort((b, a))
+        a, b, nx, nz = a[order], b[order], nx[order], nz[order]
         self.contacts = len(a)
         # the normal points from A to B: A is pulled along it, B against it
         fx = self.force_n * (np.bincount(a, nx, n) - np.bincount(b, nx, n))

@@ -171,8 +171,9 @@ def test_concentric_pour_builds_a_central_heap(tmp_path):
 def test_cohesion_steepens_the_dead_zone_through_a_whole_run(tmp_path, tiny_run):
     """Contact cohesion (dem.cohesion) acts in the fill and the discharge of a real run,
     a concentric pour included: at Bo = 2 the tiny silo's dead zone stands steeper than
-    without (measured 41.1 against 33.6 deg for a distributed fill; asserted: 3 deg more)
-    and the stored scenario carries the Bond number."""
+    without (measured 38.6 against 33.6 deg for a distributed fill; asserted: 3 deg more)
+    and the stored scenario carries the Bond number. The run is deterministic: its contact
+    forces are summed in the pairs' order, not in pymunk's hash-set order of arbiters."""
     import dataclasses
 
     out, status = tiny_run
@@ -187,6 +188,25 @@ def test_cohesion_steepens_the_dead_zone_through_a_whole_run(tmp_path, tiny_run)
     pour = dataclasses.replace(s, filling=dataclasses.replace(s.filling, method="concentric"))
     Simulation(pour, progress=False).run(tmp_path / "p.mcap")
     assert read_run(tmp_path / "p.mcap", particles=False, fields=False).summary is not None
+
+
+def test_a_cohesive_run_is_deterministic(tmp_path):
+    """Two runs of the same cohesive scenario and seed give the same exits to the bit
+    (a second run's shapes sit at other addresses, so pymunk's arbiter order differs: the
+    contact forces must not depend on it)."""
+    import dataclasses
+
+    s = load_scenario("tiny")
+    s = dataclasses.replace(
+        s,
+        material=dataclasses.replace(s.material, cohesion_bond_number=2.0),
+        discharge=dataclasses.replace(s.discharge, time_limit_s=0.6),
+    )
+    a = Simulation(s, progress=False).run(tmp_path / "a.mcap")
+    b = Simulation(s, progress=False).run(tmp_path / "b.mcap")
+    assert len(a.exit_t_s) > 50
+    np.testing.assert_array_equal(a.exit_id, b.exit_id)
+    np.testing.assert_array_equal(a.exit_t_s, b.exit_t_s)
 
 
 def test_feeder_sets_the_discharge_rate(tmp_path):
