@@ -98,13 +98,14 @@ class Cohesion:
         floats = np.frombuffer(self._arb.float_buf(), dtype=np.float64)
         floats = floats.reshape(-1, _FLOAT_STRIDE)
         touching = ints[:, _COUNT] > 0
+        normals = floats[touching][:, _NX : _NX + 2]
         ab = particle_of_id(ints[touching][:, [_A, _B]].astype(np.uint64).ravel())
         a, b = ab[0::2], ab[1::2]
         n = len(alive)
         ok = (a >= 0) & (b >= 0)
         ok[ok] &= alive[a[ok]] & alive[b[ok]]
         a, b = a[ok], b[ok]
-        nx, nz = floats[touching][ok, _NX], floats[touching][ok, _NX + 1]
+        nx, nz = normals[ok, 0], normals[ok, 1]
         # pymunk lists its arbiters in hash-set order (shape addresses), which differs from
         # process to process: sum in the pairs' order instead, so a run is deterministic
         order = np.lexsort((b, a))

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .schema import from_plain, key, key_reference, read_fields
+from .schema import from_plain, key, key_reference, read_fields, read_table
 from .toml_section import ScenarioError, Section, parse_top
 
 #: Packing fraction of a settled bed (measured: 0.89-0.91 at 10 solver iterations, with mean
@@ -431,25 +431,16 @@ def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
     scen = Scenario(
         **head,
         geometry=_read_geometry(top.sub("geometry") or top.fail("geometry", "missing table")),
-        material=_read_simple(
-            Material, top.sub("material") or top.fail("material", "missing table")
-        ),
+        material=read_table(Material, top.sub("material") or top.fail("material", "missing table")),
         filling=_read_filling(top.sub("filling") or top.fail("filling", "missing table")),
         tracers=_read_tracers(top.sub("tracers"), where),
         discharge=_read_discharge(top.sub("discharge"), where),
-        logging=_read_simple(Logging, top.sub("logging") or Section(where, "logging", {})),
-        numerics=_read_simple(Numerics, top.sub("numerics") or Section(where, "numerics", {})),
+        logging=read_table(Logging, top.sub("logging") or Section(where, "logging", {})),
+        numerics=read_table(Numerics, top.sub("numerics") or Section(where, "numerics", {})),
         source=where,
     )
     top.done()
     return _resolve_and_check(scen, where)
-
-
-def _read_simple(cls, sec: Section):
-    """A section whose keys need no check across keys: read, refuse unknown keys, build."""
-    values = read_fields(cls, sec)
-    sec.done()
-    return cls(**values)
 
 
 def _read_geometry(g: Section) -> Geometry:

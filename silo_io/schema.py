@@ -96,7 +96,7 @@ def read_fields(cls, sec: Section, only: tuple[str, ...] | None = None) -> dict[
         name = spec.toml or f.name
         if dataclasses.is_dataclass(tp):
             sub = sec.sub(name)
-            out[f.name] = None if sub is None else _read_table(tp, sub)
+            out[f.name] = None if sub is None else read_table(tp, sub)
             continue
         default = None if optional and f.default is MISSING else f.default
         default = ... if default is MISSING else default
@@ -116,7 +116,9 @@ def read_fields(cls, sec: Section, only: tuple[str, ...] | None = None) -> dict[
     return out
 
 
-def _read_table(cls, sec: Section):
+def read_table(cls, sec: Section):
+    """A table whose keys need no check across keys: read every field of ``cls``, refuse
+    unknown keys, build the object."""
     values = read_fields(cls, sec)
     sec.done()
     return cls(**values)
