@@ -13,9 +13,11 @@
    (residence times, discharge record, surface profiles: :mod:`silo_io.experiment_files`),
    which every method analyses; :mod:`analysis.validation.scorecard` scores them, the CoV peak on the
    pooled repeats.
-4. Adaptive seeding: the first run is the pilot. Its inverted-V FCB places, at each level, as
-   many markers as the standard template has, densely around the pilot's FCB; the other runs
-   are read again at those points and the FCB methods rescored (:func:`adaptive_points`).
+4. Adaptive seeding: the first run is the pilot. Its inverted-V FCB and that FCB's bootstrap
+   interval place, at each level, as many markers as the standard template has, spread over
+   the interval; the other runs are read again at those points and the FCB methods rescored
+   (:func:`adaptive_points`). The same runs read on uniform templates 2 and 4 times as dense
+   (:func:`dense_points`) bound what any placement could gain.
 5. :mod:`analysis.report.validation` writes the scorecard (markdown, PNG, JSON).
 """
 
@@ -219,6 +221,29 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
     return np.array(zs), np.array(offs)
 
 
+def dense_points(table, factor: int) -> tuple[np.ndarray, np.ndarray]:
+    """A uniform template ``factor`` times as dense as ``table``'s own, over the same span.
+
+    At each level the markers lie every ``s / factor`` from the standard template's first
+    offset to its last (``s``: the standard spacing, their median difference [m]), so it
+    holds every standard point and ``factor - 1`` more in each gap: ``(n - 1) factor + 1``
+    markers where the standard template has ``n``. It is the seeding item 5's bound is read
+    from: if an FCB method's error does not fall on a template with more markers everywhere,
+    that error is the method's bias, which no placement of the same markers can remove."""
+    if int(factor) < 1:
+        raise ValueError(f"factor: expected an integer >= 1, got {factor!r}")
+    zs, offs = [], []
+    for lv in np.unique(table.level):
+        m = table.level == lv
+        std = np.sort(np.unique(table.offset_m[m]))
+        s = float(np.median(np.diff(std))) / int(factor) if len(std) > 1 else 0.0
+        n = int(round((std[-1] - std[0]) / s)) + 1 if s > 0 else 1
+        pts = std[0] + s * np.arange(n)
+        zs += [float(table.z_m[m][0])] * n
+        offs += list(np.round(pts, 6))
+    return np.array(zs), np.array(offs)
+
+
 def progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
     """Bars per run (from their status.json) and overall, until every future is done; returns
     each run's outcome ("simulated" or "reused")."""
@@ -388,6 +413,28 @@ def _score_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_tabl
     return {"points": pts, "scores": scores}
 
 
+def _score_dense(client, run_dirs: dict, seeds: list, measurement, std_table, factors) -> dict:
+    """The jump rule and the inverted V on uniform templates ``factors`` times as dense as the
+    standard one (:func:`dense_points`), on the runs the adaptive template is scored on (all
+    but the pilot): factor -> each run's FCB scores."""
+    dirs = list(run_dirs.values())[1:]
+    out = {}
+    for f in factors:
+        pts = dense_points(std_table, f)
+        out[int(f)] = client.gather(
+            [
+                client.submit(score, d, measurement, s, pts, None, pure=False)
+                for d, s in zip(dirs, seeds[1:])
+            ]
+        )
+    return out
+
+
+#: How many times denser than the standard template the bound on adaptive seeding is read
+#: from (:func:`dense_points`).
+DENSE_FACTORS = (2, 4)
+
+
 def _validate(
     scenario_name: str,
     repeats: int,
@@ -425,6 +472,10 @@ def _validate(
             if adaptive and repeats >= 2
             else None
         )
+        if adaptive_scores is not None:
+            adaptive_scores["dense"] = _score_dense(
+                client, run_dirs, seeds, measurement, scores[0]["table"], DENSE_FACTORS
+            )
         regimes = client.gather(
             [client.submit(regime_of, d, pure=False) for d in run_dirs.values()]
         )

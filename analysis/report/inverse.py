@@ -115,6 +115,14 @@ def _fcb_at_time(
     rep.table(header, rows)
     summary = _fcb_summary(res)
     numbers[f"fcb_{T}s"] = summary
+    i_choice = int(np.argmin(np.abs(np.asarray(trials) - thesis_choice[T])))
+    numbers[f"thesis_{T}s"] = {
+        "r0_m": np.asarray(trials, float),
+        "v_z0": tt["optimum"][:, 0],
+        "F": tt["optimum_F"],
+        "chosen_r0_m": thesis_choice[T],
+        "chosen_r_m": tt["optimum"][i_choice, 1 : len(zn)],
+    }
     rep.md += [
         f"Chosen start (smallest |dQ|): thesis {thesis_choice[T] * 1000:.0f} mm; "
         + "; ".join(
@@ -159,6 +167,10 @@ def _fcb_summary(res: dict) -> dict:
     summary = {}
     for name, r in res.items():
         summary[name] = {
+            "trial_r0_m": np.array([t[0] for t in r.trials], float),
+            "trial_v_z0": np.array([t[1].v_z0 for t in r.trials], float),
+            "trial_F": np.array([t[1].F for t in r.trials], float),
+            "trial_dq": np.array([t[2] for t in r.trials], float),
             "chosen_r0_m": r.chosen[0],
             "chosen_dq": r.chosen[2],
             "chosen_v_z0": r.chosen[1].v_z0,
@@ -421,29 +433,110 @@ def _stream_tubes(rep: Report, g, fields: dict, ms: dict, numbers: dict) -> None
 
 
 def _why_ours_differ(rep: Report, numbers: dict, q_exit: float) -> None:
-    """The section's closing reasons, their numbers read from ``numbers``."""
+    """The section's closing reasons, every number read from ``numbers`` (issue 13 item 4)."""
     rep.md += [
         "**Why ours differ from the thesis's.**",
-        "- The fits are exact or nearly (F ~ 0 s^2 against the thesis's 0.7-95 s^2): "
-        "with as many residuals as unknowns (or one fewer, in the thesis's own form), "
-        "the times do not single out one path, and the solution depends on the start "
-        "and the optimiser. Our start speeds are 20-40 % below the thesis's at the same "
-        "trial radius, with paths of the same shape.",
-        "- The 20 s FCB is reproduced: the start near 150 mm (thesis 150 mm), radii "
-        "141, 130, 122, 78, 61 mm against 138.2, 131.6, 127.0, 104.7, 64.9 mm. At 10 s "
-        "our volume balance picks 120 mm where the thesis picks 100 mm: our Q_flow above "
-        "the top node (a straight line to the crater's rim) is smaller than the thesis's "
-        "unprinted one, so every trial's dQ is larger by about 0.07.",
+        "- " + _fits_line(numbers),
+        "- " + _fcb_line(numbers),
         "- The level-6 profile and its influx depend on the interpolation across the "
         "FCB and on which minimum each path fit finds (`fit_path` multi-starts, issue 14): "
         f"q_1 is {_versus(numbers['influx_bilinear'], q_exit)} q_exit with the bilinear "
         f"field, {_versus(numbers['influx_jump'], q_exit)} with the jump-preserving one "
         "(thesis 3.4 % above, Eq. (8.27)).",
-        "- The stream-tube fan is steady: it reads the waiting of the feeding zone as "
-        "slow flow, so its edge is not the FCB near the top or at level 1; at "
-        "0.2-0.5 m it lies 27-38 mm inside Table 3.6.",
+        "- " + _fan_line(numbers),
         "",
     ]
+
+
+def _fits_line(numbers: dict) -> str:
+    """How exact the path fits are, and their start speeds against the thesis's."""
+    ours = [numbers[f"fcb_{T}s"][n] for T in (10, 20) for n in numbers[f"fcb_{T}s"]]
+    F = np.concatenate([o["trial_F"] for o in ours])
+    thesis_F = np.concatenate([numbers[f"thesis_{T}s"]["F"] for T in (10, 20)])
+    speeds = "; ".join(
+        f"{VARIANT_NAMES.get(n, n)}: {_signed_range(ratios)}"
+        for n, ratios in _start_speed_ratios(numbers).items()
+    )
+    return (
+        f"The fits are exact or nearly (F at most {fmt(np.nanmax(F), '.2g')} s^2 against the "
+        f"thesis's {fmt(np.min(thesis_F), '.1f')}-{fmt(np.max(thesis_F), '.0f')} s^2): with as "
+        "many residuals as unknowns (or one fewer, in the thesis's own form), the times do "
+        "not single out one path, and the solution depends on the start and the optimiser. "
+        "Our start speeds against the thesis's at the same trial radius, both times: "
+        f"{speeds}."
+    )
+
+
+#: How the closing reasons name the path variants.
+VARIANT_NAMES = {"thesis": "the thesis's form"}
+
+
+def _start_speed_ratios(numbers: dict) -> dict:
+    """variant -> our start speed over the thesis's, every trial of both times."""
+    names = numbers["fcb_10s"].keys()
+    return {
+        n: np.concatenate(
+            [
+                numbers[f"fcb_{T}s"][n]["trial_v_z0"] / numbers[f"thesis_{T}s"]["v_z0"]
+                for T in (10, 20)
+                if n in numbers[f"fcb_{T}s"]
+            ]
+        )
+        for n in names
+    }
+
+
+def _signed_range(ratio) -> str:
+    """``"14-40 % below"`` (or above, or ``"-20 to +87 %"`` where the signs differ)."""
+    d = 100 * (np.asarray(ratio, float) - 1)
+    lo, hi = round(float(np.nanmin(d))), round(float(np.nanmax(d)))
+    if hi < 0:
+        return f"{_range(d)} % below"
+    if lo > 0:
+        return f"{_range(d)} % above"
+    return f"{lo:+d} to {hi:+d} %"
+
+
+def _fcb_line(numbers: dict) -> str:
+    """The chosen starts and radii at 20 s and 10 s against the thesis's choices."""
+    ours20, th20 = numbers["fcb_20s"]["to the outlet"], numbers["thesis_20s"]
+    ours10, th10 = numbers["fcb_10s"]["to the outlet"], numbers["thesis_10s"]
+    radii = ", ".join(
+        fmt(r, ".0f", 1000) for r in ours20["chosen_r_m"][1 : len(th20["chosen_r_m"]) + 1]
+    )
+    k = int(np.argmin(np.abs(ours10["trial_r0_m"] - th10["chosen_r0_m"])))
+    return (
+        f"At 20 s the volume balance picks the start {fmt(ours20['chosen_r0_m'], '.0f', 1000)} "
+        f"mm (thesis {fmt(th20['chosen_r0_m'], '.0f', 1000)} mm), radii {radii} mm against "
+        f"{', '.join(fmt(r, '.1f', 1000) for r in th20['chosen_r_m'])} mm. At 10 s it picks "
+        f"{fmt(ours10['chosen_r0_m'], '.0f', 1000)} mm where the thesis picks "
+        f"{fmt(th10['chosen_r0_m'], '.0f', 1000)} mm: our Q_flow above the top node (a straight "
+        "line to the crater's rim) is smaller than the thesis's unprinted one, so at the "
+        f"thesis's start our dQ/Q_exit is {fmt(ours10['trial_dq'][k], '+.3f')}, not 0."
+    )
+
+
+def _fan_line(numbers: dict) -> str:
+    """The stream-tube fan's edge against Table 3.6 where the steady fan applies."""
+    st = numbers.get("stream_tubes")
+    if not st:
+        return "The stream-tube fan did not fit Table 8.1 (above)."
+    t36 = load_table_3_6()
+    z = np.asarray(st["z_m"], float)
+    mid = (z > 0.15) & (z <= 0.5 + 1e-9)
+    inside = 1000 * (np.interp(z[mid], t36["z_m"], t36["concentric_m"]) - st["fcb_m"][mid])
+    return (
+        "The stream-tube fan is steady: it reads the waiting of the feeding zone as slow "
+        "flow, so its edge is not the FCB near the top or at level 1; at "
+        f"{z[mid][0]:.1f}-{z[mid][-1]:.1f} m it lies {_range(inside)} mm "
+        f"{'inside' if np.median(inside) > 0 else 'outside'} Table 3.6."
+    )
+
+
+def _range(v) -> str:
+    """``"26-38"``: the rounded extremes of magnitudes (one number if they agree)."""
+    lo, hi = (round(float(x)) for x in (np.nanmin(np.abs(v)), np.nanmax(np.abs(v))))
+    return f"{lo}" if lo == hi else f"{lo}-{hi}"
 
 
 def _versus(check: dict, q_exit: float) -> str:

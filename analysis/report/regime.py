@@ -26,8 +26,9 @@ from analysis.validation.regime import (
     THESIS_REPOSE_DEG,
     Regime,
 )
+from silo_io.mcap_contract import FCB_DEFINITIONS
 
-DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
+DEFINITIONS = FCB_DEFINITIONS  # the truth definitions of the MCAP contract
 
 
 def _mm(v) -> str:

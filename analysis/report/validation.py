@@ -17,10 +17,12 @@ import numpy as np
 
 from analysis.report.tools import Report, fmt, plt
 from analysis.validation.scorecard import aggregate, stats
-from analysis.validation.truth_extract import window_frames
+from analysis.validation.seeding import SeedingComparison, compare_seeding
+from analysis.validation.truth_extract import WINDOW, window_frames
+from silo_io.mcap_contract import FCB_DEFINITIONS
 from silo_io.run_log import read_run
 
-DEFINITIONS = ("displacement", "relative_speed", "absolute_speed")
+DEFINITIONS = FCB_DEFINITIONS  # the truth definitions of the MCAP contract
 
 
 def _ms(st: dict, spec=".2f", scale=1.0) -> str:
@@ -415,7 +417,8 @@ def regime_section(rep: Report, regimes: list) -> None:
     regs = list(regimes)
     rep.section(
         "Flow regime (measured from the truth)",
-        "Fully developed window (20-60 % of the exits); the thesis's model silo had "
+        f"Fully developed window ({100 * WINDOW[0]:.0f}-{100 * WINDOW[1]:.0f} % of the exits); "
+        "the thesis's model silo had "
         "internal funnel flow (Table 3.6). Regime number: channel half-width over the "
         "axis-to-wall distance at the middle standard height (1 %-speed definition): "
         + ", ".join(f"{r.regime_number:.2f}" for r in regs)
@@ -657,79 +660,92 @@ def _posterior_rows(rep, post: dict | None) -> None:
 
 
 def _adaptive_section(rep: Report, adaptive: dict | None, scores: list[dict], agg: dict):
-    """The adaptive template against the standard one (gains per method and truth); returns
-    what the scorecard JSON keeps of it (None without an adaptive template)."""
-    if adaptive:
-        rep.section(
-            "Adaptive seeding",
-            "Run 1 is the pilot: its inverted-V FCB places the same number of markers a "
-            "level densely around it (`silo/validation.py: adaptive_points`). The other "
-            "runs are read again at those points; the FCB methods' RMS errors [d] on the "
-            "same runs, standard template against adaptive:",
+    """The adaptive template against the standard one; returns what the scorecard JSON keeps
+    of it (None without an adaptive template)."""
+    if not adaptive:
+        return None
+    comparison = compare_seeding(scores, adaptive)
+    render_seeding(rep, comparison)
+    return comparison.to_dict()
+
+
+#: The gain issue 14 item 5 asks of adaptive seeding (jump rule and inverted V).
+SEEDING_TARGET = 0.25
+
+
+def render_seeding(rep: Report, c: SeedingComparison) -> None:
+    """The adaptive-seeding section from a :class:`SeedingComparison` alone (every number in
+    its text and table is read from ``c``)."""
+    factors = sorted(c.dense)
+    rep.section(
+        "Adaptive seeding",
+        "Run 1 is the pilot: its inverted-V FCB and that FCB's 90 % bootstrap interval place "
+        "the same number of markers a level, spread over the interval "
+        "(`silo/validation.py: adaptive_points`). The other "
+        f"{c.runs} run(s) are read again at those points"
+        + (
+            " and on uniform templates "
+            + " and ".join(f"{f}x" for f in factors)
+            + " as dense as the standard one (`dense_points`): the largest gain of a dense "
+            "template bounds what any placement of the markers could gain "
+            "(`analysis/validation/seeding.py`)"
+            if factors
+            else ""
         )
-        std = aggregate([s for s in scores[1:]]) if len(scores) > 1 else agg
-        ad = {"fcb": {}}
-        for m in adaptive["scores"][0]["fcb"]:
-            if m.startswith("_"):
-                continue
-            ad["fcb"][m] = {
-                defn: {
-                    k: stats([a["fcb"][m][defn][k] for a in adaptive["scores"]])
-                    for k in ("rms_d", "answered")
-                }
-                for defn in DEFINITIONS
-            }
-        rows, gains = [], {}
-        for m in ad["fcb"]:
-            for defn in DEFINITIONS:
-                a, s = (
-                    ad["fcb"][m][defn]["rms_d"],
-                    std["fcb"].get(m, {}).get(defn, {}).get("rms_d", {}),
-                )
-                g = (
-                    (1 - a["mean"] / s["mean"])
-                    if s and s.get("mean") and math.isfinite(a["mean"])
-                    else math.nan
-                )
-                gains[f"{m} / {defn}"] = g
-                rows.append(
-                    [
-                        m,
-                        defn,
-                        _ms(s, ".1f"),
-                        _ms(std["fcb"][m][defn]["answered"], ".2f"),
-                        _ms(a, ".1f"),
-                        _ms(ad["fcb"][m][defn]["answered"], ".2f"),
-                        fmt(100 * g, "+.0f") + " %",
-                    ]
-                )
-        rep.table(
-            [
-                "method",
-                "truth",
-                "standard [d]",
-                "answered",
-                "adaptive [d]",
-                "answered",
-                "error reduced by",
-            ],
-            rows,
+        + ". RMS errors [d] on the same runs:",
+    )
+    rows = []
+    for m in c.adaptive:
+        for defn in DEFINITIONS:
+            std, ad = c.standard.get(m, {}).get(defn, {}), c.adaptive[m][defn]
+            key = f"{m} / {defn}"
+            rows.append(
+                [m, defn, _ms(std.get("rms_d"), ".1f"), _ms(std.get("answered"), ".2f")]
+                + [_ms(ad["rms_d"], ".1f"), _ms(ad["answered"], ".2f")]
+                + [_pct(c.gain[key])]
+                + [_dense_cell(c.dense[f].get(m, {}).get(defn)) for f in factors]
+                + ([_pct(c.bound[key])] if factors else [])
+            )
+    rep.table(
+        ["method", "truth", "standard [d]", "answered", "adaptive [d]", "answered", "gain"]
+        + [f"{f}x markers [d] (answered)" for f in factors]
+        + (["bound"] if factors else []),
+        rows,
+    )
+    rep.md += [_seeding_verdict(c), ""]
+
+
+def _pct(share: float) -> str:
+    """``+12 %`` of a share; ``-`` where there is none."""
+    return fmt(100 * share, "+.0f") + " %" if math.isfinite(share) else "-"
+
+
+def _dense_cell(st: dict | None) -> str:
+    """``RMS (answered)`` on a dense template; ``-`` for a method not scored there (the CoV
+    peak needs the pooled repeats)."""
+    return f"{_ms(st['rms_d'], '.1f')} ({_ms(st['answered'], '.2f')})" if st else "-"
+
+
+def _seeding_verdict(c: SeedingComparison) -> str:
+    """One paragraph on the gains against the target, its numbers read from ``c``."""
+    pairs = [k for k in c.gain if k.split(" / ")[0] in ("jump rule", "inverted V")]
+    met = [k for k in pairs if c.gain[k] >= SEEDING_TARGET]
+    target = f"{100 * SEEDING_TARGET:.0f} %"
+    text = (
+        f"The adaptive template reduces the error by at least {target} in "
+        f"{len(met)} of the {len(pairs)} jump-rule and inverted-V cases"
+    )
+    finite = [k for k in pairs if math.isfinite(c.bound.get(k, math.nan))]
+    if finite:
+        low = [k for k in finite if c.bound[k] < SEEDING_TARGET]
+        text += (
+            f"; in {len(low)} of them even a template with more markers everywhere gains "
+            f"less than {target} (bound {fmt(100 * min(c.bound[k] for k in finite), '+.0f')}"
+            f" to {fmt(100 * max(c.bound[k] for k in finite), '+.0f')} %): there the error is "
+            "the method's bias, not the template's resolution"
         )
-        rep.md += [
-            "An RMS over few answered levels is not comparable with one over all of them: "
-            "read the gain with the 'answered' columns. Dense markers make neighbours' "
-            "times differ by less than a third of the discharge, so the jump rule often "
-            "has no answer on an adaptive template; the CoV peak needs at least two "
-            "adaptive runs to pool (three repeats).",
-            "",
-        ]
-        adaptive_json = {
-            "points_z_m": adaptive["points"][0],
-            "points_offset_m": adaptive["points"][1],
-            "standard": std["fcb"],
-            "adaptive": ad["fcb"],
-            "gain": gains,
-        }
-    else:
-        adaptive_json = None
-    return adaptive_json
+    return (
+        text + ". An RMS over few answered levels is not comparable with one over all of "
+        "them: read each gain with its 'answered' columns (denser markers leave the jump rule "
+        "without a jump of a third of the discharge between neighbours)."
+    )

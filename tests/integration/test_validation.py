@@ -42,6 +42,9 @@ def test_outputs_and_dask(scorecard):
         assert (out / png).read_bytes()[:4] == b"\x89PNG"
     assert len(card["runs"]) == 2 and card["timing"]["workers"] >= 1
     assert card["adaptive"] is not None and len(card["adaptive"]["points_z_m"]) > 0
+    # the bound on adaptive seeding: the run after the pilot read on 2x and 4x templates
+    assert set(card["adaptive"]["dense"]) == {"2", "4"} and card["adaptive"]["runs"] == 1
+    assert "4x markers [d] (answered)" in md.read_text()
 
 
 def test_synthetic_experiment_files(scorecard):

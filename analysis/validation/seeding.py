@@ -1,0 +1,128 @@
+"""Adaptive seeding scored (issue 14 item 5): the adaptive template against the standard one,
+and the bound a denser template sets on what any placement could gain.
+
+The validation (``silo/validation.py``) reads the runs after the pilot three ways: on the
+standard template, on the adaptive one (the pilot's FCB interval, the same marker count a
+level) and on uniform templates 2 and 4 times as dense as the standard one. This module turns
+their FCB scores into one result, :class:`SeedingComparison`; the report renders it.
+
+**The bound.** A template can only change where an FCB method looks, not the method: if a
+method's RMS error does not fall when every gap holds one or three more markers, its error is
+not a matter of resolution but of bias (where the method puts the boundary against where
+the truth has it), and no placement of the same number of markers removes a bias. So the
+largest gain over the dense templates, ``1 - min_f RMS_f / RMS_standard``, is reported beside
+the adaptive gain as the gain a better placement could hope for. It is a measured bound, not
+a proof: a design could in principle beat a uniform grid of more markers, but only by knowing
+where the boundary is. The jump rule is a special case: its threshold (a third of the
+discharge time between neighbours) needs neighbours far enough apart to straddle a gradual
+transition whole, so denser templates leave it without an answer at more levels; its RMS is
+then over fewer levels, and the ``answered`` share says so.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from analysis.validation.scorecard import stats
+from silo_io.mcap_contract import FCB_DEFINITIONS
+
+DEFINITIONS = FCB_DEFINITIONS  # the truth definitions of the MCAP contract
+
+
+def _template_stats(fcb_scores: list[dict]) -> dict:
+    """method -> truth -> {"rms_d", "answered"} stats over the runs' FCB scores."""
+    methods = [m for m in fcb_scores[0] if not m.startswith("_")]
+    return {
+        m: {
+            defn: {k: stats([s[m][defn][k] for s in fcb_scores]) for k in ("rms_d", "answered")}
+            for defn in DEFINITIONS
+        }
+        for m in methods
+    }
+
+
+def _gain(rms: dict, ref: dict) -> float:
+    """``1 - mean / mean_ref`` of two ``rms_d`` stats (NaN where either is missing)."""
+    a, s = rms.get("mean", math.nan), (ref or {}).get("mean", math.nan)
+    ok = all(v is not None and math.isfinite(v) for v in (a, s)) and s
+    return 1 - a / s if ok else math.nan
+
+
+@dataclass(frozen=True)
+class SeedingComparison:
+    """The FCB methods on the standard, adaptive and dense templates, on the same runs.
+
+    Attributes
+    ----------
+    points_z_m, points_offset_m : the adaptive template's markers: heights [m] and offsets
+        from the outlet axis [m]
+    standard, adaptive : method -> truth definition -> ``{"rms_d", "answered"}``, each the
+        :func:`~analysis.validation.scorecard.stats` (mean, sd over the runs) of the RMS error
+        [particle diameters] and of the share of level-sides answered
+    dense : density factor -> the same, on :func:`silo.validation.dense_points`' templates
+    gain : ``"method / truth"`` -> ``1 - adaptive RMS / standard RMS`` (positive: better)
+    bound : ``"method / truth"`` -> the largest gain of a dense template (module docstring)
+    runs : how many runs the comparison is over (all but the pilot)
+    """
+
+    points_z_m: list
+    points_offset_m: list
+    standard: dict
+    adaptive: dict
+    dense: dict
+    gain: dict
+    bound: dict
+    runs: int
+
+    def to_dict(self) -> dict:
+        """The scorecard JSON's ``adaptive`` entry (its keys before the bound was added, plus
+        ``dense``, ``bound`` and ``runs``)."""
+        return {
+            "points_z_m": self.points_z_m,
+            "points_offset_m": self.points_offset_m,
+            "standard": self.standard,
+            "adaptive": self.adaptive,
+            "dense": {str(f): v for f, v in self.dense.items()},
+            "gain": self.gain,
+            "bound": self.bound,
+            "runs": self.runs,
+        }
+
+
+def compare_seeding(standard_scores: list[dict], adaptive: dict) -> SeedingComparison:
+    """The comparison of :class:`SeedingComparison` from the validation's scores.
+
+    Parameters
+    ----------
+    standard_scores : every run's scores on the standard template (the pilot first); the
+        comparison uses the runs after the pilot, the ones the adaptive template was read on
+        (the pilot's own if it is the only run)
+    adaptive : ``{"points": (z_m, offset_m), "scores": [...], "dense": {factor: [...]}}``,
+        the runs after the pilot on the adaptive and dense templates (``dense`` optional)
+    """
+    rest = standard_scores[1:] or standard_scores
+    std = _template_stats([s["fcb"] for s in rest])
+    ad = _template_stats([a["fcb"] for a in adaptive["scores"]])
+    dense = {
+        int(f): _template_stats([a["fcb"] for a in runs])
+        for f, runs in (adaptive.get("dense") or {}).items()
+    }
+    gain, bound = {}, {}
+    for m in ad:
+        for defn in DEFINITIONS:
+            ref = std.get(m, {}).get(defn, {}).get("rms_d", {})
+            gain[f"{m} / {defn}"] = _gain(ad[m][defn]["rms_d"], ref)
+            g = [_gain(v[m][defn]["rms_d"], ref) for v in dense.values() if m in v]
+            g = [x for x in g if math.isfinite(x)]
+            bound[f"{m} / {defn}"] = max(g) if g else math.nan
+    return SeedingComparison(
+        points_z_m=[float(v) for v in adaptive["points"][0]],
+        points_offset_m=[float(v) for v in adaptive["points"][1]],
+        standard={m: std[m] for m in ad if m in std},
+        adaptive=ad,
+        dense=dense,
+        gain=gain,
+        bound=bound,
+        runs=len(adaptive["scores"]),
+    )

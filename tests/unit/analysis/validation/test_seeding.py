@@ -1,0 +1,91 @@
+"""Adaptive seeding scored (issue 14 item 5): the dense templates the bound is read from, the
+gains and the bound computed from the scores, and the section rendered from the result alone
+(issue 13 item 4: a perturbed result changes the text)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.report.tools import Report
+from analysis.report.validation import SEEDING_TARGET, render_seeding
+from analysis.validation.seeding import DEFINITIONS, compare_seeding
+from silo.validation import dense_points
+from tests.unit.analysis.methods.test_intervals import _noisy_levels
+
+
+def test_dense_points_hold_the_standard_template_and_fill_its_gaps():
+    table = _noisy_levels(3, sd_s=0.5)
+    for f in (1, 2, 4):
+        z, s = dense_points(table, f)
+        for lv in np.unique(table.level):
+            std = np.sort(np.unique(table.offset_m[table.level == lv]))
+            here = np.sort(s[np.isclose(z, table.z_m[table.level == lv][0])])
+            assert len(here) == (len(std) - 1) * f + 1
+            # every standard point is in it (to the 1 um the points are rounded to)
+            assert np.all(np.min(np.abs(here[:, None] - std[None, :]), axis=0) < 1e-6)
+            assert np.allclose(np.diff(here), np.median(np.diff(std)) / f, atol=2e-6)
+    with pytest.raises(ValueError, match="factor"):
+        dense_points(table, 0)
+
+
+def _fcb(rms: dict, answered=1.0) -> dict:
+    """One run's FCB scores with the given RMS [d] per method (every truth definition)."""
+    return {
+        m: {defn: {"rms_d": v, "answered": answered} for defn in DEFINITIONS}
+        for m, v in rms.items()
+    } | {"_z": None}
+
+
+def _comparison(adaptive_rms: float, dense_rms: float):
+    """Standard RMS 10 d (runs 2-3; the pilot's 99 d must not count), adaptive and dense ones
+    as given: the gains are then 1 - x / 10 exactly."""
+    standard = [{"fcb": _fcb({"jump rule": 99.0, "inverted V": 99.0, "CoV peak": 99.0})}] + [
+        {"fcb": _fcb({"jump rule": 10.0, "inverted V": 10.0, "CoV peak": 10.0})} for _ in range(2)
+    ]
+    adaptive = {
+        "points": ([0.1, 0.1], [-0.05, 0.05]),
+        "scores": [{"fcb": _fcb({"jump rule": adaptive_rms, "inverted V": 10.0, "CoV peak": 10.0})}]
+        * 2,
+        "dense": {
+            2: [{"fcb": _fcb({"jump rule": dense_rms, "inverted V": 12.0})}] * 2,
+            4: [{"fcb": _fcb({"jump rule": 9.0, "inverted V": 11.0})}] * 2,
+        },
+    }
+    return compare_seeding(standard, adaptive)
+
+
+def test_gains_and_bound_against_the_standard_template_on_the_same_runs():
+    c = _comparison(adaptive_rms=7.0, dense_rms=8.0)
+    assert c.runs == 2
+    assert c.gain["jump rule / displacement"] == pytest.approx(0.3)
+    assert c.gain["inverted V / absolute_speed"] == pytest.approx(0.0)
+    # the bound is the better of the two dense templates: 1 - 8/10, and for the inverted V
+    # (both dense templates worse than the standard one) negative, 1 - 11/10
+    assert c.bound["jump rule / relative_speed"] == pytest.approx(0.2)
+    assert c.bound["inverted V / displacement"] == pytest.approx(-0.1)
+    assert c.to_dict()["dense"]["4"]["jump rule"]["displacement"]["rms_d"]["mean"] == 9.0
+    no_dense = compare_seeding(
+        [{"fcb": _fcb({"jump rule": 10.0})}] * 2,
+        {"points": ([], []), "scores": [{"fcb": _fcb({"jump rule": 5.0})}]},
+    )
+    assert math.isnan(no_dense.bound["jump rule / displacement"]) and no_dense.dense == {}
+
+
+def _rendered(c, tmp_path) -> str:
+    rep = Report(tmp_path, "t")
+    render_seeding(rep, c)
+    return "\n".join(rep.md)
+
+
+def test_the_section_reads_its_numbers_from_the_result(tmp_path):
+    met = _rendered(_comparison(adaptive_rms=7.0, dense_rms=8.0), tmp_path)
+    missed = _rendered(_comparison(adaptive_rms=9.0, dense_rms=9.5), tmp_path)
+    assert "| +30 % |" in met and "| +10 % |" in missed
+    # 3 of the 6 jump-rule and inverted-V cases (the jump rule's) reach the target, then none
+    assert f"at least {100 * SEEDING_TARGET:.0f} % in 3 of the 6" in met
+    assert f"at least {100 * SEEDING_TARGET:.0f} % in 0 of the 6" in missed
+    assert "bound -10 to +20 %" in met and "bound -10 to +10 %" in missed
+    assert "2x and 4x as dense" in met
+    # the CoV peak (pooled repeats) is not read on the dense templates: its cells say so
+    assert "| CoV peak | displacement |" in met and "| +0 % | - | - | - |" in met
