@@ -4,7 +4,7 @@ each beside a measured FCB when one is given."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -59,13 +59,84 @@ def _mean_curves(
 
 
 def fcb_methods(table: ResidenceTable, total_time_s: float) -> dict:
-    """The three FCB methods on one table: ``{"jump rule": JumpRuleResult, "inverted V": ...,
-    "CoV peak": ...}``."""
+    """The three FCB methods on one table, keyed by method name: ``{"jump rule":
+    JumpRuleResult, "inverted V": ..., "CoV peak": ...}``."""
     return {
         "jump rule": jump_rule(table, total_time_s),
         "inverted V": inverted_v(table, total_time_s),
         "CoV peak": cov_peak(table),
     }
+
+
+@dataclass(frozen=True)
+class FcbColumn:
+    """One method's FCB on one branch, per level (each (n_levels,) [m from the outlet axis]).
+
+    Attributes
+    ----------
+    fcb_m : the FCB (NaN: no answer)
+    lo_m, hi_m : its interval: the last marker inside and the first outside the channel (jump
+        rule, inverted V), the CoV peak's band
+    no_answer : the levels without an answer
+    diff_m : ``|fcb| - measured`` (NaN where no measured FCB is given at the level)
+    """
+
+    fcb_m: np.ndarray
+    lo_m: np.ndarray
+    hi_m: np.ndarray
+    no_answer: list
+    diff_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class DatasetFcb:
+    """The three FCB methods on one data set, computed once; :func:`render_dataset` writes
+    the section from it alone.
+
+    Attributes
+    ----------
+    z_m : (n_levels,) level heights [m]
+    measured_m : (n_levels,) the measured FCB at each level [m] (NaN where none is given)
+    methods : method name -> its result (:func:`fcb_methods`)
+    columns : ``"method"`` or ``"method (branch)"`` -> :class:`FcbColumn`
+    """
+
+    z_m: np.ndarray
+    measured_m: np.ndarray
+    methods: dict
+    columns: dict
+
+    def to_dict(self) -> dict:
+        """``report.json``'s entry: ``{"z_m", "methods": {column: FcbColumn's fields}}``."""
+        return {"z_m": self.z_m, "methods": {k: asdict(v) for k, v in self.columns.items()}}
+
+
+def compute_dataset(
+    table: ResidenceTable,
+    total_time_s: float,
+    measured: tuple[np.ndarray, np.ndarray] | None = None,
+) -> DatasetFcb:
+    """The FCB of every method per level with its interval, against ``measured`` (z [m],
+    FCB [m]) where given: the numbers of :func:`dataset_section`."""
+    res = fcb_methods(table, total_time_s)
+    _, z = level_heights(table)
+    meas_at = np.full(len(z), np.nan)
+    if measured is not None:
+        for i, zz in enumerate(z):
+            hit = np.isclose(measured[0], zz)
+            meas_at[i] = measured[1][hit][0] if hit.any() else np.nan
+    columns = {}
+    for name, r in res.items():
+        for branch, f in r.fcb_m.items():
+            col = name if len(r.fcb_m) == 1 else f"{name} ({branch})"
+            columns[col] = FcbColumn(
+                fcb_m=f,
+                lo_m=getattr(r, "inner_m", getattr(r, "band_lo_m", {})).get(branch),
+                hi_m=getattr(r, "outer_m", getattr(r, "band_hi_m", {})).get(branch),
+                no_answer=r.no_answer[branch],
+                diff_m=np.abs(f) - meas_at,
+            )
+    return DatasetFcb(z_m=z, measured_m=meas_at, methods=res, columns=columns)
 
 
 def dataset_section(
@@ -82,30 +153,66 @@ def dataset_section(
     front_wall=None,
     time_scale: float = 1.0,
     time_unit: str = "s",
-) -> dict:
-    """Write the figures and FCB table of one dataset into ``rep``; return its numbers.
+) -> DatasetFcb:
+    """Compute (:func:`compute_dataset`) and write (:func:`render_dataset`) one data set's
+    section; returns its :class:`DatasetFcb`, also kept in ``rep.numbers["datasets"][key]``.
 
     ``figs`` maps figure kinds (``tests``, ``radial``, ``front``, ``height``, ``zones``,
     ``cov``, ``fcb``) to the thesis figure each imitates; ``measured`` is (z [m], FCB [m]);
     ``front_wall(table)`` gives each row's signed coordinate along the front wall [m] (NaN
     off the wall); times are shown divided by ``time_scale`` in ``time_unit``."""
-    res = fcb_methods(table, total_time_s)
+    result = compute_dataset(table, total_time_s, measured)
+    render_dataset(
+        rep,
+        key,
+        label,
+        table,
+        total_time_s,
+        result,
+        figs,
+        unit=unit,
+        unit_name=unit_name,
+        measured=measured,
+        measured_label=measured_label,
+        front_wall=front_wall,
+        time_scale=time_scale,
+        time_unit=time_unit,
+    )
+    rep.numbers.setdefault("datasets", {})[key] = result.to_dict()
+    return result
+
+
+def render_dataset(
+    rep: Report,
+    key: str,
+    label: str,
+    table: ResidenceTable,
+    total_time_s: float,
+    result: DatasetFcb,
+    figs: dict[str, str],
+    *,
+    unit: float = 1000.0,
+    unit_name: str = "mm",
+    measured: tuple[np.ndarray, np.ndarray] | None = None,
+    measured_label: str = "measured",
+    front_wall=None,
+    time_scale: float = 1.0,
+    time_unit: str = "s",
+) -> None:
+    """The figures (the data themselves and the methods' results) and the FCB table of one
+    data set, every computed number read from ``result``."""
     levels, z = level_heights(table)
-    dist = distances(table)
-    t_all = times_or_total(table, total_time_s) / time_scale
     ncols, nrows = level_grid(len(levels))
-    tag = key.lower().replace(" ", "_")
-    spec = ".0f" if unit_name == "mm" else ".3f"
     c = _Context(
         rep,
-        tag,
+        key.lower().replace(" ", "_"),
         label,
         figs,
         table,
         levels,
         z,
-        dist,
-        t_all,
+        distances(table),
+        times_or_total(table, total_time_s) / time_scale,
         unit,
         unit_name,
         time_unit,
@@ -113,59 +220,42 @@ def dataset_section(
         ncols,
         nrows,
     )
-
     _figure_tests(c)
     _figure_radial(c)
     _figure_front_wall(c, front_wall)
-    _figure_height(c, res["inverted V"])
-    _figure_zones(c, res["inverted V"])
-    _figure_cov(c, res["CoV peak"])
-    # the FCB table and figure
-    numbers, header, rows = _fcb_table(res, z, measured, measured_label, unit, unit_name, spec)
+    _figure_height(c, result.methods["inverted V"])
+    _figure_zones(c, result.methods["inverted V"])
+    _figure_cov(c, result.methods["CoV peak"])
+    spec = ".0f" if unit_name == "mm" else ".3f"
+    header, rows = _fcb_table(result, measured is not None, measured_label, unit, unit_name, spec)
     rep.md.append(
         f"FCB per level [{unit_name} from the outlet axis]; '-' = no answer at that "
         "level. Methods: `analysis/methods/fcb_jump.py`, `fcb_inverted_v.py`, `fcb_cov.py`."
     )
     rep.md.append("")
     rep.table(header, rows)
-    _figure_fcb(c, measured, measured_label, numbers)
-    rep.numbers.setdefault("datasets", {})[key] = numbers
-    return numbers
+    _figure_fcb(c, measured, measured_label, result)
 
 
-def _fcb_table(res, z, measured, measured_label, unit, unit_name, spec):
+def _fcb_table(result: DatasetFcb, with_measured: bool, measured_label, unit, unit_name, spec):
     """The FCB of every method per level, with its interval and (given a measured FCB) the
-    difference: (numbers, table header, table rows)."""
-    numbers = {"z_m": z, "methods": {}}
-    header = ["z [m]"] + ([f"{measured_label} [{unit_name}]"] if measured is not None else [])
+    difference: (table header, table rows)."""
+    z = result.z_m
+    header = ["z [m]"] + ([f"{measured_label} [{unit_name}]"] if with_measured else [])
     rows = [[fmt(zz, ".2f")] for zz in z]
-    meas_at = np.full(len(z), np.nan)
-    if measured is not None:
-        for i, zz in enumerate(z):
-            hit = np.isclose(measured[0], zz)
-            meas_at[i] = measured[1][hit][0] if hit.any() else np.nan
-            rows[i].append(fmt(meas_at[i], spec, unit))
-    for name, r in res.items():
-        for branch, f in r.fcb_m.items():
-            col = name if len(r.fcb_m) == 1 else f"{name} ({branch})"
-            lo = getattr(r, "inner_m", getattr(r, "band_lo_m", {})).get(branch)
-            hi = getattr(r, "outer_m", getattr(r, "band_hi_m", {})).get(branch)
-            numbers["methods"][col] = {
-                "fcb_m": f,
-                "lo_m": lo,
-                "hi_m": hi,
-                "no_answer": r.no_answer[branch],
-                "diff_m": np.abs(f) - meas_at,
-            }
-            header += [col, "interval"] + (["diff"] if measured is not None else [])
-            for i in range(len(z)):
-                rows[i] += [
-                    fmt(abs(f[i]), spec, unit),
-                    f"{fmt(abs(lo[i]), spec, unit)}-{fmt(abs(hi[i]), spec, unit)}",
-                ]
-                if measured is not None:
-                    rows[i].append(fmt(abs(f[i]) - meas_at[i], "+" + spec, unit))
-    return numbers, header, rows
+    if with_measured:
+        for i in range(len(z)):
+            rows[i].append(fmt(result.measured_m[i], spec, unit))
+    for col, c in result.columns.items():
+        header += [col, "interval"] + (["diff"] if with_measured else [])
+        for i in range(len(z)):
+            rows[i] += [
+                fmt(abs(c.fcb_m[i]), spec, unit),
+                f"{fmt(abs(c.lo_m[i]), spec, unit)}-{fmt(abs(c.hi_m[i]), spec, unit)}",
+            ]
+            if with_measured:
+                rows[i].append(fmt(c.diff_m[i], "+" + spec, unit))
+    return header, rows
 
 
 def _figure_tests(c: _Context) -> None:
@@ -315,7 +405,7 @@ def _figure_cov(c: _Context, cp) -> None:
             ax.grid(alpha=0.3)
 
 
-def _figure_fcb(c: _Context, measured, measured_label, numbers) -> None:
+def _figure_fcb(c: _Context, measured, measured_label, result: DatasetFcb) -> None:
     """The three FCB rules against height, with the measured FCB."""
     figs, rep, tag, label = c.figs, c.rep, c.tag, c.label
     unit, z, unit_name = c.unit, c.z, c.unit_name
@@ -327,13 +417,13 @@ def _figure_fcb(c: _Context, measured, measured_label, numbers) -> None:
         ) as (fig, ax):
             if measured is not None:
                 ax.plot(unit * measured[1], measured[0], "ks-", label=measured_label)
-            for (name, m), mk in zip(numbers["methods"].items(), "o^dv<>"):
-                f = np.abs(m["fcb_m"])
+            for (name, m), mk in zip(result.columns.items(), "o^dv<>"):
+                f = np.abs(m.fcb_m)
                 if name.startswith("CoV"):
                     ax.errorbar(
                         unit * f,
                         z,
-                        xerr=unit * (np.abs(m["hi_m"]) - np.abs(m["lo_m"])) / 2,
+                        xerr=unit * (np.abs(m.hi_m) - np.abs(m.lo_m)) / 2,
                         fmt=mk,
                         capsize=3,
                         label=f"{name} (band)",

@@ -18,7 +18,6 @@ import numpy as np
 from analysis.core.geometry import geometry_of
 from analysis.methods import discharge_rate as dr
 from analysis.methods.dilation import dilation, flowing_bulk_density
-from analysis.methods.fcb_cov import cov_peak
 from analysis.report.inverse import inverse_section
 from analysis.report.kinematic import kinematic_section
 from analysis.report.residence import dataset_section
@@ -222,14 +221,14 @@ def _model_silo_sections(rep: Report, bdc) -> None:
         measured_label="Table 3.6",
         front_wall=front_wall_position,
     )
-    m = num["methods"]
+    m = num.columns
     rep.numbers["fcb"] = [
         {
             "z_m": t36["z_m"][k],
             "table_3_6_m": t36["concentric_m"][k],
-            "jump_rule_m": m["jump rule"]["fcb_m"][k],
-            "inverted_v_m": m["inverted V"]["fcb_m"][k],
-            "cov_peak_m": m["CoV peak"]["fcb_m"][k],
+            "jump_rule_m": m["jump rule"].fcb_m[k],
+            "inverted_v_m": m["inverted V"].fcb_m[k],
+            "cov_peak_m": m["CoV peak"].fcb_m[k],
         }
         for k in range(5)
     ]
@@ -289,8 +288,8 @@ def _full_scale_section(rep: Report) -> None:
     rep.section(
         "Full-scale test PCB (Chapter 4)",
         "Level heights: Levels 3 and 5 from the text (2.60, 4.84 m), the others "
-        "assumed (`thesis_facts.toml`). Times in hours. Only the 161 detected markers "
-        "are used: an undetected one may have left unseen §4.4, so it is not counted "
+        f"assumed (`thesis_facts.toml`). Times in hours. Only the {len(pcb)} detected "
+        "markers are used: an undetected one may have left unseen §4.4, so it is not counted "
         "as having stayed.",
     )
     num = dataset_section(
@@ -321,13 +320,13 @@ def _full_scale_section(rep: Report) -> None:
         )
     rep.md += ["Largest difference between adjacent rings' mean times (4.5.2.3):", ""]
     rep.table(["level", "rings", "thesis [hr]", "ours [hr]", "difference"], rows)
-    jr = num["methods"]["jump rule"]
+    jr = num.columns["jump rule"]
     rep.numbers["pcb_jumps"] = out
-    peaks = cov_peak(pcb).peak_m["radial"]
+    peaks = num.methods["CoV peak"].peak_m["radial"]
     rep.numbers["pcb_cov_peaks_m"] = peaks
     rep.md += [
-        f"Jump rule (one third of 3.5 hr): FCB between rings at levels "
-        f"{[lv for lv in range(1, 8) if lv not in jr['no_answer']]} (the thesis reads "
+        f"Jump rule (one third of {f['discharge_time_s'] / 3600:.1f} hr): FCB between rings "
+        f"at levels {[lv for lv in range(1, 8) if lv not in jr.no_answer]} (the thesis reads "
         "levels 1-3 only, by the largest difference). CoV peaks (thesis: r = 0.921 m at "
         "levels 4-6, no clear peak at 7): ours at "
         + ", ".join(f"level {lv}: {p:.3f} m" for lv, p in zip(range(1, 8), peaks)),
@@ -419,9 +418,11 @@ def _engineering_model_sections(rep: Report, bdc) -> None:
     t36 = load_table_3_6()
     rep.section(
         "Engineering model (Chapters 5-6): model silo, BDC1-3",
-        "The thesis chose B = 2 x 3.3 = 6.6 mm and h_t = 100 mm by comparing figures "
-        "(§6.3); here B and h_t are fitted by least squares (`analysis/models/kinematic_fit.py`) "
-        "and the thesis's pair is scored by the same residual.",
+        f"The thesis chose B = {1000 * ms['kinematic_constant_m']:.1f} mm (twice the "
+        f"{1000 * ms['particle_size_m']:.1f} mm pellets) and h_t = "
+        f"{1000 * ms['top_layer_thickness_m']:.0f} mm by comparing figures (§6.3); here B and "
+        "h_t are fitted by least squares (`analysis/models/kinematic_fit.py`) and the thesis's "
+        "pair is scored by the same residual.",
     )
     kinematic_section(
         rep,
