@@ -7,8 +7,11 @@ serves the standard template, an adaptive one, and any measurement model (SPEC s
 
 The measurement model, each part switchable (:class:`MeasurementModel`):
 
-- ``timing_sd_s``: Gaussian timing error of each recorded exit (clipped at 1 ms, a
-  stopwatch's resolution: a residence time is never zero);
+- ``timing_sd_s``: Gaussian timing error of each recorded exit, clipped at 1 ms (a
+  stopwatch's resolution: a residence time is never zero) and at the end of the discharge
+  (``end_time_s``: the experimenter stops the watch when the silo is empty, so no exit is
+  recorded after it; unclipped, a marker leaving in the last second could be recorded after
+  the end, and the FCB methods rightly refuse such a table);
 - ``lost_fraction``: markers lost at random (not detected at the outlet: blank), as in the
   full-scale test, which detected 163 of 252;
 - ``dead_zone``: what happens to markers still in the silo at the end, ``"blank"`` (never
@@ -141,10 +144,13 @@ class MeasurementModel:
         t = table.residence_s.copy()
         left = np.isfinite(t)
         if self.timing_sd_s > 0:
-            # clipped at the stopwatch's resolution: a recorded time is never zero
+            # clipped at the stopwatch's resolution (a recorded time is never zero) and at the
+            # end of the discharge (no exit is recorded after the silo is empty)
             t[left] = np.maximum(
                 t[left] + rng.normal(0.0, self.timing_sd_s, left.sum()), MIN_RECORDED_TIME_S
             )
+            if end_time_s is not None:
+                t[left] = np.minimum(t[left], end_time_s)
         if self.lost_fraction > 0:
             t[rng.random(len(t)) < self.lost_fraction] = np.nan
         if self.dead_zone == "end_time" and end_time_s is not None:

@@ -47,6 +47,23 @@ def test_timing_error():
     assert np.array_equal(np.isfinite(out.residence_s), np.isfinite(t.residence_s))
 
 
+def test_timing_error_never_records_an_exit_after_the_discharge():
+    """A timing error as large as the margin to the end (tiny's discharge is 3 s, the thesis's
+    stop watch 0.5 s) records the late exits at the end, never after it: the FCB methods refuse
+    a time beyond the discharge (a tiny validation at 0.5 s crashed on it)."""
+    from analysis.core.tracer_groups import check_usable
+
+    t = _table()
+    end = float(np.nanmax(t.residence_s)) + 0.1
+    out = MeasurementModel(timing_sd_s=0.5).apply(t, np.random.default_rng(3), end)
+    assert np.nanmax(out.residence_s) == end  # some were clipped, none is later
+    assert (
+        np.nanmax(MeasurementModel(timing_sd_s=0.5).apply(t, np.random.default_rng(3)).residence_s)
+        > end
+    )
+    check_usable(out, "the FCB methods", end)  # the check that refused the unclipped times
+
+
 def test_lost_markers_and_dead_zone():
     """30 % lost: the blank share rises from 10 % to 10 + 0.3 x 90 = 37 % (+- 3 % at 4000);
     'end_time' records the never-left markers at the end of discharge."""
