@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -21,6 +22,7 @@ from analysis.inverse.single_path import (
 )
 from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
 from analysis.models.kinematic import velocity
+from analysis.report.inverse_prose import why_ours_differ
 from analysis.report.tools import Report, fmt
 from analysis.thesis.loaders import load_table_3_6
 from analysis.thesis.tables import load_inverse_table, load_table_8_1, thesis_facts
@@ -31,10 +33,108 @@ T_S_8_23 = [0, 0, 0, 0, 0, 0, 4, 6, 8, 10, 12, 14, 16, 18, 20]
 V_8_24 = [21.4, 21.4, 21.3, 21.3, 20.8, 20.1, 20.1, 19.6, 19.2, 18.8, 17.5, 15.8, 12.0, 9.4, 7.7]
 #: 8.5.1-8.5.2: measured Q_exit and Q_cone at 10 s and 20 s [m^3] (mm^3 in the text)
 VOLUMES = {10: (4.97e-3, 2.65e-3), 20: (9.94e-3, 5.90e-3)}
+#: 8.5.1-8.5.2: the start r0 [m] the thesis chose at 10 s and 20 s
+THESIS_CHOICE_M = {10: 0.100, 20: 0.150}
 
 
-def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
-    """Chapter 8 on Table 8.1 (half cylinder); ``B_kinematic_m`` for Fig. 8.15's comparison."""
+@dataclass(frozen=True)
+class TimeScan:
+    """The time-dependent FCB at one time (Tables 8.2-8.3): the trial scan of both variants.
+
+    Attributes
+    ----------
+    T_s : the time [s]; ``top``: the level the path starts on; ``zn``: its nodes' heights [m]
+    trials : (n,) trial starts r0 [m] (the thesis table's)
+    thesis : the thesis's table (:func:`~analysis.thesis.tables.load_inverse_table`)
+    thesis_choice_m : the thesis's chosen start [m]
+    results : variant name -> :func:`~analysis.inverse.single_path.fcb_at_time`'s result
+    failures : one line per variant that failed
+    """
+
+    T_s: int
+    top: int
+    zn: np.ndarray
+    trials: np.ndarray
+    thesis: dict
+    thesis_choice_m: float
+    results: dict
+    failures: list
+
+
+@dataclass(frozen=True)
+class Level6:
+    """The level-6 velocity profile at 20 s and its influx checks (Eqs. (7.18)-(7.20),
+    (8.24)-(8.27)).
+
+    Attributes
+    ----------
+    r0_m : (15,) starts [m]; ``profiles``: field mode -> (speeds [m/s], path fits)
+    failures : one line per field whose profile failed
+    r6_m : time [s] -> the chosen FCB's radius at level 6 [m]
+    influx : field mode -> :class:`~analysis.inverse.single_path.InfluxCheck` of the whole
+        profile; ``fully_developed``: field mode -> the criterion Eq. (7.20) over the times
+    """
+
+    r0_m: np.ndarray
+    profiles: dict
+    failures: list
+    r6_m: dict
+    influx: dict
+    fully_developed: dict
+
+
+@dataclass(frozen=True)
+class InverseSection:
+    """Chapter 8 on Table 8.1, computed once; :func:`render_inverse` writes it from this alone.
+
+    Attributes
+    ----------
+    geometry : the model silo's half cylinder; ``fields``: mode -> the residence field
+    t81 : Table 8.1; ``q_exit_m3_s``: the concentric discharge rate [m^3/s]
+    scans : time [s] -> :class:`TimeScan`; ``level6``: :class:`Level6`
+    axis_speed_m_s : level -> the speed 10 mm from the axis [m/s] (NaN where the fit failed)
+    stream_tubes : the fan (:class:`~analysis.inverse.stream_tubes.StreamTubeFit`) or None,
+        with ``stream_tube_error`` the reason
+    B_kinematic_m : the kinematic B [m] Fig. 8.15's comparison draws (None: not drawn)
+    """
+
+    geometry: object
+    fields: dict
+    t81: dict
+    q_exit_m3_s: float
+    scans: dict
+    level6: Level6
+    axis_speed_m_s: dict
+    stream_tubes: object
+    stream_tube_error: str | None
+    B_kinematic_m: float | None
+
+    def numbers(self) -> dict:
+        """``report.json``'s ``inverse`` entry (its keys as before the section was split)."""
+        out = {}
+        for T, sc in self.scans.items():
+            out[f"fcb_{T}s"] = _fcb_summary(sc.results)
+            out[f"thesis_{T}s"] = _thesis_summary(sc)
+        for mode, fd in self.level6.fully_developed.items():
+            out[f"fully_developed_{mode}"] = fd
+        for mode, chk in self.level6.influx.items():
+            out[f"influx_{mode}"] = dataclasses.asdict(chk) | {
+                "v_m_s": self.level6.profiles[mode][0]
+            }
+        out["axis_speed_m_s"] = self.axis_speed_m_s
+        if self.stream_tubes is not None:
+            st = self.stream_tubes
+            out["stream_tubes"] = {
+                "z_m": st.z_m,
+                "fcb_m": st.fcb_m["radial"],
+                "speed_m_s": st.speed_m_s,
+                "mid_m": st.mid_m,
+            }
+        return out
+
+
+def compute_inverse(B_kinematic_m: float | None = None) -> InverseSection:
+    """Chapter 8 on Table 8.1 (half cylinder): every fit the section reports."""
     ms = thesis_facts()["model_silo"]
     g = HalfCylinderGeometry(ms["radius_m"], ms["outlet_diameter_m"])
     t81 = load_table_8_1()
@@ -48,7 +148,40 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         fill_height_m=ms["fill_height_m"],
         repose_deg=ms["angle_of_repose_deg"],
     )
-    numbers: dict = {}
+    scans = {T: _scan(g, fields, kw, T, *vols) for T, vols in VOLUMES.items()}
+    q_exit = ms["discharge_rate_concentric_m3_s"]
+    st, st_error = None, None
+    try:
+        # stream tubes on the same data (steady core, no stationary times)
+        st = fit_stream_tubes(g, fields["jump"], q_exit / (1 - ms["dilation"]), n_tubes=5)
+    except StreamTubeError as exc:
+        st_error = str(exc)
+    return InverseSection(
+        geometry=g,
+        fields=fields,
+        t81=t81,
+        q_exit_m3_s=q_exit,
+        scans=scans,
+        level6=_level6(g, fields, ms, scans),
+        axis_speed_m_s=_axis_speeds(g, fields),
+        stream_tubes=st,
+        stream_tube_error=st_error,
+        B_kinematic_m=B_kinematic_m,
+    )
+
+
+def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> InverseSection:
+    """Compute (:func:`compute_inverse`) and write (:func:`render_inverse`) chapter 8 on
+    Table 8.1; the numbers are kept in ``rep.numbers["inverse"]``."""
+    result = compute_inverse(B_kinematic_m)
+    render_inverse(rep, result)
+    rep.numbers["inverse"] = result.numbers()
+    return result
+
+
+def render_inverse(rep: Report, result: InverseSection) -> None:
+    """The section's text, tables and figures from ``result`` alone."""
+    numbers = result.numbers()
     rep.section(
         "Inverse analysis (Chapters 7-8) on Table 8.1",
         "The single-path formulation in its dimensionally consistent form "
@@ -61,32 +194,22 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> dict:
         "closed above its top node by a straight line to the crater's rim (an "
         "assumption: the thesis's §8.8 integrates an FCB profile it does not print).",
     )
-    _fcb_at_times(rep, g, fields, kw, numbers)
-    _level6(rep, g, fields, ms, numbers, B_kinematic_m)
-    _axis_speeds(rep, g, fields, numbers)
-    _fields_figure(rep, fields, t81)
-    _stream_tubes(rep, g, fields, ms, numbers)
-    _why_ours_differ(rep, numbers, ms["discharge_rate_concentric_m3_s"])
-    rep.numbers["inverse"] = numbers
-    return numbers
+    for sc in result.scans.values():
+        _render_scan(rep, sc, numbers)
+    _render_level6(rep, result, numbers)
+    _render_axis_speeds(rep, result.axis_speed_m_s)
+    _fields_figure(rep, result.fields, result.t81)
+    _render_stream_tubes(rep, result)
+    why_ours_differ(rep, numbers, result.q_exit_m3_s)
 
 
-def _fcb_at_times(rep: Report, g, fields: dict, kw: dict, numbers: dict) -> None:
-    """The time-dependent FCB at 10 s and 20 s (Tables 8.2-8.3), both path variants."""
-    thesis_tables = {10: load_inverse_table("8.2"), 20: load_inverse_table("8.3")}
-    thesis_choice = {10: 0.100, 20: 0.150}
-    for T, (q_exit, q_cone) in VOLUMES.items():
-        _fcb_at_time(rep, g, fields, kw, numbers, T, q_exit, q_cone, thesis_tables, thesis_choice)
-
-
-def _fcb_at_time(
-    rep: Report, g, fields, kw, numbers, T, q_exit, q_cone, thesis_tables, thesis_choice
-) -> None:
-    """One time's FCB (the trial scan of its thesis table), its table, figure and numbers."""
+def _scan(g, fields: dict, kw: dict, T: int, q_exit, q_cone) -> TimeScan:
+    """One time's trial scan of its thesis table, both path variants."""
     top = 7 if T == 10 else 6
     zn = np.arange(top, 0, -1) / 10
-    trials = thesis_tables[T]["r0_m"]
-    res = {}
+    tt = load_inverse_table("8.2" if T == 10 else "8.3")
+    trials = tt["r0_m"]
+    res, failures = {}, []
     for mode_name, to_outlet in (("to the outlet", True), ("thesis", False)):
         try:
             res[mode_name] = fcb_at_time(
@@ -101,30 +224,39 @@ def _fcb_at_time(
                 **kw,
             )
         except InverseError as exc:
-            rep.md.append(f"{T} s, {mode_name}: {exc}")
-    tt = thesis_tables[T]
-    rows = _trial_rows(res, trials, tt, zn)
+            failures.append(f"{T} s, {mode_name}: {exc}")
+    return TimeScan(T, top, zn, trials, tt, THESIS_CHOICE_M[T], res, failures)
+
+
+def _thesis_summary(sc: TimeScan) -> dict:
+    """The thesis's trials and its chosen start's radii, for the closing reasons."""
+    i_choice = int(np.argmin(np.abs(np.asarray(sc.trials) - sc.thesis_choice_m)))
+    return {
+        "r0_m": np.asarray(sc.trials, float),
+        "v_z0": sc.thesis["optimum"][:, 0],
+        "F": sc.thesis["optimum_F"],
+        "chosen_r0_m": sc.thesis_choice_m,
+        "chosen_r_m": sc.thesis["optimum"][i_choice, 1 : len(sc.zn)],
+    }
+
+
+def _render_scan(rep: Report, sc: TimeScan, numbers: dict) -> None:
+    """One time's trial table, its chosen start and its figures."""
+    T, top, zn = sc.T_s, sc.top, sc.zn
+    rep.md += sc.failures
+    rows = _trial_rows(sc.results, sc.trials, sc.thesis, zn)
     rep.md += [
         f"**FCB at {T} s** (start at level {top}; thesis Table 8.{2 if T == 10 else 3}; "
         f"radii at levels {top - 1}..1 [mm], v_z0 [mm/s], F [s^2], dQ/Q_exit Eq. (8.16)):",
         "",
     ]
     header = ["r0", "thesis v_z0", "thesis radii", "thesis F"]
-    for name in res:
+    for name in sc.results:
         header += [f"{name}: v_z0", "radii", "F", "dQ/Q"]
     rep.table(header, rows)
-    summary = _fcb_summary(res)
-    numbers[f"fcb_{T}s"] = summary
-    i_choice = int(np.argmin(np.abs(np.asarray(trials) - thesis_choice[T])))
-    numbers[f"thesis_{T}s"] = {
-        "r0_m": np.asarray(trials, float),
-        "v_z0": tt["optimum"][:, 0],
-        "F": tt["optimum_F"],
-        "chosen_r0_m": thesis_choice[T],
-        "chosen_r_m": tt["optimum"][i_choice, 1 : len(zn)],
-    }
+    summary = numbers[f"fcb_{T}s"]
     rep.md += [
-        f"Chosen start (smallest |dQ|): thesis {thesis_choice[T] * 1000:.0f} mm; "
+        f"Chosen start (smallest |dQ|): thesis {sc.thesis_choice_m * 1000:.0f} mm; "
         + "; ".join(
             f"{n}: {fmt(v['chosen_r0_m'], '.0f', 1000)} mm (dQ/Q {v['chosen_dq']:+.3f})"
             for n, v in summary.items()
@@ -137,7 +269,7 @@ def _fcb_at_time(
         ),
         "",
     ]
-    _fcb_figures(rep, T, res, trials, tt, zn, thesis_choice[T])
+    _fcb_figures(rep, T, sc.results, sc.trials, sc.thesis, zn, sc.thesis_choice_m)
 
 
 def _trial_rows(res: dict, trials, tt: dict, zn) -> list[list[str]]:
@@ -230,39 +362,45 @@ def _fcb_figures(rep: Report, T, res: dict, trials, tt: dict, zn, choice_m: floa
         ax.legend(fontsize=8)
 
 
-def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m) -> None:
+def _level6(g, fields: dict, ms: dict, scans: dict) -> Level6:
     """The level-6 velocity profile at 20 s, its influx and the fully developed check
-    Eqs. (7.18)-(7.20) and Eqs. (8.24)-(8.27), with the figures."""
-    # the level-6 velocity profile at 20 s and the influx check
+    Eqs. (7.18)-(7.20) and Eqs. (8.24)-(8.27)."""
     r0 = np.arange(10, 151, 10) / 1000
-    profiles = {}
+    profiles, failures = {}, []
     for mode, f in fields.items():
         try:
-            v, fits = velocity_profile(g, f, np.arange(6, 0, -1) / 10, r0, T_S_8_23)
-            profiles[mode] = (v, fits)
+            profiles[mode] = velocity_profile(g, f, np.arange(6, 0, -1) / 10, r0, T_S_8_23)
         except InverseError as exc:
-            rep.md.append(f"velocity profile ({mode} field): {exc}")
+            failures.append(f"velocity profile ({mode} field): {exc}")
     q_exit = ms["discharge_rate_concentric_m3_s"]
     # Eqs. (7.18)-(7.20): the influx through level 6 inside the 10 s and the 20 s FCB (10 s: the
     # profile up to that FCB's level-6 radius), the first within eps_q is the fully developed
     r6 = {}
-    for T in VOLUMES:
-        pick = numbers.get(f"fcb_{T}s", {}).get("to the outlet", {})
-        rr = pick.get("chosen_r_m")
-        if rr is not None:
-            top = 7 if T == 10 else 6
-            r6[T] = float(rr[top - 6])  # the node at level 6
+    for T, sc in scans.items():
+        if "to the outlet" in sc.results:
+            r6[T] = float(sc.results["to the outlet"].chosen[1].r_m[sc.top - 6])  # level 6
+    fully = {}
     for mode, (v, _) in profiles.items():
         flux = {
             T: influx(g, r0[r0 <= r + 1e-9], v[r0 <= r + 1e-9])
             for T, r in r6.items()
             if (r0 <= r + 1e-9).any()
         }
-        numbers[f"fully_developed_{mode}"] = fully_developed_fcb(flux, ms["dilation"], q_exit)
+        fully[mode] = fully_developed_fcb(flux, ms["dilation"], q_exit)
+    checks = {
+        mode: fully_developed_check(influx(g, r0, v), ms["dilation"], q_exit)
+        for mode, (v, _) in profiles.items()
+    }
+    return Level6(r0, profiles, failures, r6, checks, fully)
+
+
+def _render_level6(rep: Report, result: InverseSection, numbers: dict) -> None:
+    """The level-6 table, the influx criterion's lines and the figures."""
+    l6 = result.level6
+    rep.md += l6.failures
     rows = [["thesis Eqs. (8.24)-(8.27)", "21.4 ... 7.7", "5.83e5", "4.80e5", "3.4 %"]]
-    for mode, (v, _) in profiles.items():
-        chk = fully_developed_check(influx(g, r0, v), ms["dilation"], q_exit)
-        numbers[f"influx_{mode}"] = dataclasses.asdict(chk) | {"v_m_s": v}
+    for mode, (v, _) in l6.profiles.items():
+        chk = l6.influx[mode]
         rows.append(
             [
                 f"ours, {mode} field",
@@ -275,19 +413,20 @@ def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m
     rep.md += [
         "**Level 6 at 20 s** (starts r0 = 10-150 mm, stationary times Eq. (8.23)): velocity "
         "[mm/s], influx Eq. (8.25) and after dilation Eq. (8.26) [mm^3/s], difference from "
-        "q_exit = 4.97e5 mm^3/s Eq. (8.27):",
+        f"q_exit = {result.q_exit_m3_s * 1e9:.2e} mm^3/s Eq. (8.27):".replace("e+0", "e"),
         "",
     ]
     rep.table(
         ["", "v_z0 from the axis out", "q", "q_1 = (1 - psi) q", "|q_1 - q_exit| / q_exit"], rows
     )
-    for mode in profiles:
-        fd = numbers.get(f"fully_developed_{mode}")
+    for mode in l6.profiles:
+        fd = l6.fully_developed.get(mode)
         if fd:
             rep.md.append(
                 f"Influx criterion Eq. (7.20), eps_q = {fd.eps_q:.0%}, {mode} field: "
                 + ", ".join(
-                    f"{t} s inside r = {1000 * r6[t]:.0f} mm: {100 * c.relative_difference:.1f} %"
+                    f"{t} s inside r = {1000 * l6.r6_m[t]:.0f} mm: "
+                    f"{100 * c.relative_difference:.1f} %"
                     for t, c in fd.checks.items()
                 )
                 + (
@@ -297,7 +436,15 @@ def _level6(rep: Report, g, fields: dict, ms: dict, numbers: dict, B_kinematic_m
                 )
             )
     rep.md.append("")
-    _level6_figures(rep, g, fields, profiles, r0, q_exit, B_kinematic_m)
+    _level6_figures(
+        rep,
+        result.geometry,
+        result.fields,
+        l6.profiles,
+        l6.r0_m,
+        result.q_exit_m3_s,
+        result.B_kinematic_m,
+    )
 
 
 def _level6_figures(rep: Report, g, fields, profiles, r0, q_exit, B_kinematic_m) -> None:
@@ -337,9 +484,8 @@ def _level6_figures(rep: Report, g, fields, profiles, r0, q_exit, B_kinematic_m)
             ax.legend(fontsize=8)
 
 
-def _axis_speeds(rep: Report, g, fields: dict, numbers: dict) -> None:
-    """Speeds 10 mm from the axis at levels 6, 4 and 3 (Figs 8.14b-c)."""
-    # levels 4 and 3 (Figs 8.14b-c): axis speeds (thesis: 26.3 and 35.1 mm/s, 21.2 at level 6)
+def _axis_speeds(g, fields: dict) -> dict:
+    """Speeds 10 mm from the axis at levels 6, 4 and 3 (Figs 8.14b-c) [m/s]."""
     axis = {}
     for lv in (6, 4, 3):
         try:
@@ -347,7 +493,10 @@ def _axis_speeds(rep: Report, g, fields: dict, numbers: dict) -> None:
             axis[lv] = float(v[0])
         except InverseError:
             axis[lv] = math.nan
-    numbers["axis_speed_m_s"] = axis
+    return axis
+
+
+def _render_axis_speeds(rep: Report, axis: dict) -> None:
     rep.md += [
         "Speed 10 mm from the axis: "
         + ", ".join(f"level {lv}: {fmt(v, '.1f', 1000)} mm/s" for lv, v in axis.items())
@@ -382,164 +531,42 @@ def _fields_figure(rep: Report, fields: dict, t81: dict) -> None:
         ax.legend(fontsize=7)
 
 
-def _stream_tubes(rep: Report, g, fields: dict, ms: dict, numbers: dict) -> None:
-    """The stream-tube fan on Table 8.1 against Table 3.6 (and Fig. 8.15's kinematic B)."""
-    q_exit = ms["discharge_rate_concentric_m3_s"]
-    # stream tubes on the same data (steady core, no stationary times)
-    q_flow = q_exit / (1 - ms["dilation"])
+def _render_stream_tubes(rep: Report, result: InverseSection) -> None:
+    """The stream-tube fan on Table 8.1 against Table 3.6."""
+    st = result.stream_tubes
+    if st is None:
+        rep.md.append(f"Stream tubes on Table 8.1: {result.stream_tube_error}")
+        return
     t36 = load_table_3_6()
-    try:
-        st = fit_stream_tubes(g, fields["jump"], q_flow, n_tubes=5)
-        numbers["stream_tubes"] = {
-            "z_m": st.z_m,
-            "fcb_m": st.fcb_m["radial"],
-            "speed_m_s": st.speed_m_s,
-            "mid_m": st.mid_m,
-        }
-        rows = [
-            [
-                f"{z:.1f}",
-                fmt(f, ".0f", 1000),
-                fmt(t36["concentric_m"][k], ".1f", 1000) if k < len(t36["z_m"]) else "-",
-            ]
-            for k, (z, f) in enumerate(zip(st.z_m, st.fcb_m["radial"]))
+    rows = [
+        [
+            f"{z:.1f}",
+            fmt(f, ".0f", 1000),
+            fmt(t36["concentric_m"][k], ".1f", 1000) if k < len(t36["z_m"]) else "-",
         ]
-        rep.md += [
-            "**Stream tubes** (`analysis/inverse/stream_tubes.py`; 5 tubes carrying "
-            "q_exit / (1 - psi), jump-preserving field, no stationary times): the fan's "
-            "edge, the steady core's FCB, against Table 3.6 [mm]:",
-            "",
-        ]
-        rep.table(["z [m]", "fan edge", "Table 3.6"], rows)
-        with rep.figure(
-            "inverse_stream_tubes.png",
-            "Stream-tube fan fitted to Table 8.1, with "
-            "the measured fully developed FCB (Table 3.6; cf. Fig. 8.11)",
-            size=(5.5, 6),
-        ) as (fig, ax):
-            for j in range(st.streamlines_m.shape[1]):
-                ax.plot(
-                    1000 * np.concatenate([[0.0], st.streamlines_m[:, j]]),
-                    np.concatenate([[0.0], st.z_m]),
-                    "C0-",
-                    lw=1,
-                )
-            ax.plot(1000 * t36["concentric_m"], t36["z_m"], "ks", label="Table 3.6")
-            ax.set_xlabel("r [mm]")
-            ax.set_ylabel("z [m]")
-            ax.legend(fontsize=8)
-    except StreamTubeError as exc:
-        rep.md.append(f"Stream tubes on Table 8.1: {exc}")
-
-
-def _why_ours_differ(rep: Report, numbers: dict, q_exit: float) -> None:
-    """The section's closing reasons, every number read from ``numbers`` (issue 13 item 4)."""
+        for k, (z, f) in enumerate(zip(st.z_m, st.fcb_m["radial"]))
+    ]
     rep.md += [
-        "**Why ours differ from the thesis's.**",
-        "- " + _fits_line(numbers),
-        "- " + _fcb_line(numbers),
-        "- The level-6 profile and its influx depend on the interpolation across the "
-        "FCB and on which minimum each path fit finds (`fit_path` multi-starts, issue 14): "
-        f"q_1 is {_versus(numbers['influx_bilinear'], q_exit)} q_exit with the bilinear "
-        f"field, {_versus(numbers['influx_jump'], q_exit)} with the jump-preserving one "
-        "(thesis 3.4 % above, Eq. (8.27)).",
-        "- " + _fan_line(numbers),
+        "**Stream tubes** (`analysis/inverse/stream_tubes.py`; 5 tubes carrying "
+        "q_exit / (1 - psi), jump-preserving field, no stationary times): the fan's "
+        "edge, the steady core's FCB, against Table 3.6 [mm]:",
         "",
     ]
-
-
-def _fits_line(numbers: dict) -> str:
-    """How exact the path fits are, and their start speeds against the thesis's."""
-    ours = [numbers[f"fcb_{T}s"][n] for T in (10, 20) for n in numbers[f"fcb_{T}s"]]
-    F = np.concatenate([o["trial_F"] for o in ours])
-    thesis_F = np.concatenate([numbers[f"thesis_{T}s"]["F"] for T in (10, 20)])
-    speeds = "; ".join(
-        f"{VARIANT_NAMES.get(n, n)}: {_signed_range(ratios)}"
-        for n, ratios in _start_speed_ratios(numbers).items()
-    )
-    return (
-        f"The fits are exact or nearly (F at most {fmt(np.nanmax(F), '.2g')} s^2 against the "
-        f"thesis's {fmt(np.min(thesis_F), '.1f')}-{fmt(np.max(thesis_F), '.0f')} s^2): with as "
-        "many residuals as unknowns (or one fewer, in the thesis's own form), the times do "
-        "not single out one path, and the solution depends on the start and the optimiser. "
-        "Our start speeds against the thesis's at the same trial radius, both times: "
-        f"{speeds}."
-    )
-
-
-#: How the closing reasons name the path variants.
-VARIANT_NAMES = {"thesis": "the thesis's form"}
-
-
-def _start_speed_ratios(numbers: dict) -> dict:
-    """variant -> our start speed over the thesis's, every trial of both times."""
-    names = numbers["fcb_10s"].keys()
-    return {
-        n: np.concatenate(
-            [
-                numbers[f"fcb_{T}s"][n]["trial_v_z0"] / numbers[f"thesis_{T}s"]["v_z0"]
-                for T in (10, 20)
-                if n in numbers[f"fcb_{T}s"]
-            ]
-        )
-        for n in names
-    }
-
-
-def _signed_range(ratio) -> str:
-    """``"14-40 % below"`` (or above, or ``"-20 to +87 %"`` where the signs differ)."""
-    d = 100 * (np.asarray(ratio, float) - 1)
-    lo, hi = round(float(np.nanmin(d))), round(float(np.nanmax(d)))
-    if hi < 0:
-        return f"{_range(d)} % below"
-    if lo > 0:
-        return f"{_range(d)} % above"
-    return f"{lo:+d} to {hi:+d} %"
-
-
-def _fcb_line(numbers: dict) -> str:
-    """The chosen starts and radii at 20 s and 10 s against the thesis's choices."""
-    ours20, th20 = numbers["fcb_20s"]["to the outlet"], numbers["thesis_20s"]
-    ours10, th10 = numbers["fcb_10s"]["to the outlet"], numbers["thesis_10s"]
-    radii = ", ".join(
-        fmt(r, ".0f", 1000) for r in ours20["chosen_r_m"][1 : len(th20["chosen_r_m"]) + 1]
-    )
-    k = int(np.argmin(np.abs(ours10["trial_r0_m"] - th10["chosen_r0_m"])))
-    return (
-        f"At 20 s the volume balance picks the start {fmt(ours20['chosen_r0_m'], '.0f', 1000)} "
-        f"mm (thesis {fmt(th20['chosen_r0_m'], '.0f', 1000)} mm), radii {radii} mm against "
-        f"{', '.join(fmt(r, '.1f', 1000) for r in th20['chosen_r_m'])} mm. At 10 s it picks "
-        f"{fmt(ours10['chosen_r0_m'], '.0f', 1000)} mm where the thesis picks "
-        f"{fmt(th10['chosen_r0_m'], '.0f', 1000)} mm: our Q_flow above the top node (a straight "
-        "line to the crater's rim) is smaller than the thesis's unprinted one, so at the "
-        f"thesis's start our dQ/Q_exit is {fmt(ours10['trial_dq'][k], '+.3f')}, not 0."
-    )
-
-
-def _fan_line(numbers: dict) -> str:
-    """The stream-tube fan's edge against Table 3.6 where the steady fan applies."""
-    st = numbers.get("stream_tubes")
-    if not st:
-        return "The stream-tube fan did not fit Table 8.1 (above)."
-    t36 = load_table_3_6()
-    z = np.asarray(st["z_m"], float)
-    mid = (z > 0.15) & (z <= 0.5 + 1e-9)
-    inside = 1000 * (np.interp(z[mid], t36["z_m"], t36["concentric_m"]) - st["fcb_m"][mid])
-    return (
-        "The stream-tube fan is steady: it reads the waiting of the feeding zone as slow "
-        "flow, so its edge is not the FCB near the top or at level 1; at "
-        f"{z[mid][0]:.1f}-{z[mid][-1]:.1f} m it lies {_range(inside)} mm "
-        f"{'inside' if np.median(inside) > 0 else 'outside'} Table 3.6."
-    )
-
-
-def _range(v) -> str:
-    """``"26-38"``: the rounded extremes of magnitudes (one number if they agree)."""
-    lo, hi = (round(float(x)) for x in (np.nanmin(np.abs(v)), np.nanmax(np.abs(v))))
-    return f"{lo}" if lo == hi else f"{lo}-{hi}"
-
-
-def _versus(check: dict, q_exit: float) -> str:
-    """``"8.0 % above"``: an influx check's q_1 against q_exit, read from the result."""
-    d = (check["q1_m3_s"] - q_exit) / q_exit
-    return f"{100 * abs(d):.1f} % {'above' if d > 0 else 'below'}"
+    rep.table(["z [m]", "fan edge", "Table 3.6"], rows)
+    with rep.figure(
+        "inverse_stream_tubes.png",
+        "Stream-tube fan fitted to Table 8.1, with "
+        "the measured fully developed FCB (Table 3.6; cf. Fig. 8.11)",
+        size=(5.5, 6),
+    ) as (fig, ax):
+        for j in range(st.streamlines_m.shape[1]):
+            ax.plot(
+                1000 * np.concatenate([[0.0], st.streamlines_m[:, j]]),
+                np.concatenate([[0.0], st.z_m]),
+                "C0-",
+                lw=1,
+            )
+        ax.plot(1000 * t36["concentric_m"], t36["z_m"], "ks", label="Table 3.6")
+        ax.set_xlabel("r [mm]")
+        ax.set_ylabel("z [m]")
+        ax.legend(fontsize=8)

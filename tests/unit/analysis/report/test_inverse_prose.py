@@ -1,14 +1,14 @@
 """The inverse section's prose reads its influx numbers from the result (issue 13 item 4): the
 sentence changes with the numbers, and says above or below by the sign."""
 
-from analysis.report.inverse import _versus
+from analysis.report.inverse_prose import versus
 
 
 def test_versus_reads_the_check():
     q_exit = 4.97e-4
-    assert _versus({"q1_m3_s": 5.37e-4}, q_exit) == "8.0 % above"
-    assert _versus({"q1_m3_s": 3.69e-4}, q_exit) == "25.8 % below"
-    assert _versus({"q1_m3_s": 3.70e-4}, q_exit) != _versus({"q1_m3_s": 3.69e-4}, q_exit)
+    assert versus({"q1_m3_s": 5.37e-4}, q_exit) == "8.0 % above"
+    assert versus({"q1_m3_s": 3.69e-4}, q_exit) == "25.8 % below"
+    assert versus({"q1_m3_s": 3.70e-4}, q_exit) != versus({"q1_m3_s": 3.69e-4}, q_exit)
 
 
 def _numbers(v_scale=0.8, chosen10=0.12, fan_shift=0.03):
@@ -54,12 +54,12 @@ def _numbers(v_scale=0.8, chosen10=0.12, fan_shift=0.03):
 
 def test_closing_reasons_read_every_number_from_the_results(tmp_path):
     """Each number of "Why ours differ" follows the results: perturb one, its text changes."""
-    from analysis.report.inverse import _why_ours_differ
+    from analysis.report.inverse_prose import why_ours_differ
     from analysis.report.tools import Report
 
     def text(**kw):
         rep = Report(tmp_path, "t")
-        _why_ours_differ(rep, _numbers(**kw), 4.97e-4)
+        why_ours_differ(rep, _numbers(**kw), 4.97e-4)
         return "\n".join(rep.md)
 
     base = text()
