@@ -63,8 +63,8 @@ class TimeScan:
 
 @dataclass(frozen=True)
 class Level6:
-    """The level-6 velocity profile at 20 s and its influx checks (Eqs. (7.18)-(7.20),
-    (8.24)-(8.27)).
+    """The level-6 velocity profile at 20 s and its influx checks: Eqs. (7.18)-(7.20) and
+    Eqs. (8.24)-(8.27).
 
     Attributes
     ----------
