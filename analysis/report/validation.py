@@ -465,6 +465,28 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
     if not rows:
         return []
     ratios = rate_ratios(reports)
+    regime_map_figure(pts, png)
+    return [
+        "## Regime map",
+        "",
+        "Each FCB method's RMS error against the displacement truth (particle diameters / "
+        "half widths) by the scenario's regime number (the channel's half-width over the "
+        "axis-to-wall distance at mid height, 1 %-speed truth; mean over the repeats): "
+        "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
+        "",
+        "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
+        "|---|---|---|---|---|---|",
+        *[r for _, r in sorted(rows)],
+        "",
+        *ratios,
+        f"![regime map]({link})",
+        "",
+    ]
+
+
+def regime_map_figure(pts: dict, png: Path) -> Path:
+    """The regime map's figure: ``pts`` method -> [(regime number, RMS [d], RMS [half
+    widths]), ...] (NaN where a method has none), saved to ``png``."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for k, (m, p) in enumerate(pts.items()):
         p = sorted((x for x in p if x[1] is not None and math.isfinite(x[1])), key=lambda x: x[0])
@@ -483,22 +505,7 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
     fig.tight_layout()
     fig.savefig(png, dpi=100)
     plt.close(fig)
-    return [
-        "## Regime map",
-        "",
-        "Each FCB method's RMS error against the displacement truth (particle diameters / "
-        "half widths) by the scenario's regime number (the channel's half-width over the "
-        "axis-to-wall distance at mid height, 1 %-speed truth; mean over the repeats): "
-        "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
-        "",
-        "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
-        "|---|---|---|---|---|---|",
-        *[r for _, r in sorted(rows)],
-        "",
-        *ratios,
-        f"![regime map]({link})",
-        "",
-    ]
+    return png
 
 
 def rate_ratios(reports: list[Path]) -> list[str]:
