@@ -709,7 +709,7 @@ def render_seeding(rep: Report, c: SeedingComparison) -> None:
             rows.append(
                 [m, defn, _ms(std.get("rms_d"), ".1f"), _ms(std.get("answered"), ".2f")]
                 + [_ms(ad["rms_d"], ".1f"), _ms(ad["answered"], ".2f")]
-                + [_pct(c.gain[key])]
+                + [_pct(c.gain[key]) + ("" if c.comparable.get(key, True) else " (fewer answers)")]
                 + [_dense_cell(c.dense[f].get(m, {}).get(defn)) for f in factors]
                 + ([_pct(c.bound[key])] if factors else [])
             )
@@ -736,20 +736,23 @@ def _dense_cell(st: dict | None) -> str:
 def _seeding_verdict(c: SeedingComparison) -> str:
     """One paragraph on the gains against the target, its numbers read from ``c``."""
     pairs = [k for k in c.gain if k.split(" / ")[0] in ("jump rule", "inverted V")]
-    met = [k for k in pairs if c.gain[k] >= SEEDING_TARGET]
+    met = [k for k in pairs if c.gain[k] >= SEEDING_TARGET and c.comparable.get(k, True)]
+    fewer = [k for k in pairs if not c.comparable.get(k, True)]
     target = f"{100 * SEEDING_TARGET:.0f} %"
     text = (
-        f"The adaptive template reduces the error by at least {target} in "
-        f"{len(met)} of the {len(pairs)} jump-rule and inverted-V cases"
+        f"The adaptive template reduces the error by at least {target}, answering as many "
+        f"level-sides as the standard one, in {len(met)} of the {len(pairs)} jump-rule and "
+        f"inverted-V cases"
+        + (f" ({len(fewer)} answer fewer: their gain is not comparable)" if fewer else "")
     )
     finite = [k for k in pairs if math.isfinite(c.bound.get(k, math.nan))]
     if finite:
         low = [k for k in finite if c.bound[k] < SEEDING_TARGET]
+        lo, hi = (fmt(100 * f(c.bound[k] for k in finite), "+.0f") for f in (min, max))
         text += (
-            f"; in {len(low)} of them even a template with more markers everywhere gains "
-            f"less than {target} (bound {fmt(100 * min(c.bound[k] for k in finite), '+.0f')}"
-            f" to {fmt(100 * max(c.bound[k] for k in finite), '+.0f')} %): there the error is "
-            "the method's bias, not the template's resolution"
+            f"; in {len(low)} of the {len(finite)} with a dense template that answers as "
+            f"often, even more markers everywhere gain less than {target} (bound {lo} to "
+            f"{hi} %): there the error is the method's bias, not the template's resolution"
         )
     return (
         text + ". An RMS over few answered levels is not comparable with one over all of "

@@ -11,12 +11,14 @@ method's RMS error does not fall when every gap holds one or three more markers,
 not a matter of resolution but of bias (where the method puts the boundary against where
 the truth has it), and no placement of the same number of markers removes a bias. So the
 largest gain over the dense templates, ``1 - min_f RMS_f / RMS_standard``, is reported beside
-the adaptive gain as the gain a better placement could hope for. It is a measured bound, not
-a proof: a design could in principle beat a uniform grid of more markers, but only by knowing
+the adaptive gain as the gain a better placement could hope for. Only templates that answer
+at least :data:`ANSWERED_SHARE` of the level-sides the standard one answers count, for the
+bound and for a gain to meet the target: an RMS over fewer levels is not comparable. It is
+a measured bound, not a proof: a design could in principle beat a uniform grid of more markers, but only by knowing
 where the boundary is. The jump rule is a special case: its threshold (a third of the
 discharge time between neighbours) needs neighbours far enough apart to straddle a gradual
 transition whole, so denser templates leave it without an answer at more levels; its RMS is
-then over fewer levels, and the ``answered`` share says so.
+then over fewer levels, and such a template gives it no bound.
 """
 
 from __future__ import annotations
@@ -42,6 +44,18 @@ def _template_stats(fcb_scores: list[dict]) -> dict:
     }
 
 
+#: The least share of the standard template's answered level-sides a template must answer
+#: for their RMS errors to be compared (an RMS over fewer levels is not).
+ANSWERED_SHARE = 0.9
+
+
+def _answers_as_often(st: dict, ref: dict) -> bool:
+    """Whether a template answered (nearly) as many level-sides as the standard one did."""
+    a = (st.get("answered") or {}).get("mean", math.nan)
+    r = (ref.get("answered") or {}).get("mean", math.nan)
+    return all(v is not None and math.isfinite(v) for v in (a, r)) and a >= ANSWERED_SHARE * r
+
+
 def _gain(rms: dict, ref: dict) -> float:
     """``1 - mean / mean_ref`` of two ``rms_d`` stats (NaN where either is missing)."""
     a, s = rms.get("mean", math.nan), (ref or {}).get("mean", math.nan)
@@ -62,7 +76,11 @@ class SeedingComparison:
         [particle diameters] and of the share of level-sides answered
     dense : density factor -> the same, on :func:`silo.validation.dense_points`' templates
     gain : ``"method / truth"`` -> ``1 - adaptive RMS / standard RMS`` (positive: better)
-    bound : ``"method / truth"`` -> the largest gain of a dense template (module docstring)
+    bound : ``"method / truth"`` -> the largest gain of a dense template that answers as
+        often as the standard one (module docstring; NaN if none does)
+    comparable : ``"method / truth"`` -> whether the adaptive template answered as many
+        level-sides as the standard one (at least :data:`ANSWERED_SHARE` of them), so its
+        gain means what it says
     runs : how many runs the comparison is over (all but the pilot)
     """
 
@@ -73,6 +91,7 @@ class SeedingComparison:
     dense: dict
     gain: dict
     bound: dict
+    comparable: dict
     runs: int
 
     def to_dict(self) -> dict:
@@ -86,6 +105,7 @@ class SeedingComparison:
             "dense": {str(f): v for f, v in self.dense.items()},
             "gain": self.gain,
             "bound": self.bound,
+            "comparable": self.comparable,
             "runs": self.runs,
         }
 
@@ -108,14 +128,20 @@ def compare_seeding(standard_scores: list[dict], adaptive: dict) -> SeedingCompa
         int(f): _template_stats([a["fcb"] for a in runs])
         for f, runs in (adaptive.get("dense") or {}).items()
     }
-    gain, bound = {}, {}
+    gain, bound, comparable = {}, {}, {}
     for m in ad:
         for defn in DEFINITIONS:
-            ref = std.get(m, {}).get(defn, {}).get("rms_d", {})
-            gain[f"{m} / {defn}"] = _gain(ad[m][defn]["rms_d"], ref)
-            g = [_gain(v[m][defn]["rms_d"], ref) for v in dense.values() if m in v]
+            key = f"{m} / {defn}"
+            ref = std.get(m, {}).get(defn, {})
+            gain[key] = _gain(ad[m][defn]["rms_d"], ref.get("rms_d"))
+            comparable[key] = _answers_as_often(ad[m][defn], ref)
+            g = [
+                _gain(v[m][defn]["rms_d"], ref.get("rms_d"))
+                for v in dense.values()
+                if m in v and _answers_as_often(v[m][defn], ref)
+            ]
             g = [x for x in g if math.isfinite(x)]
-            bound[f"{m} / {defn}"] = max(g) if g else math.nan
+            bound[key] = max(g) if g else math.nan
     return SeedingComparison(
         points_z_m=[float(v) for v in adaptive["points"][0]],
         points_offset_m=[float(v) for v in adaptive["points"][1]],
@@ -124,5 +150,6 @@ def compare_seeding(standard_scores: list[dict], adaptive: dict) -> SeedingCompa
         dense=dense,
         gain=gain,
         bound=bound,
+        comparable=comparable,
         runs=len(adaptive["scores"]),
     )

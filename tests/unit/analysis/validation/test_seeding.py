@@ -37,7 +37,7 @@ def _fcb(rms: dict, answered=1.0) -> dict:
     } | {"_z": None}
 
 
-def _comparison(adaptive_rms: float, dense_rms: float):
+def _comparison(adaptive_rms: float, dense_rms: float, answered: float = 1.0):
     """Standard RMS 10 d (runs 2-3; the pilot's 99 d must not count), adaptive and dense ones
     as given: the gains are then 1 - x / 10 exactly."""
     standard = [{"fcb": _fcb({"jump rule": 99.0, "inverted V": 99.0, "CoV peak": 99.0})}] + [
@@ -45,10 +45,16 @@ def _comparison(adaptive_rms: float, dense_rms: float):
     ]
     adaptive = {
         "points": ([0.1, 0.1], [-0.05, 0.05]),
-        "scores": [{"fcb": _fcb({"jump rule": adaptive_rms, "inverted V": 10.0, "CoV peak": 10.0})}]
+        "scores": [
+            {
+                "fcb": _fcb(
+                    {"jump rule": adaptive_rms, "inverted V": 10.0, "CoV peak": 10.0}, answered
+                )
+            }
+        ]
         * 2,
         "dense": {
-            2: [{"fcb": _fcb({"jump rule": dense_rms, "inverted V": 12.0})}] * 2,
+            2: [{"fcb": _fcb({"jump rule": dense_rms, "inverted V": 12.0}, answered)}] * 2,
             4: [{"fcb": _fcb({"jump rule": 9.0, "inverted V": 11.0})}] * 2,
         },
     }
@@ -83,9 +89,24 @@ def test_the_section_reads_its_numbers_from_the_result(tmp_path):
     missed = _rendered(_comparison(adaptive_rms=9.0, dense_rms=9.5), tmp_path)
     assert "| +30 % |" in met and "| +10 % |" in missed
     # 3 of the 6 jump-rule and inverted-V cases (the jump rule's) reach the target, then none
-    assert f"at least {100 * SEEDING_TARGET:.0f} % in 3 of the 6" in met
-    assert f"at least {100 * SEEDING_TARGET:.0f} % in 0 of the 6" in missed
+    target = f"at least {100 * SEEDING_TARGET:.0f} %, answering as many level-sides"
+    assert f"{target} as the standard one, in 3 of the 6" in met
+    assert f"{target} as the standard one, in 0 of the 6" in missed
     assert "bound -10 to +20 %" in met and "bound -10 to +10 %" in missed
+    assert "in 6 of the 6 with a dense template that answers as often" in met
     assert "2x and 4x as dense" in met
     # the CoV peak (pooled repeats) is not read on the dense templates: its cells say so
     assert "| CoV peak | displacement |" in met and "| +0 % | - | - | - |" in met
+
+
+def test_a_template_that_answers_less_is_not_compared(tmp_path):
+    """An adaptive or dense template answering at fewer level-sides (0.3 against 1.0) has an
+    RMS over fewer levels: its gain is shown but flagged and not counted, and it gives no
+    bound (the 4x template, answering as often, still does)."""
+    c = _comparison(adaptive_rms=5.0, dense_rms=5.0, answered=0.3)
+    assert c.gain["jump rule / displacement"] == pytest.approx(0.5)
+    assert not c.comparable["jump rule / displacement"]
+    assert c.bound["jump rule / displacement"] == pytest.approx(0.1)  # 4x: 1 - 9/10, not 2x
+    text = _rendered(c, tmp_path)
+    assert "| +50 % (fewer answers) |" in text
+    assert "in 0 of the 6 jump-rule and inverted-V cases (6 answer fewer" in text
