@@ -227,9 +227,10 @@ def dense_points(table, factor: int) -> tuple[np.ndarray, np.ndarray]:
     At each level the markers lie every ``s / factor`` from the standard template's first
     offset to its last (``s``: the standard spacing, their median difference [m]), so it
     holds every standard point and ``factor - 1`` more in each gap: ``(n - 1) factor + 1``
-    markers where the standard template has ``n``. It is the seeding item 5's bound is read
-    from: if an FCB method's error does not fall on a template with more markers everywhere,
-    that error is the method's bias, which no placement of the same markers can remove."""
+    markers where the standard template has ``n``. The bound on adaptive seeding (issue 14
+    item 5) is read from it: if an FCB method's error does not fall on a template with more
+    markers everywhere, that error is the method's bias, which no placement of the same
+    markers can remove."""
     if int(factor) < 1:
         raise ValueError(f"factor: expected an integer >= 1, got {factor!r}")
     zs, offs = [], []

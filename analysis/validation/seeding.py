@@ -14,8 +14,8 @@ largest gain over the dense templates, ``1 - min_f RMS_f / RMS_standard``, is re
 the adaptive gain as the gain a better placement could hope for. Only templates that answer
 at least :data:`ANSWERED_SHARE` of the level-sides the standard one answers count, for the
 bound and for a gain to meet the target: an RMS over fewer levels is not comparable. It is
-a measured bound, not a proof: a design could in principle beat a uniform grid of more markers, but only by knowing
-where the boundary is. The jump rule is a special case: its threshold (a third of the
+a measured bound, not a proof: a design could in principle beat a uniform grid of more
+markers, but only by knowing where the boundary is. The jump rule is a special case: its threshold (a third of the
 discharge time between neighbours) needs neighbours far enough apart to straddle a gradual
 transition whole, so denser templates leave it without an answer at more levels; its RMS is
 then over fewer levels, and such a template gives it no bound.
