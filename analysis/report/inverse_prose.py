@@ -77,6 +77,8 @@ def _signed_range(ratio) -> str:
 
 def _fcb_line(numbers: dict) -> str:
     """The chosen starts and radii at 20 s and 10 s against the thesis's choices."""
+    if any("to the outlet" not in numbers[f"fcb_{T}s"] for T in (10, 20)):
+        return "The to-the-outlet path fits failed at 10 s or 20 s (above), so no start is chosen."
     ours20, th20 = numbers["fcb_20s"]["to the outlet"], numbers["thesis_20s"]
     ours10, th10 = numbers["fcb_10s"]["to the outlet"], numbers["thesis_10s"]
     radii = ", ".join(

@@ -71,3 +71,15 @@ def test_closing_reasons_read_every_number_from_the_results(tmp_path):
     assert "At 10 s it picks 150 mm" in text(chosen10=0.15)
     assert "it lies 30 mm inside Table 3.6" in base
     assert "it lies 50 mm outside Table 3.6" in text(fan_shift=-0.05)
+
+
+def test_closing_reasons_say_when_a_fit_failed(tmp_path):
+    """Without a to-the-outlet fit at one time, the FCB reason says so instead of failing."""
+    from analysis.report.inverse_prose import why_ours_differ
+    from analysis.report.tools import Report
+
+    numbers = _numbers()
+    del numbers["fcb_10s"]["to the outlet"]
+    rep = Report(tmp_path, "t")
+    why_ours_differ(rep, numbers, 4.97e-4)
+    assert "to-the-outlet path fits failed" in "\n".join(rep.md)
