@@ -146,38 +146,17 @@ def dataset_section(
     table: ResidenceTable,
     total_time_s: float,
     figs: dict[str, str],
-    unit: float = 1000.0,
-    unit_name: str = "mm",
-    measured: tuple[np.ndarray, np.ndarray] | None = None,
-    measured_label: str = "measured",
-    front_wall=None,
-    time_scale: float = 1.0,
-    time_unit: str = "s",
+    **display,
 ) -> DatasetFcb:
     """Compute (:func:`compute_dataset`) and write (:func:`render_dataset`) one data set's
     section; returns its :class:`DatasetFcb`, also kept in ``rep.numbers["datasets"][key]``.
 
     ``figs`` maps figure kinds (``tests``, ``radial``, ``front``, ``height``, ``zones``,
-    ``cov``, ``fcb``) to the thesis figure each imitates; ``measured`` is (z [m], FCB [m]);
-    ``front_wall(table)`` gives each row's signed coordinate along the front wall [m] (NaN
-    off the wall); times are shown divided by ``time_scale`` in ``time_unit``."""
-    result = compute_dataset(table, total_time_s, measured)
-    render_dataset(
-        rep,
-        key,
-        label,
-        table,
-        total_time_s,
-        result,
-        figs,
-        unit=unit,
-        unit_name=unit_name,
-        measured=measured,
-        measured_label=measured_label,
-        front_wall=front_wall,
-        time_scale=time_scale,
-        time_unit=time_unit,
-    )
+    ``cov``, ``fcb``) to the thesis figure each imitates; ``display``: :func:`render_dataset`'s
+    keywords (units, ``measured`` (z [m], FCB [m]), which the FCB table also compares with,
+    the front wall, the time unit)."""
+    result = compute_dataset(table, total_time_s, display.get("measured"))
+    render_dataset(rep, key, label, table, total_time_s, result, figs, **display)
     rep.numbers.setdefault("datasets", {})[key] = result.to_dict()
     return result
 
@@ -200,7 +179,12 @@ def render_dataset(
     time_unit: str = "s",
 ) -> None:
     """The figures (the data themselves and the methods' results) and the FCB table of one
-    data set, every computed number read from ``result``."""
+    data set, every computed number read from ``result``.
+
+    ``unit`` [1/m] and ``unit_name`` the lengths' display unit; ``measured`` (z [m], FCB [m])
+    drawn and tabled as ``measured_label``; ``front_wall(table)`` each row's signed
+    coordinate along the front wall [m] (NaN off the wall); times shown divided by
+    ``time_scale`` in ``time_unit``."""
     levels, z = level_heights(table)
     ncols, nrows = level_grid(len(levels))
     c = _Context(
