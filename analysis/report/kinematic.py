@@ -142,38 +142,10 @@ def compute_kinematic(
             **inputs,
         )
         thesis_rms = _rms(pt.residence_s, data.residence_s, t_end)
-    s_curve = np.linspace(0, wall * 0.999, 40)
     sets = {"ours": (B, h)} | ({"thesis": (thesis["B_m"], thesis["top_layer_m"])} if thesis else {})
-    S, Z = np.meshgrid(s_curve, z)
-    curves = {
-        name: (
-            b,
-            hh,
-            predict(
-                geometry, S.ravel(), Z.ravel(), B_m=b, top_layer_m=hh, **inputs
-            ).residence_s.reshape(S.shape),
-        )
-        for name, (b, hh) in sets.items()
-    }
-    # Figs 6.6-6.8: velocity profiles at the levels and down the axis (normalised as Eq. (6.5))
+    s_curve, curves = _curves(geometry, z, sets, inputs)
     q_mean = inputs["discharge"].volume_end / t_end
-    area = geometry.plan_area_m2()
-    s = np.linspace(0, wall, 200)
-    w = np.array([velocity(geometry, s, np.full_like(s, zz), q_mean, B)[1] for zz in z])
-    zc = np.linspace(0.02, inputs["fill_height_m"], 200)
-    _, wc = velocity(geometry, np.zeros_like(zc), zc, q_mean, B)
-    if geometry.coordinates == "cartesian":
-        semi = area / np.sqrt(4 * math.pi * B * zc)
-    else:
-        semi = (wall / (4 * B)) * wall / zc  # Eq. (6.7)
-    # Fig 6.9: the FCB by the three model definitions
-    zf = np.linspace(max(0.02, 0.05 * z.min()), inputs["fill_height_m"] * 0.98, 14)
-    fcb = {
-        "z_m": zf,
-        "trajectory_type_m": fcb_trajectory_type(geometry, zf, B_m=B, top_layer_m=h, **inputs),
-        "flux_99_m": fcb_flux_streamline(geometry, zf, q_mean, B),
-        "centre_1pct_m": fcb_centre_line_fraction(geometry, zf, q_mean, B),
-    }
+    fcb = _model_fcb(geometry, z, B, h, q_mean, inputs)
     return KinematicSection(
         centre_line=cl,
         fits=fits,
@@ -186,19 +158,65 @@ def compute_kinematic(
         z_m=z,
         curve_s_m=s_curve,
         curves=curves,
-        speed_s_m=s,
-        speed_w_m_s=w,
-        axis_z_m=zc,
-        axis_w_m_s=wc,
-        axis_semi=semi,
+        **_speeds(geometry, z, B, q_mean, inputs["fill_height_m"]),
         q_mean_m3_s=q_mean,
-        area_m2=area,
+        area_m2=geometry.plan_area_m2(),
         half_width_m=wall,
         R_over_B=wall / B,
         fcb=fcb,
         trajectories=_trajectories(geometry, levels, z, B, h, inputs),
-        sensitivity=_sensitivity(geometry, zf, B, h, thesis, inputs, sensitivity),
+        sensitivity=_sensitivity(geometry, fcb["z_m"], B, h, thesis, inputs, sensitivity),
     )
+
+
+def _curves(geometry, z, sets: dict, inputs) -> tuple[np.ndarray, dict]:
+    """Figs 6.3-6.4's predicted curves: 40 offsets [m] to the wall, and per parameter set
+    (name -> (B, h_t)) the residence times (n_levels, 40) [s]."""
+    s_curve = np.linspace(0, geometry.outer_wall_m * 0.999, 40)
+    S, Z = np.meshgrid(s_curve, z)
+    curves = {
+        name: (
+            b,
+            hh,
+            predict(
+                geometry, S.ravel(), Z.ravel(), B_m=b, top_layer_m=hh, **inputs
+            ).residence_s.reshape(S.shape),
+        )
+        for name, (b, hh) in sets.items()
+    }
+    return s_curve, curves
+
+
+def _speeds(geometry, z, B: float, q_mean: float, fill_height_m: float) -> dict:
+    """Figs 6.6-6.8: the speed profiles at the levels and down the axis, with the
+    semi-infinite solution (normalised as Eq. (6.5)); :class:`KinematicSection`'s fields."""
+    wall = geometry.outer_wall_m
+    s = np.linspace(0, wall, 200)
+    w = np.array([velocity(geometry, s, np.full_like(s, zz), q_mean, B)[1] for zz in z])
+    zc = np.linspace(0.02, fill_height_m, 200)
+    _, wc = velocity(geometry, np.zeros_like(zc), zc, q_mean, B)
+    if geometry.coordinates == "cartesian":
+        semi = geometry.plan_area_m2() / np.sqrt(4 * math.pi * B * zc)
+    else:
+        semi = (wall / (4 * B)) * wall / zc  # Eq. (6.7)
+    return {
+        "speed_s_m": s,
+        "speed_w_m_s": w,
+        "axis_z_m": zc,
+        "axis_w_m_s": wc,
+        "axis_semi": semi,
+    }
+
+
+def _model_fcb(geometry, z, B: float, h: float, q_mean: float, inputs) -> dict:
+    """Fig 6.9: the fitted model's FCB by its three definitions at 14 heights."""
+    zf = np.linspace(max(0.02, 0.05 * z.min()), inputs["fill_height_m"] * 0.98, 14)
+    return {
+        "z_m": zf,
+        "trajectory_type_m": fcb_trajectory_type(geometry, zf, B_m=B, top_layer_m=h, **inputs),
+        "flux_99_m": fcb_flux_streamline(geometry, zf, q_mean, B),
+        "centre_1pct_m": fcb_centre_line_fraction(geometry, zf, q_mean, B),
+    }
 
 
 def _trajectories(geometry, levels, z, B, h, inputs) -> tuple:
