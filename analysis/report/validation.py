@@ -96,7 +96,7 @@ def write_report(
         regime_section(rep, regimes)
     _fcb_section(rep, agg)
     _models_section(rep, agg, scores)
-    adaptive_json = _adaptive_section(rep, adaptive, scores, agg)
+    adaptive_json = _adaptive_section(rep, adaptive, scores)
     _figures(rep, run_dirs[0], scores[0], d)
     error_bar_figure(rep, agg)
     rep.numbers = {
@@ -666,7 +666,7 @@ def _posterior_rows(rep, post: dict | None) -> None:
     )
 
 
-def _adaptive_section(rep: Report, adaptive: dict | None, scores: list[dict], agg: dict):
+def _adaptive_section(rep: Report, adaptive: dict | None, scores: list[dict]):
     """The adaptive template against the standard one; returns what the scorecard JSON keeps
     of it (None without an adaptive template)."""
     if not adaptive:
