@@ -33,13 +33,16 @@ import time
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from silo_io.summary import RunSummary
 
 from .calibration_spec import Calibration, Target
+
+if TYPE_CHECKING:  # analysis is imported on the workers, when a run is measured
+    from analysis.validation.regime import Regime
 
 
 class CalibrationError(RuntimeError):
@@ -68,9 +71,16 @@ def apply_overrides(text: str, overrides) -> str:
     return out
 
 
-def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
-    """Simulate (unless cached) and measure one run's regime (on a worker)."""
-    from analysis.validation.regime import measure_regime
+def run_point(scenario_text: str, seed: int, run_dir: str, heights_m):
+    """Simulate (unless cached) and measure one run's regime (on a worker).
+
+    Returns
+    -------
+    analysis.validation.regime.Regime
+        read back from the run's ``regime.json`` record (the run's wall time beside it), so a
+        fresh run and a cached one give the loss the same numbers
+    """
+    from analysis.validation.regime import Regime, measure_regime
     from silo_io.run_log import read_run
 
     from .validation import simulate
@@ -78,54 +88,48 @@ def run_point(scenario_text: str, seed: int, run_dir: str, heights_m) -> dict:
     d = Path(run_dir)
     cached = d / "regime.json"
     if _cached(run_dir):
-        return json.loads(cached.read_text())
+        return Regime.from_dict(json.loads(cached.read_text()))
     simulate(scenario_text, seed, run_dir)
     log = read_run(d / "run.mcap", particles=False, fields=True)
-    reg = measure_regime(log, heights_m).to_dict()
-    reg["wall_time_s"] = RunSummary.read(d / "summary.json").wall_time_s
+    record = measure_regime(log, heights_m).to_dict()
+    record["wall_time_s"] = RunSummary.read(d / "summary.json").wall_time_s
     tmp = cached.with_suffix(".tmp")
-    tmp.write_text(json.dumps(reg, allow_nan=True))
+    tmp.write_text(json.dumps(record, allow_nan=True))
     tmp.replace(cached)
-    return reg
+    return Regime.from_dict(record)
 
 
-def _err(target: Target, reg: dict, companions: dict[str, dict]) -> float:
+def _err(target: Target, reg: Regime, companions: dict[str, Regime]) -> float:
     """The target's error in units of its tolerance (squared later); NaN counts as 3."""
     k = target.kind
     if k == "fcb_halfwidth":
-        got = np.array(
-            [np.nan if v is None else v for v in reg["fcb_halfwidth_m"][target.definition]]
-        )
+        got = np.asarray(reg.fcb_halfwidth_m[target.definition], float)
         want = np.asarray(target.value, float)[: len(got)]
         rel = (got[: len(want)] - want) / want / target.tolerance
         rel = np.where(np.isfinite(rel), rel, 3.0)
         return float(np.sqrt(np.mean(rel**2)))
     if k == "B_over_d":
-        v = _f(reg["B_eff_converging_m"]) / reg["diameter_m"]
+        v = reg.B_eff_converging_m / reg.diameter_m
     elif k == "repose_deg":
-        v = _f(reg["repose_deg"])
+        v = reg.repose_deg
     elif k == "stagnant_fraction":
-        v = _f(reg["stagnant_fraction"])
+        v = reg.stagnant_fraction
     elif k == "wall_over_axis":
-        vals = np.array([np.nan if x is None else x for x in reg["wall_over_axis"]], float)
+        vals = np.asarray(reg.wall_over_axis, float)
         v = float(np.nanmean(vals)) if np.isfinite(vals).any() else float("nan")
     elif k == "rate_ratio":
         comp = companions.get(target.companion)
-        v = _f(comp["rate_m2_per_s"]) / _f(reg["rate_m2_per_s"]) if comp else float("nan")
+        v = comp.rate_m2_per_s / reg.rate_m2_per_s if comp else float("nan")
     else:  # pragma: no cover - the spec rejects unknown kinds
         raise ValueError(k)
     e = (v - float(target.value)) / target.tolerance
     return float(e) if np.isfinite(e) else 3.0
 
 
-def _f(v) -> float:
-    return float("nan") if v is None else float(v)
-
-
 def loss(
     cal: Calibration,
-    reg: dict,
-    companions: dict[str, dict] | None = None,
+    reg: Regime,
+    companions: dict[str, Regime] | None = None,
     use_rate_ratio: bool = True,
 ) -> tuple[float, dict[str, float]]:
     """(loss, {target kind: error in tolerances}) of one run (module docstring, item 4)."""
@@ -137,7 +141,7 @@ def loss(
         e = _err(t, reg, companions or {})
         parts[t.kind] = e
         total += t.weight * e * e
-    if reg.get("jammed"):
+    if reg.jammed:
         total += cal.jam_penalty
     return total, parts
 
@@ -149,8 +153,8 @@ class Point:
     params: dict[str, Any]
     stage: str
     trial: int
-    runs: list[dict] = field(default_factory=list)  #: regime dicts, one per seed
-    companions: dict[str, list[dict]] = field(default_factory=dict)
+    runs: list[Regime] = field(default_factory=list)  #: the measured regime, one per seed
+    companions: dict[str, list[Regime]] = field(default_factory=dict)
     losses: list[float] = field(default_factory=list)
     parts: list[dict] = field(default_factory=list)
     keys: list[str] = field(default_factory=list)

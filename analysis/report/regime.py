@@ -133,12 +133,12 @@ def write_calibration_report(
 ) -> Path:
     """``calibration.md``, ``regime.png`` and ``calibration.json`` of a calibration.
 
-    ``proxy``, ``full`` : the points of each stage (``params``, ``loss``, ``runs`` (regime
-    dicts), ``companions``, ``parts``); ``best`` : the full point with the lowest mean loss.
+    ``proxy``, ``full`` : the points of each stage (``params``, ``loss``, ``runs`` (a
+    :class:`Regime` a seed), ``companions``, ``parts``); ``best`` : the full point with the lowest mean loss.
     """
     import json
 
-    cands = [Regime.from_dict(p.runs[0]) for p in full if p.runs]
+    cands = [p.runs[0] for p in full if p.runs]
     regime_figure(
         cands,
         out / "regime.png",
@@ -199,7 +199,7 @@ def _best_point_lines(best) -> list[str]:
         f"`best.toml`.",
         "",
     ]
-    lines += regime_table([Regime.from_dict(r) for r in best.runs])
+    lines += regime_table(best.runs)
     return lines + ["", _companion_line(best), ""]
 
 
@@ -217,8 +217,8 @@ def _full_stage_lines(full: list) -> list[str]:
         lines.append(
             f"| {p.trial} | {_params(p.params)} | {_ms(p.losses)} | "
             f"{_ms([pp.get('fcb_halfwidth') for pp in p.parts])} | "
-            f"{_ms([_b(r) for r in p.runs])} | {_ms([r['repose_deg'] for r in p.runs], '{:.1f}')} | "
-            f"{_ms(_ratios(p))} | {sum(bool(r['jammed']) for r in p.runs)}/{len(p.runs)} |"
+            f"{_ms([_b(r) for r in p.runs])} | {_ms([r.repose_deg for r in p.runs], '{:.1f}')} | "
+            f"{_ms(_ratios(p))} | {sum(bool(r.jammed) for r in p.runs)}/{len(p.runs)} |"
             if rr
             else f"| {p.trial} | {_params(p.params)} | {_ms(p.losses)} | | | | | |"
         )
@@ -235,10 +235,10 @@ def _proxy_stage_lines(proxy: list) -> list[str]:
     ]
     for p in sorted(proxy, key=lambda q: q.trial):
         r = p.runs[0]
-        fcb = " / ".join(_mm(v) for v in r["fcb_halfwidth_m"]["displacement"])
+        fcb = " / ".join(_mm(v) for v in r.fcb_halfwidth_m["displacement"])
         lines.append(
             f"| {p.trial} | {_params(p.params)} | {p.loss:.3g} | {fcb} | {_b(r):.2f} | "
-            f"{_n(r['repose_deg'], '{:.1f}')} | {'yes' if r['jammed'] else 'no'} |"
+            f"{_n(r.repose_deg, '{:.1f}')} | {'yes' if r.jammed else 'no'} |"
         )
     return lines
 
@@ -246,7 +246,7 @@ def _proxy_stage_lines(proxy: list) -> list[str]:
 def _calibration_record(cal, proxy: list, full: list, best, wall_s: float, missing) -> dict:
     """Everything ``calibration.json`` keeps: the best point with its runs, every stage's points."""
 
-    def point(p) -> dict:
+    def trial(p) -> dict:  # a point without its runs
         return {"trial": p.trial, "params": p.params, "losses": p.losses, "parts": p.parts}
 
     return {
@@ -255,11 +255,11 @@ def _calibration_record(cal, proxy: list, full: list, best, wall_s: float, missi
             "trial": best.trial,
             "params": best.params,
             "losses": best.losses,
-            "runs": best.runs,
-            "companions": best.companions,
+            "runs": [r.to_dict() for r in best.runs],
+            "companions": {k: [r.to_dict() for r in v] for k, v in best.companions.items()},
         },
-        "full": [point(p) for p in full],
-        "proxy": [point(p) for p in proxy],
+        "full": [trial(p) for p in full],
+        "proxy": [trial(p) for p in proxy],
         "wall_s": wall_s,
         "missing_runs": missing or [],
     }
@@ -272,16 +272,16 @@ def _target_value(t) -> str:
     return f"{mm} mm{' (Table 3.6)' if tuple(t.value) == THESIS_FCB_RADIUS_M else ''}"
 
 
-def _b(r: dict) -> float:
-    v = r.get("B_eff_converging_m")
-    return float("nan") if v is None else v / r["diameter_m"]
+def _b(r: Regime) -> float:
+    """The run's effective B over the particle diameter [-]."""
+    return r.B_eff_converging_m / r.diameter_m
 
 
 def _ratios(p) -> list[float]:
     out = []
     for runs in p.companions.values():
         for base, comp in zip(p.runs, runs):
-            out.append(comp["rate_m2_per_s"] / base["rate_m2_per_s"])
+            out.append(comp.rate_m2_per_s / base.rate_m2_per_s)
     return out
 
 
@@ -293,7 +293,7 @@ def _companion_line(best) -> str:
         parts.append(
             f"{name}/base discharge rate {_ms(_ratios(best))} (thesis, §3.10: "
             f"{THESIS_RATE_RATIO_ECC_CONC:.2f}); {name} jams "
-            f"{sum(bool(r['jammed']) for r in runs)}/{len(runs)}"
+            f"{sum(bool(r.jammed) for r in runs)}/{len(runs)}"
         )
     return "; ".join(parts) + "."
 

@@ -76,19 +76,22 @@ def test_a_bad_parameter_key_fails_before_any_run(tmp_path):
 
 
 def test_loss_is_the_weighted_sum_of_squared_tolerance_errors():
+    from types import SimpleNamespace
+
     cal = parse_calibration(TINY)
-    reg = {
-        "fcb_halfwidth_m": {"displacement": [0.06 * 1.25, 0.09 * 0.75]},  # +-1 tolerance
-        "repose_deg": 34.0 + 4.0,
-        "rate_m2_per_s": 0.01,
-        "jammed": False,
-        "diameter_m": 0.01,
-    }
-    comp = {"eccentric": {"rate_m2_per_s": 0.01 * (1.0704225352112677 + 0.15)}}
+    # the Regime fields the targets read (a Regime's other fields are not used by the loss)
+    reg = SimpleNamespace(
+        fcb_halfwidth_m={"displacement": [0.06 * 1.25, 0.09 * 0.75]},  # +-1 tolerance
+        repose_deg=34.0 + 4.0,
+        rate_m2_per_s=0.01,
+        jammed=False,
+        diameter_m=0.01,
+    )
+    comp = {"eccentric": SimpleNamespace(rate_m2_per_s=0.01 * (1.0704225352112677 + 0.15))}
     total, parts = loss(cal, reg, comp)
     assert parts == pytest.approx({"fcb_halfwidth": 1.0, "repose_deg": 2.0, "rate_ratio": 1.0})
     assert total == pytest.approx(2.0 * 1 + 1.0 * 4 + 1.0 * 1)
-    total_jam, _ = loss(cal, {**reg, "jammed": True}, comp)
+    total_jam, _ = loss(cal, SimpleNamespace(**{**vars(reg), "jammed": True}), comp)
     assert total_jam == pytest.approx(total + cal.jam_penalty)
 
 
