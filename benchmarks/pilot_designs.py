@@ -95,7 +95,7 @@ def main(dirs: list[str]) -> None:
         runs = []
         for d, s, lg, st in zip(dirs[1:], seeds[1:], logs[1:], std[1:]):
             sc = score_fcb_methods(st if pts is None else build_table(d, mm, s, pts, lg), lg)
-            runs.append([sc[m][t]["rms_d"] for m in METHODS for t in TRUTHS])
+            runs.append([sc.methods[m][t].rms_d for m in METHODS for t in TRUTHS])
         rms[name] = np.nanmean(np.array(runs, float), axis=0)
     cols = [f"{m} / {t}" for m in METHODS for t in TRUTHS]
     print("| design | " + " | ".join(cols) + " |")

@@ -27,7 +27,7 @@ import hashlib
 import json
 import os
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -146,23 +146,31 @@ def score(
     points=None,
     pooled_table=None,
     posterior: bool = False,
-) -> dict:
+):
     """Read one run, build its synthetic experiment, score every method (on a worker); with
     ``points`` (an adaptive template) only the FCB methods; with ``posterior`` also the
-    Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run)."""
+    Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run).
+
+    Returns
+    -------
+    analysis.validation.records.RunScore
+        the scores, the experiment scored in its ``table``
+    """
+    from analysis.validation.records import RunScore
     from analysis.validation.scorecard import score_fcb_methods, score_run
     from silo_io.run_log import read_run
 
     log = read_run(Path(run_dir) / "run.mcap", particles="first", fields=True)
     table = build_table(run_dir, measurement, seed, points, log)
     if points is not None:
-        return {"table": table, "fcb": score_fcb_methods(table, log, pooled_table)}
-    out = {"table": table, **score_run(table, log, pooled_table)}
+        return RunScore(fcb=score_fcb_methods(table, log, pooled_table), table=table)
+    out = score_run(table, log, pooled_table)
     if posterior:
         from analysis.validation.posterior_score import score_posterior
 
-        out["posterior"] = score_posterior(
-            table, log, timing_sd_s=measurement.timing_sd_s, seed=seed
+        out = replace(
+            out,
+            posterior=score_posterior(table, log, timing_sd_s=measurement.timing_sd_s, seed=seed),
         )
     return out
 
@@ -391,9 +399,11 @@ def _score_standard(
     )
 
 
-def _score_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_table) -> dict:
+def _score_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_table):
     """The adaptive template (its points from the first run's experiment, the pilot) on the
-    other runs, the CoV peak on their pooled experiments."""
+    other runs, the CoV peak on their pooled experiments: an
+    :class:`~analysis.validation.records.AdaptiveScores` without its dense templates."""
+    from analysis.validation.records import AdaptiveScores
     from silo_io.residence_table import ResidenceTable
 
     pts = adaptive_points(pilot_table, pilot_table.geometry)
@@ -411,7 +421,7 @@ def _score_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_tabl
             for d, s in zip(dirs, seeds[1:])
         ]
     )
-    return {"points": pts, "scores": scores}
+    return AdaptiveScores(points=pts, scores=scores)
 
 
 def _score_dense(client, run_dirs: dict, seeds: list, measurement, std_table, factors) -> dict:
@@ -469,14 +479,15 @@ def _validate(
         t_sim = time.perf_counter() - t0
         scores = _score_standard(client, run_dirs, seeds, measurement, out, posterior)
         adaptive_scores = (
-            _score_adaptive(client, run_dirs, seeds, measurement, scores[0]["table"])
+            _score_adaptive(client, run_dirs, seeds, measurement, scores[0].table)
             if adaptive and repeats >= 2
             else None
         )
         if adaptive_scores is not None:
-            adaptive_scores["dense"] = _score_dense(
-                client, run_dirs, seeds, measurement, scores[0]["table"], DENSE_FACTORS
+            dense = _score_dense(
+                client, run_dirs, seeds, measurement, scores[0].table, DENSE_FACTORS
             )
+            adaptive_scores = replace(adaptive_scores, dense=dense)
         regimes = client.gather(
             [client.submit(regime_of, d, pure=False) for d in run_dirs.values()]
         )

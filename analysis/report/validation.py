@@ -2,8 +2,9 @@
 
 Fields of ``scorecard.json``: ``scenario``, ``seeds``, ``measurement`` (the model applied),
 ``timing`` (wall times, parallel efficiency), ``aggregate`` (means and spreads over the
-repeats, :func:`analysis.validation.scorecard.aggregate`), ``runs`` (every run's scores), ``adaptive``
-(the adaptive template's FCB errors against the standard template's on the same runs).
+repeats, :class:`analysis.validation.ensemble.Aggregate`), ``runs`` (every run's scores,
+:class:`analysis.validation.records.RunScore`), ``adaptive`` (the adaptive template against
+the standard one on the same runs, :class:`analysis.validation.seeding.SeedingComparison`).
 """
 
 from __future__ import annotations
@@ -16,8 +17,16 @@ from pathlib import Path
 import numpy as np
 
 from analysis.report.tools import Report, fmt, plt
-from analysis.validation.scorecard import aggregate, stats
-from analysis.validation.seeding import SeedingComparison, compare_seeding
+from analysis.validation.ensemble import (
+    Aggregate,
+    PooledCoverage,
+    PosteriorAggregate,
+    Stats,
+    aggregate,
+    stats,
+)
+from analysis.validation.records import AdaptiveScores, InverseScore, RunScore
+from analysis.validation.seeding import SeedingComparison, TemplateScore, compare_seeding
 from analysis.validation.truth_extract import WINDOW, window_frames
 from silo_io.mcap_contract import FCB_DEFINITIONS
 from silo_io.run_log import read_run
@@ -25,26 +34,20 @@ from silo_io.run_log import read_run
 DEFINITIONS = FCB_DEFINITIONS  # the truth definitions of the MCAP contract
 
 
-def _ms(st: dict, spec=".2f", scale=1.0) -> str:
-    """``mean ± sd`` of a :func:`stats` dict (``-`` where missing; JSON gives None for NaN)."""
-    mean = (st or {}).get("mean")
-    if mean is None or not math.isfinite(mean):
+def _ms(st: Stats | dict | None, spec=".2f", scale=1.0) -> str:
+    """``mean ± sd`` of a :class:`Stats`, or of its scorecard JSON (``-`` where missing)."""
+    st = st if isinstance(st, Stats) else Stats.from_dict(st)
+    mean, sd = st.mean, st.sd
+    if not math.isfinite(mean):
         return "-"
-    sd = st.get("sd")
-    sd = math.nan if sd is None else sd
     return fmt(mean, spec, scale) + (
         "" if not math.isfinite(sd) else " ± " + fmt(sd, spec.replace("+", ""), scale)
     )
 
 
-def _degenerate(agg: dict, runs: int) -> str:
-    k = agg.get("inverse_degenerate_runs", 0)
+def _degenerate(k: int, runs: int) -> str:
+    """The note on ``k`` degenerate fans of ``runs``."""
     return f" ({k} of {runs} fans degenerate, a tube squeezed to zero width)" if k else ""
-
-
-def _strip(score: dict) -> dict:
-    """A run's scores without the tables (they are in the run directories)."""
-    return {k: v for k, v in score.items() if k != "table"}
 
 
 def parallel_efficiency(timing: dict, repeats: int) -> float:
@@ -61,8 +64,8 @@ def write_report(
     out: Path,
     scenario,
     run_dirs: list[str],
-    scores: list[dict],
-    adaptive: dict | None,
+    scores: list[RunScore],
+    adaptive: AdaptiveScores | None,
     measurement,
     timing: dict,
     regimes: list | None = None,
@@ -95,7 +98,7 @@ def write_report(
     if regimes:
         regime_section(rep, regimes)
     _fcb_section(rep, agg)
-    _models_section(rep, agg, scores)
+    _models_section(rep, agg, len(scores))
     adaptive_json = _adaptive_section(rep, adaptive, scores)
     _figures(rep, run_dirs[0], scores[0], d)
     error_bar_figure(rep, agg)
@@ -104,7 +107,7 @@ def write_report(
         "measurement": asdict(measurement),
         "timing": timing | {"parallel_efficiency": eff},
         "aggregate": agg,
-        "runs": [_strip(s) for s in scores],
+        "runs": [s.to_dict() for s in scores],
         "adaptive": adaptive_json,
         "regime": [r.to_dict() for r in regimes or []],
         "regime_number": stats([r.regime_number for r in regimes or []]),
@@ -112,14 +115,14 @@ def write_report(
     return rep.write("scorecard")  # scorecard.md and scorecard.json
 
 
-def _figures(rep: Report, run_dir: str, score: dict, d: float) -> None:
+def _figures(rep: Report, run_dir: str, score: RunScore, d: float) -> None:
     log = read_run(Path(run_dir) / "run.mcap", particles=False, fields=True)
     _fcb_over_flow_figure(rep, log, score)
-    _velocity_profile_figure(rep, log, score.get("inverse", {}))
-    _residence_field_figure(rep, score["table"])
+    _velocity_profile_figure(rep, log, score.inverse)
+    _residence_field_figure(rep, score.table)
 
 
-def _fcb_over_flow_figure(rep: Report, log, score: dict) -> None:
+def _fcb_over_flow_figure(rep: Report, log, score: RunScore) -> None:
     """Run 1's truth FCBs and the inferred ones over the fully developed speed field."""
     axis = log.geometry["outlet_centre_m"]
     frames = [i for i in window_frames(log) if i < len(log.fields)]
@@ -144,17 +147,17 @@ def _fcb_over_flow_figure(rep: Report, log, score: dict) -> None:
                 aspect="auto",
             )
             fig.colorbar(im, ax=ax, label="speed [m/s]")
-        z = score["fcb"]["_z"]
+        z = score.fcb.z_m
         for defn, st in zip(DEFINITIONS, ("w-", "w--", "w:")):
-            tr = score["fcb"]["_truth"][defn]
+            tr = score.fcb.truth[defn]
             ax.plot(tr["left"], z, st, lw=1.5, label=f"truth: {defn}")
             ax.plot(tr["right"], z, st, lw=1.5)
         for (m, mk), col in zip(
             (("jump rule", "o"), ("inverted V", "^"), ("CoV peak", "d")), ("C1", "C3", "C6")
         ):
-            if m not in score["fcb"]:
+            if m not in score.fcb.methods:
                 continue
-            est = score["fcb"][m]["displacement"]["estimate_m"]
+            est = score.fcb.methods[m]["displacement"].estimate_m
             n = len(z)
             ax.plot(-est[:n], z, mk, color=col, label=m)
             ax.plot(est[n : 2 * n], z, mk, color=col)
@@ -163,9 +166,9 @@ def _fcb_over_flow_figure(rep: Report, log, score: dict) -> None:
         ax.legend(fontsize=7, loc="upper right")
 
 
-def _velocity_profile_figure(rep: Report, log, inv: dict) -> None:
+def _velocity_profile_figure(rep: Report, log, inv: InverseScore | None) -> None:
     """The stream-tube fan's speeds against the truth profile at one height (if fitted)."""
-    if "speed_m_s" not in inv or not log.fields:
+    if inv is None or inv.speed_m_s is None or not log.fields:
         return
     from analysis.validation.truth_extract import speed_profile_truth
 
@@ -175,21 +178,21 @@ def _velocity_profile_figure(rep: Report, log, inv: dict) -> None:
     with rep.figure(
         "velocity_profile.png",
         f"Run 1: downward speed at z = "
-        f"{inv['z_profile_m']:.3f} m, the stream-tube fan's (one point per tube, "
+        f"{inv.z_profile_m:.3f} m, the stream-tube fan's (one point per tube, "
         "at its middle) against the simulator's time-averaged profile over the "
         "fully developed window",
         size=(7, 4),
     ) as (fig, ax):
-        w = speed_profile_truth(log, inv["z_profile_m"], x)
+        w = speed_profile_truth(log, inv.z_profile_m, x)
         ax.plot(x, w, "k-", lw=1.2, label="truth (coarse-grained field)")
-        if inv.get("degenerate"):
+        if inv.degenerate:
             ax.set_ylim(0, 2.5 * float(np.max(w)))  # a degenerate tube would flatten the rest
         ax.plot(
-            inv["mid_m"],
-            inv["speed_m_s"],
+            inv.mid_m,
+            inv.speed_m_s,
             "o",
             color="C3",
-            label=f"stream tubes (RMS {fmt(inv.get('speed_rel_rms'), '.2f')} of the peak)",
+            label=f"stream tubes (RMS {fmt(inv.speed_rel_rms, '.2f')} of the peak)",
         )
         ax.set_xlabel("offset from the outlet axis [m]")
         ax.set_ylabel("downward speed [m/s]")
@@ -219,9 +222,9 @@ def _residence_field_figure(rep: Report, table) -> None:
         ax.legend(fontsize=6)
 
 
-def error_bar_figure(rep: Report, agg: dict) -> None:
+def error_bar_figure(rep: Report, agg: Aggregate) -> None:
     """FCB RMS error per method and truth definition, mean and spread over the repeats."""
-    methods = list(agg["fcb"])
+    methods = list(agg.fcb)
     with rep.figure(
         "fcb_errors.png",
         "FCB RMS error per method against each truth definition "
@@ -230,8 +233,8 @@ def error_bar_figure(rep: Report, agg: dict) -> None:
     ) as (fig, ax):
         x = np.arange(len(methods))
         for k, defn in enumerate(DEFINITIONS):
-            m = [agg["fcb"][mm][defn]["rms_d"]["mean"] for mm in methods]
-            sd = [agg["fcb"][mm][defn]["rms_d"]["sd"] for mm in methods]
+            m = [agg.fcb[mm][defn].rms_d.mean for mm in methods]
+            sd = [agg.fcb[mm][defn].rms_d.sd for mm in methods]
             ax.bar(x + (k - 1) * 0.27, m, 0.27, yerr=np.nan_to_num(sd), capsize=3, label=defn)
         ax.set_xticks(x, methods)
         ax.set_ylabel("RMS error [particle diameters]")
@@ -242,7 +245,7 @@ def error_bar_figure(rep: Report, agg: dict) -> None:
 COVERAGE_TARGET = (0.8, 0.95)
 
 
-def interval_table(rep: Report, agg: dict) -> None:
+def interval_table(rep: Report, agg: Aggregate) -> None:
     """The FCB intervals' coverage of the truth, pooled over levels, sides and repeats, and
     their mean width (issue 14 items 2 and 4; :mod:`analysis.methods.intervals`)."""
     lo, hi = COVERAGE_TARGET
@@ -255,17 +258,17 @@ def interval_table(rep: Report, agg: dict) -> None:
         f"over the repeats, where the truth lies inside; calibrated when it is {lo}-{hi}.",
     )
     rows = []
-    methods = dict(agg["fcb"])
-    if "inverse_fcb" in agg:
-        methods["stream-tube fan"] = agg["inverse_fcb"]
+    methods = dict(agg.fcb)
+    if agg.inverse_fcb is not None:
+        methods["stream-tube fan"] = agg.inverse_fcb
     for m, defs in methods.items():
         for defn in DEFINITIONS:
             if defn not in defs:
                 continue
-            c = defs[defn].get("coverage", {})
-            if not c.get("interval"):
+            c = defs[defn].coverage
+            if not c.interval:
                 continue
-            share = c["share"]
+            share = c.share
             ok = (
                 "yes"
                 if lo <= share <= hi
@@ -274,11 +277,11 @@ def interval_table(rep: Report, agg: dict) -> None:
             rows.append(
                 [
                     m,
-                    c["interval"],
+                    c.interval,
                     defn,
-                    f"{share:.2f} ({c['covered']}/{c['n']})" if c["n"] else "-",
-                    _ms(defs[defn]["interval_width_d"], ".1f"),
-                    ok if c["n"] else "-",
+                    f"{share:.2f} ({c.covered}/{c.n})" if c.n else "-",
+                    _ms(defs[defn].interval_width_d, ".1f"),
+                    ok if c.n else "-",
                 ]
             )
     rep.table(["method", "interval", "truth", "coverage", "width [d]", "calibrated"], rows)
@@ -288,7 +291,7 @@ def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:
     """Per-level FCB errors against one truth definition, mean ± sd over the repeats [d]."""
     methods = list(per)
     first = per[methods[0]][defn]
-    keys = sorted(set(zip(np.round(first["z_m"], 6), first["side"])), key=lambda k: (-k[0], k[1]))
+    keys = sorted(set(zip(np.round(first.z_m, 6), first.side)), key=lambda k: (-k[0], k[1]))
     rep.md += [
         f"Per level and side, against the {defn} truth [d] (mean ± sd over the repeats; "
         "'-': no estimate or no truth there; every definition is in `scorecard.json`, "
@@ -302,12 +305,10 @@ def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:
             e = per[m][defn]
             i = [
                 k
-                for k in range(len(e["side"]))
-                if e["side"][k] == side and round(float(e["z_m"][k]), 6) == z
+                for k in range(len(e.side))
+                if e.side[k] == side and round(float(e.z_m[k]), 6) == z
             ]
-            row.append(
-                _ms({"mean": e["mean_d"][i[0]], "sd": e["sd_d"][i[0]]}, "+.1f") if i else "-"
-            )
+            row.append(_ms(Stats(e.mean_d[i[0]], e.sd_d[i[0]], 0), "+.1f") if i else "-")
         rows.append(row)
     rep.table(["z [m]", "side"] + methods, rows)
 
@@ -327,16 +328,16 @@ def level_figure(rep: Report, per: dict) -> None:
         for ax, defn in zip(axes[0], DEFINITIONS):
             for k, m in enumerate(methods):
                 e = per[m][defn]
-                side = np.array(e["side"])
+                side = np.array(e.side)
                 for sd_name, face in (("left", f"C{k}"), ("right", "none")):
                     sel = side == sd_name
-                    zz = np.asarray(e["z_m"], float)
+                    zz = np.asarray(e.z_m, float)
                     # methods side by side: a small vertical shift, a share of the level spacing
                     shift = 0.12 * k * (np.ptp(zz) / max(len(np.unique(zz)) - 1, 1))
                     ax.errorbar(
-                        np.asarray(e["mean_d"])[sel],
+                        np.asarray(e.mean_d)[sel],
                         zz[sel] + shift,
-                        xerr=np.nan_to_num(np.asarray(e["sd_d"])[sel]),
+                        xerr=np.nan_to_num(np.asarray(e.sd_d)[sel]),
                         fmt="o",
                         color=f"C{k}",
                         mfc=face,
@@ -370,12 +371,12 @@ def headline_table(reports: list[Path]) -> list[str]:
         answered = (fcb["jump rule"].get("answered") or {}).get("mean")
         if answered is not None and math.isfinite(answered):
             jump = "no answer" if jump == "-" else jump + f" ({answered:.0%})"
-        fan = a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d")
+        fan = (a.get("inverse_fcb") or {}).get("displacement", {}).get("rms_d")
         B = " / ".join(
             _ms(a.get(k), ".1f", 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m")
         )
         core = _ms(a.get("inverse_speed_rel_rms_core"), ".2f") + _degenerate(
-            a, len(card.get("runs", []))
+            a.get("inverse_degenerate_runs") or 0, len(card.get("runs", []))
         )
         rn = _ms(card.get("regime_number"), ".2f")
         rows.append(
@@ -458,7 +459,7 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
             )
             pts.setdefault(m, []).append((rn, d_, hw))
             cells.append(f"{fmt(d_, '.1f')} / {fmt(hw, '.2f')}")
-        fan = (a.get("inverse_fcb", {}).get("displacement", {}).get("rms_d") or {}).get("mean")
+        fan = ((a.get("inverse_fcb") or {}).get("displacement", {}).get("rms_d") or {}).get("mean")
         pts.setdefault("fan edge", []).append((rn, fan, math.nan))
         cells.append(fmt(fan, ".1f"))
         rows.append((rn, f"| {card['scenario']} | {rn:.2f} | " + " | ".join(cells) + " |"))
@@ -534,7 +535,7 @@ def rate_ratios(reports: list[Path]) -> list[str]:
     return out + ([""] if out else [])
 
 
-def _fcb_section(rep, agg) -> None:
+def _fcb_section(rep: Report, agg: Aggregate) -> None:
     """The FCB methods' RMS error against each truth definition, their intervals and per-level errors."""
     rep.section(
         "FCB: RMS error over the levels against each truth definition",
@@ -542,78 +543,77 @@ def _fcb_section(rep, agg) -> None:
         "'answered': the share of levels and sides with an estimate.",
     )
     rows = []
-    for m, defs in agg["fcb"].items():
+    for m, defs in agg.fcb.items():
         for defn in DEFINITIONS:
             st = defs[defn]
             rows.append(
                 [
                     m,
                     defn,
-                    _ms(st["rms_d"], ".1f"),
-                    _ms(st["rms_half_width"], ".2f"),
-                    _ms(st["bias_d"], "+.1f"),
-                    _ms(st["answered"], ".2f"),
+                    _ms(st.rms_d, ".1f"),
+                    _ms(st.rms_half_width, ".2f"),
+                    _ms(st.bias_d, "+.1f"),
+                    _ms(st.answered, ".2f"),
                 ]
             )
-    inv = agg.get("inverse_fcb", {})
+    inv = agg.inverse_fcb or {}
     for defn in DEFINITIONS:
         if defn in inv:
-            rows.append(
-                ["stream-tube fan edge", defn, _ms(inv[defn]["rms_d"], ".1f"), "-", "-", "-"]
-            )
+            rows.append(["stream-tube fan edge", defn, _ms(inv[defn].rms_d, ".1f"), "-", "-", "-"])
     rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
     interval_table(rep, agg)
-    level_table(rep, agg["fcb_per_level"])
-    level_figure(rep, agg["fcb_per_level"])
+    level_table(rep, agg.fcb_per_level)
+    level_figure(rep, agg.fcb_per_level)
 
 
-def _models_section(rep, agg, scores) -> None:
-    """Dilation, the kinematic constant, the engineering model, the inverse analysis and the early-time planar FCB."""
+def _models_section(rep: Report, agg: Aggregate, runs: int) -> None:
+    """Dilation, the kinematic constant, the engineering model, the inverse analysis and the
+    early-time planar FCB, over ``runs`` repeats."""
+    degenerate = agg.inverse_degenerate_runs
     rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
     rep.table(
         ["quantity", "inferred", "truth", "error"],
         [
             [
                 "dilation psi Eq. (3.11), inverted-V FCB",
-                _ms(agg["dilation_inferred"], ".3f"),
-                _ms(agg["dilation_truth"], ".3f"),
-                _ms(agg["dilation_error"], "+.3f"),
+                _ms(agg.dilation_inferred, ".3f"),
+                _ms(agg.dilation_truth, ".3f"),
+                _ms(agg.dilation_error, "+.3f"),
             ],
             [
                 "B, engineering-model fit [mm]",
-                _ms(agg["B_fit_m"], ".1f", 1000),
-                _ms(agg["B_truth_m"], ".1f", 1000),
-                _ms(agg["B_fit_rel_error"], "+.2f") + " (relative)",
+                _ms(agg.B_fit_m, ".1f", 1000),
+                _ms(agg.B_truth_m, ".1f", 1000),
+                _ms(agg.B_fit_rel_error, "+.2f") + " (relative)",
             ],
             [
                 "B, centre-line method [mm]",
-                _ms(agg["B_centre_line_m"], ".1f", 1000),
-                _ms(agg["B_truth_m"], ".1f", 1000),
-                _ms(agg["B_centre_line_rel_error"], "+.2f") + " (relative)",
+                _ms(agg.B_centre_line_m, ".1f", 1000),
+                _ms(agg.B_truth_m, ".1f", 1000),
+                _ms(agg.B_centre_line_rel_error, "+.2f") + " (relative)",
             ],
             [
                 "engineering model, residence-time RMS [s]",
-                _ms(agg["rms_s"], ".2f"),
+                _ms(agg.rms_s, ".2f"),
                 "-",
-                _ms(agg["rms_share"], ".2f") + " of the discharge time",
+                _ms(agg.rms_share, ".2f") + " of the discharge time",
             ],
             [
                 "stream tubes, speeds a third of the way up (RMS / peak truth speed): all tubes",
                 "-",
                 "-",
-                _ms(agg.get("inverse_speed_rel_rms", {}), ".2f") + _degenerate(agg, len(scores)),
+                _ms(agg.inverse_speed_rel_rms, ".2f") + _degenerate(degenerate, runs),
             ],
             [
                 "stream tubes, the same over the central half of the tubes",
                 "-",
                 "-",
-                _ms(agg.get("inverse_speed_rel_rms_core", {}), ".2f")
-                + _degenerate(agg, len(scores)),
+                _ms(agg.inverse_speed_rel_rms_core, ".2f") + _degenerate(degenerate, runs),
             ],
         ],
     )
-    _posterior_rows(rep, agg.get("posterior"))
-    early = agg.get("inverse_early", {})
+    _posterior_rows(rep, agg.posterior)
+    early = agg.inverse_early
     if early:
         rep.md += [
             "The thesis's time-dependent FCB Eqs. (7.16)-(7.17), carried to planar data "
@@ -624,24 +624,25 @@ def _models_section(rep, agg, scores) -> None:
         rep.table(
             ["time (share of the discharge)"] + list(DEFINITIONS) + ["runs"],
             [
-                [k] + [_ms(v[defn]["rms_d"], ".1f") for defn in DEFINITIONS] + [v["runs"]]
+                [k] + [_ms(v.rms_d.get(defn), ".1f") for defn in DEFINITIONS] + [v.runs]
                 for k, v in early.items()
             ],
         )
 
 
-def _share(c: dict) -> str:
-    return f"{c['covered']} of {c['n']} ({c['covered'] / c['n']:.2f})" if c["n"] else "-"
+def _share(c: PooledCoverage) -> str:
+    """``covered of n (share)``; ``-`` where nothing was scored."""
+    return f"{c.covered} of {c.n} ({c.covered / c.n:.2f})" if c.n else "-"
 
 
-def _posterior_rows(rep, post: dict | None) -> None:
+def _posterior_rows(rep: Report, post: PosteriorAggregate | None) -> None:
     """The Bayesian inversion's coverage (``silo validate --posterior``; issue 14 items 3-4)."""
     if not post:
         return
     rep.md += [
         "The Bayesian kinematic inversion (`--posterior`, "
         "`analysis/validation/posterior_score.py`): B(z) = B0 (1 + g z) and h_t sampled, "
-        f"{post['runs']} run(s); the share of the truth inside its 90 % bands:",
+        f"{post.runs} run(s); the share of the truth inside its 90 % bands:",
         "",
     ]
     rep.table(
@@ -650,30 +651,32 @@ def _posterior_rows(rep, post: dict | None) -> None:
             [
                 "B(z), the simulator's B per field row between the marker levels",
                 "-",
-                _share(post["B"]),
+                _share(post.B),
             ],
-            ["B0 [mm]", _ms(post["B0_m"], ".2f", 1000), "-"],
-            ["g [1/m]", _ms(post["B_growth_per_m"], ".2f"), "-"],
-            ["h_t [mm]", _ms(post["top_layer_m"], ".1f", 1000), "-"],
-            ["model discrepancy [s]", _ms(post["discrepancy_s"], ".2f"), "-"],
-            ["the chain's acceptance (0.2-0.5 healthy)", _ms(post["acceptance"], ".2f"), "-"],
+            ["B0 [mm]", _ms(post.B0_m, ".2f", 1000), "-"],
+            ["g [1/m]", _ms(post.B_growth_per_m, ".2f"), "-"],
+            ["h_t [mm]", _ms(post.top_layer_m, ".1f", 1000), "-"],
+            ["model discrepancy [s]", _ms(post.discrepancy_s, ".2f"), "-"],
+            ["the chain's acceptance (0.2-0.5 healthy)", _ms(post.acceptance, ".2f"), "-"],
             [
                 "FCB, 1 % of the axis speed, against the truth's relative-speed FCB",
                 "-",
-                _share(post["fcb"]),
+                _share(post.fcb),
             ],
         ],
     )
 
 
-def _adaptive_section(rep: Report, adaptive: dict | None, scores: list[dict]):
-    """The adaptive template against the standard one; returns what the scorecard JSON keeps
-    of it (None without an adaptive template)."""
+def _adaptive_section(
+    rep: Report, adaptive: AdaptiveScores | None, scores: list[RunScore]
+) -> SeedingComparison | None:
+    """The adaptive template against the standard one; returns the comparison the scorecard
+    JSON keeps (None without an adaptive template)."""
     if not adaptive:
         return None
     comparison = compare_seeding(scores, adaptive)
     render_seeding(rep, comparison)
-    return comparison.to_dict()
+    return comparison
 
 
 #: The gain issue 14 item 5 asks of adaptive seeding (jump rule and inverted V).
@@ -704,11 +707,16 @@ def render_seeding(rep: Report, c: SeedingComparison) -> None:
     rows = []
     for m in c.adaptive:
         for defn in DEFINITIONS:
-            std, ad = c.standard.get(m, {}).get(defn, {}), c.adaptive[m][defn]
+            std, ad = c.standard.get(m, {}).get(defn), c.adaptive[m][defn]
             key = f"{m} / {defn}"
             rows.append(
-                [m, defn, _ms(std.get("rms_d"), ".1f"), _ms(std.get("answered"), ".2f")]
-                + [_ms(ad["rms_d"], ".1f"), _ms(ad["answered"], ".2f")]
+                [m, defn]
+                + (
+                    [_ms(std.rms_d, ".1f"), _ms(std.answered, ".2f")]
+                    if std is not None
+                    else ["-", "-"]
+                )
+                + [_ms(ad.rms_d, ".1f"), _ms(ad.answered, ".2f")]
                 + [_pct(c.gain[key]) + ("" if c.comparable.get(key, True) else " (fewer answers)")]
                 + [_dense_cell(c.dense[f].get(m, {}).get(defn)) for f in factors]
                 + ([_pct(c.bound[key])] if factors else [])
@@ -727,10 +735,10 @@ def _pct(share: float) -> str:
     return fmt(100 * share, "+.0f") + " %" if math.isfinite(share) else "-"
 
 
-def _dense_cell(st: dict | None) -> str:
+def _dense_cell(st: TemplateScore | None) -> str:
     """``RMS (answered)`` on a dense template; ``-`` for a method not scored there (the CoV
     peak needs the pooled repeats)."""
-    return f"{_ms(st['rms_d'], '.1f')} ({_ms(st['answered'], '.2f')})" if st else "-"
+    return f"{_ms(st.rms_d, '.1f')} ({_ms(st.answered, '.2f')})" if st else "-"
 
 
 def _seeding_verdict(c: SeedingComparison) -> str:

@@ -24,15 +24,62 @@ Truth and coverage:
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import level_heights
 from analysis.models.kinematic_fit import FitError
-from analysis.models.posterior import fcb_band, sample_kinematic_posterior
+from analysis.models.posterior import Interval, fcb_band, sample_kinematic_posterior
 from analysis.validation.truth_extract import fcb_truth_at_levels, resolved_B_rows
 from silo_io.residence_table import ResidenceTable
 from silo_io.run_log import RunLog
+
+
+@dataclass(frozen=True)
+class BRows:
+    """The truth B(z) rows a posterior is scored on: heights ``z_m`` [m], the simulator's B
+    ``truth_m`` [m] and the posterior's 90 % band ``lo_m``, ``hi_m`` [m] there."""
+
+    z_m: np.ndarray
+    truth_m: np.ndarray
+    lo_m: np.ndarray
+    hi_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class PosteriorScore:
+    """The Bayesian inversion's 90 % intervals on one synthetic experiment and their coverage
+    of the truth (module docstring).
+
+    Attributes
+    ----------
+    error : why the model could not be sampled (None if it was; then the rest is empty)
+    acceptance : the walkers' mean acceptance fraction [-]
+    steps, walkers : the chain's length and width
+    B0_m, B_growth_per_m, top_layer_m, discrepancy_s : each parameter's
+        :class:`~analysis.models.posterior.Interval` (median and 90 % band) [m, 1/m, m, s]
+    B_rows : the truth rows and the posterior's band at each (:class:`BRows`)
+    B_covered, B_n : truth B rows inside the band, of those scored
+    fcb_covered, fcb_n : truth FCB level-sides inside the FCB band, of those scored
+    """
+
+    error: str | None = None
+    acceptance: float = math.nan
+    steps: int = 0
+    walkers: int = 0
+    B0_m: Interval | None = None
+    B_growth_per_m: Interval | None = None
+    top_layer_m: Interval | None = None
+    discrepancy_s: Interval | None = None
+    B_rows: BRows | None = None
+    B_covered: int = 0
+    B_n: int = 0
+    fcb_covered: int = 0
+    fcb_n: int = 0
+
 
 #: The chain of a scored posterior: shorter than the thesis report's (12 x 400) to keep a
 #: synthetic experiment's score to minutes; ``score_posterior`` takes others.
@@ -49,16 +96,22 @@ def score_posterior(
     steps: int = STEPS,
     burn: int = BURN,
     seed: int = 1,
-) -> dict:
+) -> PosteriorScore:
     """The posterior's intervals on one synthetic experiment and their coverage of the truth
     (module docstring).
 
+    Parameters
+    ----------
+    table : the synthetic experiment
+    log : its run's log (the truth)
+    timing_sd_s : the measurement model's timing error [s]
+    walkers, steps, burn : the emcee chain
+    seed : the chain's seed
+
     Returns
     -------
-    dict with ``acceptance`` (the walkers' mean acceptance), ``B0_m``, ``B_growth_per_m``, ``top_layer_m``, ``discrepancy_s`` (each
-    ``{"median", "lo", "hi"}``, 90 %); ``B_rows`` (``z_m``, ``truth_m``, ``lo_m``, ``hi_m``
-    per resolved truth row [m]); ``B_covered``, ``B_n``; ``fcb_covered``, ``fcb_n``; or
-    ``{"error": message}`` when the model cannot be fitted
+    PosteriorScore
+        with ``error`` set when the model cannot be fitted
     """
     try:
         post = sample_kinematic_posterior(
@@ -72,32 +125,44 @@ def score_posterior(
             kept_recorded="at_end",
         )
     except (FitError, ValueError) as exc:
-        return {"error": str(exc)}
-    # whether the chain moved: a posterior of a chain that did not mix is its start
-    out = {"acceptance": post.acceptance_fraction, "steps": steps, "walkers": walkers}
-    for name in ("B0_m", "B_growth_per_m", "top_layer_m", "discrepancy_s"):
-        iv = post.interval(name, LEVEL)
-        out[name] = {"median": iv.median, "lo": iv.lo, "hi": iv.hi}
+        return PosteriorScore(error=str(exc))
     _, z_levels = level_heights(table)
-    out |= _B_rows(post, log, float(np.min(z_levels)), float(np.max(z_levels)))
-    out |= _fcb_coverage(post, table, log, z_levels)
-    return out
+    rows = _B_rows(post, log, float(np.min(z_levels)), float(np.max(z_levels)))
+    inside = (rows.truth_m >= rows.lo_m) & (rows.truth_m <= rows.hi_m)
+    fcb_covered, fcb_n = _fcb_coverage(post, table, log, z_levels)
+    return PosteriorScore(
+        # whether the chain moved: a posterior of a chain that did not mix is its start
+        acceptance=post.acceptance_fraction,
+        steps=steps,
+        walkers=walkers,
+        **{
+            name: post.interval(name, LEVEL)
+            for name in ("B0_m", "B_growth_per_m", "top_layer_m", "discrepancy_s")
+        },
+        B_rows=rows,
+        B_covered=int(inside.sum()),
+        B_n=len(rows.z_m),
+        fcb_covered=fcb_covered,
+        fcb_n=fcb_n,
+    )
 
 
-def _B_rows(post, log: RunLog, z_lo: float, z_hi: float) -> dict:
+def _B_rows(post, log: RunLog, z_lo: float, z_hi: float) -> BRows:
+    """The resolved truth B rows between the lowest and highest level, with the band."""
     z, B = resolved_B_rows(log)
     ok = (z >= z_lo) & (z <= z_hi)
-    rows = {"z_m": z[ok], "truth_m": B[ok], "lo_m": [], "hi_m": []}
-    for zk in rows["z_m"]:
-        iv = post.B_interval(float(zk), LEVEL)
-        rows["lo_m"].append(iv.lo)
-        rows["hi_m"].append(iv.hi)
-    lo, hi = np.asarray(rows["lo_m"], float), np.asarray(rows["hi_m"], float)
-    inside = (rows["truth_m"] >= lo) & (rows["truth_m"] <= hi)
-    return {"B_rows": rows, "B_covered": int(inside.sum()), "B_n": int(ok.sum())}
+    bands = [post.B_interval(float(zk), LEVEL) for zk in z[ok]]
+    return BRows(
+        z_m=z[ok],
+        truth_m=B[ok],
+        lo_m=np.array([iv.lo for iv in bands], float),
+        hi_m=np.array([iv.hi for iv in bands], float),
+    )
 
 
-def _fcb_coverage(post, table: ResidenceTable, log: RunLog, levels: np.ndarray) -> dict:
+def _fcb_coverage(post, table: ResidenceTable, log: RunLog, levels: np.ndarray) -> tuple[int, int]:
+    """Level-sides whose truth relative-speed FCB lies in the posterior FCB band, of those
+    where both exist."""
     geom = geometry_of(table)
     # the 1 %-of-axis-speed boundary depends on B alone; the rate only scales the field
     band = fcb_band(post, geom, levels, table.experiment.discharge_rate_m3_s, level=LEVEL)
@@ -110,4 +175,4 @@ def _fcb_coverage(post, table: ResidenceTable, log: RunLog, levels: np.ndarray) 
         ok = np.isfinite(t) & np.isfinite(lo) & np.isfinite(hi)
         covered += int(((t >= lo) & (t <= hi) & ok).sum())
         n += int(ok.sum())
-    return {"fcb_covered": covered, "fcb_n": n}
+    return covered, n

@@ -31,6 +31,9 @@ Per run (:func:`score_run`):
   inferred above (the truth's if that failed), the path times by Eq. (7.21) from the discharge
   record, against the truth FCB of the frame nearest that time.
 
+Each score is a record of :mod:`analysis.validation.records`; the means and spreads over
+repeats are :mod:`analysis.validation.ensemble`'s.
+
 Wherever a rate enters, it is the synthetic experiment's discharge record (smoothed,
 :func:`analysis.models.kinematic_fit.discharge_of`), so a feeder's varying rate is handled as the
 thesis handled Test PCB's Eq. (6.4); tables without a record use the mean rate.
@@ -40,7 +43,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 
 import numpy as np
 
@@ -64,6 +66,16 @@ from analysis.models.kinematic_fit import (
     centre_line_B,
     discharge_of,
     fit_engineering_model,
+)
+from analysis.validation.records import (
+    DilationScore,
+    EarlyScore,
+    EarlyScores,
+    FcbError,
+    FcbScores,
+    InverseScore,
+    KinematicScore,
+    RunScore,
 )
 from analysis.validation.truth_extract import (
     B_truth,
@@ -98,9 +110,24 @@ def _branch_side(name: str) -> str:
 
 def fcb_errors(
     result, truth: dict, z: np.ndarray, d: float, half_width: float, interval=None
-) -> dict:
-    """Errors of one method's result against every truth definition (module docstring), and
-    the coverage of its interval (``interval``, default: the one the result states)."""
+) -> dict[str, FcbError]:
+    """Errors of one method's result against every truth definition (module docstring), and the
+    coverage of its interval.
+
+    Parameters
+    ----------
+    result : an FCB method's result (``fcb_m``: branch -> (n,) offsets [m])
+    truth : truth definition -> branch -> (n,) truth offsets [m] at the heights ``z``
+    z : the heights [m]
+    d, half_width : the particle diameter and the half width, the errors' units [m]
+    interval : the interval to score (default: the one the result states,
+        :func:`~analysis.methods.intervals.fcb_interval`)
+
+    Returns
+    -------
+    dict
+        truth definition -> :class:`~analysis.validation.records.FcbError`
+    """
     interval = fcb_interval(result) if interval is None else interval
     out = {}
     for defn, sides in truth.items():
@@ -119,23 +146,23 @@ def fcb_errors(
             if interval is not None
             else NO_COVERAGE
         )
-        out[defn] = {
-            "interval": interval.how if interval is not None else None,
-            "covered": cov.covered,
-            "covered_n": cov.n,
-            "coverage": cov.coverage,
-            "interval_width_d": cov.width_m / d,
-            "error_m": e,
-            "estimate_m": np.concatenate(ests),
-            "z_m": np.concatenate(zs),
-            "side": side,
-            "rms_d": rms / d,
-            "rms_half_width": rms / half_width,
-            "bias_d": float(np.mean(e[ok])) / d if ok.any() else math.nan,
-            "answered": float(
+        out[defn] = FcbError(
+            error_m=e,
+            estimate_m=np.concatenate(ests),
+            z_m=np.concatenate(zs),
+            side=side,
+            rms_d=rms / d,
+            rms_half_width=rms / half_width,
+            bias_d=float(np.mean(e[ok])) / d if ok.any() else math.nan,
+            answered=float(
                 np.mean(np.isfinite(np.concatenate([v for v in result.fcb_m.values()])))
             ),
-        }
+            interval=interval.how if interval is not None else None,
+            covered=cov.covered,
+            covered_n=cov.n,
+            coverage=cov.coverage,
+            interval_width_d=cov.width_m / d,
+        )
     return out
 
 
@@ -159,8 +186,19 @@ def _on_levels(result, z: np.ndarray):
 
 def score_fcb_methods(
     table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None
-) -> dict:
-    """FCB errors of the three methods; the CoV peak on ``pooled`` (all repeats) if given."""
+) -> FcbScores:
+    """FCB errors of the three methods, with their intervals.
+
+    Parameters
+    ----------
+    table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
+    log : its run's log, the truth
+    pooled : all repeats' experiments, for the CoV peak (None: no CoV peak)
+
+    Returns
+    -------
+    FcbScores
+    """
     g = log.geometry
     d = _diameter(log)
     half = g["width_m"] / 2
@@ -170,23 +208,30 @@ def score_fcb_methods(
     # intervals (issue 14 item 2): the jump rule's bracketing rings; a bootstrap over markers
     # for the inverted V and (on the pooled repeats) the CoV peak
     iv_interval = bootstrap_interval(lambda t: inverted_v(t, T), table)
-    out = {
+    methods = {
         "jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
         "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half, iv_interval),
     }
     if pooled is not None:
         cov_interval = on_levels(bootstrap_interval(cov_peak, pooled), z)
-        out["CoV peak"] = fcb_errors(
+        methods["CoV peak"] = fcb_errors(
             _on_levels(cov_peak(pooled), z), truth, z, d, half, cov_interval
         )
-    out["_truth"] = truth
-    out["_z"] = z
-    out["_d"], out["_half"] = d, half
-    return out
+    return FcbScores(methods=methods, truth=truth, z_m=z, diameter_m=d, half_width_m=half)
 
 
-def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
-    """Dilation Eq. (3.11) from the inverted-V FCB and the surface, against the truth."""
+def score_dilation(table: ResidenceTable, log: RunLog) -> DilationScore:
+    """Dilation Eq. (3.11) from the inverted-V FCB and the surface, against the truth.
+
+    Parameters
+    ----------
+    table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
+    log : its run's log, the truth
+
+    Returns
+    -------
+    DilationScore
+    """
     geom = geometry_of(table)
     e = table.experiment
     iv = inverted_v(table, e.discharge_time_s)
@@ -198,9 +243,9 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
     z = iv.z_m
     left, right = iv.fcb_m.get("left"), iv.fcb_m.get("right")
     ok = np.isfinite(left) & np.isfinite(right)
-    out = {"t_s": t, "truth": dilation_truth(log)}
+    truth = dilation_truth(log)
     if ok.sum() < 2:
-        return out | {"inferred": math.nan, "error": math.nan}
+        return DilationScore(t_s=t, truth=truth)
     D = geom.outlet_width_m
     zz = np.concatenate([[0.0], z[ok]])
     # the methods give distances from the axis on each side; the left branch is at -distance
@@ -221,16 +266,27 @@ def score_dilation(table: ResidenceTable, log: RunLog) -> dict:
             fcb_right_m=hi,
         )
     except ValueError:
-        return out | {"inferred": math.nan, "error": math.nan}
-    return out | {"inferred": r.psi, "error": r.psi - out["truth"], **dataclasses.asdict(r)}
+        return DilationScore(t_s=t, truth=truth)
+    return DilationScore(t_s=t, truth=truth, inferred=r.psi, error=r.psi - truth, estimate=r)
 
 
-def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
-    """B from the tracers (fit and centre line) against the simulator's; the model's RMS."""
-    out = {"B_truth_m": B_truth(log)}
+def score_kinematic(table: ResidenceTable, log: RunLog) -> KinematicScore:
+    """B from the tracers (fit and centre line) against the simulator's; the model's RMS.
+
+    Parameters
+    ----------
+    table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
+    log : its run's log, the truth
+
+    Returns
+    -------
+    KinematicScore
+    """
+    B_true = B_truth(log)
+    fit: dict = {}
     try:
         p, _ = fit_engineering_model(table)
-        out |= {
+        fit = {
             "B_fit_m": p["B_m"],
             "B_fit_ci95_m": p["B_m_ci95"],
             "top_layer_m": p["top_layer_m"],
@@ -238,23 +294,37 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> dict:
             "rms_share": p["rms_s"] / table.experiment.discharge_time_s,
         }
     except FitError as exc:
-        out |= {"B_fit_m": math.nan, "fit_error": str(exc)}
+        fit = {"fit_error": str(exc)}
     try:
         c, _ = centre_line_B(table)
-        out["B_centre_line_m"] = c["B_m"]
+        fit["B_centre_line_m"] = c["B_m"]
     except FitError as exc:
-        out |= {"B_centre_line_m": math.nan, "centre_line_error": str(exc)}
-    for k in ("B_fit_m", "B_centre_line_m"):
-        out[k.replace("_m", "_rel_error")] = (
-            out[k] / out["B_truth_m"] - 1
-            if math.isfinite(out.get(k, math.nan)) and out["B_truth_m"] > 0
-            else math.nan
-        )
-    return out
+        fit["centre_line_error"] = str(exc)
+
+    def rel(B):
+        return B / B_true - 1 if math.isfinite(B) and B_true > 0 else math.nan
+
+    return KinematicScore(
+        B_truth_m=B_true,
+        **fit,
+        B_fit_rel_error=rel(fit.get("B_fit_m", math.nan)),
+        B_centre_line_rel_error=rel(fit.get("B_centre_line_m", math.nan)),
+    )
 
 
-def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
-    """The stream-tube fan against the truth FCB and speed profile (module docstring)."""
+def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> InverseScore:
+    """The stream-tube fan against the truth FCB and speed profile (module docstring).
+
+    Parameters
+    ----------
+    table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
+    log : its run's log, the truth
+    n_tubes : the tubes in the fan
+
+    Returns
+    -------
+    InverseScore
+    """
     geom = geometry_of(table)
     e = table.experiment
     discharge = discharge_of(e)
@@ -275,7 +345,7 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
     try:
         fan = fit_stream_tubes(geom, field, rate, n_tubes=n_tubes)
     except StreamTubeError as exc:
-        return {"error": str(exc)}
+        return InverseScore(error=str(exc))
     d = _diameter(log)
     truth = fcb_truth_at_levels(log, fan.z_m)
     edges = fcb_errors(
@@ -298,31 +368,52 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> dict:
         "mid_m": fan.mid_m[k],
     }
     if log.fields:
-        w = speed_profile_truth(log, fan.z_m[k], fan.mid_m[k])
-        out["speed_truth_m_s"] = w
-        # RMS difference over the tubes, relative to the truth's largest speed there (a ratio
-        # per tube would blow up in the slow outer tubes)
-        peak = float(np.max(w)) if len(w) else 0.0
-        v = np.asarray(fan.speed_m_s[k], float)
-        J = len(v)
-        core = slice(J // 4, J - J // 4)  # the central half of the tubes
-        # a tube squeezed to zero width has an unbounded speed: the fan is degenerate there,
-        # and its RMS would say nothing but that (reported as such, not averaged)
-        out["degenerate"] = bool(peak > 0 and not np.all(np.abs(v) < DEGENERATE_SPEED * peak))
-        rel = (
-            (lambda sl: float(np.sqrt(np.mean((v[sl] - w[sl]) ** 2))) / peak)
-            if peak > 0 and not out["degenerate"]
-            else (lambda sl: math.nan)
-        )
-        out["speed_rel_rms"] = rel(slice(None))
-        out["speed_rel_rms_core"] = rel(core)
-    return out
+        out |= _speed_scores(fan.speed_m_s[k], speed_profile_truth(log, fan.z_m[k], fan.mid_m[k]))
+    return InverseScore(**out)
+
+
+def _speed_scores(speed_m_s, w) -> dict:
+    """The fan's speeds [m/s] against the truth's ``w`` at the tubes' middles [m/s]: the
+    :class:`~analysis.validation.records.InverseScore` speed fields."""
+    # RMS difference over the tubes, relative to the truth's largest speed there (a ratio per
+    # tube would blow up in the slow outer tubes)
+    peak = float(np.max(w)) if len(w) else 0.0
+    v = np.asarray(speed_m_s, float)
+    J = len(v)
+    core = slice(J // 4, J - J // 4)  # the central half of the tubes
+    # a tube squeezed to zero width has an unbounded speed: the fan is degenerate there, and
+    # its RMS would say nothing but that (reported as such, not averaged)
+    degenerate = bool(peak > 0 and not np.all(np.abs(v) < DEGENERATE_SPEED * peak))
+
+    def rel(sl):
+        if peak <= 0 or degenerate:
+            return math.nan
+        return float(np.sqrt(np.mean((v[sl] - w[sl]) ** 2))) / peak
+
+    return {
+        "speed_truth_m_s": w,
+        "degenerate": degenerate,
+        "speed_rel_rms": rel(slice(None)),
+        "speed_rel_rms_core": rel(core),
+    }
 
 
 def score_inverse_early(
     table: ResidenceTable, log: RunLog, dilation: float, shares=(0.05, 0.10)
-) -> dict:
-    """The thesis's time-dependent FCB at early times against the truth (module docstring)."""
+) -> EarlyScores:
+    """The thesis's time-dependent FCB at early times against the truth (module docstring).
+
+    Parameters
+    ----------
+    table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
+    log : its run's log, the truth
+    dilation : psi, the inferred one (or the truth's) [-]
+    shares : the times, as shares of the discharge [-]
+
+    Returns
+    -------
+    EarlyScores
+    """
     from analysis.inverse.planar_fcb import planar_fcb_at_time
     from analysis.inverse.single_path import InverseError
     from analysis.validation.truth_extract import frame_at
@@ -330,7 +421,9 @@ def score_inverse_early(
     geom = geometry_of(table)
     e = table.experiment
     if e.angle_of_repose_deg is None:
-        return {"error": "no angle of repose recorded (no dead zone): the crater is undefined"}
+        return EarlyScores(
+            error="no angle of repose recorded (no dead zone): the crater is undefined"
+        )
     T = e.discharge_time_s
     discharge = discharge_of(e)
     field = ResidenceField.from_table(table, T)
@@ -347,7 +440,7 @@ def score_inverse_early(
         levels = field.z_m[field.z_m < apex - 1e-9]
         key = f"{int(round(100 * share))}%"
         if len(levels) < 2:
-            out[key] = {"t_s": t, "error": "fewer than two levels below the crater"}
+            out[key] = EarlyScore(t_s=t, error="fewer than two levels below the crater")
             continue
         try:
             fcb = planar_fcb_at_time(
@@ -362,161 +455,46 @@ def score_inverse_early(
                 repose_deg=e.angle_of_repose_deg,
             )
         except InverseError as exc:
-            out[key] = {"t_s": t, "error": str(exc)}
+            out[key] = EarlyScore(t_s=t, error=str(exc))
             continue
         z = fcb.left.z_m[:-1]
         truth = fcb_truth_at_levels(log, z, frames=[frame_at(log, t)])
         res = BranchEstimates(
             {"left": np.abs(fcb.left.r_m[:-1]), "right": np.abs(fcb.right.r_m[:-1])}
         )
-        out[key] = {
-            "t_s": t,
-            "fraction": fcb.fraction,
-            "dq": fcb.dq,
-            "z_m": z,
-            "fcb": fcb_errors(res, truth, z, d, log.geometry["width_m"] / 2),
-        }
-    return out
-
-
-def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None) -> dict:
-    """Every score of one synthetic experiment (module docstring)."""
-    dil = score_dilation(table, log)
-    psi = dil.get("inferred")
-    if psi is None or not np.isfinite(psi) or psi <= 0:
-        psi = dil.get("truth", 0.0)
-    return {
-        "fcb": score_fcb_methods(table, log, pooled),
-        "dilation": dil,
-        "kinematic": score_kinematic(table, log),
-        "inverse": score_inverse(table, log),
-        "inverse_early": score_inverse_early(table, log, float(np.nan_to_num(psi))),
-    }
-
-
-def stats(values) -> dict:
-    """``mean``, ``sd`` (sample) and ``n`` of the finite values (NaN where too few)."""
-    v = np.array([x for x in values if x is not None and np.isfinite(x)], float)
-    return {
-        "mean": float(v.mean()) if len(v) else math.nan,
-        "sd": float(v.std(ddof=1)) if len(v) > 1 else math.nan,
-        "n": int(len(v)),
-    }
-
-
-def aggregate(scores: list[dict]) -> dict:
-    """Means and spreads over repeats of the headline numbers."""
-    out: dict = {"fcb": {}}
-    methods = [m for m in scores[0]["fcb"] if not m.startswith("_")]
-    for m in methods:
-        out["fcb"][m] = {}
-        for defn in scores[0]["fcb"][m]:
-            runs = [s["fcb"][m][defn] for s in scores if m in s["fcb"]]
-            out["fcb"][m][defn] = {
-                k: stats([r[k] for r in runs])
-                for k in ("rms_d", "rms_half_width", "bias_d", "answered", "interval_width_d")
-            }
-            out["fcb"][m][defn]["coverage"] = pooled_coverage(runs)
-    out["fcb_per_level"] = per_level(scores, methods)
-    out["dilation_error"] = stats([s["dilation"].get("error") for s in scores])
-    out["dilation_truth"] = stats([s["dilation"].get("truth") for s in scores])
-    out["dilation_inferred"] = stats([s["dilation"].get("inferred") for s in scores])
-    for k in (
-        "B_truth_m",
-        "B_fit_m",
-        "B_centre_line_m",
-        "B_fit_rel_error",
-        "B_centre_line_rel_error",
-        "rms_s",
-        "rms_share",
-    ):
-        out[k] = stats([s["kinematic"].get(k) for s in scores])
-    inv = [s["inverse"] for s in scores if "fcb" in s["inverse"]]
-    if inv:
-        out["inverse_fcb"] = {
-            defn: {
-                "rms_d": stats([i["fcb"][defn]["rms_d"] for i in inv]),
-                "interval_width_d": stats([i["fcb"][defn].get("interval_width_d") for i in inv]),
-                "coverage": pooled_coverage([i["fcb"][defn] for i in inv]),
-            }
-            for defn in inv[0]["fcb"]
-        }
-        out["inverse_speed_rel_rms"] = stats([i.get("speed_rel_rms") for i in inv])
-        out["inverse_speed_rel_rms_core"] = stats([i.get("speed_rel_rms_core") for i in inv])
-        out["inverse_degenerate_runs"] = sum(bool(i.get("degenerate")) for i in inv)
-    post = [s["posterior"] for s in scores if "B_n" in s.get("posterior", {})]
-    if post:
-        out["posterior"] = (
-            {
-                key: {
-                    "covered": sum(p[f"{key}_covered"] for p in post),
-                    "n": sum(p[f"{key}_n"] for p in post),
-                }
-                for key in ("B", "fcb")
-            }
-            | {
-                name: stats([p[name]["median"] for p in post])
-                for name in ("B0_m", "B_growth_per_m", "top_layer_m", "discrepancy_s")
-            }
-            | {"acceptance": stats([p.get("acceptance") for p in post])}
-            | {"runs": len(post), "errors": sum("error" in s.get("posterior", {}) for s in scores)}
+        out[key] = EarlyScore(
+            t_s=t,
+            fraction=fcb.fraction,
+            dq=fcb.dq,
+            z_m=z,
+            fcb=fcb_errors(res, truth, z, d, log.geometry["width_m"] / 2),
         )
-    early = [s.get("inverse_early", {}) for s in scores]
-    out["inverse_early"] = {}
-    for key in (k for k in (early[0] if early else {}) if isinstance(early[0][k], dict)):
-        ok = [e_[key] for e_ in early if "fcb" in e_.get(key, {})]
-        if ok:
-            out["inverse_early"][key] = {
-                defn: {"rms_d": stats([o["fcb"][defn]["rms_d"] for o in ok])}
-                for defn in ok[0]["fcb"]
-            } | {"runs": len(ok)}
-    return out
+    return EarlyScores(at=out)
 
 
-def pooled_coverage(runs: list[dict]) -> dict:
-    """An interval's coverage pooled over levels, sides and repeats (issue 14 item 4):
-    ``covered``, ``n``, their ratio ``share`` and the interval's name, from
-    :func:`fcb_errors`' entries of each repeat."""
-    covered, n = (sum(r.get(k, 0) for r in runs) for k in ("covered", "covered_n"))
-    return {
-        "covered": covered,
-        "n": n,
-        "share": covered / n if n else math.nan,
-        "interval": runs[0].get("interval") if runs else None,
-    }
+def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None) -> RunScore:
+    """Every score of one synthetic experiment (module docstring).
 
+    Parameters
+    ----------
+    table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
+    log : its run's log, the truth
+    pooled : all repeats' experiments, for the CoV peak
 
-def per_level(scores: list[dict], methods: list[str]) -> dict:
-    """Each FCB method's error at each level and side against each truth definition, mean and
-    standard deviation over the repeats [particle diameters, and half widths]:
-    ``{method: {definition: {"z_m", "side", "mean_d", "sd_d", "mean_half_width", "n"}}}``."""
-    d = scores[0]["fcb"].get("_d")
-    out: dict = {}
-    for m in methods:
-        out[m] = {}
-        for defn in scores[0]["fcb"][m]:
-            runs = [s["fcb"][m][defn] for s in scores if m in s["fcb"]]
-            # the union of (side, level height) over the runs: a run may lack a level
-            keys = sorted(
-                {(sd, round(float(z), 9)) for r in runs for sd, z in zip(r["side"], r["z_m"])}
-            )
-            E = np.full((len(runs), len(keys)), np.nan)
-            col = {k: j for j, k in enumerate(keys)}
-            for i, r in enumerate(runs):
-                for sd, z, e in zip(r["side"], r["z_m"], r["error_m"]):
-                    E[i, col[(sd, round(float(z), 9))]] = e
-            first = {"side": [k[0] for k in keys], "z_m": np.array([k[1] for k in keys])}
-            n = np.sum(np.isfinite(E), axis=0)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # levels no run answered
-                mean = np.nanmean(E, axis=0)
-                sd = np.where(n > 1, np.nanstd(E, axis=0, ddof=1), np.nan)
-            out[m][defn] = {
-                "z_m": first["z_m"],
-                "side": first["side"],
-                "mean_d": mean / d,
-                "sd_d": sd / d,
-                "mean_half_width": mean / scores[0]["fcb"]["_half"],
-                "n": n,
-            }
-    return out
+    Returns
+    -------
+    RunScore
+        with ``table`` kept
+    """
+    dil = score_dilation(table, log)
+    psi = dil.inferred
+    if not np.isfinite(psi) or psi <= 0:
+        psi = dil.truth
+    return RunScore(
+        fcb=score_fcb_methods(table, log, pooled),
+        dilation=dil,
+        kinematic=score_kinematic(table, log),
+        inverse=score_inverse(table, log),
+        inverse_early=score_inverse_early(table, log, float(np.nan_to_num(psi))),
+        table=table,
+    )

@@ -26,21 +26,34 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from analysis.validation.scorecard import stats
+from analysis.validation.ensemble import Stats, stats
+from analysis.validation.records import AdaptiveScores, FcbScores, RunScore
 from silo_io.mcap_contract import FCB_DEFINITIONS
 
 DEFINITIONS = FCB_DEFINITIONS  # the truth definitions of the MCAP contract
 
 
-def _template_stats(fcb_scores: list[dict]) -> dict:
-    """method -> truth -> {"rms_d", "answered"} stats over the runs' FCB scores."""
-    methods = [m for m in fcb_scores[0] if not m.startswith("_")]
+@dataclass(frozen=True)
+class TemplateScore:
+    """One FCB method against one truth definition on one template, over the runs: the
+    :class:`~analysis.validation.ensemble.Stats` of its RMS error [particle diameters] and of
+    the share of level-sides it answered [-]."""
+
+    rms_d: Stats
+    answered: Stats
+
+
+def _template_stats(fcb_scores: list[FcbScores]) -> dict:
+    """method -> truth definition -> :class:`TemplateScore` over the runs' FCB scores."""
     return {
         m: {
-            defn: {k: stats([s[m][defn][k] for s in fcb_scores]) for k in ("rms_d", "answered")}
+            defn: TemplateScore(
+                rms_d=stats([s.methods[m][defn].rms_d for s in fcb_scores]),
+                answered=stats([s.methods[m][defn].answered for s in fcb_scores]),
+            )
             for defn in DEFINITIONS
         }
-        for m in methods
+        for m in fcb_scores[0].methods
     }
 
 
@@ -49,18 +62,20 @@ def _template_stats(fcb_scores: list[dict]) -> dict:
 ANSWERED_SHARE = 0.9
 
 
-def _answers_as_often(st: dict, ref: dict) -> bool:
+def _answers_as_often(st: TemplateScore, ref: TemplateScore | None) -> bool:
     """Whether a template answered (nearly) as many level-sides as the standard one did."""
-    a = (st.get("answered") or {}).get("mean", math.nan)
-    r = (ref.get("answered") or {}).get("mean", math.nan)
-    return all(v is not None and math.isfinite(v) for v in (a, r)) and a >= ANSWERED_SHARE * r
+    if ref is None:
+        return False
+    a, r = st.answered.mean, ref.answered.mean
+    return math.isfinite(a) and math.isfinite(r) and a >= ANSWERED_SHARE * r
 
 
-def _gain(rms: dict, ref: dict) -> float:
-    """``1 - mean / mean_ref`` of two ``rms_d`` stats (NaN where either is missing)."""
-    a, s = rms.get("mean", math.nan), (ref or {}).get("mean", math.nan)
-    ok = all(v is not None and math.isfinite(v) for v in (a, s)) and s
-    return 1 - a / s if ok else math.nan
+def _gain(st: TemplateScore, ref: TemplateScore | None) -> float:
+    """``1 - RMS / RMS_ref`` of two templates' mean RMS errors (NaN where either is missing)."""
+    if ref is None:
+        return math.nan
+    a, s = st.rms_d.mean, ref.rms_d.mean
+    return 1 - a / s if math.isfinite(a) and math.isfinite(s) and s else math.nan
 
 
 @dataclass(frozen=True)
@@ -71,9 +86,8 @@ class SeedingComparison:
     ----------
     points_z_m, points_offset_m : the adaptive template's markers: heights [m] and offsets
         from the outlet axis [m]
-    standard, adaptive : method -> truth definition -> ``{"rms_d", "answered"}``, each the
-        :func:`~analysis.validation.scorecard.stats` (mean, sd over the runs) of the RMS error
-        [particle diameters] and of the share of level-sides answered
+    standard, adaptive : method -> truth definition -> :class:`TemplateScore` (mean and sd
+        over the runs of the RMS error [particle diameters] and of the share answered)
     dense : density factor -> the same, on :func:`silo.validation.dense_points`' templates
     gain : ``"method / truth"`` -> ``1 - adaptive RMS / standard RMS`` (positive: better)
     bound : ``"method / truth"`` -> the largest gain of a dense template that answers as
@@ -94,23 +108,8 @@ class SeedingComparison:
     comparable: dict
     runs: int
 
-    def to_dict(self) -> dict:
-        """The scorecard JSON's ``adaptive`` entry (its keys before the bound was added, plus
-        ``dense``, ``bound`` and ``runs``)."""
-        return {
-            "points_z_m": self.points_z_m,
-            "points_offset_m": self.points_offset_m,
-            "standard": self.standard,
-            "adaptive": self.adaptive,
-            "dense": {str(f): v for f, v in self.dense.items()},
-            "gain": self.gain,
-            "bound": self.bound,
-            "comparable": self.comparable,
-            "runs": self.runs,
-        }
 
-
-def compare_seeding(standard_scores: list[dict], adaptive: dict) -> SeedingComparison:
+def compare_seeding(standard_scores: list[RunScore], adaptive: AdaptiveScores) -> SeedingComparison:
     """The comparison of :class:`SeedingComparison` from the validation's scores.
 
     Parameters
@@ -118,38 +117,38 @@ def compare_seeding(standard_scores: list[dict], adaptive: dict) -> SeedingCompa
     standard_scores : every run's scores on the standard template (the pilot first); the
         comparison uses the runs after the pilot, the ones the adaptive template was read on
         (the pilot's own if it is the only run)
-    adaptive : ``{"points": (z_m, offset_m), "scores": [...], "dense": {factor: [...]}}``,
-        the runs after the pilot on the adaptive and dense templates (``dense`` optional)
+    adaptive : the runs after the pilot on the adaptive and dense templates
+
+    Returns
+    -------
+    SeedingComparison
     """
     rest = standard_scores[1:] or standard_scores
-    std = _template_stats([s["fcb"] for s in rest])
-    ad = _template_stats([a["fcb"] for a in adaptive["scores"]])
-    dense = {
-        int(f): _template_stats([a["fcb"] for a in runs])
-        for f, runs in (adaptive.get("dense") or {}).items()
-    }
+    std = _template_stats([s.fcb for s in rest])
+    ad = _template_stats([a.fcb for a in adaptive.scores])
+    dense = {int(f): _template_stats([a.fcb for a in runs]) for f, runs in adaptive.dense.items()}
     gain, bound, comparable = {}, {}, {}
     for m in ad:
         for defn in DEFINITIONS:
             key = f"{m} / {defn}"
-            ref = std.get(m, {}).get(defn, {})
-            gain[key] = _gain(ad[m][defn]["rms_d"], ref.get("rms_d"))
+            ref = std.get(m, {}).get(defn)
+            gain[key] = _gain(ad[m][defn], ref)
             comparable[key] = _answers_as_often(ad[m][defn], ref)
             g = [
-                _gain(v[m][defn]["rms_d"], ref.get("rms_d"))
+                _gain(v[m][defn], ref)
                 for v in dense.values()
                 if m in v and _answers_as_often(v[m][defn], ref)
             ]
             g = [x for x in g if math.isfinite(x)]
             bound[key] = max(g) if g else math.nan
     return SeedingComparison(
-        points_z_m=[float(v) for v in adaptive["points"][0]],
-        points_offset_m=[float(v) for v in adaptive["points"][1]],
+        points_z_m=[float(v) for v in adaptive.points[0]],
+        points_offset_m=[float(v) for v in adaptive.points[1]],
         standard={m: std[m] for m in ad if m in std},
         adaptive=ad,
         dense=dense,
         gain=gain,
         bound=bound,
         comparable=comparable,
-        runs=len(adaptive["scores"]),
+        runs=len(adaptive.scores),
     )

@@ -1,11 +1,21 @@
 """The Bayesian inversion scored on a synthetic experiment (analysis.validation.posterior_score):
 its bands against the simulator's B(z) and truth FCB, and the pooled coverage of the scorecard."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from analysis.validation.posterior_score import score_posterior
-from analysis.validation.scorecard import aggregate
+from analysis.validation.ensemble import aggregate
+from analysis.validation.posterior_score import PosteriorScore, score_posterior
+from analysis.validation.records import (
+    DilationScore,
+    EarlyScores,
+    FcbScores,
+    InverseScore,
+    KinematicScore,
+    RunScore,
+)
 from analysis.validation.synthetic import MeasurementModel, synthetic_table
 from silo_io.residence_table import read_table
 from silo_io.run_log import read_run
@@ -30,35 +40,37 @@ def test_B_rows_are_the_resolved_truth_rows_between_the_levels(scored):
     z, B, se = (np.array(v, float) for v in (kin.z_m, kin.B_m, kin.stderr_m))
     zl = np.unique(table.z_m)
     want = np.isfinite(B) & (np.abs(B) > 2 * se) & (z >= zl.min()) & (z <= zl.max())
-    rows = r["B_rows"]
-    np.testing.assert_array_equal(rows["z_m"], z[want])
-    lo, hi, t = (np.asarray(rows[k], float) for k in ("lo_m", "hi_m", "truth_m"))
-    assert r["B_n"] == want.sum() >= 3 and np.all(lo < hi)
-    assert r["B_covered"] == int(((t >= lo) & (t <= hi)).sum())
+    rows = r.B_rows
+    np.testing.assert_array_equal(rows.z_m, z[want])
+    lo, hi, t = rows.lo_m, rows.hi_m, rows.truth_m
+    assert r.error is None and r.B_n == want.sum() >= 3 and np.all(lo < hi)
+    assert r.B_covered == int(((t >= lo) & (t <= hi)).sum())
     for name in ("B0_m", "B_growth_per_m", "top_layer_m", "discrepancy_s"):
-        iv = r[name]
-        assert iv["lo"] <= iv["median"] <= iv["hi"]
+        iv = getattr(r, name)
+        assert iv.lo <= iv.median <= iv.hi
     # two sides at every level where the truth and the band both have a boundary
-    assert 0 <= r["fcb_covered"] <= r["fcb_n"] <= 2 * len(zl)
+    assert 0 <= r.fcb_covered <= r.fcb_n <= 2 * len(zl)
 
 
 def test_the_scorecard_pools_the_coverage_over_runs(scored):
     """aggregate() sums covered and n over runs (2 x one run here) and averages the medians."""
     _, _, r = scored
-    base = {
-        "fcb": {},
-        "dilation": {},
-        "kinematic": {},
-        "inverse": {"error": "x"},
-        "inverse_early": {},
-    }
+    base = RunScore(
+        fcb=FcbScores(methods={}, truth={}, z_m=np.array([]), diameter_m=1.0, half_width_m=1.0),
+        dilation=DilationScore(t_s=0.0, truth=np.nan),
+        kinematic=KinematicScore(B_truth_m=np.nan),
+        inverse=InverseScore(error="x"),
+        inverse_early=EarlyScores(),
+    )
     agg = aggregate(
-        [base | {"posterior": r}, base | {"posterior": r}, base | {"posterior": {"error": "y"}}]
+        [
+            replace(base, posterior=r),
+            replace(base, posterior=r),
+            replace(base, posterior=PosteriorScore(error="y")),
+        ]
     )
-    post = agg["posterior"]
-    assert post["B"] == {"covered": 2 * r["B_covered"], "n": 2 * r["B_n"]}
-    assert post["fcb"]["n"] == 2 * r["fcb_n"] and post["runs"] == 2 and post["errors"] == 1
-    assert post["B0_m"]["mean"] == pytest.approx(r["B0_m"]["median"])
-    assert (
-        post["acceptance"]["mean"] == pytest.approx(r["acceptance"]) and 0 <= r["acceptance"] <= 1
-    )
+    post = agg.posterior
+    assert (post.B.covered, post.B.n) == (2 * r.B_covered, 2 * r.B_n)
+    assert post.fcb.n == 2 * r.fcb_n and post.runs == 2 and post.errors == 1
+    assert post.B0_m.mean == pytest.approx(r.B0_m.median)
+    assert post.acceptance.mean == pytest.approx(r.acceptance) and 0 <= r.acceptance <= 1

@@ -2,6 +2,7 @@
 gains and the bound computed from the scores, and the section rendered from the result alone
 (issue 13 item 4: a perturbed result changes the text)."""
 
+import json
 import math
 
 import numpy as np
@@ -9,8 +10,10 @@ import pytest
 
 from analysis.report.tools import Report
 from analysis.report.validation import SEEDING_TARGET, render_seeding
+from analysis.validation.records import AdaptiveScores, FcbError, FcbScores, RunScore
 from analysis.validation.seeding import DEFINITIONS, compare_seeding
 from silo.validation import dense_points
+from silo_io.mcap_contract import jsonable
 from tests.unit.analysis.methods.test_intervals import _noisy_levels
 
 
@@ -29,35 +32,48 @@ def test_dense_points_hold_the_standard_template_and_fill_its_gaps():
         dense_points(table, 0)
 
 
-def _fcb(rms: dict, answered=1.0) -> dict:
+def _fcb(rms: dict, answered=1.0) -> RunScore:
     """One run's FCB scores with the given RMS [d] per method (every truth definition)."""
-    return {
-        m: {defn: {"rms_d": v, "answered": answered} for defn in DEFINITIONS}
+    nan, none = float("nan"), np.array([])
+    err = {
+        m: {
+            defn: FcbError(
+                error_m=none,
+                estimate_m=none,
+                z_m=none,
+                side=[],
+                rms_d=v,
+                rms_half_width=nan,
+                bias_d=nan,
+                answered=answered,
+                interval=None,
+                covered=0,
+                covered_n=0,
+                coverage=nan,
+                interval_width_d=nan,
+            )
+            for defn in DEFINITIONS
+        }
         for m, v in rms.items()
-    } | {"_z": None}
+    }
+    return RunScore(fcb=FcbScores(err, {}, np.array([]), 1.0, 1.0))
 
 
 def _comparison(adaptive_rms: float, dense_rms: float, answered: float = 1.0):
     """Standard RMS 10 d (runs 2-3; the pilot's 99 d must not count), adaptive and dense ones
     as given: the gains are then 1 - x / 10 exactly."""
-    standard = [{"fcb": _fcb({"jump rule": 99.0, "inverted V": 99.0, "CoV peak": 99.0})}] + [
-        {"fcb": _fcb({"jump rule": 10.0, "inverted V": 10.0, "CoV peak": 10.0})} for _ in range(2)
+    standard = [_fcb({"jump rule": 99.0, "inverted V": 99.0, "CoV peak": 99.0})] + [
+        _fcb({"jump rule": 10.0, "inverted V": 10.0, "CoV peak": 10.0}) for _ in range(2)
     ]
-    adaptive = {
-        "points": ([0.1, 0.1], [-0.05, 0.05]),
-        "scores": [
-            {
-                "fcb": _fcb(
-                    {"jump rule": adaptive_rms, "inverted V": 10.0, "CoV peak": 10.0}, answered
-                )
-            }
-        ]
+    adaptive = AdaptiveScores(
+        points=([0.1, 0.1], [-0.05, 0.05]),
+        scores=[_fcb({"jump rule": adaptive_rms, "inverted V": 10.0, "CoV peak": 10.0}, answered)]
         * 2,
-        "dense": {
-            2: [{"fcb": _fcb({"jump rule": dense_rms, "inverted V": 12.0}, answered)}] * 2,
-            4: [{"fcb": _fcb({"jump rule": 9.0, "inverted V": 11.0})}] * 2,
+        dense={
+            2: [_fcb({"jump rule": dense_rms, "inverted V": 12.0}, answered)] * 2,
+            4: [_fcb({"jump rule": 9.0, "inverted V": 11.0})] * 2,
         },
-    }
+    )
     return compare_seeding(standard, adaptive)
 
 
@@ -70,10 +86,11 @@ def test_gains_and_bound_against_the_standard_template_on_the_same_runs():
     # (both dense templates worse than the standard one) negative, 1 - 11/10
     assert c.bound["jump rule / relative_speed"] == pytest.approx(0.2)
     assert c.bound["inverted V / displacement"] == pytest.approx(-0.1)
-    assert c.to_dict()["dense"]["4"]["jump rule"]["displacement"]["rms_d"]["mean"] == 9.0
+    card = json.loads(json.dumps(jsonable(c)))  # the scorecard JSON's "adaptive" entry
+    assert card["dense"]["4"]["jump rule"]["displacement"]["rms_d"]["mean"] == 9.0
     no_dense = compare_seeding(
-        [{"fcb": _fcb({"jump rule": 10.0})}] * 2,
-        {"points": ([], []), "scores": [{"fcb": _fcb({"jump rule": 5.0})}]},
+        [_fcb({"jump rule": 10.0})] * 2,
+        AdaptiveScores(points=([], []), scores=[_fcb({"jump rule": 5.0})]),
     )
     assert math.isnan(no_dense.bound["jump rule / displacement"]) and no_dense.dense == {}
 
