@@ -14,6 +14,7 @@ from __future__ import annotations
 import ast
 import re
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,9 +48,24 @@ def _objects(path: Path, module: str):
                         yield f"{module}.{node.name}.{sub.name}", ast.get_docstring(sub) or ""
 
 
-def index(root: Path = ROOT) -> dict:
-    """``{"equations": {eq: [names]}, "tables": {table: [names]}, "tests": {name: [test
-    files]}}`` over ``analysis/`` and ``tests/``."""
+@dataclass(frozen=True)
+class EquationIndex:
+    """Which code cites which thesis equation and table, and which tests exercise it.
+
+    Attributes
+    ----------
+    equations : equation number (``"3.8"``) -> the dotted names whose docstrings cite it
+    tables : table number (``"3.6"``) -> the dotted names whose docstrings cite it
+    tests : dotted name -> the test files (relative to the repository) that exercise it
+    """
+
+    equations: dict
+    tables: dict
+    tests: dict
+
+
+def index(root: Path = ROOT) -> EquationIndex:
+    """The :class:`EquationIndex` of ``analysis/`` and ``tests/`` under ``root``."""
     eqs, tabs = defaultdict(set), defaultdict(set)
     names = []
     for p in sorted((root / "analysis").rglob("*.py")):
@@ -78,14 +94,14 @@ def index(root: Path = ROOT) -> dict:
             if imported and (not attr or re.search(rf"\b{re.escape(attr)}\b", text)):
                 tests[name].add(str(p.relative_to(root)))
     key = lambda s: tuple(int(v) for v in s.split("."))  # noqa: E731
-    return {
-        "equations": {k: sorted(v) for k, v in sorted(eqs.items(), key=lambda kv: key(kv[0]))},
-        "tables": {k: sorted(v) for k, v in sorted(tabs.items(), key=lambda kv: key(kv[0]))},
-        "tests": {k: sorted(v) for k, v in tests.items()},
-    }
+    return EquationIndex(
+        equations={k: sorted(v) for k, v in sorted(eqs.items(), key=lambda kv: key(kv[0]))},
+        tables={k: sorted(v) for k, v in sorted(tabs.items(), key=lambda kv: key(kv[0]))},
+        tests={k: sorted(v) for k, v in tests.items()},
+    )
 
 
-def markdown(ix: dict) -> str:
+def markdown(ix: EquationIndex) -> str:
     """``docs/equations.md`` from :func:`index`."""
     lines = [
         "# Equation and table index",
@@ -102,8 +118,8 @@ def markdown(ix: dict) -> str:
             f"| {title.lower()} | implemented or cited in | tests |",
             "|---|---|---|",
         ]
-        for k, funcs in ix[kind].items():
-            tests = sorted({t for f in funcs for t in ix["tests"].get(f, [])})
+        for k, funcs in getattr(ix, kind).items():
+            tests = sorted({t for f in funcs for t in ix.tests.get(f, [])})
             cell = "<br>".join(f"`{f}`" for f in funcs)
             lines.append(
                 f"| {'Eq. (' + k + ')' if kind == 'equations' else 'Table ' + k} | {cell} | "

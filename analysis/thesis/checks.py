@@ -9,6 +9,7 @@ tests assert the lists.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,37 +25,82 @@ from analysis.thesis.tables import (
 from silo_io.residence_table import ResidenceTable
 
 
-def compare_cells(printed: dict, ours: dict, rtol: float = 0.02) -> list[dict]:
-    """Rows ``{key, thesis, ours, diff_pct}`` for every printed cell, with ``ok`` = within
-    ``rtol`` (relative to the printed value); a cell we cannot recompute has ``ours`` NaN."""
+@dataclass(frozen=True)
+class CellCheck:
+    """One printed cell of a thesis table against our recomputation.
+
+    Attributes
+    ----------
+    key : the cell (the table's own key: e.g. ``(level, statistic, circle)``)
+    thesis : the printed value, in the table's unit
+    ours : the recomputed value, same unit (NaN where we cannot recompute it)
+    diff_pct : ``100 (ours - thesis) / thesis`` [%]
+    ok : whether within the comparison's relative tolerance
+    """
+
+    key: object
+    thesis: float
+    ours: float
+    diff_pct: float
+    ok: bool
+
+
+def compare_cells(printed: dict, ours: dict, rtol: float = 0.02) -> list[CellCheck]:
+    """Every printed cell of a thesis table against our recomputation.
+
+    Parameters
+    ----------
+    printed : cell key -> the printed value
+    ours : cell key -> our value, same unit (a missing key: not recomputed)
+    rtol : the relative tolerance a cell is ``ok`` within [-]
+
+    Returns
+    -------
+    list of CellCheck
+        sorted by key; a cell we cannot recompute has ``ours`` NaN
+    """
     rows = []
     for key, v in sorted(printed.items()):
         o = ours.get(key, math.nan)
         d = 100 * (o - v) / v if v != 0 and math.isfinite(o) else math.nan
-        rows.append(
-            {
-                "key": key,
-                "thesis": v,
-                "ours": o,
-                "diff_pct": d,
-                "ok": math.isfinite(d) and abs(d) <= 100 * rtol,
-            }
-        )
+        rows.append(CellCheck(key, v, o, d, math.isfinite(d) and abs(d) <= 100 * rtol))
     return rows
 
 
 def cov_rounding_bound_pct(values: np.ndarray, step: float) -> float:
-    """Largest change [percentage points] of a sample CoV that rounding every value to
-    ``step`` can cause: the centred rounding errors have norm <= ``sqrt(n) step / 2``, so the
-    sample standard deviation moves by at most ``step/2 sqrt(n / (n - 1))``."""
+    """The largest change of a sample CoV that rounding every value to ``step`` can cause: the
+    centred rounding errors have norm <= ``sqrt(n) step / 2``, so the sample standard deviation
+    moves by at most ``step/2 sqrt(n / (n - 1))``.
+
+    Parameters
+    ----------
+    values : the values (as printed, rounded)
+    step : the rounding step, in the values' unit
+
+    Returns
+    -------
+    float
+        [percentage points]
+    """
     n = len(values)
     return 100 * step / 2 * math.sqrt(n / (n - 1)) / float(np.mean(values))
 
 
 def recompute_table_4_3(table: ResidenceTable) -> tuple[dict, dict]:
-    """Table 4.3 from Table 4.2: ``({(level, 'average'|'cov', ring): value}, {key: rounding
-    bound of the CoV [points]})``; averages [s] also for single markers, CoVs (sample, n - 1)
-    from two markers up. Table 4.2 prints hours to 0.01 hr."""
+    """Table 4.3 from Table 4.2: averages also for single markers, CoVs (sample, n - 1) from two
+    markers up. Table 4.2 prints hours to 0.01 hr.
+
+    Parameters
+    ----------
+    table : Table 4.2 (:func:`~analysis.thesis.tables.load_table_4_2`)
+
+    Returns
+    -------
+    cells : dict
+        ``(level, "average" | "cov", ring)`` -> average [s] or CoV [%]
+    bounds : dict
+        the same keys -> the largest CoV change the hour rounding can make [points]
+    """
     out, bound = {}, {}
     for lv in np.unique(table.level):
         for ring in np.unique(table.ring):
@@ -71,8 +117,18 @@ def recompute_table_4_3(table: ResidenceTable) -> tuple[dict, dict]:
 
 
 def recompute_table_8_1(table: ResidenceTable) -> dict[tuple[int, int], float]:
-    """Table 8.1 from Table 3.3: ``{(level, ring): mean residence time [s]}`` pooled over the
-    tests, the centre tracer as ring 0 (blanks skipped)."""
+    """Table 8.1 from Table 3.3, pooled over the tests, the centre tracer as ring 0 (blanks
+    skipped).
+
+    Parameters
+    ----------
+    table : Table 3.3 (:func:`~analysis.thesis.loaders.load_table_3_3`)
+
+    Returns
+    -------
+    dict
+        ``(level, ring)`` -> mean residence time [s]
+    """
     out = {}
     for lv in np.unique(table.level):
         for ring in range(6):
@@ -83,7 +139,17 @@ def recompute_table_8_1(table: ResidenceTable) -> dict[tuple[int, int], float]:
 
 
 def table_8_1_as_cells(t81: dict) -> dict[tuple[int, int], float]:
-    """Table 8.1 (``load_table_8_1``) as ``{(level, ring): value}`` (ring = r / 60 mm)."""
+    """Table 8.1 as cells (ring = r / 60 mm).
+
+    Parameters
+    ----------
+    t81 : :func:`~analysis.thesis.tables.load_table_8_1`
+
+    Returns
+    -------
+    dict
+        ``(level, ring)`` -> the printed mean residence time [s]
+    """
     out = {}
     for i, z in enumerate(t81["z_m"]):
         for j, r in enumerate(t81["r_m"]):
@@ -94,8 +160,13 @@ def table_8_1_as_cells(t81: dict) -> dict[tuple[int, int], float]:
 
 
 def table_3_2_from_3_1() -> tuple[dict, dict]:
-    """Table 3.2's size statistics recomputed from Table 3.1: ``(printed, ours)`` keyed by
-    ``diameter_max`` ... ``thickness_cov`` [m, %] (sample CoV)."""
+    """Table 3.2's size statistics recomputed from Table 3.1 (sample CoV).
+
+    Returns
+    -------
+    printed, ours : dict
+        ``diameter_max`` ... ``thickness_cov`` -> value [m, %]
+    """
     t31, t32 = load_table_3_1(), load_table_3_2()
     ours = {}
     for q in ("diameter", "thickness"):
@@ -112,17 +183,37 @@ def table_3_2_from_3_1() -> tuple[dict, dict]:
 
 
 def table_5_2_from_5_1() -> tuple[dict, dict]:
-    """k = B / x_mean from Table 5.1's B and Table 5.2's sizes: ``(printed k, ours)`` by
-    material."""
+    """k = B / x_mean from Table 5.1's B and Table 5.2's sizes.
+
+    Returns
+    -------
+    printed, ours : dict
+        material -> k [-]
+    """
     t51, t52 = load_table_5_1(), load_table_5_2()
     B = dict(zip(t51["material"], t51["B"]))
     printed = dict(zip(t52["material"], t52["k"]))
     return printed, {m: B[m] / x for m, x in zip(t52["material"], t52["x_mean"])}
 
 
-def pcb_volume_checks() -> list[dict]:
-    """Eqs. (6.3)-(6.4) against the facts the text states about Test PCB's discharge: each row
-    ``{what, thesis, ours, diff_pct}``."""
+@dataclass(frozen=True)
+class FactCheck:
+    """A fact the thesis's text states (``what``, its value ``thesis``) against the value of
+    an equation (``ours``, same unit), and ``diff_pct`` = ``100 (ours - thesis) / thesis`` [%]."""
+
+    what: str
+    thesis: float
+    ours: float
+    diff_pct: float
+
+
+def pcb_volume_checks() -> list[FactCheck]:
+    """Eqs. (6.3)-(6.4) against the facts the text states about Test PCB's discharge.
+
+    Returns
+    -------
+    list of FactCheck
+    """
     f = thesis_facts()["full_scale_silo"]
     rows = [
         (
@@ -146,4 +237,4 @@ def pcb_volume_checks() -> list[dict]:
             float(pcb_discharge_rate_m3_s(3.0 * 3600) * 3600),
         ),
     ]
-    return [{"what": w, "thesis": a, "ours": b, "diff_pct": 100 * (b - a) / a} for w, a, b in rows]
+    return [FactCheck(w, a, b, 100 * (b - a) / a) for w, a, b in rows]

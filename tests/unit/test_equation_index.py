@@ -30,7 +30,7 @@ def _resolve(name: str):
 
 def test_every_listed_function_exists():
     ix = index()
-    names = {n for kind in ("equations", "tables") for ns in ix[kind].values() for n in ns}
+    names = {n for table in (ix.equations, ix.tables) for ns in table.values() for n in ns}
     assert names and all(_resolve(n) is not None for n in names)
 
 
@@ -47,7 +47,7 @@ def test_every_equation_cited_in_a_docstring_is_listed():
             if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef)):
                 doc = ast.get_docstring(node) or ""
                 cited |= {e for m in EQ.finditer(doc) for e in _expand(m)}
-    assert cited and cited - set(ix["equations"]) == set()
+    assert cited and cited - set(ix.equations) == set()
 
 
 def test_one_notation_no_bare_parenthesised_equation_numbers():

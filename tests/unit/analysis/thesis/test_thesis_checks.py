@@ -68,22 +68,22 @@ def test_table_4_3_recomputed():
     ours, bound = recompute_table_4_3(load_table_4_2())
     assert len(printed) == 55
     rows = compare_cells(printed, ours)
-    off = {r["key"] for r in rows if not r["ok"]}
+    off = {r.key for r in rows if not r.ok}
     assert off == ROUNDING_4_3 | UNEXPLAINED_4_3
     for r in rows:
-        if r["key"] in ROUNDING_4_3:
-            assert abs(r["ours"] - r["thesis"]) <= bound[r["key"]] + 0.005
-        if r["key"] in UNEXPLAINED_4_3:
-            assert abs(r["ours"] - r["thesis"]) > bound[r["key"]] + 0.005
+        if r.key in ROUNDING_4_3:
+            assert abs(r.ours - r.thesis) <= bound[r.key] + 0.005
+        if r.key in UNEXPLAINED_4_3:
+            assert abs(r.ours - r.thesis) > bound[r.key] + 0.005
     # every average is within 2 % (level 4 ring 1 is one marker: 0.49 hr against 0.485)
-    assert all(r["ok"] for r in rows if r["key"][1] == "average")
+    assert all(r.ok for r in rows if r.key[1] == "average")
 
 
 def test_table_8_1_recomputed_from_table_3_3():
     printed = table_8_1_as_cells(load_table_8_1())
     assert len(printed) == 46
     rows = compare_cells(printed, recompute_table_8_1(load_table_3_3()))
-    assert {r["key"] for r in rows if not r["ok"]} == DOCUMENTED_8_1
+    assert {r.key for r in rows if not r.ok} == DOCUMENTED_8_1
     # level 6, r = 60 mm: 17.9 s is below every one of its 12 values (18-23 s), so it cannot be
     # their mean: an error in Table 8.1
     t = load_table_3_3()
@@ -93,7 +93,7 @@ def test_table_8_1_recomputed_from_table_3_3():
 
 def test_table_3_2_from_table_3_1():
     printed, ours = table_3_2_from_3_1()
-    off = {r["key"] for r in compare_cells(printed, ours) if not r["ok"]}
+    off = {r.key for r in compare_cells(printed, ours) if not r.ok}
     # the diameters agree; the thickness statistics do not (Table 3.1 has 4.0 and 2.1 mm)
     assert off == {"thickness_max", "thickness_min", "thickness_mean", "thickness_cov"}
     assert ours["thickness_max"] == pytest.approx(4.0e-3) and ours[
@@ -103,11 +103,11 @@ def test_table_3_2_from_table_3_1():
 
 def test_table_5_2_from_table_5_1():
     printed, ours = table_5_2_from_5_1()
-    rows = {r["key"]: r for r in compare_cells(printed, ours)}
+    rows = {r.key: r for r in compare_cells(printed, ours)}
     # coke: 15 / 6.0 = 2.5, printed 2.3 (an error); iron ore 0.28 / 0.13 = 2.15 rounds to 2.2
-    assert ours["Coke"] == pytest.approx(2.5) and not rows["Coke"]["ok"]
+    assert ours["Coke"] == pytest.approx(2.5) and not rows["Coke"].ok
     assert round(ours["Iron ore"], 1) == 2.2
-    assert all(r["ok"] for m, r in rows.items() if m not in ("Coke", "Iron ore"))
+    assert all(r.ok for m, r in rows.items() if m not in ("Coke", "Iron ore"))
 
 
 def test_pcb_polynomial_6_3_and_6_4():
@@ -119,11 +119,11 @@ def test_pcb_polynomial_6_3_and_6_4():
     t = 5000.0
     dq = (pcb_remaining_volume_m3(t + 1) - pcb_remaining_volume_m3(t - 1)) / 2
     assert -dq == pytest.approx(pcb_discharge_rate_m3_s(t), rel=1e-6)
-    checks = {r["what"][:20]: r for r in pcb_volume_checks()}
+    checks = {r.what[:20]: r for r in pcb_volume_checks()}
     # (6.3) at t = 0 is the silo's content pi 2.1^2 6.35 = 87.98 m^3 within 0.3 %
-    assert abs(checks["initial volume pi R^"]["diff_pct"]) < 0.3
+    assert abs(checks["initial volume pi R^"].diff_pct) < 0.3
     # but it leaves 15.5 m^3 at 3.5 hr where the text says 17.6 m^3: documented
-    assert checks["remaining at the end"]["ours"] == pytest.approx(15.55, abs=0.01)
+    assert checks["remaining at the end"].ours == pytest.approx(15.55, abs=0.01)
 
 
 def test_inverse_tables():
