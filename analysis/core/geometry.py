@@ -77,31 +77,169 @@ class Geometry(Protocol):
     @property
     def scale(self) -> float: ...
     def plan_area_m2(self, z_m: float | None = None) -> float:
-        """Cross-section of the silo at a height [m^2; planar m^2 per depth x depth]."""
+        """Cross-section of the silo at a height.
+
+        Parameters
+        ----------
+        z_m : the height [m] (None: the barrel's, above any hopper)
+
+        Returns
+        -------
+        float
+            the area [m^2] (planar: the width times the depth)
+        """
 
     def perimeter_m(self, z_m: float | None = None) -> float:
-        """Wall length around the cross-section at a height [m]."""
+        """Wall length around the cross-section at a height.
+
+        Parameters
+        ----------
+        z_m : the height [m] (None: the barrel's)
+
+        Returns
+        -------
+        float
+            the perimeter [m] (planar: the two side walls, twice the depth)
+        """
 
     def flux_weight(self, s_m) -> np.ndarray:
-        """``dA/ds``: the area of a strip of the section per unit offset [m or m x depth]."""
+        """``dA/ds``: the area of a strip of the section per unit offset.
+
+        Parameters
+        ----------
+        s_m : offsets from the outlet axis [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            [m] at each offset (planar: the depth; cylindrical: ``2 pi |s|`` times the
+            share of the cylinder)
+        """
 
     def tube_weight(self, s_m) -> np.ndarray:
-        """The metric factor of a stream tube's width: 1 (cartesian) or ``|s|`` (cylindrical)."""
+        """The metric factor of a stream tube's width.
+
+        Parameters
+        ----------
+        s_m : offsets from the outlet axis [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            1 (cartesian) or ``|s|`` [m] (cylindrical) at each offset
+        """
 
     def area_between(self, s_lo_m, s_hi_m) -> np.ndarray:
-        """Area of the section between two offsets [m^2 or m x depth]."""
+        """Area of the section between two offsets.
+
+        Parameters
+        ----------
+        s_lo_m, s_hi_m : the inner and outer offsets [m] (arrays broadcast)
+
+        Returns
+        -------
+        numpy.ndarray
+            the area [m^2] (planar: the offsets' difference times the depth)
+        """
 
     def outlet_offsets(self, share) -> np.ndarray:
-        """Offset enclosing ``share`` of a uniform outflow across the outlet [m]."""
+        """Offsets enclosing a share of a uniform outflow across the outlet.
+
+        Parameters
+        ----------
+        share : the share(s) of the outflow, from the axis outward [-]
+
+        Returns
+        -------
+        numpy.ndarray
+            the offsets [m]
+        """
 
     def contains(self, s_m, z_m) -> np.ndarray:
-        """Whether offsets and heights lie inside the silo's section (above the floor)."""
+        """Whether points lie inside the silo's section (above the floor, between the walls).
 
-    def enclosed_volume(self, z_m, left_m, right_m=None) -> float: ...
-    def displaced_volume(self, s_m, surface_z_m, initial_z_m: float) -> float: ...
-    def flux(self, s_m, w_m_per_s) -> float: ...
-    def cone_volume(self, depth_m, angle_deg: float): ...
-    def heap_volume(self, angle_deg: float) -> float: ...
+        Parameters
+        ----------
+        s_m, z_m : offsets from the outlet axis and heights [m] (arrays broadcast)
+
+        Returns
+        -------
+        numpy.ndarray of bool
+        """
+
+    def enclosed_volume(self, z_m, left_m, right_m=None) -> float:
+        """The volume a boundary encloses, Eq. (3.8).
+
+        Parameters
+        ----------
+        z_m : heights [m], increasing
+        left_m : the boundary's offset at each height [m]: the left branch (planar, signed) or the
+            radius (cylindrical)
+        right_m : the planar right branch [m] (None: symmetric about the axis)
+
+        Returns
+        -------
+        float
+            [m^3; planar m^2 times the depth]
+        """
+
+    def displaced_volume(self, s_m, surface_z_m, initial_z_m: float) -> float:
+        """The volume below an initial level and above a top-surface profile.
+
+        Parameters
+        ----------
+        s_m : the profile's offsets from the axis [m], increasing
+        surface_z_m : the surface's height at each [m]
+        initial_z_m : the level before discharge [m]
+
+        Returns
+        -------
+        float
+            [m^3; planar m^2 times the depth]
+        """
+
+    def flux(self, s_m, w_m_per_s) -> float:
+        """The volume flux of a downward-velocity profile across a level.
+
+        Parameters
+        ----------
+        s_m : offsets from the axis [m], increasing
+        w_m_per_s : the downward speed at each [m/s]
+
+        Returns
+        -------
+        float
+            [m^3/s; planar m^2/s times the depth]
+        """
+
+    def cone_volume(self, depth_m, angle_deg: float):
+        """The volume of a crater below the level: apex on the outlet axis, sides at an angle, clipped
+        by the walls (Eq. (5.1)).
+
+        Parameters
+        ----------
+        depth_m : the crater's depth(s) below the level [m]
+        angle_deg : the sides' angle from the horizontal [deg]
+
+        Returns
+        -------
+        float or numpy.ndarray
+            [m^3; planar m^2 times the depth], an array for an array of depths
+        """
+
+    def heap_volume(self, angle_deg: float) -> float:
+        """The solid below a surface rising at an angle from the outlet axis to the walls (the dead
+        zones left at the end of a discharge).
+
+        Parameters
+        ----------
+        angle_deg : the angle of repose [deg]
+
+        Returns
+        -------
+        float
+            [m^3; planar m^2 times the depth]
+        """
 
 
 @dataclass(frozen=True)
@@ -321,15 +459,34 @@ class HalfCylinderGeometry(AxisymmetricGeometry):
 
 
 def header_coordinates(header: dict) -> str:
-    """ "cartesian" for a planar ``# geometry`` header, "cylindrical" for the others, read off
-    the header's kind alone (hand-made tables may give no dimensions to build the object)."""
+    """The coordinates of a ``# geometry`` header, read off its kind alone (hand-made tables may
+    give no dimensions to build the object).
+
+    Parameters
+    ----------
+    header : the table's geometry header (:func:`silo_io.residence_table.geometry_dict`)
+
+    Returns
+    -------
+    str
+        "cartesian" for a planar header, "cylindrical" for the others
+    """
     return "cartesian" if header.get("kind") == "planar" else "cylindrical"
 
 
 def geometry_of(table) -> Geometry:
     """The geometry object of a residence-time table's ``# geometry`` header, built once per
     distinct header (the objects are immutable, so every method reading the same table, or a
-    table with the same header, shares one)."""
+    table with the same header, shares one).
+
+    Parameters
+    ----------
+    table : a :class:`~silo_io.residence_table.ResidenceTable`
+
+    Returns
+    -------
+    Geometry
+    """
     return _geometry_cached(json.dumps(table.geometry, sort_keys=True, default=float))
 
 
@@ -339,9 +496,22 @@ def _geometry_cached(header_json: str) -> Geometry:
 
 
 def geometry_from_header(header: dict):
-    """The geometry object described by a residence-time table's ``# geometry`` header
-    (:func:`silo_io.residence_table.geometry_dict`); a missing or non-numeric key is a
-    one-line ``ValueError`` naming it."""
+    """The geometry object a ``# geometry`` header describes.
+
+    Parameters
+    ----------
+    header : the table's geometry header (:func:`silo_io.residence_table.geometry_dict`):
+        ``kind`` and its dimensions [m]
+
+    Returns
+    -------
+    PlanarGeometry, AxisymmetricGeometry or HalfCylinderGeometry
+
+    Raises
+    ------
+    ValueError
+        one line naming a missing or non-numeric key
+    """
     if not isinstance(header, dict):
         raise ValueError(f"geometry header: expected an object, got {type(header).__name__}")
     kind = header.get("kind")

@@ -58,28 +58,70 @@ def check_usable(
 
 
 def branch_masks(table: ResidenceTable) -> dict[str, np.ndarray]:
-    """Row masks of the silo's branches: planar data give ``left`` (offsets <= 0) and ``right``
-    (offsets >= 0), the centre tracer in both; axisymmetric data one ``radial`` branch."""
+    """Row masks of the silo's branches.
+
+    Parameters
+    ----------
+    table : the markers
+
+    Returns
+    -------
+    dict of str to numpy.ndarray of bool
+        planar data: ``left`` (offsets <= 0) and ``right`` (offsets >= 0), the centre tracer in
+        both; axisymmetric data: one ``radial`` branch
+    """
     if header_coordinates(table.geometry) == "cartesian":
         return {"left": table.offset_m <= 0, "right": table.offset_m >= 0}
     return {"radial": np.ones(len(table), bool)}
 
 
 def distances(table: ResidenceTable) -> np.ndarray:
-    """Distance of each row's tracer from the outlet axis [m], rounded so equal ones group."""
+    """Distance of each row's tracer from the outlet axis, rounded (to 1 nm) so equal ones group.
+
+    Parameters
+    ----------
+    table : the markers
+
+    Returns
+    -------
+    numpy.ndarray
+        [m]
+    """
     return np.round(np.abs(table.offset_m), 9)
 
 
 def level_heights(table: ResidenceTable) -> tuple[np.ndarray, np.ndarray]:
-    """(levels, their heights z [m]) in ascending order."""
+    """The table's levels and their heights, in ascending order.
+
+    Parameters
+    ----------
+    table : the markers
+
+    Returns
+    -------
+    levels : numpy.ndarray of int
+    z_m : numpy.ndarray
+        each level's height [m]
+    """
     levels = np.unique(table.level)
     return levels, np.array([table.z_m[table.level == lv][0] for lv in levels])
 
 
 def on_heights(values, z_from_m, z_to_m) -> np.ndarray:
-    """``values`` given at heights ``z_from_m`` [m], taken at the heights ``z_to_m`` [m] that
-    match one of them exactly (to 1 nm); NaN at the others (a pooled result on one run's
-    levels: a run may lack a level the others have)."""
+    """Values given at some heights, taken at others that match one of them exactly (to 1 nm): a
+    pooled result on one run's levels (a run may lack a level the others have).
+
+    Parameters
+    ----------
+    values : the values at ``z_from_m``
+    z_from_m : their heights [m]
+    z_to_m : the heights wanted [m]
+
+    Returns
+    -------
+    numpy.ndarray
+        the values at ``z_to_m``, NaN where no height matches
+    """
     zf, v = np.asarray(z_from_m, float), np.asarray(values, float)
     out = np.full(len(np.atleast_1d(z_to_m)), np.nan)
     for k, zi in enumerate(np.atleast_1d(np.asarray(z_to_m, float))):
@@ -89,6 +131,16 @@ def on_heights(values, z_from_m, z_to_m) -> np.ndarray:
 
 
 def times_or_total(table: ResidenceTable, total_time_s: float) -> np.ndarray:
-    """Residence times [s] with never-left tracers (blank, NaN) counted as having stayed to the
-    end of the discharge, ``total_time_s``."""
+    """Residence times with never-left tracers counted as having stayed to the end.
+
+    Parameters
+    ----------
+    table : the markers (blank, NaN: never left)
+    total_time_s : the end of the discharge [s]
+
+    Returns
+    -------
+    numpy.ndarray
+        [s]
+    """
     return np.where(np.isfinite(table.residence_s), table.residence_s, total_time_s)

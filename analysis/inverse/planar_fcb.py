@@ -32,7 +32,21 @@ from analysis.models.engineering_model import Crater
 def planar_flow_volume(
     geometry, left: PathFit, right: PathFit, H: float, crater_depth: float, repose_deg: float
 ) -> float:
-    """Area [m^2 x depth] inside the two branches (module docstring), crater included."""
+    """The area inside the two branches of a planar FCB (module docstring), crater included.
+
+    Parameters
+    ----------
+    geometry : a planar geometry
+    left, right : the two branches' fitted paths (:class:`~analysis.inverse.single_path.PathFit`)
+    H : the initial surface's height [m]
+    crater_depth : the crater apex's depth below it [m]
+    repose_deg : the crater's angle [deg]
+
+    Returns
+    -------
+    float
+        [m^2 x depth]
+    """
     t = math.tan(math.radians(repose_deg))
     lo, hi = geometry.wall_offsets_m
     rims = {"left": -min(crater_depth / t, abs(lo)), "right": min(crater_depth / t, hi)}
@@ -79,9 +93,34 @@ def planar_fcb_at_time(
     fractions=None,
     discharge=None,
 ) -> PlanarFCB:
-    """The planar FCB at one time by the thesis's method (module docstring). ``discharge``
-    (a :class:`~analysis.models.engineering_model.Discharge`): a varying rate, the path times then
-    taken by Eq. (7.21); ``None``: a constant rate."""
+    """The planar FCB at one time by the thesis's method (module docstring).
+
+    Parameters
+    ----------
+    geometry : a planar geometry
+    field : the residence-time field (:class:`~analysis.inverse.residence_field.ResidenceField`)
+    z_nodes_m : the path's levels, descending [m]
+    q_exit : the volume discharged by then [m^2 x depth]
+    q_cone : the crater's volume then [m^2 x depth]
+    dilation : psi [-]
+    fill_height_m : the initial surface's height [m]
+    repose_deg : the crater's angle [deg]
+    fractions : the trial starts, as shares of the axis-to-wall distance on each side [-]
+        (default: 0.1 to 0.9, seven of them; the volume balance's root is bracketed between two)
+    discharge : a :class:`~analysis.models.engineering_model.Discharge` of varying rate, the
+        path times then taken by Eq. (7.21); ``None``: a constant rate
+
+    Returns
+    -------
+    PlanarFCB
+        both branches' paths, the share of the axis-to-wall distance they start at and the
+        volume balance's residual
+
+    Raises
+    ------
+    InverseError
+        when no start balances the volumes
+    """
     fractions = np.linspace(0.1, 0.9, 7) if fractions is None else fractions
     lo, hi = geometry.wall_offsets_m
     h_c = float(Crater(geometry, repose_deg, fill_height_m).depth(q_cone))

@@ -56,8 +56,19 @@ class ResidenceField:
     def from_table(
         cls, table: ResidenceTable, total_time_s: float, signed: bool | None = None, **kw
     ) -> ResidenceField:
-        """Pool a residence-time table on its grid (offsets rounded to 0.1 mm). ``signed``:
-        keep the sign of the offsets (default: for planar data)."""
+        """Pool a residence-time table on its grid (offsets rounded to 0.1 mm).
+
+        Parameters
+        ----------
+        table : the markers
+        total_time_s : the whole discharge [s]: a marker that never left counts as this
+        signed : keep the sign of the offsets (default: for planar data)
+        **kw : the field's ``mode`` and ``jump_fraction``
+
+        Returns
+        -------
+        ResidenceField
+        """
         if signed is None:
             signed = header_coordinates(table.geometry) == "cartesian"
         s = np.round(table.offset_m if signed else np.abs(table.offset_m), 4)
@@ -73,28 +84,71 @@ class ResidenceField:
 
     @classmethod
     def from_grid(cls, z_m, s_m, T_s, total_time_s: float, **kw) -> ResidenceField:
-        """From a grid such as Table 8.1 (NaN cells = no marker left: the discharge time)."""
+        """From a grid such as Table 8.1.
+
+        Parameters
+        ----------
+        z_m : (K,) level heights [m], ascending
+        s_m : (S,) offsets from the axis [m]
+        T_s : (K, S) mean residence times [s]; NaN: no marker left (the discharge time)
+        total_time_s : the whole discharge [s]
+        **kw : the field's ``mode`` and ``jump_fraction``
+
+        Returns
+        -------
+        ResidenceField
+        """
         T = np.where(np.isfinite(T_s), T_s, total_time_s)
         return cls(np.asarray(z_m, float), np.asarray(s_m, float), T, float(total_time_s), **kw)
 
     def with_mode(self, mode: str) -> ResidenceField:
+        """The same field interpolated another way.
+
+        Parameters
+        ----------
+        mode : ``"bilinear"`` or ``"jump"``
+
+        Returns
+        -------
+        ResidenceField
+        """
         return ResidenceField(
             self.z_m, self.s_m, self.T_s, self.total_time_s, mode, self.jump_fraction
         )
 
     def steady_equivalent(self, discharge, rate_ref: float) -> ResidenceField:
-        """The field in equivalent steady time: each time ``T`` mapped to ``V(T) / rate_ref``,
-        ``V`` the volume ``discharge`` (:class:`~analysis.models.engineering_model.Discharge`) had
-        discharged by ``T``. In a kinematic flow that scales with the rate this is the time the
-        marker would have taken at the constant rate ``rate_ref`` [m^3/s; planar m^2/s] (the
-        device of Eq. (7.21)), so steady methods apply to a varying-rate experiment."""
+        """The field in equivalent steady time: each time ``T`` mapped to ``V(T) / rate_ref``, ``V``
+        the volume ``discharge`` had discharged by ``T``. In a kinematic flow that scales with the
+        rate this is the time the marker would have taken at the constant rate ``rate_ref`` (the
+        device of Eq. (7.21)), so steady methods apply to a varying-rate experiment.
+
+        Parameters
+        ----------
+        discharge : the experiment's :class:`~analysis.models.engineering_model.Discharge`
+        rate_ref : the constant rate [m^3/s; planar m^2/s]
+
+        Returns
+        -------
+        ResidenceField
+        """
         V = np.asarray(discharge.volume_at(np.nan_to_num(self.T_s, nan=0.0)), float)
         T = np.where(np.isfinite(self.T_s), V / rate_ref, np.nan)
         total = float(discharge.volume_at(self.total_time_s)) / rate_ref
         return ResidenceField(self.z_m, self.s_m, T, total, self.mode, self.jump_fraction)
 
     def level_profile(self, k: int, s) -> np.ndarray:
-        """Times at level ``k`` (index) and offsets ``s`` [m], by the field's mode."""
+        """Times along one level, by the field's mode.
+
+        Parameters
+        ----------
+        k : the level's index
+        s : offsets [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            [s]
+        """
         if self.mode not in ("bilinear", "jump"):
             raise ValueError(f"mode: expected bilinear or jump, got {self.mode!r}")
         return np.interp(np.asarray(s, float), *self._profile(k))
@@ -161,8 +215,18 @@ class ResidenceField:
         return out.reshape(s.shape)
 
     def at_levels_z(self, s, z) -> np.ndarray:
-        """Times at nodes ``(s[i], z[i])``; nodes on a marker level use that level's profile
-        directly (the common case of a path's nodes)."""
+        """Times at nodes ``(s[i], z[i])``; nodes on a marker level use that level's profile directly
+        (the common case of a path's nodes).
+
+        Parameters
+        ----------
+        s, z : the nodes' offsets and heights [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            [s]
+        """
         s, z = np.asarray(s, float), np.asarray(z, float)
         hit = np.abs(z[:, None] - self.z_m[None, :]) <= 1e-9
         on = hit.any(axis=1)
@@ -174,6 +238,16 @@ class ResidenceField:
         return out
 
     def at_levels(self, s_by_level: np.ndarray) -> np.ndarray:
-        """Times at the levels themselves: ``s_by_level[k]`` offsets at level ``k`` (fast path
-        of :meth:`__call__` for nodes on the marker levels)."""
+        """Times at the levels themselves (fast path of :meth:`__call__` for nodes on the marker
+        levels).
+
+        Parameters
+        ----------
+        s_by_level : (K, n) offsets at each level [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            (K, n) [s]
+        """
         return np.array([np.interp(x, *self._profile(k)) for k, x in enumerate(s_by_level)])

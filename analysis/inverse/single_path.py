@@ -68,8 +68,19 @@ class InverseError(RuntimeError):
 
 
 def segment_times(geometry, v_z0: float, r: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """Times [s] on the segments of a path through nodes ``(r[k], z[k])`` (``z`` descending,
-    the last node the outlet), started at downward speed ``v_z0`` [m/s]."""
+    """Times on the segments of a path.
+
+    Parameters
+    ----------
+    geometry : the silo
+    v_z0 : the downward speed at the first node [m/s]
+    r, z : the nodes' offsets and heights [m], ``z`` descending, the last node the outlet
+
+    Returns
+    -------
+    numpy.ndarray
+        (n - 1,) [s]
+    """
     r, z = np.asarray(r, float), np.asarray(z, float)
     dz = z[:-1] - z[1:]
     m = (r[:-1] - r[1:]) / dz
@@ -82,7 +93,19 @@ def segment_times(geometry, v_z0: float, r: np.ndarray, z: np.ndarray) -> np.nda
 
 
 def node_speeds(geometry, v_z0: float, r, z) -> np.ndarray:
-    """Downward speed [m/s] at the start of each segment (node 0 .. n-1)."""
+    """The downward speed at the start of each segment of a path.
+
+    Parameters
+    ----------
+    geometry : the silo
+    v_z0 : the downward speed at the first node [m/s]
+    r, z : the nodes' offsets and heights [m], ``z`` descending
+
+    Returns
+    -------
+    numpy.ndarray
+        (n - 1,) [m/s]
+    """
     r, z = np.asarray(r, float), np.asarray(z, float)
     m = (r[:-1] - r[1:]) / (z[:-1] - z[1:])
     grow = np.sqrt((1 + m[:-1] ** 2) / (1 + m[1:] ** 2))
@@ -147,8 +170,23 @@ def path_times(
     discharge: Discharge | None,
     to_outlet: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(computed, measured) moving times of a path (see :func:`fit_path`): with ``to_outlet``
-    from node 0 to each node; else from each node to the last one."""
+    """The computed and measured moving times of a path (see :func:`fit_path`).
+
+    Parameters
+    ----------
+    geometry : the silo
+    field : the residence-time field
+    v_z0 : the downward speed at the first node [m/s]
+    r, z : the nodes' offsets and heights [m], ``z`` descending
+    T_s : the time the marker stood still before moving, Eq. (7.15) [s]
+    discharge : a varying rate (Eq. (7.21)); None: constant
+    to_outlet : times from node 0 to each node; else from each node to the last one
+
+    Returns
+    -------
+    computed, measured : numpy.ndarray
+        [s]
+    """
     dt = segment_times(geometry, v_z0, r, z)
     meas = _measured(field, r, z, T_s, discharge, to_outlet)  # node 0 -> node j
     if to_outlet:
@@ -173,15 +211,35 @@ def fit_path(
 
     ``to_outlet=True`` (default) ends the path at the outlet ``(0, 0)``, so the totals are the
     full residence times and the problem is determined (n residuals, n unknowns).
-    ``to_outlet=False`` is the thesis's own form Eq. (8.7): the path ends at the lowest marker level
-    with its radius there free, and the residuals are the times from each node to that last
-    node. That leaves one unknown more than residuals: least squares returns the solution
+    ``to_outlet=False`` is the thesis's own form Eq. (8.7): the path ends at the lowest marker
+    level with its radius there free, and the residuals are the times from each node to that
+    last node. That leaves one unknown more than residuals: least squares returns the solution
     nearest its start, as the thesis's GRG did, so the result depends on the starting point.
-    ``x0``: starting ``[v_z0, r_1 .. r_n]`` (default: 20 mm/s Eq. (8.10) and the semi-infinite path
-    ``r = r_0 sqrt(z / z_0)`` Eq. (8.9)); unless that start fits the times exactly, the start
-    scaled by each of :data:`START_FACTORS` is tried too and the lowest F kept (a multi-start:
-    F has several minima; ``multi_start=False``: the one start, for a continuation from a
-    neighbouring path's solution). Raises :class:`InverseError` on failure."""
+
+    Parameters
+    ----------
+    geometry : the silo
+    field : the residence-time field
+    r0_m : the start's offset [m]
+    z_nodes_m : the levels, descending [m]
+    T_s : the time the marker stood still, Eq. (7.15) [s]
+    x0 : the start ``[v_z0 [m/s], r_1 .. r_n [m]]`` (default: 20 mm/s Eq. (8.10) and the
+        semi-infinite path ``r = r_0 sqrt(z / z_0)`` Eq. (8.9)); unless that start fits the
+        times exactly, the start scaled by each of :data:`START_FACTORS` is tried too and the
+        lowest F kept (F has several minima)
+    discharge : a varying rate (Eq. (7.21)); None: constant
+    to_outlet : end at the outlet (above)
+    multi_start : False: the one start, for a continuation from a neighbouring path's solution
+
+    Returns
+    -------
+    PathFit
+
+    Raises
+    ------
+    InverseError
+        when no start converges
+    """
     z = np.asarray(z_nodes_m, float)
     if to_outlet:
         z = np.concatenate([z, [0.0]])
@@ -234,9 +292,23 @@ def fit_path(
 
 
 def flow_volume(geometry, r, z, H: float, crater_depth: float, repose_deg: float) -> float:
-    """Volume [m^3] inside the FCB path (nodes ``r``, ``z`` descending to the outlet), closed
-    above ``z_0`` by a straight line to the crater's rim, up to the initial surface ``H``
-    (axisymmetric geometries; see the module docstring). The crater itself is included."""
+    """The volume inside the FCB path, closed above ``z_0`` by a straight line to the crater's
+    rim, up to the initial surface (axisymmetric geometries; see the module docstring). The
+    crater itself is included.
+
+    Parameters
+    ----------
+    geometry : an axisymmetric geometry
+    r, z : the path's nodes [m], ``z`` descending to the outlet
+    H : the initial surface's height [m]
+    crater_depth : the crater apex's depth below it [m]
+    repose_deg : the crater's angle [deg]
+
+    Returns
+    -------
+    float
+        [m^3]
+    """
     t = math.tan(math.radians(repose_deg))
     R = geometry.radius_m
     r_rim = min(crater_depth / t, R)
@@ -276,10 +348,28 @@ def fcb_at_time(
     constrained: bool = True,
     to_outlet: bool = True,
 ) -> FCBAtTime:
-    """Eqs. (7.16)-(7.17) at one time: the trial scan over ``r0_trials_m`` and one constrained solve.
+    """Eqs. (7.16)-(7.17) at one time: the trial scan over ``r0_trials_m`` and one constrained
+    solve.
 
-    ``q_exit_m3``: volume discharged by then; ``q_cone_m3``: the crater's volume (measured);
-    ``dilation``: psi."""
+    Parameters
+    ----------
+    geometry : an axisymmetric geometry
+    field : the residence-time field
+    z_nodes_m : the path's levels, descending [m]
+    r0_trials_m : the start offsets tried [m]
+    q_exit_m3 : the volume discharged by then [m^3]
+    q_cone_m3 : the crater's (measured) volume [m^3]
+    dilation : psi [-]
+    fill_height_m : the initial surface's height [m]
+    repose_deg : the crater's angle [deg]
+    discharge : a varying rate (Eq. (7.21)); None: constant
+    constrained : solve for the start that balances the volumes (else the scan alone)
+    to_outlet : the paths end at the outlet (:func:`fit_path`)
+
+    Returns
+    -------
+    FCBAtTime
+    """
     crater = Crater(geometry, repose_deg, fill_height_m)
     h_c = float(crater.depth(q_cone_m3))
 
@@ -342,8 +432,25 @@ def velocity_profile(
     discharge: Discharge | None = None,
     to_outlet: bool = True,
 ) -> tuple[np.ndarray, list[PathFit]]:
-    """The downward speed [m/s] at the level ``z_nodes_m[0]`` at radii ``r0_m``: each radius's
-    fitted ``v_z0`` Eqs. (8.21)-(8.24), with the stationary times ``T_s_s`` [s] Eq. (8.23)."""
+    """The downward speed at the level ``z_nodes_m[0]``: each radius's fitted ``v_z0``
+    Eqs. (8.21)-(8.24).
+
+    Parameters
+    ----------
+    geometry : the silo
+    field : the residence-time field
+    z_nodes_m : the levels, descending [m]
+    r0_m : the radii [m]
+    T_s_s : the stationary times at each radius, Eq. (8.23) [s] (None: 0)
+    discharge : a varying rate (Eq. (7.21)); None: constant
+    to_outlet : the paths end at the outlet (:func:`fit_path`)
+
+    Returns
+    -------
+    speeds : numpy.ndarray
+        [m/s] at each radius
+    fits : list of PathFit
+    """
     T_s = np.zeros(len(r0_m)) if T_s_s is None else np.asarray(T_s_s, float)
     fits = [
         fit_path(
@@ -361,9 +468,21 @@ def velocity_profile(
 
 
 def influx(geometry, r_m, v_m_s) -> float:
-    """Eq. (7.18), Eq. (8.25): ``int_0^r pi r v dr`` for the half cylinder (``2 pi r`` for a full one;
-    planar: ``int v ds``) by the trapezoid rule from the axis (the first point's speed held to
-    r = 0) [m^3/s]."""
+    """Eq. (7.18), Eq. (8.25): the flux through a level inside a radius, by the trapezoid rule
+    from the axis (the first point's speed held to r = 0).
+
+    Parameters
+    ----------
+    geometry : the silo (half cylinder: ``int_0^r pi r v dr``; full: ``2 pi r``; planar:
+        ``int v ds``)
+    r_m : radii [m], increasing
+    v_m_s : the downward speed at each [m/s]
+
+    Returns
+    -------
+    float
+        [m^3/s]
+    """
     r = np.concatenate([[0.0], np.asarray(r_m, float)])
     v = np.concatenate([[v_m_s[0]], np.asarray(v_m_s, float)])
     return float(trapezoid(geometry.flux_weight(r) * v, r))
@@ -396,7 +515,18 @@ class FullyDeveloped:
 
 
 def fully_developed_check(q_influx_m3_s: float, dilation: float, q_exit_m3_s: float) -> InfluxCheck:
-    """Eqs. (7.19)-(7.20): ``q_1 = (1 - psi) q`` and ``|q_1 - q_exit| / q_exit``."""
+    """Eqs. (7.19)-(7.20): ``q_1 = (1 - psi) q`` and ``|q_1 - q_exit| / q_exit``.
+
+    Parameters
+    ----------
+    q_influx_m3_s : the influx through the level, Eq. (7.18) [m^3/s]
+    dilation : psi [-]
+    q_exit_m3_s : the discharge rate [m^3/s]
+
+    Returns
+    -------
+    InfluxCheck
+    """
     q1 = (1 - dilation) * q_influx_m3_s
     return InfluxCheck(q_influx_m3_s, q1, abs(q1 - q_exit_m3_s) / q_exit_m3_s)
 
@@ -405,9 +535,20 @@ def fully_developed_fcb(
     influx_by_time: dict, dilation: float, q_exit_m3_s: float, eps_q: float = 0.05
 ) -> FullyDeveloped:
     """Eq. (7.20): the first time whose influx through the chosen level, converted to the packed
-    state, is within ``eps_q`` of ``q_exit`` (:class:`FullyDeveloped`). ``influx_by_time``:
-    ``{T': q [m^3/s]}`` Eq. (7.18) inside that time's FCB. The thesis does not state its
-    ``eps_q``; 5 % is taken here (its 20 s check gave 3.4 %)."""
+    state, is within ``eps_q`` of ``q_exit``. The thesis does not state its ``eps_q``; 5 % is
+    taken here (its 20 s check gave 3.4 %).
+
+    Parameters
+    ----------
+    influx_by_time : time [s] -> the influx inside that time's FCB, Eq. (7.18) [m^3/s]
+    dilation : psi [-]
+    q_exit_m3_s : the discharge rate [m^3/s]
+    eps_q : the relative tolerance [-]
+
+    Returns
+    -------
+    FullyDeveloped
+    """
     checks = {
         t: fully_developed_check(q, dilation, q_exit_m3_s)
         for t, q in sorted(influx_by_time.items())

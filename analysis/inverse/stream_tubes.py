@@ -103,17 +103,26 @@ class StreamTubeFit:
         return {"left": self.streamlines_m[:, 0], "right": self.streamlines_m[:, -1]}
 
     def edge_interval(self, level: float = 0.9) -> FcbInterval:
-        """A ``level`` interval on the fan's edges (:attr:`fcb_m`), linearised at the fit.
+        """An interval on the fan's edges (:attr:`fcb_m`), linearised at the fit.
 
         The parameters' covariance is ``s^2 (J^T J)^+`` with ``J`` the fit's Jacobian and
         ``s^2 = sum(r^2) / (m - n)`` the residual scatter (relative time residuals and the
-        smoothing penalties, ``m`` of them, ``n`` parameters); an edge's variance is
-        ``g^T C g`` with ``g`` its gradient in the parameters (planar: the left edge is a
-        parameter, the right one the left edge plus the tubes' widths ``exp(x)``;
-        axisymmetric: ``r = sqrt(sum exp(x))``), and the interval is the edge +- Student's
-        ``t`` quantile x its standard deviation, clipped to the walls. It is the cheap
-        alternative to a bootstrap over markers (a refit per resample: 0.9 s each); the
-        scorecard measures whether it holds the truth as often as it says.
+        smoothing penalties, ``m`` of them, ``n`` parameters); an edge's variance is ``g^T C g``
+        with ``g`` its gradient in the parameters (planar: the left edge is a parameter, the right
+        one the left edge plus the tubes' widths ``exp(x)``; axisymmetric: ``r = sqrt(sum exp(x))``),
+        and the interval is the edge +- Student's ``t`` quantile x its standard deviation, clipped
+        to the walls. It is the cheap alternative to a bootstrap over markers (a refit per
+        resample: 0.9 s each); the scorecard measures whether it holds the truth as often as it
+        says.
+
+        Parameters
+        ----------
+        level : the interval's nominal coverage [-]
+
+        Returns
+        -------
+        FcbInterval
+            distances from the axis [m] at the fan's levels
         """
         res = self.result
         K = len(self.z_m)
@@ -152,7 +161,20 @@ def _outlet_lines(geometry, psi_frac: np.ndarray) -> np.ndarray:
 
 
 def tube_volumes(geometry, z: np.ndarray, lines: np.ndarray, psi_frac: np.ndarray) -> np.ndarray:
-    """Volumes (K, J) of the tubes below each level (module docstring)."""
+    """The volumes of the tubes below each level (module docstring).
+
+    Parameters
+    ----------
+    geometry : the silo
+    z : (K,) level heights [m]
+    lines : (K, J + 1) the streamlines' offsets at each level [m]
+    psi_frac : (J + 1,) the streamlines' cumulative shares of the flux [-]
+
+    Returns
+    -------
+    numpy.ndarray
+        (K, J) [m^3; planar m^2 x depth]
+    """
     A = _areas(geometry, lines)
     A0 = _areas(geometry, _outlet_lines(geometry, psi_frac)[None, :])[0]
     if geometry.coordinates == "cartesian":
@@ -202,9 +224,21 @@ def _initial_lines(geometry, z, psi_frac, B0: float, flux_share: float) -> np.nd
 
 
 def centre_line_B0(geometry, field: ResidenceField, rate: float) -> float:
-    """A starting kinematic constant from the field's times above the outlet, by the
-    semi-infinite centre-line relations (median over the levels): axisymmetric
-    ``B = T q / (2 pi f z^2)``, planar ``B = (3 T Q / (2 z^1.5))^2 / (4 pi)``."""
+    """A starting kinematic constant from the field's times above the outlet, by the semi-infinite
+    centre-line relations (median over the levels): axisymmetric ``B = T q / (2 pi f z^2)``,
+    planar ``B = (3 T Q / (2 z^1.5))^2 / (4 pi)``.
+
+    Parameters
+    ----------
+    geometry : the silo
+    field : the residence-time field
+    rate : the geometry's discharge rate [m^3/s; planar m^2/s]
+
+    Returns
+    -------
+    float
+        B [m]
+    """
     T0 = np.array([field.level_profile(k, [0.0])[0] for k in range(len(field.z_m))])
     z = field.z_m
     if geometry.coordinates == "cartesian":
@@ -226,7 +260,7 @@ def fit_stream_tubes(
     smoothing: float = 0.3,
     max_nfev: int = 2000,
 ) -> StreamTubeFit:
-    """Fit a fan of ``n_tubes`` equal-flux stream tubes to a residence-time field.
+    """Fit a fan of equal-flux stream tubes to a residence-time field.
 
     Parameters
     ----------
@@ -234,14 +268,19 @@ def fit_stream_tubes(
     field : the residence-time field on the marker levels (:class:`ResidenceField`)
     flux_total : the fan's total flux [m^3/s; planar m^2/s per depth]: ``q_exit / (1 - psi)``
         for real data; a share of the rate when the fan leaves the outermost flow out
-    B0_m : kinematic constant for the starting fan (default: :func:`centre_line_B0`; the fit
-        is sensitive to its start in the fan's outermost tubes, whose lateral spread the times
-        determine only weakly)
-    flux_share : the share of the flow the fan holds, used only to shape the starting fan
+    n_tubes : the tubes in the fan
+    B0_m : kinematic constant for the starting fan [m] (default: :func:`centre_line_B0`; the
+        fit is sensitive to its start in the fan's outermost tubes, whose lateral spread the
+        times determine only weakly)
+    flux_share : the share of the flow the fan holds, used only to shape the starting fan [-]
     stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still Eq. (7.15)
     smoothing : weight of the streamlines' curvature penalty (0: none)
     max_nfev : evaluation budget; a fit that runs out of it is returned with ``converged``
         False (noisy synthetic data can leave a flat valley the optimiser crawls along)
+
+    Returns
+    -------
+    StreamTubeFit
     """
     z = np.asarray(field.z_m, float)
     J = int(n_tubes)

@@ -47,7 +47,20 @@ class CovPeakResult:
 
 
 def band_from_peak(r: np.ndarray, c: np.ndarray, spacing: float) -> tuple[float, float, float]:
-    """(band centre, peak distance, band half width) from distances ``r`` and CoVs ``c``."""
+    """The FCB band around a level's CoV peak.
+
+    Parameters
+    ----------
+    r : the rings' distances from the outlet axis [m], increasing
+    c : the CoV of the residence times at each [%] (NaN: fewer than two markers)
+    spacing : the ring spacing [m]
+
+    Returns
+    -------
+    tuple of float
+        (band centre, the peak ring's distance, band half width) [m]: the centre weighted
+        toward the neighbouring ring with the larger CoV
+    """
     p = int(np.nanargmax(c))
     c_in = c[p - 1] if p > 0 and np.isfinite(c[p - 1]) else 0.0
     c_out = c[p + 1] if p + 1 < len(c) and np.isfinite(c[p + 1]) else 0.0
@@ -59,7 +72,18 @@ def band_from_peak(r: np.ndarray, c: np.ndarray, spacing: float) -> tuple[float,
 
 
 def cov_peak(table: ResidenceTable) -> CovPeakResult:
-    """The CoV-peak FCB of a residence-time table pooled over its tests (any geometry)."""
+    """The CoV-peak FCB of a residence-time table pooled over its tests (any geometry).
+
+    Parameters
+    ----------
+    table : residence times [s] and offsets from the outlet axis [m]; two or more markers a
+        ring give a CoV
+
+    Returns
+    -------
+    CovPeakResult
+        per branch, the band's centre (the FCB), ends and peak ring [m] at each level
+    """
     check_usable(table, "CoV peak")
     levels, z = level_heights(table)
     out = CovPeakResult(z_m=z)

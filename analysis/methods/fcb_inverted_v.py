@@ -64,7 +64,23 @@ def _line(z, t):
 def classify(
     z: np.ndarray, t: np.ndarray, centre: np.ndarray, outer: np.ndarray, max_rounds: int = 50
 ) -> tuple[np.ndarray, tuple, tuple]:
-    """Two-line classification of (z, t) points; returns (core mask, core line, feed line)."""
+    """Two-line classification of (z, t) points into the core and the feed.
+
+    Parameters
+    ----------
+    z : heights [m]
+    t : residence times [s]
+    centre, outer : masks of the points that start the core and the feed lines (the centre
+        one always stays in the core)
+    max_rounds : reassignments before giving up on a fixed point
+
+    Returns
+    -------
+    core : numpy.ndarray of bool
+        the points nearer the core line
+    core_line, feed_line : tuple of float
+        (intercept [s], slope [s/m]) of each line's least-squares fit
+    """
     core_line = _line(z[centre], t[centre])
     feed_line = _line(z[outer], t[outer])
     core = None
@@ -82,7 +98,19 @@ def classify(
 
 
 def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
-    """The inverted-V FCB of a residence-time table (tests pooled; any geometry)."""
+    """The inverted-V FCB of a residence-time table (tests pooled; any geometry).
+
+    Parameters
+    ----------
+    table : residence times [s] and offsets from the outlet axis [m]
+    total_time_s : the whole discharge [s]; a marker that never left counts as leaving then
+
+    Returns
+    -------
+    InvertedVResult
+        per branch and level, the last core ring and the first feed ring (the bracket) and
+        their midpoint, the FCB [m]
+    """
     # two lines need a centre and an outer group
     check_usable(table, "inverted V", total_time_s, min_distances=2)
     t = times_or_total(table, total_time_s)

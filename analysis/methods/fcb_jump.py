@@ -59,9 +59,14 @@ def jump_rule(
 
     Parameters
     ----------
-    table : residence times, offsets from the outlet axis [m]
+    table : residence times [s], offsets from the outlet axis [m]
     total_time_s : total discharge time [s]; never-left tracers count as this
-    fraction : jump threshold as a fraction of ``total_time_s`` (thesis: 1/3)
+    fraction : jump threshold as a fraction of ``total_time_s`` (thesis: 1/3) [-]
+
+    Returns
+    -------
+    JumpRuleResult
+        per branch and level, the rings either side of the jump and their midpoint, the FCB [m]
     """
     check_usable(table, "jump rule", total_time_s)
     levels, z = level_heights(table)

@@ -47,7 +47,18 @@ class FcbInterval:
 
 
 def fcb_interval(result) -> FcbInterval | None:
-    """The interval a method's result states (module docstring), or None if it states none."""
+    """The interval a method's result states (module docstring).
+
+    Parameters
+    ----------
+    result : an FCB method's result (bracketing rings: ``inner_m``/``outer_m``; a CoV band:
+        ``band_lo_m``/``band_hi_m``)
+
+    Returns
+    -------
+    FcbInterval or None
+        distances from the axis [m]; None if the result states no interval
+    """
     if hasattr(result, "inner_m") and hasattr(result, "outer_m"):
         lo, hi, how = result.inner_m, result.outer_m, "bracketing rings"
     elif hasattr(result, "band_lo_m") and hasattr(result, "band_hi_m"):
@@ -125,18 +136,26 @@ def bootstrap_interval(
     """A percentile bootstrap interval over markers for an FCB method (issue 14 item 2).
 
     The markers of each level and side of the axis (all tests pooled in the table) are
-    resampled with replacement, as many as the stratum has, the method is run on each resample, and the interval is the
-    ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles of the resampled FCB distances per
-    level and branch (NaN where fewer than half the resamples give an answer). It carries both
-    the scatter of the times (the lines of the inverted V, the CoVs) and the ring resolution
-    (a resample that drops a ring moves the boundary to the next one).
+    resampled with replacement, as many as the stratum has, the method is run on each resample,
+    and the interval is the ``(1 - level) / 2`` and ``(1 + level) / 2`` quantiles of the
+    resampled FCB distances per level and branch (NaN where fewer than half the resamples give
+    an answer). It carries both the scatter of the times (the lines of the inverted V, the
+    CoVs) and the ring resolution (a resample that drops a ring moves the boundary to the next
+    one).
 
     Parameters
     ----------
     method : callable of a :class:`~silo_io.residence_table.ResidenceTable` returning a result
         with ``z_m`` and ``fcb_m`` (e.g. ``lambda t: inverted_v(t, T)``)
     table : the markers
-    n_boot, level, seed : resamples, nominal coverage [-], random seed (deterministic)
+    n_boot : resamples
+    level : nominal coverage [-]
+    seed : random seed (deterministic)
+
+    Returns
+    -------
+    FcbInterval
+        distances from the axis [m] at the method's level heights
     """
     rng = np.random.default_rng(seed)
     # strata: each level's left markers, axis markers and right markers, so a resample keeps
@@ -176,8 +195,18 @@ def bootstrap_interval(
 
 
 def on_levels(interval: FcbInterval, z_m) -> FcbInterval:
-    """The interval at the heights ``z_m`` [m] (NaN at a height it does not have): a pooled
-    method's interval on one run's levels."""
+    """The interval at other heights: a pooled method's interval on one run's levels.
+
+    Parameters
+    ----------
+    interval : the interval
+    z_m : the heights wanted [m]
+
+    Returns
+    -------
+    FcbInterval
+        at ``z_m`` (NaN at a height the interval does not have)
+    """
     z = np.asarray(z_m, float)
 
     def pick(v):

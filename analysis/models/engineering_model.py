@@ -77,7 +77,17 @@ class Discharge:
         return float(self._grid[1][-1])
 
     def time_of(self, volume) -> np.ndarray:
-        """Time [s] at which ``volume`` had left (``inf`` beyond the end)."""
+        """The time at which a volume had left.
+
+        Parameters
+        ----------
+        volume : discharged volume(s) [m^3; planar m^2 per unit depth]
+
+        Returns
+        -------
+        numpy.ndarray
+            [s]; ``inf`` beyond the end of discharge
+        """
         v = np.asarray(volume, float)
         if not callable(self.rate):
             t = v / float(self.rate)
@@ -87,12 +97,34 @@ class Discharge:
         return np.where(v > self.volume_end * (1 + 1e-12), np.inf, t)
 
     def volume_at(self, t_s) -> np.ndarray:
+        """The volume discharged by a time.
+
+        Parameters
+        ----------
+        t_s : time(s) since opening [s]
+
+        Returns
+        -------
+        numpy.ndarray
+            [m^3; planar m^2 per unit depth]
+        """
         if not callable(self.rate):
             return float(self.rate) * np.asarray(t_s, float)
         tg, vg = self._grid
         return np.interp(t_s, tg, vg)
 
     def rate_at(self, t_s) -> np.ndarray:
+        """The discharge rate at a time.
+
+        Parameters
+        ----------
+        t_s : time(s) since opening [s]
+
+        Returns
+        -------
+        numpy.ndarray
+            [m^3/s; planar m^2/s per unit depth]; 0 after the end
+        """
         return (
             np.asarray(self.rate(t_s), float)
             if callable(self.rate)
@@ -115,6 +147,12 @@ class Discharge:
         t_s : (n,) times since opening [s]
         volume_m3 : (n,) bulk volume discharged by then [m^3; planar m^2 per metre]
         t_end_s : end of discharge [s]
+        degree : the polynomial's degree
+
+        Returns
+        -------
+        Discharge
+            its rate the smoothed record's derivative
         """
         t = np.asarray(t_s, float)
         v = np.asarray(volume_m3, float)
@@ -149,10 +187,31 @@ class Crater:
         self.v = np.asarray(geometry.cone_volume(self.h, repose_deg), float)
 
     def depth(self, volume) -> np.ndarray:
+        """The crater apex's depth below the fill level once a volume has left.
+
+        Parameters
+        ----------
+        volume : discharged volume(s) [m^3; planar m^2 per unit depth]
+
+        Returns
+        -------
+        numpy.ndarray
+            [m]
+        """
         return np.interp(volume, self.v, self.h)
 
     def depth_rate(self, volume) -> np.ndarray:
-        """d h_c / dV [1/m^2]: the inverse of the crater's cross-section at the fill level."""
+        """``d h_c / dV``: the inverse of the crater's cross-section at the fill level.
+
+        Parameters
+        ----------
+        volume : discharged volume(s) [m^3; planar m^2 per unit depth]
+
+        Returns
+        -------
+        numpy.ndarray
+            [1/m^2; planar 1/m per unit depth]
+        """
         dv = np.gradient(self.v, self.h)
         return 1.0 / np.maximum(np.interp(volume, self.v, dv), 1e-300)
 
@@ -206,12 +265,12 @@ def predict(
     surface: bool = True,
     B_height_m: float = math.inf,
 ) -> Prediction:
-    """Residence times (and optionally trajectories) of particles starting at offsets
-    ``s0_m`` from the outlet axis and heights ``z0_m`` [m], by the engineering model.
+    """Residence times (and optionally trajectories) of particles by the engineering model.
 
     Parameters
     ----------
     geometry : any :class:`~analysis.core.geometry.Geometry` (planar, axisymmetric, half cylinder)
+    s0_m, z0_m : (n,) the particles' start offsets from the outlet axis and heights [m]
     B_m : kinematic constant [m]
     top_layer_m : thickness of the top flow layer h_t [m] (0: no layer, only the surface)
     fill_height_m : level fill height H [m]
@@ -224,6 +283,11 @@ def predict(
     B_height_m : height scale of a kinematic constant growing with height,
         ``B(z) = B_m (1 + z / B_height_m)`` [m] (default: infinite, constant ``B``;
         :func:`analysis.models.kinematic.velocity`)
+
+    Returns
+    -------
+    Prediction
+        each particle's residence time [s], whether the top layer caught it, and its path
     """
     s_all, z_all = np.broadcast_arrays(
         np.atleast_1d(np.asarray(s0_m, float)), np.atleast_1d(np.asarray(z0_m, float))

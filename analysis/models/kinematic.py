@@ -92,9 +92,20 @@ def _n_terms(amplitude, tol: float) -> int:
 
 
 def series_terms(geometry, z_m: float, B_m: float, tol: float = 1e-6) -> int:
-    """Number of series terms the field uses at height ``z_m`` for accuracy ``tol`` (of the
-    mean speed); 0 where the images (planar) or the semi-infinite solution (axisymmetric) are
-    used instead."""
+    """The number of series terms the field uses at a height.
+
+    Parameters
+    ----------
+    geometry : the silo
+    z_m : the height [m]
+    B_m : kinematic constant [m]
+    tol : accuracy of the mean speed [-]
+
+    Returns
+    -------
+    int
+        0 where the images (planar) or the semi-infinite solution (axisymmetric) are used
+    """
     if geometry.coordinates == "cartesian":
         W = geometry.width_m
         if math.sqrt(2 * B_m * z_m) < W / 4:
@@ -156,9 +167,22 @@ def _planar_images(x, z, Q, B, W, a, D):
 def planar_velocity(
     geometry: PlanarGeometry, s_m, z_m, rate_m2_s: float, B_m: float, tol: float = 1e-6
 ):
-    """``(u, w)`` [m/s] of the planar kinematic field at offsets ``s_m`` from the outlet axis and
-    heights ``z_m`` [m]; ``rate_m2_s`` the volume rate per unit depth [m^2/s] (a rate for the
-    geometry's depth is divided by it); finite outlet of ``geometry.outlet_width_m``."""
+    """The planar kinematic field, finite outlet of ``geometry.outlet_width_m``.
+
+    Parameters
+    ----------
+    geometry : a :class:`~analysis.core.geometry.PlanarGeometry`
+    s_m, z_m : offsets from the outlet axis and heights [m] (arrays broadcast)
+    rate_m2_s : the volume rate per unit depth [m^2/s] (a rate for the geometry's depth is
+        divided by it)
+    B_m : kinematic constant [m]
+    tol : accuracy of the series [-]
+
+    Returns
+    -------
+    u, w : numpy.ndarray
+        the horizontal (away from the axis) and downward velocity components [m/s]
+    """
     s, z = _arrays(s_m, z_m)
     W, a, D = geometry.width_m, geometry.outlet_centre_m, geometry.outlet_width_m
     Q = rate_m2_s / geometry.depth_m
@@ -189,8 +213,21 @@ def _axi_series(r, z, q, B, R, n):
 def axisymmetric_velocity(
     geometry: AxisymmetricGeometry, r_m, z_m, rate_m3_s: float, B_m: float, tol: float = 1e-6
 ):
-    """``(u, w)`` [m/s] of the axisymmetric kinematic field Eq. (5.6) at radii ``r_m`` and heights
-    ``z_m`` [m]; ``rate_m3_s`` is the geometry's rate (a half cylinder's is half the full one)."""
+    """The axisymmetric kinematic field, Eq. (5.6).
+
+    Parameters
+    ----------
+    geometry : an :class:`~analysis.core.geometry.AxisymmetricGeometry` (or half cylinder)
+    r_m, z_m : radii and heights [m] (arrays broadcast)
+    rate_m3_s : the geometry's rate [m^3/s] (a half cylinder's is half the full one)
+    B_m : kinematic constant [m]
+    tol : accuracy of the series [-]
+
+    Returns
+    -------
+    u, w : numpy.ndarray
+        the horizontal (away from the axis) and downward velocity components [m/s]
+    """
     r, z = _arrays(np.abs(np.asarray(r_m, float)), z_m)
     R = geometry.radius_m
     q = rate_m3_s / geometry.fraction
@@ -214,8 +251,20 @@ def axisymmetric_velocity(
 
 
 def semi_infinite_velocity(kind: str, s_m, z_m, rate: float, B_m: float):
-    """``(u, w)`` [m/s] in a semi-infinite bed above a point outlet: ``kind`` ``"planar"``
-    (``rate`` [m^2/s]) or ``"axisymmetric"`` (full-space rate [m^3/s])."""
+    """The kinematic field in a semi-infinite bed above a point outlet.
+
+    Parameters
+    ----------
+    kind : ``"planar"`` or ``"axisymmetric"``
+    s_m, z_m : offsets (radii) from the outlet axis and heights [m] (arrays broadcast)
+    rate : the rate: planar [m^2/s], axisymmetric the full-space rate [m^3/s]
+    B_m : kinematic constant [m]
+
+    Returns
+    -------
+    u, w : numpy.ndarray
+        the horizontal (away from the axis) and downward velocity components [m/s]
+    """
     s, z = _arrays(s_m, z_m)
     g = np.exp(-(s**2) / (4 * B_m * z))
     if kind == "planar":
@@ -230,8 +279,7 @@ def semi_infinite_velocity(kind: str, s_m, z_m, rate: float, B_m: float):
 def velocity(
     geometry, s_m, z_m, rate: float, B_m: float, tol: float = 1e-6, B_height_m: float = math.inf
 ):
-    """``(u, w)`` [m/s] of the kinematic field of ``geometry`` (planar, axisymmetric or half
-    cylinder) for the geometry's volumetric rate ``rate`` [m^3/s; planar m^2/s per depth].
+    """The kinematic field of a geometry (planar, axisymmetric or half cylinder).
 
     ``B_height_m`` (default: infinite, a constant ``B``): the kinematic constant grows with
     height, ``B(z) = B_m (1 + z / B_height_m)``, as the diffusion length Choi, Kudrolli and
@@ -239,6 +287,20 @@ def velocity(
     ``zeta = int_0^z B dz = B_m z_eq``, ``z_eq = z + z^2 / (2 B_height_m)``, so the field is
     the constant-``B_m`` one at the equivalent height ``z_eq``, its ``u = B(z) dw/ds`` scaled
     by ``B(z) / B_m``: exact, for every geometry and representation above.
+
+    Parameters
+    ----------
+    geometry : the silo
+    s_m, z_m : offsets from the outlet axis and heights [m] (arrays broadcast)
+    rate : the geometry's volumetric rate [m^3/s; planar m^2/s per depth]
+    B_m : kinematic constant at the outlet [m]
+    tol : accuracy of the series [-]
+    B_height_m : the height over which B doubles [m]
+
+    Returns
+    -------
+    u, w : numpy.ndarray
+        the horizontal (away from the axis) and downward velocity components [m/s]
     """
     if B_m <= 0:
         raise ValueError(f"B_m: expected a kinematic constant > 0, got {B_m}")
@@ -257,6 +319,19 @@ def velocity(
 
 
 def centre_line_speed_semi_infinite(kind: str, z_m, rate: float, B_m: float):
-    """Downward speed on the outlet axis of a semi-infinite bed [m/s]: planar
-    ``Q / sqrt(4 pi B z)``, axisymmetric ``q / (4 pi B z)``."""
+    """Downward speed on the outlet axis of a semi-infinite bed: planar ``Q / sqrt(4 pi B z)``,
+    axisymmetric ``q / (4 pi B z)``.
+
+    Parameters
+    ----------
+    kind : ``"planar"`` or ``"axisymmetric"``
+    z_m : heights [m]
+    rate : planar [m^2/s], axisymmetric the full-space rate [m^3/s]
+    B_m : kinematic constant [m]
+
+    Returns
+    -------
+    numpy.ndarray
+        [m/s]
+    """
     return semi_infinite_velocity(kind, 0.0, z_m, rate, B_m)[1]

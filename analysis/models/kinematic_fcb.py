@@ -34,9 +34,22 @@ def _branches(geometry) -> dict[str, float]:
 def fcb_trajectory_type(
     geometry, z_levels_m, *, n_grid: int = 33, n_bisect: int = 12, **model
 ) -> dict[str, np.ndarray]:
-    """FCB by trajectory type at heights ``z_levels_m`` [m]: ``{branch: offsets [m]}``, NaN
-    where no particle of that level leaves on a kinematic path (the whole level is feeding
-    zone) ; ``model`` are :func:`engineering_model.predict`'s keyword arguments."""
+    """FCB by trajectory type: where the particles of a level stop leaving on a kinematic path.
+
+    Parameters
+    ----------
+    geometry : the silo
+    z_levels_m : heights [m]
+    n_grid : start offsets tried across the section at each height
+    n_bisect : bisections refining the boundary between two of them
+    **model : :func:`~analysis.models.engineering_model.predict`'s keyword arguments
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        branch -> the boundary's offset at each height [m]; NaN where no particle of the level
+        leaves on a kinematic path (the whole level is feeding zone)
+    """
     z = np.asarray(z_levels_m, float)
     out = {}
     for name, wall in _branches(geometry).items():
@@ -81,8 +94,22 @@ def fcb_flux_streamline(
     fraction: float = 0.99,
     B_height_m: float = math.inf,
 ) -> dict[str, np.ndarray]:
-    """The streamline(s) enclosing ``fraction`` of the flow at each height [m offsets];
-    ``B_height_m``: a ``B`` growing with height (:func:`analysis.models.kinematic.velocity`)."""
+    """The streamline(s) enclosing a share of the flow at each height (Tuzun and Nedderman).
+
+    Parameters
+    ----------
+    geometry : the silo
+    z_levels_m : heights [m]
+    rate : the geometry's discharge rate [m^3/s; planar m^2/s]
+    B_m : kinematic constant [m]
+    fraction : the share of the flow inside [-]
+    B_height_m : a ``B`` growing with height (:func:`analysis.models.kinematic.velocity`) [m]
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        branch -> the boundary's offset from the axis at each height [m]
+    """
     out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
     for i, z in enumerate(z_levels_m):
         prof = _profile(geometry, z, rate, B_m, B_height_m)
@@ -105,9 +132,23 @@ def fcb_centre_line_fraction(
     fraction: float = 0.01,
     B_height_m: float = math.inf,
 ) -> dict[str, np.ndarray]:
-    """Where the downward speed falls to ``fraction`` of the outlet axis's at each height (the
-    first such offset going out from the axis; NaN if it never falls that far);
-    ``B_height_m``: a ``B`` growing with height (:func:`analysis.models.kinematic.velocity`)."""
+    """Where the downward speed falls to a share of the outlet axis's at each height (Watson and
+    Rotter): the first such offset going out from the axis.
+
+    Parameters
+    ----------
+    geometry : the silo
+    z_levels_m : heights [m]
+    rate : the geometry's discharge rate [m^3/s; planar m^2/s]
+    B_m : kinematic constant [m]
+    fraction : the share of the axis speed [-]
+    B_height_m : a ``B`` growing with height (:func:`analysis.models.kinematic.velocity`) [m]
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        branch -> the offset at each height [m]; NaN where the speed never falls that far
+    """
     out = {name: np.full(len(z_levels_m), np.nan) for name in _branches(geometry)}
     for i, z in enumerate(z_levels_m):
         for name, (s, w) in _profile(geometry, z, rate, B_m, B_height_m).items():
@@ -119,19 +160,43 @@ def fcb_centre_line_fraction(
 
 
 def semi_infinite_fcb_halfwidth(z_m, B_m, fraction: float = 0.01) -> np.ndarray:
-    """Half-width [m] of the 1 %-speed FCB (``fraction`` of the axis speed) at heights ``z_m``
-    [m] above a point outlet in a semi-infinite bed: ``w / w_axis = exp(-s^2 / 4 B z)``, the
-    same Gaussian planar and axisymmetric (:func:`analysis.models.kinematic.semi_infinite_velocity`),
-    so ``s = sqrt(4 B z ln(1 / fraction))``. The channel grows as ``sqrt(B z)``: at a fixed
-    B/d, its width in millimetres grows as the square root of the particle size."""
+    """Half-width of the 1 %-speed FCB above a point outlet in a semi-infinite bed.
+
+    ``w / w_axis = exp(-s^2 / 4 B z)``, the same Gaussian planar and axisymmetric
+    (:func:`analysis.models.kinematic.semi_infinite_velocity`), so
+    ``s = sqrt(4 B z ln(1 / fraction))``. The channel grows as ``sqrt(B z)``: at a fixed B/d,
+    its width in millimetres grows as the square root of the particle size.
+
+    Parameters
+    ----------
+    z_m : heights [m]
+    B_m : kinematic constant [m]
+    fraction : the share of the axis speed [-]
+
+    Returns
+    -------
+    numpy.ndarray
+        [m]
+    """
     z = np.asarray(z_m, float)
     return np.sqrt(4 * np.asarray(B_m, float) * z * math.log(1 / fraction))
 
 
 def B_for_fcb_halfwidth(halfwidth_m, z_m, fraction: float = 0.01) -> np.ndarray:
-    """The kinematic constant [m] whose semi-infinite 1 %-speed FCB has half-width
-    ``halfwidth_m`` [m] at height ``z_m`` [m]: the inverse of
-    :func:`semi_infinite_fcb_halfwidth`, ``B = s^2 / (4 z ln(1 / fraction))``. Table 3.6 at
-    z = 100-500 mm asks for B = 3.5-5.4 mm (issue 11: ``docs/calibration.md``)."""
+    """The kinematic constant whose semi-infinite 1 %-speed FCB has a given half-width: the
+    inverse of :func:`semi_infinite_fcb_halfwidth`, ``B = s^2 / (4 z ln(1 / fraction))``.
+    Table 3.6 at z = 100-500 mm asks for B = 3.5-5.4 mm (issue 11: ``docs/calibration.md``).
+
+    Parameters
+    ----------
+    halfwidth_m : the half-width(s) [m]
+    z_m : their height(s) [m]
+    fraction : the share of the axis speed [-]
+
+    Returns
+    -------
+    numpy.ndarray
+        B [m]
+    """
     s, z = np.asarray(halfwidth_m, float), np.asarray(z_m, float)
     return s * s / (4 * z * math.log(1 / fraction))

@@ -43,10 +43,26 @@ class FitError(RuntimeError):
 
 
 def model_inputs(table: ResidenceTable, rate=None) -> dict:
-    """The engineering model's inputs recorded with a table (its ``experiment`` header):
-    ``fill_height_m``, ``repose_deg`` and a :class:`Discharge`: ``rate`` if given (e.g. Test
-    PCB's Eq. (6.4)), else the header's discharge record when it has one (smoothed by
-    :meth:`Discharge.from_record`: a feeder's varying rate), else its mean rate."""
+    """The engineering model's inputs recorded with a table (its ``experiment`` header), as the
+    keyword arguments of :func:`~analysis.models.engineering_model.predict`.
+
+    Parameters
+    ----------
+    table : a table with an ``experiment`` header (fill height, repose, rate, discharge time)
+    rate : a discharge rate [m^3/s] or a callable of time (e.g. Test PCB's Eq. (6.4)); None:
+        the header's discharge record when it has one (smoothed by
+        :meth:`Discharge.from_record`: a feeder's varying rate), else its mean rate
+
+    Returns
+    -------
+    dict
+        ``fill_height_m`` [m], ``repose_deg`` [deg] and ``discharge`` (a :class:`Discharge`)
+
+    Raises
+    ------
+    FitError
+        naming a header key the model needs and the table lacks
+    """
     e = table.experiment
     for key in ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg"):
         if getattr(e, key) is None:
@@ -59,7 +75,17 @@ def model_inputs(table: ResidenceTable, rate=None) -> dict:
 
 
 def discharge_of(experiment: Experiment, rate=None) -> Discharge:
-    """The discharge an experiment header describes (see :func:`model_inputs`)."""
+    """The discharge an experiment header describes (see :func:`model_inputs`).
+
+    Parameters
+    ----------
+    experiment : the table's header
+    rate : a rate override [m^3/s] or a callable of time (None: from the header)
+
+    Returns
+    -------
+    Discharge
+    """
     T = experiment.discharge_time_s
     if rate is not None:
         return Discharge(rate, T)
@@ -294,12 +320,26 @@ def centre_line_B(
     method: str = "semi-infinite",
     B0_m: float = 0.005,
 ) -> tuple[dict, OptimizeResult]:
-    """The centre-line method: ``B`` [m] from the tracers nearest the outlet axis (module
-    docstring). Returns ``params`` with ``B_m``, ``B_m_stderr``, ``B_m_ci95``, ``rms_s`` and
-    ``B_per_level`` (``z_m``, ``B_m`` of each level's fit), and the pooled fit's result.
+    """The centre-line method: ``B`` from the tracers nearest the outlet axis (module docstring).
 
-    ``method``: ``"semi-infinite"`` (closed form, the thesis's) or ``"kinematic"`` (the
-    wall-bounded field, no surface, by :func:`engineering_model.predict`)."""
+    Parameters
+    ----------
+    table : the markers, with an ``experiment`` header
+    geometry : the silo (default: from the table's header)
+    inputs : :func:`model_inputs` (default: the table's own)
+    method : ``"semi-infinite"`` (closed form, the thesis's) or ``"kinematic"`` (the
+        wall-bounded field, no surface, by :func:`engineering_model.predict`)
+    B0_m : the fit's start [m] (the times grow monotonically with B, so the start does not
+        matter: tested from 0.3 and 3 x the answer)
+
+    Returns
+    -------
+    params : dict
+        ``B_m``, ``B_m_stderr``, ``B_m_ci95`` [m], ``rms_s`` [s] and ``B_per_level`` (``z_m``,
+        ``B_m`` of each level's fit [m])
+    result : scipy.optimize.OptimizeResult
+        the pooled fit's
+    """
     check_usable(table, "centre-line B")
     geometry = geometry or geometry_of(table)
     inputs = inputs or model_inputs(table)

@@ -115,19 +115,51 @@ class KinematicPosterior:
     map_theta: np.ndarray
 
     def values(self, name: str) -> np.ndarray:
-        """Draws of one parameter (a fixed one repeated)."""
+        """Draws of one parameter.
+
+        Parameters
+        ----------
+        name : ``B0_m``, ``B_growth_per_m``, ``top_layer_m`` or ``discrepancy_s``
+
+        Returns
+        -------
+        numpy.ndarray
+            the draws in the parameter's unit (a fixed parameter repeated)
+        """
         if name in self.names:
             return self.samples[:, self.names.index(name)]
         return np.full(len(self.samples), float(self.fixed[name]))
 
     def interval(self, name: str, level: float = 0.9) -> Interval:
-        """The central ``level`` interval of one parameter (B at a height: :meth:`B_interval`)."""
+        """The central interval of one parameter (B at a height: :meth:`B_interval`).
+
+        Parameters
+        ----------
+        name : the parameter (:meth:`values`)
+        level : the interval's probability [-]
+
+        Returns
+        -------
+        Interval
+            median and bounds in the parameter's unit
+        """
         v = self.values(name)
         lo, med, hi = np.quantile(v, [(1 - level) / 2, 0.5, (1 + level) / 2])
         return Interval(float(med), float(lo), float(hi), level)
 
     def B_interval(self, z_m: float, level: float = 0.9) -> Interval:
-        """The central interval of ``B(z) = B0 (1 + g z)`` at height ``z_m`` [m]."""
+        """The central interval of ``B(z) = B0 (1 + g z)`` at a height.
+
+        Parameters
+        ----------
+        z_m : the height [m]
+        level : the interval's probability [-]
+
+        Returns
+        -------
+        Interval
+            [m]
+        """
         v = self.values("B0_m") * (1 + self.values("B_growth_per_m") * z_m)
         lo, med, hi = np.quantile(v, [(1 - level) / 2, 0.5, (1 + level) / 2])
         return Interval(float(med), float(lo), float(hi), level)
@@ -217,7 +249,8 @@ def sample_kinematic_posterior(
     timing_sd_s : measurement noise of one marker's time [s] (the thesis's:
         :data:`THESIS_TIMING_SD_S`)
     vary_B : sample the growth of B with height (else B is constant, ``g = 0``)
-    fit_top_layer : sample ``h_t`` (else fixed at ``top_layer_m`` [m])
+    fit_top_layer : sample ``h_t`` (else it is fixed)
+    top_layer_m : the fixed ``h_t`` when it is not sampled [m]
     walkers, steps, burn : the ensemble's size, its length and the steps dropped
     seed : the sampler's seed (same seed, same chain)
     rate : a discharge rate override, as for the least-squares fit (e.g. Eq. (6.4))
@@ -351,11 +384,27 @@ def fcb_band(
     level: float = 0.9,
     seed: int = 1,
 ) -> FcbBand:
-    """The posterior band of a model FCB: ``definition`` ``"centre_line_fraction"`` (1 % of the
-    axis speed, Watson and Rotter) or ``"flux_streamline"`` (99 % of the flow, Tuzun and
-    Nedderman), evaluated for ``draws`` posterior draws (:mod:`analysis.models.kinematic_fcb`);
-    ``rate`` the geometry's discharge rate [m^3/s; planar m^2/s]. Both definitions depend on B
-    alone, so the band is B's uncertainty carried to the boundary."""
+    """The posterior band of a model FCB, B's uncertainty carried to the boundary (both
+    definitions depend on B alone).
+
+    Parameters
+    ----------
+    posterior : the posterior
+    geometry : the silo
+    z_levels_m : heights [m]
+    rate : the geometry's discharge rate [m^3/s; planar m^2/s]
+    definition : ``"centre_line_fraction"`` (1 % of the axis speed, Watson and Rotter) or
+        ``"flux_streamline"`` (99 % of the flow, Tuzun and Nedderman)
+        (:mod:`analysis.models.kinematic_fcb`)
+    draws : posterior draws evaluated
+    level : the band's probability [-]
+    seed : which draws (deterministic)
+
+    Returns
+    -------
+    FcbBand
+        median and band offsets [m] per branch at each height
+    """
     fn = {
         "centre_line_fraction": kinematic_fcb.fcb_centre_line_fraction,
         "flux_streamline": kinematic_fcb.fcb_flux_streamline,

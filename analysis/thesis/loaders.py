@@ -28,22 +28,54 @@ CIRCLE_RADIUS_M = {5: 0.300, 4: 0.240, 3: 0.180, 2: 0.120, 1: 0.060, 0: 0.0}
 
 
 def circle_of(tracer: int) -> int:
-    """Circle number of a template tracer: 1-5 -> Circle 5, ..., 21-25 -> Circle 1, 26 -> 0."""
+    """The circle of a template tracer: 1-5 -> Circle 5, ..., 21-25 -> Circle 1, 26 -> 0.
+
+    Parameters
+    ----------
+    tracer : the template tracer, 1..26 (Fig. 3.6)
+
+    Returns
+    -------
+    int
+    """
     if not 1 <= tracer <= 26:
         raise ValueError(f"tracer {tracer}: expected 1..26 (the seeding template, Fig. 3.6)")
     return 0 if tracer == 26 else 5 - (tracer - 1) // 5
 
 
 def data_path(name: str):
+    """A shipped data file.
+
+    Parameters
+    ----------
+    name : the file's name in ``analysis/thesis/data``
+
+    Returns
+    -------
+    importlib.resources.abc.Traversable
+    """
     return resources.files("analysis.thesis") / "data" / name
 
 
 def read_data_file(
     name: str, text: str | None = None
 ) -> tuple[list[str], list[dict[str, str]], list[int]]:
-    """(comment lines, rows as dicts of raw strings, the file line number of each row).
+    """A data file's comment lines and rows.
 
-    ``text`` replaces the shipped file's content (for checking edited copies)."""
+    Parameters
+    ----------
+    name : the file's name in ``analysis/thesis/data``
+    text : the file's content to read instead of the shipped file's (for checking edited
+        copies; None: the shipped file)
+
+    Returns
+    -------
+    comments : list of str
+    rows : list of dict
+        column -> the raw string
+    line_numbers : list of int
+        the file line of each row
+    """
     if text is None:
         text = data_path(name).read_text()
     comments, body, linenos = [], [], []
@@ -59,8 +91,25 @@ def read_data_file(
 
 
 def parse_number(raw: str, name: str, lineno: int, column: str, what: str = "a time") -> float:
-    """A cell as a float >= 0, NaN when blank; a one-line error naming file, row and column
-    (``what`` names the quantity in the message)."""
+    """A cell as a float >= 0, NaN when blank.
+
+    Parameters
+    ----------
+    raw : the cell's text
+    name : the file's name, for the message
+    lineno : the row's line in the file
+    column : the column's name
+    what : the quantity, for the message
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    TableError
+        one line naming file, row and column
+    """
     raw = (raw or "").strip()
     if raw == "":
         return math.nan
@@ -91,8 +140,19 @@ OUTLET_OFFSET_M = {
 
 
 def distance_from_outlet(tracer: int, outlet_offset_m: float) -> float:
-    """Horizontal distance [m] of a template tracer from the outlet axis (outlet on the radial
-    line of each circle's 5th tracer, at ``outlet_offset_m`` from the silo axis)."""
+    """The horizontal distance of a template tracer from the outlet axis (the outlet on the
+    radial line of each circle's 5th tracer).
+
+    Parameters
+    ----------
+    tracer : the template tracer, 1..26
+    outlet_offset_m : the outlet's distance from the silo axis [m]
+
+    Returns
+    -------
+    float
+        [m]
+    """
     ring = circle_of(tracer)
     r = CIRCLE_RADIUS_M[ring]
     if ring == 0:
@@ -186,10 +246,18 @@ def _load_wide(
 def load_table_3_3(text: str | None = None) -> ResidenceTable:
     """Table 3.3: residence times of BDC1-3 (concentric), one row per seeded tracer.
 
-    Returns a :class:`ResidenceTable` in SI units (``z_m`` = 0.1 m x level, ``offset_m`` the
-    distance from the outlet axis, here the circle radius, ``ring`` the circle number, 0 at the
-    centre) with the half-cylinder geometry. A blank cell is kept with ``residence_s`` NaN,
-    except BDC3's unseeded slots, which are left out.
+    Parameters
+    ----------
+    text : the file's content to read instead of the shipped file's (for checking edited
+        copies; None: the shipped file)
+
+    Returns
+    -------
+    ResidenceTable
+        SI units (``z_m`` = 0.1 m x level, ``offset_m`` the distance from the outlet axis, here
+        the circle radius, ``ring`` the circle number, 0 at the centre) with the half-cylinder
+        geometry. A blank cell is kept with ``residence_s`` NaN, except BDC3's unseeded slots,
+        which are left out.
     """
 
     def seeded(test, tracer):
@@ -199,19 +267,46 @@ def load_table_3_3(text: str | None = None) -> ResidenceTable:
 
 
 def load_table_3_5(text: str | None = None) -> ResidenceTable:
-    """Table 3.5: BDE1-2 (fully eccentric); ``offset_m`` is the distance from the outlet axis
-    (template angles and outlet position: :data:`TRACER_ANGLE_DEG`, :data:`OUTLET_OFFSET_M`)."""
+    """Table 3.5: BDE1-2 (fully eccentric).
+
+    Parameters
+    ----------
+    text : the file's content to read instead of the shipped file's (for checking edited
+        copies; None: the shipped file)
+
+    Returns
+    -------
+    ResidenceTable
+        ``offset_m`` the distance from the outlet axis (template angles and outlet position:
+        :data:`TRACER_ANGLE_DEG`, :data:`OUTLET_OFFSET_M`)
+    """
     return _load_wide("table_3_5_bde.csv", text, "fully-eccentric", source="Zhang (1997) Table 3.5")
 
 
 def load_table_3_7(text: str | None = None) -> ResidenceTable:
-    """Table 3.7: BDH1-2 (half eccentric); offsets as in :func:`load_table_3_5`."""
+    """Table 3.7: BDH1-2 (half eccentric).
+
+    Parameters
+    ----------
+    text : the file's content to read instead of the shipped file's (for checking edited
+        copies; None: the shipped file)
+
+    Returns
+    -------
+    ResidenceTable
+        offsets as in :func:`load_table_3_5`
+    """
     return _load_wide("table_3_7_bdh.csv", text, "half-eccentric", source="Zhang (1997) Table 3.7")
 
 
 def load_table_3_4() -> dict[tuple[int, str, int], float]:
-    """Table 3.4 as ``{(level, statistic, circle): value}``; statistic is ``stdev`` [s],
-    ``average`` [s] or ``cov`` [%]; blank cells are left out."""
+    """Table 3.4, the ring statistics of BDC1-3; blank cells are left out.
+
+    Returns
+    -------
+    dict
+        ``(level, statistic, circle)`` -> value: ``stdev`` [s], ``average`` [s] or ``cov`` [%]
+    """
     name = "table_3_4_cov.csv"
     _, rows, linenos = read_data_file(name)
     out = {}
@@ -231,8 +326,20 @@ def load_table_3_4() -> dict[tuple[int, str, int], float]:
 
 
 def ring_statistics(table: ResidenceTable, ddof: int = 1) -> dict[tuple[int, str, int], float]:
-    """Per level and circle, pooled over every test: ``stdev`` [s], ``average`` [s] and
-    ``cov`` = 100 stdev / average [%], of the recorded residence times (blanks skipped)."""
+    """Per level and circle, pooled over every test, the statistics of the recorded residence
+    times (blanks skipped).
+
+    Parameters
+    ----------
+    table : the markers
+    ddof : the standard deviation's delta degrees of freedom (1: sample)
+
+    Returns
+    -------
+    dict
+        ``(level, statistic, circle)`` -> ``stdev`` [s], ``average`` [s] or
+        ``cov`` = 100 stdev / average [%]
+    """
     out = {}
     for level in np.unique(table.level):
         for c in range(1, 6):
@@ -248,8 +355,14 @@ def ring_statistics(table: ResidenceTable, ddof: int = 1) -> dict[tuple[int, str
 
 
 def load_table_3_6() -> dict[str, np.ndarray]:
-    """Table 3.6: ``z_m`` and the fully developed FCB radius ``concentric_m``, and the
-    equivalent radius ``eccentric_m``, in metres (printed in mm)."""
+    """Table 3.6: the fully developed FCB of the model silo (printed in mm).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``z_m`` [m], the concentric FCB radius ``concentric_m`` and the eccentric one's
+        equivalent radius ``eccentric_m`` [m]
+    """
     name = "table_3_6_fcb.csv"
     _, rows, linenos = read_data_file(name)
     cols = {"z_m": "z_mm", "concentric_m": "concentric_mm", "eccentric_m": "eccentric_mm"}
@@ -260,9 +373,18 @@ def load_table_3_6() -> dict[str, np.ndarray]:
 
 
 def front_wall_position(table: ResidenceTable) -> np.ndarray:
-    """Signed position [m] along the front-wall diameter of each template tracer on it (the 1st
-    radial line at +r, the 5th, towards the eccentric outlets, at -r; the centre at 0); NaN
-    for tracers off the wall."""
+    """The signed position along the front-wall diameter of each template tracer on it (the 1st
+    radial line at +r, the 5th, towards the eccentric outlets, at -r; the centre at 0).
+
+    Parameters
+    ----------
+    table : a table of the model silo's template
+
+    Returns
+    -------
+    numpy.ndarray
+        [m]; NaN for tracers off the wall
+    """
     out = np.full(len(table), np.nan)
     for i, tr in enumerate(table.tracer):
         ring = circle_of(int(tr))

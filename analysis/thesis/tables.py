@@ -41,8 +41,20 @@ def _split_unit(column: str) -> tuple[str, str | None]:
 
 
 def require_columns(name: str, header: list[str], expected: list[str]) -> None:
-    """Raise a one-line :class:`TableError` unless ``header`` has every ``expected`` column;
-    a column with the right stem and another unit suffix is reported as a unit mismatch."""
+    """Refuse a data file that lacks a column; a column with the right stem and another unit
+    suffix is reported as a unit mismatch.
+
+    Parameters
+    ----------
+    name : the file's name, for the message
+    header : its columns
+    expected : the columns needed
+
+    Raises
+    ------
+    TableError
+        one line naming the file and the column
+    """
     for col in expected:
         if col in header:
             continue
@@ -66,7 +78,19 @@ def load_numeric(
 ) -> dict[str, np.ndarray]:
     """Every numeric column of a data file, in SI units, the unit suffix dropped from its name
     (``diameter_mm`` -> ``diameter``); columns without a known suffix are kept as printed.
-    ``key`` names a text column kept as strings."""
+
+    Parameters
+    ----------
+    name : the file's name in ``analysis/thesis/data``
+    text : the file's content to read instead of the shipped file's (for checking edited
+        copies; None: the shipped file)
+    key : a text column kept as strings
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        column -> values
+    """
     _, rows, linenos = read_data_file(name, text)
     header = list(rows[0].keys()) if rows else []
     out: dict[str, np.ndarray] = {}
@@ -86,7 +110,18 @@ def load_numeric(
 
 
 def load_table_3_1(text: str | None = None) -> dict[str, np.ndarray]:
-    """Table 3.1: ``pellet`` number, ``diameter`` and ``thickness`` [m] of 50 pellets."""
+    """Table 3.1: the 50 pellets' sizes.
+
+    Parameters
+    ----------
+    text : the file's content to read instead of the shipped file's (for checking edited
+        copies; None: the shipped file)
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``pellet`` number, ``diameter`` and ``thickness`` [m]
+    """
     name = "table_3_1_pellet_sizes.csv"
     _, rows, _ = read_data_file(name, text)
     require_columns(name, list(rows[0].keys()), ["pellet", "diameter_mm", "thickness_mm"])
@@ -99,8 +134,13 @@ def load_table_3_1(text: str | None = None) -> dict[str, np.ndarray]:
 
 
 def load_table_3_2() -> dict[str, float]:
-    """Table 3.2 as ``{property: value}`` in SI (lengths in m; densities kg/m^3; angles in
-    degrees; CoVs in %)."""
+    """Table 3.2, the pellets' properties, in SI.
+
+    Returns
+    -------
+    dict of str to float
+        property -> value (lengths [m], densities [kg/m^3], angles [deg], CoVs [%])
+    """
     name = "table_3_2_pellet_properties.csv"
     _, rows, linenos = read_data_file(name)
     factors = {"mm": 1e-3, "kg/m^3": 1.0, "-": 1.0, "%": 1.0, "deg": 1.0}
@@ -116,8 +156,14 @@ def load_table_3_2() -> dict[str, float]:
 
 
 def load_table_4_1() -> dict[str, dict[str, float]]:
-    """Table 4.1: ``{statistic: {column: value}}``; ``mean`` and ``stdev`` [m] (printed mm),
-    ``cov`` [%]; the ``dmax_over_dmin`` column is dimensionless in every row."""
+    """Table 4.1, the iron-ore pellets' sizes.
+
+    Returns
+    -------
+    dict
+        statistic -> column -> value: ``mean`` and ``stdev`` [m] (printed mm), ``cov`` [%];
+        the ``dmax_over_dmin`` column is dimensionless in every row
+    """
     name = "table_4_1_iron_ore_sizes.csv"
     _, rows, linenos = read_data_file(name)
     out = {}
@@ -133,8 +179,14 @@ def load_table_4_1() -> dict[str, dict[str, float]]:
 
 
 def load_table_5_1() -> dict[str, np.ndarray]:
-    """Table 5.1: ``workers``, ``material``, ``size_mm`` (text), ``internal_friction`` [deg] and
-    the fitted kinematic constant ``B`` [m]."""
+    """Table 5.1, kinematic constants measured by other workers.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``workers``, ``material``, ``size_mm`` (text), ``internal_friction`` [deg] and the
+        fitted kinematic constant ``B`` [m]
+    """
     name = "table_5_1_kinematic_constant.csv"
     _, rows, linenos = read_data_file(name)
     return {
@@ -152,7 +204,13 @@ def load_table_5_1() -> dict[str, np.ndarray]:
 
 
 def load_table_5_2() -> dict[str, np.ndarray]:
-    """Table 5.2: ``material``, mean size ``x_mean`` [m] and ``k = B / x_mean``."""
+    """Table 5.2, k = B / x.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``material``, mean size ``x_mean`` [m] and ``k`` [-]
+    """
     return load_numeric("table_5_2_k_values.csv", key="material")
 
 
@@ -161,19 +219,45 @@ def load_table_5_2() -> dict[str, np.ndarray]:
 
 @cache
 def thesis_facts() -> dict[str, dict]:
-    """``thesis_facts.toml``: ``model_silo`` and ``full_scale_silo`` facts in SI units (each key
-    names its unit; the source is the comment above it in the file)."""
+    """The scalar facts of ``thesis_facts.toml``, in SI units (each key names its unit; the
+    source is the comment above it in the file).
+
+    Returns
+    -------
+    dict
+        ``model_silo`` and ``full_scale_silo`` -> key -> value
+    """
     return tomllib.loads(data_path("thesis_facts.toml").read_text())
 
 
 def pcb_remaining_volume_m3(t_s) -> np.ndarray:
-    """Eq. (6.3): the solid remaining in the full-scale silo at time ``t_s`` [s] [m^3]."""
+    """Eq. (6.3): the solid remaining in the full-scale silo.
+
+    Parameters
+    ----------
+    t_s : time(s) since opening [s]
+
+    Returns
+    -------
+    numpy.ndarray
+        [m^3]
+    """
     c = thesis_facts()["full_scale_silo"]["remaining_volume_coeffs_m3_per_hr_k"]
     return np.polynomial.Polynomial(c)(np.asarray(t_s, float) / 3600.0)
 
 
 def pcb_discharge_rate_m3_s(t_s) -> np.ndarray:
-    """Eq. (6.4) = -d(6.3)/dt: the volumetric discharge rate of Test PCB [m^3/s] at ``t_s`` [s]."""
+    """Eq. (6.4) = -d(6.3)/dt: the volumetric discharge rate of Test PCB.
+
+    Parameters
+    ----------
+    t_s : time(s) since opening [s]
+
+    Returns
+    -------
+    numpy.ndarray
+        [m^3/s]
+    """
     c = thesis_facts()["full_scale_silo"]["remaining_volume_coeffs_m3_per_hr_k"]
     rate_m3_hr = -np.polynomial.Polynomial(c).deriv()(np.asarray(t_s, float) / 3600.0)
     return rate_m3_hr / 3600.0
@@ -185,13 +269,21 @@ _PCB_LEVELS = [f"level{k}_hr" for k in range(1, 8)]
 
 
 def load_table_4_2(text: str | None = None) -> ResidenceTable:
-    """Table 4.2: Test PCB's residence times as a :class:`ResidenceTable` in SI units.
+    """Table 4.2: Test PCB's residence times, in SI units.
 
-    One row per seeded marker (252): ``ring`` 1-5 (0.092 ... 1.84 m), ``offset_m`` the ring
-    radius, ``z_m`` the level height (``thesis_facts.toml``: Levels 3 and 5 from the text, the
-    others assumed), ``tracer`` = 100 ring + k, k = 1.. in the printed (ascending) order, and
-    ``residence_s`` NaN for the markers not detected, appended after the detected ones. The
-    geometry is the full cylinder of radius 2.1 m with its 480 mm outlet.
+    Parameters
+    ----------
+    text : the file's content to read instead of the shipped file's (for checking edited
+        copies; None: the shipped file)
+
+    Returns
+    -------
+    ResidenceTable
+        one row per seeded marker (252): ``ring`` 1-5 (0.092 ... 1.84 m), ``offset_m`` the ring
+        radius, ``z_m`` the level height (``thesis_facts.toml``: Levels 3 and 5 from the text,
+        the others assumed), ``tracer`` = 100 ring + k, k = 1.. in the printed (ascending)
+        order, and ``residence_s`` NaN for the markers not detected, appended after the
+        detected ones. The geometry is the full cylinder of radius 2.1 m with its 480 mm outlet.
     """
     name = "table_4_2_pcb.csv"
     _, rows, linenos = read_data_file(name, text)
@@ -264,8 +356,13 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
 
 
 def load_table_4_3() -> dict[tuple[int, str, int], float]:
-    """Table 4.3 as ``{(level, statistic, ring): value}``: ``average`` [s] (printed hr) and
-    ``cov`` [%]; blank cells are left out."""
+    """Table 4.3, Test PCB's ring statistics; blank cells are left out.
+
+    Returns
+    -------
+    dict
+        ``(level, statistic, ring)`` -> ``average`` [s] (printed hr) or ``cov`` [%]
+    """
     name = "table_4_3_pcb_rings.csv"
     _, rows, linenos = read_data_file(name)
     require_columns(name, list(rows[0].keys()), ["level", "ring", "mean_hr", "cov_pct"])
@@ -285,7 +382,13 @@ def load_table_4_3() -> dict[tuple[int, str, int], float]:
 
 
 def load_table_8_1() -> dict[str, np.ndarray]:
-    """Table 8.1: ``z_m`` (8,), ``r_m`` (6,) and ``residence_s`` (8, 6), NaN where blank."""
+    """Table 8.1, the model silo's mean residence times per ring.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``z_m`` (8,) [m], ``r_m`` (6,) [m] and ``residence_s`` (8, 6) [s], NaN where blank
+    """
     name = "table_8_1_mean_residence.csv"
     _, rows, linenos = read_data_file(name)
     cols = [c for c in rows[0] if c != "z_mm"]
@@ -296,9 +399,19 @@ def load_table_8_1() -> dict[str, np.ndarray]:
 
 
 def load_inverse_table(number: str) -> dict[str, np.ndarray]:
-    """Tables 8.2 (``"8.2"``), 8.3 and 8.4: ``r0_m`` (trial start radius), ``initial`` and
-    ``optimum`` (n_trials, n_vars) design variables in SI (x1 [m/s], the radii [m]),
-    ``initial_F``, ``optimum_F`` [s^2] and ``iterations`` (NaN where not printed)."""
+    """Tables 8.2, 8.3 and 8.4: the thesis's inverse-analysis trials.
+
+    Parameters
+    ----------
+    number : ``"8.2"``, ``"8.3"`` or ``"8.4"``
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``r0_m`` (trial start radius [m]), ``initial`` and ``optimum`` (n_trials, n_vars)
+        design variables in SI (x1 [m/s], the radii [m]), ``initial_F``, ``optimum_F`` [s^2]
+        and ``iterations`` (NaN where not printed)
+    """
     name = {
         "8.2": "table_8_2_fcb_10s.csv",
         "8.3": "table_8_3_fcb_20s.csv",

@@ -133,8 +133,15 @@ class Regime:
     B_profile_m: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
 
     def B_linear(self) -> tuple[float, float]:
-        """``(B0 [m], g [1/m])`` of the least-squares line ``B(z) = B0 (1 + g z)`` through the
-        converging zone's B profile (NaN with fewer than three rows)."""
+        """The least-squares line ``B(z) = B0 (1 + g z)`` through the converging zone's B profile.
+
+        Returns
+        -------
+        B0_m : float
+            [m]
+        g : float
+            [1/m]; both NaN with fewer than three rows
+        """
         z, B = np.asarray(self.B_profile_z_m, float), np.asarray(self.B_profile_m, float)
         ok = np.isfinite(z) & np.isfinite(B)
         if ok.sum() < 3:
@@ -148,8 +155,18 @@ class Regime:
         return float(np.mean(self.wall_distance_m))
 
     def channel_fraction(self, definition: str = "relative_speed") -> np.ndarray:
-        """FCB half-width over the axis-to-wall distance at the heights (a hopper wall's,
-        where it is nearer than the vertical walls) [-]."""
+        """FCB half-width over the axis-to-wall distance at the heights (a hopper wall's, where it is
+        nearer than the vertical walls).
+
+        Parameters
+        ----------
+        definition : the truth definition (:data:`silo_io.mcap_contract.FCB_DEFINITIONS`)
+
+        Returns
+        -------
+        numpy.ndarray
+            [-] at each of :attr:`z_m`
+        """
         local = (
             self.local_half_width_m
             if len(self.local_half_width_m) == len(self.z_m)
@@ -165,6 +182,13 @@ class Regime:
         return float(self.channel_fraction()[len(self.z_m) // 2])
 
     def to_dict(self) -> dict:
+        """The regime as JSON (a calibration run's cached ``regime.json``, the scorecard's ``regime``).
+
+        Returns
+        -------
+        dict
+            every field (arrays as lists) and the derived ``B_eff_over_d`` and ``regime_number``
+        """
         return {
             "name": self.name,
             "diameter_m": self.diameter_m,
@@ -194,7 +218,17 @@ class Regime:
 
     @classmethod
     def from_dict(cls, d: dict) -> Regime:
-        """Inverse of :meth:`to_dict` (the cached ``regime.json`` of a calibration run)."""
+        """Inverse of :meth:`to_dict` (the cached ``regime.json`` of a calibration run).
+
+        Parameters
+        ----------
+        d : :meth:`to_dict`'s record (null for NaN)
+
+        Returns
+        -------
+        Regime
+            without the axis position (NaN) and with equal wall distances (the record's half width)
+        """
         arr = lambda v: np.array([np.nan if x is None else x for x in v], float)  # noqa: E731
         hw = float(d["half_width_m"])
         return cls(
@@ -230,8 +264,21 @@ def _num(v) -> float:
 
 
 def wall_distances(segments_m, axis_m: float, width_m: float, z_m) -> np.ndarray:
-    """(n, 2) distance from the axis to the nearest wall on the left and on the right at each
-    height [m], from the silo's wall segments (vertical walls and any hopper walls)."""
+    """The distance from the axis to the nearest wall on each side at each height, from the
+    silo's wall segments (vertical walls and any hopper walls).
+
+    Parameters
+    ----------
+    segments_m : the wall segments ``((x0, z0), (x1, z1))`` [m]
+    axis_m : the outlet axis's x [m]
+    width_m : the silo's width [m]
+    z_m : heights [m]
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 2) left and right distances [m]
+    """
     out = np.empty((len(z_m), 2))
     for k, z in enumerate(np.asarray(z_m, float)):
         left, right = 0.0, width_m
@@ -248,9 +295,19 @@ def wall_distances(segments_m, axis_m: float, width_m: float, z_m) -> np.ndarray
 
 
 def jammed(log: RunLog, diameter_m: float) -> bool:
-    """True when the discharge stopped before its time limit with solid standing more than
-    two diameters deep over the central half of the outlet (an arch), read from the last
-    surface profile (the heaps' toes at the outlet edges do not count)."""
+    """Whether the discharge stopped before its time limit with solid standing more than two
+    diameters deep over the central half of the outlet (an arch), read from the last surface
+    profile (the heaps' toes at the outlet edges do not count).
+
+    Parameters
+    ----------
+    log : the run's log
+    diameter_m : the particle diameter [m]
+
+    Returns
+    -------
+    bool
+    """
     if not log.surface or not log.summary:
         return False
     g = log.geometry
@@ -267,7 +324,17 @@ def jammed(log: RunLog, diameter_m: float) -> bool:
 
 
 def standard_heights(fill_height_m: float) -> np.ndarray:
-    """The thesis's levels 1-5 scaled to a fill height [m] (§3.2.3)."""
+    """The thesis's levels 1-5 scaled to a fill height (§3.2.3).
+
+    Parameters
+    ----------
+    fill_height_m : the fill height [m]
+
+    Returns
+    -------
+    numpy.ndarray
+        [m]
+    """
     return np.asarray(THESIS_LEVELS_M) * fill_height_m / THESIS_FILL_M
 
 
@@ -276,8 +343,18 @@ def _gaussian(x, w0, x0, sigma):
 
 
 def gaussian_sigma(x_m: np.ndarray, w: np.ndarray) -> float:
-    """Standard deviation [m] of a Gaussian fitted to a speed profile ``w(x)``; NaN when the
-    fit fails or the profile has no peak."""
+    """The standard deviation of a Gaussian fitted to a speed profile.
+
+    Parameters
+    ----------
+    x_m : offsets [m]
+    w : the downward speed at each [m/s]
+
+    Returns
+    -------
+    float
+        [m]; NaN when the fit fails or the profile has no peak
+    """
     ok = np.isfinite(w)
     x, w = x_m[ok], w[ok]
     if len(x) < 4 or not np.any(w > 0):
@@ -361,7 +438,17 @@ def _converging_B(w, occ, xc, zr, conv, axis, width, d, fill, cell):
 
 
 def measure_regime(log: RunLog, heights_m=None) -> Regime:
-    """The regime of one run (module docstring); ``log`` read with ``fields=True``."""
+    """The regime of one run (module docstring).
+
+    Parameters
+    ----------
+    log : the run's log, read with ``fields=True``
+    heights_m : the heights to measure at [m] (default: :func:`standard_heights`)
+
+    Returns
+    -------
+    Regime
+    """
     scen = log.scenario
     d = float(scen["material"]["diameter_m"])
     g = log.geometry

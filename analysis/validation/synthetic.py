@@ -54,7 +54,16 @@ class ParticleStarts:
 
 def particle_start_and_exit(log: RunLog) -> ParticleStarts:
     """Every particle's position when the outlet opened and its exit time, from the first
-    /particles frame and /exits."""
+    /particles frame and /exits.
+
+    Parameters
+    ----------
+    log : the run's log, read with its first particle frame
+
+    Returns
+    -------
+    ParticleStarts
+    """
     if not log.particles:
         raise ValueError("run log: no /particles frame (read it with particles='first')")
     first = log.particles[0]
@@ -71,10 +80,21 @@ def particle_start_and_exit(log: RunLog) -> ParticleStarts:
 def synthetic_table(
     log: RunLog, points_z_m, points_offset_m, *, test: str, level_of_z: dict | None = None
 ) -> ResidenceTable:
-    """The residence-time table of markers at template points (``z`` [m], offset from the
-    outlet axis [m]) for one run; the geometry and experiment headers are the run's own.
+    """The residence-time table of markers at template points for one run; the geometry and
+    experiment headers are the run's own. A point with no particle within one mean diameter
+    gets no marker (left out).
 
-    A point with no particle within one mean diameter gets no marker (left out)."""
+    Parameters
+    ----------
+    log : the run's log
+    points_z_m, points_offset_m : the template: heights and offsets from the outlet axis [m]
+    test : the test's name in the table
+    level_of_z : height [m, rounded to 1 nm] -> level number (default: 1, 2, ... from the lowest)
+
+    Returns
+    -------
+    ResidenceTable
+    """
     p = particle_start_and_exit(log)
     g = log.geometry
     axis = g["outlet_centre_m"]
@@ -140,7 +160,19 @@ class MeasurementModel:
     def apply(
         self, table: ResidenceTable, rng: np.random.Generator, end_time_s: float | None = None
     ) -> ResidenceTable:
-        """A copy of ``table`` as an experimenter would have recorded it."""
+        """A copy of a table as an experimenter would have recorded it.
+
+        Parameters
+        ----------
+        table : the exact table
+        rng : the random generator (seeded by the run's seed: deterministic)
+        end_time_s : the end of discharge [s]: recorded times are clipped to it, and with
+            ``dead_zone="end_time"`` the markers left in the silo are recorded at it
+
+        Returns
+        -------
+        ResidenceTable
+        """
         t = table.residence_s.copy()
         left = np.isfinite(t)
         if self.timing_sd_s > 0:

@@ -29,7 +29,18 @@ WINDOW = (0.2, 0.6)
 
 
 def window_frames(log: RunLog, window=WINDOW) -> np.ndarray:
-    """Indices of the /truth frames in the discharge window (by share of the final exits)."""
+    """The /truth frames in the discharge window (by share of the final exits).
+
+    Parameters
+    ----------
+    log : the run's log
+    window : (first, last) shares of the final exits [-]
+
+    Returns
+    -------
+    numpy.ndarray of int
+        frame indices
+    """
     out = np.array([d["discharged"] for d in log.discharge], float)
     total = out[-1] if len(out) else 0.0
     if total <= 0:
@@ -40,8 +51,19 @@ def window_frames(log: RunLog, window=WINDOW) -> np.ndarray:
 
 
 def fcb_truth_at_levels(log: RunLog, z_levels_m, frames=None) -> dict[str, dict[str, np.ndarray]]:
-    """``{definition: {"left": offsets, "right": offsets}}`` [m from the outlet axis] at the
-    levels, averaged over ``frames`` (default: the fully developed window)."""
+    """The truth FCB at the levels, averaged over frames.
+
+    Parameters
+    ----------
+    log : the run's log
+    z_levels_m : heights [m]
+    frames : the /truth frames to average (default: the fully developed window)
+
+    Returns
+    -------
+    dict
+        definition -> ``{"left": offsets, "right": offsets}`` [m from the outlet axis]
+    """
     frames = window_frames(log) if frames is None else np.atleast_1d(frames)
     axis = log.geometry["outlet_centre_m"]
     z_levels = np.asarray(z_levels_m, float)
@@ -69,19 +91,51 @@ def fcb_truth_at_levels(log: RunLog, z_levels_m, frames=None) -> dict[str, dict[
 
 
 def frame_at(log: RunLog, t_s: float) -> int:
+    """The /truth frame nearest a time.
+
+    Parameters
+    ----------
+    log : the run's log
+    t_s : the time since opening [s]
+
+    Returns
+    -------
+    int
+    """
     return int(np.argmin([abs(f["t_s"] - t_s) for f in log.fcb]))
 
 
 def dilation_truth(log: RunLog) -> float:
-    """Mean flowing-zone dilation over the fully developed window [-]."""
+    """The mean flowing-zone dilation over the fully developed window.
+
+    Parameters
+    ----------
+    log : the run's log
+
+    Returns
+    -------
+    float
+        [-]
+    """
     vals = [log.dilation[i]["dilation"] for i in window_frames(log)]
     vals = [v for v in vals if v is not None and np.isfinite(v)]
     return float(np.mean(vals)) if vals else float("nan")
 
 
 def resolved_B_rows(log: RunLog, t_ratio: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
-    """Heights [m] and B [m] of the summary's B(z) rows where the regression ``u = B dw/dx``
-    resolves B, ``|B| / stderr > t_ratio`` (empty without a summary)."""
+    """The summary's B(z) rows where the regression ``u = B dw/dx`` resolves B,
+    ``|B| / stderr > t_ratio``.
+
+    Parameters
+    ----------
+    log : the run's log
+    t_ratio : the least ``|B| / stderr`` [-]
+
+    Returns
+    -------
+    z_m, B_m : numpy.ndarray
+        heights [m] and B [m] (empty without a summary)
+    """
     if log.summary is None:
         return np.zeros(0), np.zeros(0)
     kin = log.summary.kinematic_B
@@ -91,18 +145,41 @@ def resolved_B_rows(log: RunLog, t_ratio: float = 2.0) -> tuple[np.ndarray, np.n
 
 
 def B_truth(log: RunLog, t_ratio: float = 2.0) -> float:
-    """The simulator's measured kinematic constant [m]: the median of its B(z) over the rows
-    where the regression ``u = B dw/dx`` resolves B, ``|B| / stderr > t_ratio``. Rows of plug
-    flow (a tall silo's upper part, where the channel fills the width) have ``u`` and
-    ``dw/dx`` both near zero, so their B is noise about 0; counting them took the tall silo's
-    median to about 1 mm while its converging zone measures 13-50 mm."""
+    """The simulator's measured kinematic constant: the median of its B(z) over the rows where the
+    regression ``u = B dw/dx`` resolves B, ``|B| / stderr > t_ratio``. Rows of plug flow (a
+    tall silo's upper part, where the channel fills the width) have ``u`` and ``dw/dx`` both
+    near zero, so their B is noise about 0; counting them took the tall silo's median to about
+    1 mm while its converging zone measures 13-50 mm.
+
+    Parameters
+    ----------
+    log : the run's log
+    t_ratio : the least ``|B| / stderr`` [-]
+
+    Returns
+    -------
+    float
+        [m]
+    """
     _, B = resolved_B_rows(log, t_ratio)
     return float(np.median(B)) if len(B) else float("nan")
 
 
 def speed_profile_truth(log: RunLog, z_m: float, offsets_m) -> np.ndarray:
-    """Time-averaged downward speed [m/s] at ``offsets_m`` from the outlet axis on the field row
-    nearest ``z_m`` (fully developed window); needs the log read with fields."""
+    """The time-averaged downward speed on the field row nearest a height (fully developed
+    window).
+
+    Parameters
+    ----------
+    log : the run's log, read with fields
+    z_m : the height [m]
+    offsets_m : offsets from the outlet axis [m]
+
+    Returns
+    -------
+    numpy.ndarray
+        [m/s]
+    """
     if not log.fields:
         raise ValueError("run log: no /truth/fields frames (read it with fields=True)")
     frames = [i for i in window_frames(log) if i < len(log.fields)]
