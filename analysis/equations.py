@@ -29,7 +29,18 @@ def _expand(m: re.Match) -> list[str]:
 
 
 def cited(text: str) -> tuple[set[str], set[str]]:
-    """(equations, tables) a docstring cites, ranges expanded."""
+    """The equations and tables a docstring cites (``Eq. (3.8)``, ``Eqs. (7.16)-(7.17)``,
+    ``Table 3.6``), ranges expanded.
+
+    Parameters
+    ----------
+    text : the docstring
+
+    Returns
+    -------
+    equations, tables : set of str
+        their numbers (``"3.8"``)
+    """
     eqs = {e for m in EQ.finditer(text) for e in _expand(m)}
     tabs = {t for m in TABLE.finditer(text) for t in _expand(m)}
     return eqs, tabs
@@ -65,7 +76,17 @@ class EquationIndex:
 
 
 def index(root: Path = ROOT) -> EquationIndex:
-    """The :class:`EquationIndex` of ``analysis/`` and ``tests/`` under ``root``."""
+    """Which code under ``analysis/`` cites which thesis equation and table, and which tests under
+    ``tests/`` exercise it.
+
+    Parameters
+    ----------
+    root : the repository
+
+    Returns
+    -------
+    EquationIndex
+    """
     eqs, tabs = defaultdict(set), defaultdict(set)
     names = []
     for p in sorted((root / "analysis").rglob("*.py")):
@@ -102,7 +123,16 @@ def index(root: Path = ROOT) -> EquationIndex:
 
 
 def markdown(ix: EquationIndex) -> str:
-    """``docs/equations.md`` from :func:`index`."""
+    """``docs/equations.md`` from :func:`index`.
+
+    Parameters
+    ----------
+    ix : the index
+
+    Returns
+    -------
+    str
+    """
     lines = [
         "# Equation and table index",
         "",

@@ -55,7 +55,17 @@ _NX = _column(pb.ArbiterFields.NORMAL, _FLOAT_STRIDE)
 
 
 def contact_force_n(m: Material) -> float:
-    """Cohesive force of one contact, ``F_c = Bo m_mean g`` [N per m of depth]."""
+    """The cohesive force of one contact, ``F_c = Bo m_mean g``.
+
+    Parameters
+    ----------
+    m : the scenario's material
+
+    Returns
+    -------
+    float
+        [N per m of depth]
+    """
     return m.cohesion_bond_number * m.density_kg_m3 * m.mean_area_m2 * GRAVITY_M_S2
 
 

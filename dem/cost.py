@@ -37,6 +37,12 @@ class Cost:
         return float(self.particles) * self.steps
 
     def line(self) -> str:
+        """The estimate in one line, for the log.
+
+        Returns
+        -------
+        str
+        """
         return (
             f"cost estimate: {self.particles:,} particles x up to {self.steps:,} steps = "
             f"{self.particle_steps:.2g} particle-steps; truth grid {self.grid_cells:,} cells "
@@ -45,6 +51,17 @@ class Cost:
 
 
 def estimate(scenario) -> Cost:
+    """What a scenario's run will cost: particles, steps (an upper bound), frames, the truth grid
+    and the log's size.
+
+    Parameters
+    ----------
+    scenario : the scenario (:class:`silo_io.scenario.Scenario`)
+
+    Returns
+    -------
+    Cost
+    """
     g, m, f = scenario.geometry, scenario.material, scenario.filling
     n = f.count_for(g, m)
     dt = scenario.numerics.time_step_s
@@ -65,7 +82,20 @@ def estimate(scenario) -> Cost:
 
 
 def refusal(cost: Cost, reference: Cost, time_step_s: float) -> str | None:
-    """Why the run is refused (naming the key to change), or None."""
+    """Why a run is refused (naming the key to change), if it is.
+
+    Parameters
+    ----------
+    cost : the run's estimate
+    reference : the reference scenario's estimate (the module docstring's limits are multiples
+        of it)
+    time_step_s : the scenario's time step [s]
+
+    Returns
+    -------
+    str or None
+        the one-line reason; None when the run may go ahead
+    """
     if time_step_s < MIN_TIME_STEP_S:
         return (
             f"[numerics].time_step_s = {time_step_s:g} s is below {MIN_TIME_STEP_S:g} s "

@@ -18,6 +18,12 @@ LINE_PERIOD_S = 15.0
 
 
 def on_terminal() -> bool:
+    """Whether stderr is a terminal (bars) rather than a log (periodic lines).
+
+    Returns
+    -------
+    bool
+    """
     return sys.stderr is not None and sys.stderr.isatty()
 
 
@@ -85,6 +91,16 @@ class Progress:
         return self._bar
 
     def fill(self, t_s: float, added: int, total: int, rms_m_per_s: float) -> None:
+        """Report the fill's progress (a bar, or a line every period off a terminal, and the status
+        file).
+
+        Parameters
+        ----------
+        t_s : simulated time [s]
+        added : particles poured so far
+        total : particles to pour
+        rms_m_per_s : the particles' RMS speed [m/s]
+        """
         self._status(phase="fill", t_s=t_s, done=added, total=total)
         if not self.enabled:
             return
@@ -99,6 +115,15 @@ class Progress:
         bar.update(added - bar.n)
 
     def discharge(self, t_s: float, left: int, out: int, expected_out: int) -> None:
+        """Report the discharge's progress (a bar, or a line every period, and the status file).
+
+        Parameters
+        ----------
+        t_s : simulated time since opening [s]
+        left : particles still in the silo
+        out : particles out so far
+        expected_out : particles expected to leave
+        """
         self._status(phase="discharge", t_s=t_s, done=out, total=max(expected_out, out), left=left)
         if not self.enabled:
             return

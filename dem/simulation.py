@@ -388,11 +388,21 @@ class Simulation:
     # ------------------------------------------------------------------ discharge
 
     def run(self, out_path, scenario_text: str | None = None) -> RunResult:
-        """Fill, settle, discharge and log to ``out_path`` (an .mcap file).
+        """Fill, settle, discharge and log.
 
-        The result's summary is a :class:`silo_io.summary.RunSummary` (its attributes say what
-        each number is); the log holds it without ``wall_time_s`` and ``step_time_fraction``,
-        which are known only once the log is closed.
+        The result's summary is a :class:`silo_io.summary.RunSummary` (its attributes say what each
+        number is); the log holds it without ``wall_time_s`` and ``step_time_fraction``, which are
+        known only once the log is closed.
+
+        Parameters
+        ----------
+        out_path : the MCAP file to write (the callers, ``silo run`` and the validation cache,
+            give a fresh path: :mod:`silo.outdir`)
+        scenario_text : the scenario's TOML as given, stored in the log beside the resolved one
+
+        Returns
+        -------
+        RunResult
         """
         s = self.scenario
         wall0 = time.perf_counter()

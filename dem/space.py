@@ -29,6 +29,18 @@ WALL_RADIUS_FACTOR = 0.25  # of the mean particle diameter
 
 
 def new_space(scenario: Scenario, n_particles: int) -> pymunk.Space:
+    """A pymunk space set up for a scenario (gravity, solver iterations, collision slop, spatial
+    hash sized to the particles).
+
+    Parameters
+    ----------
+    scenario : the scenario
+    n_particles : the particles it will hold
+
+    Returns
+    -------
+    pymunk.Space
+    """
     s = pymunk.Space()
     s.gravity = (0.0, -9.81)
     s.iterations = scenario.numerics.solver_iterations
@@ -41,7 +53,18 @@ def new_space(scenario: Scenario, n_particles: int) -> pymunk.Space:
 def wall_segments(
     g: Geometry, top_m: float
 ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-    """Inner faces of the walls, floor (both sides of the outlet) and hopper, as segments."""
+    """Inner faces of the walls, floor (both sides of the outlet) and hopper, as segments.
+
+    Parameters
+    ----------
+    g : the scenario's geometry
+    top_m : the walls' height [m]
+
+    Returns
+    -------
+    list
+        ``((x0, z0), (x1, z1))`` segments [m]
+    """
     segs = [((0.0, 0.0), (0.0, top_m)), ((g.width_m, 0.0), (g.width_m, top_m))]
     if g.outlet_left_m > 0:
         segs.append(((0.0, 0.0), (g.outlet_left_m, 0.0)))
@@ -65,12 +88,33 @@ def _offset_outward(seg, r: float, g: Geometry):
 
 
 def particle_coefficients(m: Material) -> tuple[float, float]:
-    """(friction, elasticity) of a particle shape; pymunk multiplies the pair's values."""
+    """The friction and elasticity of a particle shape; pymunk multiplies the pair's values.
+
+    Parameters
+    ----------
+    m : the scenario's material
+
+    Returns
+    -------
+    friction, elasticity : float
+        [-]
+    """
     return math.sqrt(m.friction), math.sqrt(m.restitution)
 
 
 def wall_coefficients(m: Material) -> tuple[float, float]:
-    """(friction, elasticity) of a wall shape, so that particle x wall = the scenario's values."""
+    """The friction and elasticity of a wall shape, so that particle x wall = the scenario's
+    values.
+
+    Parameters
+    ----------
+    m : the scenario's material
+
+    Returns
+    -------
+    friction, elasticity : float
+        [-]
+    """
     f = m.wall_friction / math.sqrt(m.friction) if m.friction > 0 else 0.0
     return f, math.sqrt(m.restitution)
 
@@ -78,7 +122,21 @@ def wall_coefficients(m: Material) -> tuple[float, float]:
 def add_walls(
     space: pymunk.Space, g: Geometry, m: Material, top_m: float, with_gate: bool
 ) -> pymunk.Segment | None:
-    """Add the static walls; return the gate shape (closing the outlet) if asked."""
+    """Add the static walls.
+
+    Parameters
+    ----------
+    space : the space
+    g : the scenario's geometry
+    m : the scenario's material
+    top_m : the walls' height [m]
+    with_gate : also close the outlet with a gate
+
+    Returns
+    -------
+    pymunk.Segment or None
+        the gate shape, if asked for
+    """
     r = WALL_RADIUS_FACTOR * m.diameter_m
     for seg in wall_segments(g, top_m):
         a, b = _offset_outward(seg, r, g)
@@ -96,6 +154,19 @@ def add_walls(
 
 
 def particle_vertices(m: Material, radius: float, angle: float) -> list[tuple[float, float]]:
+    """The vertices of a regular polygon particle, about its centre.
+
+    Parameters
+    ----------
+    m : the scenario's material
+    radius : the circumradius [m]
+    angle : the orientation [rad]
+
+    Returns
+    -------
+    list of tuple of float
+        (x, y) [m]
+    """
     n = m.polygon_sides
     return [
         (
@@ -107,7 +178,18 @@ def particle_vertices(m: Material, radius: float, angle: float) -> list[tuple[fl
 
 
 def particle_areas(m: Material, radii: np.ndarray) -> np.ndarray:
-    """Particle areas [m^2] (disk, or regular polygon of circumradius ``radius``)."""
+    """Particle areas (disk, or regular polygon of circumradius ``radius``).
+
+    Parameters
+    ----------
+    m : the scenario's material
+    radii : the radii [m]
+
+    Returns
+    -------
+    numpy.ndarray
+        [m^2]
+    """
     if m.shape == "disk":
         return np.pi * radii**2
     n = m.polygon_sides
@@ -121,7 +203,20 @@ def add_particles(
     radii: np.ndarray,
     angles: np.ndarray | None = None,
 ) -> list[pymunk.Body]:
-    """Add one dynamic body per particle, in index order; return the bodies."""
+    """Add one dynamic body per particle, in index order.
+
+    Parameters
+    ----------
+    space : the space
+    m : the scenario's material
+    positions : (n, 2) centres [m]
+    radii : (n,) radii [m]
+    angles : (n,) orientations [rad] (None: 0)
+
+    Returns
+    -------
+    list of pymunk.Body
+    """
     areas = particle_areas(m, radii)
     bodies = []
     for i in range(len(radii)):
@@ -146,16 +241,22 @@ def add_particles(
 def add_rolling_resistance(
     space: pymunk.Space, m: Material, bodies: list[pymunk.Body], radii: np.ndarray
 ) -> None:
-    """Rolling resistance as a torque-limited motor (rate 0) between each particle and the
-    static world, so it acts inside the contact solver.
+    """Rolling resistance as a torque-limited motor (rate 0) between each particle and the static
+    world, so it acts inside the contact solver.
 
     The torque limit is ``mu_r R m g``: a constant-torque ("type A") rolling resistance with
-    the normal force taken as the particle's weight. Resisting spin after each step does
-    not work in an impulse solver: the friction impulses of the next step rebuild the
-    rolling (measured: heap angles unchanged). Contact forces in a heap exceed a particle's
-    weight, so ``mu_r`` here is larger than a contact-force-based coefficient for the same
-    heap; each scenario's value is calibrated against its target angle of repose
-    (``docs/calibration.md``).
+    the normal force taken as the particle's weight. Resisting spin after each step does not
+    work in an impulse solver: the friction impulses of the next step rebuild the rolling
+    (measured: heap angles unchanged). Contact forces in a heap exceed a particle's weight, so
+    ``mu_r`` here is larger than a contact-force-based coefficient for the same heap; each
+    scenario's value is calibrated against its target angle of repose (``docs/calibration.md``).
+
+    Parameters
+    ----------
+    space : the space
+    m : the scenario's material
+    bodies : the particles' bodies
+    radii : their radii [m]
     """
     if m.rolling_resistance <= 0:
         return
@@ -168,21 +269,31 @@ def add_rolling_resistance(
 def add_front_back_friction(
     space: pymunk.Space, m: Material, bodies: list[pymunk.Body]
 ) -> list[pymunk.PivotJoint]:
-    """Quasi-2-D friction against the silo's front and back walls; returns the joints.
+    """Quasi-2-D friction against the silo's front and back walls.
 
-    Model: each particle slides on the plane against a Coulomb force of at most
-    ``mu_fb m g`` (``mu_fb`` = ``front_back_friction``), the weight standing in for the normal
-    force the front and back walls exert. It is the usual pymunk idiom for friction with a
-    plane (the "tank" demo): a ``PivotJoint`` between the particle's centre and the static
-    body with ``max_bias = 0`` (no position correction, so it only removes relative
-    velocity) and ``max_force = mu_fb m g`` (``collide_bodies`` must stay true: the walls are shapes of the
-    static body). Acting inside the solver, it stops a particle
-    whose other forces are below the limit (static friction) and decelerates a free one at
-    ``mu_fb g`` (tested). Rotation against the plane is left free. With a Janssen length the
-    limit then follows the depth (:class:`FrontBackFriction`).
+    Model: each particle slides on the plane against a Coulomb force of at most ``mu_fb m g``
+    (``mu_fb`` = ``front_back_friction``), the weight standing in for the normal force the
+    front and back walls exert. It is the usual pymunk idiom for friction with a plane (the
+    "tank" demo): a ``PivotJoint`` between the particle's centre and the static body with
+    ``max_bias = 0`` (no position correction, so it only removes relative velocity) and
+    ``max_force = mu_fb m g`` (``collide_bodies`` must stay true: the walls are shapes of the
+    static body). Acting inside the solver, it stops a particle whose other forces are below
+    the limit (static friction) and decelerates a free one at ``mu_fb g`` (tested). Rotation
+    against the plane is left free. With a Janssen length the limit then follows the depth
+    (:class:`FrontBackFriction`).
 
     Cost: one constraint per particle, about what the rolling-resistance motor costs
     (``docs/calibration.md``).
+
+    Parameters
+    ----------
+    space : the space
+    m : the scenario's material
+    bodies : the particles' bodies
+
+    Returns
+    -------
+    list of pymunk.PivotJoint
     """
     if m.front_back_friction <= 0:
         return []
@@ -236,7 +347,14 @@ class FrontBackFriction:
         self.n_columns = max(1, int(math.ceil(width_m / self.column_m)))
 
     def extend(self, joints: list[pymunk.PivotJoint], masses_kg, radii_m) -> None:
-        """Particles added to the space (a pour), in particle order."""
+        """Particles added to the space (a pour), in particle order.
+
+        Parameters
+        ----------
+        joints : their front/back friction joints
+        masses_kg : their masses [kg]
+        radii_m : their radii [m]
+        """
         if not joints:
             return
         self.joints += joints
@@ -246,7 +364,18 @@ class FrontBackFriction:
         self.radii_m = np.concatenate([self.radii_m, np.asarray(radii_m, float)])
 
     def depths_m(self, particle: np.ndarray, x_m: np.ndarray, z_m: np.ndarray) -> np.ndarray:
-        """Depth below the local free surface [m] of each listed particle."""
+        """The depth below the local free surface of each listed particle.
+
+        Parameters
+        ----------
+        particle : the particles' indices
+        x_m, z_m : their positions [m]
+
+        Returns
+        -------
+        numpy.ndarray
+            [m]
+        """
         col = np.clip((x_m / self.column_m).astype(int), 0, self.n_columns - 1)
         top = np.full(self.n_columns, -np.inf)
         np.maximum.at(top, col, z_m + self.radii_m[particle])
@@ -256,7 +385,13 @@ class FrontBackFriction:
         return np.maximum(surface[col] - z_m, 0.0)
 
     def update(self, particle: np.ndarray, x_m: np.ndarray, z_m: np.ndarray) -> None:
-        """Set each listed particle's limit from its depth (positions [m])."""
+        """Set each listed particle's limit from its depth.
+
+        Parameters
+        ----------
+        particle : the particles' indices
+        x_m, z_m : their positions [m]
+        """
         if self.length_m <= 0 or not self.joints or len(particle) == 0:
             return
         h = self.depths_m(particle, x_m, z_m)
@@ -269,6 +404,19 @@ def add_particle_constraints(
     space: pymunk.Space, m: Material, bodies: list[pymunk.Body], radii: np.ndarray
 ) -> list[pymunk.PivotJoint]:
     """Every per-particle constraint the material asks for (rolling resistance, front/back
-    friction); returns the front/back friction joints (for :class:`FrontBackFriction`)."""
+    friction).
+
+    Parameters
+    ----------
+    space : the space
+    m : the scenario's material
+    bodies : the particles' bodies
+    radii : their radii [m]
+
+    Returns
+    -------
+    list of pymunk.PivotJoint
+        the front/back friction joints (for :class:`FrontBackFriction`)
+    """
     add_rolling_resistance(space, m, bodies, radii)
     return add_front_back_friction(space, m, bodies)

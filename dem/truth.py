@@ -80,7 +80,18 @@ class CellGrid:
         return (np.arange(self.nz) + 0.5) * self.cell_x
 
     def flat_index(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Flat cell index of each point and a mask of points inside the grid."""
+        """The flat cell index of each point.
+
+        Parameters
+        ----------
+        x, z : positions [m]
+
+        Returns
+        -------
+        index : numpy.ndarray of int
+        inside : numpy.ndarray of bool
+            the points inside the grid (their index is meaningless elsewhere)
+        """
         j = np.floor(x / self.cell_x).astype(np.int64)
         i = np.floor(z / self.cell_x).astype(np.int64)
         ok = (i >= 0) & (i < self.nz) & (j >= 0) & (j < self.nx)
@@ -108,7 +119,13 @@ class CellFields:
     count: np.ndarray
 
     def grids(self) -> dict[str, np.ndarray]:
-        """The fields by name, for the MCAP grid encoder (:data:`silo_io.mcap_contract.GRID_FIELDS`)."""
+        """The fields by name, for the MCAP grid encoder (:data:`silo_io.mcap_contract.GRID_FIELDS`).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            (nz, nx) each, in its unit
+        """
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
@@ -129,7 +146,13 @@ class FcbTruth:
     absolute_speed: Boundary
 
     def to_dict(self) -> dict[str, dict[str, np.ndarray]]:
-        """``{definition: {"left_m", "right_m"}}``, the ``/truth/fcb`` message's layout."""
+        """The ``/truth/fcb`` message's layout.
+
+        Returns
+        -------
+        dict
+            definition -> ``{"left_m", "right_m"}`` per row [m]
+        """
         return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
@@ -188,9 +211,21 @@ class DischargeRate:
 
 
 def coarse_grain(grid: CellGrid, x, z, vx, vz, radius, displaced=None) -> CellFields:
-    """Coarse-grained fields on ``grid`` (:class:`CellFields`): velocities area-weighted,
-    packing fraction, the share of ``displaced`` particles per cell. Points outside the
-    grid are ignored. Positions and radii [m], velocities [m/s]."""
+    """Coarse-grained fields on a grid: velocities area-weighted, packing fraction, the share of
+    displaced particles per cell. Points outside the grid are ignored.
+
+    Parameters
+    ----------
+    grid : the grid
+    x, z : positions [m]
+    vx, vz : velocities [m/s]
+    radius : radii [m]
+    displaced : a mask of the particles counted as displaced (None: none)
+
+    Returns
+    -------
+    CellFields
+    """
     idx, ok = grid.flat_index(np.asarray(x), np.asarray(z))
     idx = idx[ok]
     area = np.pi * np.asarray(radius)[ok] ** 2
@@ -218,7 +253,20 @@ def coarse_grain(grid: CellGrid, x, z, vx, vz, radius, displaced=None) -> CellFi
 
 
 def surface_profile(x, z, radius, width_m: float, bin_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Top-surface height per column of width ``bin_m``: highest particle top [m], 0 if empty."""
+    """The top-surface height per column: the highest particle top.
+
+    Parameters
+    ----------
+    x, z : positions [m]
+    radius : radii [m]
+    width_m : the silo's width [m]
+    bin_m : the column width [m]
+
+    Returns
+    -------
+    x_centres, height : numpy.ndarray
+        [m]; height 0 where a column is empty
+    """
     nb = max(1, int(round(width_m / bin_m)))
     edges_w = width_m / nb
     j = np.clip(np.floor(np.asarray(x) / edges_w).astype(np.int64), 0, nb - 1)
@@ -235,8 +283,23 @@ def boundary_by_threshold(
     axis_x: float,
     width_m: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Left and right boundary x [m] per row of the region ``values > threshold`` that
-    contains the outlet axis (see the module docstring for the rule)."""
+    """The left and right boundary per row of the region ``values > threshold`` that contains
+    the outlet axis (see the module docstring for the rule).
+
+    Parameters
+    ----------
+    values : (nz, nx) the field
+    threshold : the threshold, a number or one per row
+    occupied : (nz, nx) cells holding solid
+    x_centres : the columns' centres [m]
+    axis_x : the outlet axis [m]
+    width_m : the silo's width [m]
+
+    Returns
+    -------
+    left, right : numpy.ndarray
+        x per row [m]
+    """
     nz, nx = values.shape
     thr = np.broadcast_to(
         np.asarray(threshold, float).reshape(-1, 1)
@@ -264,8 +327,20 @@ def boundary_by_threshold(
 
 
 def fcb_truth(grid: CellGrid, fields: CellFields, axis_x: float, diameter_m: float) -> FcbTruth:
-    """The FCB by the three definitions, per row; outlet axis ``axis_x`` and the particle
-    diameter [m] (the absolute-speed threshold is one diameter per second)."""
+    """The FCB by the three definitions, per row (the absolute-speed threshold is one diameter per
+    second).
+
+    Parameters
+    ----------
+    grid : the grid
+    fields : the coarse-grained fields
+    axis_x : the outlet axis [m]
+    diameter_m : the particle diameter [m]
+
+    Returns
+    -------
+    FcbTruth
+    """
     occ = fields.packing_fraction >= OCCUPIED_FRACTION
     speed = np.hypot(np.nan_to_num(fields.vx), np.nan_to_num(fields.vz))
     j0 = int(np.argmin(np.abs(grid.x_centres - axis_x)))
@@ -282,7 +357,16 @@ def fcb_truth(grid: CellGrid, fields: CellFields, axis_x: float, diameter_m: flo
 
 
 def interior_mask(fields: CellFields) -> np.ndarray:
-    """Cells that are full and whose four neighbours are full (away from surface and walls)."""
+    """Cells that are full and whose four neighbours are full (away from surface and walls).
+
+    Parameters
+    ----------
+    fields : the coarse-grained fields
+
+    Returns
+    -------
+    numpy.ndarray of bool
+    """
     occ = fields.packing_fraction >= OCCUPIED_FRACTION
     inner = occ.copy()
     inner[0, :] = inner[-1, :] = False
@@ -292,14 +376,35 @@ def interior_mask(fields: CellFields) -> np.ndarray:
 
 
 def initial_packing_fraction(fields: CellFields) -> float:
-    """Mean packing fraction of the interior cells of the settled bed [-]."""
+    """The mean packing fraction of the interior cells of the settled bed.
+
+    Parameters
+    ----------
+    fields : the settled bed's fields
+
+    Returns
+    -------
+    float
+        [-]
+    """
     m = interior_mask(fields)
     # the floor row is excluded too (wall ordering); interior_mask drops row 0 already
     return float(np.mean(fields.packing_fraction[m])) if m.any() else float("nan")
 
 
 def dilation(fields: CellFields, phi_initial: float, diameter_m: float) -> Dilation:
-    """Packing fraction of the flowing zone and the dilation ``psi`` [-] at one frame."""
+    """The packing fraction of the flowing zone and the dilation ``psi`` at one frame.
+
+    Parameters
+    ----------
+    fields : the frame's fields
+    phi_initial : the settled bed's packing fraction [-]
+    diameter_m : the particle diameter [m] (the flowing threshold's speed scale)
+
+    Returns
+    -------
+    Dilation
+    """
     inner = interior_mask(fields)
     speed = np.hypot(np.nan_to_num(fields.vx), np.nan_to_num(fields.vz))
     flowing = inner & (speed > diameter_m / 1.0)
@@ -321,9 +426,21 @@ def kinematic_constant(
     diameter_m: float,
     min_cells: int = 4,
 ) -> KinematicProfile:
-    """B(z) from a (time-averaged) velocity field [m/s], by regressing ``u`` on ``dw/dx``
-    per row (:class:`KinematicProfile`); NaN where fewer than ``min_cells`` flowing cells
-    with flowing neighbours carry a gradient."""
+    """B(z) from a (time-averaged) velocity field, by regressing ``u`` on ``dw/dx`` per row.
+
+    Parameters
+    ----------
+    grid : the grid
+    vx, vz : (nz, nx) velocities [m/s]
+    packing : (nz, nx) packing fraction [-]
+    diameter_m : the particle diameter [m] (the flowing threshold's speed scale)
+    min_cells : the fewest flowing cells with flowing neighbours a row's regression needs
+
+    Returns
+    -------
+    KinematicProfile
+        NaN where a row has too few cells
+    """
     w = -np.nan_to_num(vz)
     u = np.nan_to_num(vx)
     g = np.gradient(w, grid.cell_x, axis=1)
@@ -358,7 +475,7 @@ def repose_angles(
     width_m: float,
     diameter_m: float,
 ) -> ReposeAngles:
-    """Angle of repose of each dead zone from the final surface profile [deg].
+    """The angle of repose of each dead zone from the final surface profile.
 
     Two measures per side:
 
@@ -367,15 +484,27 @@ def repose_angles(
         wall, ``atan(h_w / (L - 3.5 d))``, with ``h_w`` the mean surface height between two
         and five diameters from the wall (clear of the single columns of particles that
         friction and rolling resistance can stand against a wall) and ``L`` the floor length
-        from the wall to the outlet edge.
-        This is the thesis's dead zone (a triangle at the angle of repose from the outlet
-        edge to the wall, 3.9 and 5.2) and is not thrown by cliffs or plateaus on the heap.
+        from the wall to the outlet edge. This is the thesis's dead zone (a triangle at the
+        angle of repose from the outlet edge to the wall, §3.9 and §5.2) and is not thrown by
+        cliffs or plateaus on the heap.
     ``<side>_fit_deg``
         slope of a straight line fitted (scipy.stats.linregress) to the surface between one
         diameter beyond the outlet edge and two diameters from the wall, with its ``r2``.
 
     A side whose heap is lower than 1.5 diameters at the wall (no dead zone, e.g. a hopper or
     the wall side of a fully eccentric outlet) gets NaN. ``mean_deg`` averages the sides.
+
+    Parameters
+    ----------
+    x_surface, z_surface : the final surface profile [m]
+    outlet_left_m, outlet_right_m : the outlet's edges [m]
+    width_m : the silo's width [m]
+    diameter_m : the particle diameter [m]
+
+    Returns
+    -------
+    ReposeAngles
+        [deg]
     """
     d = diameter_m
     out = {}
@@ -414,9 +543,19 @@ def repose_angles(
 
 
 def discharge_rate(exit_times_s: np.ndarray, lo: float = 0.1, hi: float = 0.9) -> DischargeRate:
-    """Steady discharge rate from exit times [s]: linear fit of the exit count against time
+    """The steady discharge rate from exit times: a linear fit of the exit count against time
     over the exits between fractions ``lo`` and ``hi`` of all exits (the middle 80 % by
-    default)."""
+    default).
+
+    Parameters
+    ----------
+    exit_times_s : the exit times [s]
+    lo, hi : the shares of the exits fitted [-]
+
+    Returns
+    -------
+    DischargeRate
+    """
     t = np.sort(np.asarray(exit_times_s, float))
     n = len(t)
     nan = float("nan")

@@ -50,7 +50,23 @@ class CalibrationError(RuntimeError):
 
 
 def apply_overrides(text: str, overrides) -> str:
-    """The scenario TOML ``text`` with ``("section.key", value)`` overrides set, validated."""
+    """A scenario's TOML with overrides set, validated.
+
+    Parameters
+    ----------
+    text : the scenario's TOML
+    overrides : ``("section.key", value)`` pairs
+
+    Returns
+    -------
+    str
+        the TOML with the overrides
+
+    Raises
+    ------
+    ScenarioError
+        one line naming the point and the key, when the result is not a valid scenario
+    """
     import tomli_w
 
     from silo_io.scenario import parse_scenario
@@ -73,6 +89,13 @@ def apply_overrides(text: str, overrides) -> str:
 
 def run_point(scenario_text: str, seed: int, run_dir: str, heights_m):
     """Simulate (unless cached) and measure one run's regime (on a worker).
+
+    Parameters
+    ----------
+    scenario_text : the point's scenario TOML
+    seed : the run's seed
+    run_dir : the run's cache directory
+    heights_m : the heights the regime is measured at [m]
 
     Returns
     -------
@@ -132,7 +155,21 @@ def loss(
     companions: dict[str, Regime] | None = None,
     use_rate_ratio: bool = True,
 ) -> tuple[float, dict[str, float]]:
-    """(loss, {target kind: error in tolerances}) of one run (module docstring, item 4)."""
+    """The loss of one run (module docstring, item 4).
+
+    Parameters
+    ----------
+    cal : the calibration
+    reg : the run's measured regime
+    companions : companion name -> the companion run's regime (the rate ratio's)
+    use_rate_ratio : score the rate-ratio target (the proxy stage has no companions)
+
+    Returns
+    -------
+    loss : float
+    parts : dict of str to float
+        target kind -> error in tolerances
+    """
     parts = {}
     total = 0.0
     for t in cal.targets:
@@ -242,13 +279,24 @@ def _run_batch(
 
 
 def calibrate(path: str | Path, out: Path, **options) -> Path:
-    """The whole calibration (module docstring); returns the report's path. With
-    ``cached_only`` it simulates nothing: the search replays over the runs in the cache,
-    stops at the first proxy point that has none, and the report names every missing run.
+    """The whole calibration (module docstring). With ``cached_only`` it simulates nothing: the
+    search replays over the runs in the cache, stops at the first proxy point that has none,
+    and the report names every missing run.
 
     ``out`` is locked for the whole calibration (:func:`silo.outdir.locked`): a second one
-    into it is refused at once with an ``OutputError`` naming the process that holds it
-    (keyword ``options``: :func:`_calibrate`)."""
+    into it is refused at once with an ``OutputError`` naming the process that holds it.
+
+    Parameters
+    ----------
+    path : the calibration's TOML
+    out : the output folder
+    **options : :func:`_calibrate`'s ``scheduler``, ``quiet``, ``log``, ``cached_only``
+
+    Returns
+    -------
+    pathlib.Path
+        ``calibration.md``
+    """
     from .outdir import locked
 
     out = Path(out)

@@ -105,6 +105,21 @@ class Calibration:
 
 
 def load_calibration(path: str | Path) -> Calibration:
+    """Read and validate a calibration TOML file.
+
+    Parameters
+    ----------
+    path : the file
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    ScenarioError
+        one line naming the file, the key and what was expected
+    """
     p = Path(path)
     try:
         text = p.read_text()
@@ -204,6 +219,22 @@ def _target(kind: str, sec: Section) -> Target:
 
 
 def parse_calibration(text: str, where: str = "<calibration>") -> Calibration:
+    """Validate a calibration's TOML text.
+
+    Parameters
+    ----------
+    text : the TOML
+    where : its source, in error messages
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    ScenarioError
+        one line naming the source, the key and what was expected
+    """
     top = parse_top(text, where)
     c = top.sub("calibration") or top.fail("calibration", "missing table")
     name = c.get("name", str)

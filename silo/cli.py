@@ -73,6 +73,12 @@ _seed = _whole_number(0, "a seed")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``silo`` command's parser, every subcommand with its options.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     p = _Parser(
         prog="silo",
         description="Silo-flow cross-validation testbed: "
@@ -342,7 +348,17 @@ def _add_regime_commands(sub) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand; user-side failures are one line on stderr and a non-zero status
-    (``--debug`` shows the traceback instead)."""
+    (``--debug`` shows the traceback instead).
+
+    Parameters
+    ----------
+    argv : the arguments (None: ``sys.argv[1:]``)
+
+    Returns
+    -------
+    int
+        the exit status
+    """
     args = build_parser().parse_args(argv)
     try:
         return _dispatch(args)
@@ -410,6 +426,17 @@ def _dispatch(args) -> int:
 
 
 def cmd_validate(args) -> int:
+    """``silo validate``.
+
+    Parameters
+    ----------
+    args : the subcommand's parsed arguments (:func:`build_parser`)
+
+    Returns
+    -------
+    int
+        the exit status
+    """
     from analysis.validation.synthetic import MeasurementModel
     from silo.validation import validate, write_docs
     from silo_io.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
@@ -470,6 +497,17 @@ def cmd_validate(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
+    """``silo calibrate``.
+
+    Parameters
+    ----------
+    args : the subcommand's parsed arguments (:func:`build_parser`)
+
+    Returns
+    -------
+    int
+        the exit status
+    """
     from silo.calibration import CalibrationError, calibrate
     from silo.calibration_spec import load_calibration
     from silo_io.scenario import ScenarioError
@@ -504,6 +542,17 @@ def cmd_calibrate(args) -> int:
 
 
 def cmd_regime(args) -> int:
+    """``silo regime``.
+
+    Parameters
+    ----------
+    args : the subcommand's parsed arguments (:func:`build_parser`)
+
+    Returns
+    -------
+    int
+        the exit status
+    """
     from analysis.report.regime import regime_figure, regime_table
     from analysis.validation.regime import measure_regime
     from silo_io.mcap_contract import jsonable
@@ -533,6 +582,17 @@ def cmd_regime(args) -> int:
 
 
 def cmd_inspect(args) -> int:
+    """``silo inspect``.
+
+    Parameters
+    ----------
+    args : the subcommand's parsed arguments (:func:`build_parser`)
+
+    Returns
+    -------
+    int
+        the exit status
+    """
     from silo_io.run_log import inspect_run
 
     if not Path(args.log).is_file():
@@ -555,6 +615,17 @@ def cmd_inspect(args) -> int:
 
 
 def cmd_scenarios(keys: bool = False) -> int:
+    """``silo scenarios``: the shipped scenarios, or with ``keys`` the reference of every key.
+
+    Parameters
+    ----------
+    keys : print the key reference (``docs/scenario_keys.md``) instead
+
+    Returns
+    -------
+    int
+        the exit status
+    """
     from silo_io.scenario import builtin_names, load_builtin, scenario_key_reference
 
     if keys:
@@ -570,6 +641,17 @@ def _sigterm(signum, frame):
 
 
 def cmd_run(args) -> int:
+    """``silo run``.
+
+    Parameters
+    ----------
+    args : the subcommand's parsed arguments (:func:`build_parser`)
+
+    Returns
+    -------
+    int
+        the exit status
+    """
     from silo.outdir import InterruptedRun, OutputError, staged
     from silo_io.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_text, load_scenario
 
@@ -616,8 +698,21 @@ def cmd_run(args) -> int:
 
 
 def check_cost(scenario, force: bool, repeats: int = 1, quiet: bool = False) -> None:
-    """Print the run's cost estimate (unless ``quiet``); refuse one far beyond the machine
-    unless ``force``."""
+    """Print the run's cost estimate (unless ``quiet``); refuse one far beyond the machine unless
+    ``force``.
+
+    Parameters
+    ----------
+    scenario : the scenario
+    force : run it anyway
+    repeats : the runs it will make
+    quiet : print nothing
+
+    Raises
+    ------
+    CliError
+        the one-line reason (:func:`dem.cost.refusal`)
+    """
     from dem.cost import estimate, refusal
     from silo_io.scenario import default_scenario
 

@@ -30,8 +30,17 @@ class OutputError(RuntimeError):
 
 
 def slug(name: str) -> str:
-    """``name`` as a safe file name: characters other than letters, digits, ``.``, ``_`` and
-    ``-`` become ``-``; leading dots and dashes go (no ``..``, no hidden files)."""
+    """A name as a safe file name: characters other than letters, digits, ``.``, ``_`` and ``-``
+    become ``-``; leading dots and dashes go (no ``..``, no hidden files).
+
+    Parameters
+    ----------
+    name : the name
+
+    Returns
+    -------
+    str
+    """
     s = re.sub(r"[^A-Za-z0-9._-]+", "-", name.strip())
     s = re.sub(r"\.{2,}", ".", s).lstrip(".-").rstrip("-")
     if not s:
@@ -40,6 +49,16 @@ def slug(name: str) -> str:
 
 
 def holds_run(folder: Path) -> bool:
+    """Whether a folder holds a run's files (:func:`run_files`).
+
+    Parameters
+    ----------
+    folder : the folder
+
+    Returns
+    -------
+    bool
+    """
     return folder.is_dir() and bool(run_files(folder))
 
 
@@ -55,7 +74,25 @@ def _alive(pid: int) -> bool:
 
 @contextmanager
 def locked(target: Path, wait_s: float = 0.0, poll_s: float = 0.5):
-    """Hold ``<target>.lock`` for the block (module docstring)."""
+    """Hold ``<target>.lock`` for the block (module docstring).
+
+    Parameters
+    ----------
+    target : the folder (or file) to lock
+    wait_s : how long to wait for another holder [s] (0: refuse at once); a lock whose process
+        died is stale and taken over
+    poll_s : how often to look [s]
+
+    Yields
+    ------
+    pathlib.Path
+        the lock file
+
+    Raises
+    ------
+    OutputError
+        naming the process that holds the lock
+    """
     lock = target.with_name(target.name + ".lock")
     lock.parent.mkdir(parents=True, exist_ok=True)
     deadline = time.monotonic() + wait_s
@@ -89,11 +126,25 @@ def locked(target: Path, wait_s: float = 0.0, poll_s: float = 0.5):
 
 @contextmanager
 def staged(out: Path, overwrite: bool = False):
-    """Yield a fresh staging folder; move it to ``out`` when the block ends normally.
+    """A fresh staging folder, moved to ``out`` when the block ends normally.
 
-    Refuses (:class:`OutputError`) an ``out`` that is a file, or that holds a run when
-    ``overwrite`` is false. On an exception the staging folder is kept as
-    ``<out>.interrupted-<UTC time>`` (its name says so) and ``out`` is untouched.
+    Refuses an ``out`` that is a file, or that holds a run when ``overwrite`` is false. On an
+    exception the staging folder is kept as ``<out>.interrupted-<UTC time>`` (its name says
+    so) and ``out`` is untouched.
+
+    Parameters
+    ----------
+    out : the output folder
+    overwrite : replace a run already in ``out``
+
+    Yields
+    ------
+    pathlib.Path
+        the staging folder
+
+    Raises
+    ------
+    OutputError
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -125,7 +176,16 @@ def staged(out: Path, overwrite: bool = False):
 
 
 def run_files(folder: Path) -> list[Path]:
-    """The files a run writes into its folder (nothing else there is touched)."""
+    """The files a run writes into its folder (nothing else there is touched).
+
+    Parameters
+    ----------
+    folder : the folder
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
     pats = (
         "summary.json",
         "residence_times.csv",

@@ -44,14 +44,25 @@ HASH_OMIT_AT_DEFAULT = {
 
 
 def run_key(scenario, seed: int) -> str:
-    """``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its seed).
+    """A run's cache key, ``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its
+    seed).
 
     Only what the simulation reads is hashed: not the file the scenario was read from
-    (``source``), its ``description`` or the material's ``note``. The same scenario read from
-    a shipped name, a path or a calibration point is then the same run (``silo calibrate``'s
+    (``source``), its ``description`` or the material's ``note``. The same scenario read from a
+    shipped name, a path or a calibration point is then the same run (``silo calibrate``'s
     full-stage runs are the validation's runs of the scenario it ships), and a reworded
-    description does not throw away finished runs; nor does a key added later, at the
-    default that keeps the earlier physics (:data:`HASH_OMIT_AT_DEFAULT`)."""
+    description does not throw away finished runs; nor does a key added later, at the default
+    that keeps the earlier physics (:data:`HASH_OMIT_AT_DEFAULT`).
+
+    Parameters
+    ----------
+    scenario : the scenario
+    seed : the run's seed
+
+    Returns
+    -------
+    str
+    """
     from silo_io.mcap_contract import jsonable
 
     s = scenario.with_seed(seed)
@@ -74,8 +85,19 @@ CACHE_WAIT_S = 4 * 3600.0
 
 
 def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
-    """Run one repeat (on a worker) unless its finished outputs are there; returns
-    "simulated" or "reused"."""
+    """Run one repeat (on a worker) unless its finished outputs are there.
+
+    Parameters
+    ----------
+    scenario_text : the scenario's TOML
+    seed : the run's seed
+    run_dir : the run's cache directory
+
+    Returns
+    -------
+    str
+        "simulated" or "reused"
+    """
     from .outdir import locked
 
     d = Path(run_dir)
@@ -117,9 +139,22 @@ def build_table(
     write_to: str | None = None,
 ):
     """One run's synthetic experiment: the markers at the template ``points`` (default: the
-    scenario's own), through the measurement model (seeded by the run's seed). With
-    ``write_to`` the experiment's files (table, discharge record, surface profiles:
-    :mod:`silo_io.experiment_files`) are written to that folder."""
+    scenario's own), through the measurement model (seeded by the run's seed).
+
+    Parameters
+    ----------
+    run_dir : the run's directory
+    measurement : the measurement model
+    seed : the run's seed
+    points : the template ``(z_m, offset_m)`` [m] (None: the scenario's)
+    log : the run's log, if read already
+    write_to : a folder to write the experiment's files to (table, discharge record, surface
+        profiles: :mod:`silo_io.experiment_files`)
+
+    Returns
+    -------
+    ResidenceTable
+    """
     from analysis.validation.synthetic import synthetic_table
     from silo_io.residence_table import read_table
     from silo_io.run_log import read_run
@@ -151,6 +186,15 @@ def score(
     ``points`` (an adaptive template) only the FCB methods; with ``posterior`` also the
     Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run).
 
+    Parameters
+    ----------
+    run_dir : the run's directory
+    measurement : the measurement model
+    seed : the run's seed
+    points : a template ``(z_m, offset_m)`` [m] (None: the scenario's)
+    pooled_table : all repeats' experiments, for the CoV peak
+    posterior : also sample the posterior
+
     Returns
     -------
     analysis.validation.records.RunScore
@@ -176,8 +220,16 @@ def score(
 
 
 def regime_of(run_dir: str):
-    """The measured flow regime of one run at the standard heights (on a worker): a
-    :class:`analysis.validation.regime.Regime`."""
+    """The measured flow regime of one run at the standard heights (on a worker).
+
+    Parameters
+    ----------
+    run_dir : the run's directory
+
+    Returns
+    -------
+    analysis.validation.regime.Regime
+    """
     from analysis.validation.regime import measure_regime
     from silo_io.run_log import read_run
 
@@ -193,7 +245,19 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
     markers evenly over the interval widened by one fine spacing at each end (so the rings
     straddle the boundary), the fine spacing a third of the standard template's; where the
     pilot has no interval, around its FCB at that spacing, or around half the way to the wall.
-    Never beyond the walls; the same number of markers a level as the standard template."""
+    Never beyond the walls; the same number of markers a level as the standard template.
+
+    Parameters
+    ----------
+    pilot_table : the pilot run's experiment
+    geometry : its geometry header (``width_m``, ``outlet_centre_m``)
+    per_level : markers a level (None: the standard template's)
+
+    Returns
+    -------
+    z_m, offset_m : numpy.ndarray
+        the points [m]
+    """
     from analysis.methods.fcb_inverted_v import inverted_v
     from analysis.methods.intervals import bootstrap_interval
 
@@ -233,12 +297,23 @@ def dense_points(table, factor: int) -> tuple[np.ndarray, np.ndarray]:
     """A uniform template ``factor`` times as dense as ``table``'s own, over the same span.
 
     At each level the markers lie every ``s / factor`` from the standard template's first
-    offset to its last (``s``: the standard spacing, their median difference [m]), so it
-    holds every standard point and ``factor - 1`` more in each gap: ``(n - 1) factor + 1``
-    markers where the standard template has ``n``. The bound on adaptive seeding (issue 14
-    item 5) is read from it: if an FCB method's error does not fall on a template with more
-    markers everywhere, that error is the method's bias, which no placement of the same
-    markers can remove."""
+    offset to its last (``s``: the standard spacing, their median difference [m]), so it holds
+    every standard point and ``factor - 1`` more in each gap: ``(n - 1) factor + 1`` markers
+    where the standard template has ``n``. The bound on adaptive seeding (issue 14 item 5) is
+    read from it: if an FCB method's error does not fall on a template with more markers
+    everywhere, that error is the method's bias, which no placement of the same markers can
+    remove.
+
+    Parameters
+    ----------
+    table : the standard template's experiment
+    factor : the density factor, an integer >= 1
+
+    Returns
+    -------
+    z_m, offset_m : numpy.ndarray
+        the points [m]
+    """
     if int(factor) < 1:
         raise ValueError(f"factor: expected an integer >= 1, got {factor!r}")
     zs, offs = [], []
@@ -254,8 +329,20 @@ def dense_points(table, factor: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def progress_loop(futures: dict, run_dirs: dict, quiet: bool) -> list[str]:
-    """Bars per run (from their status.json) and overall, until every future is done; returns
-    each run's outcome ("simulated" or "reused")."""
+    """Bars per run (from their status.json) and overall, until every future is done (off a
+    terminal: a line every 15 s).
+
+    Parameters
+    ----------
+    futures : future -> run key
+    run_dirs : run key -> run directory
+    quiet : no bars, no lines
+
+    Returns
+    -------
+    list of str
+        each run's outcome ("simulated" or "reused")
+    """
     from tqdm import tqdm
 
     from dem.progress import on_terminal
@@ -341,8 +428,24 @@ SCHEDULER_TIMEOUT_S = 10.0
 
 
 def client_for(scheduler: str | None, timeout_s: float | None = None):
-    """A Dask client: the given scheduler (connected within ``timeout_s``, else
-    :class:`SchedulerError`), or a LocalCluster with one worker process per core."""
+    """A Dask client: the given scheduler, or a LocalCluster with one worker process per core.
+
+    Parameters
+    ----------
+    scheduler : the scheduler's address (None: a LocalCluster)
+    timeout_s : how long to wait for it [s] (default: :data:`SCHEDULER_TIMEOUT_S`)
+
+    Returns
+    -------
+    client : dask.distributed.Client
+    cluster : dask.distributed.LocalCluster or None
+        the cluster to close (None for a given scheduler)
+
+    Raises
+    ------
+    SchedulerError
+        when the scheduler does not answer in time
+    """
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
@@ -363,11 +466,25 @@ def client_for(scheduler: str | None, timeout_s: float | None = None):
 
 
 def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
-    """The whole validation of one scenario (module docstring); returns the report's path.
+    """The whole validation of one scenario (module docstring).
 
     ``out`` is locked for the whole validation (:func:`silo.outdir.locked`): a second
     validation into it is refused at once with an ``OutputError`` naming the process that
-    holds it, so two never write one scorecard (keyword ``options``: :func:`_validate`)."""
+    holds it, so two never write one scorecard.
+
+    Parameters
+    ----------
+    scenario_name : a shipped scenario or a TOML file
+    repeats : the independent fills
+    out : the output folder
+    **options : :func:`_validate`'s ``scheduler``, ``measurement``, ``seed0``, ``quiet``,
+        ``adaptive``, ``posterior``
+
+    Returns
+    -------
+    pathlib.Path
+        ``scorecard.md``
+    """
     from .outdir import locked
 
     out = Path(out)
@@ -524,9 +641,22 @@ def write_docs(
     kept: list | None = None,
 ) -> Path:
     """The combined scorecard of several scenarios (``docs/validation.md``): each scenario's
-    markdown, its figures linked relative to ``path``. ``excluded``: scenarios left out with no
-    scorecard; ``kept``: scorecards of scenarios left out of this run, included as their own
-    last validation wrote them (dated, so a stale one shows)."""
+    markdown, its figures linked relative to ``path``.
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+    path : the combined file
+    failed : (scenario, why) of validations that failed
+    excluded : scenarios left out with no scorecard
+    kept : scorecards of scenarios left out of this run, included as their own last validation
+        wrote them (dated, so a stale one shows)
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``
+    """
     import os.path
     import shutil
 

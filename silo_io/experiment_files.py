@@ -55,8 +55,19 @@ class SyntheticExperiment:
 
 
 def write_experiment(folder: str | Path, table: ResidenceTable, surface: list[dict]) -> Path:
-    """Write one synthetic experiment (module docstring); ``surface`` holds the log's
-    ``/truth/surface`` messages (``t_s``, ``x_m``, ``z_m``). Returns the folder."""
+    """Write one synthetic experiment (module docstring).
+
+    Parameters
+    ----------
+    folder : the folder (made if missing)
+    table : the residence times, with their ``experiment`` header
+    surface : the log's ``/truth/surface`` messages (``t_s`` [s], ``x_m``, ``z_m`` [m])
+
+    Returns
+    -------
+    pathlib.Path
+        the folder
+    """
     d = Path(folder)
     d.mkdir(parents=True, exist_ok=True)
     write_table(table, d / RESIDENCE_FILE)
@@ -69,8 +80,21 @@ def write_experiment(folder: str | Path, table: ResidenceTable, surface: list[di
 
 
 def read_experiment(folder: str | Path) -> SyntheticExperiment:
-    """Read a folder written by :func:`write_experiment`; a bad cell is a :class:`TableError`
-    naming file, row and column."""
+    """Read a folder written by :func:`write_experiment`.
+
+    Parameters
+    ----------
+    folder : the folder
+
+    Returns
+    -------
+    SyntheticExperiment
+
+    Raises
+    ------
+    TableError
+        naming file, row and column of a bad cell
+    """
     d = Path(folder)
     table = read_table(d / RESIDENCE_FILE)
     dis = _read_columns(d / DISCHARGE_FILE, ("t_s", "volume_m3"), blank_ok=())

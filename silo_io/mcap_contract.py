@@ -158,11 +158,34 @@ PROTOBUF_TOPICS = {TOPIC_PARTICLES: PointCloud, TOPIC_FIELDS: Grid, TOPIC_SCENE:
 
 
 def protobuf_schema(cls) -> tuple[str, bytes]:
-    """(schema name, serialized FileDescriptorSet) for a protobuf message class."""
+    """The MCAP schema of a protobuf message class.
+
+    Parameters
+    ----------
+    cls : the message class (a Foxglove well-known schema)
+
+    Returns
+    -------
+    name : str
+    data : bytes
+        the serialized FileDescriptorSet
+    """
     return cls.DESCRIPTOR.full_name, build_file_descriptor_set(cls).SerializeToString()
 
 
 def json_schema(topic: str) -> tuple[str, bytes]:
+    """The MCAP schema of a JSON topic.
+
+    Parameters
+    ----------
+    topic : a topic of :data:`JSON_SCHEMAS`
+
+    Returns
+    -------
+    name : str
+    data : bytes
+        the JSON Schema, encoded
+    """
     schema = JSON_SCHEMAS[topic]
     return schema["title"], json.dumps(schema).encode()
 
@@ -171,8 +194,18 @@ def json_schema(topic: str) -> tuple[str, bytes]:
 
 
 def jsonable(value: Any) -> Any:
-    """NaN and inf become null (JSON has neither); numpy values become Python ones; a
-    dataclass result becomes the mapping of its fields (one level at a time)."""
+    """A value made JSON-able: NaN and inf become null (JSON has neither); numpy values become
+    Python ones; a dataclass result becomes the mapping of its fields (one level at a time).
+
+    Parameters
+    ----------
+    value : any value
+
+    Returns
+    -------
+    object
+        dicts, lists, str, int, float, bool or None
+    """
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return jsonable({f.name: getattr(value, f.name) for f in dataclasses.fields(value)})
     if isinstance(value, dict):
@@ -200,15 +233,44 @@ def jsonable(value: Any) -> Any:
 
 
 def encode_json(payload: dict) -> bytes:
+    """A JSON message's payload (:func:`jsonable`, compact).
+
+    Parameters
+    ----------
+    payload : the message
+
+    Returns
+    -------
+    bytes
+    """
     return json.dumps(jsonable(payload), separators=(",", ":")).encode()
 
 
 def decode_json(data: bytes) -> dict:
+    """A JSON message's payload.
+
+    Parameters
+    ----------
+    data : the message's bytes
+
+    Returns
+    -------
+    dict
+    """
     return json.loads(data)
 
 
 def nan_array(values: list) -> np.ndarray:
-    """A JSON array with nulls back to a float array with NaN."""
+    """A JSON array with nulls back to a float array with NaN.
+
+    Parameters
+    ----------
+    values : the array as JSON gave it
+
+    Returns
+    -------
+    numpy.ndarray
+    """
     return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
@@ -229,7 +291,20 @@ def _set_time(msg, t_s: float) -> None:
 
 
 def encode_particles(t_s: float, x_m, z_m, vx_m_s, vz_m_s, radius_m, ids) -> bytes:
-    """A foxglove.PointCloud of every particle in the silo at time ``t_s`` [s]."""
+    """A foxglove.PointCloud of every particle in the silo at one time.
+
+    Parameters
+    ----------
+    t_s : the time since opening [s]
+    x_m, z_m : positions [m]
+    vx_m_s, vz_m_s : velocities [m/s]
+    radius_m : radii [m]
+    ids : particle ids
+
+    Returns
+    -------
+    bytes
+    """
     rec = np.empty(len(x_m), dtype=POINT_DTYPE)
     rec["x"], rec["y"], rec["vx"], rec["vy"] = x_m, z_m, vx_m_s, vz_m_s
     rec["radius"], rec["id"] = radius_m, ids
@@ -242,7 +317,17 @@ def encode_particles(t_s: float, x_m, z_m, vx_m_s, vz_m_s, radius_m, ids) -> byt
 
 
 def decode_particles(data: bytes) -> dict[str, np.ndarray]:
-    """Arrays ``x_m, z_m, vx_m_s, vz_m_s, radius_m, id`` from a /particles message."""
+    """The arrays of a /particles message.
+
+    Parameters
+    ----------
+    data : the message's bytes
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``x_m``, ``z_m`` [m], ``vx_m_s``, ``vz_m_s`` [m/s], ``radius_m`` [m], ``id``
+    """
     msg = PointCloud.FromString(data)
     names = [f.name for f in msg.fields]
     if names != [n for n, _ in POINT_FIELDS] or msg.point_stride != POINT_DTYPE.itemsize:
@@ -262,7 +347,19 @@ def decode_particles(data: bytes) -> dict[str, np.ndarray]:
 def encode_fields(
     t_s: float, x0_m: float, z0_m: float, cell_m: float, fields: dict[str, np.ndarray]
 ) -> bytes:
-    """A foxglove.Grid of coarse-grained fields, arrays of shape (n_rows, n_cols), row 0 lowest."""
+    """A foxglove.Grid of coarse-grained fields.
+
+    Parameters
+    ----------
+    t_s : the time since opening [s]
+    x0_m, z0_m : the grid's lower-left corner [m]
+    cell_m : the cell size [m]
+    fields : :data:`GRID_FIELDS` -> (n_rows, n_cols) arrays, row 0 lowest, in their units
+
+    Returns
+    -------
+    bytes
+    """
     shape = fields[GRID_FIELDS[0]].shape
     rec = np.empty(shape, dtype=GRID_DTYPE)
     for n in GRID_FIELDS:
@@ -284,6 +381,23 @@ def encode_fields(
 
 
 def decode_fields(data: bytes) -> dict[str, Any]:
+    """The fields of a /truth/fields message.
+
+    Parameters
+    ----------
+    data : the message's bytes
+
+    Returns
+    -------
+    dict
+        each of :data:`GRID_FIELDS` -> (n_rows, n_cols) array; ``t_s`` [s], ``cell_m``,
+        ``x0_m``, ``z0_m`` [m]
+
+    Raises
+    ------
+    ValueError
+        when the fields are not the contract's
+    """
     msg = Grid.FromString(data)
     names = [f.name for f in msg.fields]
     if names != list(GRID_FIELDS):
@@ -300,7 +414,16 @@ def decode_fields(data: bytes) -> dict[str, Any]:
 
 
 def encode_scene(segments_m: list) -> bytes:
-    """The silo outline as a foxglove.SceneUpdate of line segments (display only)."""
+    """The silo outline as a foxglove.SceneUpdate of line segments (display only).
+
+    Parameters
+    ----------
+    segments_m : the wall segments ``((x0, z0), (x1, z1))`` [m]
+
+    Returns
+    -------
+    bytes
+    """
     msg = SceneUpdate()
     ent = msg.entities.add(frame_id=FRAME_ID, id="silo")
     line = ent.lines.add(type=2, thickness=0.004)  # LINE_LIST

@@ -103,6 +103,16 @@ class ResidenceTable:
         return list(dict.fromkeys(self.test.tolist()))
 
     def select(self, mask: np.ndarray) -> ResidenceTable:
+        """The rows of a mask, headers kept.
+
+        Parameters
+        ----------
+        mask : a boolean mask (or indices) over the rows
+
+        Returns
+        -------
+        ResidenceTable
+        """
         return ResidenceTable(
             *(getattr(self, c)[mask] for c in COLUMNS),
             geometry=self.geometry,
@@ -111,6 +121,16 @@ class ResidenceTable:
         )
 
     def for_test(self, name: str) -> ResidenceTable:
+        """One test's rows.
+
+        Parameters
+        ----------
+        name : the test
+
+        Returns
+        -------
+        ResidenceTable
+        """
         return self.select(self.test == name)
 
     @classmethod
@@ -121,6 +141,19 @@ class ResidenceTable:
         meta: dict | None = None,
         experiment: Experiment | None = None,
     ) -> ResidenceTable:
+        """A table from row mappings (missing ``residence_s``: never left; missing ``ring``: -1).
+
+        Parameters
+        ----------
+        rows : one mapping a marker, keyed by :data:`COLUMNS`
+        geometry : the ``# geometry`` header (:func:`geometry_dict`)
+        meta : other ``# key: value`` header lines
+        experiment : the ``# experiment`` header
+
+        Returns
+        -------
+        ResidenceTable
+        """
         rows = list(rows)
         cols = {}
         for c in COLUMNS:
@@ -142,6 +175,16 @@ class ResidenceTable:
 
     @classmethod
     def concat(cls, tables: list[ResidenceTable]) -> ResidenceTable:
+        """Tables one after another, the first one's headers kept (the repeats of one scenario).
+
+        Parameters
+        ----------
+        tables : at least one table
+
+        Returns
+        -------
+        ResidenceTable
+        """
         if not tables:
             raise ValueError("no tables to concatenate")
         return cls(
@@ -155,9 +198,16 @@ class ResidenceTable:
 def geometry_dict(kind: str, **values: float) -> dict:
     """The geometry header of a table.
 
-    ``kind`` is ``"planar"`` (keys ``width_m``, ``outlet_centre_m``, ``outlet_width_m``,
-    offsets measured from the outlet centre line), ``"axisymmetric"`` or ``"half-cylinder"``
-    (keys ``radius_m``, ``outlet_diameter_m``, ``outlet_offset_m``).
+    Parameters
+    ----------
+    kind : ``"planar"`` (keys ``width_m``, ``outlet_centre_m``, ``outlet_width_m``, offsets
+        measured from the outlet centre line), ``"axisymmetric"`` or ``"half-cylinder"`` (keys
+        ``radius_m``, ``outlet_diameter_m``, ``outlet_offset_m``)
+    **values : those keys [m]
+
+    Returns
+    -------
+    dict
     """
     if kind not in ("planar", "axisymmetric", "half-cylinder"):
         raise ValueError(
@@ -197,6 +247,13 @@ class DischargeRecord:
     volume_m3: tuple[float, ...]
 
     def to_dict(self) -> dict[str, list[float]]:
+        """The record's JSON form.
+
+        Returns
+        -------
+        dict
+            ``t_s`` [s] and ``volume_m3`` [m^3; planar m^2 per metre] lists
+        """
         return {"t_s": list(self.t_s), "volume_m3": list(self.volume_m3)}
 
 
@@ -250,7 +307,12 @@ class Experiment:
         return any(getattr(self, k) is not None for k in EXPERIMENT_KEYS)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON form of the header: the recorded keys only."""
+        """The JSON form of the header: the recorded keys only.
+
+        Returns
+        -------
+        dict
+        """
         out: dict[str, Any] = {k: getattr(self, k) for k in _NUMBER_KEYS}
         if self.discharge_record is not None:
             out["discharge_record"] = self.discharge_record.to_dict()
@@ -258,7 +320,22 @@ class Experiment:
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> Experiment:
-        """The header from its JSON form; a key outside :data:`EXPERIMENT_KEYS` is an error."""
+        """The header from its JSON form.
+
+        Parameters
+        ----------
+        values : :meth:`to_dict`'s output
+
+        Returns
+        -------
+        Experiment
+
+        Raises
+        ------
+        ValueError
+            for a key outside :data:`EXPERIMENT_KEYS` or a value of the wrong kind (the
+            table reader turns it into a :class:`TableError` naming the file)
+        """
         if not isinstance(values, dict):
             raise ValueError(f"experiment: expected a JSON object, got {type(values).__name__}")
         for k in values:
@@ -273,10 +350,20 @@ _NUMBER_KEYS = ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "ang
 
 
 def discharge_record(t_s, volume_m3, max_points: int = RECORD_MAX_POINTS) -> DischargeRecord:
-    """A validated discharge record: times [s] since opening, strictly increasing and >= 0, and
-    the bulk volume discharged by then [m^3; planar m^2 per metre], non-decreasing and >= 0,
-    at least two samples of each. Longer records are thinned evenly to ``max_points`` samples
-    (first and last kept): a frame-rate log of a long run would otherwise swell the header."""
+    """A validated discharge record. Longer records are thinned evenly to ``max_points`` samples
+    (first and last kept): a frame-rate log of a long run would otherwise swell the header.
+
+    Parameters
+    ----------
+    t_s : times since opening [s], strictly increasing and >= 0
+    volume_m3 : the bulk volume discharged by then [m^3; planar m^2 per metre],
+        non-decreasing and >= 0; at least two samples of each
+    max_points : the most samples kept
+
+    Returns
+    -------
+    DischargeRecord
+    """
     try:
         t = np.asarray(t_s, float)
         v = np.asarray(volume_m3, float)
@@ -312,13 +399,23 @@ def experiment_from_run_summary(
     packing_fraction_default: float = 0.89,
     discharge_frames: list[dict] | None = None,
 ) -> Experiment:
-    """The experiment header of a synthetic experiment from a run's summary: fill height, the
-    bulk discharge rate (solid area rate over the fill's packing fraction: the rate at rest
-    packing, as a surface survey gives it), the discharge time and the dead zone's angle; and,
-    from ``discharge_frames`` (the log's ``/truth/discharge`` messages, keys ``t_s`` and
-    ``discharged_area_m2``), the discharge record up to the last exit, in bulk volume at the
-    same packing. Used by the simulator and by every synthetic table built from its log.
-    ``summary`` None (a run that did not finish): the record alone."""
+    """The experiment header of a synthetic experiment from a run's summary: fill height, the bulk
+    discharge rate (solid area rate over the fill's packing fraction: the rate at rest packing,
+    as a surface survey gives it), the discharge time and the dead zone's angle; and the
+    discharge record up to the last exit, in bulk volume at the same packing. Used by the
+    simulator and by every synthetic table built from its log.
+
+    Parameters
+    ----------
+    summary : the run's summary (None, a run that did not finish: the record alone)
+    packing_fraction_default : the packing used when the summary gives none [-]
+    discharge_frames : the log's ``/truth/discharge`` messages (``t_s`` [s],
+        ``discharged_area_m2`` [m^2])
+
+    Returns
+    -------
+    Experiment
+    """
     values = {}
     phi = packing_fraction_default
     if summary is not None:
@@ -357,7 +454,13 @@ def _fmt(value: Any, column: str) -> str:
 
 
 def write_table(table: ResidenceTable, path: str | Path) -> None:
-    """Write a table as CSV with ``# key: value`` header lines."""
+    """Write a table as CSV with ``# key: value`` header lines.
+
+    Parameters
+    ----------
+    table : the table
+    path : the file
+    """
     path = Path(path)
     buf = io.StringIO()
     if table.geometry:
@@ -378,6 +481,14 @@ def write_table(table: ResidenceTable, path: str | Path) -> None:
 def read_table(path: str | Path) -> ResidenceTable:
     """Read a table, validating every cell.
 
+    Parameters
+    ----------
+    path : the CSV file
+
+    Returns
+    -------
+    ResidenceTable
+
     Raises
     ------
     TableError
@@ -390,6 +501,21 @@ def read_table(path: str | Path) -> ResidenceTable:
 
 
 def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
+    """Parse a table's CSV text (:func:`read_table` of text in memory).
+
+    Parameters
+    ----------
+    text : the CSV text, ``# key: value`` header lines first
+    where : the source's name in error messages
+
+    Returns
+    -------
+    ResidenceTable
+
+    Raises
+    ------
+    TableError
+    """
     meta: dict[str, str] = {}
     lines = text.splitlines()
     body_start = 0

@@ -73,6 +73,14 @@ class RunLogWriter:
         return self._channels[topic]
 
     def write(self, topic: str, t_s: float, data: bytes) -> None:
+        """Write one message (its channel registered on first use).
+
+        Parameters
+        ----------
+        topic : the topic (:mod:`silo_io.mcap_contract`)
+        t_s : the simulated time [s], the message's log time
+        data : the encoded message
+        """
         ns = int(round(max(t_s, 0.0) * 1e9))
         self._seq += 1
         self._writer.add_message(
@@ -80,13 +88,36 @@ class RunLogWriter:
         )
 
     def write_json(self, topic: str, t_s: float, payload: dict) -> None:
+        """Write one JSON message.
+
+        Parameters
+        ----------
+        topic : a JSON topic
+        t_s : the simulated time [s]
+        payload : the message (:func:`~silo_io.mcap_contract.jsonable`)
+        """
         self.write(topic, t_s, C.encode_json(payload))
 
     def metadata(self, name: str, values: dict[str, str]) -> None:
+        """A metadata record, flushed at once.
+
+        Parameters
+        ----------
+        name : the record's name
+        values : key -> value (stored as strings)
+        """
         self._writer.add_metadata(name, {k: str(v) for k, v in values.items()})
         self._writer.flush()
 
     def attachment(self, name: str, media_type: str, data: bytes) -> None:
+        """An attachment, flushed at once (the scenario's text, say).
+
+        Parameters
+        ----------
+        name : its name
+        media_type : its MIME type
+        data : its bytes
+        """
         self._writer.add_attachment(0, 0, name, media_type, data)
         self._writer.flush()
 
@@ -166,9 +197,19 @@ def read_run(path: str | Path, *, particles: bool | str = True, fields: bool = T
 
     Parameters
     ----------
-    particles, fields : decode the bulky per-frame topics (skip them for speed when only
-        exits and truth summaries are wanted); ``particles="first"`` keeps only the first
-        frame (the settled bed when the outlet opens)
+    path : the MCAP file
+    particles : decode the /particles frames (``"first"``: only the first, the settled bed when
+        the outlet opens; False: none, for speed when only exits and truth summaries are wanted)
+    fields : decode the /truth/fields grids
+
+    Returns
+    -------
+    RunLog
+
+    Raises
+    ------
+    RunLogError
+        naming the file and what is wrong
     """
     log = RunLog()
     exits: dict[str, list] = {"t_s": [], "id": [], "x0_m": [], "z0_m": [], "tracer": []}
@@ -307,7 +348,16 @@ class RunInspection:
 
 
 def inspect_run(path: str | Path) -> RunInspection:
-    """A run log's vital signs without decoding the bulky topics (:class:`RunInspection`)."""
+    """A run log's vital signs without decoding the bulky topics.
+
+    Parameters
+    ----------
+    path : the MCAP file
+
+    Returns
+    -------
+    RunInspection
+    """
     try:
         log = read_run(path, particles=False, fields=False)
     except RunLogError as exc:

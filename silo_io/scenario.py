@@ -91,7 +91,13 @@ class Geometry:
         return self.outlet_centre_m + self.outlet_width_m / 2
 
     def hopper_segments(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-        """Hopper walls as ((x0, z0), (x1, z1)) segments, from the outlet edges up to the walls."""
+        """The hopper walls, from the outlet edges up to the walls.
+
+        Returns
+        -------
+        list
+            ``((x0, z0), (x1, z1))`` segments [m]; empty without a hopper
+        """
         if self.hopper is None:
             return []
         t = math.tan(math.radians(self.hopper.half_angle_deg))
@@ -212,7 +218,17 @@ class Filling:
     )
 
     def count_for(self, geometry: Geometry, material: Material) -> int:
-        """Particles needed for the fill height (or the count given)."""
+        """Particles needed for the fill height (or the count given).
+
+        Parameters
+        ----------
+        geometry : the scenario's geometry
+        material : the scenario's material
+
+        Returns
+        -------
+        int
+        """
         if self.particle_count is not None:
             return self.particle_count
         area = geometry.width_m * self.fill_height_m - _hopper_dead_area(
@@ -221,6 +237,18 @@ class Filling:
         return int(round(area * PACKING_FRACTION_ESTIMATE / material.mean_area_m2))
 
     def height_estimate_m(self, geometry: Geometry, material: Material) -> float:
+        """The fill height, or the height a count of particles fills to (at the estimated packing).
+
+        Parameters
+        ----------
+        geometry : the scenario's geometry
+        material : the scenario's material
+
+        Returns
+        -------
+        float
+            [m]
+        """
         if self.fill_height_m is not None:
             return self.fill_height_m
         area = self.particle_count * material.mean_area_m2 / PACKING_FRACTION_ESTIMATE
@@ -259,6 +287,16 @@ class TracerTemplate:
     )
 
     def tracers(self, geometry: Geometry) -> tuple[Tracer, ...]:
+        """The template's markers: each level times each offset (a ring: an offset's magnitude).
+
+        Parameters
+        ----------
+        geometry : the scenario's geometry (offsets are from its centre line)
+
+        Returns
+        -------
+        tuple of Tracer
+        """
         mags = sorted({round(abs(o), 12) for o in self.offsets_m})
         out = []
         for li, z in enumerate(self.levels_m, start=1):
@@ -281,7 +319,17 @@ class Feeder:
     source: str = key("where the feeder's rates come from", "")
 
     def rate_at(self, t_s: float) -> float:
-        """Feeder rate at ``t_s`` [s] since opening [m^2/s]; constant beyond the table's ends."""
+        """The feeder's rate at a time, constant beyond the table's ends.
+
+        Parameters
+        ----------
+        t_s : the time since opening [s]
+
+        Returns
+        -------
+        float
+            [m^2/s]
+        """
         return float(np.interp(t_s, self.times_s, self.rate_m2_per_s))
 
 
@@ -331,18 +379,48 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Scenario:
-        """The scenario from :meth:`to_dict`'s output (e.g. the resolved scenario a log
-        stores); keys added since the log was written take their defaults."""
+        """The scenario from :meth:`to_dict`'s output (e.g. the resolved scenario a log stores); keys
+        added since the log was written take their defaults.
+
+        Parameters
+        ----------
+        data : the plain data
+
+        Returns
+        -------
+        Scenario
+        """
         return from_plain(cls, data)
 
     def with_seed(self, seed: int) -> Scenario:
+        """The same scenario with another seed.
+
+        Parameters
+        ----------
+        seed : the random seed
+
+        Returns
+        -------
+        Scenario
+        """
         return dataclasses.replace(self, numerics=dataclasses.replace(self.numerics, seed=seed))
 
     def to_dict(self) -> dict[str, Any]:
-        """The resolved scenario (every default filled in) as plain data."""
+        """The resolved scenario (every default filled in) as plain data.
+
+        Returns
+        -------
+        dict
+        """
         return dataclasses.asdict(self)
 
     def to_json(self) -> str:
+        """:meth:`to_dict` as JSON (keys sorted), the form a log stores.
+
+        Returns
+        -------
+        str
+        """
         return json.dumps(self.to_dict(), sort_keys=True)
 
     @property
@@ -365,6 +443,10 @@ def load_scenario(path: str | Path) -> Scenario:
     path : a file path, or the name of a shipped scenario (``"tiny"``,
         ``"model-silo-concentric"``, ...).
 
+    Returns
+    -------
+    Scenario
+
     Raises
     ------
     ScenarioError
@@ -385,12 +467,34 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def builtin_names() -> list[str]:
+    """The shipped scenarios.
+
+    Returns
+    -------
+    list of str
+        their names, sorted
+    """
     return sorted(
         f.name[:-5] for f in resources.files("silo_scenarios").iterdir() if f.name.endswith(".toml")
     )
 
 
 def builtin_text(name: str) -> str:
+    """A shipped scenario's TOML text.
+
+    Parameters
+    ----------
+    name : its name
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ScenarioError
+        naming the shipped scenarios when there is none of that name
+    """
     f = resources.files("silo_scenarios") / f"{name}.toml"
     if not f.is_file():
         raise ScenarioError(
@@ -401,6 +505,16 @@ def builtin_text(name: str) -> str:
 
 
 def load_builtin(name: str) -> Scenario:
+    """A shipped scenario, validated.
+
+    Parameters
+    ----------
+    name : its name
+
+    Returns
+    -------
+    Scenario
+    """
     return parse_scenario(builtin_text(name), where=f"{name}.toml")
 
 
@@ -412,11 +526,32 @@ DEFAULT_SCENARIO = "model-silo-shallow"
 
 
 def default_scenario() -> Scenario:
-    """The embedded default (:data:`DEFAULT_SCENARIO`)."""
+    """The embedded default (:data:`DEFAULT_SCENARIO`).
+
+    Returns
+    -------
+    Scenario
+    """
     return load_builtin(DEFAULT_SCENARIO)
 
 
 def parse_scenario(text: str, where: str = "<scenario>") -> Scenario:
+    """Validate a scenario's TOML text into a :class:`Scenario`.
+
+    Parameters
+    ----------
+    text : the TOML
+    where : the source's name in error messages
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        One line naming the source, the key and what was expected.
+    """
     top = parse_top(text, where)
 
     s = top.sub("scenario") or top.fail("scenario", "missing table")
@@ -536,8 +671,13 @@ SECTIONS = (
 
 
 def scenario_key_reference() -> str:
-    """Markdown reference of every scenario key (``docs/scenario_keys.md``,
-    ``silo scenarios --keys``), from the one declaration of each (:mod:`silo_io.schema`)."""
+    """Markdown reference of every scenario key (``docs/scenario_keys.md``, ``silo scenarios
+    --keys``), from the one declaration of each (:mod:`silo_io.schema`).
+
+    Returns
+    -------
+    str
+    """
     lines = [
         "# Scenario keys",
         "",

@@ -46,7 +46,12 @@ class KeySpec:
     read: bool = True  #: False: documented here, read by the section's own code
 
     def limits(self) -> str:
-        """The limits in words, for the reference page."""
+        """The limits in words, for the reference page.
+
+        Returns
+        -------
+        str
+        """
         parts = []
         if self.positive:
             parts.append("> 0")
@@ -60,12 +65,34 @@ class KeySpec:
 
 
 def key(help: str, default: Any = MISSING, **spec) -> Any:
-    """A scenario key: a dataclass field with its :class:`KeySpec` (``help``, ``unit``,
-    ``positive``, ``nonneg``, ``lo``, ``hi``, ``choices``, ``toml``, ``read``)."""
+    """A scenario key: a dataclass field with its :class:`KeySpec`.
+
+    Parameters
+    ----------
+    help : what the key means (the reference page and ``--help``)
+    default : its default (none: required)
+    **spec : :class:`KeySpec`'s ``unit``, ``positive``, ``nonneg``, ``lo``, ``hi``,
+        ``choices``, ``toml``, ``read``
+
+    Returns
+    -------
+    dataclasses.Field
+    """
     return dataclasses.field(default=default, metadata={"key": KeySpec(help, **spec)})
 
 
 def spec_of(f: dataclasses.Field) -> KeySpec | None:
+    """A field's :class:`KeySpec`.
+
+    Parameters
+    ----------
+    f : a dataclass field
+
+    Returns
+    -------
+    KeySpec or None
+        None for a field that is not a scenario key
+    """
     return f.metadata.get("key")
 
 
@@ -83,9 +110,21 @@ def _split_optional(tp) -> tuple[Any, bool]:
 
 
 def read_fields(cls, sec: Section, only: tuple[str, ...] | None = None) -> dict[str, Any]:
-    """Read the keys of ``cls`` (all, or the fields ``only``) from one TOML table, each
-    checked against its :class:`KeySpec`; nested dataclasses are sub-tables (absent: None).
-    Returns field name -> value; the caller checks across keys, then builds the object."""
+    """Read the keys of ``cls`` from one TOML table, each checked against its :class:`KeySpec`;
+    nested dataclasses are sub-tables (absent: None). The caller checks across keys, then
+    builds the object.
+
+    Parameters
+    ----------
+    cls : the dataclass
+    sec : the TOML table
+    only : the fields to read (default: all)
+
+    Returns
+    -------
+    dict
+        field name -> value
+    """
     hints = _hints(cls)
     out: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
@@ -117,16 +156,38 @@ def read_fields(cls, sec: Section, only: tuple[str, ...] | None = None) -> dict[
 
 
 def read_table(cls, sec: Section):
-    """A table whose keys need no check across keys: read every field of ``cls``, refuse
-    unknown keys, build the object."""
+    """A table whose keys need no check across keys: read every field of ``cls``, refuse unknown
+    keys, build the object.
+
+    Parameters
+    ----------
+    cls : the dataclass
+    sec : the TOML table
+
+    Returns
+    -------
+    object
+        an instance of ``cls``
+    """
     values = read_fields(cls, sec)
     sec.done()
     return cls(**values)
 
 
 def from_plain(cls, data: dict[str, Any]):
-    """The object of type ``cls`` from plain data (:func:`dataclasses.asdict`'s output, or
-    the JSON of a stored scenario): nested dataclasses rebuilt, lists made tuples."""
+    """The object of type ``cls`` from plain data (:func:`dataclasses.asdict`'s output, or the
+    JSON of a stored scenario): nested dataclasses rebuilt, lists made tuples.
+
+    Parameters
+    ----------
+    cls : the dataclass
+    data : the plain data
+
+    Returns
+    -------
+    object
+        an instance of ``cls``
+    """
     hints = _hints(cls)
     kwargs = {}
     for f in dataclasses.fields(cls):
@@ -154,7 +215,16 @@ def _type_name(tp) -> str:
 
 
 def key_reference(sections: list[tuple[str, type]]) -> list[str]:
-    """Markdown reference of every key: one table per ``(section name, dataclass)``."""
+    """Markdown reference of every key: one table per section.
+
+    Parameters
+    ----------
+    sections : ``(section name, dataclass)`` pairs
+
+    Returns
+    -------
+    list of str
+    """
     lines = []
     for section, cls in sections:
         hints = _hints(cls)

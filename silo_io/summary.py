@@ -133,11 +133,25 @@ class RunSummary:
     schema_version: int = SCHEMA_VERSION
 
     def replace(self, **changes: Any) -> RunSummary:
-        """A copy with ``changes`` (the summary is immutable)."""
+        """A copy with changes (the summary is immutable).
+
+        Parameters
+        ----------
+        **changes : field -> new value
+
+        Returns
+        -------
+        RunSummary
+        """
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON object (NaN as null), without the optional keys that are unset."""
+        """The JSON object (NaN as null), without the optional keys that are unset.
+
+        Returns
+        -------
+        dict
+        """
         d = dataclasses.asdict(self)
         for k in _OPTIONAL:
             if d[k] is None:
@@ -145,19 +159,64 @@ class RunSummary:
         return jsonable(d)
 
     def to_json(self, indent: int | None = 1) -> str:
+        """:meth:`to_dict` as JSON text.
+
+        Parameters
+        ----------
+        indent : JSON indentation (None: compact)
+
+        Returns
+        -------
+        str
+        """
         return json.dumps(self.to_dict(), indent=indent) + "\n"
 
     def write(self, path: str | Path) -> None:
+        """Write ``summary.json``.
+
+        Parameters
+        ----------
+        path : the file
+        """
         Path(path).write_text(self.to_json())
 
     @classmethod
     def read(cls, path: str | Path) -> RunSummary:
-        """Read ``summary.json``; :class:`SummaryError` names the file and the key."""
+        """Read ``summary.json``.
+
+        Parameters
+        ----------
+        path : the file
+
+        Returns
+        -------
+        RunSummary
+
+        Raises
+        ------
+        SummaryError
+            naming the file and the key
+        """
         return cls.from_dict(_read_json(path), str(path))
 
     @classmethod
     def from_dict(cls, d: Any, where: str = "summary") -> RunSummary:
-        """Check ``d`` against the contract and build the summary (module docstring)."""
+        """Check a JSON object against the contract and build the summary (module docstring).
+
+        Parameters
+        ----------
+        d : the JSON object
+        where : its source, in error messages
+
+        Returns
+        -------
+        RunSummary
+
+        Raises
+        ------
+        SummaryError
+            naming the source and the key
+        """
         if not isinstance(d, dict):
             raise SummaryError(f"{where}: expected a JSON object, got {type(d).__name__}")
         version = d.get("schema_version", 0)
@@ -277,12 +336,29 @@ class RepeatsSummary:
         return tuple(r.seed for r in self.repeats)
 
     def mean(self, key: str) -> float:
-        """Mean over the repeats of a :data:`MEAN_KEYS` number (finite values only)."""
+        """Mean over the repeats of a :data:`MEAN_KEYS` number (finite values only).
+
+        Parameters
+        ----------
+        key : the summary key
+
+        Returns
+        -------
+        float
+            in the key's unit; NaN when no repeat has a finite value
+        """
         v = [getattr(r, key) for r in self.repeats]
         v = [float(x) for x in v if x is not None and math.isfinite(x)]
         return sum(v) / len(v) if v else math.nan
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON object: the means of :data:`MEAN_KEYS`, the counts of a single repeat, and every
+        repeat's summary.
+
+        Returns
+        -------
+        dict
+        """
         top: dict[str, Any] = {"schema_version": self.schema_version}
         top |= {k: self.mean(k) for k in MEAN_KEYS}
         if len(self.repeats) == 1:
@@ -292,10 +368,31 @@ class RepeatsSummary:
         return jsonable(top)
 
     def write(self, path: str | Path) -> None:
+        """Write the summary of repeats as JSON.
+
+        Parameters
+        ----------
+        path : the file
+        """
         Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def read(cls, path: str | Path) -> RepeatsSummary:
+        """Read a summary of repeats.
+
+        Parameters
+        ----------
+        path : the file
+
+        Returns
+        -------
+        RepeatsSummary
+
+        Raises
+        ------
+        SummaryError
+            naming the file and the key
+        """
         d = _read_json(path)
         if not isinstance(d, dict) or not isinstance(d.get("repeats"), list) or not d["repeats"]:
             raise SummaryError(f"{path}: summary key 'repeats': expected a list of run summaries")

@@ -22,6 +22,18 @@ class Section:
         self.used: set[str] = set()
 
     def fail(self, key: str, what: str):
+        """Raise the one-line error of a key.
+
+        Parameters
+        ----------
+        key : the key ("" for the table itself)
+        what : what was expected
+
+        Raises
+        ------
+        ScenarioError
+            ``<source>: [<table>].<key>: <what>``
+        """
         label = self.name or "top level"
         loc = f"[{label}].{key}" if key else f"[{label}]"
         raise ScenarioError(f"{self.where}: {loc}: {what}")
@@ -38,6 +50,26 @@ class Section:
         hi: float | None = None,
         choices=None,
     ):
+        """One key's value, checked; a key given in another unit's name gets the "wrong unit" hint.
+
+        Parameters
+        ----------
+        key : the key
+        kind : its type (int, float, str, bool)
+        default : the value when absent (none: required)
+        positive, nonneg : the number must be > 0, >= 0
+        lo, hi : the number's bounds
+        choices : the values allowed
+
+        Returns
+        -------
+        object
+            the value (an int given for a float made float)
+
+        Raises
+        ------
+        ScenarioError
+        """
         self.used.add(key)
         if key not in self.table:
             if default is ...:
@@ -66,6 +98,22 @@ class Section:
         return value
 
     def numbers(self, key: str, default: Any = ..., *, nonneg=False) -> tuple[float, ...] | Any:
+        """A non-empty list of numbers.
+
+        Parameters
+        ----------
+        key : the key
+        default : the value when absent (none: required)
+        nonneg : every number must be >= 0
+
+        Returns
+        -------
+        tuple of float
+
+        Raises
+        ------
+        ScenarioError
+        """
         self.used.add(key)
         if key not in self.table:
             if default is ...:
@@ -83,6 +131,17 @@ class Section:
         return tuple(float(v) for v in value)
 
     def sub(self, key: str) -> Section | None:
+        """A sub-table.
+
+        Parameters
+        ----------
+        key : its key
+
+        Returns
+        -------
+        Section or None
+            None when absent
+        """
         self.used.add(key)
         if key not in self.table:
             return None
@@ -95,7 +154,22 @@ class Section:
 
 
 def parse_top(text: str, where: str) -> Section:
-    """The top level of a TOML text as a section (one-line error for invalid TOML)."""
+    """The top level of a TOML text as a section.
+
+    Parameters
+    ----------
+    text : the TOML
+    where : its source, in error messages
+
+    Returns
+    -------
+    Section
+
+    Raises
+    ------
+    ScenarioError
+        one line, for invalid TOML
+    """
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

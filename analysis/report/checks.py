@@ -48,7 +48,16 @@ class TranscriptionChecks:
 
 
 def compute_checks(bdc: ResidenceTable) -> TranscriptionChecks:
-    """Every check of :class:`TranscriptionChecks`; ``bdc`` is Table 3.3 (BDC1-3)."""
+    """Every check of :class:`TranscriptionChecks`.
+
+    Parameters
+    ----------
+    bdc : Table 3.3 (BDC1-3, :func:`~analysis.thesis.loaders.load_table_3_3`)
+
+    Returns
+    -------
+    TranscriptionChecks
+    """
     ours43, bound = recompute_table_4_3(load_table_4_2())
     return TranscriptionChecks(
         table_3_4=compare_cells(load_table_3_4(), ring_statistics(bdc, ddof=1)),
@@ -64,7 +73,13 @@ def compute_checks(bdc: ResidenceTable) -> TranscriptionChecks:
 
 
 def render_checks(rep: Report, c: TranscriptionChecks) -> None:
-    """The self-checks section and its ``report.json`` entries, from ``c`` alone."""
+    """The self-checks section and its ``report.json`` entries, from ``c`` alone.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    c : the checks
+    """
     rep.section(
         "Transcription self-checks",
         "Each thesis summary recomputed from our transcription of its source table; "

@@ -59,7 +59,12 @@ class DilationAndRates:
 
 
 def compute_dilation_and_rates() -> DilationAndRates:
-    """The :class:`DilationAndRates` of the model silo."""
+    """The dilation and discharge-rate numbers of the model silo.
+
+    Returns
+    -------
+    DilationAndRates
+    """
     f = thesis_facts()["model_silo"]
     _, d_rows, _ = read_data_file("table_3_8_dilation.csv")
     rows = [
@@ -100,7 +105,13 @@ def compute_dilation_and_rates() -> DilationAndRates:
 
 
 def render_dilation_and_rates(rep: Report, c: DilationAndRates) -> None:
-    """Both sections, their figures and ``report.json`` entries, from ``c`` alone."""
+    """Both sections, their figures and ``report.json`` entries, from ``c`` alone.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    c : the result
+    """
     rep.section("Dilation (Table 3.8, 3.9)")
     rep.table(
         ["t [s]", "thesis [%]", "ours [%]", "difference [points]"],

@@ -56,13 +56,29 @@ class FullScaleSection:
 
 
 def ring_mean_s(table: ResidenceTable, level: int, ring: int) -> float:
-    """The mean residence time of a level's ring over its detected markers [s] (NaN: none)."""
+    """The mean residence time of a level's ring over its detected markers.
+
+    Parameters
+    ----------
+    table : the markers
+    level, ring : the level and ring numbers
+
+    Returns
+    -------
+    float
+        [s]; NaN when no marker of the ring was detected
+    """
     m = (table.level == level) & (table.ring == ring) & np.isfinite(table.residence_s)
     return float(table.residence_s[m].mean()) if m.any() else math.nan
 
 
 def compute_full_scale() -> FullScaleSection:
-    """The :class:`FullScaleSection` of Test PCB."""
+    """The full-scale section's numbers, Test PCB.
+
+    Returns
+    -------
+    FullScaleSection
+    """
     f = thesis_facts()["full_scale_silo"]
     full = load_table_4_2()
     pcb = full.select(np.isfinite(full.residence_s))
@@ -88,7 +104,13 @@ def compute_full_scale() -> FullScaleSection:
 
 
 def render_full_scale(rep: Report, s: FullScaleSection) -> None:
-    """The full-scale section and its ``report.json`` entries, from ``s`` alone."""
+    """The full-scale section and its ``report.json`` entries, from ``s`` alone.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    s : the result
+    """
     hr = 3600.0
     rep.section(
         "Full-scale test PCB (Chapter 4)",

@@ -110,7 +110,13 @@ class InverseSection:
     B_kinematic_m: float | None
 
     def numbers(self) -> dict:
-        """``report.json``'s ``inverse`` entry (its keys as before the section was split)."""
+        """``report.json``'s ``inverse`` entry (its keys as before the section was split).
+
+        Returns
+        -------
+        dict
+            JSON-able: the fits' numbers keyed as the report's readers expect
+        """
         out = {}
         for T, sc in self.scans.items():
             out[f"fcb_{T}s"] = _fcb_summary(sc.results)
@@ -134,7 +140,16 @@ class InverseSection:
 
 
 def compute_inverse(B_kinematic_m: float | None = None) -> InverseSection:
-    """Chapter 8 on Table 8.1 (half cylinder): every fit the section reports."""
+    """Chapter 8 on Table 8.1 (half cylinder): every fit the section reports.
+
+    Parameters
+    ----------
+    B_kinematic_m : the kinematic B [m] Fig. 8.15's comparison draws (None: not drawn)
+
+    Returns
+    -------
+    InverseSection
+    """
     ms = thesis_facts()["model_silo"]
     g = HalfCylinderGeometry(ms["radius_m"], ms["outlet_diameter_m"])
     t81 = load_table_8_1()
@@ -171,8 +186,18 @@ def compute_inverse(B_kinematic_m: float | None = None) -> InverseSection:
 
 
 def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> InverseSection:
-    """Compute (:func:`compute_inverse`) and write (:func:`render_inverse`) chapter 8 on
-    Table 8.1; the numbers are kept in ``rep.numbers["inverse"]``."""
+    """Compute (:func:`compute_inverse`) and write (:func:`render_inverse`) chapter 8 on Table
+    8.1; the numbers are kept in ``rep.numbers["inverse"]``.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    B_kinematic_m : as :func:`compute_inverse`
+
+    Returns
+    -------
+    InverseSection
+    """
     result = compute_inverse(B_kinematic_m)
     render_inverse(rep, result)
     rep.numbers["inverse"] = result.numbers()
@@ -180,7 +205,13 @@ def inverse_section(rep: Report, B_kinematic_m: float | None = None) -> InverseS
 
 
 def render_inverse(rep: Report, result: InverseSection) -> None:
-    """The section's text, tables and figures from ``result`` alone."""
+    """The section's text, tables and figures from ``result`` alone.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    result : the section's result
+    """
     numbers = result.numbers()
     rep.section(
         "Inverse analysis (Chapters 7-8) on Table 8.1",

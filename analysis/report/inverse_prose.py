@@ -11,7 +11,14 @@ from analysis.thesis.loaders import load_table_3_6
 
 
 def why_ours_differ(rep: Report, numbers: dict, q_exit: float) -> None:
-    """The section's closing reasons, every number read from ``numbers`` (issue 13 item 4)."""
+    """The section's closing reasons, every number read from ``numbers`` (issue 13 item 4).
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    numbers : :meth:`~analysis.report.inverse.InverseSection.numbers`
+    q_exit : the discharge rate the checks compare with [m^3/s]
+    """
     rep.md += [
         "**Why ours differ from the thesis's.**",
         "- " + _fits_line(numbers),
@@ -120,6 +127,17 @@ def _range(v) -> str:
 
 
 def versus(check: dict, q_exit: float) -> str:
-    """``"8.0 % above"``: an influx check's q_1 against q_exit, read from the result."""
+    """An influx check's q_1 against q_exit, read from the result.
+
+    Parameters
+    ----------
+    check : an influx check's numbers (``q1_m3_s`` [m^3/s])
+    q_exit : the discharge rate [m^3/s]
+
+    Returns
+    -------
+    str
+        e.g. ``"8.0 % above"``
+    """
     d = (check["q1_m3_s"] - q_exit) / q_exit
     return f"{100 * abs(d):.1f} % {'above' if d > 0 else 'below'}"

@@ -85,7 +85,12 @@ class KinematicSection:
     sensitivity: dict
 
     def to_dict(self) -> dict:
-        """``report.json``'s entry (its keys as before the section was split)."""
+        """``report.json``'s entry (its keys as before the section was split).
+
+        Returns
+        -------
+        dict
+        """
         out = {
             "centre_line": self.centre_line,
             "fits": self.fits,
@@ -117,10 +122,15 @@ def compute_kinematic(
 
     Parameters
     ----------
-    table : residence times; ``geometry`` any :class:`~analysis.core.geometry.Geometry`
+    table : residence times with an ``experiment`` header
+    geometry : any :class:`~analysis.core.geometry.Geometry`
     thesis : the thesis's ``{"B_m", "top_layer_m"}`` [m] to compare with
     rate : a varying discharge rate (callable of t [s], m^3/s)
     sensitivity : ``{"B_m": [..], "top_layer_m": [..]}`` [m] for the FCB's sensitivity
+
+    Returns
+    -------
+    KinematicSection
     """
     inputs = model_inputs(table, rate)
     t_end = inputs["discharge"].t_end_s
@@ -280,9 +290,21 @@ def kinematic_section(
     sensitivity=None,
 ) -> KinematicSection:
     """Compute (:func:`compute_kinematic`) and write (:func:`render_kinematic`) the engineering
-    model's section on ``table``; returns the result, also kept (as its ``to_dict``) in
-    ``rep.numbers["kinematic"][key]``. ``measured_fcb``: (z [m], offset [m]); the rest as
-    :func:`compute_kinematic` and :func:`render_kinematic`."""
+    model's section on ``table``; the result is also kept (as its ``to_dict``) in
+    ``rep.numbers["kinematic"][key]``.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    key : the section's key in ``report.json`` and its figures' file names
+    label : the data set's name in the text
+    table, geometry, thesis, rate, sensitivity : as :func:`compute_kinematic`
+    time_scale, time_unit, length_unit, figs, measured_fcb : as :func:`render_kinematic`
+
+    Returns
+    -------
+    KinematicSection
+    """
     result = compute_kinematic(table, geometry, thesis=thesis, rate=rate, sensitivity=sensitivity)
     render_kinematic(
         rep,
@@ -330,9 +352,20 @@ def render_kinematic(
     figs: dict | None = None,
     measured_fcb=None,
 ) -> None:
-    """The fits table and Figs 6.3-6.12's kinds from ``result`` alone (``table``: the
-    measured times the figures draw); times shown divided by ``time_scale`` in
-    ``time_unit``, lengths times ``length_unit[0]`` in ``length_unit[1]``."""
+    """The fits table and Figs 6.3-6.12's kinds from ``result`` alone.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    key : the section's key (figure file names)
+    label : the data set's name in the text
+    table : the measured times the figures draw
+    result : the section's result
+    time_scale, time_unit : times shown divided by ``time_scale`` [s], in ``time_unit``
+    length_unit : (factor [1/m], name) lengths are shown in
+    figs : figure kind -> the thesis figure it imitates
+    measured_fcb : (z [m], offset [m]) of a measured FCB to draw beside the model's
+    """
     L, Lu = length_unit
     v = _View(rep, key.lower(), label, figs or {}, L, Lu, table, time_scale, time_unit, result)
     rep.md += result.fit_failures

@@ -55,7 +55,13 @@ class Case:
 
 
 def thesis_cases() -> list[Case]:
-    """BDC1-3 with constant B and with B(z); Test PCB with constant B (Eq. (6.4) rate)."""
+    """The thesis's inversions: BDC1-3 with constant B and with B(z); Test PCB with constant B
+    (Eq. (6.4) rate).
+
+    Returns
+    -------
+    list of Case
+    """
     from analysis.thesis.loaders import load_table_3_3
     from analysis.thesis.tables import load_table_4_2, pcb_discharge_rate_m3_s, thesis_facts
 
@@ -141,7 +147,19 @@ def _load(path: Path) -> KinematicPosterior:
 def compute_posteriors(
     cache_dir: str | Path, cases: list[Case] | None = None, progress: bool | str = False
 ) -> dict[str, KinematicPosterior]:
-    """Each case's posterior, read from ``cache_dir`` or sampled (and then stored there)."""
+    """Each case's posterior, read from ``cache_dir`` or sampled (and then stored there).
+
+    Parameters
+    ----------
+    cache_dir : where chains are cached (by the case's content)
+    cases : the inversions (default: :func:`thesis_cases`)
+    progress : as :func:`~analysis.models.posterior.sample_kinematic_posterior`
+
+    Returns
+    -------
+    dict of str to KinematicPosterior
+        case key -> posterior
+    """
     cache = Path(cache_dir)
     cache.mkdir(parents=True, exist_ok=True)
     out = {}
@@ -184,8 +202,16 @@ def _row(case: Case, p: KinematicPosterior, H: float) -> list:
 def posterior_section(
     rep: Report, cases: list[Case], posteriors: dict[str, KinematicPosterior], measured_fcb=None
 ) -> None:
-    """The section: a table of 90 % intervals beside the thesis's choices, and for the model
-    silo a figure of the 1 %-speed FCB's posterior band over Table 3.6's measured FCB."""
+    """The section: a table of 90 % intervals beside the thesis's choices, and for the model silo
+    a figure of the 1 %-speed FCB's posterior band over Table 3.6's measured FCB.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    cases : the inversions
+    posteriors : case key -> posterior (:func:`compute_posteriors`)
+    measured_fcb : (z [m], radius [m]) of Table 3.6
+    """
     rep.section(
         "Bayesian kinematic inversion (issue 14 item 3)",
         "The engineering model as a likelihood of the residence times "
@@ -249,7 +275,18 @@ def posterior_section(
 
 def write_posterior_report(out_dir: str | Path, progress: bool | str = False) -> Path:
     """``<out_dir>/posterior.md`` (+ figures, ``posterior.json``), chains cached in
-    ``<out_dir>/posterior/``."""
+    ``<out_dir>/posterior/``.
+
+    Parameters
+    ----------
+    out_dir : the output folder
+    progress : as :func:`~analysis.models.posterior.sample_kinematic_posterior`
+
+    Returns
+    -------
+    pathlib.Path
+        ``posterior.md``
+    """
     from analysis.thesis.loaders import load_table_3_6
 
     cases = thesis_cases()

@@ -40,7 +40,16 @@ def _n(v, fmt="{:.2f}") -> str:
 
 
 def regime_table(regimes: list[Regime]) -> list[str]:
-    """Markdown rows: one per run, then the thesis's row (Table 3.6, §6.3, §3.3.3)."""
+    """Markdown rows: one per run, then the thesis's row (Table 3.6, §6.3, §3.3.3).
+
+    Parameters
+    ----------
+    regimes : each run's :class:`~analysis.validation.regime.Regime`
+
+    Returns
+    -------
+    list of str
+    """
     z = regimes[0].z_m if regimes else np.asarray(THESIS_LEVELS_M)
     zh = " / ".join(f"{1000 * v:.0f}" for v in z)
     lines = [
@@ -71,8 +80,20 @@ def regime_table(regimes: list[Regime]) -> list[str]:
 
 
 def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = None) -> Path:
-    """Channel half-width against height (each definition, one colour per run) beside
-    Table 3.6, in mm and as a fraction of the axis-to-wall distance."""
+    """Channel half-width against height (each definition, one colour per run) beside Table 3.6,
+    in mm and as a fraction of the axis-to-wall distance.
+
+    Parameters
+    ----------
+    regimes : each run's :class:`~analysis.validation.regime.Regime`
+    path : the PNG to write
+    labels : a legend label per run (default: the run's name)
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -133,8 +154,20 @@ def write_calibration_report(
 ) -> Path:
     """``calibration.md``, ``regime.png`` and ``calibration.json`` of a calibration.
 
-    ``proxy``, ``full`` : the points of each stage (``params``, ``loss``, ``runs`` (a
-    :class:`Regime` a seed), ``companions``, ``parts``); ``best`` : the full point with the lowest mean loss.
+    Parameters
+    ----------
+    out : the output folder
+    cal : the calibration (:class:`silo.calibration_spec.Calibration`)
+    proxy, full : the points of each stage (``params``, ``loss``, ``runs`` (a :class:`Regime` a
+        seed), ``companions``, ``parts``)
+    best : the full point with the lowest mean loss
+    wall_s : the calibration's wall time [s]
+    missing : runs not in the cache (a ``--cached-only`` replay)
+
+    Returns
+    -------
+    pathlib.Path
+        ``calibration.md``
     """
     import json
 

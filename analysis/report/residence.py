@@ -59,8 +59,18 @@ def _mean_curves(
 
 
 def fcb_methods(table: ResidenceTable, total_time_s: float) -> dict:
-    """The three FCB methods on one table, keyed by method name: ``{"jump rule":
-    JumpRuleResult, "inverted V": ..., "CoV peak": ...}``."""
+    """The three FCB methods on one table.
+
+    Parameters
+    ----------
+    table : the markers
+    total_time_s : the whole discharge [s]
+
+    Returns
+    -------
+    dict
+        method name -> its result: ``"jump rule"``, ``"inverted V"``, ``"CoV peak"``
+    """
     return {
         "jump rule": jump_rule(table, total_time_s),
         "inverted V": inverted_v(table, total_time_s),
@@ -107,7 +117,13 @@ class DatasetFcb:
     columns: dict
 
     def to_dict(self) -> dict:
-        """``report.json``'s entry: ``{"z_m", "methods": {column: FcbColumn's fields}}``."""
+        """``report.json``'s entry.
+
+        Returns
+        -------
+        dict
+            ``{"z_m", "methods": {column: FcbColumn's fields}}``
+        """
         return {"z_m": self.z_m, "methods": {k: asdict(v) for k, v in self.columns.items()}}
 
 
@@ -116,8 +132,19 @@ def compute_dataset(
     total_time_s: float,
     measured: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> DatasetFcb:
-    """The FCB of every method per level with its interval, against ``measured`` (z [m],
-    FCB [m]) where given: the numbers of :func:`dataset_section`."""
+    """The FCB of every method per level with its interval, against a measured FCB where given:
+    the numbers of :func:`dataset_section`.
+
+    Parameters
+    ----------
+    table : the markers
+    total_time_s : the whole discharge [s]
+    measured : (z [m], FCB [m]) to compare with
+
+    Returns
+    -------
+    DatasetFcb
+    """
     res = fcb_methods(table, total_time_s)
     _, z = level_heights(table)
     meas_at = np.full(len(z), np.nan)
@@ -149,12 +176,24 @@ def dataset_section(
     **display,
 ) -> DatasetFcb:
     """Compute (:func:`compute_dataset`) and write (:func:`render_dataset`) one data set's
-    section; returns its :class:`DatasetFcb`, also kept in ``rep.numbers["datasets"][key]``.
+    section; the result is also kept in ``rep.numbers["datasets"][key]``.
 
-    ``figs`` maps figure kinds (``tests``, ``radial``, ``front``, ``height``, ``zones``,
-    ``cov``, ``fcb``) to the thesis figure each imitates; ``display``: :func:`render_dataset`'s
-    keywords (units, ``measured`` (z [m], FCB [m]), which the FCB table also compares with,
-    the front wall, the time unit)."""
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    key : the data set's key (``report.json``, figure names)
+    label : its name in the text
+    table : the markers
+    total_time_s : the whole discharge [s]
+    figs : figure kind (``tests``, ``radial``, ``front``, ``height``, ``zones``, ``cov``,
+        ``fcb``) -> the thesis figure it imitates
+    **display : :func:`render_dataset`'s keywords (units, ``measured`` (z [m], FCB [m]), which
+        the FCB table also compares with, the front wall, the time unit)
+
+    Returns
+    -------
+    DatasetFcb
+    """
     result = compute_dataset(table, total_time_s, display.get("measured"))
     render_dataset(rep, key, label, table, total_time_s, result, figs, **display)
     rep.numbers.setdefault("datasets", {})[key] = result.to_dict()
@@ -178,13 +217,24 @@ def render_dataset(
     time_scale: float = 1.0,
     time_unit: str = "s",
 ) -> None:
-    """The figures (the data themselves and the methods' results) and the FCB table of one
-    data set, every computed number read from ``result``.
+    """The figures (the data themselves and the methods' results) and the FCB table of one data
+    set, every computed number read from ``result``.
 
-    ``unit`` [1/m] and ``unit_name`` the lengths' display unit; ``measured`` (z [m], FCB [m])
-    drawn and tabled as ``measured_label``; ``front_wall(table)`` each row's signed
-    coordinate along the front wall [m] (NaN off the wall); times shown divided by
-    ``time_scale`` in ``time_unit``."""
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    key, label : the data set's key and name
+    table : the markers the figures draw
+    total_time_s : the whole discharge [s]
+    result : :func:`compute_dataset`'s
+    figs : figure kind -> the thesis figure it imitates
+    unit, unit_name : the lengths' display factor [1/m] and unit
+    measured : (z [m], FCB [m]) drawn and tabled as ``measured_label``
+    measured_label : its name
+    front_wall : ``front_wall(table)``: each row's signed coordinate along the front wall [m]
+        (NaN off the wall)
+    time_scale, time_unit : times shown divided by ``time_scale`` [s], in ``time_unit``
+    """
     levels, z = level_heights(table)
     ncols, nrows = level_grid(len(levels))
     c = _Context(

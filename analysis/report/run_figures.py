@@ -54,7 +54,18 @@ def _outline(ax, log: RunLog) -> None:
 
 
 def plot_run(log: RunLog | str | Path, out_png: str | Path) -> Path:
-    """Write the overview figure of a run; returns the PNG path."""
+    """Write the overview figure of a run.
+
+    Parameters
+    ----------
+    log : the run's log, or its MCAP path
+    out_png : the PNG to write
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_png``
+    """
     if not isinstance(log, RunLog):
         log = read_run(log)
     out_png = Path(out_png)

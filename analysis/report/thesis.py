@@ -185,7 +185,17 @@ def _engineering_model_sections(rep: Report, bdc) -> None:
 
 
 def run_thesis_report(out_dir: str | Path) -> Path:
-    """Write ``report.md``, figures and ``report.json`` into ``out_dir``; returns report.md."""
+    """Write ``report.md``, figures and ``report.json`` into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : the output folder
+
+    Returns
+    -------
+    pathlib.Path
+        ``report.md``
+    """
     rep = Report(out_dir, "Thesis data: every analysis beside the thesis's numbers")
     rep.md += ["Sources, transcription choices and corrections: `docs/thesis_data.md`.", ""]
     bdc = load_table_3_3()

@@ -20,14 +20,34 @@ from silo_io.mcap_contract import jsonable  # noqa: E402
 
 
 def fmt(value, spec: str = ".1f", scale: float = 1.0) -> str:
-    """``value * scale`` formatted, ``-`` for None/NaN."""
+    """A number formatted, ``-`` for None/NaN.
+
+    Parameters
+    ----------
+    value : the number
+    spec : the format spec
+    scale : what ``value`` is multiplied by first (a unit change)
+
+    Returns
+    -------
+    str
+    """
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
     return format(value * scale, spec)
 
 
 def level_grid(n: int) -> tuple[int, int]:
-    """(columns, rows) of a small-multiples figure with one panel per level, at most 4 across."""
+    """The layout of a small-multiples figure with one panel per level, at most 4 across.
+
+    Parameters
+    ----------
+    n : panels
+
+    Returns
+    -------
+    columns, rows : int
+    """
     ncols = min(4, n)
     return ncols, math.ceil(n / ncols)
 
@@ -35,7 +55,15 @@ def level_grid(n: int) -> tuple[int, int]:
 def finish_level_grid(
     fig, axes, n_used: int, xlabel: str, ylabel: str, legend_size: int = 7
 ) -> None:
-    """Hide the unused panels, put the legend on the first, label the whole figure."""
+    """Hide the unused panels, put the legend on the first, label the whole figure.
+
+    Parameters
+    ----------
+    fig, axes : the figure and its (rows, columns) axes
+    n_used : panels drawn
+    xlabel, ylabel : the figure's labels
+    legend_size : the legend's font size
+    """
     for ax in axes.flat[n_used:]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=legend_size)
@@ -53,16 +81,43 @@ class Report:
         self.numbers: dict = {}
 
     def section(self, title: str, *text: str) -> None:
+        """Start a section.
+
+        Parameters
+        ----------
+        title : its heading
+        *text : paragraphs under it
+        """
         self.md += ["", f"## {title}", ""] + list(text) + ([""] if text else [])
 
     def table(self, header: list[str], rows: list[list]) -> None:
+        """A markdown table.
+
+        Parameters
+        ----------
+        header : the column names
+        rows : the rows, one value a cell (shown with ``str``)
+        """
         self.md += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         self.md += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
         self.md.append("")
 
     @contextmanager
     def figure(self, name: str, caption: str, size=(7, 5), ncols: int = 1, nrows: int = 1, **kw):
-        """``with report.figure("x.png", "caption") as (fig, ax): ...`` saves and links it."""
+        """``with report.figure("x.png", "caption") as (fig, ax): ...`` saves and links it.
+
+        Parameters
+        ----------
+        name : the PNG's file name in the report's folder
+        caption : its caption
+        size : (width, height) [in]
+        ncols, nrows : the axes grid
+        **kw : ``matplotlib.pyplot.subplots``' keywords
+
+        Yields
+        ------
+        fig, ax : the figure and its axes
+        """
         fig, ax = plt.subplots(nrows, ncols, figsize=size, squeeze=(ncols * nrows == 1), **kw)
         try:
             yield fig, ax
@@ -73,6 +128,17 @@ class Report:
         self.md += [f"![{caption}]({name})", "", f"*{caption}*", ""]
 
     def write(self, stem: str = "report") -> Path:
+        """Write ``<stem>.md`` and ``<stem>.json`` (:attr:`numbers`, NaN as null).
+
+        Parameters
+        ----------
+        stem : the files' name
+
+        Returns
+        -------
+        pathlib.Path
+            the markdown file
+        """
         (self.out / f"{stem}.json").write_text(json.dumps(jsonable(self.numbers), indent=1) + "\n")
         path = self.out / f"{stem}.md"
         path.write_text("\n".join(self.md) + "\n")

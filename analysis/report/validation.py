@@ -52,7 +52,18 @@ def _degenerate(k: int, runs: int) -> str:
 
 def parallel_efficiency(timing: dict, repeats: int) -> float:
     """One run's mean wall time times the runs each worker must do in sequence, over the whole
-    validation's wall time (1 = perfect; the issue asks >= 0.8 for 2 repeats on 2 cores)."""
+    validation's wall time (1 = perfect; the issue asks >= 0.8 for 2 repeats on 2 cores).
+
+    Parameters
+    ----------
+    timing : the validation's ``wall_s``, ``run_wall_s``, ``workers``, ``reused_runs``
+    repeats : the runs
+
+    Returns
+    -------
+    float
+        [-]; NaN when runs were reused
+    """
     runs = [t for t in timing.get("run_wall_s", []) if t]
     workers = timing.get("workers") or repeats
     if not runs or not timing.get("wall_s") or timing.get("reused_runs"):
@@ -70,8 +81,24 @@ def write_report(
     timing: dict,
     regimes: list | None = None,
 ) -> Path:
-    """Write ``OUT/scorecard.md``, its figures and ``OUT/scorecard.json``; returns the .md.
-    ``regimes``: each run's measured flow regime (:class:`analysis.validation.regime.Regime`)."""
+    """Write ``OUT/scorecard.md``, its figures and ``OUT/scorecard.json``.
+
+    Parameters
+    ----------
+    out : the output folder
+    scenario : the scenario validated
+    run_dirs : each run's directory
+    scores : each run's :class:`~analysis.validation.records.RunScore`, the pilot first
+    adaptive : the runs after the pilot on the other templates (None: not read)
+    measurement : the measurement model applied
+    timing : the validation's wall times [s]
+    regimes : each run's measured flow regime (:class:`analysis.validation.regime.Regime`)
+
+    Returns
+    -------
+    pathlib.Path
+        ``scorecard.md``
+    """
     out = Path(out)
     rep = Report(out, f"Validation scorecard: {scenario.name}")
     agg = aggregate(scores)
@@ -223,7 +250,13 @@ def _residence_field_figure(rep: Report, table) -> None:
 
 
 def error_bar_figure(rep: Report, agg: Aggregate) -> None:
-    """FCB RMS error per method and truth definition, mean and spread over the repeats."""
+    """FCB RMS error per method and truth definition, mean and spread over the repeats.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    agg : the aggregate
+    """
     methods = list(agg.fcb)
     with rep.figure(
         "fcb_errors.png",
@@ -246,8 +279,14 @@ COVERAGE_TARGET = (0.8, 0.95)
 
 
 def interval_table(rep: Report, agg: Aggregate) -> None:
-    """The FCB intervals' coverage of the truth, pooled over levels, sides and repeats, and
-    their mean width (issue 14 items 2 and 4; :mod:`analysis.methods.intervals`)."""
+    """The FCB intervals' coverage of the truth, pooled over levels, sides and repeats, and their
+    mean width (issue 14 items 2 and 4; :mod:`analysis.methods.intervals`).
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    agg : the aggregate
+    """
     lo, hi = COVERAGE_TARGET
     rep.section(
         "FCB intervals: how often they hold the truth",
@@ -288,7 +327,14 @@ def interval_table(rep: Report, agg: Aggregate) -> None:
 
 
 def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:
-    """Per-level FCB errors against one truth definition, mean ± sd over the repeats [d]."""
+    """Per-level FCB errors against one truth definition, mean ± sd over the repeats [d].
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    per : :attr:`~analysis.validation.ensemble.Aggregate.fcb_per_level`
+    defn : the truth definition
+    """
     methods = list(per)
     first = per[methods[0]][defn]
     keys = sorted(set(zip(np.round(first.z_m, 6), first.side)), key=lambda k: (-k[0], k[1]))
@@ -314,7 +360,13 @@ def level_table(rep: Report, per: dict, defn: str = "displacement") -> None:
 
 
 def level_figure(rep: Report, per: dict) -> None:
-    """FCB error against height, one panel per truth definition, each method per side."""
+    """FCB error against height, one panel per truth definition, each method per side.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    per : :attr:`~analysis.validation.ensemble.Aggregate.fcb_per_level`
+    """
     methods = list(per)
     with rep.figure(
         "fcb_error_by_level.png",
@@ -355,7 +407,16 @@ def level_figure(rep: Report, per: dict) -> None:
 def headline_table(reports: list[Path]) -> list[str]:
     """Markdown lines for the combined scorecard (``docs/validation.md``): one row per scenario
     of the headline scores, read from the ``scorecard.json`` beside each ``scorecard.md``
-    (mean ± sd over the repeats)."""
+    (mean ± sd over the repeats).
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+
+    Returns
+    -------
+    list of str
+    """
     rows = []
     for rep in reports:
         js = rep.with_suffix(".json")
@@ -411,8 +472,13 @@ def headline_table(reports: list[Path]) -> list[str]:
 
 
 def regime_section(rep: Report, regimes: list) -> None:
-    """The runs' measured flow regime (:class:`~analysis.validation.regime.Regime` each)
-    beside the thesis's (:mod:`analysis.report.regime`)."""
+    """The runs' measured flow regime beside the thesis's (:mod:`analysis.report.regime`).
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    regimes : each run's :class:`~analysis.validation.regime.Regime`
+    """
     from analysis.report.regime import regime_figure, regime_table
 
     regs = list(regimes)
@@ -437,9 +503,20 @@ def regime_section(rep: Report, regimes: list) -> None:
 
 
 def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
-    """The regime map of the combined scorecard: each FCB method's RMS error (displacement
-    truth), in particle diameters and in half widths, against the scenario's regime number;
-    markdown lines (a table and the figure, saved to ``png`` and linked as ``link``)."""
+    """The regime map of the combined scorecard: each FCB method's RMS error (displacement truth),
+    in particle diameters and in half widths, against the scenario's regime number.
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+    png : the figure to write
+    link : the figure's link from the markdown
+
+    Returns
+    -------
+    list of str
+        a table and the figure's link
+    """
     rows, pts = [], {}
     for rep in reports:
         js = rep.with_suffix(".json")
@@ -486,8 +563,19 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
 
 
 def regime_map_figure(pts: dict, png: Path) -> Path:
-    """The regime map's figure: ``pts`` method -> [(regime number, RMS [d], RMS [half
-    widths]), ...] (NaN where a method has none), saved to ``png``."""
+    """The regime map's figure.
+
+    Parameters
+    ----------
+    pts : method -> [(regime number, RMS [d], RMS [half widths]), ...] (NaN where a method
+        has none)
+    png : the figure to write
+
+    Returns
+    -------
+    pathlib.Path
+        ``png``
+    """
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for k, (m, p) in enumerate(pts.items()):
         p = sorted((x for x in p if x[1] is not None and math.isfinite(x[1])), key=lambda x: x[0])
@@ -510,8 +598,17 @@ def regime_map_figure(pts: dict, png: Path) -> Path:
 
 
 def rate_ratios(reports: list[Path]) -> list[str]:
-    """Lines giving each ``<x>-eccentric`` / ``<x>-concentric`` pair's discharge-rate ratio
-    (mean of the runs' steady bulk rates) beside the thesis's 1.07 (§3.10)."""
+    """Each ``<x>-eccentric`` / ``<x>-concentric`` pair's discharge-rate ratio (mean of the runs'
+    steady bulk rates) beside the thesis's 1.07 (§3.10).
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+
+    Returns
+    -------
+    list of str
+    """
     from analysis.validation.regime import THESIS_RATE_RATIO_ECC_CONC
 
     rates = {}
@@ -684,8 +781,14 @@ SEEDING_TARGET = 0.25
 
 
 def render_seeding(rep: Report, c: SeedingComparison) -> None:
-    """The adaptive-seeding section from a :class:`SeedingComparison` alone (every number in
-    its text and table is read from ``c``)."""
+    """The adaptive-seeding section from a :class:`SeedingComparison` alone (every number in its
+    text and table is read from ``c``).
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    c : the comparison
+    """
     factors = sorted(c.dense)
     rep.section(
         "Adaptive seeding",

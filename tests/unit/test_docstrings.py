@@ -14,15 +14,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: The packages held to the rule.
-PACKAGES = (
-    "analysis/core",
-    "analysis/methods",
-    "analysis/models",
-    "analysis/inverse",
-    "analysis/thesis",
-    "analysis/validation",
-)
+#: The packages held to the rule: every one of the project's.
+PACKAGES = ("analysis", "silo_io", "dem", "silo")
 
 
 def _public(tree: ast.Module):
@@ -64,6 +57,12 @@ def _documented_names(params: str) -> set[str]:
     return names
 
 
+def _is_property(decorator: ast.expr) -> bool:
+    """``@property``, ``@functools.cached_property`` or ``@cached_property``."""
+    name = decorator.attr if isinstance(decorator, ast.Attribute) else getattr(decorator, "id", "")
+    return name in ("property", "cached_property")
+
+
 def _protocol_methods(tree: ast.Module) -> set[str]:
     """Names of the methods the module's ``Protocol`` classes declare."""
     return {
@@ -91,9 +90,7 @@ def _problems(path: Path) -> list[str]:
     declared = _protocol_methods(tree)
     for name, f in _public(tree):
         cls, _, leaf = name.rpartition(".")
-        if leaf.startswith("_") or any(
-            isinstance(d, ast.Name) and d.id == "property" for d in f.decorator_list
-        ):
+        if leaf.startswith("_") or any(_is_property(d) for d in f.decorator_list):
             continue
         if cls and leaf in declared and not _is_protocol(tree, cls):
             continue  # documented on the protocol
