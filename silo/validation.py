@@ -677,7 +677,7 @@ def write_docs(
     for name, why in failed or []:
         parts += [f"**{name}: the validation failed** ({why}).", ""]
     kept = [Path(k) for k in kept or []]
-    from analysis.report.validation import headline_table, regime_map
+    from analysis.report.combined import headline_table, regime_map
 
     parts += headline_table([Path(r) for r in list(reports) + kept])
     figdir.mkdir(parents=True, exist_ok=True)

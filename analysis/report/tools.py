@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from analysis.validation.ensemble import Stats  # noqa: E402
 from silo_io.mcap_contract import jsonable  # noqa: E402
 
 
@@ -143,3 +144,27 @@ class Report:
         path = self.out / f"{stem}.md"
         path.write_text("\n".join(self.md) + "\n")
         return path
+
+
+def mean_sd(st: Stats | dict | None, spec: str = ".2f", scale: float = 1.0) -> str:
+    """``mean ± sd`` of a :class:`~analysis.validation.ensemble.Stats`, or of its scorecard
+    JSON.
+
+    Parameters
+    ----------
+    st : the statistics (None: none)
+    spec : the format of both numbers (a ``+`` is dropped for the sd)
+    scale : what they are multiplied by first (a unit change)
+
+    Returns
+    -------
+    str
+        ``-`` where there is no mean
+    """
+    st = st if isinstance(st, Stats) else Stats.from_dict(st)
+    mean, sd = st.mean, st.sd
+    if not math.isfinite(mean):
+        return "-"
+    return fmt(mean, spec, scale) + (
+        "" if not math.isfinite(sd) else " ± " + fmt(sd, spec.replace("+", ""), scale)
+    )

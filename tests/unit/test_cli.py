@@ -126,7 +126,7 @@ def test_headline_table_reads_the_scorecards(tmp_path):
     """The combined scorecard's headline row: a scenario's numbers from its scorecard.json."""
     import json
 
-    from analysis.report.validation import headline_table
+    from analysis.report.combined import headline_table
 
     st = lambda m, sd: {"mean": m, "sd": sd, "n": 2}  # noqa: E731
     fcb = {
@@ -161,7 +161,7 @@ def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
     widths read from the scorecard.json; the figure is written."""
     import json
 
-    from analysis.report.validation import regime_map
+    from analysis.report.combined import regime_map
 
     st = lambda m: {"mean": m, "sd": 0.0, "n": 2}  # noqa: E731
     for name, rn, err in (("funnel", 0.5, 4.0), ("plug", 1.0, 9.0)):
@@ -199,7 +199,7 @@ def test_regime_map_places_each_scenario_by_its_regime_number(tmp_path):
 def test_rate_ratio_pairs_eccentric_with_concentric(tmp_path):
     import json
 
-    from analysis.report.validation import rate_ratios
+    from analysis.report.combined import rate_ratios
 
     for name, rates in (
         ("m-concentric", [1.0, 1.2]),

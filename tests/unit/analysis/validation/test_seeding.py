@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from analysis.report.seeding import SEEDING_TARGET, render_seeding
 from analysis.report.tools import Report
-from analysis.report.validation import SEEDING_TARGET, render_seeding
 from analysis.validation.records import AdaptiveScores, FcbError, FcbScores, RunScore
 from analysis.validation.seeding import DEFINITIONS, compare_seeding
 from silo.validation import dense_points

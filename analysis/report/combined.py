@@ -1,0 +1,225 @@
+"""The combined scorecard of several scenarios (``docs/validation.md``): the headline table,
+the regime map and the discharge-rate ratios, read from each scenario's ``scorecard.json``."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from analysis.report.tools import fmt, mean_sd, plt
+
+
+def degenerate_note(k: int, runs: int) -> str:
+    """The note on degenerate stream-tube fans.
+
+    Parameters
+    ----------
+    k : the runs whose fan is degenerate
+    runs : the runs
+
+    Returns
+    -------
+    str
+        empty when none is
+    """
+    return f" ({k} of {runs} fans degenerate, a tube squeezed to zero width)" if k else ""
+
+
+def headline_table(reports: list[Path]) -> list[str]:
+    """Markdown lines for the combined scorecard (``docs/validation.md``): one row per scenario
+    of the headline scores, read from the ``scorecard.json`` beside each ``scorecard.md``
+    (mean ± sd over the repeats).
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+
+    Returns
+    -------
+    list of str
+    """
+    rows = []
+    for rep in reports:
+        js = rep.with_suffix(".json")
+        if not js.exists():
+            continue
+        card = json.loads(js.read_text())
+        a = card["aggregate"]
+        fcb = {
+            m: a["fcb"].get(m, {}).get("displacement", {})
+            for m in ("jump rule", "inverted V", "CoV peak")
+        }
+        jump = mean_sd(fcb["jump rule"].get("rms_d"), ".1f")
+        answered = (fcb["jump rule"].get("answered") or {}).get("mean")
+        if answered is not None and math.isfinite(answered):
+            jump = "no answer" if jump == "-" else jump + f" ({answered:.0%})"
+        fan = (a.get("inverse_fcb") or {}).get("displacement", {}).get("rms_d")
+        B = " / ".join(
+            mean_sd(a.get(k), ".1f", 1000) for k in ("B_fit_m", "B_centre_line_m", "B_truth_m")
+        )
+        core = mean_sd(a.get("inverse_speed_rel_rms_core"), ".2f") + degenerate_note(
+            a.get("inverse_degenerate_runs") or 0, len(card.get("runs", []))
+        )
+        rn = mean_sd(card.get("regime_number"), ".2f")
+        rows.append(
+            f"| {card['scenario']} | {rn} | {jump} | {mean_sd(fcb['inverted V'].get('rms_d'), '.1f')} | "
+            f"{mean_sd(fcb['CoV peak'].get('rms_d'), '.1f')} | {mean_sd(fan, '.1f')} | {B} | "
+            f"{mean_sd(a.get('dilation_error'), '+.3f')} | {mean_sd(a.get('rms_share'), '.0f', 100)} | "
+            f"{core} |"
+        )
+    if not rows:
+        return []
+    return [
+        "## Headline numbers",
+        "",
+        "FCB: RMS error over the levels against the displacement truth [particle diameters] "
+        "(jump rule: the share of levels it answers); the stream-tube fan's edges likewise. "
+        "B [mm]: engineering-model fit / centre-line method / measured in the simulated flow. "
+        "Dilation: inferred minus true. Model RMS: the engineering model's residence-time "
+        "RMS as a share of the discharge time [%]. Core speeds: the stream tubes' central "
+        "half against the true profile (RMS / peak). Means ± sd over the repeats; each "
+        "scenario's section below has every truth definition and the adaptive seeding.",
+        "",
+        "Regime number: the channel's half-width over the axis-to-wall distance at mid "
+        "height (about 0.5 in the thesis's silo; 1: the channel fills the silo).",
+        "",
+        "| scenario | regime number | jump rule [d] | inverted V [d] | CoV peak [d] | "
+        "fan edge [d] | B fit / centre / measured [mm] | dilation error | model RMS [%] | "
+        "core speeds |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+    ]
+
+
+def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
+    """The regime map of the combined scorecard: each FCB method's RMS error (displacement truth),
+    in particle diameters and in half widths, against the scenario's regime number.
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+    png : the figure to write
+    link : the figure's link from the markdown
+
+    Returns
+    -------
+    list of str
+        a table and the figure's link
+    """
+    rows, pts = [], {}
+    for rep in reports:
+        js = rep.with_suffix(".json")
+        if not js.exists():
+            continue
+        card = json.loads(js.read_text())
+        rn = (card.get("regime_number") or {}).get("mean")
+        if rn is None or not math.isfinite(rn):
+            continue
+        a = card["aggregate"]
+        cells = []
+        for m in ("jump rule", "inverted V", "CoV peak"):
+            st = a["fcb"].get(m, {}).get("displacement", {})
+            d_, hw = (
+                (st.get("rms_d") or {}).get("mean"),
+                (st.get("rms_half_width") or {}).get("mean"),
+            )
+            pts.setdefault(m, []).append((rn, d_, hw))
+            cells.append(f"{fmt(d_, '.1f')} / {fmt(hw, '.2f')}")
+        fan = ((a.get("inverse_fcb") or {}).get("displacement", {}).get("rms_d") or {}).get("mean")
+        pts.setdefault("fan edge", []).append((rn, fan, math.nan))
+        cells.append(fmt(fan, ".1f"))
+        rows.append((rn, f"| {card['scenario']} | {rn:.2f} | " + " | ".join(cells) + " |"))
+    if not rows:
+        return []
+    ratios = rate_ratios(reports)
+    regime_map_figure(pts, png)
+    return [
+        "## Regime map",
+        "",
+        "Each FCB method's RMS error against the displacement truth (particle diameters / "
+        "half widths) by the scenario's regime number (the channel's half-width over the "
+        "axis-to-wall distance at mid height, 1 %-speed truth; mean over the repeats): "
+        "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
+        "",
+        "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
+        "|---|---|---|---|---|---|",
+        *[r for _, r in sorted(rows)],
+        "",
+        *ratios,
+        f"![regime map]({link})",
+        "",
+    ]
+
+
+def regime_map_figure(pts: dict, png: Path) -> Path:
+    """The regime map's figure.
+
+    Parameters
+    ----------
+    pts : method -> [(regime number, RMS [d], RMS [half widths]), ...] (NaN where a method
+        has none)
+    png : the figure to write
+
+    Returns
+    -------
+    pathlib.Path
+        ``png``
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    for k, (m, p) in enumerate(pts.items()):
+        p = sorted((x for x in p if x[1] is not None and math.isfinite(x[1])), key=lambda x: x[0])
+        if not p:
+            continue
+        axes[0].plot([x[0] for x in p], [x[1] for x in p], "o-", color=f"C{k}", label=m)
+        hw = [(x[0], x[2]) for x in p if x[2] is not None and math.isfinite(x[2])]
+        if hw:
+            axes[1].plot(*zip(*hw), "o-", color=f"C{k}", label=m)
+    for ax, lab in zip(axes, ("FCB RMS error [d]", "FCB RMS error [half width]")):
+        ax.axvspan(0.4, 0.65, color="k", alpha=0.08)
+        ax.set_xlabel("regime number: channel / half width at mid height")
+        ax.set_ylabel(lab)
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("grey: the thesis's silo (Table 3.6: 0.52 at 300 mm)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return png
+
+
+def rate_ratios(reports: list[Path]) -> list[str]:
+    """Each ``<x>-eccentric`` / ``<x>-concentric`` pair's discharge-rate ratio (mean of the runs'
+    steady bulk rates) beside the thesis's 1.07 (§3.10).
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+
+    Returns
+    -------
+    list of str
+    """
+    from analysis.validation.regime import THESIS_RATE_RATIO_ECC_CONC
+
+    rates = {}
+    for rep in reports:
+        js = rep.with_suffix(".json")
+        if js.exists():
+            card = json.loads(js.read_text())
+            r = [x["rate_m2_per_s"] for x in card.get("regime", []) if x.get("rate_m2_per_s")]
+            if r:
+                rates[card["scenario"]] = (float(np.mean(r)), len(r))
+    out = []
+    for name, (ecc, n) in sorted(rates.items()):
+        if name.endswith("-eccentric") and not name.endswith("half-eccentric"):
+            conc = rates.get(name[: -len("eccentric")] + "concentric")
+            if conc:
+                out.append(
+                    f"Discharge-rate ratio {name} / {name[: -len('eccentric')]}concentric: "
+                    f"{ecc / conc[0]:.2f} ({n} and {conc[1]} runs; the thesis's "
+                    f"model silo: {THESIS_RATE_RATIO_ECC_CONC:.2f}, §3.10)."
+                )
+    return out + ([""] if out else [])
