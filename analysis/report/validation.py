@@ -114,8 +114,8 @@ def write_report(
     ]
     if regimes:
         regime_section(rep, regimes)
-    _fcb_section(rep, agg)
-    _models_section(rep, agg, len(scores))
+    render_fcb_scores(rep, agg)
+    render_model_scores(rep, agg, len(scores))
     adaptive_json = _adaptive_section(rep, adaptive, scores)
     render_run_figures(rep, compute_run_figures(run_dirs[0], scores[0]))
     error_bar_figure(rep, agg)
@@ -248,8 +248,15 @@ def regime_section(rep: Report, regimes: list) -> None:
     ]
 
 
-def _fcb_section(rep: Report, agg: Aggregate) -> None:
-    """The FCB methods' RMS error against each truth definition, their intervals and per-level errors."""
+def render_fcb_scores(rep: Report, agg: Aggregate) -> None:
+    """The FCB methods' RMS error against each truth definition, their intervals and
+    per-level errors, from ``agg`` alone.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    agg : the aggregate
+    """
     rep.section(
         "FCB: RMS error over the levels against each truth definition",
         "In particle diameters (and as a fraction of the half width); bias > 0: too wide. "
@@ -281,9 +288,16 @@ def _fcb_section(rep: Report, agg: Aggregate) -> None:
     level_figure(rep, agg.fcb_per_level)
 
 
-def _models_section(rep: Report, agg: Aggregate, runs: int) -> None:
+def render_model_scores(rep: Report, agg: Aggregate, runs: int) -> None:
     """Dilation, the kinematic constant, the engineering model, the inverse analysis and the
-    early-time planar FCB, over ``runs`` repeats."""
+    early-time planar FCB, from ``agg`` alone.
+
+    Parameters
+    ----------
+    rep : the report being written (:class:`~analysis.report.tools.Report`)
+    agg : the aggregate
+    runs : the repeats it is over
+    """
     degenerate = agg.inverse_degenerate_runs
     rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
     rep.table(
