@@ -49,7 +49,8 @@ def main(argv=None) -> int:
     inputs = model_inputs(bdc)
     rows = []
     t, p = best(
-        lambda: predict(g, bdc.offset_m, bdc.z_m, B_m=0.0066, top_layer_m=0.1, **inputs), a.repeat
+        lambda: predict(g, bdc.offset_m, bdc.z_m, B_m=0.0066, top_layer_m=0.1, **vars(inputs)),
+        a.repeat,
     )
     rows.append(
         (

@@ -26,6 +26,7 @@ with ``m - p`` degrees of freedom, 95 % intervals from Student's t.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import OptimizeResult, least_squares, minimize_scalar
@@ -42,9 +43,26 @@ class FitError(RuntimeError):
     """A fit did not converge or its parameters are not determined by the data."""
 
 
-def model_inputs(table: ResidenceTable, rate=None) -> dict:
-    """The engineering model's inputs recorded with a table (its ``experiment`` header), as the
-    keyword arguments of :func:`~analysis.models.engineering_model.predict`.
+@dataclass(frozen=True)
+class ModelInputs:
+    """The engineering model's inputs an experiment records, the keyword arguments of
+    :func:`~analysis.models.engineering_model.predict` beside B and h_t
+    (``predict(..., **vars(inputs))``).
+
+    Attributes
+    ----------
+    fill_height_m : the level fill height H [m]
+    repose_deg : the top surface's angle of repose [deg]
+    discharge : the discharge (:class:`~analysis.models.engineering_model.Discharge`)
+    """
+
+    fill_height_m: float
+    repose_deg: float
+    discharge: Discharge
+
+
+def model_inputs(table: ResidenceTable, rate=None) -> ModelInputs:
+    """The engineering model's inputs recorded with a table (its ``experiment`` header).
 
     Parameters
     ----------
@@ -55,8 +73,7 @@ def model_inputs(table: ResidenceTable, rate=None) -> dict:
 
     Returns
     -------
-    dict
-        ``fill_height_m`` [m], ``repose_deg`` [deg] and ``discharge`` (a :class:`Discharge`)
+    ModelInputs
 
     Raises
     ------
@@ -67,11 +84,7 @@ def model_inputs(table: ResidenceTable, rate=None) -> dict:
     for key in ("fill_height_m", "discharge_rate_m3_s", "discharge_time_s", "angle_of_repose_deg"):
         if getattr(e, key) is None:
             raise FitError(f"table experiment header: missing {key} (needed by the model)")
-    return {
-        "fill_height_m": e.fill_height_m,
-        "repose_deg": e.angle_of_repose_deg,
-        "discharge": discharge_of(e, rate),
-    }
+    return ModelInputs(e.fill_height_m, e.angle_of_repose_deg, discharge_of(e, rate))
 
 
 def discharge_of(experiment: Experiment, rate=None) -> Discharge:
@@ -170,19 +183,21 @@ def fit_engineering_model(
     """
     check_usable(table, "engineering-model fit")
     geometry = geometry or geometry_of(table)
-    inputs = model_inputs(table, rate) | model
-    data = _recorded(table, inputs["fill_height_m"])
-    t_end = inputs["discharge"].t_end_s
+    inputs = replace(model_inputs(table, rate), **model)
+    data = _recorded(table, inputs.fill_height_m)
+    t_end = inputs.discharge.t_end_s
     if B0_m is None:
         B0_m = centre_line_B(data, geometry, inputs)[0]["B_m"]
-    h0 = inputs["fill_height_m"] / 8 if top_layer0_m is None else top_layer0_m
+    h0 = inputs.fill_height_m / 8 if top_layer0_m is None else top_layer0_m
 
     def times(B, h, rtol=1e-5):
-        p = predict(geometry, data.offset_m, data.z_m, B_m=B, top_layer_m=h, rtol=rtol, **inputs)
+        p = predict(
+            geometry, data.offset_m, data.z_m, B_m=B, top_layer_m=h, rtol=rtol, **vars(inputs)
+        )
         return np.where(np.isfinite(p.residence_s), p.residence_s, t_end)
 
     # parameters in units of their starting values keep the problem well scaled
-    H = inputs["fill_height_m"]
+    H = inputs.fill_height_m
     if fit_top_layer:
         names, scale = ["B_m", "top_layer_m"], np.array([B0_m, h0])
 
@@ -316,7 +331,7 @@ def _semi_infinite_volume(geometry, s0, z0, B):
 def centre_line_B(
     table: ResidenceTable,
     geometry=None,
-    inputs: dict | None = None,
+    inputs: ModelInputs | None = None,
     method: str = "semi-infinite",
     B0_m: float = 0.005,
 ) -> tuple[dict, OptimizeResult]:
@@ -346,7 +361,7 @@ def centre_line_B(
     axis = _axis_tracers(table.select(np.isfinite(table.residence_s)))
     if len(axis) == 0:
         raise FitError("no recorded tracers on the outlet axis")
-    discharge = inputs["discharge"]
+    discharge = inputs.discharge
 
     def times(B, sel):
         if method == "semi-infinite":
@@ -361,7 +376,7 @@ def centre_line_B(
                 B_m=B,
                 top_layer_m=0.0,
                 surface=False,
-                **inputs,
+                **vars(inputs),
             ).residence_s
         raise ValueError(f"method: expected semi-infinite or kinematic, got {method!r}")
 

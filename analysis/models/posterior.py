@@ -172,7 +172,7 @@ class _LogPosterior:
 
     def __init__(self, table, geometry, inputs, timing_sd_s, free, fixed, at_end=False):
         self.at_end = at_end
-        H, T = inputs["fill_height_m"], inputs["discharge"].t_end_s
+        H, T = inputs.fill_height_m, inputs.discharge.t_end_s
         self.geometry, self.inputs, self.free, self.fixed = geometry, inputs, free, fixed
         ok = (table.z_m > 0) & (table.z_m <= H)
         self.s0, self.z0 = table.offset_m[ok], table.z_m[ok]
@@ -207,7 +207,7 @@ class _LogPosterior:
             top_layer_m=th["top_layer_m"],
             B_height_m=1.0 / g if g > 0 else math.inf,
             rtol=LIKELIHOOD_RTOL,
-            **self.inputs,
+            **vars(self.inputs),
         )
         T_pred = p.residence_s
         if not np.all(np.isfinite(T_pred[self.rec])):
@@ -350,7 +350,7 @@ def _start(table, geometry, inputs, rate, free, fixed, post) -> np.ndarray:
     params, _ = fit_engineering_model(table, geometry, rate=rate, **kw)
     x = {
         "B0_m": math.log(params["B_m"]),
-        "B_growth_per_m": 0.5 / inputs["fill_height_m"],
+        "B_growth_per_m": 0.5 / inputs.fill_height_m,
         "top_layer_m": params["top_layer_m"],
         "discrepancy_s": math.log(max(params["rms_s"], 1e-2 * post.T_end)),
     }

@@ -133,7 +133,7 @@ def compute_kinematic(
     KinematicSection
     """
     inputs = model_inputs(table, rate)
-    t_end = inputs["discharge"].t_end_s
+    t_end = inputs.discharge.t_end_s
     cl, _ = centre_line_B(table, geometry, inputs)
     fits, failures = _fits(table, geometry, rate, thesis)
     best = fits.get("B and h_t fitted") or next(iter(fits.values()))
@@ -149,12 +149,12 @@ def compute_kinematic(
             data.z_m,
             B_m=thesis["B_m"],
             top_layer_m=thesis["top_layer_m"],
-            **inputs,
+            **vars(inputs),
         )
         thesis_rms = _rms(pt.residence_s, data.residence_s, t_end)
     sets = {"ours": (B, h)} | ({"thesis": (thesis["B_m"], thesis["top_layer_m"])} if thesis else {})
     s_curve, curves = _curves(geometry, z, sets, inputs)
-    q_mean = inputs["discharge"].volume_end / t_end
+    q_mean = inputs.discharge.volume_end / t_end
     fcb = _model_fcb(geometry, z, B, h, q_mean, inputs)
     return KinematicSection(
         centre_line=cl,
@@ -168,7 +168,7 @@ def compute_kinematic(
         z_m=z,
         curve_s_m=s_curve,
         curves=curves,
-        **_speeds(geometry, z, B, q_mean, inputs["fill_height_m"]),
+        **_speeds(geometry, z, B, q_mean, inputs.fill_height_m),
         q_mean_m3_s=q_mean,
         area_m2=geometry.plan_area_m2(),
         half_width_m=wall,
@@ -189,7 +189,7 @@ def _curves(geometry, z, sets: dict, inputs) -> tuple[np.ndarray, dict]:
             b,
             hh,
             predict(
-                geometry, S.ravel(), Z.ravel(), B_m=b, top_layer_m=hh, **inputs
+                geometry, S.ravel(), Z.ravel(), B_m=b, top_layer_m=hh, **vars(inputs)
             ).residence_s.reshape(S.shape),
         )
         for name, (b, hh) in sets.items()
@@ -220,10 +220,12 @@ def _speeds(geometry, z, B: float, q_mean: float, fill_height_m: float) -> dict:
 
 def _model_fcb(geometry, z, B: float, h: float, q_mean: float, inputs) -> dict:
     """Fig 6.9: the fitted model's FCB by its three definitions at 14 heights."""
-    zf = np.linspace(max(0.02, 0.05 * z.min()), inputs["fill_height_m"] * 0.98, 14)
+    zf = np.linspace(max(0.02, 0.05 * z.min()), inputs.fill_height_m * 0.98, 14)
     return {
         "z_m": zf,
-        "trajectory_type_m": fcb_trajectory_type(geometry, zf, B_m=B, top_layer_m=h, **inputs),
+        "trajectory_type_m": fcb_trajectory_type(
+            geometry, zf, B_m=B, top_layer_m=h, **vars(inputs)
+        ),
         "flux_99_m": fcb_flux_streamline(geometry, zf, q_mean, B),
         "centre_1pct_m": fcb_centre_line_fraction(geometry, zf, q_mean, B),
     }
@@ -239,7 +241,9 @@ def _trajectories(geometry, levels, z, B, h, inputs) -> tuple:
             s0 = np.linspace(*geometry.wall_offsets_m, 9)[1:-1]
         else:
             s0 = np.linspace(0, geometry.outer_wall_m, 7)[:-1]
-        p = predict(geometry, s0, np.full_like(s0, zz), B_m=B, top_layer_m=h, paths=True, **inputs)
+        p = predict(
+            geometry, s0, np.full_like(s0, zz), B_m=B, top_layer_m=h, paths=True, **vars(inputs)
+        )
         out.append((lv, p.paths))
     return tuple(out)
 
@@ -255,7 +259,9 @@ def _sensitivity(geometry, zf, B, h, thesis, inputs, sensitivity) -> dict:
                 if thesis
                 else {"B_m": B, "top_layer_m": h}
             )
-            out[f"{par}={val}"] = fcb_trajectory_type(geometry, zf, **(base | {par: val}), **inputs)
+            out[f"{par}={val}"] = fcb_trajectory_type(
+                geometry, zf, **(base | {par: val}), **vars(inputs)
+            )
     return out
 
 

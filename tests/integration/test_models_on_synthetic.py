@@ -50,7 +50,11 @@ def _check(table):
     assert params["rms_s"] < naive
     inputs = model_inputs(table)
     f = fcb_trajectory_type(
-        g, np.unique(table.z_m), B_m=params["B_m"], top_layer_m=params["top_layer_m"], **inputs
+        g,
+        np.unique(table.z_m),
+        B_m=params["B_m"],
+        top_layer_m=params["top_layer_m"],
+        **vars(inputs),
     )
     assert set(f) == {"left", "right"}
     assert jump_rule(table, T).z_m.size == len(np.unique(table.level))
@@ -71,7 +75,7 @@ def test_eccentric_planar_run(eccentric_table):
     # farther ones later or not at all (NaN: still inside when the recorded discharge ends)
     inputs = model_inputs(eccentric_table)
     z = float(np.unique(eccentric_table.z_m)[1])
-    p = predict(g, [0.0, 0.1, 0.2], [z] * 3, B_m=0.01, top_layer_m=0.02, **inputs)
+    p = predict(g, [0.0, 0.1, 0.2], [z] * 3, B_m=0.01, top_layer_m=0.02, **vars(inputs))
     t = np.where(np.isfinite(p.residence_s), p.residence_s, np.inf)
     assert np.isfinite(t[0]) and t[0] < t[1] <= t[2]
 

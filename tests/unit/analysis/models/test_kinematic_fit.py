@@ -169,11 +169,11 @@ def test_on_bdc1_3_with_h_t_fixed_the_fit_lands_on_the_minimum_of_a_fine_scan():
     g = geometry_from_header(bdc.geometry)
     params, _ = fit_engineering_model(bdc, g, fit_top_layer=False, top_layer0_m=0.1)
     inputs = model_inputs(bdc)
-    data = _recorded(bdc, inputs["fill_height_m"])
-    t_end = inputs["discharge"].t_end_s
+    data = _recorded(bdc, inputs.fill_height_m)
+    t_end = inputs.discharge.t_end_s
 
     def rms(B):
-        p = predict(g, data.offset_m, data.z_m, B_m=B, top_layer_m=0.1, **inputs)
+        p = predict(g, data.offset_m, data.z_m, B_m=B, top_layer_m=0.1, **vars(inputs))
         t = np.where(np.isfinite(p.residence_s), p.residence_s, t_end)
         return float(np.sqrt(np.mean((t - data.residence_s) ** 2)))
 
