@@ -246,7 +246,7 @@ def encode_json(payload: dict) -> bytes:
     return json.dumps(jsonable(payload), separators=(",", ":")).encode()
 
 
-def decode_json(data: bytes) -> dict:
+def decode_json(data: bytes) -> dict[str, Any]:
     """A JSON message's payload.
 
     Parameters

@@ -195,7 +195,7 @@ class ResidenceTable:
         )
 
 
-def geometry_dict(kind: str, **values: float) -> dict:
+def geometry_dict(kind: str, **values: float) -> dict[str, Any]:
     """The geometry header of a table.
 
     Parameters

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -109,7 +110,7 @@ class InverseSection:
     stream_tube_error: str | None
     B_kinematic_m: float | None
 
-    def numbers(self) -> dict:
+    def numbers(self) -> dict[str, Any]:
         """``report.json``'s ``inverse`` entry (its keys as before the section was split).
 
         Returns

@@ -5,13 +5,14 @@ each beside a measured FCB when one is given."""
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
 from analysis.core.tracer_groups import distances, level_heights, times_or_total
-from analysis.methods.fcb_cov import cov_peak
-from analysis.methods.fcb_inverted_v import inverted_v
-from analysis.methods.fcb_jump import jump_rule
+from analysis.methods.fcb_cov import CovPeakResult, cov_peak
+from analysis.methods.fcb_inverted_v import InvertedVResult, inverted_v
+from analysis.methods.fcb_jump import JumpRuleResult, jump_rule
 from analysis.report.tools import Report, finish_level_grid, fmt, level_grid
 from silo_io.residence_table import ResidenceTable
 
@@ -58,7 +59,9 @@ def _mean_curves(
     ax.grid(alpha=0.3)
 
 
-def fcb_methods(table: ResidenceTable, total_time_s: float) -> dict:
+def fcb_methods(
+    table: ResidenceTable, total_time_s: float
+) -> dict[str, JumpRuleResult | InvertedVResult | CovPeakResult]:
     """The three FCB methods on one table.
 
     Parameters
@@ -116,7 +119,7 @@ class DatasetFcb:
     methods: dict
     columns: dict
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """``report.json``'s entry.
 
         Returns

@@ -328,7 +328,7 @@ def _early_aggregate(early: list) -> dict:
     return out
 
 
-def per_level(scores: list[RunScore], methods: list[str]) -> dict:
+def per_level(scores: list[RunScore], methods: list[str]) -> dict[str, dict[str, LevelErrors]]:
     """Each FCB method's error at each level and side against each truth definition, mean and
     standard deviation over the repeats.
 

@@ -49,6 +49,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.optimize import curve_fit
@@ -181,7 +182,7 @@ class Regime:
         168/325 at 300 mm is 0.52), 1 for a channel that fills the silo [-]."""
         return float(self.channel_fraction()[len(self.z_m) // 2])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The regime as JSON (a calibration run's cached ``regime.json``, the scorecard's ``regime``).
 
         Returns
