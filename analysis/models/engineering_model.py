@@ -33,6 +33,7 @@ capture by ``scipy.optimize.brentq`` on the dense output; the descent along the 
 
 from __future__ import annotations
 
+import collections
 import functools
 import math
 from collections.abc import Callable
@@ -312,9 +313,9 @@ def predict(
         return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
 
     field = functools.partial(_unit_field, geometry, B_m=B_m, tol=tol, B_height_m=B_height_m)
-    sol, sig_end = _kinematic_paths(geometry, field, s0, z0, eps, rtol, discharge.volume_end)
-    grid = np.unique(np.concatenate([sol.t, np.linspace(sig_end, 1.0, 801)]))[::-1]
-    Y = sol.sol(grid)
+    sol, sig_end, grid, Y = _shared_paths(
+        geometry, field, s0, z0, eps, rtol, discharge.volume_end, (B_m, tol, B_height_m)
+    )
     caught, cap_s, cap_z, cap_V = _captures(sol, grid, Y, capture, z0, eps)
     exit_V = _exit_volumes(field, sol.y[:, -1], sig_end**2 * z0, eps, caught)
     # caught particles: roll to the axis, then down it
@@ -352,6 +353,34 @@ def _exit_volumes(field, y_end: np.ndarray, z_end, eps: float, caught) -> np.nda
     z_end = np.maximum(z_end, eps)
     _, w_end = field(s_end, z_end)
     return np.where(caught, np.nan, V_end + z_end / np.maximum(w_end, 1e-300))
+
+
+#: The last few path solves (:func:`_shared_paths`): a fit's scan and its Jacobian ask for the
+#: same B with several h_t, and the kinematic paths depend on B alone.
+_PATHS: collections.OrderedDict = collections.OrderedDict()
+_PATHS_KEPT = 4
+
+
+def _shared_paths(geometry, field, s0, z0, eps: float, rtol: float, V_end: float, field_key):
+    """:func:`_kinematic_paths` and the dense output on its grid, reused when the same paths
+    are asked for again (the same geometry, field parameters ``field_key``, start points,
+    tolerances and volume scale, compared exactly, so a reuse is bit-identical). The top
+    layer, the crater and the discharge's time mapping do not enter the paths: a fit varying
+    h_t at one B integrates them once (issue 14 item 6)."""
+    key = (geometry, field_key, s0.tobytes(), z0.tobytes(), eps, rtol, V_end)
+    hit = _PATHS.get(key)
+    if hit is None:
+        sol, sig_end = _kinematic_paths(geometry, field, s0, z0, eps, rtol, V_end)
+        grid = np.unique(np.concatenate([sol.t, np.linspace(sig_end, 1.0, 801)]))[::-1]
+        Y = sol.sol(grid)
+        Y.flags.writeable = False  # shared between predictions: a use that wrote to it fails
+        hit = (sol, sig_end, grid, Y)
+        _PATHS[key] = hit
+        while len(_PATHS) > _PATHS_KEPT:
+            _PATHS.popitem(last=False)
+    else:
+        _PATHS.move_to_end(key)
+    return hit
 
 
 def _kinematic_paths(geometry, field, s0, z0, eps: float, rtol: float, V_end: float):

@@ -192,3 +192,24 @@ def test_discharge_from_record_recovers_a_cubic_rate_and_stays_non_negative():
     np.testing.assert_allclose(d2.rate_at(t), q, rtol=0, atol=0.02 * q.max())
     with pytest.raises(ValueError, match="discharge record: expected at least 4 samples"):
         Discharge.from_record([0.0, 1.0], [0.0, 1.0], 1.0)
+
+
+def test_paths_shared_between_top_layers_give_the_same_times():
+    """The kinematic paths depend on B alone, so predictions at one B and several h_t share one
+    path solve (engineering_model._shared_paths); each must equal a prediction made with
+    nothing shared (bit for bit), and a different B must not reuse them."""
+    from analysis.models import engineering_model as em
+
+    g = HalfCylinderGeometry(0.325, 0.065)
+    kw = dict(fill_height_m=0.87, repose_deg=34.0, discharge=Discharge(4.97e-4, 246.0))
+    s0, z0 = np.array([0.0, 0.06, 0.18, 0.3]), np.array([0.3, 0.5, 0.7, 0.8])
+    em._PATHS.clear()
+    shared = [predict(g, s0, z0, B_m=0.0066, top_layer_m=h, **kw) for h in (0.0, 0.05, 0.1)]
+    assert len(em._PATHS) == 1  # one solve for the three
+    for h, p in zip((0.0, 0.05, 0.1), shared):
+        em._PATHS.clear()
+        alone = predict(g, s0, z0, B_m=0.0066, top_layer_m=h, **kw)
+        np.testing.assert_array_equal(p.residence_s, alone.residence_s)
+        np.testing.assert_array_equal(p.caught, alone.caught)
+    other = predict(g, s0, z0, B_m=0.0132, top_layer_m=0.1, **kw)
+    assert len(em._PATHS) == 2 and not np.allclose(other.residence_s, shared[2].residence_s)
