@@ -12,11 +12,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from analysis.methods.dilation import DilationEstimate
+from silo_io.residence_table import ResidenceTable
+
+if TYPE_CHECKING:  # the annotation only: posterior_score is imported when a posterior is asked for
+    from analysis.validation.posterior_score import PosteriorScore
 
 NAN = math.nan
 
@@ -201,8 +205,8 @@ class RunScore:
     kinematic: KinematicScore | None = None
     inverse: InverseScore | None = None
     inverse_early: EarlyScores | None = None
-    posterior: object | None = None
-    table: object | None = None
+    posterior: PosteriorScore | None = None
+    table: ResidenceTable | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The run's entry of the scorecard JSON.
