@@ -71,25 +71,17 @@ def test_a_result_without_an_interval_states_none():
 
 def test_the_scorecard_table_reads_the_coverage_from_the_result(tmp_path):
     """The rendered row changes with the aggregate it is given (no number typed into prose)."""
-    import dataclasses
-
     from analysis.report.tools import Report
     from analysis.report.validation import interval_table
-    from analysis.validation.ensemble import Aggregate, MethodAggregate, PooledCoverage, Stats
-
-    none = Stats(float("nan"), float("nan"), 0)
+    from analysis.validation.ensemble import MethodAggregate, PooledCoverage, Stats
+    from tests.unit.analysis.report.test_validation_render import NONE, aggregate_with
 
     def agg(covered):
         c = PooledCoverage(covered, 20, covered / 20, "bracketing rings")
-        m = MethodAggregate(none, none, none, none, Stats(3.0, 0.1, 2), c)
+        m = MethodAggregate(NONE, NONE, NONE, NONE, Stats(3.0, 0.1, 2), c)
         fcb = {"jump rule": {d: m for d in ("displacement", "relative_speed", "absolute_speed")}}
         # the other headline numbers: none (the table reads only the FCB intervals)
-        rest = {
-            f.name: none
-            for f in dataclasses.fields(Aggregate)
-            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
-        }
-        return Aggregate(**(rest | {"fcb": fcb, "fcb_per_level": {}}))
+        return aggregate_with(fcb=fcb, fcb_per_level={})
 
     texts = []
     for covered in (18, 5):

@@ -39,24 +39,25 @@ def _aggregate(jump_rms_d=4.2, B_fit_m=0.012, degenerate=0) -> Aggregate:
         mean_half_width=np.array([-0.03, 0.06]),
         n=np.array([2, 2]),
     )
+    return aggregate_with(
+        fcb={"jump rule": {d: m for d in FCB_DEFINITIONS}},
+        fcb_per_level={"jump rule": {d: level for d in FCB_DEFINITIONS}},
+        B_fit_m=Stats(B_fit_m, 0.001, 2),
+        B_truth_m=Stats(0.010, 0.0005, 2),
+        inverse_speed_rel_rms=Stats(0.2, 0.05, 2),
+        inverse_degenerate_runs=degenerate,
+    )
+
+
+def aggregate_with(**fields) -> Aggregate:
+    """An Aggregate with the given fields; every other required one a Stats of no values
+    (a renderer that reads it shows "-")."""
     rest = {
         f.name: NONE
         for f in dataclasses.fields(Aggregate)
         if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
     }
-    return Aggregate(
-        **(
-            rest
-            | {
-                "fcb": {"jump rule": {d: m for d in FCB_DEFINITIONS}},
-                "fcb_per_level": {"jump rule": {d: level for d in FCB_DEFINITIONS}},
-                "B_fit_m": Stats(B_fit_m, 0.001, 2),
-                "B_truth_m": Stats(0.010, 0.0005, 2),
-                "inverse_speed_rel_rms": Stats(0.2, 0.05, 2),
-                "inverse_degenerate_runs": degenerate,
-            }
-        )
-    )
+    return Aggregate(**(rest | fields))
 
 
 def _text(render, *args, tmp_path) -> str:
