@@ -27,7 +27,8 @@ The model, as implemented (choices where the thesis is silent are marked (*)):
 Integration (*): all kinematic paths at once in ``sigma = sqrt(z / z0)`` from 1 to 0, one
 adaptive ``scipy.integrate.solve_ivp`` (RK45) on the stacked states with a vectorised field (in
 that variable the semi-infinite paths ``s = s0 sqrt(z/z0)`` are straight lines); the moment of
-capture by ``scipy.optimize.brentq`` on the dense output; the descent along the axis by quadrature of ``1/w`` on the axis
+capture by ``scipy.optimize.elementwise.find_root`` on the dense output (every path at once);
+the descent along the axis by quadrature of ``1/w`` on the axis
 (``scipy.integrate.cumulative_trapezoid`` on a log grid), checked against the apex.
 """
 
@@ -42,7 +43,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, solve_ivp
 from scipy.interpolate import BPoly
-from scipy.optimize import brentq, nnls
+from scipy.optimize import nnls
+from scipy.optimize.elementwise import find_root
 from scipy.special import comb
 
 from analysis.models.kinematic import velocity
@@ -428,25 +430,40 @@ def _expanded(one: Prediction, back: np.ndarray) -> Prediction:
 
 def _captures(sol, grid, Y, capture, z0, eps):
     """Which paths the top flow layer catches, and where: the first sigma along each path at
-    which ``capture`` turns >= 0 (on the grid, then ``brentq`` on the dense output); returns
-    ``caught`` and the capture's offset, height and discharged volume (NaN if not caught)."""
+    which ``capture`` turns >= 0 (on the grid, then Chandrupatla's bracketing root search,
+    ``scipy.optimize.elementwise.find_root``, on the dense output, every caught path at once);
+    returns ``caught`` and the capture's offset, height and discharged volume (NaN if not
+    caught)."""
     n = len(z0)
     G = capture(Y[:n], np.maximum(grid[None, :] ** 2 * z0[:, None], eps), Y[n:])
     caught = (G >= 0).any(axis=1)
     cap_s, cap_z, cap_V = (np.full(n, np.nan) for _ in range(3))
-    for i in np.nonzero(caught)[0]:
-        k = int(np.argmax(G[i] >= 0))
-        if k == 0:
-            sc = 1.0
-        else:
+    idx = np.nonzero(caught)[0]
+    if len(idx) == 0:
+        return caught, cap_s, cap_z, cap_V
+    k = np.argmax(G[idx] >= 0, axis=1)
+    sc = np.ones(len(idx))
+    # a bracket [grid[k], grid[k - 1]] (grid descends) with G >= 0 at its lower end, < 0 above
+    open_ = (k > 0) & (G[idx, k] > 0)
+    sc[(k > 0) & ~open_] = grid[k[(k > 0) & ~open_]]
+    if open_.any():
 
-            def g_i(x, i=i):
-                y = sol.sol(x)
-                return float(capture(y[i], max(x * x * z0[i], eps), y[n + i]))
+        def g(x, i):
+            y = sol.sol(x)
+            cols = np.arange(np.size(x))
+            return capture(y[i, cols], np.maximum(x * x * z0[i], eps), y[n + i, cols])
 
-            sc = brentq(g_i, grid[k], grid[k - 1], xtol=1e-12)
-        y = sol.sol(sc)
-        cap_s[i], cap_z[i], cap_V[i] = y[i], max(sc * sc * z0[i], eps), y[n + i]
+        kk, ii = k[open_], idx[open_]
+        root = find_root(
+            g, (grid[kk], grid[kk - 1]), args=(ii,), tolerances=dict(xatol=1e-12, xrtol=4e-16)
+        )
+        if not np.all(root.success):
+            raise RuntimeError("engineering model: a top-layer capture was not bracketed")
+        sc[open_] = root.x
+    y = sol.sol(sc)
+    cols = np.arange(len(idx))
+    cap_s[idx], cap_V[idx] = y[idx, cols], y[n + idx, cols]
+    cap_z[idx] = np.maximum(sc * sc * z0[idx], eps)
     return caught, cap_s, cap_z, cap_V
 
 
