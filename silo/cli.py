@@ -50,6 +50,7 @@ def _whole_number(minimum: int, what: str):
 
 
 _positive_int = _whole_number(1, "a whole number")
+_resamples = _whole_number(0, "a number of resamples")
 
 
 def _nonnegative_float(text: str) -> float:
@@ -249,6 +250,14 @@ def _add_measurement_options(v) -> None:
         action="store_true",
         help="also the Bayesian kinematic inversion and its coverage of the truth B(z) and "
         "FCB (an emcee chain a run: minutes each)",
+    )
+    v.add_argument(
+        "--fan-bootstrap",
+        type=_resamples,
+        default=0,
+        metavar="N",
+        help="the stream-tube fan's interval by a bootstrap over markers of N refits (0, the "
+        "default: linearised at the fit; 100 refits take 1-5 min a run)",
     )
 
 
@@ -471,6 +480,7 @@ def cmd_validate(args) -> int:
                     quiet=args.quiet,
                     adaptive=not args.no_adaptive,
                     posterior=args.posterior,
+                    fan_bootstrap=args.fan_bootstrap,
                 )
             except Exception as exc:  # one scenario's failure must not lose the others
                 if not args.all:

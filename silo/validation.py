@@ -181,10 +181,12 @@ def score(
     points=None,
     pooled_table=None,
     posterior: bool = False,
+    fan_bootstrap: int = 0,
 ):
     """Read one run, build its synthetic experiment, score every method (on a worker); with
     ``points`` (an adaptive template) only the FCB methods; with ``posterior`` also the
-    Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run).
+    Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run); with
+    ``fan_bootstrap`` the stream-tube fan's interval by that many bootstrap refits.
 
     Parameters
     ----------
@@ -194,6 +196,7 @@ def score(
     points : a template ``(z_m, offset_m)`` [m] (None: the scenario's)
     pooled_table : all repeats' experiments, for the CoV peak
     posterior : also sample the posterior
+    fan_bootstrap : bootstrap resamples for the fan's interval (0: linearised)
 
     Returns
     -------
@@ -208,7 +211,7 @@ def score(
     table = build_table(run_dir, measurement, seed, points, log)
     if points is not None:
         return RunScore(fcb=score_fcb_methods(table, log, pooled_table), table=table)
-    out = score_run(table, log, pooled_table)
+    out = score_run(table, log, pooled_table, fan_bootstrap)
     if posterior:
         from analysis.validation.posterior_score import score_posterior
 
@@ -478,7 +481,7 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
     repeats : the independent fills
     out : the output folder
     **options : :func:`_validate`'s ``scheduler``, ``measurement``, ``seed0``, ``quiet``,
-        ``adaptive``, ``posterior``
+        ``adaptive``, ``posterior``, ``fan_bootstrap``
 
     Returns
     -------
@@ -493,7 +496,13 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
 
 
 def _score_standard(
-    client, run_dirs: dict, seeds: list, measurement, out: Path, posterior: bool = False
+    client,
+    run_dirs: dict,
+    seeds: list,
+    measurement,
+    out: Path,
+    posterior: bool = False,
+    fan_bootstrap: int = 0,
 ) -> list:
     """The standard template on the workers: each run's experiment written and scored, the
     CoV peak on the pooled repeats."""
@@ -510,7 +519,9 @@ def _score_standard(
     pooled = ResidenceTable.concat(tables)
     return client.gather(
         [
-            client.submit(score, d, measurement, s, None, pooled, posterior, pure=False)
+            client.submit(
+                score, d, measurement, s, None, pooled, posterior, fan_bootstrap, pure=False
+            )
             for d, s in zip(run_dirs.values(), seeds)
         ]
     )
@@ -574,6 +585,7 @@ def _validate(
     quiet: bool = False,
     adaptive: bool = True,
     posterior: bool = False,
+    fan_bootstrap: int = 0,
 ) -> Path:
     measurement = MeasurementModel() if measurement is None else measurement
     from analysis.report.validation import write_report
@@ -594,7 +606,9 @@ def _validate(
         }
         outcomes = progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
-        scores = _score_standard(client, run_dirs, seeds, measurement, out, posterior)
+        scores = _score_standard(
+            client, run_dirs, seeds, measurement, out, posterior, fan_bootstrap
+        )
         adaptive_scores = (
             _score_adaptive(client, run_dirs, seeds, measurement, scores[0].table)
             if adaptive and repeats >= 2

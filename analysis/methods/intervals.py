@@ -131,7 +131,13 @@ LEVEL = 0.9
 
 
 def bootstrap_interval(
-    method, table, *, n_boot: int = N_BOOT, level: float = LEVEL, seed: int = 0
+    method,
+    table,
+    *,
+    n_boot: int = N_BOOT,
+    level: float = LEVEL,
+    seed: int = 0,
+    errors: tuple[type[Exception], ...] = (ValueError,),
 ) -> FcbInterval:
     """A percentile bootstrap interval over markers for an FCB method (issue 14 item 2).
 
@@ -151,6 +157,8 @@ def bootstrap_interval(
     n_boot : resamples
     level : nominal coverage [-]
     seed : random seed (deterministic)
+    errors : the exceptions that mean a resample has no answer (it is skipped); any other
+        propagates
 
     Returns
     -------
@@ -174,7 +182,7 @@ def bootstrap_interval(
         idx = np.concatenate([rng.choice(g, size=len(g), replace=True) for g in groups])
         try:
             res = method(table.select(np.sort(idx)))
-        except ValueError:  # a resample the method cannot answer from (too few distances)
+        except errors:  # a resample the method cannot answer from (too few distances)
             continue
         zr = np.asarray(res.z_m, float)
         for b, v in res.fcb_m.items():

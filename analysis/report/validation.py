@@ -150,7 +150,9 @@ def interval_table(rep: Report, agg: Aggregate) -> None:
         "FCB intervals: how often they hold the truth",
         "Each method's stated interval (the jump rule's bracketing rings; for the inverted V "
         "and the CoV peak a 90 % bootstrap over markers; for the stream-tube fan's edges a "
-        "90 % interval linearised at the fit) against each truth definition: the share of "
+        "90 % interval linearised at the fit, or with `--fan-bootstrap N` a bootstrap over "
+        "markers of N refits: the interval column names which) against each truth "
+        "definition: the share of "
         "levels and sides, pooled "
         f"over the repeats, where the truth lies inside; calibrated when it is {lo}-{hi}.",
     )

@@ -312,14 +312,24 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> KinematicScore:
     )
 
 
-def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> InverseScore:
+def score_inverse(
+    table: ResidenceTable, log: RunLog, n_tubes: int = 4, fan_bootstrap: int = 0
+) -> InverseScore:
     """The stream-tube fan against the truth FCB and speed profile (module docstring).
+
+    The fan's edge interval is the linearised one (:meth:`StreamTubeFit.edge_interval`) or,
+    with ``fan_bootstrap`` resamples, the percentile bootstrap over markers
+    (:func:`~analysis.methods.intervals.bootstrap_interval`; each resample's fan fitted as the
+    estimate is, from its own kinematic start: about 1.3 s a refit on the tiny scenario, so it
+    is asked for, not the default. A warm start from the estimate's streamlines was tried and
+    was slower, 7 s a refit: a resample's optimum lies far from it in the fan's outer tubes).
 
     Parameters
     ----------
     table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
     log : its run's log, the truth
     n_tubes : the tubes in the fan
+    fan_bootstrap : bootstrap resamples for the fan's interval (0: the linearised interval)
 
     Returns
     -------
@@ -340,21 +350,29 @@ def score_inverse(table: ResidenceTable, log: RunLog, n_tubes: int = 4) -> Inver
         if t1 > t0
         else float(e.discharge_rate_m3_s)
     )
-    field = ResidenceField.from_table(table, e.discharge_time_s, mode="jump")
-    field = field.steady_equivalent(discharge, rate)
+
+    def fan_of(t: ResidenceTable):
+        field = ResidenceField.from_table(t, e.discharge_time_s, mode="jump")
+        field = field.steady_equivalent(discharge, rate)
+        return fit_stream_tubes(geom, field, rate, n_tubes=n_tubes)
+
     try:
-        fan = fit_stream_tubes(geom, field, rate, n_tubes=n_tubes)
+        fan = fan_of(table)
     except StreamTubeError as exc:
         return InverseScore(error=str(exc))
+    if fan_bootstrap > 0:
+        interval = bootstrap_interval(
+            fan_of,
+            table,
+            n_boot=fan_bootstrap,
+            errors=(ValueError, StreamTubeError),
+        )
+    else:
+        interval = fan.edge_interval()
     d = _diameter(log)
     truth = fcb_truth_at_levels(log, fan.z_m)
     edges = fcb_errors(
-        BranchEstimates(fan.fcb_m),
-        truth,
-        fan.z_m,
-        d,
-        log.geometry["width_m"] / 2,
-        interval=fan.edge_interval(),
+        BranchEstimates(fan.fcb_m), truth, fan.z_m, d, log.geometry["width_m"] / 2, interval
     )
     # the profile a third of the way up the levels: inside the bed through the whole window
     # (higher levels may be reached by the falling surface at the walls)
@@ -472,7 +490,12 @@ def score_inverse_early(
     return EarlyScores(at=out)
 
 
-def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None) -> RunScore:
+def score_run(
+    table: ResidenceTable,
+    log: RunLog,
+    pooled: ResidenceTable | None = None,
+    fan_bootstrap: int = 0,
+) -> RunScore:
     """Every score of one synthetic experiment (module docstring).
 
     Parameters
@@ -480,6 +503,7 @@ def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None 
     table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
     log : its run's log, the truth
     pooled : all repeats' experiments, for the CoV peak
+    fan_bootstrap : bootstrap resamples for the stream-tube fan's interval (:func:`score_inverse`)
 
     Returns
     -------
@@ -494,7 +518,7 @@ def score_run(table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None 
         fcb=score_fcb_methods(table, log, pooled),
         dilation=dil,
         kinematic=score_kinematic(table, log),
-        inverse=score_inverse(table, log),
+        inverse=score_inverse(table, log, fan_bootstrap=fan_bootstrap),
         inverse_early=score_inverse_early(table, log, float(np.nan_to_num(psi))),
         table=table,
     )

@@ -102,3 +102,26 @@ def test_inverse_formulations_on_planar_runs(tiny_run, eccentric_table):
         z = field.z_m[::-1]
         p = fit_path(g, field, 0.5 * field.s_m[field.s_m > 0].min(), z[:-1] if len(z) > 2 else z)
         assert np.isfinite(p.v_z0) and p.v_z0 > 0
+
+
+def test_the_fan_bootstrap_interval_is_scored(tiny_run):
+    """``score_inverse(fan_bootstrap=N)`` (issue 14 item 2): the same fan and errors as the
+    default score, its edges' interval now the bootstrap over markers, scored for coverage
+    against every truth definition."""
+    from analysis.validation.scorecard import score_inverse
+    from analysis.validation.synthetic import MeasurementModel
+    from silo.validation import build_table
+    from silo_io.run_log import read_run
+
+    out, _ = tiny_run
+    log = read_run(out / "run.mcap", particles="first", fields=True)
+    table = build_table(str(out), MeasurementModel(), 1, None, log)
+    linear = score_inverse(table, log)
+    boot = score_inverse(table, log, fan_bootstrap=6)
+    assert set(boot.fcb) == set(linear.fcb)
+    for defn, e in boot.fcb.items():
+        assert e.interval == "bootstrap over markers, 90%"
+        assert linear.fcb[defn].interval.startswith("linearised")
+        np.testing.assert_array_equal(e.error_m, linear.fcb[defn].error_m)
+        assert e.covered_n > 0 and 0.0 <= e.coverage <= 1.0
+        assert np.isfinite(e.interval_width_d) and e.interval_width_d > 0

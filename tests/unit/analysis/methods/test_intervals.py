@@ -157,3 +157,29 @@ def test_values_move_to_the_heights_that_match_and_nan_elsewhere():
     np.testing.assert_array_equal(got[[0, 2]], [3.0, 1.0])
     assert math.isnan(got[1])
     assert np.isnan(on_heights([], [], [0.1])).all()
+
+
+def test_the_bootstrap_skips_only_the_failures_it_is_told_are_no_answer():
+    """A method that fails on resamples repeating a marker: with ``errors`` naming its
+    exception those resamples are skipped (the interval comes from the rest); without, the
+    failure propagates instead of passing silently."""
+    from analysis.methods.fcb_inverted_v import inverted_v
+    from analysis.methods.intervals import bootstrap_interval
+
+    class NoAnswer(RuntimeError):
+        pass
+
+    calls = {"failed": 0}
+
+    def picky(t):
+        if len(set(t.tracer)) < 0.63 * len(t.tracer):  # about half the resamples
+            calls["failed"] += 1
+            raise NoAnswer("too many repeats")
+        return inverted_v(t, 20.0)
+
+    table = _noisy_levels(1)
+    iv = bootstrap_interval(picky, table, n_boot=40, errors=(NoAnswer,))
+    assert 0 < calls["failed"] < 40
+    assert np.isfinite(iv.lo_m["left"]).any()
+    with pytest.raises(NoAnswer):
+        bootstrap_interval(picky, table, n_boot=40)
