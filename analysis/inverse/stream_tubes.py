@@ -78,6 +78,8 @@ class StreamTubeFit:
     mid_m : (K, J) tube middles (planar: mean offset; axisymmetric: the radius halving the area)
     transit_s, measured_s : (K, J) model and measured (flux-mean) times of the tubes [s]
     result : scipy OptimizeResult
+    start_costs : start factor (of ``B0_m``) -> the cost that start's least squares ended
+        at (:func:`fit_stream_tubes` keeps the lowest)
     """
 
     z_m: np.ndarray
@@ -89,6 +91,7 @@ class StreamTubeFit:
     measured_s: np.ndarray
     result: OptimizeResult
     planar: bool = True
+    start_costs: dict | None = None
 
     @property
     def converged(self) -> bool:
@@ -259,6 +262,7 @@ def fit_stream_tubes(
     stationary_s=None,
     smoothing: float = 0.3,
     max_nfev: int = 2000,
+    starts=None,
 ) -> StreamTubeFit:
     """Fit a fan of equal-flux stream tubes to a residence-time field.
 
@@ -269,9 +273,12 @@ def fit_stream_tubes(
     flux_total : the fan's total flux [m^3/s; planar m^2/s per depth]: ``q_exit / (1 - psi)``
         for real data; a share of the rate when the fan leaves the outermost flow out
     n_tubes : the tubes in the fan
-    B0_m : kinematic constant for the starting fan [m] (default: :func:`centre_line_B0`; the
-        fit is sensitive to its start in the fan's outermost tubes, whose lateral spread the
-        times determine only weakly)
+    B0_m : kinematic constant for the starting fans [m] (default: :func:`centre_line_B0`)
+    starts : factors of ``B0_m``, one starting fan each (default :data:`START_FACTORS`, the
+        centre-line fan); least squares runs from each and the lowest cost is kept. The
+        relative-time objective has several local minima in the fan's outer tubes, whose
+        lateral spread the times pin only weakly, and the lowest is not the nearest the truth
+        (:data:`START_FACTORS`), so the answer depends on the start: issue 14 item 1, not met
     flux_share : the share of the flow the fan holds, used only to shape the starting fan [-]
     stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still Eq. (7.15)
     smoothing : weight of the streamlines' curvature penalty (0: none)
@@ -292,7 +299,6 @@ def fit_stream_tubes(
     dpsi = flux_total * np.diff(psi_frac)
     if B0_m is None:
         B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
-    x0 = fan.parameters(_initial_lines(geometry, z, psi_frac, B0_m, flux_share))
 
     def model(lines):
         return tube_volumes(geometry, z, lines, psi_frac) / dpsi[None, :]
@@ -311,16 +317,42 @@ def fit_stream_tubes(
         r = [((model(lines) - T) / np.maximum(np.abs(T), 1e-9)).ravel()]
         return np.concatenate(r + fan.penalties(lines, smoothing))
 
-    res = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
-    if res.status < 0:
-        raise StreamTubeError(f"stream-tube fit failed: {res.message}")
+    res, start_costs = None, {}
+    for k in START_FACTORS if starts is None else starts:
+        x0 = fan.parameters(_initial_lines(geometry, z, psi_frac, k * B0_m, flux_share))
+        r = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
+        start_costs[float(k)] = float(r.cost) if r.status >= 0 else math.nan
+        # a start that met its tolerances beats one that ran out of evaluations
+        if r.status >= 0 and (res is None or (r.success, -r.cost) > (res.success, -res.cost)):
+            res = r
+    if res is None:
+        raise StreamTubeError(f"stream-tube fit failed from every start: {r.message}")
     # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
     lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
     A = _areas(geometry, lines)
     mid = fan.middles(lines)
     return StreamTubeFit(
-        z, lines, dpsi, dpsi[None, :] / A, mid, model(lines), tube_means(lines), res, fan.planar
+        z,
+        lines,
+        dpsi,
+        dpsi[None, :] / A,
+        mid,
+        model(lines),
+        tube_means(lines),
+        res,
+        fan.planar,
+        start_costs,
     )
+
+
+#: Starting fans of :func:`fit_stream_tubes`, as factors of the centre-line ``B0``: the
+#: centre-line fan alone. A multi-start was measured and is not the default: over 0.1-2 x B0
+#: on seed 1 of the tiny, shallow, concentric and eccentric scenarios the starts end at costs
+#: 2-7 x apart, and the lowest is no nearer the truth FCB (tiny 5.3 d against 4.5 d from
+#: B0, shallow 14.7 against 13.0, eccentric 28.3 against 32.0); on exact kinematic times of an
+#: eccentric outlet the lowest-cost fan has speeds 21 % off where B0's has 8.7 %. The
+#: objective, not the search, is what leaves the outer tubes loose (``docs/inverse.md``).
+START_FACTORS = (1.0,)
 
 
 #: where a tube's flux-mean measured time is sampled: five equal-flux points across it

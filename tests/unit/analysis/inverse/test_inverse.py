@@ -92,11 +92,12 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_stream_tubes_recover_paths_and_speeds(case):
+def _recover(case, starts=None):
     g, Q, offsets, (inner, levels), tol = CASES[case]
     share, J = 0.9, 8
-    fit = fit_stream_tubes(g, _field(g, Q, offsets), share * Q, n_tubes=J, flux_share=share)
+    fit = fit_stream_tubes(
+        g, _field(g, Q, offsets), share * Q, n_tubes=J, flux_share=share, starts=starts
+    )
     planar = isinstance(g, PlanarGeometry)
     j = np.arange(J + 1) / J
     psi = (1 - np.cos(np.pi * j)) / 2 if planar else np.sin(np.pi * j / 2)
@@ -110,6 +111,27 @@ def test_stream_tubes_recover_paths_and_speeds(case):
         np.testing.assert_allclose(fit.speed_m_s[k, inner], w_true, rtol=tol)
     # the fluxes sum to the rate given (the dilation-corrected rate for real data)
     assert fit.flux.sum() == pytest.approx(share * Q)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_stream_tubes_recover_paths_and_speeds(case):
+    """The fan from its centre-line start recovers the manufactured field."""
+    _recover(case)
+
+
+#: the starts over which the stream-tube fit's start dependence was measured (docs/inverse.md)
+WIDE_STARTS = (0.1, 0.2, 0.3, 0.5, 1.0, 2.0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the eccentric fan's lowest-cost start (0.1 x B0, cost 0.0024 against 0.0040 from "
+    "the centre-line start) puts the speeds 21 % off where the centre-line start's are 8.7 % "
+    "off: the objective, with its weak curvature penalty, has minima the exact times do not "
+    "rule out, so a multi-start is not the default (docs/inverse.md)",
+)
+def test_the_lowest_cost_eccentric_fan_recovers_the_speeds():
+    _recover("planar-eccentric", starts=WIDE_STARTS)
 
 
 def test_single_path_next_to_the_axis():
@@ -253,13 +275,14 @@ def test_stream_tube_edge_interval_holds_the_noise_free_edge_about_as_often_as_i
     g, Q, offsets, _, _ = CASES[case]
     clean = _field(g, Q, offsets)
     share = 0.9
-    edges = fit_stream_tubes(g, clean, share * Q, n_tubes=4, flux_share=share).fcb_m
+    one = dict(n_tubes=4, flux_share=share)
+    edges = fit_stream_tubes(g, clean, share * Q, **one).fcb_m
     rng = np.random.default_rng(1)
     covered = n = 0
     for _ in range(8):
         T = np.asarray(clean.T_s) * (1 + 0.05 * rng.standard_normal(np.shape(clean.T_s)))
         noisy = ResidenceField.from_grid(Z, offsets, T, 1e9)
-        iv = fit_stream_tubes(g, noisy, share * Q, n_tubes=4, flux_share=share).edge_interval()
+        iv = fit_stream_tubes(g, noisy, share * Q, **one).edge_interval()
         for b, e in edges.items():
             covered += int(np.sum((np.abs(e) >= iv.lo_m[b]) & (np.abs(e) <= iv.hi_m[b])))
             n += len(e)
@@ -291,3 +314,19 @@ def test_stream_tube_edge_interval_matches_a_finite_difference_through_the_fan()
         half = (iv.hi_m["right"][k] - iv.lo_m["right"][k]) / 2
         want = stats.t.ppf(0.95, m - n) * np.sqrt(grad @ C @ grad)
         assert half == pytest.approx(want, rel=1e-5)
+
+
+def test_the_fan_keeps_the_lowest_cost_of_its_starts():
+    """With several starts fit_stream_tubes keeps the lowest cost (issue 14 item 1); on the
+    eccentric manufactured field the starts end at different costs: the fit's answer depends
+    on its start (docs/inverse.md)."""
+    g, Q, offsets, _, _ = CASES["planar-eccentric"]
+    field, kw = _field(g, Q, offsets), dict(n_tubes=4, flux_share=0.9)
+    fit = fit_stream_tubes(g, field, 0.9 * Q, starts=WIDE_STARTS, **kw)
+    singles = {k: fit_stream_tubes(g, field, 0.9 * Q, starts=(k,), **kw) for k in WIDE_STARTS}
+    costs = {k: f.result.cost for k, f in singles.items()}
+    assert fit.start_costs == pytest.approx(costs, rel=1e-12)
+    best = min(costs, key=costs.get)
+    assert fit.result.cost == pytest.approx(costs[best], rel=1e-12)
+    np.testing.assert_allclose(fit.streamlines_m, singles[best].streamlines_m, rtol=1e-12)
+    assert max(costs.values()) > 1.2 * min(costs.values())
