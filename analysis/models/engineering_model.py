@@ -306,7 +306,7 @@ def predict(
         return _expanded(predict(geometry, pairs[:, 0], pairs[:, 1], **kw), back.ravel())
     s0, z0 = s_all.copy(), z_all.copy()
     _check_model_inputs(z0, fill_height_m, B_m, top_layer_m)
-    n, H, crater = len(s0), fill_height_m, Crater(geometry, repose_deg, fill_height_m)
+    n, H, crater = len(s0), fill_height_m, _crater(geometry, repose_deg, fill_height_m)
     tanb, eps = crater.tan, 1e-6 * fill_height_m
 
     def capture(s, z, V):
@@ -322,7 +322,9 @@ def predict(
     exit_V = _exit_volumes(field, sol.y[:, -1], sig_end**2 * z0, eps, caught)
     # caught particles: roll to the axis, then down it
     if caught.any():
-        axis = _AxisDescent(field, crater, H, eps, discharge.volume_end)
+        axis = _axis_descent(
+            geometry, (B_m, tol, B_height_m), repose_deg, H, eps, discharge.volume_end
+        )
         for i in np.nonzero(caught)[0]:
             exit_V[i] = axis.exit_volume(cap_z[i] - tanb * abs(cap_s[i]), cap_V[i])
     t_exit = discharge.time_of(exit_V)
@@ -337,6 +339,22 @@ def predict(
             Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n
         )
     return out
+
+
+@functools.lru_cache(maxsize=8)
+def _crater(geometry, repose_deg: float, fill_height_m: float) -> Crater:
+    """The :class:`Crater` of a geometry, built once (a fit predicts ~150 times with it)."""
+    return Crater(geometry, repose_deg, fill_height_m)
+
+
+@functools.lru_cache(maxsize=8)
+def _axis_descent(geometry, field_key, repose_deg, fill_height_m, eps, V_limit) -> _AxisDescent:
+    """The :class:`_AxisDescent` of one field (``field_key`` = B, tol, B's height scale) and
+    crater, built once: it does not depend on the top layer, so a fit's h_t steps share it."""
+    B_m, tol, B_height_m = field_key
+    field = functools.partial(_unit_field, geometry, B_m=B_m, tol=tol, B_height_m=B_height_m)
+    crater = _crater(geometry, repose_deg, fill_height_m)
+    return _AxisDescent(field, crater, fill_height_m, eps, V_limit)
 
 
 def _check_model_inputs(z0: np.ndarray, fill_height_m: float, B_m: float, top_m: float) -> None:
