@@ -130,9 +130,9 @@ def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
         missing = []
         for i, lv in enumerate(levels):
             m = side & (table.level == lv)
-            r = np.unique(dist[m])
-            frac_core = np.array([core[m][dist[m] == d].mean() for d in r])
-            is_core = frac_core > 0.5
+            # the share of core markers at each distance (one pass; a bootstrap asks 200 times)
+            r, ring = np.unique(dist[m], return_inverse=True)
+            is_core = np.bincount(ring, weights=core[m]) / np.bincount(ring) > 0.5
             # outermost core distance reached from the centre without a gap
             k = 0
             while k + 1 < len(r) and is_core[k + 1]:
