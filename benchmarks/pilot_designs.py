@@ -9,6 +9,7 @@ scenarios only (tiny, model-silo-shallow), so the held-out scenarios the scoreca
 not shape the choice.
 
     python benchmarks/pilot_designs.py out/adapt/tiny/runs/tiny-*-seed{1,2,3,4,5,6}
+    python benchmarks/pilot_designs.py --fan-bootstrap 100 out/adapt/tiny/runs/...
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ import numpy as np
 from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import on_heights
 from analysis.inverse.residence_field import ResidenceField
-from analysis.inverse.stream_tubes import fit_stream_tubes
+from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
+from analysis.methods.intervals import bootstrap_interval
 from analysis.models.kinematic_fit import discharge_of
 from analysis.validation.scorecard import score_fcb_methods
 from analysis.validation.synthetic import MeasurementModel
@@ -32,15 +34,23 @@ METHODS = ("jump rule", "inverted V")
 TRUTHS = ("displacement", "absolute_speed")
 
 
-def fan_pilot(table):
-    """The fan's edge and its linearised 90 % interval on the pilot's experiment alone (its
-    mean rate: a real pilot has no truth window)."""
+def fan_pilot(table, n_boot: int = 0):
+    """The fan's edge and its 90 % interval on the pilot's experiment alone (its mean rate: a
+    real pilot has no truth window): linearised at the fit, or with ``n_boot`` resamples the
+    bootstrap over markers (``silo validate --fan-bootstrap``)."""
     e = table.experiment
     rate = float(e.discharge_rate_m3_s)
-    field = ResidenceField.from_table(table, e.discharge_time_s, mode="jump")
-    field = field.steady_equivalent(discharge_of(e), rate)
-    fan = fit_stream_tubes(geometry_of(table), field, rate, n_tubes=4)
-    iv = fan.edge_interval()
+
+    def fan_of(t):
+        field = ResidenceField.from_table(t, e.discharge_time_s, mode="jump")
+        field = field.steady_equivalent(discharge_of(e), rate)
+        return fit_stream_tubes(geometry_of(t), field, rate, n_tubes=4)
+
+    fan = fan_of(table)
+    if n_boot:
+        iv = bootstrap_interval(fan_of, table, n_boot=n_boot, errors=(ValueError, StreamTubeError))
+    else:
+        iv = fan.edge_interval()
     return fan.z_m, {b: np.abs(v) for b, v in fan.fcb_m.items()}, iv.lo_m, iv.hi_m
 
 
@@ -81,12 +91,12 @@ def fan_points(table, pilot, mode):
     return np.array(zs), np.array(offs)
 
 
-def main(dirs: list[str]) -> None:
+def main(dirs: list[str], n_boot: int = 0) -> None:
     mm = MeasurementModel()
     seeds = [int(d.rsplit("seed", 1)[1]) for d in dirs]
     logs = [read_run(Path(d) / "run.mcap", particles="first", fields=True) for d in dirs]
     std = [build_table(d, mm, s, None, lg) for d, s, lg in zip(dirs, seeds, logs)]
-    pilot = fan_pilot(std[0])
+    pilot = fan_pilot(std[0], n_boot)
     designs = {"standard": None, "inverted V (shipped)": adaptive_points(std[0], std[0].geometry)}
     for mode in ("interval", "wide", "hybrid", "shift"):
         designs[f"fan, {mode}"] = fan_points(std[0], pilot, mode)
@@ -108,4 +118,8 @@ def main(dirs: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    args = sys.argv[1:]
+    boot = 0
+    if args[:1] == ["--fan-bootstrap"]:  # the fan pilot's interval by that many refits
+        boot, args = int(args[1]), args[2:]
+    main(args, boot)
