@@ -317,16 +317,11 @@ def fit_stream_tubes(
         r = [((model(lines) - T) / np.maximum(np.abs(T), 1e-9)).ravel()]
         return np.concatenate(r + fan.penalties(lines, smoothing))
 
-    res, start_costs = None, {}
-    for k in START_FACTORS if starts is None else starts:
-        x0 = fan.parameters(_initial_lines(geometry, z, psi_frac, k * B0_m, flux_share))
-        r = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
-        start_costs[float(k)] = float(r.cost) if r.status >= 0 else math.nan
-        # a start that met its tolerances beats one that ran out of evaluations
-        if r.status >= 0 and (res is None or (r.success, -r.cost) > (res.success, -res.cost)):
-            res = r
-    if res is None:
-        raise StreamTubeError(f"stream-tube fit failed from every start: {r.message}")
+    x0s = {
+        float(k): fan.parameters(_initial_lines(geometry, z, psi_frac, k * B0_m, flux_share))
+        for k in (START_FACTORS if starts is None else starts)
+    }
+    res, start_costs = _lowest_cost(resid, x0s, max_nfev)
     # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
     lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
     A = _areas(geometry, lines)
@@ -343,6 +338,21 @@ def fit_stream_tubes(
         fan.planar,
         start_costs,
     )
+
+
+def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]:
+    """Least squares of ``resid`` from each start of ``x0s`` (key -> parameters); returns the
+    best result (a start that met its tolerances beats one that ran out of evaluations, then
+    the lower cost) and key -> the cost each start ended at (NaN if it failed)."""
+    res, costs = None, {}
+    for k, x0 in x0s.items():
+        r = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
+        costs[k] = float(r.cost) if r.status >= 0 else math.nan
+        if r.status >= 0 and (res is None or (r.success, -r.cost) > (res.success, -res.cost)):
+            res = r
+    if res is None:
+        raise StreamTubeError(f"stream-tube fit failed from every start: {r.message}")
+    return res, costs
 
 
 #: Starting fans of :func:`fit_stream_tubes`, as factors of the centre-line ``B0``: the
