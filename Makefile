@@ -10,7 +10,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint format docs test-slow bench validation validation-full-scale calibrate beverloo clean
+.PHONY: run test lint format docs test-slow bench validation validation-full-scale coverage calibrate beverloo clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,13 @@ run: $(STAMP)
 validation: $(STAMP)
 	$(BIN)/silo validate --all --exclude full-scale-concentric --repeats 3 --out out/validation \
 		--docs docs/validation.md
+	$(BIN)/silo coverage out/validation $(wildcard $(LEDGER_DIRS)) --docs docs/validation.md
+
+# the opt-in validations whose intervals the coverage ledger adds when they exist (`silo
+# validate --posterior` / `--fan-bootstrap 100` / `--timing-sd S --lost F` into these)
+LEDGER_DIRS := out/post out/fanboot out/measured out/mm
+coverage: $(STAMP)
+	$(BIN)/silo coverage out/validation $(wildcard $(LEDGER_DIRS)) --docs docs/validation.md
 
 # the full-scale scenario on its own (about 1.5 hours on 2 cores, its two runs in parallel),
 # then the combined scorecard again (the other scenarios' runs are reused)

@@ -342,6 +342,24 @@ def _add_regime_commands(sub) -> None:
         help="output directory (default: ./out/regime)",
     )
 
+    cov = sub.add_parser(
+        "coverage",
+        help="the coverage ledger: every stated interval against the truth",
+        description="Reads every scorecard.json under each DIR (the default validations and "
+        "the opt-in ones: --posterior, --fan-bootstrap, the measurement model) and writes "
+        "the coverage ledger, one row per scenario, records, method and interval with the "
+        "share of the truth inside it, into the --docs file (replacing its ledger section, "
+        "or inserting one before the first scenario section), its figure beside it in "
+        "validation/coverage_ledger.png.",
+    )
+    cov.add_argument("dirs", nargs="+", metavar="DIR", help="validation output directories")
+    cov.add_argument(
+        "--docs",
+        default="docs/validation.md",
+        metavar="FILE",
+        help="the markdown file to write the ledger into (default: docs/validation.md)",
+    )
+
     ins = sub.add_parser(
         "inspect",
         help="a run log's integrity, topics, time span and scenario",
@@ -419,6 +437,8 @@ def _dispatch(args) -> int:
             return cmd_regime(args)
         if args.command == "inspect":
             return cmd_inspect(args)
+        if args.command == "coverage":
+            return cmd_coverage(args)
     except CliError as exc:
         print(f"silo: error: {exc}", file=sys.stderr)
         return 2
@@ -588,6 +608,38 @@ def cmd_regime(args) -> int:
     (out / "regime.json").write_text(json.dumps(jsonable([r.to_dict() for r in regimes]), indent=1))
     print("\n".join(lines[2:-2]))
     print(f"wrote {out}/regime.md, {out}/regime.png, {out}/regime.json")
+    return 0
+
+
+def cmd_coverage(args) -> int:
+    """``silo coverage``.
+
+    Parameters
+    ----------
+    args : the subcommand's parsed arguments (:func:`build_parser`)
+
+    Returns
+    -------
+    int
+        the exit status
+    """
+    from analysis.report.coverage import ledger_section, replace_section
+
+    cards = []
+    for d in args.dirs:
+        if not Path(d).is_dir():
+            raise CliError(f"{d}: no such directory; expected a validation output directory")
+        cards += sorted(Path(d).rglob("scorecard.json"))
+    doc = Path(args.docs)
+    section = ledger_section(cards, doc.parent / "validation" / "coverage_ledger.png", doc)
+    if not section:
+        raise CliError(f"no scorecard.json with a scored interval under {' '.join(args.dirs)}")
+    text = replace_section(doc.read_text() if doc.exists() else "", section)
+    tmp = doc.with_name(doc.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(doc)  # whole or not at all: an interrupted write leaves the old file
+    rows = sum(1 for ln in section if ln.startswith("| ") and not ln.startswith("| scenario"))
+    print(f"wrote {doc}: the coverage ledger, {rows} rows from {len(cards)} scorecards")
     return 0
 
 

@@ -700,6 +700,11 @@ def write_docs(
         figdir / "regime_map.png",
         os.path.relpath(figdir / "regime_map.png", path.parent),
     )
+    # the ledger of these scorecards; `silo coverage` adds the opt-in validations' rows
+    from analysis.report.coverage import ledger_section
+
+    cards = [Path(r).with_suffix(".json") for r in list(reports) + kept]
+    parts += ledger_section(cards, figdir / "coverage_ledger.png", path) + [""]
     for rep in list(reports) + kept:
         text = Path(rep).read_text().splitlines()
         if rep in kept:

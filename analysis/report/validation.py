@@ -302,44 +302,51 @@ def render_model_scores(rep: Report, agg: Aggregate, runs: int) -> None:
     """
     degenerate = agg.inverse_degenerate_runs
     rep.section("Dilation, kinematic constant, engineering model, inverse analysis")
+    held = {k: _share(c) for k, c in agg.B_coverage.items()}
     rep.table(
-        ["quantity", "inferred", "truth", "error"],
+        ["quantity", "inferred", "truth", "error", "truth in its 95 % interval (runs)"],
         [
             [
                 "dilation psi Eq. (3.11), inverted-V FCB",
                 mean_sd(agg.dilation_inferred, ".3f"),
                 mean_sd(agg.dilation_truth, ".3f"),
                 mean_sd(agg.dilation_error, "+.3f"),
+                "-",
             ],
             [
                 "B, engineering-model fit [mm]",
                 mean_sd(agg.B_fit_m, ".1f", 1000),
                 mean_sd(agg.B_truth_m, ".1f", 1000),
                 mean_sd(agg.B_fit_rel_error, "+.2f") + " (relative)",
+                held.get("engineering-model fit", "-"),
             ],
             [
                 "B, centre-line method [mm]",
                 mean_sd(agg.B_centre_line_m, ".1f", 1000),
                 mean_sd(agg.B_truth_m, ".1f", 1000),
                 mean_sd(agg.B_centre_line_rel_error, "+.2f") + " (relative)",
+                held.get("centre-line method", "-"),
             ],
             [
                 "engineering model, residence-time RMS [s]",
                 mean_sd(agg.rms_s, ".2f"),
                 "-",
                 mean_sd(agg.rms_share, ".2f") + " of the discharge time",
+                "-",
             ],
             [
                 "stream tubes, speeds a third of the way up (RMS / peak truth speed): all tubes",
                 "-",
                 "-",
                 mean_sd(agg.inverse_speed_rel_rms, ".2f") + degenerate_note(degenerate, runs),
+                "-",
             ],
             [
                 "stream tubes, the same over the central half of the tubes",
                 "-",
                 "-",
                 mean_sd(agg.inverse_speed_rel_rms_core, ".2f") + degenerate_note(degenerate, runs),
+                "-",
             ],
         ],
     )

@@ -94,6 +94,33 @@ def pooled_coverage(runs: list[FcbError]) -> PooledCoverage:
     )
 
 
+#: The name of B's stated interval (:func:`analysis.models.kinematic_fit._intervals`).
+B_INTERVAL = "least squares, Student's t, 95%"
+
+
+def estimate_coverage(estimates, half_widths, truths, interval: str) -> PooledCoverage:
+    """How often ``estimate +- half_width`` holds the truth, pooled over runs (issue 14 item 4:
+    one value a run, e.g. B against the simulator's B). A run with a missing estimate, half
+    width or truth is not counted.
+
+    Parameters
+    ----------
+    estimates, half_widths, truths : one value a run (any unit, the same for all three)
+    interval : the interval's name
+
+    Returns
+    -------
+    PooledCoverage
+    """
+    e, h, t = (
+        np.array([math.nan if v is None else v for v in x], float)
+        for x in (estimates, half_widths, truths)
+    )
+    ok = np.isfinite(e) & np.isfinite(h) & np.isfinite(t)
+    covered, n = int((np.abs(e - t)[ok] <= h[ok]).sum()), int(ok.sum())
+    return PooledCoverage(covered, n, covered / n if n else math.nan, interval)
+
+
 @dataclass(frozen=True)
 class MethodAggregate:
     """One FCB method against one truth definition over the repeats: the :class:`Stats` of
@@ -176,6 +203,8 @@ class Aggregate:
     inverse_degenerate_runs : runs whose fan is degenerate
     posterior : :class:`PosteriorAggregate` (None: not sampled)
     inverse_early : share label -> :class:`EarlyAggregate`
+    B_coverage : ``"engineering-model fit"``, ``"centre-line method"`` -> the
+        :class:`PooledCoverage` of its B interval over the runs (:func:`estimate_coverage`)
     """
 
     fcb: dict
@@ -196,6 +225,7 @@ class Aggregate:
     inverse_degenerate_runs: int = 0
     posterior: PosteriorAggregate | None = None
     inverse_early: dict = field(default_factory=dict)
+    B_coverage: dict = field(default_factory=dict)
 
 
 #: The :class:`KinematicScore` fields :func:`aggregate` averages.
@@ -265,7 +295,22 @@ def aggregate(scores: list[RunScore]) -> Aggregate:
         **_inverse_aggregate([s.inverse for s in scores if s.inverse.error is None]),
         posterior=_posterior_aggregate(scores),
         inverse_early=_early_aggregate([s.inverse_early for s in scores]),
+        B_coverage=_B_coverage([s.kinematic for s in scores]),
     )
+
+
+def _B_coverage(kin: list) -> dict:
+    """The B intervals' coverage of the simulator's B over the runs (:attr:`Aggregate.B_coverage`)."""
+    truth = [k.B_truth_m for k in kin]
+    return {
+        name: estimate_coverage(
+            [getattr(k, f"B_{key}_m") for k in kin],
+            [getattr(k, f"B_{key}_ci95_m") for k in kin],
+            truth,
+            B_INTERVAL,
+        )
+        for name, key in (("engineering-model fit", "fit"), ("centre-line method", "centre_line"))
+    }
 
 
 def _inverse_aggregate(inv: list) -> dict:

@@ -108,21 +108,24 @@ class KinematicScore:
     Attributes
     ----------
     B_truth_m : B measured in the simulated velocity field [m]
-    B_fit_m, B_fit_ci95_m : the engineering-model fit's B and its 95 % interval [m]
+    B_fit_m, B_fit_ci95_m : the engineering-model fit's B and its 95 % half width [m]
+        (least squares, Student's t on the residual scatter: ``kinematic_fit._intervals``)
     top_layer_m : the fit's top-layer thickness ``h_t`` [m]
     rms_s : the model's residence-time RMS [s]; ``rms_share`` the same over the discharge [-]
-    B_centre_line_m : B by the centre-line method [m]
+    B_centre_line_m, B_centre_line_ci95_m : B by the centre-line method and its 95 % half
+        width [m] (the same construction)
     B_fit_rel_error, B_centre_line_rel_error : ``B / B_truth - 1`` [-]
     fit_error, centre_line_error : why a fit failed (None if it did not)
     """
 
     B_truth_m: float
     B_fit_m: float = NAN
-    B_fit_ci95_m: tuple | None = None
+    B_fit_ci95_m: float = NAN
     top_layer_m: float = NAN
     rms_s: float = NAN
     rms_share: float = NAN
     B_centre_line_m: float = NAN
+    B_centre_line_ci95_m: float = NAN
     B_fit_rel_error: float = NAN
     B_centre_line_rel_error: float = NAN
     fit_error: str | None = None

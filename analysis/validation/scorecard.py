@@ -298,6 +298,7 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> KinematicScore:
     try:
         c, _ = centre_line_B(table)
         fit["B_centre_line_m"] = c["B_m"]
+        fit["B_centre_line_ci95_m"] = c["B_m_ci95"]
     except FitError as exc:
         fit["centre_line_error"] = str(exc)
 

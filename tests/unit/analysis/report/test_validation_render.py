@@ -46,6 +46,7 @@ def _aggregate(jump_rms_d=4.2, B_fit_m=0.012, degenerate=0) -> Aggregate:
         B_truth_m=Stats(0.010, 0.0005, 2),
         inverse_speed_rel_rms=Stats(0.2, 0.05, 2),
         inverse_degenerate_runs=degenerate,
+        B_coverage={"engineering-model fit": PooledCoverage(1, 2, 0.5, "95 %")},
     )
 
 
@@ -80,6 +81,9 @@ def test_the_fcb_section_reads_the_aggregate(tmp_path):
 def test_the_models_section_reads_the_aggregate(tmp_path):
     base = _text(render_model_scores, _aggregate(), 2, tmp_path=tmp_path)
     assert "| B, engineering-model fit [mm] | 12.0 ± 1.0 | 10.0 ± 0.5 |" in base
+    # the B interval's coverage over the runs; the centre line's was not scored
+    assert "| 10.0 ± 0.5 | - (relative) | 1 of 2 (0.50) |" in base
+    assert "| B, centre-line method [mm] | - | 10.0 ± 0.5 | - (relative) | - |" in base
     assert "fans degenerate" not in base
     moved = _text(
         render_model_scores, _aggregate(B_fit_m=0.015, degenerate=1), 2, tmp_path=tmp_path

@@ -8,7 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from analysis.validation.ensemble import Stats, per_level, pooled_coverage, stats
+from analysis.validation.ensemble import (
+    Stats,
+    estimate_coverage,
+    per_level,
+    pooled_coverage,
+    stats,
+)
 from analysis.validation.records import FcbError, FcbScores, RunScore
 from silo_io.mcap_contract import jsonable
 
@@ -52,6 +58,17 @@ def test_coverage_is_pooled_over_levels_and_runs_not_averaged():
     # 1 of 1 and 1 of 3: pooled 2 of 4 = 0.5 (the mean of the shares would be 0.67)
     c = pooled_coverage([_err([0.0], [0.1], 1, 1), _err([0.0] * 3, [0.1, 0.2, 0.3], 1, 3)])
     assert (c.covered, c.n, c.share, c.interval) == (2, 4, 0.5, "bootstrap 90 %")
+
+
+def test_an_estimate_is_covered_when_the_truth_lies_within_its_half_width():
+    # B = 10, 12, 9 mm +- 1 mm against a truth of 11 mm: the first (|10 - 11| = 1, on the
+    # edge) and the second are covered, the third (2 mm off) not; a run without a half width
+    # (a fit that failed) is not counted
+    c = estimate_coverage([10.0, 12.0, 9.0, 11.0], [1.0, 1.0, 1.0, None], [11.0] * 4, "95 %")
+    assert (c.covered, c.n, c.interval) == (2, 3, "95 %")
+    assert c.share == pytest.approx(2 / 3, rel=1e-12)
+    none = estimate_coverage([math.nan], [1.0], [1.0], "95 %")
+    assert none.n == 0 and math.isnan(none.share)
 
 
 def test_per_level_errors_over_runs_that_lack_a_level():

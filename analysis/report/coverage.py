@@ -1,0 +1,379 @@
+"""The coverage ledger (issue 14 item 4): every interval any validation stated, and how often it
+held the truth, in one table and one figure of the combined scorecard (``docs/validation.md``).
+
+A scenario's own scorecard covers the intervals its validation computed. The opt-in ones, the
+posterior (``--posterior``), the fan's bootstrap (``--fan-bootstrap N``) and the measurement
+model (``--timing-sd``, ``--lost``), are validations of their own, often on the same cached
+runs in another output directory. The ledger reads every ``scorecard.json`` it is given and
+keeps one row per (scenario, records, method, interval): where two scorecards state the same
+one (the jump rule of a fan-bootstrap validation is the default validation's), the one over
+the most runs wins, and of those the newest file, so a re-scored scenario replaces its older
+rows and a two-run check does not replace a three-run validation.
+
+Rows, from each card's ``aggregate``:
+
+- the FCB rules (``fcb``) and the stream-tube fan (``inverse_fcb``) against the three truth
+  definitions (displacement, relative speed, absolute speed), with the interval's mean width
+  [particle diameters];
+- the posterior's B(z) band against the simulator's B per field row, and its FCB band against
+  the relative-speed truth (``posterior``);
+- B's least-squares 95 % interval, engineering-model fit and centre-line method, against the
+  simulator's B (from the runs' ``kinematic`` records, so older scorecards count too; the
+  centre line's interval is recorded since 2026-12-17).
+
+An interval is called calibrated where its share is within
+:data:`~analysis.report.validation.COVERAGE_TARGET` (``BAND`` here: the issue's 0.8-0.95,
+the same band for the 95 % B intervals).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from analysis.report.tools import fmt, plt
+from analysis.report.validation import COVERAGE_TARGET as BAND
+from analysis.validation.ensemble import B_INTERVAL, estimate_coverage
+
+#: The truth each column of the ledger scores against.
+TRUTHS = ("displacement", "relative_speed", "absolute_speed", "B")
+#: The markers that delimit the ledger in a markdown file (``silo coverage`` replaces between).
+BEGIN, END = "<!-- coverage ledger: begin -->", "<!-- coverage ledger: end -->"
+
+
+@dataclass(frozen=True)
+class LedgerRow:
+    """One stated interval of one scenario's validation and how often it held the truth.
+
+    Attributes
+    ----------
+    scenario : the scenario's name
+    regime_number : its mean regime number [-] (NaN: not measured)
+    records : ``"perfect"`` or the measurement model (timing error, lost share)
+    method, interval : the estimate and its interval's name
+    covered : truth (one of :data:`TRUTHS`) -> (truth values inside, truth values scored)
+    width_d : the interval's mean width [particle diameters] (NaN where not in d)
+    runs : the runs the scorecard pooled
+    source : the ``scorecard.json`` the row was read from
+    """
+
+    scenario: str
+    regime_number: float
+    records: str
+    method: str
+    interval: str
+    covered: dict
+    width_d: float
+    runs: int
+    source: str
+
+    def share(self, truth: str) -> float:
+        """The share of the truth inside the interval [-] (NaN: not scored against it).
+
+        Parameters
+        ----------
+        truth : one of :data:`TRUTHS`
+
+        Returns
+        -------
+        float
+        """
+        c, n = self.covered.get(truth, (0, 0))
+        return c / n if n else math.nan
+
+
+def records_label(measurement: dict | None) -> str:
+    """A validation's measurement model in words.
+
+    Parameters
+    ----------
+    measurement : a scorecard's ``measurement`` (``timing_sd_s``, ``lost_fraction``)
+
+    Returns
+    -------
+    str
+        ``"perfect"`` for no timing error and no lost markers
+    """
+    m = measurement or {}
+    sd, lost = m.get("timing_sd_s") or 0.0, m.get("lost_fraction") or 0.0
+    if not sd and not lost:
+        return "perfect"
+    return f"timing {sd:g} s, {lost:.0%} lost"
+
+
+def card_rows(card: dict, source: str = "") -> list[LedgerRow]:
+    """The ledger's rows of one scorecard (module docstring).
+
+    Parameters
+    ----------
+    card : a ``scorecard.json``'s content
+    source : where it was read from
+
+    Returns
+    -------
+    list of LedgerRow
+    """
+    a, runs = card.get("aggregate") or {}, len(card.get("runs") or [])
+    rn = (card.get("regime_number") or {}).get("mean")
+    base = dict(
+        scenario=card.get("scenario", "?"),
+        regime_number=math.nan if rn is None else float(rn),
+        records=records_label(card.get("measurement")),
+        runs=runs,
+        source=source,
+    )
+    methods = dict(a.get("fcb") or {})
+    if a.get("inverse_fcb"):
+        methods["stream-tube fan"] = a["inverse_fcb"]
+    rows = []
+    for method, defs in methods.items():
+        by_interval: dict = {}
+        for defn, st in defs.items():
+            c = st.get("coverage") or {}
+            if c.get("interval") and c.get("n"):
+                width = (st.get("interval_width_d") or {}).get("mean")
+                got = by_interval.setdefault(c["interval"], [{}, width])
+                got[0][defn] = (int(c["covered"]), int(c["n"]))
+        for interval, (covered, width) in by_interval.items():
+            w = math.nan if width is None else float(width)
+            rows.append(
+                LedgerRow(method=method, interval=interval, covered=covered, width_d=w, **base)
+            )
+    post = a.get("posterior") or {}
+    for key, method, truth in (
+        ("fcb", "posterior FCB", "relative_speed"),
+        ("B", "posterior B(z)", "B"),
+    ):
+        c = post.get(key) or {}
+        if c.get("n"):
+            rows.append(
+                LedgerRow(
+                    method=method,
+                    interval=c.get("interval") or "posterior 90 %",
+                    covered={truth: (int(c["covered"]), int(c["n"]))},
+                    width_d=math.nan,
+                    **base,
+                )
+            )
+    return rows + _B_rows(card.get("runs") or [], base)
+
+
+def _B_rows(runs: list, base: dict) -> list[LedgerRow]:
+    """B's 95 % intervals against the simulator's B, from the runs' ``kinematic`` records."""
+    kin = [r.get("kinematic") or {} for r in runs]
+    rows = []
+    for method, key in (
+        ("B, engineering-model fit", "fit"),
+        ("B, centre-line method", "centre_line"),
+    ):
+        c = estimate_coverage(
+            [k.get(f"B_{key}_m") for k in kin],
+            [k.get(f"B_{key}_ci95_m") for k in kin],
+            [k.get("B_truth_m") for k in kin],
+            B_INTERVAL,
+        )
+        if c.n:
+            rows.append(
+                LedgerRow(
+                    method=method,
+                    interval=c.interval,
+                    covered={"B": (c.covered, c.n)},
+                    width_d=math.nan,
+                    **base,
+                )
+            )
+    return rows
+
+
+def ledger(paths: list[Path]) -> list[LedgerRow]:
+    """Every scorecard's rows, one per (scenario, records, method, interval): where several
+    scorecards state the same interval, the one over the most runs, and of those the newest
+    file (module docstring).
+
+    Parameters
+    ----------
+    paths : ``scorecard.json`` files (a missing or unreadable one is skipped: it names no row)
+
+    Returns
+    -------
+    list of LedgerRow
+        sorted by scenario, records and method
+    """
+    found = []
+    for p in {Path(p).resolve() for p in paths}:
+        try:
+            card = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue
+        found.append((len(card.get("runs") or []), p.stat().st_mtime, str(p), card))
+    rows: dict = {}
+    for *_, src, card in sorted(found, reverse=True):  # most runs, then newest, keep their rows
+        for r in card_rows(card, src):
+            rows.setdefault((r.scenario, r.records, r.method, r.interval), r)
+    return sorted(
+        rows.values(), key=lambda r: (r.scenario, r.records != "perfect", r.records, r.method)
+    )
+
+
+def _cell(row: LedgerRow, truth: str) -> str:
+    c, n = row.covered.get(truth, (0, 0))
+    return f"{c / n:.2f} ({c}/{n})" if n else "-"
+
+
+def calibrated_against(row: LedgerRow) -> str:
+    """The truths whose share lies in :data:`BAND`, in words.
+
+    Parameters
+    ----------
+    row : a ledger row
+
+    Returns
+    -------
+    str
+        ``"none"`` when no scored truth does
+    """
+    ok = [t.replace("_", " ") for t in TRUTHS if BAND[0] <= row.share(t) <= BAND[1]]
+    return ", ".join(ok) if ok else "none"
+
+
+def render_ledger(rows: list[LedgerRow], figure_link: str | None = None) -> list[str]:
+    """The ledger as a markdown section between :data:`BEGIN` and :data:`END`.
+
+    Parameters
+    ----------
+    rows : :func:`ledger`
+    figure_link : the figure's link from the markdown (None: no figure)
+
+    Returns
+    -------
+    list of str
+    """
+    lines = [
+        BEGIN,
+        "## Coverage ledger: every stated interval against the truth",
+        "",
+        "Every interval the validations state (the default ones, the posterior, the fan's "
+        "bootstrap, the measurement model's runs), the share of the truth inside it pooled "
+        "over levels, sides and repeats (B: over runs; B(z): over field rows), and its mean "
+        f"width. Calibrated: a share within {BAND[0]}-{BAND[1]}. Regenerate this section "
+        "with `silo coverage DIR ... --docs docs/validation.md`; the rows come from each "
+        "directory's `scorecard.json` (`analysis/report/coverage.py`).",
+        "",
+        "| scenario (regime) | records | method | interval | displacement | relative speed | "
+        "absolute speed | B | width [d] | runs | calibrated against |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r.scenario} ({fmt(r.regime_number, '.2f')}) | {r.records} | {r.method} | "
+            f"{r.interval} | "
+            + " | ".join(_cell(r, t) for t in TRUTHS)
+            + f" | {fmt(r.width_d, '.1f')} | {r.runs} | {calibrated_against(r)} |"
+        )
+    if figure_link:
+        lines += ["", f"![coverage ledger, perfect records]({figure_link})"]
+    return lines + ["", END]
+
+
+def ledger_figure(rows: list[LedgerRow], png: Path) -> Path:
+    """One heat map per truth: each interval's share by scenario (perfect records; scenarios
+    by regime number), the calibrated band in white, too narrow red, too wide blue.
+
+    Parameters
+    ----------
+    rows : :func:`ledger`
+    png : the figure to write
+
+    Returns
+    -------
+    pathlib.Path
+        ``png``
+    """
+    from matplotlib.colors import TwoSlopeNorm
+
+    perfect = [r for r in rows if r.records == "perfect"]
+    scen = sorted(
+        {(r.regime_number if math.isfinite(r.regime_number) else 9.0, r.scenario) for r in perfect}
+    )
+    cols = [s for _, s in scen]
+    fig, axes = plt.subplots(2, 2, figsize=(12, 6 + 0.8 * len(cols)))
+    axes = axes.ravel()
+    norm = TwoSlopeNorm(vmin=0.0, vcenter=sum(BAND) / 2, vmax=1.0)
+    for ax, truth in zip(axes, TRUTHS):
+        labels = sorted({f"{r.method}: {r.interval}" for r in perfect if truth in r.covered})
+        ax.set_title(f"truth: {truth.replace('_', ' ')}", fontsize=9)
+        if not labels:
+            ax.axis("off")
+            ax.text(0.5, 0.5, "no interval scored", ha="center", transform=ax.transAxes)
+            continue
+        grid = np.full((len(labels), len(cols)), np.nan)
+        for r in perfect:
+            key = f"{r.method}: {r.interval}"
+            if truth in r.covered and key in labels:
+                grid[labels.index(key), cols.index(r.scenario)] = r.share(truth)
+        ax.imshow(np.ma.masked_invalid(grid).T, cmap="RdBu", norm=norm, aspect="auto")
+        for (i, j), v in np.ndenumerate(grid):
+            if math.isfinite(v):
+                ax.text(i, j, f"{v:.2f}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=7)
+        ax.set_yticks(range(len(cols)), cols, fontsize=7)
+    fig.suptitle(
+        f"share of the truth inside each interval (calibrated: {BAND[0]}-{BAND[1]})", fontsize=10
+    )
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
+    return png
+
+
+def ledger_section(paths: list[Path], png: Path, doc: Path) -> list[str]:
+    """The ledger's markdown section and figure for a document.
+
+    Parameters
+    ----------
+    paths : ``scorecard.json`` files
+    png : where the figure goes
+    doc : the markdown file the section is for (the figure is linked relative to it)
+
+    Returns
+    -------
+    list of str
+        empty when no scorecard states an interval
+    """
+    rows = ledger(paths)
+    if not rows:
+        return []
+    png.parent.mkdir(parents=True, exist_ok=True)
+    ledger_figure(rows, png)
+    return render_ledger(rows, os.path.relpath(png, doc.parent))
+
+
+def replace_section(text: str, section: list[str], before: str = "## Validation scorecard:") -> str:
+    """A markdown text with its ledger section (between :data:`BEGIN` and :data:`END`) replaced,
+    or, if it has none, inserted before the first line starting with ``before`` (at the end
+    when there is no such line).
+
+    Parameters
+    ----------
+    text : the markdown
+    section : :func:`render_ledger`'s lines
+    before : where a new section goes
+
+    Returns
+    -------
+    str
+    """
+    lines = text.splitlines()
+    if BEGIN in lines and END in lines[lines.index(BEGIN) :]:
+        i = lines.index(BEGIN)
+        j = i + lines[i:].index(END)
+        lines[i : j + 1] = section
+    else:
+        at = next((k for k, ln in enumerate(lines) if ln.startswith(before)), len(lines))
+        lines[at:at] = section + [""]
+    return "\n".join(lines) + "\n"

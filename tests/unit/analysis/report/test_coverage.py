@@ -1,0 +1,124 @@
+"""The coverage ledger (analysis.report.coverage, `silo coverage`; issue 14 item 4): every stated
+interval of every scorecard in one table, one row per scenario, records, method and interval,
+the scorecard over the most runs (then the newest) kept where two state the same interval."""
+
+import json
+import os
+
+import pytest
+
+from analysis.report.coverage import (
+    BEGIN,
+    END,
+    calibrated_against,
+    card_rows,
+    ledger,
+    records_label,
+    replace_section,
+)
+from silo.cli import main
+
+
+def _card(scenario="tiny", runs=3, inverted_v=(31, 40), timing=0.0, posterior=True):
+    """A scorecard.json's content with the fields the ledger reads: the inverted V's
+    bootstrap coverage against two truths, the posterior's, and each run's B with its
+    95 % half width (B truth 20 mm: the first run's 19.5 +- 1 holds it, the others do not)."""
+    cov = {
+        "displacement": {
+            "coverage": {
+                "covered": inverted_v[0],
+                "n": inverted_v[1],
+                "share": 0.0,
+                "interval": "bootstrap over markers, 90%",
+            },
+            "interval_width_d": {"mean": 6.4, "sd": 0.1, "n": runs},
+        },
+        "absolute_speed": {
+            "coverage": {"covered": 12, "n": 40, "interval": "bootstrap over markers, 90%"},
+            "interval_width_d": {"mean": 6.4, "sd": 0.1, "n": runs},
+        },
+    }
+    kin = [
+        {"B_truth_m": 0.020, "B_fit_m": B, "B_fit_ci95_m": 0.001, "B_centre_line_m": 0.01}
+        for B in (0.0195, 0.017, 0.030)[:runs]
+    ]
+    post = {"B": {"covered": 48, "n": 68, "interval": "posterior 90 %"}} if posterior else None
+    return {
+        "scenario": scenario,
+        "measurement": {"timing_sd_s": timing, "lost_fraction": 0.1 if timing else 0.0},
+        "regime_number": {"mean": 0.86, "sd": 0.03, "n": runs},
+        "aggregate": {"fcb": {"inverted V": cov}, "inverse_fcb": None, "posterior": post},
+        "runs": [{"kinematic": k} for k in kin],
+    }
+
+
+def test_a_card_gives_a_row_per_method_and_interval_with_every_truth():
+    rows = {r.method: r for r in card_rows(_card())}
+    inv = rows["inverted V"]
+    assert inv.covered == {"displacement": (31, 40), "absolute_speed": (12, 40)}
+    assert inv.share("displacement") == pytest.approx(31 / 40, rel=1e-12)
+    assert inv.width_d == 6.4 and inv.records == "perfect" and inv.runs == 3
+    assert rows["posterior B(z)"].covered == {"B": (48, 68)}
+    # B's interval from the runs: 19.5 +- 1 mm holds 20 mm, 17 and 30 mm do not
+    assert rows["B, engineering-model fit"].covered == {"B": (1, 3)}
+    # the centre line's half width was not recorded: no row rather than a zero
+    assert "B, centre-line method" not in rows
+    assert calibrated_against(inv) == "none"  # 0.78 and 0.30: below the band
+
+
+def test_the_records_name_the_measurement_model():
+    assert records_label({"timing_sd_s": 0.0, "lost_fraction": 0.0}) == "perfect"
+    assert records_label({"timing_sd_s": 0.24, "lost_fraction": 0.1}) == "timing 0.24 s, 10% lost"
+
+
+def _write(path, card, mtime):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(card))
+    os.utime(path, (mtime, mtime))
+    return path
+
+
+def test_the_most_runs_then_the_newest_scorecard_keeps_a_shared_row(tmp_path):
+    three_old = _write(tmp_path / "a/scorecard.json", _card(inverted_v=(30, 40)), 1000)
+    two_new = _write(tmp_path / "b/scorecard.json", _card(runs=2, inverted_v=(1, 40)), 3000)
+    three_new = _write(tmp_path / "c/scorecard.json", _card(inverted_v=(35, 40)), 2000)
+    measured = _write(tmp_path / "d/scorecard.json", _card(timing=0.03, inverted_v=(5, 40)), 500)
+    rows = ledger([three_old, two_new, three_new, measured, tmp_path / "missing.json"])
+    inv = [r for r in rows if r.method == "inverted V"]
+    assert [(r.records, r.covered["displacement"]) for r in inv] == [
+        ("perfect", (35, 40)),  # three runs beat two; of the three-run cards the newer
+        ("timing 0.03 s, 10% lost", (5, 40)),  # another measurement model: a row of its own
+    ]
+
+
+def test_the_section_is_inserted_once_then_replaced():
+    doc = "# Scorecard\n\n## Headline\n\ntext\n\n## Validation scorecard: tiny\n\nbody\n"
+    first = replace_section(doc, [BEGIN, "ledger v1", END])
+    assert first.index("ledger v1") < first.index("## Validation scorecard: tiny")
+    second = replace_section(first, [BEGIN, "ledger v2", END])
+    assert "ledger v1" not in second and second.count(BEGIN) == 1
+    assert second.replace("ledger v2", "ledger v1") == first
+
+
+def test_silo_coverage_writes_the_ledger_and_its_figure(tmp_path, capsys):
+    _write(tmp_path / "val/tiny/scorecard.json", _card(), 1000)
+    _write(tmp_path / "post/tall/scorecard.json", _card("tall-silo"), 1000)
+    doc = tmp_path / "docs/validation.md"
+    doc.parent.mkdir()
+    doc.write_text("# Scorecard\n\n## Validation scorecard: tiny\n")
+    assert (
+        main(["coverage", str(tmp_path / "val"), str(tmp_path / "post"), "--docs", str(doc)]) == 0
+    )
+    text = doc.read_text()
+    assert (
+        "| tall-silo (0.86) | perfect | inverted V | bootstrap over markers, 90% | 0.78 (31/40) |"
+        in text
+    )
+    assert (tmp_path / "docs/validation/coverage_ledger.png").stat().st_size > 10_000
+    assert "](validation/coverage_ledger.png)" in text
+    assert main(["coverage", str(tmp_path / "nowhere"), "--docs", str(doc)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert (
+        err[-1]
+        == f"silo: error: {tmp_path / 'nowhere'}: no such directory; expected a validation output directory"
+    )
