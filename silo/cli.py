@@ -631,7 +631,10 @@ def cmd_coverage(args) -> int:
             raise CliError(f"{d}: no such directory; expected a validation output directory")
         cards += sorted(Path(d).rglob("scorecard.json"))
     doc = Path(args.docs)
-    section = ledger_section(cards, doc.parent / "validation" / "coverage_ledger.png", doc)
+    try:
+        section = ledger_section(cards, doc.parent / "validation" / "coverage_ledger.png", doc)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
     if not section:
         raise CliError(f"no scorecard.json with a scored interval under {' '.join(args.dirs)}")
     text = replace_section(doc.read_text() if doc.exists() else "", section)

@@ -420,7 +420,29 @@ def cli_cases() -> list[Case]:
             ["regime", __file__, "--out", "/proc/silo-no/o"],
             r"not an MCAP run log",
         ),
+        _argv(
+            "coverage missing folder",
+            ["coverage", "{tmp}/none", "--docs", "{tmp}/v.md"],
+            r"none: no such directory; expected a validation output directory",
+        ),
+        _argv(
+            "coverage no scorecards",
+            ["coverage", "{tmp}", "--docs", "{tmp}/v.md"],
+            r"no scorecard\.json with a scored interval under",
+        ),
+        Case(
+            "cli:coverage cut-short scorecard",
+            _cut_scorecard,
+            r"scorecard\.json: expected a scorecard",
+        ),
     ]
+
+
+def _cut_scorecard(tmp: Path) -> list[str]:
+    """A validation folder whose scorecard.json was cut short (a crash mid-write)."""
+    (tmp / "v" / "tiny").mkdir(parents=True)
+    (tmp / "v" / "tiny" / "scorecard.json").write_text('{"scenario": "tiny", "aggre')
+    return ["coverage", str(tmp / "v"), "--docs", str(tmp / "v.md")]
 
 
 # ---------------------------------------------------------------- run logs

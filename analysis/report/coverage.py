@@ -197,19 +197,27 @@ def ledger(paths: list[Path]) -> list[LedgerRow]:
 
     Parameters
     ----------
-    paths : ``scorecard.json`` files (a missing or unreadable one is skipped: it names no row)
+    paths : ``scorecard.json`` files
 
     Returns
     -------
     list of LedgerRow
         sorted by scenario, records and method
+
+    Raises
+    ------
+    ValueError
+        naming a file that cannot be read or is not a scorecard (a half-written one is not
+        skipped in silence)
     """
     found = []
     for p in {Path(p).resolve() for p in paths}:
         try:
             card = json.loads(p.read_text())
-        except (OSError, ValueError):
-            continue
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"{p}: expected a scorecard.json, could not read it ({exc})") from None
+        if not isinstance(card, dict) or not isinstance(card.get("aggregate"), dict):
+            raise ValueError(f"{p}: expected a scorecard.json with an 'aggregate' object")
         found.append((len(card.get("runs") or []), p.stat().st_mtime, str(p), card))
     rows: dict = {}
     for *_, src, card in sorted(found, reverse=True):  # most runs, then newest, keep their rows

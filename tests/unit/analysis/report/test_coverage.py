@@ -83,12 +83,23 @@ def test_the_most_runs_then_the_newest_scorecard_keeps_a_shared_row(tmp_path):
     two_new = _write(tmp_path / "b/scorecard.json", _card(runs=2, inverted_v=(1, 40)), 3000)
     three_new = _write(tmp_path / "c/scorecard.json", _card(inverted_v=(35, 40)), 2000)
     measured = _write(tmp_path / "d/scorecard.json", _card(timing=0.03, inverted_v=(5, 40)), 500)
-    rows = ledger([three_old, two_new, three_new, measured, tmp_path / "missing.json"])
+    rows = ledger([three_old, two_new, three_new, measured])
     inv = [r for r in rows if r.method == "inverted V"]
     assert [(r.records, r.covered["displacement"]) for r in inv] == [
         ("perfect", (35, 40)),  # three runs beat two; of the three-run cards the newer
         ("timing 0.03 s, 10% lost", (5, 40)),  # another measurement model: a row of its own
     ]
+
+
+def test_a_scorecard_that_cannot_be_read_is_named_not_skipped(tmp_path):
+    half = tmp_path / "x/scorecard.json"
+    half.parent.mkdir()
+    half.write_text('{"scenario": "tiny", "aggre')  # a write cut short
+    with pytest.raises(ValueError, match=r"x/scorecard.json: expected a scorecard.json"):
+        ledger([half])
+    half.write_text('{"scenario": "tiny"}')
+    with pytest.raises(ValueError, match="with an 'aggregate' object"):
+        ledger([half])
 
 
 def test_the_section_is_inserted_once_then_replaced():
