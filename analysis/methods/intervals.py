@@ -138,6 +138,7 @@ def bootstrap_interval(
     level: float = LEVEL,
     seed: int = 0,
     errors: tuple[type[Exception], ...] = (ValueError,),
+    estimate=None,
 ) -> FcbInterval:
     """A percentile bootstrap interval over markers for an FCB method (issue 14 item 2).
 
@@ -159,6 +160,8 @@ def bootstrap_interval(
     seed : random seed (deterministic)
     errors : the exceptions that mean a resample has no answer (it is skipped); any other
         propagates
+    estimate : ``method(table)`` when the caller already has it (it sets the heights; the
+        stream-tube fan's costs a fit), else computed here
 
     Returns
     -------
@@ -175,7 +178,7 @@ def bootstrap_interval(
         for sd in (-1.0, 0.0, 1.0)
         if len(g := np.nonzero((table.level == lv) & (side == sd))[0])
     ]
-    base = method(table)
+    base = method(table) if estimate is None else estimate
     z = np.asarray(base.z_m, float)
     draws = {b: np.full((n_boot, len(z)), np.nan) for b in base.fcb_m}
     for k in range(n_boot):

@@ -207,16 +207,16 @@ def score_fcb_methods(
     truth = fcb_truth_at_levels(log, z)
     # intervals (issue 14 item 2): the jump rule's bracketing rings; a bootstrap over markers
     # for the inverted V and (on the pooled repeats) the CoV peak
-    iv_interval = bootstrap_interval(lambda t: inverted_v(t, T), table)
+    iv = inverted_v(table, T)
+    iv_interval = bootstrap_interval(lambda t: inverted_v(t, T), table, estimate=iv)
     methods = {
         "jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
-        "inverted V": fcb_errors(inverted_v(table, T), truth, z, d, half, iv_interval),
+        "inverted V": fcb_errors(iv, truth, z, d, half, iv_interval),
     }
     if pooled is not None:
-        cov_interval = on_levels(bootstrap_interval(cov_peak, pooled), z)
-        methods["CoV peak"] = fcb_errors(
-            _on_levels(cov_peak(pooled), z), truth, z, d, half, cov_interval
-        )
+        cov = cov_peak(pooled)
+        cov_interval = on_levels(bootstrap_interval(cov_peak, pooled, estimate=cov), z)
+        methods["CoV peak"] = fcb_errors(_on_levels(cov, z), truth, z, d, half, cov_interval)
     return FcbScores(methods=methods, truth=truth, z_m=z, diameter_m=d, half_width_m=half)
 
 
@@ -367,6 +367,7 @@ def score_inverse(
             table,
             n_boot=fan_bootstrap,
             errors=(ValueError, StreamTubeError),
+            estimate=fan,
         )
     else:
         interval = fan.edge_interval()

@@ -183,3 +183,26 @@ def test_the_bootstrap_skips_only_the_failures_it_is_told_are_no_answer():
     assert np.isfinite(iv.lo_m["left"]).any()
     with pytest.raises(NoAnswer):
         bootstrap_interval(picky, table, n_boot=40)
+
+
+def test_a_given_estimate_is_used_not_recomputed_and_the_interval_is_the_same():
+    """``estimate=``: the method runs on the resamples only (a fan refit saved); the interval
+    is bit-identical to the one that computes the estimate itself."""
+    from analysis.methods.fcb_inverted_v import inverted_v
+    from analysis.methods.intervals import bootstrap_interval
+
+    table = _noisy_levels(1)
+    calls = {"n": 0}
+
+    def counted(t):
+        calls["n"] += 1
+        return inverted_v(t, 20.0)
+
+    own = bootstrap_interval(counted, table, n_boot=30, seed=1)
+    assert calls["n"] == 31  # the estimate and 30 resamples
+    calls["n"] = 0
+    given = bootstrap_interval(counted, table, n_boot=30, seed=1, estimate=inverted_v(table, 20.0))
+    assert calls["n"] == 30
+    for br in ("left", "right"):
+        np.testing.assert_array_equal(own.lo_m[br], given.lo_m[br])
+        np.testing.assert_array_equal(own.hi_m[br], given.hi_m[br])
