@@ -704,6 +704,7 @@ def write_docs(
     from analysis.report.coverage import ledger_section
 
     cards = [Path(r).with_suffix(".json") for r in list(reports) + kept]
+    cards = [c for c in cards if c.exists()]  # a scorecard.md alone states no coverage
     parts += ledger_section(cards, figdir / "coverage_ledger.png", path) + [""]
     for rep in list(reports) + kept:
         text = Path(rep).read_text().splitlines()

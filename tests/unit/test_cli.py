@@ -217,3 +217,30 @@ def test_rate_ratio_pairs_eccentric_with_concentric(tmp_path):
         "Discharge-rate ratio m-eccentric / m-concentric: 1.50 (1 and 2 runs"
     )
     assert "1.07, §3.10" in lines[0] and len(lines) == 2
+
+
+def test_the_combined_scorecard_has_the_coverage_ledger_of_its_scorecards(tmp_path):
+    """write_docs puts the ledger (analysis.report.coverage) of the scorecards it combines
+    before the scenario sections, its figure beside the docs."""
+    import json
+
+    from analysis.report.coverage import BEGIN
+    from silo.validation import write_docs
+
+    d = tmp_path / "out" / "tiny"
+    d.mkdir(parents=True)
+    (d / "scorecard.md").write_text("# Validation scorecard: tiny\n")
+    cov = {"covered": 7, "n": 8, "interval": "bracketing rings"}
+    card = {
+        "scenario": "tiny",
+        "measurement": {"timing_sd_s": 0.0, "lost_fraction": 0.0},
+        "aggregate": {"fcb": {"jump rule": {"displacement": {"coverage": cov}}}},
+        "runs": [{}],
+    }
+    (d / "scorecard.json").write_text(json.dumps(card))
+    docs = tmp_path / "docs" / "validation.md"
+    docs.parent.mkdir()
+    text = write_docs([d / "scorecard.md"], docs).read_text()
+    assert text.index(BEGIN) < text.index("## Validation scorecard: tiny")
+    assert "| tiny (-) | perfect | jump rule | bracketing rings | 0.88 (7/8) | - | - | - |" in text
+    assert (docs.parent / "validation" / "coverage_ledger.png").exists()
