@@ -272,6 +272,9 @@ def render_ledger(rows: list[LedgerRow], figure_link: str | None = None) -> list
         "with `silo coverage DIR ... --docs docs/validation.md`; the rows come from each "
         "directory's `scorecard.json` (`analysis/report/coverage.py`).",
         "",
+        *render_matrix(rows),
+        "Every row, with the counts and the measurement model's runs:",
+        "",
         "| scenario (regime) | records | method | interval | displacement | relative speed | "
         "absolute speed | B | width [d] | runs | calibrated against |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
@@ -286,6 +289,51 @@ def render_ledger(rows: list[LedgerRow], figure_link: str | None = None) -> list
     if figure_link:
         lines += ["", f"![coverage ledger, perfect records]({figure_link})"]
     return lines + ["", END]
+
+
+def render_matrix(rows: list[LedgerRow], records: str = "perfect") -> list[str]:
+    """The ledger at a glance: one line per method and interval, one column per scenario
+    (by regime number), each cell the shares against the truths scored (displacement /
+    relative speed / absolute speed for an FCB; B for the B intervals), bold where any lies
+    in :data:`BAND`.
+
+    Parameters
+    ----------
+    rows : :func:`ledger`
+    records : the measurement model shown
+
+    Returns
+    -------
+    list of str
+        a markdown table and a blank line (empty when no row has these records)
+    """
+    rows = [r for r in rows if r.records == records]
+    if not rows:
+        return []
+    scen = sorted({(_regime_key(r), r.scenario) for r in rows})
+    cols = [s for _, s in scen]
+    keys = sorted({(r.method, r.interval) for r in rows})
+    at = {(r.method, r.interval, r.scenario): r for r in rows}
+    out = [
+        "| method | interval | " + " | ".join(cols) + " |",
+        "|---|---|" + "---|" * len(cols),
+    ]
+    for m, iv in keys:
+        cells = []
+        for c in cols:
+            r = at.get((m, iv, c))
+            if r is None:
+                cells.append("")
+                continue
+            txt = " / ".join(fmt(r.share(t), ".2f") for t in TRUTHS if t in r.covered)
+            cells.append(f"**{txt}**" if calibrated_against(r) != "none" else txt)
+        out.append(f"| {m} | {iv} | " + " | ".join(cells) + " |")
+    return out + [""]
+
+
+def _regime_key(row: LedgerRow) -> float:
+    """Sort key: the regime number, unmeasured last."""
+    return row.regime_number if math.isfinite(row.regime_number) else 9.0
 
 
 def ledger_figure(rows: list[LedgerRow], png: Path) -> Path:
@@ -305,9 +353,7 @@ def ledger_figure(rows: list[LedgerRow], png: Path) -> Path:
     from matplotlib.colors import TwoSlopeNorm
 
     perfect = [r for r in rows if r.records == "perfect"]
-    scen = sorted(
-        {(r.regime_number if math.isfinite(r.regime_number) else 9.0, r.scenario) for r in perfect}
-    )
+    scen = sorted({(_regime_key(r), r.scenario) for r in perfect})
     cols = [s for _, s in scen]
     fig, axes = plt.subplots(2, 2, figsize=(12, 6 + 0.8 * len(cols)))
     axes = axes.ravel()

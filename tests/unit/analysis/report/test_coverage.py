@@ -14,6 +14,7 @@ from analysis.report.coverage import (
     card_rows,
     ledger,
     records_label,
+    render_matrix,
     replace_section,
 )
 from silo.cli import main
@@ -64,6 +65,18 @@ def test_a_card_gives_a_row_per_method_and_interval_with_every_truth():
     # the centre line's half width was not recorded: no row rather than a zero
     assert "B, centre-line method" not in rows
     assert calibrated_against(inv) == "none"  # 0.78 and 0.30: below the band
+
+
+def test_the_matrix_has_a_cell_per_scenario_with_the_shares_of_each_truth():
+    low = _card("tiny")
+    high = _card("tall-silo", inverted_v=(34, 40))
+    high["regime_number"]["mean"] = 1.0
+    lines = render_matrix(card_rows(low) + card_rows(high))
+    assert lines[0] == "| method | interval | tiny | tall-silo |"  # by regime number
+    # tiny 31/40 and 12/40; tall 34/40 (0.85, in the band: bold) and 12/40
+    assert "| inverted V | bootstrap over markers, 90% | 0.78 / 0.30 | **0.85 / 0.30** |" in lines
+    assert "| posterior B(z) | posterior 90 % | 0.71 | 0.71 |" in lines
+    assert render_matrix(card_rows(low), records="timing 1 s, 10% lost") == []
 
 
 def test_the_records_name_the_measurement_model():
