@@ -248,7 +248,7 @@ def _run_batch(
             scen = parse_scenario(text)
             for seed in stage.seeds:
                 key = run_key(scen, seed)
-                d = str(out / "runs" / key)
+                d = str(out.absolute() / "runs" / key)  # a worker has its own cwd
                 if cached_only and not _cached(d):
                     missing.append(key)
                     continue

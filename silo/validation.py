@@ -511,7 +511,14 @@ def _score_standard(
     tables = client.gather(
         [
             client.submit(
-                build_table, d, measurement, s, None, None, str(out / "experiments" / k), pure=False
+                build_table,
+                d,
+                measurement,
+                s,
+                None,
+                None,
+                str(out.absolute() / "experiments" / k),
+                pure=False,
             )
             for (k, d), s in zip(run_dirs.items(), seeds)
         ]
@@ -596,7 +603,10 @@ def _validate(
     text = path.read_text() if path.is_file() else builtin_text(scenario_name)
     seed0 = scenario.numerics.seed if seed0 is None else seed0
     seeds = [seed0 + k for k in range(repeats)]
-    run_dirs = {run_key(scenario, s): str(out / "runs" / run_key(scenario, s)) for s in seeds}
+    # absolute: a worker's working directory is its own (a scheduler started elsewhere), and a
+    # relative run directory would be simulated again there instead of reused
+    runs = out.absolute() / "runs"
+    run_dirs = {run_key(scenario, s): str(runs / run_key(scenario, s)) for s in seeds}
     t0 = time.perf_counter()
     client, cluster = client_for(scheduler)
     try:

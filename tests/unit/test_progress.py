@@ -51,3 +51,34 @@ def test_an_unreachable_scheduler_is_one_line_within_the_timeout(monkeypatch, ca
     err = capsys.readouterr().err.strip()
     assert err.startswith("silo: error: --scheduler tcp://127.0.0.1:1: no Dask scheduler")
     assert "\n" not in err
+
+
+def test_the_workers_are_given_absolute_run_directories(tmp_path, monkeypatch):
+    """A scheduler's workers run in their own working directory: a relative ``--out`` must
+    reach them absolute, or each worker simulates the runs again under its own folder instead
+    of reusing the cache (found in session 10: three cached validations re-simulated)."""
+    from pathlib import Path
+
+    import pytest
+
+    import silo.validation as v
+
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    class Client:
+        def submit(self, fn, *args, **kw):
+            seen.append(args)
+            raise Stop
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(v, "client_for", lambda scheduler: (Client(), None))
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(Stop):
+        v.validate("tiny", 1, Path("rel/out"), scheduler="tcp://elsewhere:8786", quiet=True)
+    run_dir = Path(seen[0][2])  # simulate(scenario_text, seed, run_dir)
+    assert run_dir.is_absolute() and run_dir.parent == tmp_path / "rel" / "out" / "runs"
