@@ -310,8 +310,7 @@ def render_matrix(rows: list[LedgerRow], records: str = "perfect") -> list[str]:
     rows = [r for r in rows if r.records == records]
     if not rows:
         return []
-    scen = sorted({(_regime_key(r), r.scenario) for r in rows})
-    cols = [s for _, s in scen]
+    cols = _columns(rows)
     keys = sorted({(r.method, r.interval) for r in rows})
     at = {(r.method, r.interval, r.scenario): r for r in rows}
     out = [
@@ -331,9 +330,10 @@ def render_matrix(rows: list[LedgerRow], records: str = "perfect") -> list[str]:
     return out + [""]
 
 
-def _regime_key(row: LedgerRow) -> float:
-    """Sort key: the regime number, unmeasured last."""
-    return row.regime_number if math.isfinite(row.regime_number) else 9.0
+def _columns(rows: list[LedgerRow]) -> list[str]:
+    """The rows' scenarios by regime number (unmeasured last), then name."""
+    rn = {r.scenario: r.regime_number for r in rows}
+    return sorted(rn, key=lambda s: (rn[s] if math.isfinite(rn[s]) else 9.0, s))
 
 
 def ledger_figure(rows: list[LedgerRow], png: Path) -> Path:
@@ -353,8 +353,7 @@ def ledger_figure(rows: list[LedgerRow], png: Path) -> Path:
     from matplotlib.colors import TwoSlopeNorm
 
     perfect = [r for r in rows if r.records == "perfect"]
-    scen = sorted({(_regime_key(r), r.scenario) for r in perfect})
-    cols = [s for _, s in scen]
+    cols = _columns(perfect)
     fig, axes = plt.subplots(2, 2, figsize=(12, 6 + 0.8 * len(cols)))
     axes = axes.ravel()
     norm = TwoSlopeNorm(vmin=0.0, vcenter=sum(BAND) / 2, vmax=1.0)
