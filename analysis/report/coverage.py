@@ -272,6 +272,10 @@ def render_ledger(rows: list[LedgerRow], figure_link: str | None = None) -> list
         "with `silo coverage DIR ... --docs docs/validation.md`; the rows come from each "
         "directory's `scorecard.json` (`analysis/report/coverage.py`).",
         "",
+        "At a glance, perfect records (each cell the share against the displacement / "
+        "relative-speed / absolute-speed truth, or against B; bold: calibrated against one "
+        "of them; scenarios by regime number):",
+        "",
         *render_matrix(rows),
         "Every row, with the counts and the measurement model's runs:",
         "",
