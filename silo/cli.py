@@ -96,6 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_thesis_command(sub)
     _add_validate_command(sub)
     _add_regime_commands(sub)
+    _add_coverage_command(sub)
     sc = sub.add_parser(
         "scenarios",
         help="list the shipped scenarios (--keys: every scenario key)",
@@ -289,6 +290,27 @@ def _add_validate_scope_options(v) -> None:
     )
 
 
+def _add_coverage_command(sub) -> None:
+    """The parser of coverage."""
+    cov = sub.add_parser(
+        "coverage",
+        help="the coverage ledger: every stated interval against the truth",
+        description="Reads every scorecard.json under each DIR (the default validations and "
+        "the opt-in ones: --posterior, --fan-bootstrap, the measurement model) and writes "
+        "the coverage ledger, one row per scenario, records, method and interval with the "
+        "share of the truth inside it, into the --docs file (replacing its ledger section, "
+        "or inserting one before the first scenario section), its figure beside it in "
+        "validation/coverage_ledger.png.",
+    )
+    cov.add_argument("dirs", nargs="+", metavar="DIR", help="validation output directories")
+    cov.add_argument(
+        "--docs",
+        default="docs/validation.md",
+        metavar="FILE",
+        help="the markdown file to write the ledger into (default: docs/validation.md)",
+    )
+
+
 def _add_regime_commands(sub) -> None:
     """The parsers of calibrate, regime and inspect."""
     c = sub.add_parser(
@@ -340,24 +362,6 @@ def _add_regime_commands(sub) -> None:
         default="out/regime",
         metavar="DIR",
         help="output directory (default: ./out/regime)",
-    )
-
-    cov = sub.add_parser(
-        "coverage",
-        help="the coverage ledger: every stated interval against the truth",
-        description="Reads every scorecard.json under each DIR (the default validations and "
-        "the opt-in ones: --posterior, --fan-bootstrap, the measurement model) and writes "
-        "the coverage ledger, one row per scenario, records, method and interval with the "
-        "share of the truth inside it, into the --docs file (replacing its ledger section, "
-        "or inserting one before the first scenario section), its figure beside it in "
-        "validation/coverage_ledger.png.",
-    )
-    cov.add_argument("dirs", nargs="+", metavar="DIR", help="validation output directories")
-    cov.add_argument(
-        "--docs",
-        default="docs/validation.md",
-        metavar="FILE",
-        help="the markdown file to write the ledger into (default: docs/validation.md)",
     )
 
     ins = sub.add_parser(

@@ -682,7 +682,6 @@ def write_docs(
         ``path``
     """
     import os.path
-    import shutil
 
     figdir = path.parent / "validation"
     parts = [
@@ -717,30 +716,34 @@ def write_docs(
     cards = [c for c in cards if c.exists()]  # a scorecard.md alone states no coverage
     parts += ledger_section(cards, figdir / "coverage_ledger.png", path) + [""]
     for rep in list(reports) + kept:
-        text = Path(rep).read_text().splitlines()
-        if rep in kept:
-            when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(rep.stat().st_mtime))
-            text = (
-                text[:1]
-                + [
-                    "",
-                    f"*Left out of the last `make validation` (`--exclude`): this "
-                    f"is the scorecard its own validation wrote on {when} UTC "
-                    f"(`silo validate {rep.parent.name}`).*",
-                ]
-                + text[1:]
-            )
-        # the figures are copied beside the docs (the run directories are not versioned)
-        dest = figdir / Path(rep).parent.name
-        dest.mkdir(parents=True, exist_ok=True)
-        for png in Path(rep).parent.glob("*.png"):
-            shutil.copy2(png, dest / png.name)
-        rel = os.path.relpath(dest, path.parent)
-        for line in text:
-            if line.startswith("# ") or line.startswith("## "):
-                line = "#" + line
-            line = line.replace("](", f"]({rel}/") if "![" in line else line
-            parts.append(line)
-        parts.append("")
+        parts += _scenario_section(Path(rep), rep in kept, figdir, path) + [""]
     path.write_text("\n".join(parts) + "\n")
     return path
+
+
+def _scenario_section(rep: Path, kept: bool, figdir: Path, doc: Path) -> list[str]:
+    """One scenario's ``scorecard.md`` for the combined file: headings one level down, its
+    figures copied beside the docs (the run directories are not versioned) and linked from
+    ``doc``; a kept one (left out of this run) says when its own validation wrote it."""
+    import os.path
+    import shutil
+
+    text = rep.read_text().splitlines()
+    if kept:
+        when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(rep.stat().st_mtime))
+        note = (
+            f"*Left out of the last `make validation` (`--exclude`): this is the scorecard "
+            f"its own validation wrote on {when} UTC (`silo validate {rep.parent.name}`).*"
+        )
+        text = text[:1] + ["", note] + text[1:]
+    dest = figdir / rep.parent.name
+    dest.mkdir(parents=True, exist_ok=True)
+    for png in rep.parent.glob("*.png"):
+        shutil.copy2(png, dest / png.name)
+    rel = os.path.relpath(dest, doc.parent)
+    out = []
+    for line in text:
+        if line.startswith("# ") or line.startswith("## "):
+            line = "#" + line
+        out.append(line.replace("](", f"]({rel}/") if "![" in line else line)
+    return out
