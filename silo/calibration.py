@@ -238,6 +238,7 @@ def _run_batch(
     jobs = []  # (point, companion name or "", seed, key, future)
     futs, dirs, by_key = {}, {}, {}
     missing: list[str] = []
+    runs_dir = out.absolute() / "runs"  # absolute: a worker has its own working directory
     for pt in points:
         overrides = tuple(pt.params.items()) + tuple(stage.overrides)
         variants = [("", overrides)]
@@ -248,7 +249,7 @@ def _run_batch(
             scen = parse_scenario(text)
             for seed in stage.seeds:
                 key = run_key(scen, seed)
-                d = str(out.absolute() / "runs" / key)  # a worker has its own cwd
+                d = str(runs_dir / key)
                 if cached_only and not _cached(d):
                     missing.append(key)
                     continue

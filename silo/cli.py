@@ -627,7 +627,7 @@ def cmd_coverage(args) -> int:
     int
         the exit status
     """
-    from analysis.report.coverage import ledger_section, replace_section
+    from analysis.report.coverage import ledger, ledger_section, replace_section
 
     cards = []
     for d in args.dirs:
@@ -636,17 +636,17 @@ def cmd_coverage(args) -> int:
         cards += sorted(Path(d).rglob("scorecard.json"))
     doc = Path(args.docs)
     try:
-        section = ledger_section(cards, doc.parent / "validation" / "coverage_ledger.png", doc)
+        rows = ledger(cards)
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    section = ledger_section(rows, doc.parent / "validation" / "coverage_ledger.png", doc)
     if not section:
         raise CliError(f"no scorecard.json with a scored interval under {' '.join(args.dirs)}")
     text = replace_section(doc.read_text() if doc.exists() else "", section)
     tmp = doc.with_name(doc.name + ".tmp")
     tmp.write_text(text)
     tmp.replace(doc)  # whole or not at all: an interrupted write leaves the old file
-    rows = sum(1 for ln in section if ln.startswith("| ") and not ln.startswith("| scenario"))
-    print(f"wrote {doc}: the coverage ledger, {rows} rows from {len(cards)} scorecards")
+    print(f"wrote {doc}: the coverage ledger, {len(rows)} rows from {len(cards)} scorecards")
     return 0
 
 

@@ -511,14 +511,7 @@ def _score_standard(
     tables = client.gather(
         [
             client.submit(
-                build_table,
-                d,
-                measurement,
-                s,
-                None,
-                None,
-                str(out.absolute() / "experiments" / k),
-                pure=False,
+                build_table, d, measurement, s, None, None, str(out / "experiments" / k), pure=False
             )
             for (k, d), s in zip(run_dirs.items(), seeds)
         ]
@@ -603,10 +596,10 @@ def _validate(
     text = path.read_text() if path.is_file() else builtin_text(scenario_name)
     seed0 = scenario.numerics.seed if seed0 is None else seed0
     seeds = [seed0 + k for k in range(repeats)]
-    # absolute: a worker's working directory is its own (a scheduler started elsewhere), and a
-    # relative run directory would be simulated again there instead of reused
-    runs = out.absolute() / "runs"
-    run_dirs = {run_key(scenario, s): str(runs / run_key(scenario, s)) for s in seeds}
+    # every path a worker gets is absolute: its working directory is its own (a scheduler
+    # started elsewhere), and a relative run directory would be simulated again there
+    work = out.absolute()
+    run_dirs = {run_key(scenario, s): str(work / "runs" / run_key(scenario, s)) for s in seeds}
     t0 = time.perf_counter()
     client, cluster = client_for(scheduler)
     try:
@@ -617,7 +610,7 @@ def _validate(
         outcomes = progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
         scores = _score_standard(
-            client, run_dirs, seeds, measurement, out, posterior, fan_bootstrap
+            client, run_dirs, seeds, measurement, work, posterior, fan_bootstrap
         )
         adaptive_scores = (
             _score_adaptive(client, run_dirs, seeds, measurement, scores[0].table)
@@ -710,11 +703,11 @@ def write_docs(
         os.path.relpath(figdir / "regime_map.png", path.parent),
     )
     # the ledger of these scorecards; `silo coverage` adds the opt-in validations' rows
-    from analysis.report.coverage import ledger_section
+    from analysis.report.coverage import ledger, ledger_section
 
     cards = [Path(r).with_suffix(".json") for r in list(reports) + kept]
     cards = [c for c in cards if c.exists()]  # a scorecard.md alone states no coverage
-    parts += ledger_section(cards, figdir / "coverage_ledger.png", path) + [""]
+    parts += ledger_section(ledger(cards), figdir / "coverage_ledger.png", path) + [""]
     for rep in list(reports) + kept:
         parts += _scenario_section(Path(rep), rep in kept, figdir, path) + [""]
     path.write_text("\n".join(parts) + "\n")

@@ -38,7 +38,7 @@ import numpy as np
 
 from analysis.report.tools import fmt, plt
 from analysis.report.validation import COVERAGE_TARGET as BAND
-from analysis.validation.ensemble import B_INTERVAL, estimate_coverage
+from analysis.validation.ensemble import B_ESTIMATES, B_INTERVAL, estimate_coverage
 
 #: The truth each column of the ledger scores against.
 TRUTHS = ("displacement", "relative_speed", "absolute_speed", "B")
@@ -167,10 +167,7 @@ def _B_rows(runs: list, base: dict) -> list[LedgerRow]:
     """B's 95 % intervals against the simulator's B, from the runs' ``kinematic`` records."""
     kin = [r.get("kinematic") or {} for r in runs]
     rows = []
-    for method, key in (
-        ("B, engineering-model fit", "fit"),
-        ("B, centre-line method", "centre_line"),
-    ):
+    for name, key in B_ESTIMATES:
         c = estimate_coverage(
             [k.get(f"B_{key}_m") for k in kin],
             [k.get(f"B_{key}_ci95_m") for k in kin],
@@ -180,7 +177,7 @@ def _B_rows(runs: list, base: dict) -> list[LedgerRow]:
         if c.n:
             rows.append(
                 LedgerRow(
-                    method=method,
+                    method=f"B, {name}",
                     interval=c.interval,
                     covered={"B": (c.covered, c.n)},
                     width_d=math.nan,
@@ -388,21 +385,20 @@ def ledger_figure(rows: list[LedgerRow], png: Path) -> Path:
     return png
 
 
-def ledger_section(paths: list[Path], png: Path, doc: Path) -> list[str]:
+def ledger_section(rows: list[LedgerRow], png: Path, doc: Path) -> list[str]:
     """The ledger's markdown section and figure for a document.
 
     Parameters
     ----------
-    paths : ``scorecard.json`` files
+    rows : :func:`ledger`
     png : where the figure goes
     doc : the markdown file the section is for (the figure is linked relative to it)
 
     Returns
     -------
     list of str
-        empty when no scorecard states an interval
+        empty when there are no rows
     """
-    rows = ledger(paths)
     if not rows:
         return []
     png.parent.mkdir(parents=True, exist_ok=True)

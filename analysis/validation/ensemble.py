@@ -96,6 +96,9 @@ def pooled_coverage(runs: list[FcbError]) -> PooledCoverage:
 
 #: The name of B's stated interval (:func:`analysis.models.kinematic_fit._intervals`).
 B_INTERVAL = "least squares, Student's t, 95%"
+#: The B estimates with an interval: name -> the ``B_<key>_m`` / ``B_<key>_ci95_m`` fields
+#: of :class:`~analysis.validation.records.KinematicScore`.
+B_ESTIMATES = (("engineering-model fit", "fit"), ("centre-line method", "centre_line"))
 
 
 def estimate_coverage(estimates, half_widths, truths, interval: str) -> PooledCoverage:
@@ -309,7 +312,7 @@ def _B_coverage(kin: list) -> dict:
             truth,
             B_INTERVAL,
         )
-        for name, key in (("engineering-model fit", "fit"), ("centre-line method", "centre_line"))
+        for name, key in B_ESTIMATES
     }
 
 
