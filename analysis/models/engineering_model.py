@@ -315,11 +315,11 @@ def predict(
         return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
 
     field = functools.partial(_unit_field, geometry, B_m=B_m, tol=tol, B_height_m=B_height_m)
-    sol, sig_end, grid, Y = _shared_paths(
+    dense, sig_end, grid, Y, y_end = _shared_paths(
         geometry, field, s0, z0, eps, rtol, discharge.volume_end, (B_m, tol, B_height_m)
     )
-    caught, cap_s, cap_z, cap_V = _captures(sol, grid, Y, capture, z0, eps)
-    exit_V = _exit_volumes(field, sol.y[:, -1], sig_end**2 * z0, eps, caught)
+    caught, cap_s, cap_z, cap_V = _captures(dense, grid, Y, capture, z0, eps)
+    exit_V = _exit_volumes(field, y_end, sig_end**2 * z0, eps, caught)
     # caught particles: roll to the axis, then down it
     if caught.any():
         axis = _axis_descent(
@@ -392,9 +392,10 @@ def _shared_paths(geometry, field, s0, z0, eps: float, rtol: float, V_end: float
     if hit is None:
         sol, sig_end = _kinematic_paths(geometry, field, s0, z0, eps, rtol, V_end)
         grid = np.unique(np.concatenate([sol.t, np.linspace(sig_end, 1.0, 801)]))[::-1]
-        Y = sol.sol(grid)
+        dense = _StackedDense(sol.sol)
+        Y = dense(grid)
         Y.flags.writeable = False  # shared between predictions: a use that wrote to it fails
-        hit = (sol, sig_end, grid, Y)
+        hit = (dense, sig_end, grid, Y, sol.y[:, -1])
         _PATHS[key] = hit
         while len(_PATHS) > _PATHS_KEPT:
             _PATHS.popitem(last=False)
@@ -435,6 +436,47 @@ def _kinematic_paths(geometry, field, s0, z0, eps: float, rtol: float, V_end: fl
     return sol, sig_end
 
 
+class _StackedDense:
+    """An RK45 solution's dense output (``scipy.integrate.OdeSolution`` of ``RkDenseOutput``
+    segments) with its segments stacked in arrays, so that one state at each of many points
+    (a root search over every caught path at once asks for that ~7 times a prediction) is one
+    vectorised evaluation, not a Python loop over the segments with every state computed.
+    The segment choice and the polynomial are scipy's (``OdeSolution.__call__``,
+    ``RkDenseOutput._call_impl``); only the summation order differs (last-bit)."""
+
+    def __init__(self, ode_solution):
+        parts = ode_solution.interpolants
+        self.ts_sorted, self.side = ode_solution.ts_sorted, ode_solution.side
+        self.ascending, self.n = ode_solution.ascending, len(parts)
+        self.t_old = np.array([p.t_old for p in parts])
+        self.h = np.array([p.h for p in parts])
+        self.y_old = np.stack([p.y_old for p in parts])  # (segments, states)
+        self.Q = np.stack([p.Q for p in parts])  # (segments, states, order + 1)
+
+    def _segments(self, x: np.ndarray) -> np.ndarray:
+        seg = np.clip(np.searchsorted(self.ts_sorted, x, side=self.side) - 1, 0, self.n - 1)
+        return seg if self.ascending else self.n - 1 - seg
+
+    def _powers(self, x: np.ndarray, seg: np.ndarray) -> np.ndarray:
+        xn = (x - self.t_old[seg]) / self.h[seg]
+        return np.cumprod(np.repeat(xn[:, None], self.Q.shape[2], axis=1), axis=1)
+
+    def at(self, x, rows) -> np.ndarray:
+        """State ``rows[j]`` at ``x[j]`` for every j ((m,) each; arrays broadcast)."""
+        x, rows = np.broadcast_arrays(np.asarray(x, float), np.asarray(rows))
+        seg = self._segments(x)
+        p = self._powers(x, seg)
+        return self.h[seg] * np.einsum("mk,mk->m", self.Q[seg, rows], p) + self.y_old[seg, rows]
+
+    def __call__(self, x) -> np.ndarray:
+        """Every state at each point: (states, m), as ``OdeSolution.__call__``."""
+        x = np.asarray(x, float)
+        seg = self._segments(x)
+        p = self._powers(x, seg)
+        y = self.h[seg][:, None] * np.einsum("msk,mk->ms", self.Q[seg], p) + self.y_old[seg]
+        return y.T
+
+
 def _expanded(one: Prediction, back: np.ndarray) -> Prediction:
     """A prediction of the distinct start points handed back to every tracer."""
     return Prediction(
@@ -446,7 +488,7 @@ def _expanded(one: Prediction, back: np.ndarray) -> Prediction:
     )
 
 
-def _captures(sol, grid, Y, capture, z0, eps):
+def _captures(dense, grid, Y, capture, z0, eps):
     """Which paths the top flow layer catches, and where: the first sigma along each path at
     which ``capture`` turns >= 0 (on the grid, then Chandrupatla's bracketing root search,
     ``scipy.optimize.elementwise.find_root``, on the dense output, every caught path at once);
@@ -467,9 +509,7 @@ def _captures(sol, grid, Y, capture, z0, eps):
     if open_.any():
 
         def g(x, i):
-            y = sol.sol(x)
-            cols = np.arange(np.size(x))
-            return capture(y[i, cols], np.maximum(x * x * z0[i], eps), y[n + i, cols])
+            return capture(dense.at(x, i), np.maximum(x * x * z0[i], eps), dense.at(x, n + i))
 
         kk, ii = k[open_], idx[open_]
         root = find_root(
@@ -478,9 +518,7 @@ def _captures(sol, grid, Y, capture, z0, eps):
         if not np.all(root.success):
             raise RuntimeError("engineering model: a top-layer capture was not bracketed")
         sc[open_] = root.x
-    y = sol.sol(sc)
-    cols = np.arange(len(idx))
-    cap_s[idx], cap_V[idx] = y[idx, cols], y[n + idx, cols]
+    cap_s[idx], cap_V[idx] = dense.at(sc, idx), dense.at(sc, n + idx)
     cap_z[idx] = np.maximum(sc * sc * z0[idx], eps)
     return caught, cap_s, cap_z, cap_V
 
