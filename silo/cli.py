@@ -286,7 +286,9 @@ def _add_validate_scope_options(v) -> None:
         "--docs",
         default=None,
         metavar="FILE",
-        help="with --all: the combined markdown scorecard (e.g. docs/validation.md)",
+        help="with --all: the combined markdown scorecard to write (e.g. docs/validation.md); "
+        "with one scenario: an existing one, whose section, headline and regime-map rows "
+        "for that scenario are replaced (or added)",
     )
 
 
@@ -471,9 +473,15 @@ def cmd_validate(args) -> int:
         the exit status
     """
     from analysis.validation.synthetic import MeasurementModel
-    from silo.validation import validate, write_docs
+    from silo.validation import validate
     from silo_io.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
 
+    if args.docs and not args.all and not Path(args.docs).exists():
+        # said before the validation, not after its minutes
+        raise CliError(
+            f"--docs {args.docs}: no combined scorecard there to update (one scenario's "
+            f"validation replaces its section of an existing file; write one with --all)"
+        )
     model = MeasurementModel(args.timing_sd, args.lost, args.dead_zone)
     names = (
         [n for n in builtin_names() if n not in args.exclude]
@@ -520,14 +528,23 @@ def cmd_validate(args) -> int:
             file=sys.stderr,
         )
         return 130
-    if args.all and args.docs:
-        # an excluded scenario keeps the scorecard its own last validation left in DIR/<name>/
-        kept = [
-            out / n / "scorecard.md" for n in args.exclude if (out / n / "scorecard.md").exists()
-        ]
-        missing = [n for n in args.exclude if not (out / n / "scorecard.md").exists()]
-        print(f"wrote {write_docs(reports, Path(args.docs), failed, missing, kept)}")
+    if args.docs:
+        _validation_docs(args, out, reports, failed)
     return 1 if failed else 0
+
+
+def _validation_docs(args, out: Path, reports: list, failed: list) -> None:
+    """``silo validate --docs``: the combined scorecard written (``--all``) or one scenario's
+    part of it replaced."""
+    from silo.validation import update_docs, write_docs
+
+    if not args.all:
+        print(f"updated {update_docs(reports[0], Path(args.docs))}")
+        return
+    # an excluded scenario keeps the scorecard its own last validation left in DIR/<name>/
+    kept = [out / n / "scorecard.md" for n in args.exclude if (out / n / "scorecard.md").exists()]
+    missing = [n for n in args.exclude if not (out / n / "scorecard.md").exists()]
+    print(f"wrote {write_docs(reports, Path(args.docs), failed, missing, kept)}")
 
 
 def cmd_calibrate(args) -> int:

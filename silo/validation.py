@@ -714,6 +714,51 @@ def write_docs(
     return path
 
 
+def update_docs(report: Path, path: Path) -> Path:
+    """One scenario's part of an existing combined scorecard (``docs/validation.md``) replaced
+    by its new ``scorecard.md``: its section, its headline and regime-map rows (added where it
+    had none), the regime map's figure drawn again from the table; every other scenario's
+    section, the header and the coverage ledger are left as they were (``silo coverage``
+    rewrites the ledger). For a validation of one scenario, which :func:`write_docs` cannot
+    combine without every other scenario's scorecard.
+
+    Parameters
+    ----------
+    report : the scenario's ``scorecard.md`` (its ``scorecard.json`` beside it)
+    path : the combined file
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``
+    """
+    import os.path
+
+    from analysis.report import combined
+
+    if not path.exists():
+        raise FileNotFoundError(
+            f"{path}: no combined scorecard to update (write one with "
+            f"`silo validate --all --docs {path}`)"
+        )
+    name = json.loads(report.with_suffix(".json").read_text())["scenario"]
+    figdir = path.parent / "validation"
+    head = [r for r in combined.headline_table([report]) if combined.line_name(r) == name]
+    regime = combined.regime_rows([report])[0]
+    lines = combined.splice_scenario(
+        path.read_text().splitlines(),
+        name,
+        _scenario_section(report, False, figdir, path),
+        head[0] if head else None,
+        regime[0] if regime else None,
+    )
+    png = figdir / "regime_map.png"
+    if f"![regime map]({os.path.relpath(png, path.parent)})" in lines:
+        combined.regime_map_figure(combined.regime_points(lines), png)
+    path.write_text("\n".join(lines).rstrip("\n") + "\n")
+    return path
+
+
 def _scenario_section(rep: Path, kept: bool, figdir: Path, doc: Path) -> list[str]:
     """One scenario's ``scorecard.md`` for the combined file: headings one level down, its
     figures copied beside the docs (the run directories are not versioned) and linked from

@@ -430,6 +430,11 @@ def cli_cases() -> list[Case]:
             ["coverage", "{tmp}", "--docs", "{tmp}/v.md"],
             r"no scorecard\.json with a scored interval under",
         ),
+        _argv(
+            "validate one scenario, docs missing",
+            ["validate", "tiny", "--out", "{tmp}/o", "--docs", "{tmp}/none.md", "--quiet"],
+            r"--docs .*none\.md: no combined scorecard there to update",
+        ),
         Case(
             "cli:coverage cut-short scorecard",
             _cut_scorecard,

@@ -11,6 +11,11 @@ import numpy as np
 
 from analysis.report.tools import fmt, mean_sd, plt
 
+#: The heading that opens a scenario's section of the combined scorecard.
+SECTION = "## Validation scorecard: "
+#: The FCB rules of the headline and regime-map tables, in their column order.
+_METHODS = ("jump rule", "inverted V", "CoV peak")
+
 
 def degenerate_note(k: int, runs: int) -> str:
     """The note on degenerate stream-tube fans.
@@ -48,10 +53,7 @@ def headline_table(reports: list[Path]) -> list[str]:
             continue
         card = json.loads(js.read_text())
         a = card["aggregate"]
-        fcb = {
-            m: a["fcb"].get(m, {}).get("displacement", {})
-            for m in ("jump rule", "inverted V", "CoV peak")
-        }
+        fcb = {m: a["fcb"].get(m, {}).get("displacement", {}) for m in _METHODS}
         jump = mean_sd(fcb["jump rule"].get("rms_d"), ".1f")
         answered = (fcb["jump rule"].get("answered") or {}).get("mean")
         if answered is not None and math.isfinite(answered):
@@ -95,6 +97,46 @@ def headline_table(reports: list[Path]) -> list[str]:
     ]
 
 
+def regime_rows(reports: list[Path]) -> tuple[list[str], dict]:
+    """The regime map's table rows, ordered by regime number, and the figure's points.
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md`` (its ``scorecard.json`` is read)
+
+    Returns
+    -------
+    rows : list of str
+        one markdown row a scenario with a measured regime number
+    pts : dict
+        method -> [(regime number, RMS [d], RMS [half widths]), ...]
+    """
+    rows, pts = [], {}
+    for rep in reports:
+        js = rep.with_suffix(".json")
+        if not js.exists():
+            continue
+        card = json.loads(js.read_text())
+        rn = (card.get("regime_number") or {}).get("mean")
+        if rn is None or not math.isfinite(rn):
+            continue
+        a = card["aggregate"]
+        cells = []
+        for m in _METHODS:
+            st = a["fcb"].get(m, {}).get("displacement", {})
+            d_, hw = (
+                (st.get("rms_d") or {}).get("mean"),
+                (st.get("rms_half_width") or {}).get("mean"),
+            )
+            pts.setdefault(m, []).append((rn, d_, hw))
+            cells.append(f"{fmt(d_, '.1f')} / {fmt(hw, '.2f')}")
+        fan = ((a.get("inverse_fcb") or {}).get("displacement", {}).get("rms_d") or {}).get("mean")
+        pts.setdefault("fan edge", []).append((rn, fan, math.nan))
+        cells.append(fmt(fan, ".1f"))
+        rows.append((rn, f"| {card['scenario']} | {rn:.2f} | " + " | ".join(cells) + " |"))
+    return [r for _, r in sorted(rows)], pts
+
+
 def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
     """The regime map of the combined scorecard: each FCB method's RMS error (displacement truth),
     in particle diameters and in half widths, against the scenario's regime number.
@@ -110,29 +152,7 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
     list of str
         a table and the figure's link
     """
-    rows, pts = [], {}
-    for rep in reports:
-        js = rep.with_suffix(".json")
-        if not js.exists():
-            continue
-        card = json.loads(js.read_text())
-        rn = (card.get("regime_number") or {}).get("mean")
-        if rn is None or not math.isfinite(rn):
-            continue
-        a = card["aggregate"]
-        cells = []
-        for m in ("jump rule", "inverted V", "CoV peak"):
-            st = a["fcb"].get(m, {}).get("displacement", {})
-            d_, hw = (
-                (st.get("rms_d") or {}).get("mean"),
-                (st.get("rms_half_width") or {}).get("mean"),
-            )
-            pts.setdefault(m, []).append((rn, d_, hw))
-            cells.append(f"{fmt(d_, '.1f')} / {fmt(hw, '.2f')}")
-        fan = ((a.get("inverse_fcb") or {}).get("displacement", {}).get("rms_d") or {}).get("mean")
-        pts.setdefault("fan edge", []).append((rn, fan, math.nan))
-        cells.append(fmt(fan, ".1f"))
-        rows.append((rn, f"| {card['scenario']} | {rn:.2f} | " + " | ".join(cells) + " |"))
+    rows, pts = regime_rows(reports)
     if not rows:
         return []
     ratios = rate_ratios(reports)
@@ -147,7 +167,7 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
         "",
         "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
         "|---|---|---|---|---|---|",
-        *[r for _, r in sorted(rows)],
+        *rows,
         "",
         *ratios,
         f"![regime map]({link})",
@@ -223,3 +243,106 @@ def rate_ratios(reports: list[Path]) -> list[str]:
                     f"model silo: {THESIS_RATE_RATIO_ECC_CONC:.2f}, §3.10)."
                 )
     return out + ([""] if out else [])
+
+
+def splice_scenario(
+    lines: list[str], name: str, section: list[str], headline: str | None, regime: str | None
+) -> list[str]:
+    """The combined scorecard's lines with one scenario's section, headline row and regime-map
+    row replaced, or added where it had none (a section before the kept ones, the headline
+    row last, the regime row in regime-number order); every other line is left as it was.
+
+    Parameters
+    ----------
+    lines : the combined scorecard's lines
+    name : the scenario
+    section : its section's lines (from its heading on)
+    headline, regime : its rows of the two tables (None: leave that table alone)
+
+    Returns
+    -------
+    list of str
+    """
+    heads = [i for i, line in enumerate(lines) if line.startswith(SECTION)]
+    mine = [i for i in heads if line_name(lines[i]) == name]
+    if mine:
+        start = mine[0]
+        end = next((i for i in heads if i > start), len(lines))
+    else:
+        kept = [i for i in heads if any("*Left out of the last" in x for x in lines[i : i + 4])]
+        start = end = kept[0] if kept else len(lines)
+    lines = lines[:start] + section + [""] + lines[end:]
+    if headline:
+        lines = _splice_row(lines, "## Headline numbers", name, headline, ordered=False)
+    if regime:
+        lines = _splice_row(lines, "## Regime map", name, regime, ordered=True)
+    return lines
+
+
+def line_name(line: str) -> str:
+    """The scenario a section heading or a table row names.
+
+    Parameters
+    ----------
+    line : ``## Validation scorecard: NAME`` or ``| NAME | ...``
+
+    Returns
+    -------
+    str
+    """
+    if line.startswith(SECTION):
+        return line[len(SECTION) :].strip()
+    return line.strip("|").split("|")[0].strip()
+
+
+def _splice_row(lines: list[str], heading: str, name: str, row: str, ordered: bool) -> list[str]:
+    """``row`` in place of the table row naming ``name`` under ``heading`` (or added: last, or
+    by the second cell's number with ``ordered``)."""
+    if heading not in lines:
+        raise ValueError(f"combined scorecard: no '{heading}' table to put {name}'s row in")
+    i = lines.index(heading)
+    top = next(k for k in range(i, len(lines)) if lines[k].startswith("|---")) + 1
+    end = next((k for k in range(top, len(lines)) if not lines[k].startswith("|")), len(lines))
+    rows = lines[top:end]
+    at = [k for k, r in enumerate(rows) if line_name(r) == name]
+    if at:
+        rows[at[0]] = row
+    elif ordered:
+        rows.append(row)
+        rows.sort(key=lambda r: float(r.strip("|").split("|")[1]))
+    else:
+        rows.append(row)
+    return lines[:top] + rows + lines[end:]
+
+
+def regime_points(lines: list[str]) -> dict:
+    """The regime map's points read back from its table in the combined scorecard (so the
+    figure can be drawn again when one scenario's row changes).
+
+    Parameters
+    ----------
+    lines : the combined scorecard's lines
+
+    Returns
+    -------
+    dict
+        method -> [(regime number, RMS [d], RMS [half widths]), ...], as :func:`regime_rows`
+    """
+
+    def num(cell: str) -> float:
+        cell = cell.strip()
+        return math.nan if cell in ("", "-") else float(cell)
+
+    i = lines.index("## Regime map")
+    top = next(k for k in range(i, len(lines)) if lines[k].startswith("|---")) + 1
+    pts: dict = {}
+    for row in lines[top:]:
+        if not row.startswith("|"):
+            break
+        cells = row.strip("|").split("|")
+        rn = num(cells[1])
+        for m, cell in zip(_METHODS, cells[2:5]):
+            d_, hw = cell.split("/")
+            pts.setdefault(m, []).append((rn, num(d_), num(hw)))
+        pts.setdefault("fan edge", []).append((rn, num(cells[5]), math.nan))
+    return pts

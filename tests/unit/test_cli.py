@@ -244,3 +244,79 @@ def test_the_combined_scorecard_has_the_coverage_ledger_of_its_scorecards(tmp_pa
     assert text.index(BEGIN) < text.index("## Validation scorecard: tiny")
     assert "| tiny (-) | perfect | jump rule | bracketing rings | 0.88 (7/8) | - | - | - |" in text
     assert (docs.parent / "validation" / "coverage_ledger.png").exists()
+
+
+def _card(d, name: str, rn: float, inv_v: float) -> None:
+    """A scenario's scorecard.md and .json with the fields the combined tables read."""
+    import json
+
+    st = lambda m: {"mean": m, "sd": 0.1, "n": 2}  # noqa: E731
+    fcb = {m: {"displacement": {"rms_d": st(inv_v)}} for m in ("jump rule", "CoV peak")}
+    fcb["inverted V"] = {"displacement": {"rms_d": st(inv_v), "rms_half_width": st(0.5)}}
+    d.mkdir(parents=True, exist_ok=True)
+    card = {"scenario": name, "aggregate": {"fcb": fcb}, "regime_number": st(rn), "runs": []}
+    (d / "scorecard.json").write_text(json.dumps(card))
+    (d / "scorecard.md").write_text(
+        f"# Validation scorecard: {name}\n\ninverted V {inv_v}\n\n![fig](fig.png)\n"
+    )
+    (d / "fig.png").write_bytes(b"\x89PNG")
+
+
+def test_one_scenarios_validation_replaces_its_part_of_the_combined_scorecard(tmp_path):
+    """update_docs (silo validate NAME --docs FILE): the scenario's section, headline row and
+    regime-map row are replaced, a new scenario's added (its regime row in regime-number
+    order, its section before the kept ones), every other line is unchanged, and the regime
+    map's figure is drawn from the table."""
+    from silo.validation import update_docs, write_docs
+
+    out, docs = tmp_path / "out", tmp_path / "docs" / "validation.md"
+    docs.parent.mkdir()
+    _card(out / "a", "a", 0.5, 10.0)
+    _card(out / "b", "b", 0.9, 20.0)
+    _card(out / "k", "k", 0.7, 30.0)
+    write_docs(
+        [out / "a" / "scorecard.md", out / "b" / "scorecard.md"],
+        docs,
+        kept=[out / "k" / "scorecard.md"],
+    )
+    before = docs.read_text().splitlines()
+    (docs.parent / "validation" / "regime_map.png").unlink()
+    _card(out / "a", "a", 0.5, 11.0)  # re-validated
+    _card(out / "c", "c", 0.6, 40.0)  # new
+    update_docs(out / "a" / "scorecard.md", docs)
+    text = update_docs(out / "c" / "scorecard.md", docs).read_text()
+    lines = text.splitlines()
+    assert "inverted V 11.0" in text and "inverted V 10.0" not in text
+    assert text.index("inverted V 40.0") < text.index("Left out of the last")
+    table = lines[lines.index("## Regime map") :]
+    table = table[table.index("|---|---|---|---|---|---|") + 1 :]
+    regime = [x.split("|")[1].strip() for x in table[: table.index("")]]
+    assert regime == ["a", "c", "k", "b"]  # regime numbers 0.5, 0.6, 0.7, 0.9
+    headline = [x for x in lines if x.startswith("| a | 0.50 ± 0.10")]
+    assert len(headline) == 1 and "11.0 ± 0.1" in headline[0]
+    assert [x for x in lines if x.startswith("| c | 0.60 ± 0.10")]  # c's headline row added
+    assert set(before) ^ set(lines) == {
+        *[x for x in before + lines if x.startswith(("| a |", "| c |"))],
+        "inverted V 10.0",
+        "inverted V 11.0",
+        "## Validation scorecard: c",
+        "inverted V 40.0",
+        "![fig](validation/c/fig.png)",
+    }
+    assert (docs.parent / "validation" / "regime_map.png").exists()
+    assert (docs.parent / "validation" / "c" / "fig.png").exists()
+
+
+def test_validate_docs_of_one_scenario_needs_an_existing_file(tmp_path, capsys):
+    """silo validate NAME --docs FILE refuses a FILE that is not there before any run starts
+    (one line naming it), since one scenario cannot make the combined scorecard."""
+    from silo.cli import main
+
+    missing = tmp_path / "nope.md"
+    rc = main(
+        ["validate", "tiny", "--repeats", "1", "--out", str(tmp_path / "o"), "--docs", str(missing)]
+    )
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(missing) in err[0] and "no combined scorecard" in err[0]
+    assert not (tmp_path / "o").exists()
