@@ -269,7 +269,7 @@ def splice_scenario(
         start = mine[0]
         end = next((i for i in heads if i > start), len(lines))
     else:
-        kept = [i for i in heads if any("*Left out of the last" in x for x in lines[i : i + 4])]
+        kept = [i for i in heads if _is_kept(lines[i : i + 4])]
         start = end = kept[0] if kept else len(lines)
     lines = lines[:start] + section + [""] + lines[end:]
     if headline:
@@ -290,9 +290,15 @@ def line_name(line: str) -> str:
     -------
     str
     """
-    if line.startswith(SECTION):
-        return line[len(SECTION) :].strip()
+    if line.startswith(SECTION):  # a hand-added "(kept, DATE)" after the name is not part of it
+        return (line[len(SECTION) :].split() or [""])[0]
     return line.strip("|").split("|")[0].strip()
+
+
+def _is_kept(head: list[str]) -> bool:
+    """Whether a section (its first lines) is a kept one: a scorecard left out of the last
+    combined validation (:func:`silo.validation.write_docs`'s note, or a heading marked so)."""
+    return "(kept" in head[0] or any("*Left out of the last" in x for x in head)
 
 
 def _splice_row(lines: list[str], heading: str, name: str, row: str, ordered: bool) -> list[str]:

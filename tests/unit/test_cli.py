@@ -305,6 +305,17 @@ def test_one_scenarios_validation_replaces_its_part_of_the_combined_scorecard(tm
     }
     assert (docs.parent / "validation" / "regime_map.png").exists()
     assert (docs.parent / "validation" / "c" / "fig.png").exists()
+    # a section whose heading was marked by hand is still that scenario's, and a kept one
+    docs.write_text(
+        text.replace(
+            "## Validation scorecard: k", "## Validation scorecard: k (kept, 2026-12-13)"
+        ).replace("*Left out of the last", "*Left out")
+    )
+    _card(out / "d", "d", 0.8, 50.0)
+    text = update_docs(out / "d" / "scorecard.md", docs).read_text()
+    assert text.index("inverted V 50.0") < text.index("## Validation scorecard: k (kept")
+    text = update_docs(out / "k" / "scorecard.md", docs).read_text()  # k re-validated
+    assert text.count("## Validation scorecard: k") == 1 and "(kept" not in text
 
 
 def test_validate_docs_of_one_scenario_needs_an_existing_file(tmp_path, capsys):
