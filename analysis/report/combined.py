@@ -304,11 +304,7 @@ def _is_kept(head: list[str]) -> bool:
 def _splice_row(lines: list[str], heading: str, name: str, row: str, ordered: bool) -> list[str]:
     """``row`` in place of the table row naming ``name`` under ``heading`` (or added: last, or
     by the second cell's number with ``ordered``)."""
-    if heading not in lines:
-        raise ValueError(f"combined scorecard: no '{heading}' table to put {name}'s row in")
-    i = lines.index(heading)
-    top = next(k for k in range(i, len(lines)) if lines[k].startswith("|---")) + 1
-    end = next((k for k in range(top, len(lines)) if not lines[k].startswith("|")), len(lines))
+    top, end = _table_span(lines, heading)
     rows = lines[top:end]
     at = [k for k, r in enumerate(rows) if line_name(r) == name]
     if at:
@@ -319,6 +315,16 @@ def _splice_row(lines: list[str], heading: str, name: str, row: str, ordered: bo
     else:
         rows.append(row)
     return lines[:top] + rows + lines[end:]
+
+
+def _table_span(lines: list[str], heading: str) -> tuple[int, int]:
+    """The first and one-past-the-last line of the rows of the table under ``heading``."""
+    if heading not in lines:
+        raise ValueError(f"combined scorecard: no '{heading}' table")
+    i = lines.index(heading)
+    top = next(k for k in range(i, len(lines)) if lines[k].startswith("|---")) + 1
+    end = next((k for k in range(top, len(lines)) if not lines[k].startswith("|")), len(lines))
+    return top, end
 
 
 def regime_points(lines: list[str]) -> dict:
@@ -339,12 +345,9 @@ def regime_points(lines: list[str]) -> dict:
         cell = cell.strip()
         return math.nan if cell in ("", "-") else float(cell)
 
-    i = lines.index("## Regime map")
-    top = next(k for k in range(i, len(lines)) if lines[k].startswith("|---")) + 1
+    top, end = _table_span(lines, "## Regime map")
     pts: dict = {}
-    for row in lines[top:]:
-        if not row.startswith("|"):
-            break
+    for row in lines[top:end]:
         cells = row.strip("|").split("|")
         rn = num(cells[1])
         for m, cell in zip(_METHODS, cells[2:5]):
