@@ -442,7 +442,10 @@ class _StackedDense:
     (a root search over every caught path at once asks for that ~7 times a prediction) is one
     vectorised evaluation, not a Python loop over the segments with every state computed.
     The segment choice and the polynomial are scipy's (``OdeSolution.__call__``,
-    ``RkDenseOutput._call_impl``); only the summation order differs (last-bit)."""
+    ``RkDenseOutput._call_impl``); only the summation order differs (last-bit). It reads
+    attributes scipy does not document (``interpolants``, ``ts_sorted``, ``side``; ``Q``,
+    ``y_old``, ``t_old``, ``h`` of each segment, as in scipy 1.15-1.17): the unit test against
+    ``OdeSolution`` itself fails if a release changes them."""
 
     def __init__(self, ode_solution):
         parts = ode_solution.interpolants
