@@ -645,6 +645,7 @@ def cmd_coverage(args) -> int:
         the exit status
     """
     from analysis.report.coverage import ledger, ledger_section, replace_section
+    from silo.outdir import write_whole
 
     cards = []
     for d in args.dirs:
@@ -660,9 +661,7 @@ def cmd_coverage(args) -> int:
     if not section:
         raise CliError(f"no scorecard.json with a scored interval under {' '.join(args.dirs)}")
     text = replace_section(doc.read_text() if doc.exists() else "", section)
-    tmp = doc.with_name(doc.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(doc)  # whole or not at all: an interrupted write leaves the old file
+    write_whole(doc, text)  # whole or not at all: an interrupted write leaves the old file
     print(f"wrote {doc}: the coverage ledger, {len(rows)} rows from {len(cards)} scorecards")
     return 0
 

@@ -11,6 +11,7 @@
   processes cannot write the same folder; a lock whose process is gone is stale and taken
   over; otherwise the second waits up to ``wait_s`` and then refuses in one line.
 - :func:`slug` : a scenario name made a safe file name (no ``/``, ``..``, newlines, empty).
+- :func:`write_whole` : a text file replaced whole or not at all (the combined scorecard).
 """
 
 from __future__ import annotations
@@ -222,3 +223,23 @@ class InterruptedRun(Exception):
     def __init__(self, kept: Path, cause: BaseException):
         super().__init__(str(kept))
         self.kept, self.cause = kept, cause
+
+
+def write_whole(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path`` whole or not at all: into a sibling ``.tmp`` first, then
+    renamed over it, so an interrupted write leaves the old file as it was.
+
+    Parameters
+    ----------
+    path : the file
+    text : its new content
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``
+    """
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+    return path

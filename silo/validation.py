@@ -676,6 +676,8 @@ def write_docs(
     """
     import os.path
 
+    from .outdir import write_whole
+
     figdir = path.parent / "validation"
     parts = [
         "# Validation scorecard of the shipped scenarios",
@@ -710,8 +712,7 @@ def write_docs(
     parts += ledger_section(ledger(cards), figdir / "coverage_ledger.png", path) + [""]
     for rep in list(reports) + kept:
         parts += _scenario_section(Path(rep), rep in kept, figdir, path) + [""]
-    path.write_text("\n".join(parts) + "\n")
-    return path
+    return write_whole(path, "\n".join(parts) + "\n")
 
 
 def update_docs(report: Path, path: Path) -> Path:
@@ -736,6 +737,8 @@ def update_docs(report: Path, path: Path) -> Path:
 
     from analysis.report import combined
 
+    from .outdir import write_whole
+
     if not path.exists():
         raise FileNotFoundError(
             f"{path}: no combined scorecard to update (write one with "
@@ -755,8 +758,7 @@ def update_docs(report: Path, path: Path) -> Path:
     png = figdir / "regime_map.png"
     if f"![regime map]({os.path.relpath(png, path.parent)})" in lines:
         combined.regime_map_figure(combined.regime_points(lines), png)
-    path.write_text("\n".join(lines).rstrip("\n") + "\n")
-    return path
+    return write_whole(path, "\n".join(lines).rstrip("\n") + "\n")
 
 
 def _scenario_section(rep: Path, kept: bool, figdir: Path, doc: Path) -> list[str]:

@@ -121,3 +121,24 @@ def test_waiting_for_another_writer_of_a_cache_entry_has_a_limit(tmp_path, monke
     with locked(d), pytest.raises(OutputError, match=r"k: in use by process \d+"):
         simulate(builtin_text("tiny"), 1, str(d))
     assert time.monotonic() - t0 < 10
+
+
+def test_a_file_is_replaced_whole_or_left_as_it_was(tmp_path, monkeypatch):
+    """write_whole (the combined scorecard, the coverage ledger): the new text replaces the
+    file, and a write that fails before the rename (a crash, a full disk) leaves the old
+    file's content and no half-written file in its place."""
+    from pathlib import Path
+
+    from silo.outdir import write_whole
+
+    doc = tmp_path / "validation.md"
+    doc.write_text("old\n")
+    assert write_whole(doc, "new\n").read_text() == "new\n"
+
+    def fail(self, target):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(Path, "replace", fail)
+    with pytest.raises(OSError):
+        write_whole(doc, "half\n")
+    assert doc.read_text() == "new\n"
