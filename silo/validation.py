@@ -768,11 +768,13 @@ def _scenario_section(rep: Path, kept: bool, figdir: Path, doc: Path) -> list[st
     import os.path
     import shutil
 
+    from analysis.report.combined import KEPT_NOTE
+
     text = rep.read_text().splitlines()
     if kept:
         when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(rep.stat().st_mtime))
         note = (
-            f"*Left out of the last `make validation` (`--exclude`): this is the scorecard "
+            f"{KEPT_NOTE} (`--exclude`): this is the scorecard "
             f"its own validation wrote on {when} UTC (`silo validate {rep.parent.name}`).*"
         )
         text = text[:1] + ["", note] + text[1:]

@@ -13,6 +13,10 @@ from analysis.report.tools import fmt, mean_sd, plt
 
 #: The heading that opens a scenario's section of the combined scorecard.
 SECTION = "## Validation scorecard: "
+#: The headings of the two tables one row a scenario, written and spliced here.
+HEADLINE, REGIME = "## Headline numbers", "## Regime map"
+#: How a kept section's note begins (:func:`silo.validation.write_docs` writes it).
+KEPT_NOTE = "*Left out of the last `make validation`"
 #: The FCB rules of the headline and regime-map tables, in their column order.
 _METHODS = ("jump rule", "inverted V", "CoV peak")
 
@@ -75,7 +79,7 @@ def headline_table(reports: list[Path]) -> list[str]:
     if not rows:
         return []
     return [
-        "## Headline numbers",
+        HEADLINE,
         "",
         "FCB: RMS error over the levels against the displacement truth [particle diameters] "
         "(jump rule: the share of levels it answers); the stream-tube fan's edges likewise. "
@@ -158,7 +162,7 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
     ratios = rate_ratios(reports)
     regime_map_figure(pts, png)
     return [
-        "## Regime map",
+        REGIME,
         "",
         "Each FCB method's RMS error against the displacement truth (particle diameters / "
         "half widths) by the scenario's regime number (the channel's half-width over the "
@@ -273,9 +277,9 @@ def splice_scenario(
         start = end = kept[0] if kept else len(lines)
     lines = lines[:start] + section + [""] + lines[end:]
     if headline:
-        lines = _splice_row(lines, "## Headline numbers", name, headline, ordered=False)
+        lines = _splice_row(lines, HEADLINE, name, headline, ordered=False)
     if regime:
-        lines = _splice_row(lines, "## Regime map", name, regime, ordered=True)
+        lines = _splice_row(lines, REGIME, name, regime, ordered=True)
     return lines
 
 
@@ -298,7 +302,7 @@ def line_name(line: str) -> str:
 def _is_kept(head: list[str]) -> bool:
     """Whether a section (its first lines) is a kept one: a scorecard left out of the last
     combined validation (:func:`silo.validation.write_docs`'s note, or a heading marked so)."""
-    return "(kept" in head[0] or any("*Left out of the last" in x for x in head)
+    return "(kept" in head[0] or any(KEPT_NOTE in x for x in head)
 
 
 def _splice_row(lines: list[str], heading: str, name: str, row: str, ordered: bool) -> list[str]:
@@ -345,7 +349,7 @@ def regime_points(lines: list[str]) -> dict:
         cell = cell.strip()
         return math.nan if cell in ("", "-") else float(cell)
 
-    top, end = _table_span(lines, "## Regime map")
+    top, end = _table_span(lines, REGIME)
     pts: dict = {}
     for row in lines[top:end]:
         cells = row.strip("|").split("|")
