@@ -536,7 +536,7 @@ def cmd_validate(args) -> int:
 def _validation_docs(args, out: Path, reports: list, failed: list) -> None:
     """``silo validate --docs``: the combined scorecard written (``--all``) or one scenario's
     part of it replaced."""
-    from silo.validation import update_docs, write_docs
+    from silo.validation_docs import update_docs, write_docs
 
     if not args.all:
         print(f"updated {update_docs(reports[0], Path(args.docs))}")

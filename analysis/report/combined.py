@@ -15,7 +15,7 @@ from analysis.report.tools import fmt, mean_sd, plt
 SECTION = "## Validation scorecard: "
 #: The headings of the two tables one row a scenario, written and spliced here.
 HEADLINE, REGIME = "## Headline numbers", "## Regime map"
-#: How a kept section's note begins (:func:`silo.validation.write_docs` writes it).
+#: How a kept section's note begins (:func:`silo.validation_docs.write_docs` writes it).
 KEPT_NOTE = "*Left out of the last `make validation`"
 #: The FCB rules of the headline and regime-map tables, in their column order.
 _METHODS = ("jump rule", "inverted V", "CoV peak")
@@ -301,7 +301,7 @@ def line_name(line: str) -> str:
 
 def _is_kept(head: list[str]) -> bool:
     """Whether a section (its first lines) is a kept one: a scorecard left out of the last
-    combined validation (:func:`silo.validation.write_docs`'s note, or a heading marked so)."""
+    combined validation (:func:`silo.validation_docs.write_docs`'s note, or a heading marked so)."""
     return "(kept" in head[0] or any(KEPT_NOTE in x for x in head)
 
 

@@ -95,7 +95,7 @@ def test_combined_scorecard_keeps_an_excluded_scenarios_last_one(tmp_path):
     """write_docs: a scenario's section is its scorecard with headings shifted one level and
     figures linked beside the docs; an excluded scenario with a scorecard of its own is kept
     (dated), one without is named as left out."""
-    from silo.validation import write_docs
+    from silo.validation_docs import write_docs
 
     for name in ("a", "b"):
         d = tmp_path / "out" / name
@@ -225,7 +225,7 @@ def test_the_combined_scorecard_has_the_coverage_ledger_of_its_scorecards(tmp_pa
     import json
 
     from analysis.report.coverage import BEGIN
-    from silo.validation import write_docs
+    from silo.validation_docs import write_docs
 
     d = tmp_path / "out" / "tiny"
     d.mkdir(parents=True)
@@ -267,7 +267,7 @@ def test_one_scenarios_validation_replaces_its_part_of_the_combined_scorecard(tm
     regime-map row are replaced, a new scenario's added (its regime row in regime-number
     order, its section before the kept ones), every other line is unchanged, and the regime
     map's figure is drawn from the table."""
-    from silo.validation import update_docs, write_docs
+    from silo.validation_docs import update_docs, write_docs
 
     out, docs = tmp_path / "out", tmp_path / "docs" / "validation.md"
     docs.parent.mkdir()

@@ -1,0 +1,158 @@
+"""The combined scorecard of the shipped scenarios (``docs/validation.md``), from each
+scenario's ``scorecard.md`` that :mod:`silo.validation` writes:
+
+- :func:`write_docs` : the whole file from every scenario's scorecard (``silo validate --all
+  --docs FILE``), a kept scenario's last scorecard dated;
+- :func:`update_docs` : one scenario's section and table rows replaced in an existing file
+  (``silo validate NAME --docs FILE``), every other line left as it was.
+
+Both write the file whole or not at all (:func:`silo.outdir.write_whole`); the markdown tables
+are :mod:`analysis.report.combined`'s.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+
+def write_docs(
+    reports: list[Path],
+    path: Path,
+    failed: list | None = None,
+    excluded: list | None = None,
+    kept: list | None = None,
+) -> Path:
+    """The combined scorecard of several scenarios (``docs/validation.md``): each scenario's
+    markdown, its figures linked relative to ``path``.
+
+    Parameters
+    ----------
+    reports : each scenario's ``scorecard.md``
+    path : the combined file
+    failed : (scenario, why) of validations that failed
+    excluded : scenarios left out with no scorecard
+    kept : scorecards of scenarios left out of this run, included as their own last validation
+        wrote them (dated, so a stale one shows)
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``
+    """
+    import os.path
+
+    from .outdir import write_whole
+
+    figdir = path.parent / "validation"
+    parts = [
+        "# Validation scorecard of the shipped scenarios",
+        "",
+        "Regenerate with `make validation` (`silo validate --all --docs docs/validation.md`). "
+        "Each section is one scenario's `scorecard.md`.",
+        "",
+    ]
+    for name in excluded or []:
+        parts += [
+            f"**{name}: left out of this run** (`--exclude`); its scorecard comes from "
+            f"`silo validate {name} --repeats 2`.",
+            "",
+        ]
+    for name, why in failed or []:
+        parts += [f"**{name}: the validation failed** ({why}).", ""]
+    kept = [Path(k) for k in kept or []]
+    from analysis.report.combined import headline_table, regime_map
+
+    parts += headline_table([Path(r) for r in list(reports) + kept])
+    figdir.mkdir(parents=True, exist_ok=True)
+    parts += regime_map(
+        [Path(r) for r in list(reports) + kept],
+        figdir / "regime_map.png",
+        os.path.relpath(figdir / "regime_map.png", path.parent),
+    )
+    # the ledger of these scorecards; `silo coverage` adds the opt-in validations' rows
+    from analysis.report.coverage import ledger, ledger_section
+
+    cards = [Path(r).with_suffix(".json") for r in list(reports) + kept]
+    cards = [c for c in cards if c.exists()]  # a scorecard.md alone states no coverage
+    parts += ledger_section(ledger(cards), figdir / "coverage_ledger.png", path) + [""]
+    for rep in list(reports) + kept:
+        parts += _scenario_section(Path(rep), rep in kept, figdir, path) + [""]
+    return write_whole(path, "\n".join(parts) + "\n")
+
+
+def update_docs(report: Path, path: Path) -> Path:
+    """One scenario's part of an existing combined scorecard (``docs/validation.md``) replaced
+    by its new ``scorecard.md``: its section, its headline and regime-map rows (added where it
+    had none), the regime map's figure drawn again from the table; every other scenario's
+    section, the header and the coverage ledger are left as they were (``silo coverage``
+    rewrites the ledger). For a validation of one scenario, which :func:`write_docs` cannot
+    combine without every other scenario's scorecard.
+
+    Parameters
+    ----------
+    report : the scenario's ``scorecard.md`` (its ``scorecard.json`` beside it)
+    path : the combined file
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``
+    """
+    import os.path
+
+    from analysis.report import combined
+
+    from .outdir import write_whole
+
+    if not path.exists():
+        raise FileNotFoundError(
+            f"{path}: no combined scorecard to update (write one with "
+            f"`silo validate --all --docs {path}`)"
+        )
+    name = json.loads(report.with_suffix(".json").read_text())["scenario"]
+    figdir = path.parent / "validation"
+    head = [r for r in combined.headline_table([report]) if combined.line_name(r) == name]
+    regime = combined.regime_rows([report])[0]
+    lines = combined.splice_scenario(
+        path.read_text().splitlines(),
+        name,
+        _scenario_section(report, False, figdir, path),
+        head[0] if head else None,
+        regime[0] if regime else None,
+    )
+    png = figdir / "regime_map.png"
+    if f"![regime map]({os.path.relpath(png, path.parent)})" in lines:
+        combined.regime_map_figure(combined.regime_points(lines), png)
+    return write_whole(path, "\n".join(lines).rstrip("\n") + "\n")
+
+
+def _scenario_section(rep: Path, kept: bool, figdir: Path, doc: Path) -> list[str]:
+    """One scenario's ``scorecard.md`` for the combined file: headings one level down, its
+    figures copied beside the docs (the run directories are not versioned) and linked from
+    ``doc``; a kept one (left out of this run) says when its own validation wrote it."""
+    import os.path
+    import shutil
+
+    from analysis.report.combined import KEPT_NOTE
+
+    text = rep.read_text().splitlines()
+    if kept:
+        when = time.strftime("%Y-%m-%d %H:%M", time.gmtime(rep.stat().st_mtime))
+        note = (
+            f"{KEPT_NOTE} (`--exclude`): this is the scorecard "
+            f"its own validation wrote on {when} UTC (`silo validate {rep.parent.name}`).*"
+        )
+        text = text[:1] + ["", note] + text[1:]
+    dest = figdir / rep.parent.name
+    dest.mkdir(parents=True, exist_ok=True)
+    for png in rep.parent.glob("*.png"):
+        shutil.copy2(png, dest / png.name)
+    rel = os.path.relpath(dest, doc.parent)
+    out = []
+    for line in text:
+        if line.startswith("# ") or line.startswith("## "):
+            line = "#" + line
+        out.append(line.replace("](", f"]({rel}/") if "![" in line else line)
+    return out
