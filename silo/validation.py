@@ -5,7 +5,8 @@
    (pymunk holds the GIL), or the scheduler at ``--scheduler``. Each run lives in
    ``OUT/runs/<key>/`` with ``key`` = the scenario's name, a hash of the resolved scenario and
    the seed, so a finished run (its ``summary.json`` written last) is reused and an
-   interrupted validation resumes where it stopped.
+   interrupted validation resumes where it stopped; a run cut short (its worker killed) is
+   moved aside to ``<key>.interrupted-<UTC time>`` and simulated again, never overwritten.
 2. While they run, each worker keeps a ``status.json`` beside its run (phase, simulated time,
    particles out, left); the client shows one bar per run and one overall.
 3. Each run's log gives the synthetic experiment (the scenario's template, through the
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import time
 from dataclasses import asdict, replace
@@ -118,6 +120,7 @@ def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     from silo_io.residence_table import write_table
     from silo_io.scenario import parse_scenario
 
+    _keep_unfinished(d)
     d.mkdir(parents=True, exist_ok=True)
     scen = parse_scenario(scenario_text).with_seed(seed)
     result = Simulation(scen, progress=False, status_path=d / "status.json").run(
@@ -128,6 +131,23 @@ def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     result.summary.write(d / "summary.json")
     (d / "status.json").write_text(json.dumps({"phase": "done"}))
     return "simulated"
+
+
+def _keep_unfinished(d: Path) -> Path | None:
+    """Move an unfinished attempt at a cache entry (a worker killed mid-run: a log but no
+    ``summary.json``) aside to ``<entry>.interrupted-<UTC time>`` before the entry is simulated
+    again, as ``silo run`` keeps its interrupted runs (:func:`silo.outdir.staged`): its log,
+    closed frame by frame, is truth up to the moment it stopped, and a rerun does not destroy
+    it. Returns where it went (None if there was nothing)."""
+    if not d.is_dir() or not any(d.iterdir()):
+        return None
+    kept = d.with_name(f"{d.name}.interrupted-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}")
+    n = 1
+    while kept.exists():  # two interruptions in one second
+        kept, n = kept.with_name(f"{kept.name.split('~')[0]}~{n}"), n + 1
+    d.rename(kept)
+    logging.getLogger(__name__).warning("unfinished run %s kept as %s", d, kept)
+    return kept
 
 
 def build_table(

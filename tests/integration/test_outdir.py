@@ -109,6 +109,26 @@ def test_a_run_into_a_folder_with_other_contents_leaves_them(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["work"]
 
 
+def test_an_unfinished_cache_entry_is_kept_aside_not_overwritten(tmp_path):
+    """A worker killed mid-run leaves a log but no summary.json: the next validation moves that
+    attempt to ``<key>.interrupted-<time>`` with its bytes as they were, then simulates the
+    entry afresh (robustness rule: a rerun never destroys an earlier result)."""
+    from silo.validation import simulate
+    from silo_io.scenario import builtin_text
+
+    text = builtin_text("tiny").replace("fill_height_m = 0.20", "fill_height_m = 0.08")
+    d = tmp_path / "runs" / "k"
+    d.mkdir(parents=True)
+    (d / "run.mcap").write_bytes(b"cut short")
+    (d / "status.json").write_text('{"phase": "discharge"}')
+    assert simulate(text, 1, str(d)) == "simulated"
+    kept = sorted((tmp_path / "runs").glob("k.interrupted-*"))
+    assert len(kept) == 1 and (kept[0] / "run.mcap").read_bytes() == b"cut short"
+    assert (d / "summary.json").exists() and (d / "run.mcap").stat().st_size > 1000
+    assert simulate(text, 1, str(d)) == "reused"
+    assert len(list((tmp_path / "runs").glob("k.interrupted-*"))) == 1
+
+
 def test_waiting_for_another_writer_of_a_cache_entry_has_a_limit(tmp_path, monkeypatch):
     """A cache entry held by a live process is waited for at most SILO_CACHE_WAIT_S, then the
     run fails naming the holder (no endless wait on a wedged writer)."""
