@@ -242,6 +242,18 @@ class Prediction:
     exit_volume: np.ndarray
     paths: list | None = None
 
+    @classmethod
+    def of_exits(cls, discharge: Discharge, exit_V, caught, caught_V) -> Prediction:
+        """The prediction of exit volumes ``exit_V`` (inf: never left) and capture volumes
+        ``caught_V`` [m^3; planar m^2], mapped to times by the ``discharge``."""
+        t_exit = discharge.time_of(exit_V)
+        return cls(
+            residence_s=np.where(np.isfinite(t_exit), t_exit, np.nan),
+            caught=caught,
+            caught_at_s=np.where(caught, discharge.time_of(np.nan_to_num(caught_V)), np.nan),
+            exit_volume=exit_V,
+        )
+
 
 def _unit_field(geometry, s, z, B_m, tol, B_height_m=math.inf):
     return velocity(geometry, s, z, 1.0, B_m, tol, B_height_m)
@@ -315,25 +327,18 @@ def predict(
         return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
 
     field = functools.partial(_unit_field, geometry, B_m=B_m, tol=tol, B_height_m=B_height_m)
+    exit_V_max = discharge.volume_end
     dense, sig_end, grid, Y, y_end = _shared_paths(
-        geometry, field, s0, z0, eps, rtol, discharge.volume_end, (B_m, tol, B_height_m)
+        geometry, field, s0, z0, eps, rtol, exit_V_max, (B_m, tol, B_height_m)
     )
     caught, cap_s, cap_z, cap_V = _captures(dense, grid, Y, capture, z0, eps)
     exit_V = _exit_volumes(field, y_end, sig_end**2 * z0, eps, caught)
-    # caught particles: roll to the axis, then down it
-    if caught.any():
-        axis = _axis_descent(
-            geometry, (B_m, tol, B_height_m), repose_deg, H, eps, discharge.volume_end
+    if caught.any():  # caught particles: roll to the axis, then down it
+        axis = _axis_descent(geometry, (B_m, tol, B_height_m), repose_deg, H, eps, exit_V_max)
+        exit_V[caught] = axis.exit_volumes(
+            cap_z[caught] - tanb * np.abs(cap_s[caught]), cap_V[caught]
         )
-        for i in np.nonzero(caught)[0]:
-            exit_V[i] = axis.exit_volume(cap_z[i] - tanb * abs(cap_s[i]), cap_V[i])
-    t_exit = discharge.time_of(exit_V)
-    out = Prediction(
-        residence_s=np.where(np.isfinite(t_exit), t_exit, np.nan),
-        caught=caught,
-        caught_at_s=np.where(caught, discharge.time_of(np.nan_to_num(cap_V)), np.nan),
-        exit_volume=exit_V,
-    )
+    out = Prediction.of_exits(discharge, exit_V, caught, cap_V)
     if paths:
         out.paths = _assemble_paths(
             Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n
@@ -542,6 +547,10 @@ class _AxisDescent:
         self.V = np.linspace(0.0, V_limit, 8001)
         self.apex = H - crater.depth(self.V)
         self.apex_speed = crater.depth_rate(self.V)
+
+    def exit_volumes(self, z_start, V_start) -> np.ndarray:
+        """:meth:`exit_volume` of each particle ((m,) each)."""
+        return np.array([self.exit_volume(z, v) for z, v in zip(z_start, V_start, strict=True)])
 
     def exit_volume(self, z_start: float, V_start: float) -> float:
         """Discharged volume when a particle put on the axis at ``z_start`` (when ``V_start``
