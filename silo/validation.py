@@ -12,8 +12,11 @@
 3. Each run's log gives the synthetic experiment (the scenario's template, through the
    measurement model), written to ``OUT/experiments/<key>/`` in the form of a real test
    (residence times, discharge record, surface profiles: :mod:`silo_io.experiment_files`),
-   which every method analyses; :mod:`analysis.validation.scorecard` scores them, the CoV peak on the
-   pooled repeats.
+   which every method analyses (:mod:`analysis.validation.scorecard`). A run is scored as
+   soon as its own simulation ends, while the others still simulate (its tasks,
+   :mod:`silo.validation_runs`, wait on its future only); the CoV peak, pooled over the
+   repeats, is computed once on a worker when every experiment exists, then scored against
+   each run.
 4. Adaptive seeding: the first run is the pilot. Its inverted-V FCB and that FCB's bootstrap
    interval place, at each level, as many markers as the standard template has, spread over
    the interval; the other runs are read again at those points and the FCB methods rescored
@@ -24,12 +27,10 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
-import logging
 import os
 import time
-from dataclasses import asdict, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -37,226 +38,16 @@ import numpy as np
 from analysis.validation.synthetic import MeasurementModel
 from silo_io.summary import RunSummary
 
-#: Keys added after runs were cached, with the default that reproduces the earlier physics:
-#: left out of the hash at that default, so a new key does not orphan every finished run.
-HASH_OMIT_AT_DEFAULT = {
-    ("material", "front_back_janssen_length_m"): 0.0,
-    ("material", "cohesion_bond_number"): 0.0,
-}
-
-
-def run_key(scenario, seed: int) -> str:
-    """A run's cache key, ``<name>-<hash>-seed<N>``: the hash of the resolved scenario (with its
-    seed).
-
-    Only what the simulation reads is hashed: not the file the scenario was read from
-    (``source``), its ``description`` or the material's ``note``. The same scenario read from a
-    shipped name, a path or a calibration point is then the same run (``silo calibrate``'s
-    full-stage runs are the validation's runs of the scenario it ships), and a reworded
-    description does not throw away finished runs; nor does a key added later, at the default
-    that keeps the earlier physics (:data:`HASH_OMIT_AT_DEFAULT`).
-
-    Parameters
-    ----------
-    scenario : the scenario
-    seed : the run's seed
-
-    Returns
-    -------
-    str
-    """
-    from silo_io.mcap_contract import jsonable
-
-    s = scenario.with_seed(seed)
-    content = asdict(s)
-    for key in ("source", "description"):
-        content.pop(key, None)
-    content["material"].pop("note", None)
-    for (section, key), default in HASH_OMIT_AT_DEFAULT.items():
-        if content[section].get(key) == default:
-            content[section].pop(key)
-    digest = hashlib.sha256(json.dumps(jsonable(content), sort_keys=True).encode()).hexdigest()
-    from .outdir import slug
-
-    return f"{slug(s.name)}-{digest[:10]}-seed{seed}"
-
-
-#: Seconds a run waits for another process's run of the same cache entry
-#: (``SILO_CACHE_WAIT_S`` overrides): longer than any shipped run takes here.
-CACHE_WAIT_S = 4 * 3600.0
-
-
-def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
-    """Run one repeat (on a worker) unless its finished outputs are there.
-
-    Parameters
-    ----------
-    scenario_text : the scenario's TOML
-    seed : the run's seed
-    run_dir : the run's cache directory
-
-    Returns
-    -------
-    str
-        "simulated" or "reused"
-    """
-    from .outdir import locked
-
-    d = Path(run_dir)
-    if (d / "summary.json").exists():
-        return "reused"
-    # one writer per cache entry: a run of another validation or calibration sharing the cache
-    # is waited for (a lock whose process died is stale and taken over), then reused; the
-    # wait has a limit (CACHE_WAIT_S) so a wedged writer is named, not waited on forever
-    wait = float(os.environ.get("SILO_CACHE_WAIT_S", CACHE_WAIT_S))
-    with locked(d, wait_s=wait, poll_s=2.0):
-        if (d / "summary.json").exists():
-            return "reused"
-        return _simulate_unlocked(scenario_text, seed, d)
-
-
-def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
-    from dem.simulation import Simulation
-    from silo_io.residence_table import write_table
-    from silo_io.scenario import parse_scenario
-
-    _keep_unfinished(d)
-    d.mkdir(parents=True, exist_ok=True)
-    scen = parse_scenario(scenario_text).with_seed(seed)
-    result = Simulation(scen, progress=False, status_path=d / "status.json").run(
-        d / "run.mcap", scenario_text=scenario_text
-    )
-    write_table(result.table, d / "residence_times.csv")
-    # written last: its presence marks the run finished
-    result.summary.write(d / "summary.json")
-    (d / "status.json").write_text(json.dumps({"phase": "done"}))
-    return "simulated"
-
-
-def _keep_unfinished(d: Path) -> Path | None:
-    """Move an unfinished attempt at a cache entry (a worker killed mid-run: a log but no
-    ``summary.json``) aside to ``<entry>.interrupted-<UTC time>`` before the entry is simulated
-    again, as ``silo run`` keeps its interrupted runs (:func:`silo.outdir.staged`): its log,
-    closed frame by frame, is truth up to the moment it stopped, and a rerun does not destroy
-    it. Returns where it went (None if there was nothing)."""
-    if not d.is_dir() or not any(d.iterdir()):
-        return None
-    kept = d.with_name(f"{d.name}.interrupted-{time.strftime('%Y%m%dT%H%M%S', time.gmtime())}")
-    n = 1
-    while kept.exists():  # two interruptions in one second
-        kept, n = kept.with_name(f"{kept.name.split('~')[0]}~{n}"), n + 1
-    d.rename(kept)
-    logging.getLogger(__name__).warning("unfinished run %s kept as %s", d, kept)
-    return kept
-
-
-def build_table(
-    run_dir: str,
-    measurement: MeasurementModel,
-    seed: int,
-    points=None,
-    log=None,
-    write_to: str | None = None,
-):
-    """One run's synthetic experiment: the markers at the template ``points`` (default: the
-    scenario's own), through the measurement model (seeded by the run's seed).
-
-    Parameters
-    ----------
-    run_dir : the run's directory
-    measurement : the measurement model
-    seed : the run's seed
-    points : the template ``(z_m, offset_m)`` [m] (None: the scenario's)
-    log : the run's log, if read already
-    write_to : a folder to write the experiment's files to (table, discharge record, surface
-        profiles: :mod:`silo_io.experiment_files`)
-
-    Returns
-    -------
-    ResidenceTable
-    """
-    from analysis.validation.synthetic import synthetic_table
-    from silo_io.residence_table import read_table
-    from silo_io.run_log import read_run
-
-    d = Path(run_dir)
-    log = log or read_run(d / "run.mcap", particles="first", fields=False)
-    if points is None:
-        std = read_table(d / "residence_times.csv")
-        points = (std.z_m, std.offset_m)
-    table = synthetic_table(log, points[0], points[1], test=d.name)
-    rng = np.random.default_rng(seed)
-    table = measurement.apply(table, rng, table.experiment.discharge_time_s)
-    if write_to is not None:
-        from silo_io.experiment_files import write_experiment
-
-        write_experiment(write_to, table, log.surface)
-    return table
-
-
-def score(
-    run_dir: str,
-    measurement: MeasurementModel,
-    seed: int,
-    points=None,
-    pooled_table=None,
-    posterior: bool = False,
-    fan_bootstrap: int = 0,
-):
-    """Read one run, build its synthetic experiment, score every method (on a worker); with
-    ``points`` (an adaptive template) only the FCB methods; with ``posterior`` also the
-    Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run); with
-    ``fan_bootstrap`` the stream-tube fan's interval by that many bootstrap refits.
-
-    Parameters
-    ----------
-    run_dir : the run's directory
-    measurement : the measurement model
-    seed : the run's seed
-    points : a template ``(z_m, offset_m)`` [m] (None: the scenario's)
-    pooled_table : all repeats' experiments, for the CoV peak
-    posterior : also sample the posterior
-    fan_bootstrap : bootstrap resamples for the fan's interval (0: linearised)
-
-    Returns
-    -------
-    analysis.validation.records.RunScore
-        the scores, the experiment scored in its ``table``
-    """
-    from analysis.validation.records import RunScore
-    from analysis.validation.scorecard import score_fcb_methods, score_run
-    from silo_io.run_log import read_run
-
-    log = read_run(Path(run_dir) / "run.mcap", particles="first", fields=True)
-    table = build_table(run_dir, measurement, seed, points, log)
-    if points is not None:
-        return RunScore(fcb=score_fcb_methods(table, log, pooled_table), table=table)
-    out = score_run(table, log, pooled_table, fan_bootstrap)
-    if posterior:
-        from analysis.validation.posterior_score import score_posterior
-
-        out = replace(
-            out,
-            posterior=score_posterior(table, log, timing_sd_s=measurement.timing_sd_s, seed=seed),
-        )
-    return out
-
-
-def regime_of(run_dir: str):
-    """The measured flow regime of one run at the standard heights (on a worker).
-
-    Parameters
-    ----------
-    run_dir : the run's directory
-
-    Returns
-    -------
-    analysis.validation.regime.Regime
-    """
-    from analysis.validation.regime import measure_regime
-    from silo_io.run_log import read_run
-
-    return measure_regime(read_run(Path(run_dir) / "run.mcap", particles=False, fields=True))
+from .validation_runs import (  # noqa: F401  (re-exported: the workers' tasks)
+    CACHE_WAIT_S,
+    HASH_OMIT_AT_DEFAULT,
+    build_table,
+    regime_of,
+    run_key,
+    score,
+    score_pooled,
+    simulate,
+)
 
 
 def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
@@ -515,78 +306,98 @@ def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:
         return _validate(scenario_name, repeats, out, **options)
 
 
-def _score_standard(
-    client,
-    run_dirs: dict,
-    seeds: list,
-    measurement,
-    out: Path,
-    posterior: bool = False,
-    fan_bootstrap: int = 0,
-) -> list:
-    """The standard template on the workers: each run's experiment written and scored, the
-    CoV peak on the pooled repeats."""
-    from silo_io.residence_table import ResidenceTable
-
-    tables = client.gather(
-        [
-            client.submit(
-                build_table, d, measurement, s, None, None, str(out / "experiments" / k), pure=False
-            )
-            for (k, d), s in zip(run_dirs.items(), seeds)
-        ]
-    )
-    pooled = ResidenceTable.concat(tables)
-    return client.gather(
-        [
-            client.submit(
-                score, d, measurement, s, None, pooled, posterior, fan_bootstrap, pure=False
-            )
-            for d, s in zip(run_dirs.values(), seeds)
-        ]
-    )
+def _after(_done, fn, *args):
+    """``fn(*args)``, on a worker, once the task whose result is ``_done`` has finished (Dask
+    runs a task when the futures among its arguments are done): a run's scoring waits on its
+    own simulation only, not on every run's."""
+    return fn(*args)
 
 
-def _score_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_table):
-    """The adaptive template (its points from the first run's experiment, the pilot) on the
-    other runs, the CoV peak on their pooled experiments: an
-    :class:`~analysis.validation.records.AdaptiveScores` without its dense templates."""
-    from analysis.validation.records import AdaptiveScores
-    from silo_io.residence_table import ResidenceTable
-
-    pts = adaptive_points(pilot_table, pilot_table.geometry)
-    dirs = list(run_dirs.values())[1:]
-    tables = client.gather(
-        [
-            client.submit(build_table, d, measurement, s, pts, pure=False)
-            for d, s in zip(dirs, seeds[1:])
-        ]
-    )
-    pooled = ResidenceTable.concat(tables)
-    scores = client.gather(
-        [
-            client.submit(score, d, measurement, s, pts, pooled, pure=False)
-            for d, s in zip(dirs, seeds[1:])
-        ]
-    )
-    return AdaptiveScores(points=pts, scores=scores)
+def _with_cov(run_score, cov_errors):
+    """A run's scores with the pooled CoV peak's entry added last (the order the scorecard
+    lists the methods in)."""
+    methods = {**run_score.fcb.methods, "CoV peak": cov_errors}
+    return replace(run_score, fcb=replace(run_score.fcb, methods=methods))
 
 
-def _score_dense(client, run_dirs: dict, seeds: list, measurement, std_table, factors) -> dict:
-    """The jump rule and the inverted V on uniform templates ``factors`` times as dense as the
-    standard one (:func:`dense_points`), on the runs the adaptive template is scored on (all
-    but the pilot): factor -> each run's FCB scores."""
-    dirs = list(run_dirs.values())[1:]
-    out = {}
-    for f in factors:
-        pts = dense_points(std_table, f)
-        out[int(f)] = client.gather(
-            [
-                client.submit(score, d, measurement, s, pts, None, pure=False)
-                for d, s in zip(dirs, seeds[1:])
-            ]
+def _submit_per_run(client, sims: list, run_dirs: dict, seeds: list, measurement, out, opts):
+    """What each run needs of its own simulation only, submitted with it: its experiment
+    written, its scores but the pooled CoV peak's, its flow regime; lists of futures."""
+    runs = list(zip(sims, run_dirs.items(), seeds, strict=True))
+    posterior, fan_bootstrap = opts
+    tables = [
+        client.submit(
+            _after,
+            f,
+            build_table,
+            d,
+            measurement,
+            s,
+            None,
+            None,
+            str(out / "experiments" / k),
+            pure=False,
         )
-    return out
+        for f, (k, d), s in runs
+    ]
+    args = (None, None, posterior, fan_bootstrap)
+    scores = [
+        client.submit(_after, f, score, d, measurement, s, *args, pure=False)
+        for f, (_, d), s in runs
+    ]
+    regimes = [client.submit(_after, f, regime_of, d, pure=False) for f, (_, d), s in runs]
+    return tables, scores, regimes
+
+
+def _submit_pooled(client, dirs: list, seeds: list, measurement, tables: list, points=None):
+    """The CoV peak of the pooled ``tables`` (futures of each run's experiment), computed once
+    on a worker, and its scoring against each run of ``dirs`` (futures, one a run)."""
+    from analysis.validation.scorecard import pooled_cov_peak
+    from silo_io.residence_table import ResidenceTable
+
+    pooled = client.submit(ResidenceTable.concat, tables, pure=False)  # futures, on a worker
+    cov = client.submit(pooled_cov_peak, pooled, pure=False)
+    return [
+        client.submit(score_pooled, d, measurement, s, points, cov, pure=False)
+        for d, s in zip(dirs, seeds, strict=True)
+    ]
+
+
+def _submit_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_table):
+    """The adaptive template (its points from the first run's experiment, the pilot) on the
+    other runs, the CoV peak on their pooled experiments, and the uniform templates
+    :data:`DENSE_FACTORS` times as dense (:func:`dense_points`): the points, and futures of
+    the scores, their CoV entries and factor -> the dense templates' FCB scores."""
+    pts = adaptive_points(pilot_table, pilot_table.geometry)
+    dirs, later = list(run_dirs.values())[1:], seeds[1:]
+    tables = [
+        client.submit(build_table, d, measurement, s, pts, pure=False) for d, s in zip(dirs, later)
+    ]
+    scores = [
+        client.submit(score, d, measurement, s, pts, None, pure=False) for d, s in zip(dirs, later)
+    ]
+    covs = _submit_pooled(client, dirs, later, measurement, tables, pts)
+    dense = {
+        int(f): [
+            client.submit(score, d, measurement, s, dense_points(pilot_table, f), None, pure=False)
+            for d, s in zip(dirs, later)
+        ]
+        for f in DENSE_FACTORS
+    }
+    return pts, scores, covs, dense
+
+
+def _gather_adaptive(client, points, scores, covs, dense):
+    """:func:`_submit_adaptive`'s futures gathered into an
+    :class:`~analysis.validation.records.AdaptiveScores`."""
+    from analysis.validation.records import AdaptiveScores
+
+    scores, covs, dense = client.gather([scores, covs, dense])
+    return AdaptiveScores(
+        points=points,
+        scores=[_with_cov(r, c) for r, c in zip(scores, covs, strict=True)],
+        dense=dense,
+    )
 
 
 #: How many times denser than the standard template the bound on adaptive seeding is read
@@ -627,24 +438,22 @@ def _validate(
             client.submit(simulate, text, s, d, pure=False): k
             for (k, d), s in zip(run_dirs.items(), seeds)
         }
+        # every run is scored as soon as its own simulation ends, while the others simulate;
+        # only the CoV peak (pooled over the repeats) and the adaptive template wait for all
+        per_run = _submit_per_run(
+            client, list(futs), run_dirs, seeds, measurement, work, (posterior, fan_bootstrap)
+        )
         outcomes = progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
-        scores = _score_standard(
-            client, run_dirs, seeds, measurement, work, posterior, fan_bootstrap
-        )
-        adaptive_scores = (
-            _score_adaptive(client, run_dirs, seeds, measurement, scores[0].table)
+        covs = _submit_pooled(client, list(run_dirs.values()), seeds, measurement, per_run[0])
+        adaptive = (
+            _submit_adaptive(client, run_dirs, seeds, measurement, per_run[0][0].result())
             if adaptive and repeats >= 2
             else None
         )
-        if adaptive_scores is not None:
-            dense = _score_dense(
-                client, run_dirs, seeds, measurement, scores[0].table, DENSE_FACTORS
-            )
-            adaptive_scores = replace(adaptive_scores, dense=dense)
-        regimes = client.gather(
-            [client.submit(regime_of, d, pure=False) for d in run_dirs.values()]
-        )
+        scores = [_with_cov(r, c) for r, c in zip(*client.gather([per_run[1], covs]))]
+        regimes = client.gather(per_run[2])
+        adaptive_scores = None if adaptive is None else _gather_adaptive(client, *adaptive)
         t_all = time.perf_counter() - t0
     finally:
         client.close()

@@ -51,11 +51,12 @@ from analysis.core.tracer_groups import level_heights, on_heights
 from analysis.inverse.residence_field import ResidenceField
 from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
 from analysis.methods.dilation import dilation_from_profiles
-from analysis.methods.fcb_cov import cov_peak
+from analysis.methods.fcb_cov import CovPeakResult, cov_peak
 from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
 from analysis.methods.intervals import (
     NO_COVERAGE,
+    FcbInterval,
     bootstrap_interval,
     coverage,
     fcb_interval,
@@ -184,8 +185,42 @@ def _on_levels(result, z: np.ndarray):
     )
 
 
+@dataclasses.dataclass(frozen=True)
+class PooledCovPeak:
+    """The CoV peak of the pooled repeats and its bootstrap interval: one estimate for every
+    run it is scored against (:func:`pooled_cov_peak`).
+
+    Attributes
+    ----------
+    estimate : the CoV peak's result on the pooled tables' levels
+    interval : its 90 % bootstrap interval over markers
+    """
+
+    estimate: CovPeakResult
+    interval: FcbInterval
+
+
+def pooled_cov_peak(pooled: ResidenceTable) -> PooledCovPeak:
+    """The CoV peak of all repeats' experiments with its bootstrap interval, computed once:
+    the same for each run it is scored on, so a validation need not redo it per run (about a
+    third of an FCB scoring's CPU on the tiny scenario: issue 14 item 6).
+
+    Parameters
+    ----------
+    pooled : all repeats' experiments, concatenated
+
+    Returns
+    -------
+    PooledCovPeak
+    """
+    cov = cov_peak(pooled)
+    return PooledCovPeak(cov, bootstrap_interval(cov_peak, pooled, estimate=cov))
+
+
 def score_fcb_methods(
-    table: ResidenceTable, log: RunLog, pooled: ResidenceTable | None = None
+    table: ResidenceTable,
+    log: RunLog,
+    pooled: ResidenceTable | PooledCovPeak | None = None,
 ) -> FcbScores:
     """FCB errors of the three methods, with their intervals.
 
@@ -193,7 +228,8 @@ def score_fcb_methods(
     ----------
     table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
     log : its run's log, the truth
-    pooled : all repeats' experiments, for the CoV peak (None: no CoV peak)
+    pooled : all repeats' experiments, or their :func:`pooled_cov_peak` already computed, for
+        the CoV peak (None: no CoV peak)
 
     Returns
     -------
@@ -214,10 +250,38 @@ def score_fcb_methods(
         "inverted V": fcb_errors(iv, truth, z, d, half, iv_interval),
     }
     if pooled is not None:
-        cov = cov_peak(pooled)
-        cov_interval = on_levels(bootstrap_interval(cov_peak, pooled, estimate=cov), z)
-        methods["CoV peak"] = fcb_errors(_on_levels(cov, z), truth, z, d, half, cov_interval)
+        methods["CoV peak"] = _cov_errors(pooled, truth, z, d, half)
     return FcbScores(methods=methods, truth=truth, z_m=z, diameter_m=d, half_width_m=half)
+
+
+def score_cov_peak(
+    table: ResidenceTable, log: RunLog, pooled: ResidenceTable | PooledCovPeak
+) -> dict[str, FcbError]:
+    """The pooled CoV peak's FCB errors against one run's truth, on that run's levels: the
+    ``"CoV peak"`` entry of :func:`score_fcb_methods`, alone (a validation scores the other
+    methods as each run finishes and this once every run's experiment exists).
+
+    Parameters
+    ----------
+    table : the run's synthetic experiment (its levels)
+    log : its run's log, the truth
+    pooled : all repeats' experiments, or their :func:`pooled_cov_peak`
+
+    Returns
+    -------
+    dict
+        truth definition -> :class:`~analysis.validation.records.FcbError`
+    """
+    _, z = level_heights(table)
+    d, half = _diameter(log), log.geometry["width_m"] / 2
+    return _cov_errors(pooled, fcb_truth_at_levels(log, z), z, d, half)
+
+
+def _cov_errors(pooled, truth, z, d: float, half: float) -> dict[str, FcbError]:
+    if not isinstance(pooled, PooledCovPeak):
+        pooled = pooled_cov_peak(pooled)
+    cov, cov_interval = _on_levels(pooled.estimate, z), on_levels(pooled.interval, z)
+    return fcb_errors(cov, truth, z, d, half, cov_interval)
 
 
 def score_dilation(table: ResidenceTable, log: RunLog) -> DilationScore:
@@ -495,7 +559,7 @@ def score_inverse_early(
 def score_run(
     table: ResidenceTable,
     log: RunLog,
-    pooled: ResidenceTable | None = None,
+    pooled: ResidenceTable | PooledCovPeak | None = None,
     fan_bootstrap: int = 0,
 ) -> RunScore:
     """Every score of one synthetic experiment (module docstring).
@@ -504,7 +568,7 @@ def score_run(
     ----------
     table : the synthetic experiment (:func:`analysis.validation.synthetic.synthetic_table`)
     log : its run's log, the truth
-    pooled : all repeats' experiments, for the CoV peak
+    pooled : all repeats' experiments, or their :func:`pooled_cov_peak`, for the CoV peak
     fan_bootstrap : bootstrap resamples for the stream-tube fan's interval (:func:`score_inverse`)
 
     Returns

@@ -100,3 +100,63 @@ def test_methods_recover_the_truth(scorecard):
 def test_B_from_tracers_matches_the_measured_B(scorecard):
     _, card, _ = scorecard
     assert abs(card["aggregate"]["B_fit_rel_error"]["mean"]) < 0.25
+
+
+def test_the_pooled_cov_peak_computed_once_scores_as_per_run(scorecard):
+    """Issue 14 item 6 (fewer redundant fits): the pooled CoV peak and its bootstrap interval,
+    computed once (``pooled_cov_peak``) and scored against a run (``score_cov_peak``), give
+    that run exactly the errors and coverage it got when each run recomputed them."""
+    import dataclasses
+
+    from analysis.validation.scorecard import pooled_cov_peak, score_cov_peak, score_fcb_methods
+    from silo.validation import build_table
+    from silo_io.residence_table import ResidenceTable
+    from silo_io.run_log import read_run
+
+    out, _, _ = scorecard
+    runs = _by_seed(out)
+    tables = [build_table(str(r), _measurement(), s) for s, r in runs.items()]
+    runs = list(runs.values())
+    pooled = ResidenceTable.concat(tables)
+    log = read_run(runs[0] / "run.mcap", particles="first", fields=False)
+    per_run = score_fcb_methods(tables[0], log, pooled).methods["CoV peak"]
+    once = score_cov_peak(tables[0], log, pooled_cov_peak(pooled))
+    assert per_run.keys() == once.keys()
+    for name in per_run:
+        a, b = dataclasses.asdict(per_run[name]), dataclasses.asdict(once[name])
+        np.testing.assert_equal(a, b)
+
+
+def _by_seed(out) -> dict:
+    """The validation's runs, seed -> folder (``<name>-<hash>-seed<N>``)."""
+    runs = {int(r.name.rsplit("seed", 1)[1]): r for r in (out / "runs").iterdir()}
+    return dict(sorted(runs.items()))
+
+
+def _measurement():
+    from analysis.validation.synthetic import MeasurementModel
+
+    return MeasurementModel()
+
+
+def test_a_run_is_scored_while_another_still_simulates(scorecard):
+    """The validation's task graph: a run's experiment, scores and regime wait on its own
+    simulation only. Run 2's 'simulation' is held on an event; run 1's scores finish first."""
+    from distributed import Client, Event
+
+    from silo.validation import _submit_per_run
+
+    out, _, _ = scorecard
+    runs = {r.name: str(r) for r in _by_seed(out).values()}
+    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as c:
+        hold = Event("hold-run-2", client=c)
+        sims = [c.submit(lambda: "reused", pure=False), c.submit(hold.wait, pure=False)]
+        tables, scores, regimes = _submit_per_run(
+            c, sims, runs, [1, 2], _measurement(), out / "pipelined", (False, 0)
+        )
+        first = scores[0].result(timeout=300)
+        assert not sims[1].done() and not scores[1].done() and not tables[1].done()
+        assert set(first.fcb.methods) == {"jump rule", "inverted V"}  # the CoV peak comes later
+        assert regimes[0].result(timeout=60) is not None
+        hold.set()
+        assert scores[1].result(timeout=300).fcb.methods.keys() == first.fcb.methods.keys()
