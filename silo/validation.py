@@ -272,10 +272,16 @@ def client_for(scheduler: str | None, timeout_s: float | None = None):
                 f"--scheduler {scheduler}: no Dask scheduler answered within "
                 f"{t:g} s ({type(exc).__name__}: {what})"
             ) from None
+    import dask
+
     n = max(os.cpu_count() or 1, 1)
-    cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
-    )  # any free port: no clash with another cluster
+    # no root-task queuing: every simulation is on a worker's queue from the start, where its
+    # priority puts it before any scoring. With queuing, the scoring of the first runs took
+    # the free workers and a simulation not yet started waited for it (measured on tiny)
+    with dask.config.set({"distributed.scheduler.worker-saturation": float("inf")}):
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
+        )  # any free port: no clash with another cluster
     return Client(cluster), cluster
 
 
@@ -400,6 +406,11 @@ def _gather_adaptive(client, points, scores, covs, dense):
     )
 
 
+#: Dask priority of the simulations over every scoring task (default 0): a worker free to
+#: choose runs a simulation not yet started before it scores a finished run.
+SIM_PRIORITY = 10
+
+
 #: How many times denser than the standard template the bound on adaptive seeding is read
 #: from (:func:`dense_points`).
 DENSE_FACTORS = (2, 4)
@@ -434,8 +445,8 @@ def _validate(
     t0 = time.perf_counter()
     client, cluster = client_for(scheduler)
     try:
-        futs = {
-            client.submit(simulate, text, s, d, pure=False): k
+        futs = {  # simulations first: the long pole (SIM_PRIORITY)
+            client.submit(simulate, text, s, d, pure=False, priority=SIM_PRIORITY): k
             for (k, d), s in zip(run_dirs.items(), seeds)
         }
         # every run is scored as soon as its own simulation ends, while the others simulate;
