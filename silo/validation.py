@@ -265,13 +265,15 @@ def client_for(scheduler: str | None, timeout_s: float | None = None):
     if scheduler:
         t = timeout_s or float(os.environ.get("SILO_SCHEDULER_TIMEOUT_S", SCHEDULER_TIMEOUT_S))
         try:
-            return Client(scheduler, timeout=t), None
+            client = Client(scheduler, timeout=t)
         except (OSError, TimeoutError, ValueError, TypeError) as exc:
             what = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
             raise SchedulerError(
                 f"--scheduler {scheduler}: no Dask scheduler answered within "
                 f"{t:g} s ({type(exc).__name__}: {what})"
             ) from None
+        _refuse_stale_workers(client, scheduler)
+        return client, None
     import dask
 
     n = max(os.cpu_count() or 1, 1)
@@ -283,6 +285,27 @@ def client_for(scheduler: str | None, timeout_s: float | None = None):
             n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
         )  # any free port: no clash with another cluster
     return Client(cluster), cluster
+
+
+def _refuse_stale_workers(client, scheduler: str) -> None:
+    """One line instead of a traceback deep in a validation when a worker of a long-lived
+    ``--scheduler`` loaded the project's code before it changed: what the client sends may
+    not exist there (seen in session 12: "Can't get attribute '_after'" when a second
+    validation met a worker the first had used). The workers' :data:`CODE_VERSION` must be
+    the client's."""
+    from .validation_runs import CODE_VERSION, code_version
+
+    try:
+        versions = client.run(code_version)
+    except (AttributeError, ImportError, RuntimeError):  # too old to have the check
+        versions = {"(a worker)": "older"}
+    stale = [w for w, ver in versions.items() if ver != CODE_VERSION]
+    if stale:
+        client.close()
+        raise SchedulerError(
+            f"--scheduler {scheduler}: worker {stale[0]} runs other code than this command "
+            f"(the project's files changed since it loaded them); restart the workers"
+        )
 
 
 def validate(scenario_name: str, repeats: int, out: Path, **options) -> Path:

@@ -18,6 +18,35 @@ import numpy as np
 
 from analysis.validation.synthetic import MeasurementModel
 
+#: The project's packages (their code must be the same in the client and on every worker).
+PACKAGES = ("analysis", "dem", "silo", "silo_io")
+
+
+def _source_hash() -> str:
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for pkg in PACKAGES:
+        for f in sorted((root / pkg).rglob("*.py")):
+            h.update(f.relative_to(root).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+#: A hash of the project's source files when this process loaded this module (a Dask worker:
+#: with its first task): a worker loaded before a code change has another one.
+CODE_VERSION = _source_hash()
+
+
+def code_version() -> str:
+    """:data:`CODE_VERSION` of the process it runs in (``client.run`` on every worker).
+
+    Returns
+    -------
+    str
+    """
+    return CODE_VERSION
+
+
 #: Keys added after runs were cached, with the default that reproduces the earlier physics:
 #: left out of the hash at that default, so a new key does not orphan every finished run.
 HASH_OMIT_AT_DEFAULT = {

@@ -82,3 +82,31 @@ def test_the_workers_are_given_absolute_run_directories(tmp_path, monkeypatch):
         v.validate("tiny", 1, Path("rel/out"), scheduler="tcp://elsewhere:8786", quiet=True)
     run_dir = Path(seen[0][2])  # simulate(scenario_text, seed, run_dir)
     assert run_dir.is_absolute() and run_dir.parent == tmp_path / "rel" / "out" / "runs"
+
+
+def test_a_worker_running_older_code_is_refused_in_one_line(tmp_path, capsys):
+    """A long-lived --scheduler whose worker loaded the project's code before a change is
+    refused before any run, in one line, instead of a deserialisation traceback mid-validation
+    (seen in session 12). The worker's CODE_VERSION is made to differ; a fresh one passes."""
+    from distributed import Client, LocalCluster
+
+    from silo.cli import main
+
+    out = ["--quiet", "--no-adaptive", "--repeats", "1", "--out", str(tmp_path / "out")]
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None) as cluster:
+        addr = cluster.scheduler_address
+        with Client(addr) as c:
+            from silo.validation_runs import CODE_VERSION, code_version
+
+            assert set(c.run(code_version).values()) == {CODE_VERSION}
+            c.run(_pretend_older_code)
+        assert main(["validate", "tiny", "--scheduler", addr] + out) == 2
+    err = capsys.readouterr().err.strip()
+    assert "runs other code than this command" in err and "restart the workers" in err
+    assert "\n" not in err and not (tmp_path / "out" / "runs").exists()
+
+
+def _pretend_older_code():
+    import silo.validation_runs as runs
+
+    runs.CODE_VERSION = "loaded-before-a-change"
