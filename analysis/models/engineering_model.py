@@ -244,8 +244,19 @@ class Prediction:
 
     @classmethod
     def of_exits(cls, discharge: Discharge, exit_V, caught, caught_V) -> Prediction:
-        """The prediction of exit volumes ``exit_V`` (inf: never left) and capture volumes
-        ``caught_V`` [m^3; planar m^2], mapped to times by the ``discharge``."""
+        """The prediction of exit and capture volumes, mapped to times by the discharge.
+
+        Parameters
+        ----------
+        discharge : :class:`Discharge` (volume against time)
+        exit_V : (n,) discharged volume when each particle left [m^3; planar m^2]; inf: never
+        caught : (n,) bool, caught by the top flow layer
+        caught_V : (n,) discharged volume at the capture [m^3; planar m^2]; NaN if not caught
+
+        Returns
+        -------
+        Prediction
+        """
         t_exit = discharge.time_of(exit_V)
         return cls(
             residence_s=np.where(np.isfinite(t_exit), t_exit, np.nan),
