@@ -139,24 +139,31 @@ def _measurement():
     return MeasurementModel()
 
 
-def test_a_run_is_scored_while_another_still_simulates(scorecard):
+def test_a_run_is_scored_while_another_still_simulates(scorecard, monkeypatch):
     """The validation's task graph: a run's experiment, scores and regime wait on its own
-    simulation only. Run 2's 'simulation' is held on an event; run 1's scores finish first."""
+    simulation only. Run 2's 'simulation' is held on an event; run 1's tasks finish first.
+    (The scoring is a stand-in that names its run: the graph is under test, not the scores.)"""
     from distributed import Client, Event
 
-    from silo.validation import _submit_per_run
+    import silo.validation as v
 
+    monkeypatch.setattr(v, "score", lambda d, *args: ("scored", d, args))
     out, _, _ = scorecard
     runs = {r.name: str(r) for r in _by_seed(out).values()}
     with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as c:
         hold = Event("hold-run-2", client=c)
         sims = [c.submit(lambda: "reused", pure=False), c.submit(hold.wait, pure=False)]
-        tables, scores, regimes = _submit_per_run(
+        tables, scores, regimes = v._submit_per_run(
             c, sims, runs, [1, 2], _measurement(), out / "pipelined", (False, 0)
         )
-        first = scores[0].result(timeout=300)
-        assert not sims[1].done() and not scores[1].done() and not tables[1].done()
-        assert set(first.fcb.methods) == {"jump rule", "inverted V"}  # the CoV peak comes later
+        d1, d2 = runs.values()
+        assert scores[0].result(timeout=60) == (
+            "scored",
+            d1,
+            (_measurement(), 1, None, None, False, 0),
+        )
+        assert len(tables[0].result(timeout=60).residence_s) > 0
         assert regimes[0].result(timeout=60) is not None
+        assert not sims[1].done() and not scores[1].done() and not tables[1].done()
         hold.set()
-        assert scores[1].result(timeout=300).fcb.methods.keys() == first.fcb.methods.keys()
+        assert scores[1].result(timeout=60)[:2] == ("scored", d2)
