@@ -217,19 +217,19 @@ def test_paths_shared_between_top_layers_give_the_same_times():
 
 @pytest.mark.parametrize("span", [(0.0, 5.0), (1.0, 0.01)])
 def test_stacked_dense_output_equals_scipy_s(span):
-    """The captures' vectorised dense output (engineering_model._StackedDense) is scipy's
+    """The captures' vectorised dense output (dense_output.StackedDense) is scipy's
     RK45 interpolant (``OdeSolution``) with the segments stacked: the same values to round-off
     (4 ulp of O(1) states) for every state, for one state per point, and at the solver's own
     steps, integrating forwards and backwards (the paths run from sigma = 1 down)."""
     from scipy.integrate import solve_ivp
 
-    from analysis.models.engineering_model import _StackedDense
+    from analysis.models.dense_output import StackedDense
 
     def rhs(t, y):
         return np.array([-y[0] * t, np.sin(t * y[1]), y[0] - y[1]])
 
     sol = solve_ivp(rhs, span, [1.0, 2.0, 3.0], dense_output=True, rtol=1e-6)
-    dense = _StackedDense(sol.sol)
+    dense = StackedDense(sol.sol)
     x = np.linspace(min(span), max(span), 997)
     rows = np.arange(len(x)) % 3
     expected = sol.sol(x)
