@@ -202,8 +202,9 @@ class PooledCovPeak:
 
 def pooled_cov_peak(pooled: ResidenceTable) -> PooledCovPeak:
     """The CoV peak of all repeats' experiments with its bootstrap interval, computed once:
-    the same for each run it is scored on, so a validation need not redo it per run (about a
-    third of an FCB scoring's CPU on the tiny scenario: issue 14 item 6).
+    the same for each run it is scored on, so a validation need not redo it per run (3.5-5.3 s
+    on the tiny scenario in session 12's task stream, about a quarter of a run's whole
+    scoring: issue 14 item 6).
 
     Parameters
     ----------
