@@ -516,16 +516,62 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
     ------
     TableError
     """
-    meta: dict[str, str] = {}
     lines = text.splitlines()
+    meta, body_start = _header_lines(lines)
+    geometry, experiment = _json_headers(meta, where)
+    reader = csv.reader(lines[body_start:])
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise TableError(
+            f"{where}: expected a header row with columns {', '.join(REQUIRED_COLUMNS)}"
+        ) from None
+    index = _column_index(header, where)
+    rows = []
+    seen: dict[tuple, int] = {}
+    for rowno, cells in enumerate(reader, start=body_start + 2):
+        if not cells or all(not c.strip() for c in cells):
+            continue
+        if len(cells) != len(header):
+            raise TableError(
+                f"{where}: row {rowno}: expected {len(header)} cells, got {len(cells)}"
+            )
+        row: dict[str, Any] = {
+            c: _parse_cell(cells[index[c]].strip(), c, where, rowno) for c in COLUMNS if c in index
+        }
+        key = (row["test"], row["level"], row["tracer"])
+        if key in seen:
+            raise TableError(
+                f"{where}: row {rowno}, column tracer: tracer {row['tracer']} of "
+                f"test {row['test']} level {row['level']} already given in row {seen[key]}"
+            )
+        seen[key] = rowno
+        _check_row(row, geometry, experiment, where, rowno)
+        rows.append(row)
+    declared = meta.pop("rows", None)
+    if declared is not None and declared.strip() != str(len(rows)):
+        raise TableError(
+            f"{where}: header 'rows' says {declared.strip()} rows, the file has "
+            f"{len(rows)} (cut short or edited?)"
+        )
+    return ResidenceTable.from_rows(rows, geometry=geometry, meta=meta, experiment=experiment)
+
+
+def _header_lines(lines: list[str]) -> tuple[dict[str, str], int]:
+    """The leading ``# key: value`` lines as a dict, and the index of the first other line."""
+    meta: dict[str, str] = {}
     body_start = 0
     for i, line in enumerate(lines):
-        if line.startswith("#"):
-            key, _, value = line[1:].partition(":")
-            meta[key.strip()] = value.strip()
-            body_start = i + 1
-        else:
+        if not line.startswith("#"):
             break
+        key, _, value = line[1:].partition(":")
+        meta[key.strip()] = value.strip()
+        body_start = i + 1
+    return meta, body_start
+
+
+def _json_headers(meta: dict[str, str], where: str) -> tuple[dict, Experiment]:
+    """The ``geometry`` and ``experiment`` header lines (JSON), taken out of ``meta``."""
     geometry, experiment = {}, Experiment()
     if "geometry" in meta:
         try:
@@ -543,13 +589,12 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
             raise TableError(f"{where}: header 'experiment': expected JSON ({exc.msg})") from None
         except (ValueError, TypeError) as exc:
             raise TableError(f"{where}: header {exc}") from None
-    reader = csv.reader(lines[body_start:])
-    try:
-        header = [h.strip() for h in next(reader)]
-    except StopIteration:
-        raise TableError(
-            f"{where}: expected a header row with columns {', '.join(REQUIRED_COLUMNS)}"
-        ) from None
+    return geometry, experiment
+
+
+def _column_index(header: list[str], where: str) -> dict[str, int]:
+    """Column name -> position, after the header's checks (no column twice, no non-SI unit,
+    every required column present)."""
     dup = sorted({h for h in header if header.count(h) > 1})
     if dup:
         raise TableError(f"{where}: header: column(s) {', '.join(dup)} given twice")
@@ -562,38 +607,7 @@ def parse_table(text: str, where: str = "<table>") -> ResidenceTable:
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
         raise TableError(f"{where}: header: missing column(s) {', '.join(missing)}")
-    index = {h: i for i, h in enumerate(header)}
-    rows = []
-    seen: dict[tuple, int] = {}
-    for rowno, cells in enumerate(reader, start=body_start + 2):
-        if not cells or all(not c.strip() for c in cells):
-            continue
-        if len(cells) != len(header):
-            raise TableError(
-                f"{where}: row {rowno}: expected {len(header)} cells, got {len(cells)}"
-            )
-        row: dict[str, Any] = {}
-        for c in COLUMNS:
-            if c not in index:
-                continue
-            raw = cells[index[c]].strip()
-            row[c] = _parse_cell(raw, c, where, rowno)
-        key = (row["test"], row["level"], row["tracer"])
-        if key in seen:
-            raise TableError(
-                f"{where}: row {rowno}, column tracer: tracer {row['tracer']} of "
-                f"test {row['test']} level {row['level']} already given in row {seen[key]}"
-            )
-        seen[key] = rowno
-        _check_row(row, geometry, experiment, where, rowno)
-        rows.append(row)
-    declared = meta.pop("rows", None)
-    if declared is not None and declared.strip() != str(len(rows)):
-        raise TableError(
-            f"{where}: header 'rows' says {declared.strip()} rows, the file has "
-            f"{len(rows)} (cut short or edited?)"
-        )
-    return ResidenceTable.from_rows(rows, geometry=geometry, meta=meta, experiment=experiment)
+    return {h: i for i, h in enumerate(header)}
 
 
 #: A residence time beyond this many discharge times is an error, not a late marker.
