@@ -289,33 +289,8 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
     _, rows, linenos = read_data_file(name, text)
     require_columns(name, list(rows[0].keys()) if rows else [], ["radius_m", "row"] + _PCB_LEVELS)
     facts = thesis_facts()["full_scale_silo"]
+    detected = _pcb_detected(name, rows, linenos, facts)
     radii, per_ring, z_level = facts["ring_radius_m"], facts["markers_per_ring"], facts["level_z_m"]
-    detected: dict[tuple[int, int], list[float]] = {}
-    seen = set()
-    for r, n in zip(rows, linenos):
-        radius = _cell(r["radius_m"], name, n, "radius_m")
-        match = [i for i, x in enumerate(radii) if abs(x - radius) < 1e-9]
-        if not match:
-            raise TableError(
-                f"{name}: row {n}, column radius_m: expected one of the template's "
-                f"rings {radii} (Fig. 4.3), got {r['radius_m'].strip()!r}"
-            )
-        ring = match[0] + 1
-        k = int(_cell(r["row"], name, n, "row"))
-        if (ring, k) in seen:
-            raise TableError(f"{name}: row {n}, column row: ring {radius} m row {k} given twice")
-        seen.add((ring, k))
-        for lv, col in enumerate(_PCB_LEVELS, start=1):
-            v = _cell(r[col], name, n, col)
-            if not math.isnan(v):
-                got = detected.setdefault((ring, lv), [])
-                if len(got) == per_ring[ring - 1]:
-                    raise TableError(
-                        f"{name}: row {n}, column {col}: more than "
-                        f"{per_ring[ring - 1]} markers on ring {radius} m "
-                        f"(Sec. 4.2.3)"
-                    )
-                got.append(v * UNIT_FACTORS["hr"])
     out = []
     for lv in range(1, 8):
         for ring in range(1, 6):
@@ -353,6 +328,39 @@ def load_table_4_2(text: str | None = None) -> ResidenceTable:
     return ResidenceTable.from_rows(
         out, geometry=geom, meta={"source": "Zhang (1997) Table 4.2"}, experiment=exp
     )
+
+
+def _pcb_detected(name: str, rows: list, linenos: list, facts: dict) -> dict:
+    """Table 4.2's detected markers: (ring, level) -> their residence times [s], in the
+    printed order, each row's radius one of the template's rings and no ring over its count."""
+    radii, per_ring = facts["ring_radius_m"], facts["markers_per_ring"]
+    detected: dict[tuple[int, int], list[float]] = {}
+    seen = set()
+    for r, n in zip(rows, linenos):
+        radius = _cell(r["radius_m"], name, n, "radius_m")
+        match = [i for i, x in enumerate(radii) if abs(x - radius) < 1e-9]
+        if not match:
+            raise TableError(
+                f"{name}: row {n}, column radius_m: expected one of the template's "
+                f"rings {radii} (Fig. 4.3), got {r['radius_m'].strip()!r}"
+            )
+        ring = match[0] + 1
+        k = int(_cell(r["row"], name, n, "row"))
+        if (ring, k) in seen:
+            raise TableError(f"{name}: row {n}, column row: ring {radius} m row {k} given twice")
+        seen.add((ring, k))
+        for lv, col in enumerate(_PCB_LEVELS, start=1):
+            v = _cell(r[col], name, n, col)
+            if not math.isnan(v):
+                got = detected.setdefault((ring, lv), [])
+                if len(got) == per_ring[ring - 1]:
+                    raise TableError(
+                        f"{name}: row {n}, column {col}: more than "
+                        f"{per_ring[ring - 1]} markers on ring {radius} m "
+                        f"(Sec. 4.2.3)"
+                    )
+                got.append(v * UNIT_FACTORS["hr"])
+    return detected
 
 
 def load_table_4_3() -> dict[tuple[int, str, int], float]:
