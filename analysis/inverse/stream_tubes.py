@@ -292,10 +292,7 @@ def fit_stream_tubes(
     z = np.asarray(field.z_m, float)
     J = int(n_tubes)
     fan = _Fan(geometry, len(z))
-    # finer tubes where the transit time changes fastest across the flow: at both edges of a
-    # planar fan, at the outer edge of an axisymmetric one
-    j = np.arange(J + 1) / J
-    psi_frac = (1 - np.cos(np.pi * j)) / 2 if fan.planar else np.sin(np.pi * j / 2)
+    psi_frac = fan.flux_fractions(J)
     dpsi = flux_total * np.diff(psi_frac)
     if B0_m is None:
         B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
@@ -324,19 +321,10 @@ def fit_stream_tubes(
     res, start_costs = _lowest_cost(resid, x0s, max_nfev)
     # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
     lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
-    A = _areas(geometry, lines)
-    mid = fan.middles(lines)
+    speed = dpsi[None, :] / _areas(geometry, lines)
+    fitted, measured = model(lines), tube_means(lines)
     return StreamTubeFit(
-        z,
-        lines,
-        dpsi,
-        dpsi[None, :] / A,
-        mid,
-        model(lines),
-        tube_means(lines),
-        res,
-        fan.planar,
-        start_costs,
+        z, lines, dpsi, speed, fan.middles(lines), fitted, measured, res, fan.planar, start_costs
     )
 
 
@@ -380,6 +368,13 @@ class _Fan:
         lo, hi = geometry.wall_offsets_m
         self.lo_wall, self.hi_wall = (lo, hi) if self.planar else (0.0, geometry.outer_wall_m)
         self.half_m = hi - lo if self.planar else geometry.radius_m
+
+    def flux_fractions(self, J: int) -> np.ndarray:
+        """The ``J + 1`` tube boundaries as shares of the fan's flux: finer tubes where the
+        transit time changes fastest across the flow, at both edges of a planar fan and at the
+        outer edge of an axisymmetric one."""
+        j = np.arange(J + 1) / J
+        return (1 - np.cos(np.pi * j)) / 2 if self.planar else np.sin(np.pi * j / 2)
 
     def parameters(self, lines: np.ndarray) -> np.ndarray:
         if self.planar:
