@@ -438,6 +438,26 @@ def _converging_B(w, occ, xc, zr, conv, axis, width, d, fill, cell):
     return np.array(zs, float), np.array(Bc, float)
 
 
+def _half_widths(fcb: dict, dist: np.ndarray, cell: float) -> tuple[dict, dict]:
+    """Per truth definition, the FCB's mean half width at each height [m] and whether either
+    side reaches its wall (within a cell)."""
+    half, walls = {}, {}
+    for name, sides in fcb.items():
+        left, right = np.abs(sides["left"]), np.abs(sides["right"])
+        half[name] = (left + right) / 2
+        walls[name] = (left >= dist[:, 0] - cell) | (right >= dist[:, 1] - cell)
+    return half, walls
+
+
+def _stagnant_fraction(speed, occ, zr, fill: float, j0: int) -> float:
+    """The share of the occupied cells below the surface (0.9 of the fill) slower than 1 % of
+    the axis speed at their row (NaN if there are none)."""
+    below = occ & (zr[:, None] < 0.9 * fill)
+    axis_speed = np.where(occ[:, j0], speed[:, j0], np.inf)[:, None]
+    stagnant = below & (speed < 0.01 * axis_speed)
+    return float(stagnant.sum() / below.sum()) if below.any() else float("nan")
+
+
 def measure_regime(log: RunLog, heights_m=None) -> Regime:
     """The regime of one run (module docstring).
 
@@ -470,11 +490,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
 
     fcb = fcb_truth_at_levels(log, z, frames)
     dist = wall_distances(g.get("segments_m", []), axis, width, z)
-    half, walls = {}, {}
-    for name, sides in fcb.items():
-        left, right = np.abs(sides["left"]), np.abs(sides["right"])
-        half[name] = (left + right) / 2
-        walls[name] = (left >= dist[:, 0] - cell) | (right >= dist[:, 1] - cell)
+    half, walls = _half_widths(fcb, dist, cell)
 
     rows = np.clip((z / cell).astype(int), 0, nz - 1)
     a_m, w_a, B = _speed_ratios(w, occ, xc, rows, z, axis, width, d, cell)
@@ -483,11 +499,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     rows_fcb = fcb_truth_at_levels(log, zr, frames)  # every row: the figure and B's zone
     zc, Bc = _converging_B(w, occ, xc, zr, rows_fcb["relative_speed"], axis, width, d, fill, cell)
 
-    # stagnant share of the occupied cells below the surface
-    below = occ & (zr[:, None] < 0.9 * fill)
-    speed = np.hypot(np.nan_to_num(mf["vx"]), w)
-    axis_speed = np.where(occ[:, j0], speed[:, j0], np.inf)[:, None]
-    stagnant = below & (speed < 0.01 * axis_speed)
+    stagnant = _stagnant_fraction(np.hypot(np.nan_to_num(mf["vx"]), w), occ, zr, fill, j0)
 
     prof = {k: (np.abs(v["left"]) + np.abs(v["right"])) / 2 for k, v in rows_fcb.items()}
     phi0 = (summ.packing_fraction_initial if summ else None) or 0.85
@@ -505,7 +517,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
         wall_over_axis=w_a,
         B_eff_m=B,
         B_eff_converging_m=float(np.median(Bc)) if len(Bc) else float("nan"),
-        stagnant_fraction=float(stagnant.sum() / below.sum()) if below.any() else float("nan"),
+        stagnant_fraction=stagnant,
         rate_m2_per_s=(summ.discharge_rate_m2_per_s if summ else float("nan")) / phi0,
         rate_cov=_rate_cov(log),
         repose_deg=summ.angle_of_repose_deg if summ else float("nan"),  # NaN: no heap
