@@ -378,17 +378,18 @@ def _submit_per_run(client, sims: list, run_dirs: dict, seeds: list, measurement
     return tables, scores, regimes
 
 
-def _submit_pooled(client, dirs: list, seeds: list, measurement, tables: list, points=None):
+def _submit_pooled(client, dirs: list, tables: list):
     """The CoV peak of the pooled ``tables`` (futures of each run's experiment), computed once
-    on a worker, and its scoring against each run of ``dirs`` (futures, one a run)."""
+    on a worker, and its scoring against each run of ``dirs`` on that run's experiment
+    (futures, one a run)."""
     from analysis.validation.scorecard import pooled_cov_peak
     from silo_io.residence_table import ResidenceTable
 
     pooled = client.submit(ResidenceTable.concat, tables, pure=False)  # futures, on a worker
     cov = client.submit(pooled_cov_peak, pooled, pure=False)
     return [
-        client.submit(score_pooled, d, measurement, s, points, cov, pure=False)
-        for d, s in zip(dirs, seeds, strict=True)
+        client.submit(score_pooled, d, t, cov, pure=False)
+        for d, t in zip(dirs, tables, strict=True)
     ]
 
 
@@ -405,7 +406,7 @@ def _submit_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_tab
     scores = [
         client.submit(score, d, measurement, s, pts, None, pure=False) for d, s in zip(dirs, later)
     ]
-    covs = _submit_pooled(client, dirs, later, measurement, tables, pts)
+    covs = _submit_pooled(client, dirs, tables)
     dense = {
         int(f): [
             client.submit(score, d, measurement, s, dense_points(pilot_table, f), None, pure=False)
@@ -479,7 +480,7 @@ def _validate(
         )
         outcomes = progress_loop(futs, run_dirs, quiet)
         t_sim = time.perf_counter() - t0
-        covs = _submit_pooled(client, list(run_dirs.values()), seeds, measurement, per_run[0])
+        covs = _submit_pooled(client, list(run_dirs.values()), per_run[0])
         adaptive = (
             _submit_adaptive(client, run_dirs, seeds, measurement, per_run[0][0].result())
             if adaptive and repeats >= 2

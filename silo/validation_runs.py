@@ -269,16 +269,14 @@ def regime_of(run_dir: str):
     return measure_regime(read_run(Path(run_dir) / "run.mcap", particles=False, fields=True))
 
 
-def score_pooled(run_dir: str, measurement: MeasurementModel, seed: int, points, cov):
+def score_pooled(run_dir: str, table, cov):
     """The pooled CoV peak ``cov`` (:func:`~analysis.validation.scorecard.pooled_cov_peak`)
     scored against one run's truth (on a worker): that run's ``"CoV peak"`` FCB entry.
 
     Parameters
     ----------
-    run_dir : the run's directory
-    measurement : the measurement model
-    seed : the run's seed
-    points : the template (None: the scenario's)
+    run_dir : the run's directory (its log: the truth)
+    table : the run's synthetic experiment (:func:`build_table`), for its levels
     cov : the pooled CoV peak
 
     Returns
@@ -290,4 +288,4 @@ def score_pooled(run_dir: str, measurement: MeasurementModel, seed: int, points,
     from silo_io.run_log import read_run
 
     log = read_run(Path(run_dir) / "run.mcap", particles="first", fields=False)
-    return score_cov_peak(build_table(run_dir, measurement, seed, points, log), log, cov)
+    return score_cov_peak(table, log, cov)
