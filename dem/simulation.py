@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import platform
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 import pymunk
-import pymunk.batch as pb
 from scipy.spatial import cKDTree
 
 from silo_io import mcap_contract as C
@@ -34,7 +32,9 @@ from silo_io.scenario import PACKING_FRACTION_ESTIMATE, Scenario
 from silo_io.summary import KinematicB, RunSummary
 
 from . import truth
+from .bodies import Bodies, damp_spin
 from .cohesion import Cohesion
+from .fill import fill_and_settle
 from .progress import Progress
 from .space import (
     FrontBackFriction,
@@ -45,19 +45,6 @@ from .space import (
     particle_areas,
     wall_segments,
 )
-
-_FIELDS = (
-    pb.BodyFields.BODY_ID
-    | pb.BodyFields.POSITION
-    | pb.BodyFields.VELOCITY
-    | pb.BodyFields.ANGULAR_VELOCITY
-)
-_SPIN = pb.BodyFields.ANGULAR_VELOCITY
-#: Spacing of the loose lattice the fill starts from, in largest diameters: loose enough
-#: that the collapsing column rearranges into a random packing rather than a crystal.
-LATTICE_PITCH = 1.35
-#: Width of the concentric pour's spout, in largest diameters.
-POUR_SPOUT_DIAMETERS = 3
 
 
 @dataclass
@@ -78,57 +65,6 @@ class RunResult:
     exit_id: np.ndarray
     x0_m: np.ndarray
     z0_m: np.ndarray
-
-
-class _Bodies:
-    """The dynamic bodies and a cached map from pymunk's native body order to particle index."""
-
-    def __init__(self, space: pymunk.Space, bodies: list[pymunk.Body]):
-        self.space = space
-        self.bodies: list[pymunk.Body] = []
-        self._ids = np.empty(0, dtype=np.uint64)
-        self._buf = pb.Buffer()
-        self._spin_buf = pb.Buffer()
-        self._index: np.ndarray | None = None
-        self.alive = np.empty(0, bool)
-        self.extend(bodies)
-
-    def extend(self, bodies: list[pymunk.Body]) -> None:
-        """Track bodies just added to the space (particle indices continue in order)."""
-        self.bodies.extend(bodies)
-        self._ids = np.concatenate([self._ids, np.array([b.id for b in bodies], dtype=np.uint64)])
-        self._order = np.argsort(self._ids)
-        self._sorted = self._ids[self._order]
-        self.alive = np.concatenate([self.alive, np.ones(len(bodies), bool)])
-        self._index = None
-
-    def read(self) -> tuple[np.ndarray, np.ndarray]:
-        """(particle index per record, -1 for the static body; float records x, z, vx, vz, w)."""
-        self._buf.clear()
-        pb.get_space_bodies(self.space, _FIELDS, self._buf)
-        rec = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(-1, 5)
-        if self._index is None or len(self._index) != len(rec):
-            ids = np.frombuffer(self._buf.int_buf(), dtype=np.uintp).astype(np.uint64)
-            self._index = self.particles_of(ids)
-        return self._index, rec
-
-    def particles_of(self, ids: np.ndarray) -> np.ndarray:
-        """Particle index of each pymunk body id (uint64), -1 for a body that is not one."""
-        if len(self._sorted) == 0:
-            return np.full(len(ids), -1, dtype=np.int64)
-        pos = np.clip(np.searchsorted(self._sorted, ids), 0, len(self._sorted) - 1)
-        return np.where(self._sorted[pos] == ids, self._order[pos], -1)
-
-    def set_spin(self, omega: np.ndarray) -> None:
-        self._spin_buf.set_float_buf(np.ascontiguousarray(omega, dtype=np.float64))
-        pb.set_space_bodies(self.space, _SPIN, self._spin_buf)
-
-    def remove(self, particles: np.ndarray) -> None:
-        for i in particles.tolist():
-            b = self.bodies[i]
-            self.space.remove(b, *b.shapes, *b.constraints)
-            self.alive[i] = False
-        self._index = None  # removal reorders the native body array
 
 
 @dataclass
@@ -211,146 +147,17 @@ class Simulation:
 
     # ------------------------------------------------------------------ filling
 
-    def _draw_particles(self, rng: np.random.Generator) -> np.ndarray:
-        s = self.scenario
-        n = s.filling.count_for(s.geometry, s.material)
-        m = s.material
-        return m.diameter_m / 2 * (1 + m.polydispersity * (2 * rng.random(n) - 1))
-
-    def _lattice(
-        self, n: int, rng: np.random.Generator, x_lo: float, x_hi: float, z0: float
-    ) -> np.ndarray:
-        """Jittered lattice sites for ``n`` particles between ``x_lo`` and ``x_hi``, rows up from
-        ``z0``, skipping sites behind hopper walls."""
-        s = self.scenario
-        pitch = s.material.max_diameter_m * LATTICE_PITCH
-        ncol = max(1, int((x_hi - x_lo) / pitch - 0.5))
-        gap = (x_hi - x_lo - (ncol + 0.5) * pitch) / 2
-        sites = []
-        row = 0
-        hop = s.geometry.hopper_segments()
-        while len(sites) < n:
-            z = z0 + (row + 0.5) * pitch
-            shift = rng.uniform(0, pitch / 2)  # rows do not stack in columns
-            for c in range(ncol):
-                x = x_lo + gap + (c + 0.5) * pitch + shift
-                if all(_inside_hopper(seg, x, z, pitch / 2) for seg in hop):
-                    sites.append((x, z))
-            row += 1
-        sites = np.array(sites[:n])
-        jitter = (pitch - s.material.max_diameter_m) / 2
-        return sites + rng.uniform(-jitter, jitter, size=sites.shape)
-
     def _fill(self, rng: np.random.Generator, progress: Progress) -> tuple[np.ndarray, np.ndarray]:
-        """Fill and settle; return settled positions (N, 2) and radii (N,)."""
-        s = self.scenario
-        g, m, f = s.geometry, s.material, s.filling
-        radii = self._draw_particles(rng)
-        n = len(radii)
-        pitch = m.max_diameter_m * LATTICE_PITCH
-        space = new_space(s, n)
-        dt = s.numerics.time_step_s
-        pos, spawn_z, band = self._fill_layout(rng, n, space)
-        angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
-        if f.method == "distributed":
-            bodies = add_particles(space, m, pos, radii, angles)
-            joints = add_particle_constraints(space, m, bodies, radii)
-        else:
-            bodies, joints = [], []
-        handle = _Bodies(space, bodies)
-        fb = FrontBackFriction(
-            m, joints, np.array([b.mass for b in bodies]), radii[: len(bodies)], g.width_m
-        )
-        cohesion = Cohesion(m, space)
-        t = 0.0
-        added = len(bodies)
-        per_row = max(1, int(round(band / pitch))) if f.method == "concentric" else 0
-        next_spawn = 0.0
-        t_min = 0.5 * math.sqrt(2 * max(g.height_m, 0.1) / 9.81)  # at least a fall time
-        idx, rec = handle.read() if cohesion.on else (None, None)
-        while True:
-            if f.method == "concentric" and added < n and t >= next_spawn:
-                k = min(per_row, n - added)
-                self._pour_row(
-                    space, fb, handle, pos, radii, angles, slice(added, added + k), spawn_z
-                )
-                added += k
-                next_spawn += k / f.pour_rate_particles_per_s
-                if cohesion.on:
-                    idx, rec = handle.read()  # the pour changed the native body order
-            cohesion.apply(handle.particles_of, idx, handle.alive)
-            t0 = time.perf_counter()
-            space.step(dt)
-            self.timing["step_s"] += time.perf_counter() - t0
-            self.timing["steps"] += 1
-            t += dt
-            idx, rec = handle.read()
-            self._damp_spin(handle, rec)
-            if self.timing["steps"] % 100 == 0:
-                live = idx >= 0
-                fb.update(idx[live], rec[live, 0], rec[live, 1])
-                rms = math.sqrt(float(np.mean(rec[live, 2] ** 2 + rec[live, 3] ** 2)))
-                progress.fill(t, added, n, rms)
-                if added == n and t > t_min and rms < f.settle_speed_m_per_s:
-                    break
-                if t > f.settle_time_limit_s + (
-                    n / f.pour_rate_particles_per_s if f.method == "concentric" else 0.0
-                ):
-                    break
-        idx, rec = handle.read()
-        settled = np.empty((n, 2))
-        live = idx >= 0
-        settled[idx[live]] = rec[live, :2]
-        self.settle_time_s = t
-        self.settle_rms_m_per_s = rms
-        if rms >= f.settle_speed_m_per_s:
-            # the run goes on (summary "settled": false), but never silently
-            print(
-                f"{s.name}: warning: settling stopped at its time limit ([filling]."
-                f"settle_time_limit_s = {f.settle_time_limit_s:g} s) with the bed still moving "
-                f"(rms speed {rms:.3g} m/s > settle_speed_m_per_s = "
-                f"{f.settle_speed_m_per_s:g}); raise the limit or the speed",
-                file=sys.stderr,
-            )
-        return settled, radii
+        """Fill and settle (:func:`dem.fill.fill_and_settle`); return settled positions (N, 2)
+        and radii (N,)."""
+        bed = fill_and_settle(self.scenario, rng, progress, self.timing, self._damp_spin)
+        self.settle_time_s = bed.settle_time_s
+        self.settle_rms_m_per_s = bed.settle_rms_m_per_s
+        return bed.positions_m, bed.radii_m
 
-    def _fill_layout(self, rng, n: int, space) -> tuple[np.ndarray, float, float]:
-        """The particles' starting lattice and the walls for the fill: (positions (n, 2),
-        the pour's spawn height [m], the spout's width [m]; both 0 for a distributed fill)."""
-        g, m, f = self.scenario.geometry, self.scenario.material, self.scenario.filling
-        pitch = m.max_diameter_m * LATTICE_PITCH
-        if f.method == "distributed":
-            # Uniform rain over the whole width: a loose column collapses onto the floor.
-            pos = self._lattice(n, rng, 0.0, g.width_m, 0.0)
-            top = max(g.height_m, float(pos[:, 1].max()) + pitch)
-            add_walls(space, g, m, top, with_gate=True)
-            return pos, 0.0, 0.0
-        # Concentric pour: a stream from a narrow spout over the silo's centre line.
-        band = min(g.width_m, POUR_SPOUT_DIAMETERS * m.max_diameter_m)  # a narrow spout
-        x_c = min(max(g.width_m / 2, band / 2), g.width_m - band / 2)
-        spawn_z = g.height_m + 2 * pitch
-        pos = self._lattice(n, rng, x_c - band / 2, x_c + band / 2, spawn_z)
-        add_walls(space, g, m, spawn_z + 4 * pitch, with_gate=True)
-        return pos, spawn_z, band
-
-    def _pour_row(self, space, fb, handle, pos, radii, angles, sl: slice, spawn_z: float) -> None:
-        """One row of the concentric pour: the particles ``sl`` of the lattice put in at the
-        spout's height, falling at 1 m/s."""
-        m = self.scenario.material
-        rows = pos[sl].copy()
-        rows[:, 1] = spawn_z + (rows[:, 1] - rows[:, 1].min())
-        new = add_particles(space, m, rows, radii[sl], None if angles is None else angles[sl])
-        new_joints = add_particle_constraints(space, m, new, radii[sl])
-        fb.extend(new_joints, np.array([b.mass for b in new]), radii[sl])
-        for b in new:
-            b.velocity = (0.0, -1.0)
-        handle.extend(new)
-
-    def _damp_spin(self, handle: _Bodies, rec: np.ndarray) -> None:
-        """Angular damping, ``omega <- omega exp(-c dt)`` on every body, vectorised."""
-        c = self.scenario.material.angular_damping_per_s
-        if c > 0:
-            handle.set_spin(rec[:, 4] * math.exp(-c * self.scenario.numerics.time_step_s))
+    def _damp_spin(self, handle: Bodies, rec: np.ndarray) -> None:
+        """Angular damping on every body (:func:`dem.bodies.damp_spin`)."""
+        damp_spin(self.scenario, handle, rec)
 
     # ------------------------------------------------------------------ tracers
 
@@ -536,7 +343,7 @@ class Simulation:
         bodies = add_particles(space, m, settled, radii)
         joints = add_particle_constraints(space, m, bodies, radii)
         fb = FrontBackFriction(m, joints, np.array([b.mass for b in bodies]), radii, g.width_m)
-        handle = _Bodies(space, bodies)
+        handle = Bodies(space, bodies)
 
         tracers = self._seed_tracers(settled, radii)
         log.write_json(C.TOPIC_TRACERS, 0.0, {"tracers": tracers})
@@ -685,17 +492,6 @@ class Simulation:
         log.write_json(C.TOPIC_SUMMARY, t, summary.to_dict())
         log.metadata(C.METADATA_SUMMARY, {"summary_json": summary.to_json(indent=None)})
         return summary
-
-
-def _inside_hopper(seg, x: float, z: float, margin: float) -> bool:
-    """True when (x, z) lies on the solid's side of a hopper wall, by at least ``margin``."""
-    (x0, z0), (x1, z1) = seg
-    if z >= z1:
-        return True
-    # the wall's x at height z; the solid is on the side of the outlet's far edge
-    xw = x0 + (x1 - x0) * (z - z0) / (z1 - z0)
-    cos = abs(z1 - z0) / math.hypot(x1 - x0, z1 - z0)
-    return x > xw + margin / cos if x1 < x0 else x < xw - margin / cos
 
 
 def _dead_zone_estimate(s: Scenario, fill_height: float) -> int:
