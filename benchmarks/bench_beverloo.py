@@ -63,7 +63,7 @@ def main(argv=None) -> int:
 
     from silo.calibration import apply_overrides, run_point
     from silo.validation import client_for, progress_loop, run_key
-    from silo_io.scenario import builtin_text, parse_scenario
+    from silo_io.scenario_toml import builtin_text, parse_scenario
 
     path = Path(args.scenario)
     base = path.read_text() if path.is_file() else builtin_text(args.scenario)

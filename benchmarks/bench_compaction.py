@@ -26,7 +26,7 @@ from pathlib import Path
 def settle(iterations: int, diameter_m: float, time_step_s: float = 0.001) -> dict:
     from dem.simulation import Simulation
     from silo.calibration import apply_overrides
-    from silo_io.scenario import builtin_text, parse_scenario
+    from silo_io.scenario_toml import builtin_text, parse_scenario
 
     s = parse_scenario(
         apply_overrides(

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from dem.simulation import Simulation
-from silo_io.scenario import DEFAULT_SCENARIO, builtin_text, default_scenario, parse_scenario
+from silo_io.scenario_toml import DEFAULT_SCENARIO, builtin_text, default_scenario, parse_scenario
 
 
 def sized_scenario(n: int, discharge_s: float):

@@ -39,7 +39,7 @@ def main(argv=None) -> int:
     ap.add_argument("scenarios", nargs="+")
     ap.add_argument("--out", default=None, help="markdown table to write")
     args = ap.parse_args(argv)
-    from silo_io.scenario import load_scenario
+    from silo_io.scenario_toml import load_scenario
 
     rows = []
     for name in args.scenarios:

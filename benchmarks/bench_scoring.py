@@ -21,7 +21,7 @@ from pathlib import Path
 
 def _run_dir(name: str, cache: Path) -> Path:
     from silo.validation import run_key, simulate
-    from silo_io.scenario import builtin_text, parse_scenario
+    from silo_io.scenario_toml import builtin_text, parse_scenario
 
     text = builtin_text(name)
     d = cache / run_key(parse_scenario(text), 1)

@@ -69,7 +69,7 @@ def apply_overrides(text: str, overrides) -> str:
     """
     import tomli_w
 
-    from silo_io.scenario import parse_scenario
+    from silo_io.scenario_toml import parse_scenario
 
     doc = tomllib.loads(text)
     for key, value in overrides:
@@ -231,7 +231,7 @@ def _run_batch(
     """Run every seed (and companion) of ``points`` on the cluster; fill their runs and
     losses. With ``cached_only`` nothing is simulated: runs not in the cache are left out
     and their keys returned."""
-    from silo_io.scenario import parse_scenario
+    from silo_io.scenario_toml import parse_scenario
 
     from .validation import progress_loop, run_key
 
@@ -316,7 +316,7 @@ def _calibrate(
 ) -> Path:
     import optuna
 
-    from silo_io.scenario import ScenarioError, builtin_text
+    from silo_io.scenario_toml import ScenarioError, builtin_text
 
     from .calibration_spec import load_calibration
     from .validation import client_for

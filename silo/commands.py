@@ -28,7 +28,7 @@ def cmd_validate(args) -> int:
     """
     from analysis.validation.synthetic import MeasurementModel
     from silo.validation import validate
-    from silo_io.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
+    from silo_io.scenario_toml import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
 
     if args.docs and not args.all and not Path(args.docs).exists():
         # said before the validation, not after its minutes
@@ -115,7 +115,7 @@ def cmd_calibrate(args) -> int:
     """
     from silo.calibration import CalibrationError, calibrate
     from silo.calibration_spec import load_calibration
-    from silo_io.scenario import ScenarioError
+    from silo_io.scenario_toml import ScenarioError
 
     try:
         cal = load_calibration(args.calibration)
@@ -265,7 +265,8 @@ def cmd_scenarios(keys: bool = False) -> int:
     int
         the exit status
     """
-    from silo_io.scenario import builtin_names, load_builtin, scenario_key_reference
+    from silo_io.scenario import scenario_key_reference
+    from silo_io.scenario_toml import builtin_names, load_builtin
 
     if keys:
         print(scenario_key_reference())
@@ -292,7 +293,7 @@ def cmd_run(args) -> int:
         the exit status
     """
     from silo.outdir import InterruptedRun, OutputError, staged
-    from silo_io.scenario import DEFAULT_SCENARIO, ScenarioError, builtin_text, load_scenario
+    from silo_io.scenario_toml import DEFAULT_SCENARIO, ScenarioError, builtin_text, load_scenario
 
     name = args.scenario or DEFAULT_SCENARIO
     try:
@@ -353,7 +354,7 @@ def check_cost(scenario, force: bool, repeats: int = 1, quiet: bool = False) -> 
         the one-line reason (:func:`dem.cost.refusal`)
     """
     from dem.cost import estimate, refusal
-    from silo_io.scenario import default_scenario
+    from silo_io.scenario_toml import default_scenario
 
     cost = estimate(scenario)
     if not quiet:

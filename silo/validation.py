@@ -455,7 +455,7 @@ def _validate(
 ) -> Path:
     measurement = MeasurementModel() if measurement is None else measurement
     from analysis.report.validation import write_report
-    from silo_io.scenario import builtin_text, load_scenario
+    from silo_io.scenario_toml import builtin_text, load_scenario
 
     scenario = load_scenario(scenario_name)
     path = Path(scenario_name)

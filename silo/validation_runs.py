@@ -128,7 +128,7 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
 def _simulate_unlocked(scenario_text: str, seed: int, d: Path) -> str:
     from dem.simulation import Simulation
     from silo_io.residence_table import write_table
-    from silo_io.scenario import parse_scenario
+    from silo_io.scenario_toml import parse_scenario
 
     _keep_unfinished(d)
     d.mkdir(parents=True, exist_ok=True)

@@ -45,7 +45,7 @@ class Case:
 
 
 def _tiny() -> dict:
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     return tomllib.loads(builtin_text("tiny"))
 

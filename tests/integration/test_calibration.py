@@ -10,7 +10,7 @@ import pytest
 
 from silo.calibration import apply_overrides, loss
 from silo.calibration_spec import parse_calibration
-from silo_io.scenario import ScenarioError, parse_scenario
+from silo_io.scenario_toml import ScenarioError, parse_scenario
 
 DATA = Path(__file__).parent.parent / "data"
 TINY = (DATA / "calibration-tiny.toml").read_text()
@@ -56,7 +56,7 @@ def test_bad_calibration_files_get_one_line_errors(old, new, expected):
 
 
 def test_overrides_are_validated_as_scenarios():
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     text = apply_overrides(builtin_text("tiny"), [("material.friction", 0.7)])
     assert parse_scenario(text).material.friction == 0.7
@@ -136,7 +136,7 @@ def test_run_key_hashes_the_physics_not_the_wording():
     """A shipped scenario and the calibration point it came from share their runs: the key
     ignores the file read, the description and the material's note, not a parameter."""
     from silo.validation import run_key
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     base = builtin_text("tiny")
     a = parse_scenario(base, where="a.toml")
@@ -184,7 +184,7 @@ def test_every_shipped_calibration_loads_and_its_points_are_valid_scenarios(path
     scenario (the pre-flight check `silo calibrate` runs before any cluster starts)."""
     from silo.calibration import _preflight
     from silo.calibration_spec import load_calibration
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     cal = load_calibration(path)
     _preflight(cal, builtin_text(cal.base_scenario))

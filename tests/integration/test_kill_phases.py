@@ -61,7 +61,7 @@ def _interrupt_at(monkeypatch, target: str, attr: str, after_calls: int = 1):
 @pytest.mark.parametrize(
     "phase, target, attr, calls",
     [
-        ("start-up", "silo_io.scenario", "load_scenario", 1),
+        ("start-up", "silo_io.scenario_toml", "load_scenario", 1),
         ("fill", "dem.simulation.Simulation", "_damp_spin", 300),
         ("figure", "analysis.report.run_figures", "plot_run", 1),
     ],
@@ -190,7 +190,7 @@ def test_settling_that_hits_its_limit_says_so(tmp_path, capsys):
     assert main(["run", "tiny", "--out", str(tmp_path / "o"), "--quiet"]) == 0
     capsys.readouterr()
     from silo.calibration import apply_overrides
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     f = tmp_path / "s.toml"
     f.write_text(

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from dem.simulation import Simulation
-from silo_io.scenario import default_scenario
+from silo_io.scenario_toml import default_scenario
 
 
 @pytest.mark.slow

@@ -18,7 +18,7 @@ from analysis.models.kinematic_fcb import fcb_trajectory_type
 from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model, model_inputs
 from dem.simulation import Simulation
 from silo_io.residence_table import read_table
-from silo_io.scenario import load_scenario, parse_scenario
+from silo_io.scenario_toml import load_scenario, parse_scenario
 
 
 @pytest.fixture(scope="session")

@@ -83,7 +83,7 @@ def test_two_writers_of_one_cache_entry_run_it_once(tmp_path):
     from concurrent.futures import ThreadPoolExecutor
 
     from silo.validation import simulate
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     text = builtin_text("tiny").replace("fill_height_m = 0.20", "fill_height_m = 0.08")
     d = str(tmp_path / "runs" / "k")
@@ -114,7 +114,7 @@ def test_an_unfinished_cache_entry_is_kept_aside_not_overwritten(tmp_path):
     attempt to ``<key>.interrupted-<time>`` with its bytes as they were, then simulates the
     entry afresh (robustness rule: a rerun never destroys an earlier result)."""
     from silo.validation import simulate
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     text = builtin_text("tiny").replace("fill_height_m = 0.20", "fill_height_m = 0.08")
     d = tmp_path / "runs" / "k"
@@ -133,7 +133,7 @@ def test_waiting_for_another_writer_of_a_cache_entry_has_a_limit(tmp_path, monke
     """A cache entry held by a live process is waited for at most SILO_CACHE_WAIT_S, then the
     run fails naming the holder (no endless wait on a wedged writer)."""
     from silo.validation import simulate
-    from silo_io.scenario import builtin_text
+    from silo_io.scenario_toml import builtin_text
 
     monkeypatch.setenv("SILO_CACHE_WAIT_S", "0.3")
     d = tmp_path / "runs" / "k"

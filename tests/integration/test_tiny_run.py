@@ -13,7 +13,7 @@ import pytest
 from dem.simulation import Simulation
 from silo_io.residence_table import read_table
 from silo_io.run_log import read_run
-from silo_io.scenario import load_scenario
+from silo_io.scenario_toml import load_scenario
 
 SUMMARY_KEYS = (
     "particles_filled",

@@ -6,7 +6,7 @@ import pytest
 
 from dem.cost import MAX_PARTICLE_STEPS_FACTOR, estimate, refusal
 from silo.calibration import apply_overrides
-from silo_io.scenario import (
+from silo_io.scenario_toml import (
     ScenarioError,
     builtin_text,
     default_scenario,
@@ -30,7 +30,7 @@ def test_estimate_counts_particles_steps_and_frames():
 
 def test_the_shipped_scenarios_are_all_accepted():
     ref = estimate(default_scenario())
-    from silo_io.scenario import builtin_names
+    from silo_io.scenario_toml import builtin_names
 
     for n in builtin_names():
         s = load_scenario(n)

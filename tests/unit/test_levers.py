@@ -8,7 +8,7 @@ import pymunk
 import pytest
 
 from dem.space import add_front_back_friction, add_particles, new_space, particle_areas
-from silo_io.scenario import builtin_text, parse_scenario
+from silo_io.scenario_toml import builtin_text, parse_scenario
 
 
 def _material(**kw):
@@ -90,7 +90,7 @@ def test_polygon_area_matches_pymunk_and_the_count_uses_it(sides):
 
 
 def test_front_back_friction_is_validated():
-    from silo_io.scenario import ScenarioError
+    from silo_io.scenario_toml import ScenarioError
 
     with pytest.raises(
         ScenarioError, match=r"\[material\]\.front_back_friction: expected a number in"
@@ -149,7 +149,7 @@ def test_janssen_length_zero_keeps_the_weight_limit_and_a_crater_deepens_its_wal
 
 
 def test_janssen_length_is_validated_and_reaches_the_run():
-    from silo_io.scenario import ScenarioError
+    from silo_io.scenario_toml import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"front_back_janssen_length_m: expected"):
         _material(front_back_janssen_length_m=-0.1)
@@ -213,7 +213,7 @@ def test_walls_are_not_cohesive():
 
 
 def test_cohesion_bond_number_is_validated():
-    from silo_io.scenario import ScenarioError
+    from silo_io.scenario_toml import ScenarioError
 
     with pytest.raises(
         ScenarioError, match=r"cohesion_bond_number: expected a number in \[0.0, 50.0\]"

@@ -4,7 +4,7 @@ import re
 
 import pytest
 
-from silo_io.scenario import (
+from silo_io.scenario_toml import (
     ScenarioError,
     builtin_names,
     builtin_text,
@@ -237,7 +237,8 @@ def test_resolved_scenario_round_trips_through_json_and_a_log(tiny_run):
     import json
 
     from silo_io.run_log import read_run
-    from silo_io.scenario import Scenario, load_builtin
+    from silo_io.scenario import Scenario
+    from silo_io.scenario_toml import load_builtin
 
     for name in builtin_names():
         s = load_builtin(name)

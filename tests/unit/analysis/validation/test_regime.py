@@ -44,7 +44,7 @@ def _tiny_with_time_limit(limit_s: float) -> dict:
     """The stored (resolved) scenario of a tiny run with a given time limit [s]."""
     import dataclasses
 
-    from silo_io.scenario import load_builtin
+    from silo_io.scenario_toml import load_builtin
 
     s = load_builtin("tiny")
     s = dataclasses.replace(s, discharge=dataclasses.replace(s.discharge, time_limit_s=limit_s))
