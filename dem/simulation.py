@@ -26,7 +26,8 @@ import pymunk
 from scipy.spatial import cKDTree
 
 from silo_io import mcap_contract as C
-from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
+from silo_io.experiment import experiment_from_run_summary
+from silo_io.residence_table import ResidenceTable, geometry_dict
 from silo_io.run_log import RunLogWriter
 from silo_io.scenario import PACKING_FRACTION_ESTIMATE, Scenario
 from silo_io.summary import KinematicB, RunSummary

@@ -694,7 +694,8 @@ def analysis_cases() -> list[Case]:
     def table(times, offsets=None):
         import numpy as np
 
-        from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
+        from silo_io.experiment import Experiment
+        from silo_io.residence_table import ResidenceTable, geometry_dict
 
         offsets = np.linspace(-0.15, 0.15, len(times)) if offsets is None else offsets
         rows = [

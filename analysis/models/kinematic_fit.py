@@ -36,7 +36,8 @@ from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import check_usable, distances
 from analysis.models.engineering_model import Discharge, predict
 from analysis.models.kinematic import semi_infinite_velocity
-from silo_io.residence_table import Experiment, ResidenceTable
+from silo_io.experiment import Experiment
+from silo_io.residence_table import ResidenceTable
 
 
 class FitError(RuntimeError):

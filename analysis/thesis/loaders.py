@@ -17,7 +17,8 @@ from importlib import resources
 
 import numpy as np
 
-from silo_io.residence_table import Experiment, ResidenceTable, TableError, geometry_dict
+from silo_io.experiment import Experiment
+from silo_io.residence_table import ResidenceTable, TableError, geometry_dict
 
 #: The model silo (Sec. 3.2.1.2): half cylinder of 650 mm diameter, semicircular 65 mm outlet.
 MODEL_SILO_RADIUS_M = 0.325

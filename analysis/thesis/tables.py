@@ -17,7 +17,8 @@ from functools import cache
 import numpy as np
 
 from analysis.thesis.loaders import data_path, parse_number, read_data_file
-from silo_io.residence_table import Experiment, ResidenceTable, TableError, geometry_dict
+from silo_io.experiment import Experiment
+from silo_io.residence_table import ResidenceTable, TableError, geometry_dict
 
 #: column-name unit suffixes understood in the data files, and their factor to SI
 UNIT_FACTORS = {

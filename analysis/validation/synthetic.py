@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import spatial
 
-from silo_io.residence_table import ResidenceTable, experiment_from_run_summary, geometry_dict
+from silo_io.experiment import experiment_from_run_summary
+from silo_io.residence_table import ResidenceTable, geometry_dict
 from silo_io.run_log import RunLog
 
 #: Recorded residence times are at least this [s] (timing noise clipped here, not at 0).

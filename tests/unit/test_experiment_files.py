@@ -4,8 +4,9 @@ one-line errors naming file, row and column."""
 import numpy as np
 import pytest
 
+from silo_io.experiment import Experiment
 from silo_io.experiment_files import SURFACE_FILE, read_experiment, write_experiment
-from silo_io.residence_table import Experiment, ResidenceTable, TableError, geometry_dict
+from silo_io.residence_table import ResidenceTable, TableError, geometry_dict
 
 ROWS = [
     {

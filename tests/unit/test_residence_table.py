@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from silo_io.experiment import Experiment
 from silo_io.residence_table import (
-    Experiment,
     ResidenceTable,
     TableError,
     geometry_dict,

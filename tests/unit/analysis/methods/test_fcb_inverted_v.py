@@ -34,7 +34,8 @@ def test_a_level_with_no_markers_on_one_side_has_no_answer_there():
     import numpy as np
 
     from analysis.methods.fcb_inverted_v import inverted_v
-    from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
+    from silo_io.experiment import Experiment
+    from silo_io.residence_table import ResidenceTable, geometry_dict
 
     rows, k = [], 0
     for lv, z in ((1, 0.1), (2, 0.2)):

@@ -7,7 +7,8 @@ import pytest
 
 from analysis.methods.fcb_jump import jump_rule
 from analysis.methods.intervals import FcbInterval, coverage, fcb_interval
-from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
+from silo_io.experiment import Experiment
+from silo_io.residence_table import ResidenceTable, geometry_dict
 
 
 def _step_table(edge_m: float, rings=(0.0, 0.02, 0.04, 0.06, 0.08, 0.1)):

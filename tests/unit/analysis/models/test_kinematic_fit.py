@@ -19,7 +19,8 @@ from analysis.models.kinematic_fcb import (
     fcb_trajectory_type,
 )
 from analysis.models.kinematic_fit import centre_line_B, fit_engineering_model
-from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
+from silo_io.experiment import Experiment
+from silo_io.residence_table import ResidenceTable, geometry_dict
 
 from .manufactured import residence_table
 

@@ -15,7 +15,8 @@ from analysis.core.geometry import PlanarGeometry
 from analysis.models.engineering_model import Discharge, predict
 from analysis.models.kinematic_fcb import fcb_centre_line_fraction
 from analysis.models.posterior import fcb_band, sample_kinematic_posterior
-from silo_io.residence_table import Experiment, geometry_dict
+from silo_io.experiment import Experiment
+from silo_io.residence_table import geometry_dict
 
 from .manufactured import residence_table
 

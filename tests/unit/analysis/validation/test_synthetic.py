@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from analysis.validation.synthetic import MeasurementModel
-from silo_io.residence_table import Experiment, ResidenceTable, geometry_dict
+from silo_io.experiment import Experiment
+from silo_io.residence_table import ResidenceTable, geometry_dict
 
 
 def _table(n=4000):
