@@ -122,42 +122,19 @@ def planar_fcb_at_time(
         when no start balances the volumes
     """
     fractions = np.linspace(0.1, 0.9, 7) if fractions is None else fractions
-    lo, hi = geometry.wall_offsets_m
     h_c = float(Crater(geometry, repose_deg, fill_height_m).depth(q_cone))
-    z = np.asarray(z_nodes_m, float)
-
-    solved: dict[float, tuple] = {}
-    last: dict[str, tuple[float, np.ndarray]] = {}
-
-    def start(side: str, f: float):
-        """The nearest trial's solution, its radii scaled to the new start: a continuation
-        (the fit takes a few iterations instead of some fifty from the semi-infinite guess,
-        and stays on the branch of solutions the first trial's multi-start chose)."""
-        if side not in last:
-            return None
-        f0, x = last[side]
-        return np.concatenate([[x[0]], x[1:] * (f / f0)])
-
-    def solve(f):
-        if f in solved:  # brentq's root is one of its evaluations
-            return solved[f]
-        paths = {}
-        for side, wall in (("left", lo), ("right", hi)):
-            x0 = start(side, f)
-            # the first trial searches (multi-start); the others continue from its solution
-            paths[side] = fit_path(
-                geometry, field, f * wall, z, discharge=discharge, x0=x0, multi_start=x0 is None
-            )
-            last[side] = (f, paths[side].result.x)
-        left, right = paths["left"], paths["right"]
-        q_flow = planar_flow_volume(geometry, left, right, fill_height_m, h_c, repose_deg) - q_cone
-        solved[f] = (left, right, 1 - (q_cone + dilation * q_flow) / q_exit)
-        return solved[f]
-
+    balance = _VolumeBalance(
+        geometry,
+        field,
+        np.asarray(z_nodes_m, float),
+        discharge,
+        (q_exit, q_cone, dilation),
+        (fill_height_m, h_c, repose_deg),
+    )
     trials = []
     for f in fractions:
         try:
-            trials.append((float(f), solve(f)))
+            trials.append((float(f), balance.solve(f)))
         except InverseError:
             continue
     if not trials:
@@ -167,8 +144,57 @@ def planar_fcb_at_time(
     dqs = [tr[1][2] for tr in trials]
     for a, b, da, db in zip(fs[:-1], fs[1:], dqs[:-1], dqs[1:]):
         if da * db < 0:
-            f = brentq(lambda x: solve(x)[2], a, b, xtol=5e-3)
-            left, right, dq = solve(f)
+            f = brentq(lambda x: balance.solve(x)[2], a, b, xtol=5e-3)
+            left, right, dq = balance.solve(f)
             return PlanarFCB(f, left, right, dq, list(zip(fs, dqs)))
     f, (left, right, dq) = best
     return PlanarFCB(f, left, right, dq, list(zip(fs, dqs)))
+
+
+class _VolumeBalance:
+    """The volume balance of :func:`planar_fcb_at_time` as a function of the trial start
+    ``f`` (a share of the axis-to-wall distance on each side): both branches' paths and the
+    balance's residual ``1 - (q_cone + psi q_flow) / q_exit``, each ``f`` solved once
+    (brentq's root is one of its evaluations). A continuation: each side's fit starts from
+    the nearest trial's solution, its radii scaled to the new start (a few iterations instead
+    of some fifty from the semi-infinite guess, and on the branch of solutions the first
+    trial's multi-start chose)."""
+
+    def __init__(self, geometry, field, z, discharge, volumes, surface):
+        self.geometry, self.field, self.z, self.discharge = geometry, field, z, discharge
+        self.q_exit, self.q_cone, self.dilation = volumes
+        self.fill_height_m, self.h_c, self.repose_deg = surface
+        self.solved: dict[float, tuple] = {}
+        self.last: dict[str, tuple[float, np.ndarray]] = {}
+
+    def start(self, side: str, f: float):
+        if side not in self.last:
+            return None
+        f0, x = self.last[side]
+        return np.concatenate([[x[0]], x[1:] * (f / f0)])
+
+    def solve(self, f: float) -> tuple:
+        if f in self.solved:
+            return self.solved[f]
+        paths = {}
+        for side, wall in zip(("left", "right"), self.geometry.wall_offsets_m):
+            x0 = self.start(side, f)
+            # the first trial searches (multi-start); the others continue from its solution
+            paths[side] = fit_path(
+                self.geometry,
+                self.field,
+                f * wall,
+                self.z,
+                discharge=self.discharge,
+                x0=x0,
+                multi_start=x0 is None,
+            )
+            self.last[side] = (f, paths[side].result.x)
+        left, right = paths["left"], paths["right"]
+        q_flow = planar_flow_volume(
+            self.geometry, left, right, self.fill_height_m, self.h_c, self.repose_deg
+        )
+        q_flow -= self.q_cone
+        dq = 1 - (self.q_cone + self.dilation * q_flow) / self.q_exit
+        self.solved[f] = (left, right, dq)
+        return self.solved[f]

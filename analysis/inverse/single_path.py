@@ -240,52 +240,69 @@ def fit_path(
     InverseError
         when no start converges
     """
-    z = np.asarray(z_nodes_m, float)
-    if to_outlet:
-        z = np.concatenate([z, [0.0]])
-    n_free = len(z) - 2 if to_outlet else len(z) - 1
+    p = _PathProblem(geometry, field, r0_m, z_nodes_m, T_s, discharge, to_outlet)
     if x0 is None:
-        x0 = np.concatenate([[0.020], r0_m * np.sqrt(z[1 : 1 + n_free] / z[0])])
+        x0 = np.concatenate([[0.020], r0_m * np.sqrt(p.z[1 : 1 + p.n_free] / p.z[0])])
     x0 = np.asarray(x0, float)
-    R = _radius_bound(geometry)
+    res = p.solve(x0)
+    # multi-start (issue 14 item 1): F has other minima (Table 8.1 from r0 = 50 mm: F = 0.41 s^2
+    # from the documented start, 0.14 from 0.3 x it), so unless the first solve fits the times
+    # exactly, the start scaled by each of START_FACTORS is tried too and the lowest F kept
+    scale_t = float(np.sum(p.resid(np.clip(x0, p.lo, p.hi)) ** 2)) or 1.0
+    for f in START_FACTORS if multi_start and 2 * res.cost > EXACT_FIT * scale_t else ():
+        other = p.solve(x0 * f)
+        if other.success and (not res.success or other.cost < res.cost):
+            res = other
+    if not res.success:
+        raise InverseError(f"path fit from r0 = {r0_m:.4f} m did not converge: {res.message}")
+    r = p.nodes(res.x)
+    c, m = path_times(geometry, field, res.x[0], r, p.z, T_s, discharge, to_outlet)
+    return PathFit(r, p.z, float(res.x[0]), float(2 * res.cost), m, c, res)
 
-    def nodes(x):
-        return np.concatenate([[r0_m], x[1:]] + ([[0.0]] if to_outlet else []))
 
-    def resid(x):
-        c, m = path_times(geometry, field, x[0], nodes(x), z, T_s, discharge, to_outlet)
+class _PathProblem:
+    """The least-squares problem of :func:`fit_path`: the unknowns ``x = [v_z0, r_1 ..]``
+    (the nodes' radii below the start, the outlet's fixed at 0 when ``to_outlet``), their
+    bounds, the residuals of Eq. (7.13) and one bounded solve."""
+
+    def __init__(self, geometry, field, r0_m, z_nodes_m, T_s, discharge, to_outlet):
+        z = np.asarray(z_nodes_m, float)
+        self.z = np.concatenate([z, [0.0]]) if to_outlet else z
+        self.n_free = len(self.z) - 2 if to_outlet else len(self.z) - 1
+        self.geometry, self.field, self.r0_m = geometry, field, r0_m
+        self.T_s, self.discharge, self.to_outlet = T_s, discharge, to_outlet
+        R = _radius_bound(geometry)
+        lo_r = -R if geometry.coordinates == "cartesian" else 1e-6  # a radius stays off the axis
+        self.lo = np.concatenate([[1e-6], np.full(self.n_free, lo_r)])
+        self.hi = np.concatenate([[10.0], np.full(self.n_free, R)])
+
+    def nodes(self, x):
+        return np.concatenate([[self.r0_m], x[1:]] + ([[0.0]] if self.to_outlet else []))
+
+    def resid(self, x):
+        c, m = path_times(
+            self.geometry,
+            self.field,
+            x[0],
+            self.nodes(x),
+            self.z,
+            self.T_s,
+            self.discharge,
+            self.to_outlet,
+        )
         return c - m
 
-    lo_r = -R if geometry.coordinates == "cartesian" else 1e-6  # a radius stays off the axis
-    lo = np.concatenate([[1e-6], np.full(n_free, lo_r)])
-    hi = np.concatenate([[10.0], np.full(n_free, R)])
-
-    def solve(x_start):
+    def solve(self, x_start):
         return least_squares(
-            resid,
-            np.clip(x_start, lo, hi),
-            bounds=(lo, hi),
+            self.resid,
+            np.clip(x_start, self.lo, self.hi),
+            bounds=(self.lo, self.hi),
             x_scale="jac",
             xtol=1e-9,
             ftol=1e-10,
             gtol=1e-10,
             max_nfev=3000,
         )
-
-    res = solve(x0)
-    # multi-start (issue 14 item 1): F has other minima (Table 8.1 from r0 = 50 mm: F = 0.41 s^2
-    # from the documented start, 0.14 from 0.3 x it), so unless the first solve fits the times
-    # exactly, the start scaled by each of START_FACTORS is tried too and the lowest F kept
-    scale_t = float(np.sum(resid(np.clip(x0, lo, hi)) ** 2)) or 1.0
-    for f in START_FACTORS if multi_start and 2 * res.cost > EXACT_FIT * scale_t else ():
-        other = solve(x0 * f)
-        if other.success and (not res.success or other.cost < res.cost):
-            res = other
-    if not res.success:
-        raise InverseError(f"path fit from r0 = {r0_m:.4f} m did not converge: {res.message}")
-    r = nodes(res.x)
-    c, m = path_times(geometry, field, res.x[0], r, z, T_s, discharge, to_outlet)
-    return PathFit(r, z, float(res.x[0]), float(2 * res.cost), m, c, res)
 
 
 # ---------------------------------------------------------------- the FCB at a time T'
@@ -386,38 +403,44 @@ def fcb_at_time(
     chosen = min(trials, key=lambda tr: abs(tr[2]))
     cons, cons_dq = None, math.nan
     if constrained:
-        best = chosen[1]
-        z = best.z_m
-        R = _radius_bound(geometry)
-        n_r = len(z) - 1 if to_outlet else len(z)  # r_0 .. r_{n-1} (+ r_n if free)
-        scale = np.concatenate([[best.v_z0], np.full(n_r, R)])
-
-        def unpack(y):
-            x = y * scale
-            return x[0], np.concatenate([x[1:]] + ([[0.0]] if to_outlet else []))
-
-        def F(y):
-            v, r = unpack(y)
-            c, m = path_times(geometry, field, v, r, z, 0.0, discharge, to_outlet)
-            return float(np.sum((c - m) ** 2))
-
-        y0 = np.concatenate([[best.v_z0], best.r_m[:n_r]]) / scale
-        bounds = [(1e-3, 100.0)] + [(1e-4, 1.0)] * n_r
-        res = minimize(
-            F,
-            y0,
-            method="SLSQP",
-            bounds=bounds,
-            constraints=[{"type": "eq", "fun": lambda y: dq(unpack(y)[1], z)}],
-            options={"ftol": 1e-10, "maxiter": 300},
-        )
-        if not res.success:
-            raise InverseError(f"constrained FCB solve failed: {res.message}")
-        v, r = unpack(res.x)
-        c, m = path_times(geometry, field, v, r, z, 0.0, discharge, to_outlet)
-        cons = PathFit(r, z, v, float(res.fun), m, c, res)
-        cons_dq = dq(r, z)
+        cons = _constrained_path(geometry, field, chosen[1], dq, discharge, to_outlet)
+        cons_dq = dq(cons.r_m, cons.z_m)
     return FCBAtTime(trials, chosen, cons, cons_dq)
+
+
+def _constrained_path(geometry, field, best: PathFit, dq, discharge, to_outlet: bool) -> PathFit:
+    """The path nearest the trial ``best`` whose FCB balances the volumes, ``dq(r, z) = 0``
+    (Eq. (7.17)): F of Eq. (7.13) minimised by SLSQP under that equality, in units of the
+    trial's speed and the radius bound."""
+    z = best.z_m
+    R = _radius_bound(geometry)
+    n_r = len(z) - 1 if to_outlet else len(z)  # r_0 .. r_{n-1} (+ r_n if free)
+    scale = np.concatenate([[best.v_z0], np.full(n_r, R)])
+
+    def unpack(y):
+        x = y * scale
+        return x[0], np.concatenate([x[1:]] + ([[0.0]] if to_outlet else []))
+
+    def F(y):
+        v, r = unpack(y)
+        c, m = path_times(geometry, field, v, r, z, 0.0, discharge, to_outlet)
+        return float(np.sum((c - m) ** 2))
+
+    y0 = np.concatenate([[best.v_z0], best.r_m[:n_r]]) / scale
+    bounds = [(1e-3, 100.0)] + [(1e-4, 1.0)] * n_r
+    res = minimize(
+        F,
+        y0,
+        method="SLSQP",
+        bounds=bounds,
+        constraints=[{"type": "eq", "fun": lambda y: dq(unpack(y)[1], z)}],
+        options={"ftol": 1e-10, "maxiter": 300},
+    )
+    if not res.success:
+        raise InverseError(f"constrained FCB solve failed: {res.message}")
+    v, r = unpack(res.x)
+    c, m = path_times(geometry, field, v, r, z, 0.0, discharge, to_outlet)
+    return PathFit(r, z, v, float(res.fun), m, c, res)
 
 
 # ---------------------------------------------------------------- velocity profile, influx
