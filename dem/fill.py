@@ -84,11 +84,10 @@ def fill_and_settle(
     dt = s.numerics.time_step_s
     pos, spawn_z, band = fill_layout(s, rng, n, space)
     angles = rng.uniform(0, 2 * np.pi, n) if m.shape == "polygon" else None
+    bodies, joints = [], []  # a pour adds its particles row by row
     if f.method == "distributed":
         bodies = add_particles(space, m, pos, radii, angles)
         joints = add_particle_constraints(space, m, bodies, radii)
-    else:
-        bodies, joints = [], []
     handle = Bodies(space, bodies)
     fb = FrontBackFriction(
         m, joints, np.array([b.mass for b in bodies]), radii[: len(bodies)], g.width_m
@@ -127,20 +126,30 @@ def fill_and_settle(
                 n / f.pour_rate_particles_per_s if f.method == "concentric" else 0.0
             ):
                 break
-    idx, rec = handle.read()
-    settled = np.empty((n, 2))
-    live = idx >= 0
-    settled[idx[live]] = rec[live, :2]
     if rms >= f.settle_speed_m_per_s:
-        # the run goes on (summary "settled": false), but never silently
-        print(
-            f"{s.name}: warning: settling stopped at its time limit ([filling]."
-            f"settle_time_limit_s = {f.settle_time_limit_s:g} s) with the bed still moving "
-            f"(rms speed {rms:.3g} m/s > settle_speed_m_per_s = "
-            f"{f.settle_speed_m_per_s:g}); raise the limit or the speed",
-            file=sys.stderr,
-        )
-    return SettledBed(settled, radii, t, rms)
+        _warn_unsettled(s, rms)
+    return SettledBed(_positions(handle, n), radii, t, rms)
+
+
+def _positions(handle: Bodies, n: int) -> np.ndarray:
+    """(n, 2) every particle's position [m], in particle order."""
+    idx, rec = handle.read()
+    out = np.empty((n, 2))
+    live = idx >= 0
+    out[idx[live]] = rec[live, :2]
+    return out
+
+
+def _warn_unsettled(s: Scenario, rms: float) -> None:
+    """The run goes on (summary "settled": false), but never silently."""
+    f = s.filling
+    print(
+        f"{s.name}: warning: settling stopped at its time limit ([filling]."
+        f"settle_time_limit_s = {f.settle_time_limit_s:g} s) with the bed still moving "
+        f"(rms speed {rms:.3g} m/s > settle_speed_m_per_s = "
+        f"{f.settle_speed_m_per_s:g}); raise the limit or the speed",
+        file=sys.stderr,
+    )
 
 
 def draw_radii(scenario: Scenario, rng: np.random.Generator) -> np.ndarray:
