@@ -61,8 +61,6 @@ def main(argv=None) -> int:
     ap.add_argument("--scheduler", default=None)
     args = ap.parse_args(argv)
 
-    from silo.calibration import apply_overrides, run_point
-    from silo.validation import client_for, progress_loop, run_key
     from silo_io.scenario_toml import builtin_text, parse_scenario
 
     path = Path(args.scenario)
@@ -71,6 +69,44 @@ def main(argv=None) -> int:
     out = Path(args.out)
     widths = [float(w) * d for w in args.widths_d.split(",")]
     seeds = [int(s) for s in args.seeds.split(",")]
+    rows = _run_points(base, widths, seeds, args, out)
+    D = np.array([r[0] for r in rows])
+    W = np.array([r[2].rate_m2_per_s for r in rows])
+    jam = [bool(r[2].jammed) for r in rows]
+    ok = np.isfinite(W) & ~np.array(jam)
+    (p, se), (p15, se15) = fit(D[ok], W[ok], d)
+    lines = [
+        f"Beverloo law on `{args.scenario}` (d = {1000 * d:.1f} mm, fill {args.fill_m} m, "
+        f"seeds {seeds}); bulk rate W [m^2/s] per run:",
+        "",
+        "| outlet [d] | outlet [mm] | " + " | ".join(f"seed {s}" for s in seeds) + " |",
+        "|---|---|" + "---|" * len(seeds),
+    ]
+    for Dw in widths:
+        cells = [
+            f"{r[2].rate_m2_per_s:.4f}{' (jam)' if r[2].jammed else ''}" for r in rows if r[0] == Dw
+        ]
+        lines.append(f"| {Dw / d:.0f} | {1000 * Dw:.0f} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        f"Fit W = C sqrt(g) (D - k d)^n, all free: **n = {p[2]:.2f} ± {se[2]:.2f}**, "
+        f"k = {p[1]:.2f} ± {se[1]:.2f}, C = {p[0]:.3f} ± {se[0]:.3f} (2-D theory and Choi "
+        f"et al. 2005: n = 1.5). With n fixed at 1.5: k = {p15[1]:.2f} ± {se15[1]:.2f}, "
+        f"C = {p15[0]:.3f} ± {se15[0]:.3f}. Jammed runs left out: {sum(jam)}.",
+        "",
+    ]
+    _figure(D, W, jam, d, p, p15, out / "beverloo.png")
+    _write(out, d, D, W, jam, p, se, p15, se15, "\n".join(lines) + "\n", args.md)
+    return 0
+
+
+def _run_points(base: str, widths, seeds, args, out: Path) -> list:
+    """Every (outlet width, seed) run on Dask (cached by content hash): (D [m], seed, the
+    run's :class:`~analysis.validation.regime.Regime`) each."""
+    from silo.calibration import apply_overrides, run_point
+    from silo.validation import client_for, progress_loop, run_key
+    from silo_io.scenario_toml import parse_scenario
+
     client, cluster = client_for(args.scheduler)
     jobs, futs, dirs = [], {}, {}
     try:
@@ -90,39 +126,16 @@ def main(argv=None) -> int:
                 futs[f], dirs[key] = key, str(out / "runs" / key)
                 jobs.append((D, s, f))
         progress_loop(futs, dirs, quiet=not sys.stderr.isatty())
-        rows = [(D, s, f.result()) for D, s, f in jobs]
+        return [(D, s, f.result()) for D, s, f in jobs]
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    D = np.array([r[0] for r in rows])
-    W = np.array([r[2]["rate_m2_per_s"] for r in rows])
-    jam = [bool(r[2]["jammed"]) for r in rows]
-    ok = np.isfinite(W) & ~np.array(jam)
-    (p, se), (p15, se15) = fit(D[ok], W[ok], d)
-    lines = [
-        f"Beverloo law on `{args.scenario}` (d = {1000 * d:.1f} mm, fill {args.fill_m} m, "
-        f"seeds {seeds}); bulk rate W [m^2/s] per run:",
-        "",
-        "| outlet [d] | outlet [mm] | " + " | ".join(f"seed {s}" for s in seeds) + " |",
-        "|---|---|" + "---|" * len(seeds),
-    ]
-    for Dw in widths:
-        cells = [
-            f"{r[2]['rate_m2_per_s']:.4f}{' (jam)' if r[2]['jammed'] else ''}"
-            for r in rows
-            if r[0] == Dw
-        ]
-        lines.append(f"| {Dw / d:.0f} | {1000 * Dw:.0f} | " + " | ".join(cells) + " |")
-    lines += [
-        "",
-        f"Fit W = C sqrt(g) (D - k d)^n, all free: **n = {p[2]:.2f} ± {se[2]:.2f}**, "
-        f"k = {p[1]:.2f} ± {se[1]:.2f}, C = {p[0]:.3f} ± {se[0]:.3f} (2-D theory and Choi "
-        f"et al. 2005: n = 1.5). With n fixed at 1.5: k = {p15[1]:.2f} ± {se15[1]:.2f}, "
-        f"C = {p15[0]:.3f} ± {se15[0]:.3f}. Jammed runs left out: {sum(jam)}.",
-        "",
-    ]
-    _figure(D, W, jam, d, p, p15, out / "beverloo.png")
+
+
+def _write(out: Path, d, D, W, jam, p, se, p15, se15, text: str, md) -> None:
+    """The fit as JSON, the table on stdout and, with ``md``, as the docs page with its
+    figure."""
     (out / "beverloo.json").write_text(
         json.dumps(
             {
@@ -136,18 +149,17 @@ def main(argv=None) -> int:
             indent=1,
         )
     )
-    text = "\n".join(lines) + "\n"
     print(text)
-    if args.md:
-        Path(args.md).write_text(
+    if md:
+        Path(md).parent.mkdir(parents=True, exist_ok=True)
+        Path(md).write_text(
             "# Discharge: the 2-D Beverloo law on the calibrated material\n\n"
             "`python benchmarks/bench_beverloo.py` regenerates this page "
             "(`make beverloo`).\n\n" + text + "\n![Beverloo](validation/beverloo.png)\n"
         )
-        fig_dst = Path(args.md).parent / "validation" / "beverloo.png"
+        fig_dst = Path(md).parent / "validation" / "beverloo.png"
         fig_dst.parent.mkdir(parents=True, exist_ok=True)
         fig_dst.write_bytes((out / "beverloo.png").read_bytes())
-    return 0
 
 
 def _figure(D, W, jam, d, p, p15, path):

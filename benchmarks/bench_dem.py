@@ -4,7 +4,7 @@ Runs planar silos of about 1k, 2k, 5k and 10k particles (width scaled, fill 1.3 
 outlet 8 d), each filled, settled and discharged for ``--discharge-s`` simulated seconds
 with full logging, then the default scenario end to end. Writes a markdown table.
 
-    python benchmarks/bench_dem.py --out docs/performance.md
+    python benchmarks/bench_dem.py --out docs/performance_table.md
 """
 
 from __future__ import annotations
@@ -40,24 +40,24 @@ def measure(scenario, path) -> dict:
     r = sim.run(path)
     s = r.summary
     return {
-        "n": s["particles_filled"],
-        "steps": s["sim_steps"],
-        "wall_s": s["wall_time_s"],
-        "step_s": s["step_wall_time_s"],
-        "fill_s": s["fill_wall_time_s"],
-        "discharge_s": s["discharge_wall_time_s"],
-        "exits": s["particles_discharged"],
-        "t_sim": s["simulated_time_s"],
+        "n": s.particles_filled,
+        "steps": s.sim_steps,
+        "wall_s": s.wall_time_s,
+        "step_s": s.step_wall_time_s,
+        "fill_s": s.fill_wall_time_s,
+        "discharge_s": s.discharge_wall_time_s,
+        "exits": s.particles_discharged,
+        "t_sim": s.simulated_time_s,
     }
 
 
-def main() -> int:
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="write the markdown table here")
     ap.add_argument("--sizes", default="1000,2000,5000,10000")
     ap.add_argument("--discharge-s", type=float, default=3.0)
     ap.add_argument("--skip-default", action="store_true")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     rows = []
     for n in map(int, args.sizes.split(",")):
         m = measure(sized_scenario(n, args.discharge_s), os.devnull)

@@ -1,0 +1,47 @@
+"""The benchmark scripts run end to end on small inputs: a script whose API drifted from the
+library's fails here instead of at ``make beverloo`` or ``make bench`` (bench_beverloo read the
+calibration's run point, and bench_dem the run summary, as dicts after they became the typed
+``Regime`` and ``RunSummary``, and nothing noticed)."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _script(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_beverloo_benchmark_measures_a_rate_that_grows_with_the_outlet(tmp_path):
+    bench = _script("bench_beverloo")
+    out, md = tmp_path / "bev", tmp_path / "docs" / "beverloo.md"
+    argv = ["tiny", "--widths-d", "6,8,10,12", "--seeds", "1", "--fill-m", "0.15"]
+    assert bench.main(argv + ["--time-limit-s", "2", "--out", str(out), "--md", str(md)]) == 0
+    res = json.loads((out / "beverloo.json").read_text())
+    rates = np.array(res["rates_m2_per_s"])
+    # Beverloo: the rate rises with the outlet width, W ~ (D - k d)^n with n > 0
+    assert np.all(np.isfinite(rates)) and not any(res["jammed"])
+    assert np.all(np.diff(rates) > 0), rates
+    assert 0.5 <= res["free"]["n"] <= 3.0  # inside the fit's bounds, not stuck on one
+    assert (md.parent / "validation" / "beverloo.png").stat().st_size > 0
+
+
+def test_dem_benchmark_times_a_small_silo(tmp_path, capsys):
+    bench = _script("bench_dem")
+    md = tmp_path / "dem.md"
+    assert (
+        bench.main(["--sizes", "500", "--discharge-s", "0.5", "--skip-default", "--out", str(md)])
+        == 0
+    )
+    row = next(line for line in md.read_text().splitlines() if line.startswith("| 5"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    n, steps, share = int(cells[0]), int(cells[1]), float(cells[3])
+    assert 450 <= n <= 650  # sized for about 500 particles
+    assert steps > 500 and 0 < share <= 100  # the fill and 0.5 s of discharge at 1 ms
