@@ -47,10 +47,10 @@ def settle(iterations: int, diameter_m: float, time_step_s: float = 0.001) -> di
         "iterations": iterations,
         "time_step_ms": time_step_s * 1000,
         "diameter_mm": diameter_m * 1000,
-        "particles": r.summary["particles_filled"],
+        "particles": r.summary.particles_filled,
         "layers": round(0.87 / diameter_m),
-        "packing_fraction": round(r.summary["packing_fraction_initial"], 3),
-        "fill_height_m": round(r.summary["fill_height_m"], 3),
+        "packing_fraction": round(r.summary.packing_fraction_initial, 3),
+        "fill_height_m": round(r.summary.fill_height_m, 3),
         "wall_s": round(time.perf_counter() - t0, 1),
     }
 

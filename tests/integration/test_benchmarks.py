@@ -45,3 +45,10 @@ def test_dem_benchmark_times_a_small_silo(tmp_path, capsys):
     n, steps, share = int(cells[0]), int(cells[1]), float(cells[3])
     assert 450 <= n <= 650  # sized for about 500 particles
     assert steps > 500 and 0 < share <= 100  # the fill and 0.5 s of discharge at 1 ms
+
+
+def test_compaction_benchmark_settles_a_column_below_the_plane_s_packing():
+    row = _script("bench_compaction").settle(10, 0.018)  # coarse hexagons: a few hundred
+    # rigid polygons cannot fill more than the plane; a settled bed is well above loose
+    assert 0.7 < row["packing_fraction"] <= 1.0, row
+    assert 0.7 < row["fill_height_m"] < 1.0, row  # the model silo's 0.87 m fill, roughly
