@@ -282,7 +282,9 @@ def _add_coverage_command(sub) -> None:
         "the coverage ledger, one row per scenario, records, method and interval with the "
         "share of the truth inside it, into the --docs file (replacing its ledger section, "
         "or inserting one before the first scenario section), its figure beside it in "
-        "validation/coverage_ledger.png.",
+        "validation/coverage_ledger.png. The ledger is cumulative: its rows are kept in "
+        "validation/coverage_ledger.json, and a row the scorecards read do not restate (a "
+        "validation whose output is gone) stays.",
     )
     cov.add_argument("dirs", nargs="+", metavar="DIR", help="validation output directories")
     cov.add_argument(
@@ -290,6 +292,11 @@ def _add_coverage_command(sub) -> None:
         default="docs/validation.md",
         metavar="FILE",
         help="the markdown file to write the ledger into (default: docs/validation.md)",
+    )
+    cov.add_argument(
+        "--fresh",
+        action="store_true",
+        help="ignore the stored rows: the ledger of the scorecards read alone",
     )
 
 

@@ -198,25 +198,31 @@ def cmd_coverage(args) -> int:
     int
         the exit status
     """
-    from analysis.report.coverage import ledger, ledger_section, replace_section
+    from analysis.report.coverage import replace_section
     from silo.outdir import write_whole
+    from silo.validation_docs import ledger_part
 
     cards = []
     for d in args.dirs:
         if not Path(d).is_dir():
             raise CliError(f"{d}: no such directory; expected a validation output directory")
         cards += sorted(Path(d).rglob("scorecard.json"))
+    if not cards:
+        raise CliError(f"no scorecard.json under {' '.join(args.dirs)}; expected validation output")
     doc = Path(args.docs)
     try:
-        rows = ledger(cards)
+        rows, section = ledger_part(cards, doc, fresh=args.fresh)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    section = ledger_section(rows, doc.parent / "validation" / "coverage_ledger.png", doc)
     if not section:
         raise CliError(f"no scorecard.json with a scored interval under {' '.join(args.dirs)}")
     text = replace_section(doc.read_text() if doc.exists() else "", section)
     write_whole(doc, text)  # whole or not at all: an interrupted write leaves the old file
-    print(f"wrote {doc}: the coverage ledger, {len(rows)} rows from {len(cards)} scorecards")
+    store = "none (--fresh)" if args.fresh else doc.parent / "validation" / "coverage_ledger.json"
+    print(
+        f"wrote {doc}: the coverage ledger, {len(rows)} rows from {len(cards)} scorecards "
+        f"over the stored rows ({store})"
+    )
     return 0
 
 

@@ -4,7 +4,9 @@ scenario's ``scorecard.md`` that :mod:`silo.validation` writes:
 - :func:`write_docs` : the whole file from every scenario's scorecard (``silo validate --all
   --docs FILE``), a kept scenario's last scorecard dated;
 - :func:`update_docs` : one scenario's section and table rows replaced in an existing file
-  (``silo validate NAME --docs FILE``), every other line left as it was.
+  (``silo validate NAME --docs FILE``), every other line left as it was;
+- :func:`ledger_part` : the coverage ledger, cumulative over the rows stored beside the file
+  (``silo coverage``, and :func:`write_docs`).
 
 Both write the file whole or not at all (:func:`silo.outdir.write_whole`); the markdown tables
 are :mod:`analysis.report.combined`'s.
@@ -71,15 +73,52 @@ def write_docs(
         figdir / "regime_map.png",
         os.path.relpath(figdir / "regime_map.png", path.parent),
     )
-    # the ledger of these scorecards; `silo coverage` adds the opt-in validations' rows
-    from analysis.report.coverage import ledger, ledger_section
-
+    # the ledger of these scorecards over the stored one; `silo coverage` adds the opt-in
+    # validations' rows
     cards = [Path(r).with_suffix(".json") for r in list(reports) + kept]
     cards = [c for c in cards if c.exists()]  # a scorecard.md alone states no coverage
-    parts += ledger_section(ledger(cards), figdir / "coverage_ledger.png", path) + [""]
+    parts += ledger_part(cards, path)[1] + [""]
     for rep in list(reports) + kept:
         parts += _scenario_section(Path(rep), rep in kept, figdir, path) + [""]
     return write_whole(path, "\n".join(parts) + "\n")
+
+
+def ledger_part(cards: list[Path], doc: Path, fresh: bool = False) -> tuple[list, list[str]]:
+    """The coverage ledger of a combined scorecard: the rows of ``cards`` laid over the ledger
+    stored beside ``doc`` (``validation/coverage_ledger.json``, which is rewritten with the
+    result: :func:`analysis.report.coverage.merge_stored`), and the section with its figure.
+
+    Parameters
+    ----------
+    cards : ``scorecard.json`` files
+    doc : the markdown file the section is for
+    fresh : ignore the stored rows (the ledger of ``cards`` alone)
+
+    Returns
+    -------
+    rows : the ledger's rows
+    section : its markdown lines (empty without rows)
+
+    Raises
+    ------
+    ValueError
+        naming a scorecard or the store when one cannot be read
+    """
+    from analysis.report.coverage import (
+        ledger,
+        ledger_section,
+        merge_stored,
+        read_stored,
+        stored_json,
+    )
+    from silo.outdir import write_whole
+
+    store = doc.parent / "validation" / "coverage_ledger.json"
+    rows = merge_stored([] if fresh else read_stored(store), ledger(cards))
+    if rows:
+        store.parent.mkdir(parents=True, exist_ok=True)
+        write_whole(store, stored_json(rows))
+    return rows, ledger_section(rows, store.with_suffix(".png"), doc)
 
 
 def update_docs(report: Path, path: Path) -> Path:

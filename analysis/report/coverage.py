@@ -21,6 +21,12 @@ Rows, from each card's ``aggregate``:
   simulator's B (from the runs' ``kinematic`` records, so older scorecards count too; the
   centre line's interval is recorded since 2026-12-17).
 
+The ledger is cumulative: its rows are also kept in ``coverage_ledger.json`` beside its
+figure (committed with the docs), and :func:`merge_stored` lays the scorecards found over
+them by the same rule (a stored row gives way to a found one over at least as many runs). A
+validation's output directory need not outlive its session: a later ``silo coverage`` on
+other directories keeps the rows it does not restate.
+
 An interval is called calibrated where its share is within
 :data:`~analysis.report.validation.COVERAGE_TARGET` (``BAND`` here: the issue's 0.8-0.95,
 the same band for the 95 % B intervals).
@@ -223,6 +229,105 @@ def ledger(paths: list[Path]) -> list[LedgerRow]:
     return sorted(
         rows.values(), key=lambda r: (r.scenario, r.records != "perfect", r.records, r.method)
     )
+
+
+def merge_stored(stored: list[LedgerRow], found: list[LedgerRow]) -> list[LedgerRow]:
+    """The stored ledger with the rows just read laid over it: a found row replaces the stored
+    one of its (scenario, records, method, interval) when it pools at least as many runs
+    (module docstring); stored rows nothing restates stay.
+
+    Parameters
+    ----------
+    stored : :func:`read_stored`
+    found : :func:`ledger` of the scorecards given
+
+    Returns
+    -------
+    list of LedgerRow
+        sorted as :func:`ledger` sorts
+    """
+    rows = {(r.scenario, r.records, r.method, r.interval): r for r in stored}
+    for r in found:
+        key = (r.scenario, r.records, r.method, r.interval)
+        if key not in rows or r.runs >= rows[key].runs:
+            rows[key] = r
+    return sorted(
+        rows.values(), key=lambda r: (r.scenario, r.records != "perfect", r.records, r.method)
+    )
+
+
+def stored_json(rows: list[LedgerRow]) -> str:
+    """The ledger's rows as the JSON :func:`read_stored` reads back (NaN as null).
+
+    Parameters
+    ----------
+    rows : the ledger
+
+    Returns
+    -------
+    str
+    """
+
+    def num(v):
+        return None if v is None or not math.isfinite(v) else float(v)
+
+    out = [
+        {
+            "scenario": r.scenario,
+            "regime_number": num(r.regime_number),
+            "records": r.records,
+            "method": r.method,
+            "interval": r.interval,
+            "covered": {t: [int(c), int(n)] for t, (c, n) in r.covered.items()},
+            "width_d": num(r.width_d),
+            "runs": int(r.runs),
+            "source": r.source,
+        }
+        for r in rows
+    ]
+    return json.dumps({"ledger_rows": out}, indent=1) + "\n"
+
+
+def read_stored(path: Path) -> list[LedgerRow]:
+    """The rows a ledger stored (:func:`stored_json`); none when there is no file.
+
+    Parameters
+    ----------
+    path : the ``coverage_ledger.json``
+
+    Returns
+    -------
+    list of LedgerRow
+
+    Raises
+    ------
+    ValueError
+        naming the file and the row when it is not a stored ledger (a damaged store is not
+        replaced in silence: its rows would be lost)
+    """
+    if not Path(path).exists():
+        return []
+    try:
+        items = json.loads(Path(path).read_text())["ledger_rows"]
+        return [
+            LedgerRow(
+                scenario=str(d["scenario"]),
+                regime_number=math.nan if d["regime_number"] is None else d["regime_number"],
+                records=str(d["records"]),
+                method=str(d["method"]),
+                interval=str(d["interval"]),
+                covered={t: (int(c), int(n)) for t, (c, n) in d["covered"].items()},
+                width_d=math.nan if d["width_d"] is None else d["width_d"],
+                runs=int(d["runs"]),
+                source=str(d["source"]),
+            )
+            for d in items
+        ]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(
+            f"{path}: expected the stored coverage ledger ({{'ledger_rows': [...]}}), "
+            f"could not read it ({exc!r}); mend or remove it (silo coverage --fresh)"
+        ) from None
 
 
 def _cell(row: LedgerRow, truth: str) -> str:

@@ -146,3 +146,49 @@ def test_silo_coverage_writes_the_ledger_and_its_figure(tmp_path, capsys):
         err[-1]
         == f"silo: error: {tmp_path / 'nowhere'}: no such directory; expected a validation output directory"
     )
+
+
+def test_the_ledger_keeps_the_rows_of_validations_whose_output_is_gone(tmp_path):
+    """A later `silo coverage` on other directories keeps what it does not restate (a
+    validation's output need not outlive its session; docs/validation.md's ledger must)."""
+    doc = tmp_path / "docs/validation.md"
+    doc.parent.mkdir()
+    doc.write_text("# Scorecard\n")
+    _write(tmp_path / "s1/tiny/scorecard.json", _card(inverted_v=(30, 40)), 1000)
+    assert main(["coverage", str(tmp_path / "s1"), "--docs", str(doc)]) == 0
+    store = tmp_path / "docs/validation/coverage_ledger.json"
+    first = json.loads(store.read_text())["ledger_rows"]
+    # the next session: s1 is gone, a new scenario and a two-run re-check of tiny
+    _write(tmp_path / "s2/tall/scorecard.json", _card("tall-silo"), 2000)
+    _write(tmp_path / "s2/tiny2/scorecard.json", _card(runs=2, inverted_v=(1, 40)), 3000)
+    (tmp_path / "s1/tiny/scorecard.json").unlink()
+    assert main(["coverage", str(tmp_path / "s2"), "--docs", str(doc)]) == 0
+    text = doc.read_text()
+    assert (
+        "| tiny (0.86) | perfect | inverted V | bootstrap over markers, 90% | 0.75 (30/40) |"
+        in text
+    )
+    assert "| tall-silo (0.86) | perfect | inverted V |" in text
+    rows = json.loads(store.read_text())["ledger_rows"]
+    assert len(rows) == len(first) + len([r for r in first if r["scenario"] == "tiny"])
+    # a re-check over as many runs replaces the stored row; --fresh forgets the store
+    _write(tmp_path / "s3/tiny/scorecard.json", _card(inverted_v=(36, 40)), 4000)
+    assert main(["coverage", str(tmp_path / "s3"), "--docs", str(doc)]) == 0
+    assert (
+        "| tiny (0.86) | perfect | inverted V | bootstrap over markers, 90% | 0.90 (36/40) |"
+        in doc.read_text()
+    )
+    assert main(["coverage", str(tmp_path / "s3"), "--docs", str(doc), "--fresh"]) == 0
+    assert "tall-silo" not in doc.read_text()
+
+
+def test_a_damaged_stored_ledger_is_named_not_replaced(tmp_path, capsys):
+    doc = tmp_path / "docs/validation.md"
+    store = tmp_path / "docs/validation/coverage_ledger.json"
+    store.parent.mkdir(parents=True)
+    store.write_text('{"ledger_rows": [{"scenario": "tiny"')  # a write cut short
+    _write(tmp_path / "s/tiny/scorecard.json", _card(), 1000)
+    assert main(["coverage", str(tmp_path / "s"), "--docs", str(doc)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "coverage_ledger.json: expected the stored coverage ledger" in err[0]
+    assert store.read_text() == '{"ledger_rows": [{"scenario": "tiny"'  # left for mending
