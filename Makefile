@@ -37,7 +37,7 @@ validation: $(STAMP)
 # validate --posterior` / `--fan-bootstrap 100` / `--timing-sd S --lost F` into these)
 LEDGER_DIRS := out/post out/fanboot out/measured out/mm
 coverage: $(STAMP)
-	$(BIN)/silo coverage out/validation $(wildcard $(LEDGER_DIRS)) --docs docs/validation.md
+	$(BIN)/silo coverage $(wildcard out/validation $(LEDGER_DIRS)) --docs docs/validation.md
 
 # the full-scale scenario on its own (about 1.5 hours on 2 cores, its two runs in parallel),
 # then the combined scorecard again (the other scenarios' runs are reused)
