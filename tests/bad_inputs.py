@@ -428,7 +428,7 @@ def cli_cases() -> list[Case]:
         _argv(
             "coverage no scorecards",
             ["coverage", "{tmp}", "--docs", "{tmp}/v.md"],
-            r"no scorecard\.json with a scored interval under",
+            r"no scorecard\.json under .*; expected validation output",
         ),
         _argv(
             "validate one scenario, docs missing",
