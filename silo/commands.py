@@ -200,7 +200,7 @@ def cmd_coverage(args) -> int:
     """
     from analysis.report.coverage import replace_section
     from silo.outdir import write_whole
-    from silo.validation_docs import ledger_part
+    from silo.validation_docs import ledger_part, ledger_store
 
     cards = []
     for d in args.dirs:
@@ -218,7 +218,7 @@ def cmd_coverage(args) -> int:
         raise CliError(f"no scorecard.json with a scored interval under {' '.join(args.dirs)}")
     text = replace_section(doc.read_text() if doc.exists() else "", section)
     write_whole(doc, text)  # whole or not at all: an interrupted write leaves the old file
-    store = "none (--fresh)" if args.fresh else doc.parent / "validation" / "coverage_ledger.json"
+    store = "none (--fresh)" if args.fresh else ledger_store(doc)
     print(
         f"wrote {doc}: the coverage ledger, {len(rows)} rows from {len(cards)} scorecards "
         f"over the stored rows ({store})"

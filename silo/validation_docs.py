@@ -83,6 +83,21 @@ def write_docs(
     return write_whole(path, "\n".join(parts) + "\n")
 
 
+def ledger_store(doc: Path) -> Path:
+    """Where the coverage ledger of a combined scorecard keeps its rows.
+
+    Parameters
+    ----------
+    doc : the markdown file (``docs/validation.md``)
+
+    Returns
+    -------
+    pathlib.Path
+        ``validation/coverage_ledger.json`` beside it, next to the ledger's figure
+    """
+    return doc.parent / "validation" / "coverage_ledger.json"
+
+
 def ledger_part(cards: list[Path], doc: Path, fresh: bool = False) -> tuple[list, list[str]]:
     """The coverage ledger of a combined scorecard: the rows of ``cards`` laid over the ledger
     stored beside ``doc`` (``validation/coverage_ledger.json``, which is rewritten with the
@@ -113,7 +128,7 @@ def ledger_part(cards: list[Path], doc: Path, fresh: bool = False) -> tuple[list
     )
     from silo.outdir import write_whole
 
-    store = doc.parent / "validation" / "coverage_ledger.json"
+    store = ledger_store(doc)
     rows = merge_stored([] if fresh else read_stored(store), ledger(cards))
     if rows:
         store.parent.mkdir(parents=True, exist_ok=True)

@@ -163,7 +163,7 @@ class _VolumeBalance:
     def __init__(self, geometry, field, z, discharge, volumes, surface):
         self.geometry, self.field, self.z, self.discharge = geometry, field, z, discharge
         self.q_exit, self.q_cone, self.dilation = volumes
-        self.fill_height_m, self.h_c, self.repose_deg = surface
+        self.surface = surface  # (fill height [m], crater depth [m], repose angle [deg])
         self.solved: dict[float, tuple] = {}
         self.last: dict[str, tuple[float, np.ndarray]] = {}
 
@@ -191,10 +191,7 @@ class _VolumeBalance:
             )
             self.last[side] = (f, paths[side].result.x)
         left, right = paths["left"], paths["right"]
-        q_flow = planar_flow_volume(
-            self.geometry, left, right, self.fill_height_m, self.h_c, self.repose_deg
-        )
-        q_flow -= self.q_cone
+        q_flow = planar_flow_volume(self.geometry, left, right, *self.surface) - self.q_cone
         dq = 1 - (self.q_cone + self.dilation * q_flow) / self.q_exit
         self.solved[f] = (left, right, dq)
         return self.solved[f]

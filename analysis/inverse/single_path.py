@@ -255,9 +255,8 @@ def fit_path(
             res = other
     if not res.success:
         raise InverseError(f"path fit from r0 = {r0_m:.4f} m did not converge: {res.message}")
-    r = p.nodes(res.x)
-    c, m = path_times(geometry, field, res.x[0], r, p.z, T_s, discharge, to_outlet)
-    return PathFit(r, p.z, float(res.x[0]), float(2 * res.cost), m, c, res)
+    c, m = p.times(res.x)
+    return PathFit(p.nodes(res.x), p.z, float(res.x[0]), float(2 * res.cost), m, c, res)
 
 
 class _PathProblem:
@@ -279,17 +278,15 @@ class _PathProblem:
     def nodes(self, x):
         return np.concatenate([[self.r0_m], x[1:]] + ([[0.0]] if self.to_outlet else []))
 
-    def resid(self, x):
-        c, m = path_times(
-            self.geometry,
-            self.field,
-            x[0],
-            self.nodes(x),
-            self.z,
-            self.T_s,
-            self.discharge,
-            self.to_outlet,
+    def times(self, x):
+        """The computed and measured moving times of the path ``x`` (:func:`path_times`)."""
+        geometry, field, z = self.geometry, self.field, self.z
+        return path_times(
+            geometry, field, x[0], self.nodes(x), z, self.T_s, self.discharge, self.to_outlet
         )
+
+    def resid(self, x):
+        c, m = self.times(x)
         return c - m
 
     def solve(self, x_start):

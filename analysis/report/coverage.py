@@ -225,10 +225,18 @@ def ledger(paths: list[Path]) -> list[LedgerRow]:
     rows: dict = {}
     for *_, src, card in sorted(found, reverse=True):  # most runs, then newest, keep their rows
         for r in card_rows(card, src):
-            rows.setdefault((r.scenario, r.records, r.method, r.interval), r)
-    return sorted(
-        rows.values(), key=lambda r: (r.scenario, r.records != "perfect", r.records, r.method)
-    )
+            rows.setdefault(_key(r), r)
+    return _in_order(rows.values())
+
+
+def _key(r: LedgerRow) -> tuple:
+    """What makes two rows the same stated interval."""
+    return (r.scenario, r.records, r.method, r.interval)
+
+
+def _in_order(rows) -> list[LedgerRow]:
+    """By scenario, perfect records first, then method."""
+    return sorted(rows, key=lambda r: (r.scenario, r.records != "perfect", r.records, r.method))
 
 
 def merge_stored(stored: list[LedgerRow], found: list[LedgerRow]) -> list[LedgerRow]:
@@ -246,14 +254,11 @@ def merge_stored(stored: list[LedgerRow], found: list[LedgerRow]) -> list[Ledger
     list of LedgerRow
         sorted as :func:`ledger` sorts
     """
-    rows = {(r.scenario, r.records, r.method, r.interval): r for r in stored}
+    rows = {_key(r): r for r in stored}
     for r in found:
-        key = (r.scenario, r.records, r.method, r.interval)
-        if key not in rows or r.runs >= rows[key].runs:
-            rows[key] = r
-    return sorted(
-        rows.values(), key=lambda r: (r.scenario, r.records != "perfect", r.records, r.method)
-    )
+        if _key(r) not in rows or r.runs >= rows[_key(r)].runs:
+            rows[_key(r)] = r
+    return _in_order(rows.values())
 
 
 def stored_json(rows: list[LedgerRow]) -> str:
@@ -302,8 +307,8 @@ def read_stored(path: Path) -> list[LedgerRow]:
     Raises
     ------
     ValueError
-        naming the file and the row when it is not a stored ledger (a damaged store is not
-        replaced in silence: its rows would be lost)
+        naming the file when it is not a stored ledger (a damaged store is not replaced in
+        silence: its rows would be lost)
     """
     if not Path(path).exists():
         return []
