@@ -270,6 +270,13 @@ def _add_validate_scope_options(v) -> None:
         "with one scenario: an existing one, whose section, headline and regime-map rows "
         "for that scenario are replaced (or added)",
     )
+    v.add_argument(
+        "--check",
+        action="store_true",
+        help="with one scenario and --docs: write nothing, print what the replacement would "
+        "change in FILE (the timing line aside) and exit 1 if anything would: whether the "
+        "file still says what this code gives on these runs",
+    )
 
 
 def _add_coverage_command(sub) -> None:

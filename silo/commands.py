@@ -30,6 +30,11 @@ def cmd_validate(args) -> int:
     from silo.validation import validate
     from silo_io.scenario_toml import DEFAULT_SCENARIO, ScenarioError, builtin_names, load_scenario
 
+    if args.check and (args.all or not args.docs):
+        raise CliError(
+            "--check: expected one scenario and --docs FILE (the combined scorecard to "
+            "compare its section with)"
+        )
     if args.docs and not args.all and not Path(args.docs).exists():
         # said before the validation, not after its minutes
         raise CliError(
@@ -83,8 +88,25 @@ def cmd_validate(args) -> int:
         )
         return 130
     if args.docs:
+        if args.check:
+            return _check_docs(reports[0], Path(args.docs))
         _validation_docs(args, out, reports, failed)
     return 1 if failed else 0
+
+
+def _check_docs(report: Path, docs: Path) -> int:
+    """``silo validate NAME --docs FILE --check``: the differences printed, 1 if any."""
+    from silo.validation_docs import check_docs
+
+    diff = check_docs(report, docs)
+    for line in diff:
+        print(line)
+    changed = sum(1 for x in diff[2:] if x[:1] in "+-")  # after the two file lines
+    if changed:
+        print(f"{docs}: {changed} line(s) differ from {report} (nothing written)")
+        return 1
+    print(f"{docs}: its part for this scenario is what {report} says (the timing line aside)")
+    return 0
 
 
 def _validation_docs(args, out: Path, reports: list, failed: list) -> None:

@@ -5,6 +5,8 @@ scenario's ``scorecard.md`` that :mod:`silo.validation` writes:
   --docs FILE``), a kept scenario's last scorecard dated;
 - :func:`update_docs` : one scenario's section and table rows replaced in an existing file
   (``silo validate NAME --docs FILE``), every other line left as it was;
+- :func:`check_docs` : what that replacement would change, written nowhere (``silo validate
+  NAME --docs FILE --check``): whether the file still says what the code gives;
 - :func:`ledger_part` : the coverage ledger, cumulative over the rows stored beside the file
   (``silo coverage``, and :func:`write_docs`).
 
@@ -14,6 +16,7 @@ are :mod:`analysis.report.combined`'s.
 
 from __future__ import annotations
 
+import difflib
 import json
 import time
 from pathlib import Path
@@ -160,6 +163,54 @@ def update_docs(report: Path, path: Path) -> Path:
 
     from .outdir import write_whole
 
+    lines = _spliced(report, path, copy_figures=True)
+    png = path.parent / "validation" / "regime_map.png"
+    if f"![regime map]({os.path.relpath(png, path.parent)})" in lines:
+        combined.regime_map_figure(combined.regime_points(lines), png)
+    return write_whole(path, "\n".join(lines).rstrip("\n") + "\n")
+
+
+def check_docs(report: Path, path: Path) -> list[str]:
+    """What :func:`update_docs` would change in ``path``, as a unified diff, with nothing
+    written or copied: empty when the combined scorecard already says, line for line, what
+    this validation says (its section, headline row and regime-map row). The timing line
+    (:data:`analysis.report.validation.TIMING_LINE`) is left out of the comparison: it is the
+    machine's, not the scores'. A note added to the section by hand shows as a removed line,
+    since an update would drop it.
+
+    Parameters
+    ----------
+    report : the scenario's ``scorecard.md`` (its ``scorecard.json`` beside it)
+    path : the combined file
+
+    Returns
+    -------
+    list of str
+        the diff's lines (``---``/``+++`` header, ``@@`` hunks; ``-`` the file's, ``+`` the
+        validation's)
+    """
+    from analysis.report.validation import TIMING_LINE
+
+    def scores(lines: list[str]) -> list[str]:
+        return [x for x in lines if not x.startswith(TIMING_LINE)]
+
+    old = path.read_text().splitlines()
+    new = _spliced(report, path, copy_figures=False)
+    # the splice ends the file with one blank line; compare what the file would hold
+    while new and not new[-1]:
+        new.pop()
+    while old and not old[-1]:
+        old.pop()
+    diff = difflib.unified_diff(
+        scores(old), scores(new), fromfile=str(path), tofile=str(report), lineterm="", n=0
+    )
+    return list(diff)
+
+
+def _spliced(report: Path, path: Path, copy_figures: bool) -> list[str]:
+    """The lines of ``path`` with ``report``'s scenario spliced in (:func:`update_docs`)."""
+    from analysis.report import combined
+
     if not path.exists():
         raise FileNotFoundError(
             f"{path}: no combined scorecard to update (write one with "
@@ -169,23 +220,22 @@ def update_docs(report: Path, path: Path) -> Path:
     figdir = path.parent / "validation"
     head = [r for r in combined.headline_table([report]) if combined.line_name(r) == name]
     regime = combined.regime_rows([report])[0]
-    lines = combined.splice_scenario(
+    return combined.splice_scenario(
         path.read_text().splitlines(),
         name,
-        _scenario_section(report, False, figdir, path),
+        _scenario_section(report, False, figdir, path, copy_figures),
         head[0] if head else None,
         regime[0] if regime else None,
     )
-    png = figdir / "regime_map.png"
-    if f"![regime map]({os.path.relpath(png, path.parent)})" in lines:
-        combined.regime_map_figure(combined.regime_points(lines), png)
-    return write_whole(path, "\n".join(lines).rstrip("\n") + "\n")
 
 
-def _scenario_section(rep: Path, kept: bool, figdir: Path, doc: Path) -> list[str]:
+def _scenario_section(
+    rep: Path, kept: bool, figdir: Path, doc: Path, copy_figures: bool = True
+) -> list[str]:
     """One scenario's ``scorecard.md`` for the combined file: headings one level down, its
-    figures copied beside the docs (the run directories are not versioned) and linked from
-    ``doc``; a kept one (left out of this run) says when its own validation wrote it."""
+    figures copied beside the docs (the run directories are not versioned; not with
+    ``copy_figures`` False) and linked from ``doc``; a kept one (left out of this run) says
+    when its own validation wrote it."""
     import os.path
     import shutil
 
@@ -200,9 +250,10 @@ def _scenario_section(rep: Path, kept: bool, figdir: Path, doc: Path) -> list[st
         )
         text = text[:1] + ["", note] + text[1:]
     dest = figdir / rep.parent.name
-    dest.mkdir(parents=True, exist_ok=True)
-    for png in rep.parent.glob("*.png"):
-        shutil.copy2(png, dest / png.name)
+    if copy_figures:
+        dest.mkdir(parents=True, exist_ok=True)
+        for png in rep.parent.glob("*.png"):
+            shutil.copy2(png, dest / png.name)
     rel = os.path.relpath(dest, doc.parent)
     out = []
     for line in text:

@@ -435,6 +435,11 @@ def cli_cases() -> list[Case]:
             ["validate", "tiny", "--out", "{tmp}/o", "--docs", "{tmp}/none.md", "--quiet"],
             r"--docs .*none\.md: no combined scorecard there to update",
         ),
+        _argv(
+            "validate check without docs",
+            ["validate", "tiny", "--out", "{tmp}/o", "--check", "--quiet"],
+            r"--check: expected one scenario and --docs FILE",
+        ),
         Case(
             "cli:coverage cut-short scorecard",
             _cut_scorecard,

@@ -39,6 +39,10 @@ from silo_io.mcap_contract import FCB_DEFINITIONS
 
 DEFINITIONS = FCB_DEFINITIONS  # the truth definitions of the MCAP contract
 
+#: How the scorecard's timing line begins: the one line of a section that differs between
+#: two validations of the same runs (:func:`silo.validation_docs.check_docs` skips it).
+TIMING_LINE = "Wall time "
+
 
 def parallel_efficiency(timing: dict, repeats: int) -> float:
     """One run's mean wall time times the runs each worker must do in sequence, over the whole
@@ -102,7 +106,7 @@ def write_report(
         "repeats; the CoV peak is scored once, on the pooled repeats (as the thesis pooled "
         "BDC1-3). Methods and truth: `analysis/validation/scorecard.py`, `analysis/validation/truth_extract.py`.",
         "",
-        f"Wall time {timing['wall_s']:.0f} s (simulation {timing['simulate_wall_s']:.0f} s; "
+        f"{TIMING_LINE}{timing['wall_s']:.0f} s (simulation {timing['simulate_wall_s']:.0f} s; "
         f"one run {fmt(np.mean([t for t in timing['run_wall_s'] if t]), '.0f')} s); "
         + (
             f"parallel efficiency {fmt(eff, '.2f')}."

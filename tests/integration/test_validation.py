@@ -167,3 +167,32 @@ def test_a_run_is_scored_while_another_still_simulates(scorecard, monkeypatch):
         assert not sims[1].done() and not scores[1].done() and not tables[1].done()
         hold.set()
         assert scores[1].result(timeout=60)[:2] == ("scored", d2)
+
+
+def test_a_rescored_validation_checks_clean_against_the_docs_it_wrote(scorecard, tmp_path):
+    """silo validate NAME --docs FILE --check on the same finished runs: the scoring is
+    deterministic, so the section it would write is the one the first validation wrote (exit
+    0, nothing written); a score edited in the scenario's section of the file is found (1,
+    the file untouched)."""
+    import shutil
+
+    from silo.cli import main
+    from silo.commands import _check_docs
+    from silo.validation_docs import write_docs
+
+    out, _, _ = scorecard
+    mine = tmp_path / "v"
+    shutil.copytree(out / "runs", mine / "runs")
+    opts = ["validate", "tiny", "--repeats", "2", "--out", str(mine), "--no-adaptive", "--quiet"]
+    assert main(opts) == 0
+    docs = tmp_path / "docs" / "validation.md"
+    docs.parent.mkdir()
+    write_docs([mine / "scorecard.md"], docs)
+    assert main([*opts, "--docs", str(docs), "--check"]) == 0
+    text = docs.read_text()
+    section = text.index("## Validation scorecard: tiny")  # the ledger above is not its part
+    row = next(x for x in text[section:].splitlines() if x.startswith("| inverted V |"))
+    edited = text[:section] + text[section:].replace(row, row + " 99.9 |", 1)
+    docs.write_text(edited)
+    assert _check_docs(mine / "scorecard.md", docs) == 1  # the same check, without rescoring
+    assert docs.read_text() == edited

@@ -318,6 +318,58 @@ def test_one_scenarios_validation_replaces_its_part_of_the_combined_scorecard(tm
     assert text.count("## Validation scorecard: k") == 1 and "(kept" not in text
 
 
+def test_check_docs_says_whether_the_combined_scorecard_still_holds(tmp_path):
+    """check_docs (silo validate NAME --docs FILE --check): nothing after the update it
+    checks against, the changed score line (-/+) when the scenario's scores moved, the timing
+    line never, a scenario not yet in the file as added lines; the file and its figures are
+    left untouched."""
+    from silo.validation_docs import check_docs, update_docs, write_docs
+
+    out, docs = tmp_path / "out", tmp_path / "docs" / "validation.md"
+    docs.parent.mkdir()
+    md = out / "a" / "scorecard.md"
+
+    def timed(wall: str) -> None:
+        md.write_text(md.read_text().replace("inverted V", f"Wall time {wall} s\ninverted V"))
+
+    _card(out / "a", "a", 0.5, 10.0)
+    timed("94")
+    _card(out / "b", "b", 0.9, 20.0)
+    write_docs([md, out / "b" / "scorecard.md"], docs)
+    assert check_docs(md, docs) == []
+    _card(out / "a", "a", 0.5, 10.0)
+    timed("12")
+    assert check_docs(md, docs) == []  # another wall time is the machine's, not a score
+    _card(out / "a", "a", 0.5, 11.0)
+    timed("12")
+    before = docs.read_bytes()
+    figs = sorted(p.name for p in (docs.parent / "validation").rglob("*"))
+    diff = check_docs(out / "a" / "scorecard.md", docs)
+    changed = [x for x in diff[2:] if x[:1] in "+-"]
+    assert "-inverted V 10.0" in changed and "+inverted V 11.0" in changed
+    assert {x[1:4] for x in changed} == {"inv", "| a"}  # the score and the headline row
+    assert docs.read_bytes() == before
+    assert sorted(p.name for p in (docs.parent / "validation").rglob("*")) == figs
+    _card(out / "c", "c", 0.6, 40.0)
+    added = [x for x in check_docs(out / "c" / "scorecard.md", docs)[2:] if x[:1] in "+-"]
+    assert "+## Validation scorecard: c" in added and all(x[0] == "+" for x in added)
+    update_docs(out / "a" / "scorecard.md", docs)
+    assert check_docs(out / "a" / "scorecard.md", docs) == []
+
+
+def test_validate_check_needs_one_scenario_and_docs(tmp_path, capsys):
+    """silo validate --check without --docs FILE (or with --all) is refused in one line
+    before any run starts."""
+    from silo.cli import main
+
+    for extra in ([], ["--all", "--docs", str(tmp_path / "v.md")]):
+        rc = main(["validate", "tiny", "--out", str(tmp_path / "o"), "--check", *extra])
+        assert rc == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "--check" in err[0] and "--docs FILE" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
 def test_validate_docs_of_one_scenario_needs_an_existing_file(tmp_path, capsys):
     """silo validate NAME --docs FILE refuses a FILE that is not there before any run starts
     (one line naming it), since one scenario cannot make the combined scorecard."""
