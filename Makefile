@@ -10,7 +10,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint format docs test-slow bench validation validation-full-scale coverage calibrate beverloo clean
+.PHONY: run test lint format docs test-slow bench validation validation-full-scale coverage docs-check calibrate beverloo clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,17 @@ validation: $(STAMP)
 LEDGER_DIRS := out/post out/fanboot out/measured out/mm
 coverage: $(STAMP)
 	$(BIN)/silo coverage $(wildcard out/validation $(LEDGER_DIRS)) --docs docs/validation.md
+
+# does docs/validation.md still say what this code gives? The quick scenarios (3-4 min a run
+# on one core; runs in out/validation/*/runs reused) validated again and each one's section
+# and table rows compared with the file, nothing written (`silo validate NAME --docs FILE
+# --check`): exit 1 if any differs, its lines printed
+CHECK_SCENARIOS := tiny tall-silo model-silo-shallow mass-flow-hopper
+docs-check: $(STAMP)
+	@fail=0; for s in $(CHECK_SCENARIOS); do \
+		$(BIN)/silo validate $$s --repeats 3 --out out/validation/$$s --docs docs/validation.md \
+			--check --quiet || fail=1; \
+	done; exit $$fail
 
 # the full-scale scenario on its own (about 1.5 hours on 2 cores, its two runs in parallel),
 # then the combined scorecard again (the other scenarios' runs are reused)
