@@ -50,7 +50,8 @@ tube at each level (the velocity profile), and the fit's residuals.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import stats
@@ -80,6 +81,8 @@ class StreamTubeFit:
     result : scipy OptimizeResult
     start_costs : start factor (of ``B0_m``) -> the cost that start's least squares ended
         at (:func:`fit_stream_tubes` keeps the lowest)
+    residuals : the fit's residual function of its parameters (:meth:`edge_interval` takes
+        its Jacobian from it; None: the optimiser's own, ``result.jac``)
     """
 
     z_m: np.ndarray
@@ -92,6 +95,7 @@ class StreamTubeFit:
     result: OptimizeResult
     planar: bool = True
     start_costs: dict | None = None
+    residuals: Callable | None = field(default=None, repr=False, compare=False)
 
     @property
     def converged(self) -> bool:
@@ -108,7 +112,8 @@ class StreamTubeFit:
     def edge_interval(self, level: float = 0.9) -> FcbInterval:
         """An interval on the fan's edges (:attr:`fcb_m`), linearised at the fit.
 
-        The parameters' covariance is ``s^2 (J^T J)^+`` with ``J`` the fit's Jacobian and
+        The parameters' covariance is ``s^2 (J^T J)^+`` with ``J`` the fit's Jacobian
+        (:func:`one_sided_jacobian` of :attr:`residuals` at the fit) and
         ``s^2 = sum(r^2) / (m - n)`` the residual scatter (relative time residuals and the
         smoothing penalties, ``m`` of them, ``n`` parameters); an edge's variance is ``g^T C g``
         with ``g`` its gradient in the parameters (planar: the left edge is a parameter, the right
@@ -130,7 +135,10 @@ class StreamTubeFit:
         res = self.result
         K = len(self.z_m)
         x = np.asarray(res.x, float).reshape(K, -1)
-        jac = np.asarray(res.jac, float)
+        jac = np.asarray(
+            res.jac if self.residuals is None else one_sided_jacobian(self.residuals, res.x),
+            float,
+        )
         m, n = jac.shape
         dof = max(m - n, 1)
         cov = (2 * float(res.cost) / dof) * np.linalg.pinv(jac.T @ jac)
@@ -151,6 +159,49 @@ class StreamTubeFit:
             lo[branch] = np.abs(edge) - q * sd
             hi[branch] = np.abs(edge) + q * sd
         return FcbInterval(np.asarray(self.z_m, float), lo, hi, f"linearised {level:.0%}")
+
+
+#: Relative step of :func:`one_sided_jacobian` (of ``max(1, |x|)``): far above rounding, and
+#: both 1e-6 and 1e-4 give an interval that a 1e-15 change of the times leaves alone
+#: (model-silo-concentric, session 14); 1e-6 keeps the linearisation local.
+JACOBIAN_STEP = 1e-6
+
+
+def one_sided_jacobian(fun: Callable, x, rel_step: float = JACOBIAN_STEP) -> np.ndarray:
+    """The Jacobian of ``fun`` at ``x`` from forward and backward differences, taking entry by
+    entry the one of smaller magnitude.
+
+    The fan's residuals sample the jump-mode residence field, whose level profiles jump (two
+    nodes one float apart): a difference whose step crosses a jump is the jump over the step,
+    not a slope (seen at 1e7 against 1e4 in the same column), and whether the optimiser's own
+    forward difference (``result.jac``) crosses one is decided by the last bits of the data.
+    On model-silo-concentric a 1e-15 relative change of every time moved the linearised
+    interval's width from 7.9 to 26.8 d at the same fit; the one-sided choice gives 27.5 d
+    for both. Of the two one-sided slopes, the one that does not cross a jump is smaller.
+
+    Parameters
+    ----------
+    fun : residuals, ``(n,) -> (m,)``
+    x : (n,) the point
+    rel_step : step per parameter, relative to ``max(1, |x_i|)``
+
+    Returns
+    -------
+    numpy.ndarray
+        (m, n)
+    """
+    x = np.asarray(x, float)
+    f0 = np.asarray(fun(x), float)
+    jac = np.empty((len(f0), len(x)))
+    for i in range(len(x)):
+        h = rel_step * max(1.0, abs(x[i]))
+        up, down = x.copy(), x.copy()
+        up[i] += h
+        down[i] -= h
+        fwd = (np.asarray(fun(up), float) - f0) / (up[i] - x[i])
+        bwd = (f0 - np.asarray(fun(down), float)) / (x[i] - down[i])
+        jac[:, i] = np.where(np.abs(fwd) <= np.abs(bwd), fwd, bwd)
+    return jac
 
 
 def _areas(geometry, lines: np.ndarray) -> np.ndarray:
@@ -323,8 +374,9 @@ def fit_stream_tubes(
     lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
     speed = dpsi[None, :] / _areas(geometry, lines)
     fitted, measured = model(lines), tube_means(lines)
+    mids = fan.middles(lines)
     return StreamTubeFit(
-        z, lines, dpsi, speed, fan.middles(lines), fitted, measured, res, fan.planar, start_costs
+        z, lines, dpsi, speed, mids, fitted, measured, res, fan.planar, start_costs, resid
     )
 
 

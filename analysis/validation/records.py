@@ -140,6 +140,9 @@ class InverseScore:
     ----------
     error : why the fan could not be fitted (None if it was; then the rest is empty)
     converged : whether the fit converged
+    cost : the fit's final cost, half the sum of its squared relative residuals and
+        penalties [-] (two fits of one experiment that stop at other costs stopped at other
+        points: ``benchmarks/fan_jitter.py``)
     fcb : truth definition -> :class:`FcbError` of the fan's edges
     rate_m3_s : the rate the fan was fitted at, the window's mean [m^2/s in a planar silo]
     z_profile_m : the height of the speed profile [m]
@@ -152,6 +155,7 @@ class InverseScore:
 
     error: str | None = None
     converged: bool = False
+    cost: float = NAN
     fcb: dict = field(default_factory=dict)
     rate_m3_s: float = NAN
     z_profile_m: float = NAN

@@ -446,6 +446,7 @@ def score_inverse(
     k = len(fan.z_m) // 3
     out = {
         "converged": fan.converged,
+        "cost": float(fan.result.cost),
         "fcb": edges,
         "rate_m3_s": rate,
         "z_profile_m": float(fan.z_m[k]),

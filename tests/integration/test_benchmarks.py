@@ -52,3 +52,22 @@ def test_compaction_benchmark_settles_a_column_below_the_plane_s_packing():
     # rigid polygons cannot fill more than the plane; a settled bed is well above loose
     assert 0.7 < row["packing_fraction"] <= 1.0, row
     assert 0.7 < row["fill_height_m"] < 1.0, row  # the model silo's 0.87 m fill, roughly
+
+
+def test_fan_jitter_refits_the_fan_on_perturbed_copies_of_the_times(tiny_run):
+    """benchmarks/fan_jitter.py: its unperturbed row is the scorecard's own fan and early FCB
+    (the same functions on the same experiment, so equal to the last digit), and a copy of the
+    times moved by one part in 10^15 is fitted too."""
+    from analysis.validation.scorecard import score_inverse
+    from analysis.validation.synthetic import MeasurementModel
+    from silo.validation import build_table
+    from silo_io.run_log import read_run
+
+    out, status = tiny_run
+    assert status == 0
+    rows = _script("fan_jitter").jitter(out, eps=(1e-15,), seed=1)
+    assert [r[0] for r in rows] == [0.0, 1e-15]
+    inv = score_inverse(build_table(str(out), MeasurementModel(), 1), read_run(out / "run.mcap"))
+    edge = inv.fcb["displacement"]
+    assert rows[0][1] == inv.cost and rows[0][3:5] == (edge.rms_d, edge.interval_width_d)
+    assert all(np.isfinite(r[1]) and r[1] > 0 for r in rows)

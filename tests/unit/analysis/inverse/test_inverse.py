@@ -292,17 +292,21 @@ def test_stream_tube_edge_interval_holds_the_noise_free_edge_about_as_often_as_i
 def test_stream_tube_edge_interval_matches_a_finite_difference_through_the_fan():
     """The interval's half width is t_0.95 x sqrt(g^T C g): with the gradient g of the right
     edge taken by finite differences through the fan's parametrisation (not the analytic one
-    edge_interval uses) and C = s^2 (J^T J)^+ from the fit, the half widths agree to 1e-5."""
+    edge_interval uses) and C = s^2 (J^T J)^+ from the fit's residuals, the half widths agree
+    to 1e-5. On these smooth manufactured times the one-sided Jacobian the interval uses is
+    the optimiser's own to 1e-4 (both are the same derivative)."""
     from scipy import stats
 
-    from analysis.inverse.stream_tubes import _Fan
+    from analysis.inverse.stream_tubes import _Fan, one_sided_jacobian
 
     g, Q, offsets, _, _ = CASES["planar-concentric"]
     fit = fit_stream_tubes(g, _field(g, Q, offsets), 0.9 * Q, n_tubes=4, flux_share=0.9)
     iv = fit.edge_interval()
     res = fit.result
-    m, n = res.jac.shape
-    C = 2 * res.cost / (m - n) * np.linalg.pinv(res.jac.T @ res.jac)
+    J = one_sided_jacobian(fit.residuals, res.x)
+    assert np.abs(J - res.jac).max() <= 1e-4 * np.abs(res.jac).max()
+    m, n = J.shape
+    C = 2 * res.cost / (m - n) * np.linalg.pinv(J.T @ J)
     fan, x, h = _Fan(g, len(fit.z_m)), np.asarray(res.x, float), 1e-7
     for k in range(len(fit.z_m)):
         grad = np.array(
@@ -314,6 +318,23 @@ def test_stream_tube_edge_interval_matches_a_finite_difference_through_the_fan()
         half = (iv.hi_m["right"][k] - iv.lo_m["right"][k]) / 2
         want = stats.t.ppf(0.95, m - n) * np.sqrt(grad @ C @ grad)
         assert half == pytest.approx(want, rel=1e-5)
+
+
+def test_the_interval_jacobian_takes_the_slope_beside_a_jump_not_across_it():
+    """one_sided_jacobian: residuals with unit slopes and a jump of 1 just above x in the
+    first parameter (as the jump-mode field's level profiles have, two nodes one float apart):
+    the forward difference across it would be 1 / 1e-6 = 1e6; the backward one, the slope,
+    is taken. Where neither side jumps, both differences are the slope (to rounding)."""
+    from analysis.inverse.stream_tubes import one_sided_jacobian
+
+    x0 = np.array([0.3, -2.0])
+
+    def fun(x):
+        jump = 1.0 if x[0] > x0[0] + 1e-9 else 0.0
+        return np.array([2 * x[0] + jump, 3 * x[1], x[0] - x[1]])
+
+    J = one_sided_jacobian(fun, x0)
+    np.testing.assert_allclose(J, [[2, 0], [0, 3], [1, -1]], rtol=1e-6, atol=1e-6)
 
 
 def test_the_fan_keeps_the_lowest_cost_of_its_starts():
