@@ -118,7 +118,7 @@ def write_report(
     ]
     if regimes:
         regime_section(rep, regimes)
-    render_fcb_scores(rep, agg)
+    render_fcb_scores(rep, agg, scenario.geometry.width_m / 2 / d)
     render_model_scores(rep, agg, len(scores))
     adaptive_json = _adaptive_section(rep, adaptive, scores)
     render_run_figures(rep, compute_run_figures(run_dirs[0], scores[0]))
@@ -140,14 +140,17 @@ def write_report(
 COVERAGE_TARGET = (0.8, 0.95)
 
 
-def interval_table(rep: Report, agg: Aggregate) -> None:
+def interval_table(rep: Report, agg: Aggregate, half_width_d: float = math.nan) -> None:
     """The FCB intervals' coverage of the truth, pooled over levels, sides and repeats, and their
-    mean width (issue 14 items 2 and 4; :mod:`analysis.methods.intervals`).
+    mean width (issue 14 items 2 and 4; :mod:`analysis.methods.intervals`). An interval whose
+    mean width is at least the half width says little about where the boundary is, whatever
+    its coverage: its verdict says so.
 
     Parameters
     ----------
     rep : the report being written (:class:`~analysis.report.tools.Report`)
     agg : the aggregate
+    half_width_d : the axis-to-wall distance [particle diameters] (NaN: not compared)
     """
     lo, hi = COVERAGE_TARGET
     rep.section(
@@ -177,6 +180,8 @@ def interval_table(rep: Report, agg: Aggregate) -> None:
                 if lo <= share <= hi
                 else ("no (too narrow)" if share < lo else "no (too wide)")
             )
+            if defs[defn].interval_width_d.mean >= half_width_d:  # NaN: False
+                ok += ", wider than the half width"
             rows.append(
                 [
                     m,
@@ -254,7 +259,7 @@ def regime_section(rep: Report, regimes: list) -> None:
     ]
 
 
-def render_fcb_scores(rep: Report, agg: Aggregate) -> None:
+def render_fcb_scores(rep: Report, agg: Aggregate, half_width_d: float = math.nan) -> None:
     """The FCB methods' RMS error against each truth definition, their intervals and
     per-level errors, from ``agg`` alone.
 
@@ -262,6 +267,7 @@ def render_fcb_scores(rep: Report, agg: Aggregate) -> None:
     ----------
     rep : the report being written (:class:`~analysis.report.tools.Report`)
     agg : the aggregate
+    half_width_d : the axis-to-wall distance [particle diameters], for :func:`interval_table`
     """
     rep.section(
         "FCB: RMS error over the levels against each truth definition",
@@ -289,7 +295,7 @@ def render_fcb_scores(rep: Report, agg: Aggregate) -> None:
                 ["stream-tube fan edge", defn, mean_sd(inv[defn].rms_d, ".1f"), "-", "-", "-"]
             )
     rep.table(["method", "truth", "RMS [d]", "RMS [half width]", "bias [d]", "answered"], rows)
-    interval_table(rep, agg)
+    interval_table(rep, agg, half_width_d)
     level_table(rep, agg.fcb_per_level)
     level_figure(rep, agg.fcb_per_level)
 

@@ -91,6 +91,11 @@ def test_the_scorecard_table_reads_the_coverage_from_the_result(tmp_path):
         texts.append("\n".join(rep.md))
     assert "0.90 (18/20)" in texts[0] and "| yes |" in texts[0]
     assert "0.25 (5/20)" in texts[1] and "no (too narrow)" in texts[1]
+    # the same 0.90, from an interval (3 d wide) at least the half width: said so
+    for half_d, says in ((3.0, "| yes, wider than the half width |"), (3.1, "| yes |")):
+        rep = Report(tmp_path, "t")
+        interval_table(rep, agg(18), half_width_d=half_d)
+        assert says in "\n".join(rep.md)
 
 
 def _noisy_levels(seed: int, sd_s: float = 0.3):
