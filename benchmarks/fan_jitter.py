@@ -31,9 +31,8 @@ EPS = (1e-15, -1e-15, 1e-13, 1e-11)
 
 def jitter(run_dir: Path, eps=EPS, seed: int | None = None) -> list[tuple]:
     """(eps, cost, converged, edge RMS [d], interval width [d], early-time RMS [d] by time)
-    for the run as given
-    (eps 0) and each perturbed copy; ``seed`` (the measurement model's) defaults to the one
-    the validation cache's directory name ends with."""
+    for the run as given (eps 0) and each perturbed copy; ``seed`` (the measurement model's)
+    defaults to the one the validation cache's directory name ends with."""
     seed = int(run_dir.name.rsplit("seed", 1)[1]) if seed is None else seed
     log = read_run(run_dir / "run.mcap", particles="first", fields=True)
     table = build_table(str(run_dir), MeasurementModel(), seed)

@@ -176,7 +176,7 @@ def one_sided_jacobian(fun: Callable, x, rel_step: float = JACOBIAN_STEP) -> np.
     not a slope (seen at 1e7 against 1e4 in the same column), and whether the optimiser's own
     forward difference (``result.jac``) crosses one is decided by the last bits of the data.
     On model-silo-concentric a 1e-15 relative change of every time moved the linearised
-    interval's width from 7.9 to 26.8 d at the same fit; the one-sided choice gives 27.5 d
+    interval's width from 7.9 to 26.8 d at the same fit; the one-sided choice gives 27.8 d
     for both. Of the two one-sided slopes, the one that does not cross a jump is smaller.
 
     Parameters
