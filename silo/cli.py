@@ -104,9 +104,11 @@ def _dispatch(args) -> int:
     except Exception as exc:  # the user-side failures named in one line
         from silo.outdir import OutputError
         from silo.validation import SchedulerError
+        from silo.validation_runs import CodeChangedError
         from silo_io.run_log import RunLogError
 
-        if isinstance(exc, (SchedulerError, RunLogError, OutputError)) and not args.debug:
+        one_line = (SchedulerError, RunLogError, OutputError, CodeChangedError)
+        if isinstance(exc, one_line) and not args.debug:
             print(f"silo: error: {exc}", file=sys.stderr)
             return 2
         raise

@@ -37,6 +37,33 @@ def _source_hash() -> str:
 CODE_VERSION = _source_hash()
 
 
+class CodeChangedError(RuntimeError):
+    """The project's source files changed after this process loaded its code
+    (:func:`same_code`)."""
+
+
+def same_code() -> None:
+    """Refuse a task when the project's source files are no longer the ones this process
+    loaded (:data:`CODE_VERSION`). A worker imports the analysis as its tasks need it, so a
+    file edited while a validation runs would otherwise reach the later tasks alone and one
+    scorecard would mix two versions of the code (seen in session 14: a worker loaded before
+    an edit scored a run with the new fan interval). The client's check when it connects
+    (:func:`silo.validation._refuse_stale_workers`) cannot see a change made after it. About
+    6 ms (a hash of the packages' ``.py`` files).
+
+    Raises
+    ------
+    CodeChangedError
+        one line: both versions, and what to do
+    """
+    now = _source_hash()
+    if now != CODE_VERSION:
+        raise CodeChangedError(
+            f"the project's files changed while this ran (loaded {CODE_VERSION}, now {now}); "
+            "run it again: finished runs are reused"
+        )
+
+
 def code_version() -> str:
     """:data:`CODE_VERSION` of the process it runs in (``client.run`` on every worker).
 
@@ -112,6 +139,7 @@ def simulate(scenario_text: str, seed: int, run_dir: str) -> str:
     """
     from .outdir import locked
 
+    same_code()
     d = Path(run_dir)
     if (d / "summary.json").exists():
         return "reused"
@@ -233,6 +261,7 @@ def score(
     analysis.validation.records.RunScore
         the scores, the experiment scored in its ``table``
     """
+    same_code()  # before the analysis is imported: an edited file would be the one loaded
     from analysis.validation.records import RunScore
     from analysis.validation.scorecard import score_fcb_methods, score_run
     from silo_io.run_log import read_run
@@ -263,6 +292,7 @@ def regime_of(run_dir: str):
     -------
     analysis.validation.regime.Regime
     """
+    same_code()
     from analysis.validation.regime import measure_regime
     from silo_io.run_log import read_run
 

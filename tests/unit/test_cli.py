@@ -370,6 +370,44 @@ def test_validate_check_needs_one_scenario_and_docs(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+def test_a_task_refuses_to_run_on_code_changed_since_its_worker_loaded_it(tmp_path, monkeypatch):
+    """simulate, score and regime_of (the validation's worker tasks) check the project's
+    files against the ones their process loaded (same_code) before anything else: on a
+    change they raise CodeChangedError and touch nothing, so a scorecard cannot mix two
+    versions of the code; unchanged, the check passes."""
+    import pytest
+
+    from silo import validation_runs as vr
+    from silo_io.scenario_toml import builtin_text
+
+    vr.same_code()  # nothing changed since this test process loaded the code
+    monkeypatch.setattr(vr, "_source_hash", lambda: "0123456789abcdef")
+    run = tmp_path / "run"
+    for call in (
+        lambda: vr.simulate(builtin_text("tiny"), 1, str(run)),
+        lambda: vr.score(str(run), vr.MeasurementModel(), 1),
+        lambda: vr.regime_of(str(run)),
+    ):
+        with pytest.raises(vr.CodeChangedError, match="files changed while this ran"):
+            call()
+    assert not run.exists()
+
+
+def test_code_changed_during_a_validation_is_one_line(tmp_path, capsys, monkeypatch):
+    """silo validate: a CodeChangedError from a worker is one line on stderr, exit 2."""
+    import silo.validation
+    from silo.cli import main
+    from silo.validation_runs import CodeChangedError
+
+    def changed(*args, **kw):
+        raise CodeChangedError("the project's files changed while this ran (loaded a, now b)")
+
+    monkeypatch.setattr(silo.validation, "validate", changed)
+    assert main(["validate", "tiny", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "files changed while this ran" in err[0]
+
+
 def test_validate_docs_of_one_scenario_needs_an_existing_file(tmp_path, capsys):
     """silo validate NAME --docs FILE refuses a FILE that is not there before any run starts
     (one line naming it), since one scenario cannot make the combined scorecard."""
