@@ -163,7 +163,7 @@ def update_docs(report: Path, path: Path) -> Path:
 
     from .outdir import write_whole
 
-    lines = _spliced(report, path, copy_figures=True)
+    _, lines = _spliced(report, path, copy_figures=True)
     png = path.parent / "validation" / "regime_map.png"
     if f"![regime map]({os.path.relpath(png, path.parent)})" in lines:
         combined.regime_map_figure(combined.regime_points(lines), png)
@@ -194,21 +194,18 @@ def check_docs(report: Path, path: Path) -> list[str]:
     def scores(lines: list[str]) -> list[str]:
         return [x for x in lines if not x.startswith(TIMING_LINE)]
 
-    old = path.read_text().splitlines()
-    new = _spliced(report, path, copy_figures=False)
-    # the splice ends the file with one blank line; compare what the file would hold
-    while new and not new[-1]:
-        new.pop()
-    while old and not old[-1]:
-        old.pop()
+    old, new = _spliced(report, path, copy_figures=False)
+    # compare what the files would hold: update_docs ends the file at its last line
+    old, new = ("\n".join(x).rstrip("\n").splitlines() for x in (old, new))
     diff = difflib.unified_diff(
         scores(old), scores(new), fromfile=str(path), tofile=str(report), lineterm="", n=0
     )
     return list(diff)
 
 
-def _spliced(report: Path, path: Path, copy_figures: bool) -> list[str]:
-    """The lines of ``path`` with ``report``'s scenario spliced in (:func:`update_docs`)."""
+def _spliced(report: Path, path: Path, copy_figures: bool) -> tuple[list[str], list[str]]:
+    """The lines of ``path`` as they are, and with ``report``'s scenario spliced in
+    (:func:`update_docs`); the file is read once."""
     from analysis.report import combined
 
     if not path.exists():
@@ -220,8 +217,9 @@ def _spliced(report: Path, path: Path, copy_figures: bool) -> list[str]:
     figdir = path.parent / "validation"
     head = [r for r in combined.headline_table([report]) if combined.line_name(r) == name]
     regime = combined.regime_rows([report])[0]
-    return combined.splice_scenario(
-        path.read_text().splitlines(),
+    lines = path.read_text().splitlines()
+    return lines, combined.splice_scenario(
+        lines,
         name,
         _scenario_section(report, False, figdir, path, copy_figures),
         head[0] if head else None,
