@@ -79,10 +79,10 @@ class StreamTubeFit:
     mid_m : (K, J) tube middles (planar: mean offset; axisymmetric: the radius halving the area)
     transit_s, measured_s : (K, J) model and measured (flux-mean) times of the tubes [s]
     result : scipy OptimizeResult
+    residuals : the fit's residual function of its parameters, from which
+        :meth:`edge_interval` takes its Jacobian
     start_costs : start factor (of ``B0_m``) -> the cost that start's least squares ended
         at (:func:`fit_stream_tubes` keeps the lowest)
-    residuals : the fit's residual function of its parameters (:meth:`edge_interval` takes
-        its Jacobian from it; None: the optimiser's own, ``result.jac``)
     """
 
     z_m: np.ndarray
@@ -93,9 +93,9 @@ class StreamTubeFit:
     transit_s: np.ndarray
     measured_s: np.ndarray
     result: OptimizeResult
+    residuals: Callable = field(repr=False, compare=False)
     planar: bool = True
     start_costs: dict | None = None
-    residuals: Callable | None = field(default=None, repr=False, compare=False)
 
     @property
     def converged(self) -> bool:
@@ -135,10 +135,7 @@ class StreamTubeFit:
         res = self.result
         K = len(self.z_m)
         x = np.asarray(res.x, float).reshape(K, -1)
-        jac = np.asarray(
-            res.jac if self.residuals is None else one_sided_jacobian(self.residuals, res.x),
-            float,
-        )
+        jac = one_sided_jacobian(self.residuals, res.x)
         m, n = jac.shape
         dof = max(m - n, 1)
         cov = (2 * float(res.cost) / dof) * np.linalg.pinv(jac.T @ jac)
@@ -376,7 +373,7 @@ def fit_stream_tubes(
     fitted, measured = model(lines), tube_means(lines)
     mids = fan.middles(lines)
     return StreamTubeFit(
-        z, lines, dpsi, speed, mids, fitted, measured, res, fan.planar, start_costs, resid
+        z, lines, dpsi, speed, mids, fitted, measured, res, resid, fan.planar, start_costs
     )
 
 
