@@ -21,7 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.validation.scorecard import score_dilation, score_inverse, score_inverse_early
+from analysis.validation.scorecard import (
+    early_time_dilation,
+    score_dilation,
+    score_inverse,
+    score_inverse_early,
+)
 from analysis.validation.synthetic import MeasurementModel
 from silo.validation import build_table
 from silo_io.run_log import read_run
@@ -42,7 +47,7 @@ def jitter(run_dir: Path, eps=EPS, seed: int | None = None) -> list[tuple]:
         t.residence_s[:] = table.residence_s * (1 + e)
         inv = score_inverse(t, log)
         dil = score_dilation(t, log)
-        psi = dil.inferred if dil.inferred > 0 else dil.truth  # NaN > 0 is False
+        psi = early_time_dilation(dil)  # what score_run gives it
         early = score_inverse_early(t, log, psi)
         nan = float("nan")
         edge = inv.fcb["displacement"] if inv.fcb else None
