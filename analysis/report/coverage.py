@@ -66,6 +66,9 @@ class LedgerRow:
     width_d : the interval's mean width [particle diameters] (NaN where not in d)
     runs : the runs the scorecard pooled
     source : the ``scorecard.json`` the row was read from
+    half_width_d : the silo's axis-to-wall distance [particle diameters] (NaN: not known,
+        as for rows stored before 2026-12-17): an interval at least this wide says little
+        whatever its share
     """
 
     scenario: str
@@ -77,6 +80,12 @@ class LedgerRow:
     width_d: float
     runs: int
     source: str
+    half_width_d: float = math.nan
+
+    @property
+    def wider_than_half_width(self) -> bool:
+        """True when the interval's mean width is at least the half width (NaN: False)."""
+        return bool(self.width_d >= self.half_width_d)
 
     def share(self, truth: str) -> float:
         """The share of the truth inside the interval [-] (NaN: not scored against it).
@@ -132,6 +141,7 @@ def card_rows(card: dict, source: str = "") -> list[LedgerRow]:
         records=records_label(card.get("measurement")),
         runs=runs,
         source=source,
+        half_width_d=_half_width_d(card),
     )
     methods = dict(a.get("fcb") or {})
     if a.get("inverse_fcb"):
@@ -167,6 +177,16 @@ def card_rows(card: dict, source: str = "") -> list[LedgerRow]:
                 )
             )
     return rows + _B_rows(card.get("runs") or [], base)
+
+
+def _half_width_d(card: dict) -> float:
+    """The silo's half width in particle diameters, from the card's first regime record (NaN
+    when it has none)."""
+    for r in card.get("regime") or []:
+        hw, d = r.get("half_width_m"), r.get("diameter_m")
+        if hw and d:
+            return float(hw) / float(d)
+    return math.nan
 
 
 def _B_rows(runs: list, base: dict) -> list[LedgerRow]:
@@ -287,6 +307,7 @@ def stored_json(rows: list[LedgerRow]) -> str:
             "width_d": num(r.width_d),
             "runs": int(r.runs),
             "source": r.source,
+            "half_width_d": num(r.half_width_d),
         }
         for r in rows
     ]
@@ -325,6 +346,7 @@ def read_stored(path: Path) -> list[LedgerRow]:
                 width_d=math.nan if d["width_d"] is None else d["width_d"],
                 runs=int(d["runs"]),
                 source=str(d["source"]),
+                half_width_d=math.nan if d.get("half_width_d") is None else d["half_width_d"],
             )
             for d in items
         ]
@@ -350,10 +372,13 @@ def calibrated_against(row: LedgerRow) -> str:
     Returns
     -------
     str
-        ``"none"`` when no scored truth does
+        ``"none"`` when no scored truth does; a calibrated interval at least the half width
+        wide says so (the share stays the measure, as in the scenario's own verdict)
     """
     ok = [t.replace("_", " ") for t in TRUTHS if BAND[0] <= row.share(t) <= BAND[1]]
-    return ", ".join(ok) if ok else "none"
+    if not ok:
+        return "none"
+    return ", ".join(ok) + ("; wider than the half width" if row.wider_than_half_width else "")
 
 
 def render_ledger(rows: list[LedgerRow], figure_link: str | None = None) -> list[str]:
@@ -406,7 +431,7 @@ def render_matrix(rows: list[LedgerRow], records: str = "perfect") -> list[str]:
     """The ledger at a glance: one line per method and interval, one column per scenario
     (by regime number), each cell the shares against the truths scored (displacement /
     relative speed / absolute speed for an FCB; B for the B intervals), bold where any lies
-    in :data:`BAND`.
+    in :data:`BAND`, marked † where the interval is at least the half width wide.
 
     Parameters
     ----------
@@ -436,8 +461,11 @@ def render_matrix(rows: list[LedgerRow], records: str = "perfect") -> list[str]:
                 cells.append("")
                 continue
             txt = " / ".join(fmt(r.share(t), ".2f") for t in TRUTHS if t in r.covered)
-            cells.append(f"**{txt}**" if calibrated_against(r) != "none" else txt)
+            txt = f"**{txt}**" if calibrated_against(r) != "none" else txt
+            cells.append(txt + (" †" if r.wider_than_half_width else ""))
         out.append(f"| {m} | {iv} | " + " | ".join(cells) + " |")
+    if any(r.wider_than_half_width for r in rows):
+        out += ["", "†: the interval's mean width is at least the silo's half width."]
     return out + [""]
 
 

@@ -79,6 +79,27 @@ def test_the_matrix_has_a_cell_per_scenario_with_the_shares_of_each_truth():
     assert render_matrix(card_rows(low), records="timing 1 s, 10% lost") == []
 
 
+def test_a_calibrated_interval_as_wide_as_the_half_width_is_marked():
+    """The ledger's verdict and matrix say when an interval in the band is at least the silo's
+    half width wide (from the card's regime record: 0.2 m / 10 mm = 20 d), as the scenario's
+    own verdict does; the share alone still decides "calibrated"."""
+    card = _card("tiny", inverted_v=(34, 40))  # 0.85: in the band
+    card["regime"] = [{"half_width_m": 0.2, "diameter_m": 0.01}]
+    for width, wide in ((20.0, True), (19.9, False)):
+        for truth in ("displacement", "absolute_speed"):
+            card["aggregate"]["fcb"]["inverted V"][truth]["interval_width_d"]["mean"] = width
+        inv = next(r for r in card_rows(card) if r.method == "inverted V")
+        assert inv.half_width_d == pytest.approx(20.0, rel=1e-12)
+        says = "displacement; wider than the half width" if wide else "displacement"
+        assert calibrated_against(inv) == says
+        row = "| inverted V | bootstrap over markers, 90% | **0.85 / 0.30**" + (
+            " †" if wide else ""
+        )
+        assert row + " |" in render_matrix([inv])
+    # stored rows from before the half width was kept: not compared
+    assert not card_rows(_card(inverted_v=(34, 40)))[0].wider_than_half_width
+
+
 def test_the_records_name_the_measurement_model():
     assert records_label({"timing_sd_s": 0.0, "lost_fraction": 0.0}) == "perfect"
     assert records_label({"timing_sd_s": 0.24, "lost_fraction": 0.1}) == "timing 0.24 s, 10% lost"
