@@ -50,11 +50,13 @@ docs-check: $(STAMP)
 			--check --quiet || fail=1; \
 	done; exit $$fail
 
-# the full-scale scenario on its own (about 1.5 hours on 2 cores, its two runs in parallel),
-# then the combined scorecard again (the other scenarios' runs are reused)
+# the full-scale scenario on its own, as docs/validation.md's section of it was made: one run
+# (72 min of simulation here) with the posterior, no adaptive template (each would be another
+# hour); its section, headline and regime-map rows replaced in place, then the ledger again
 validation-full-scale: $(STAMP)
-	$(BIN)/silo validate full-scale-concentric --repeats 2 --out out/validation/full-scale-concentric
-	$(MAKE) validation
+	$(BIN)/silo validate full-scale-concentric --repeats 1 --no-adaptive --posterior \
+		--out out/validation/full-scale-concentric --docs docs/validation.md
+	$(BIN)/silo coverage $(wildcard out/validation $(LEDGER_DIRS)) --docs docs/validation.md
 
 # the model silo's material calibrated to the thesis's funnel flow (docs/calibration.md):
 # 12 proxy runs (2-4 min each) and 6 full-height runs (20-25 min each), about 1.5 hours on
