@@ -9,7 +9,8 @@ of its data ends at the same cost and edges every time; one that stops where its
 collapses ends elsewhere. Prints, per copy, the fan's final cost, whether it converged, its
 edge RMS error against the displacement truth [d], the mean width of its linearised 90 %
 interval [d] (:meth:`~analysis.inverse.stream_tubes.StreamTubeFit.edge_interval`) and the
-early FCB's RMS [d].
+early FCB's RMS [d]. ``--tube-mean exact`` fits the fan with the exact flux mean across each
+tube instead of five samples (:data:`~analysis.inverse.stream_tubes.TUBE_MEANS`).
 
     python benchmarks/fan_jitter.py out/validation/tall-silo/runs/tall-silo-*-seed{1,2,3}
 """
@@ -21,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.inverse.stream_tubes import TUBE_MEANS
 from analysis.validation.scorecard import (
     early_time_dilation,
     score_dilation,
@@ -34,7 +36,9 @@ from silo_io.run_log import read_run
 EPS = (1e-15, -1e-15, 1e-13, 1e-11)
 
 
-def jitter(run_dir: Path, eps=EPS, seed: int | None = None) -> list[tuple]:
+def jitter(
+    run_dir: Path, eps=EPS, seed: int | None = None, tube_mean: str = "sampled"
+) -> list[tuple]:
     """(eps, cost, converged, edge RMS [d], interval width [d], early-time RMS [d] by time)
     for the run as given (eps 0) and each perturbed copy; ``seed`` (the measurement model's)
     defaults to the one the validation cache's directory name ends with."""
@@ -45,7 +49,7 @@ def jitter(run_dir: Path, eps=EPS, seed: int | None = None) -> list[tuple]:
     for e in (0.0, *eps):
         t = table.select(np.ones(len(table), bool))  # a copy
         t.residence_s[:] = table.residence_s * (1 + e)
-        inv = score_inverse(t, log)
+        inv = score_inverse(t, log, tube_mean=tube_mean)
         dil = score_dilation(t, log)
         psi = early_time_dilation(dil)  # what score_run gives it
         early = score_inverse_early(t, log, psi)
@@ -61,6 +65,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path, help="finished run directories")
     ap.add_argument("--eps", type=float, nargs="*", default=list(EPS))
+    ap.add_argument(
+        "--tube-mean",
+        choices=TUBE_MEANS,
+        default="sampled",
+        help="the fan's average across a tube (fit_stream_tubes; default sampled)",
+    )
     a = ap.parse_args(argv)
     print(
         "| run | eps | fan cost | converged | fan edge RMS [d] | interval width [d] "
@@ -68,7 +78,7 @@ def main(argv=None) -> int:
     )
     print("|---|---|---|---|---|---|---|")
     for d in a.runs:
-        for e, cost, ok, rms, width, at in jitter(d, a.eps):
+        for e, cost, ok, rms, width, at in jitter(d, a.eps, tube_mean=a.tube_mean):
             early = ", ".join(f"{k} {v:.2f}" for k, v in at.items())
             print(
                 f"| {d.name} | {e:+.0e} | {cost:.4f} | {ok} | {rms:.2f} | {width:.2f} | {early} |"

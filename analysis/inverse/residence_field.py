@@ -191,6 +191,51 @@ class ResidenceField:
             ys.append(y[j + 1])
         return np.array(xs), np.array(ys)
 
+    def level_mean(self, k: int, a, b, radial: bool = False) -> np.ndarray:
+        """The mean of level ``k``'s profile over each interval ``[a, b]``, exactly.
+
+        Planar (``radial`` False) the mean over the offset, ``int_a^b T ds / (b - a)``;
+        axisymmetric the mean over the area, ``int_a^b T 2 r dr / (b^2 - a^2)``: in a stream
+        tube the speed is uniform across it, so these are the flux means of the time
+        (:mod:`analysis.inverse.stream_tubes`). The profile is piecewise linear, so the
+        integral is exact, and unlike a mean of samples it is continuous in ``a`` and ``b``
+        when either crosses a jump: a sample that steps across the jump changes a sampled
+        mean by a fifth of the jump, which is what left the fan's trust region collapsing
+        where the last bits of its input decided (issue 14 item 1). Beyond the outermost
+        nodes the profile is held constant, as :meth:`level_profile` does.
+
+        Parameters
+        ----------
+        k : the level's index
+        a, b : (n,) the intervals' ends [m], ``a <= b``
+        radial : weigh by ``2 r`` (axisymmetric tubes)
+
+        Returns
+        -------
+        numpy.ndarray
+            (n,) [s]; where ``b == a``, the time at ``a``
+        """
+        x, y = self._profile(k)
+        a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
+        ta, tb = np.interp(a, x, y), np.interp(b, x, y)
+        # cumulative integral at the nodes; the node intervals (a jump's is one float wide)
+        cum = np.concatenate(
+            [[0.0], np.cumsum(_linear_integral(x[:-1], y[:-1], x[1:], y[1:], radial))]
+        )
+        ia = np.clip(np.searchsorted(x, a, side="right"), 0, len(x))  # first node above a
+        ib = np.clip(np.searchsorted(x, b, side="right") - 1, -1, len(x) - 1)  # last below b
+        same = ia > ib  # no node inside (a, b]: one linear piece
+        na, nb = np.clip(ia, 0, len(x) - 1), np.clip(ib, 0, len(x) - 1)
+        split = (
+            _linear_integral(a, ta, x[na], y[na], radial)
+            + (cum[nb] - cum[na])
+            + _linear_integral(x[nb], y[nb], b, tb, radial)
+        )
+        total = np.where(same, _linear_integral(a, ta, b, tb, radial), split)
+        width = (b**2 - a**2) if radial else (b - a)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(width > 0, total / np.where(width > 0, width, 1.0), ta)
+
     def __call__(self, s, z) -> np.ndarray:
         """Interpolated residence time [s] at offsets ``s`` and heights ``z`` [m]."""
         s, z = np.broadcast_arrays(np.asarray(s, float), np.asarray(z, float))
@@ -251,3 +296,11 @@ class ResidenceField:
             (K, n) [s]
         """
         return np.array([np.interp(x, *self._profile(k)) for k, x in enumerate(s_by_level)])
+
+
+def _linear_integral(a, ya, b, yb, radial: bool):
+    """``int_a^b T(u) w(u) du`` of the straight line from ``(a, ya)`` to ``(b, yb)``; ``w`` is 1,
+    or ``2 u`` when ``radial`` [s m; radial s m^2]."""
+    if radial:
+        return (b - a) * (ya * (2 * a + b) + yb * (a + 2 * b)) / 3
+    return (b - a) * (ya + yb) / 2

@@ -311,6 +311,7 @@ def fit_stream_tubes(
     smoothing: float = 0.3,
     max_nfev: int = 2000,
     starts=None,
+    tube_mean: str = "sampled",
 ) -> StreamTubeFit:
     """Fit a fan of equal-flux stream tubes to a residence-time field.
 
@@ -332,6 +333,11 @@ def fit_stream_tubes(
     smoothing : weight of the streamlines' curvature penalty (0: none)
     max_nfev : evaluation budget; a fit that runs out of it is returned with ``converged``
         False (noisy synthetic data can leave a flat valley the optimiser crawls along)
+    tube_mean : how a tube's measured time is averaged across it: ``"sampled"`` (the
+        default), the mean at five equal-flux points, which steps by a fifth of the jump as a
+        point crosses the jump-mode field's jump; ``"exact"``, the exact flux mean
+        (:meth:`ResidenceField.level_mean`), continuous there. Exact is not the default: it
+        made the fan no less dependent on the last bits of its input (:data:`TUBE_MEANS`)
 
     Returns
     -------
@@ -348,12 +354,20 @@ def fit_stream_tubes(
     def model(lines):
         return tube_volumes(geometry, z, lines, psi_frac) / dpsi[None, :]
 
+    if tube_mean not in TUBE_MEANS:
+        raise ValueError(f"tube_mean: expected one of {TUBE_MEANS}, got {tube_mean!r}")
+
     def tube_means(lines):
-        T = np.array([field.level_profile(k, p) for k, p in enumerate(fan.samples(lines))])
-        if stationary_s is not None:
-            pts = fan.samples(lines)
-            T = T - stationary_s(pts, z[:, None] * np.ones_like(pts))
-        return T.reshape(len(z), J, len(_TUBE_SAMPLES)).mean(axis=2)
+        pts = fan.samples(lines)
+        # the time a particle stood still Eq. (7.15), at the samples either way
+        still = 0.0 if stationary_s is None else stationary_s(pts, z[:, None] * np.ones_like(pts))
+        if tube_mean == "exact":
+            T = np.array(
+                [field.level_mean(k, r[:-1], r[1:], not fan.planar) for k, r in enumerate(lines)]
+            )
+            return T - _sample_means(np.broadcast_to(still, pts.shape), J)
+        T = np.array([field.level_profile(k, p) for k, p in enumerate(pts)]) - still
+        return _sample_means(T, J)
 
     def resid(x):
         lines = fan.lines(x)
@@ -401,6 +415,21 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
 #: objective, not the search, is what leaves the outer tubes loose (``docs/inverse.md``).
 START_FACTORS = (1.0,)
 
+
+def _sample_means(values: np.ndarray, J: int) -> np.ndarray:
+    """(K, J * samples) values at :data:`_TUBE_SAMPLES` -> (K, J) their means per tube."""
+    return values.reshape(len(values), J, len(_TUBE_SAMPLES)).mean(axis=2)
+
+
+#: How :func:`fit_stream_tubes` can average a tube's measured time. ``"exact"`` was measured
+#: against ``"sampled"`` in session 15 (``benchmarks/fan_jitter.py --tube-mean``, every time x
+#: 1 +- 1e-15, 1 + 1e-13, 1 + 1e-11): on tall-silo seed 3 the edge error was 2.01 d for every
+#: copy (sampled: 0.27-2.01 d), on seed 1 it spread over 1.48-2.10 d at costs 0.11-0.26
+#: (sampled: 2.01-2.23 d), and on the manufactured planar eccentric field a core tube's speed
+#: was 12.6 % off (sampled: at most 10.4 %). Continuity removed the trust region's collapse
+#: at the jump, not the objective's separate minima, which the copies still fall into by
+#: their last bits (``docs/uncertainty.md``, item 1).
+TUBE_MEANS = ("sampled", "exact")
 
 #: where a tube's flux-mean measured time is sampled: five equal-flux points across it
 #: (inside a tube the speed is uniform, so a flux maps linearly to an offset, or to r^2)

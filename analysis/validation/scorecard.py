@@ -379,7 +379,11 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> KinematicScore:
 
 
 def score_inverse(
-    table: ResidenceTable, log: RunLog, n_tubes: int = 4, fan_bootstrap: int = 0
+    table: ResidenceTable,
+    log: RunLog,
+    n_tubes: int = 4,
+    fan_bootstrap: int = 0,
+    tube_mean: str = "sampled",
 ) -> InverseScore:
     """The stream-tube fan against the truth FCB and speed profile (module docstring).
 
@@ -396,6 +400,7 @@ def score_inverse(
     log : its run's log, the truth
     n_tubes : the tubes in the fan
     fan_bootstrap : bootstrap resamples for the fan's interval (0: the linearised interval)
+    tube_mean : the fan's average across a tube (:func:`fit_stream_tubes`)
 
     Returns
     -------
@@ -420,7 +425,7 @@ def score_inverse(
     def fan_of(t: ResidenceTable):
         field = ResidenceField.from_table(t, e.discharge_time_s, mode="jump")
         field = field.steady_equivalent(discharge, rate)
-        return fit_stream_tubes(geom, field, rate, n_tubes=n_tubes)
+        return fit_stream_tubes(geom, field, rate, n_tubes=n_tubes, tube_mean=tube_mean)
 
     try:
         fan = fan_of(table)

@@ -92,11 +92,12 @@ CASES = {
 }
 
 
-def _recover(case, starts=None):
+def _recover(case, starts=None, tube_mean="sampled"):
     g, Q, offsets, (inner, levels), tol = CASES[case]
     share, J = 0.9, 8
+    field = _field(g, Q, offsets)
     fit = fit_stream_tubes(
-        g, _field(g, Q, offsets), share * Q, n_tubes=J, flux_share=share, starts=starts
+        g, field, share * Q, n_tubes=J, flux_share=share, starts=starts, tube_mean=tube_mean
     )
     planar = isinstance(g, PlanarGeometry)
     j = np.arange(J + 1) / J
@@ -117,6 +118,15 @@ def _recover(case, starts=None):
 def test_stream_tubes_recover_paths_and_speeds(case):
     """The fan from its centre-line start recovers the manufactured field."""
     _recover(case)
+
+
+@pytest.mark.parametrize("case", ["planar-concentric", "half-cylinder"])
+def test_stream_tubes_with_exact_tube_means_recover_paths_and_speeds(case):
+    """The fan with the exact flux mean across each tube (``tube_mean="exact"``, the planar
+    and the area-weighted mean) recovers the manufactured field to the same tolerances. Not
+    the eccentric one: a core tube's speed there is 12.6 % off against the 12 % (the sampled
+    mean's at most 10.4 %), one reason it is not the default (stream_tubes.TUBE_MEANS)."""
+    _recover(case, tube_mean="exact")
 
 
 #: the starts over which the stream-tube fit's start dependence was measured (docs/inverse.md)
@@ -185,6 +195,56 @@ def test_jump_preserving_field():
     assert lin.level_profile(0, s)[0] == pytest.approx(2.6 + 154.4 / 3, rel=1e-9)
     assert f.level_profile(0, s)[0] == pytest.approx(3.0, rel=1e-9)
     assert f.level_profile(0, s)[1] > 100.0
+
+
+@pytest.mark.parametrize("radial", [False, True])
+def test_level_mean_is_the_exact_mean_of_the_profile(radial):
+    """ResidenceField.level_mean against Simpson's rule on a fine grid of the piecewise-linear
+    profile (Table 8.1, three jump-mode levels; intervals reaching past the outermost node,
+    where the profile is held). A jump inside an interval limits the quadrature: 1e-3 s on
+    4e5 panels; where the interval holds none, the mean of a line is exact."""
+    from scipy.integrate import simpson
+
+    from analysis.thesis.tables import load_table_8_1
+
+    t = load_table_8_1()
+    f = ResidenceField.from_grid(t["z_m"], t["r_m"], t["residence_s"], 246.0, mode="jump")
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0.0, 0.25, 40)
+    b = a + rng.uniform(1e-4, 0.15, 40)
+    for k in range(3):
+        got = f.level_mean(k, a, b, radial)
+        for ai, bi, gi in zip(a, b, got):
+            u = np.linspace(ai, bi, 400_001)
+            w = 2 * u if radial else np.ones_like(u)
+            want = simpson(f.level_profile(k, u) * w, x=u) / simpson(w, x=u)
+            assert gi == pytest.approx(want, abs=2e-3)
+    # an interval of zero width: the time there
+    assert f.level_mean(0, [0.07], [0.07], radial)[0] == f.level_profile(0, [0.07])[0]
+
+
+def test_level_mean_is_continuous_across_a_jump():
+    """A stream tube's measured time is the exact mean across it, so moving its side across
+    the jump-mode field's jump (Table 8.1 level 1: 3.2 s to 127.5 s at 90 mm, the middle of
+    60-120 mm) moves it continuously, by at most the largest time x the move / the width
+    (157 s x 1e-10 m / 40 mm), where a mean of five samples steps by a fifth of the jump."""
+    from analysis.thesis.tables import load_table_8_1
+
+    t = load_table_8_1()
+    f = ResidenceField.from_grid(t["z_m"], t["r_m"], t["residence_s"], 246.0, mode="jump")
+    x, y = f._profile(0)
+    mid = x[np.argmax(np.diff(y))]  # the jump's lower node
+    a = mid - 0.04
+    b = mid + np.linspace(-1e-9, 1e-9, 21)
+    means = f.level_mean(0, np.full_like(b, a), b)
+    assert np.max(np.abs(np.diff(means))) < 157 * 1e-10 / 0.04 * 1.01
+    # the outermost of five samples (at 0.9 of the width) reaches the jump at b = a + 0.04/0.9
+    cross = a + 0.04 / 0.9
+    frac = (np.arange(5) + 0.5) / 5
+    sampled = [f.level_profile(0, a + frac * (e - a)).mean() for e in (cross - 1e-9, cross + 1e-9)]
+    exact = f.level_mean(0, [a, a], [cross - 1e-9, cross + 1e-9])
+    assert sampled[1] - sampled[0] == pytest.approx((127.5 - 3.2) / 5, abs=0.1)
+    assert abs(exact[1] - exact[0]) < 2e-9 * 157 / 0.04  # the bound above, for a 2e-9 m move
 
 
 def test_varying_rate_7_21():
