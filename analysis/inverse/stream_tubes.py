@@ -75,7 +75,7 @@ class StreamTubeFit:
     streamlines_m : (K, J+1) streamline offsets [m] (planar signed; axisymmetric radii, the
         first the axis)
     flux : (J,) tube fluxes [m^3/s; planar m^2/s x depth]
-    speed_m_s : (K, J) mean downward speed in each tube
+    speed_m_s : (K, J) mean downward speed in each tube [m/s]; inf in a tube squeezed to zero width
     mid_m : (K, J) tube middles (planar: mean offset; axisymmetric: the radius halving the area)
     transit_s, measured_s : (K, J) model and measured (flux-mean) times of the tubes [s]
     result : scipy OptimizeResult
@@ -383,7 +383,8 @@ def fit_stream_tubes(
     res, start_costs = _lowest_cost(resid, x0s, max_nfev)
     # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
     lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
-    speed = dpsi[None, :] / _areas(geometry, lines)
+    with np.errstate(divide="ignore"):  # a tube squeezed to zero width: inf, not a warning;
+        speed = dpsi[None, :] / _areas(geometry, lines)  # the scorecard calls it degenerate
     fitted, measured = model(lines), tube_means(lines)
     mids = fan.middles(lines)
     return StreamTubeFit(
