@@ -465,7 +465,11 @@ def render_matrix(rows: list[LedgerRow], records: str = "perfect") -> list[str]:
             cells.append(txt + (" †" if r.wider_than_half_width else ""))
         out.append(f"| {m} | {iv} | " + " | ".join(cells) + " |")
     if any(r.wider_than_half_width for r in rows):
-        out += ["", "†: the interval's mean width is at least the silo's half width."]
+        out += [
+            "",
+            "†: the interval's mean width is at least the silo's half width (rows kept from "
+            "ledgers stored before the half width was recorded are not compared).",
+        ]
     return out + [""]
 
 
