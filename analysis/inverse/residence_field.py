@@ -199,10 +199,10 @@ class ResidenceField:
         tube the speed is uniform across it, so these are the flux means of the time
         (:mod:`analysis.inverse.stream_tubes`). The profile is piecewise linear, so the
         integral is exact, and unlike a mean of samples it is continuous in ``a`` and ``b``
-        when either crosses a jump: a sample that steps across the jump changes a sampled
-        mean by a fifth of the jump, which is what left the fan's trust region collapsing
-        where the last bits of its input decided (issue 14 item 1). Beyond the outermost
-        nodes the profile is held constant, as :meth:`level_profile` does.
+        when either crosses a jump, where a mean of five samples steps by a fifth of the
+        jump as one crosses it (issue 14 item 1; what that did and did not change for the
+        fan: :data:`analysis.inverse.stream_tubes.TUBE_MEANS`). Beyond the outermost nodes
+        the profile is held constant, as :meth:`level_profile` does.
 
         Parameters
         ----------
@@ -222,8 +222,8 @@ class ResidenceField:
         cum = np.concatenate(
             [[0.0], np.cumsum(_linear_integral(x[:-1], y[:-1], x[1:], y[1:], radial))]
         )
-        ia = np.clip(np.searchsorted(x, a, side="right"), 0, len(x))  # first node above a
-        ib = np.clip(np.searchsorted(x, b, side="right") - 1, -1, len(x) - 1)  # last below b
+        ia = np.searchsorted(x, a, side="right")  # the first node above a (len(x): none)
+        ib = np.searchsorted(x, b, side="right") - 1  # the last node at or below b (-1: none)
         same = ia > ib  # no node inside (a, b]: one linear piece
         na, nb = np.clip(ia, 0, len(x) - 1), np.clip(ib, 0, len(x) - 1)
         split = (

@@ -343,6 +343,8 @@ def fit_stream_tubes(
     -------
     StreamTubeFit
     """
+    if tube_mean not in TUBE_MEANS:
+        raise ValueError(f"tube_mean: expected one of {TUBE_MEANS}, got {tube_mean!r}")
     z = np.asarray(field.z_m, float)
     J = int(n_tubes)
     fan = _Fan(geometry, len(z))
@@ -353,9 +355,6 @@ def fit_stream_tubes(
 
     def model(lines):
         return tube_volumes(geometry, z, lines, psi_frac) / dpsi[None, :]
-
-    if tube_mean not in TUBE_MEANS:
-        raise ValueError(f"tube_mean: expected one of {TUBE_MEANS}, got {tube_mean!r}")
 
     def tube_means(lines):
         pts = fan.samples(lines)

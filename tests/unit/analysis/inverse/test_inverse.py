@@ -95,9 +95,14 @@ CASES = {
 def _recover(case, starts=None, tube_mean="sampled"):
     g, Q, offsets, (inner, levels), tol = CASES[case]
     share, J = 0.9, 8
-    field = _field(g, Q, offsets)
     fit = fit_stream_tubes(
-        g, field, share * Q, n_tubes=J, flux_share=share, starts=starts, tube_mean=tube_mean
+        g,
+        _field(g, Q, offsets),
+        share * Q,
+        n_tubes=J,
+        flux_share=share,
+        starts=starts,
+        tube_mean=tube_mean,
     )
     planar = isinstance(g, PlanarGeometry)
     j = np.arange(J + 1) / J
@@ -127,6 +132,12 @@ def test_stream_tubes_with_exact_tube_means_recover_paths_and_speeds(case):
     the eccentric one: a core tube's speed there is 12.6 % off against the 12 % (the sampled
     mean's at most 10.4 %), one reason it is not the default (stream_tubes.TUBE_MEANS)."""
     _recover(case, tube_mean="exact")
+
+
+def test_an_unknown_tube_mean_is_named():
+    g, Q, offsets, *_ = CASES["planar-concentric"]
+    with pytest.raises(ValueError, match=r"tube_mean: expected one of \('sampled', 'exact'\)"):
+        fit_stream_tubes(g, _field(g, Q, offsets), Q, tube_mean="midpoint")
 
 
 #: the starts over which the stream-tube fit's start dependence was measured (docs/inverse.md)
