@@ -52,6 +52,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from scipy import stats
@@ -356,17 +357,7 @@ def fit_stream_tubes(
     def model(lines):
         return tube_volumes(geometry, z, lines, psi_frac) / dpsi[None, :]
 
-    def tube_means(lines):
-        pts = fan.samples(lines)
-        # the time a particle stood still Eq. (7.15), at the samples either way
-        still = 0.0 if stationary_s is None else stationary_s(pts, z[:, None] * np.ones_like(pts))
-        if tube_mean == "exact":
-            T = np.array(
-                [field.level_mean(k, r[:-1], r[1:], not fan.planar) for k, r in enumerate(lines)]
-            )
-            return T - _sample_means(np.broadcast_to(still, pts.shape), J)
-        T = np.array([field.level_profile(k, p) for k, p in enumerate(pts)]) - still
-        return _sample_means(T, J)
+    tube_means = partial(fan.tube_means, field, z, tube_mean=tube_mean, stationary_s=stationary_s)
 
     def resid(x):
         lines = fan.lines(x)
@@ -479,6 +470,23 @@ class _Fan:
         f = _TUBE_SAMPLES[None, None, :]
         pts = a + f * (b - a) if self.planar else np.sqrt(a**2 + f * (b**2 - a**2))
         return pts.reshape(self.K, -1)
+
+    def tube_means(
+        self, field: ResidenceField, z, lines: np.ndarray, tube_mean: str, stationary_s=None
+    ) -> np.ndarray:
+        """(K, J) each tube's measured flux-mean time [s] (:func:`fit_stream_tubes`'s
+        ``tube_mean``), less the time a particle stood still Eq. (7.15), at the samples either
+        way."""
+        pts = self.samples(lines)
+        still = 0.0 if stationary_s is None else stationary_s(pts, z[:, None] * np.ones_like(pts))
+        J = lines.shape[1] - 1
+        if tube_mean == "exact":
+            T = np.array(
+                [field.level_mean(k, r[:-1], r[1:], not self.planar) for k, r in enumerate(lines)]
+            )
+            return T - _sample_means(np.broadcast_to(still, pts.shape), J)
+        T = np.array([field.level_profile(k, p) for k, p in enumerate(pts)]) - still
+        return _sample_means(T, J)
 
     def penalties(self, lines: np.ndarray, smoothing: float) -> list[np.ndarray]:
         """Curvature penalties and the stiff wall penalty of the residual vector."""

@@ -378,6 +378,18 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> KinematicScore:
     )
 
 
+def _window_rate(log: RunLog, discharge, mean_rate: float) -> float:
+    """The discharge rate over the window the truth speeds average [m^3/s; planar m^2/s]:
+    ``mean_rate`` when the log has no such window."""
+    frames = window_frames(log)
+    if not len(frames):
+        return mean_rate
+    t0, t1 = log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"]
+    if t1 <= t0:
+        return mean_rate
+    return float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0))
+
+
 def score_inverse(
     table: ResidenceTable,
     log: RunLog,
@@ -409,18 +421,7 @@ def score_inverse(
     geom = geometry_of(table)
     e = table.experiment
     discharge = discharge_of(e)
-    # the rate of the window the truth speeds average (the mean rate if there is none)
-    frames = window_frames(log)
-    t0, t1 = (
-        (log.fcb[int(frames[0])]["t_s"], log.fcb[int(frames[-1])]["t_s"])
-        if len(frames)
-        else (0.0, 0.0)
-    )
-    rate = (
-        float((discharge.volume_at(t1) - discharge.volume_at(t0)) / (t1 - t0))
-        if t1 > t0
-        else float(e.discharge_rate_m3_s)
-    )
+    rate = _window_rate(log, discharge, float(e.discharge_rate_m3_s))
 
     def fan_of(t: ResidenceTable):
         field = ResidenceField.from_table(t, e.discharge_time_s, mode="jump")
