@@ -477,16 +477,16 @@ class _Fan:
         """(K, J) each tube's measured flux-mean time [s] (:func:`fit_stream_tubes`'s
         ``tube_mean``), less the time a particle stood still Eq. (7.15), at the samples either
         way."""
-        pts = self.samples(lines)
-        still = 0.0 if stationary_s is None else stationary_s(pts, z[:, None] * np.ones_like(pts))
         J = lines.shape[1] - 1
+        pts = self.samples(lines)
+        still = None if stationary_s is None else stationary_s(pts, z[:, None] * np.ones_like(pts))
         if tube_mean == "exact":
             T = np.array(
                 [field.level_mean(k, r[:-1], r[1:], not self.planar) for k, r in enumerate(lines)]
             )
-            return T - _sample_means(np.broadcast_to(still, pts.shape), J)
-        T = np.array([field.level_profile(k, p) for k, p in enumerate(pts)]) - still
-        return _sample_means(T, J)
+            return T if still is None else T - _sample_means(still, J)
+        T = np.array([field.level_profile(k, p) for k, p in enumerate(pts)])
+        return _sample_means(T if still is None else T - still, J)
 
     def penalties(self, lines: np.ndarray, smoothing: float) -> list[np.ndarray]:
         """Curvature penalties and the stiff wall penalty of the residual vector."""

@@ -134,6 +134,25 @@ def test_stream_tubes_with_exact_tube_means_recover_paths_and_speeds(case):
     _recover(case, tube_mean="exact")
 
 
+@pytest.mark.parametrize("tube_mean", ["sampled", "exact"])
+def test_tube_means_take_off_the_time_stood_still(tube_mean):
+    """A stood-still time Eq. (7.15) of s-dependent shape comes off each tube's measured mean
+    as its own mean over the tube's five samples, in either mode (Table 8.1, a fan of 4)."""
+    from analysis.inverse.stream_tubes import _TUBE_SAMPLES, _Fan
+    from analysis.thesis.tables import load_table_8_1
+
+    t = load_table_8_1()
+    f = ResidenceField.from_grid(t["z_m"], t["r_m"], t["residence_s"], 246.0, mode="jump")
+    g = HalfCylinderGeometry(0.325, 0.0)
+    fan = _Fan(g, len(f.z_m))
+    lines = np.sqrt(np.linspace(0.0, 0.2**2, 5))[None, :] * np.ones((len(f.z_m), 1))
+    plain = fan.tube_means(f, f.z_m, lines, tube_mean)
+    still = fan.tube_means(f, f.z_m, lines, tube_mean, stationary_s=lambda s, z: 10 * s + z)
+    pts = fan.samples(lines)
+    expect = (10 * pts + f.z_m[:, None]).reshape(len(f.z_m), 4, len(_TUBE_SAMPLES)).mean(axis=2)
+    np.testing.assert_allclose(plain - still, expect, rtol=1e-12)
+
+
 def test_an_unknown_tube_mean_is_named():
     g, Q, offsets, *_ = CASES["planar-concentric"]
     with pytest.raises(ValueError, match=r"tube_mean: expected one of \('sampled', 'exact'\)"):
