@@ -50,7 +50,7 @@ def time_parts(run_dir: Path, repeat: int) -> list[tuple[str, float]]:
         dil = clock("dilation", sc.score_dilation, table, log)
         clock("engineering-model fit", sc.score_kinematic, table, log)
         clock("stream tubes and paths", sc.score_inverse, table, log)
-        psi = sc.early_time_dilation(dil)  # what score_run gives it
+        psi = dil.for_early_fcb  # what score_run gives it
         clock("planar time-dependent FCB", sc.score_inverse_early, table, log, psi)
     return list(best.items())
 

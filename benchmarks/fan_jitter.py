@@ -24,7 +24,6 @@ import numpy as np
 
 from analysis.inverse.stream_tubes import TUBE_MEANS
 from analysis.validation.scorecard import (
-    early_time_dilation,
     score_dilation,
     score_inverse,
     score_inverse_early,
@@ -51,7 +50,7 @@ def jitter(
         t.residence_s[:] = table.residence_s * (1 + e)
         inv = score_inverse(t, log, tube_mean=tube_mean)
         dil = score_dilation(t, log)
-        psi = early_time_dilation(dil)  # what score_run gives it
+        psi = dil.for_early_fcb  # what score_run gives it
         early = score_inverse_early(t, log, psi)
         nan = float("nan")
         edge = inv.fcb["displacement"] if inv.fcb else None

@@ -100,6 +100,14 @@ class DilationScore:
     error: float = NAN
     estimate: DilationEstimate | None = None
 
+    @property
+    def for_early_fcb(self) -> float:
+        """The dilation the planar early-time FCB is given
+        (:func:`~analysis.validation.scorecard.score_inverse_early`): the inferred one where it
+        is a positive number, else the truth's (0 where that is not a number either) [-]."""
+        psi = self.inferred if np.isfinite(self.inferred) and self.inferred > 0 else self.truth
+        return float(np.nan_to_num(psi))
+
 
 @dataclass(frozen=True)
 class KinematicScore:

@@ -564,25 +564,6 @@ def score_inverse_early(
     return EarlyScores(at=out)
 
 
-def early_time_dilation(dil: DilationScore) -> float:
-    """The dilation :func:`score_inverse_early` is given: the inferred one where it is a
-    positive number, else the truth's (0 where that is not a number either).
-
-    Parameters
-    ----------
-    dil : :func:`score_dilation`'s result
-
-    Returns
-    -------
-    float
-        psi [-]
-    """
-    psi = dil.inferred
-    if not np.isfinite(psi) or psi <= 0:
-        psi = dil.truth
-    return float(np.nan_to_num(psi))
-
-
 def score_run(
     table: ResidenceTable,
     log: RunLog,
@@ -609,6 +590,6 @@ def score_run(
         dilation=dil,
         kinematic=score_kinematic(table, log),
         inverse=score_inverse(table, log, fan_bootstrap=fan_bootstrap),
-        inverse_early=score_inverse_early(table, log, early_time_dilation(dil)),
+        inverse_early=score_inverse_early(table, log, dil.for_early_fcb),
         table=table,
     )
