@@ -107,7 +107,7 @@ def planar_fcb_at_time(
     repose_deg : the crater's angle [deg]
     fractions : the trial starts, as shares of the axis-to-wall distance on each side [-]
         (default: 0.1 to 0.9, seven of them; the volume balance's root is bracketed between two)
-    discharge : a :class:`~analysis.models.engineering_model.Discharge` of varying rate, the
+    discharge : a :class:`~analysis.models.discharge.Discharge` of varying rate, the
         path times then taken by Eq. (7.21); ``None``: a constant rate
 
     Returns

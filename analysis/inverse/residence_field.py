@@ -124,7 +124,7 @@ class ResidenceField:
 
         Parameters
         ----------
-        discharge : the experiment's :class:`~analysis.models.engineering_model.Discharge`
+        discharge : the experiment's :class:`~analysis.models.discharge.Discharge`
         rate_ref : the constant rate [m^3/s; planar m^2/s]
 
         Returns
@@ -265,21 +265,21 @@ class ResidenceField:
 
         Parameters
         ----------
-        s, z : the nodes' offsets and heights [m]
+        s, z : the nodes' offsets (n,) (or (P, n), a batch of paths) and heights (n,) [m]
 
         Returns
         -------
         numpy.ndarray
-            [s]
+            (n,) (or (P, n)) [s]
         """
         s, z = np.asarray(s, float), np.asarray(z, float)
         hit = np.abs(z[:, None] - self.z_m[None, :]) <= 1e-9
         on = hit.any(axis=1)
-        out = np.empty(len(s))
+        out = np.empty(s.shape)
         for i in np.nonzero(on)[0]:
-            out[i] = np.interp(s[i], *self._profile(int(np.argmax(hit[i]))))
+            out[..., i] = np.interp(s[..., i], *self._profile(int(np.argmax(hit[i]))))
         if not on.all():
-            out[~on] = self(s[~on], z[~on])
+            out[..., ~on] = self(s[..., ~on], np.broadcast_to(z[~on], s[..., ~on].shape))
         return out
 
     def at_levels(self, s_by_level: np.ndarray) -> np.ndarray:

@@ -59,8 +59,10 @@ import numpy as np
 from scipy.integrate import trapezoid
 from scipy.optimize import OptimizeResult, least_squares, minimize
 
+from analysis.core.batched import BatchedSteps
 from analysis.inverse.residence_field import ResidenceField
-from analysis.models.engineering_model import Crater, Discharge
+from analysis.models.discharge import Discharge
+from analysis.models.engineering_model import Crater
 
 
 class InverseError(RuntimeError):
@@ -73,23 +75,26 @@ def segment_times(geometry, v_z0: float, r: np.ndarray, z: np.ndarray) -> np.nda
     Parameters
     ----------
     geometry : the silo
-    v_z0 : the downward speed at the first node [m/s]
-    r, z : the nodes' offsets and heights [m], ``z`` descending, the last node the outlet
+    v_z0 : the downward speed at the first node [m/s] (or (P,), a batch of paths)
+    r, z : the nodes' offsets (n,) (or (P, n)) and heights (n,) [m], ``z`` descending, the
+        last node the outlet
 
     Returns
     -------
     numpy.ndarray
-        (n - 1,) [s]
+        (n - 1,) (or (P, n - 1)) [s]
     """
     r, z = np.asarray(r, float), np.asarray(z, float)
     dz = z[:-1] - z[1:]
-    m = (r[:-1] - r[1:]) / dz
-    grow = np.sqrt((1 + m[:-1] ** 2) / (1 + m[1:] ** 2))
+    m = (r[..., :-1] - r[..., 1:]) / dz
+    grow = np.sqrt((1 + m[..., :-1] ** 2) / (1 + m[..., 1:] ** 2))
     # continuity along the tube: v x (tube weight) x width is constant (Eq. (7.13))
     wt = geometry.tube_weight(r)
-    c = v_z0 * wt[0] * np.concatenate([[1.0], np.cumprod(grow)])
+    first = np.ones(r.shape[:-1] + (1,))
+    c = np.asarray(v_z0, float)[..., None] * wt[..., :1]
+    c = c * np.concatenate([first, np.cumprod(grow, axis=-1)], axis=-1)
     with np.errstate(divide="ignore"):
-        return dz * (wt[:-1] + wt[1:]) / (2 * c)
+        return dz * (wt[..., :-1] + wt[..., 1:]) / (2 * c)
 
 
 def node_speeds(geometry, v_z0: float, r, z) -> np.ndarray:
@@ -133,20 +138,22 @@ def _measured(
     field: ResidenceField, r, z, T_s: float, discharge: Discharge | None, to_outlet: bool = True
 ):
     """Moving times from node 0 to each node j >= 1 (7.11, 7.15; Eq. (7.21) with a rate). With
-    ``to_outlet`` the last node is the outlet (time 0); else it is a marker level."""
+    ``to_outlet`` the last node is the outlet (time 0); else it is a marker level. ``r`` may
+    carry a leading batch axis."""
     if to_outlet:
-        T = np.concatenate([field.at_levels_z(r[:-1], z[:-1]), [0.0]])
+        T = field.at_levels_z(r[..., :-1], z[:-1])
+        T = np.concatenate([T, np.zeros(T.shape[:-1] + (1,))], axis=-1)
     else:
         T = field.at_levels_z(r, z)
     if discharge is None:
-        return (T[0] - T_s) - T[1:]
+        return (T[..., :1] - T_s) - T[..., 1:]
     q0 = float(discharge.rate_at(0.0))
     if not q0 > 0:
         # a record that starts at rest (an outlet opening): any reference rate scales the
         # equivalent times alike, so take the mean one
         q0 = discharge.volume_end / discharge.t_end_s
-    V = discharge.volume_at(np.concatenate([[T[0]], T[1:]]))
-    return (V[0] - float(discharge.volume_at(T_s)) - V[1:]) / q0
+    V = discharge.volume_at(T)
+    return (V[..., :1] - float(discharge.volume_at(T_s)) - V[..., 1:]) / q0
 
 
 #: The other starts of :func:`fit_path`'s multi-start: the first start (speed and radii) scaled.
@@ -176,8 +183,8 @@ def path_times(
     ----------
     geometry : the silo
     field : the residence-time field
-    v_z0 : the downward speed at the first node [m/s]
-    r, z : the nodes' offsets and heights [m], ``z`` descending
+    v_z0 : the downward speed at the first node [m/s] (or (P,), a batch of paths)
+    r, z : the nodes' offsets (n,) (or (P, n)) and heights (n,) [m], ``z`` descending
     T_s : the time the marker stood still before moving, Eq. (7.15) [s]
     discharge : a varying rate (Eq. (7.21)); None: constant
     to_outlet : times from node 0 to each node; else from each node to the last one
@@ -190,8 +197,10 @@ def path_times(
     dt = segment_times(geometry, v_z0, r, z)
     meas = _measured(field, r, z, T_s, discharge, to_outlet)  # node 0 -> node j
     if to_outlet:
-        return np.cumsum(dt), meas
-    return np.cumsum(dt[::-1])[::-1], meas[-1] - np.concatenate([[0.0], meas[:-1]])
+        return np.cumsum(dt, axis=-1), meas
+    first = np.zeros(meas.shape[:-1] + (1,))
+    to_last = meas[..., -1:] - np.concatenate([first, meas[..., :-1]], axis=-1)
+    return np.cumsum(dt[..., ::-1], axis=-1)[..., ::-1], to_last
 
 
 def fit_path(
@@ -276,16 +285,20 @@ class _PathProblem:
         self.hi = np.concatenate([[10.0], np.full(self.n_free, R)])
 
     def nodes(self, x):
-        return np.concatenate([[self.r0_m], x[1:]] + ([[0.0]] if self.to_outlet else []))
+        """(..., n) unknowns -> (..., nodes) the nodes' offsets (leading axes: a batch)."""
+        ends = [np.full(x.shape[:-1] + (1,), self.r0_m), x[..., 1:]]
+        ends += [np.zeros(x.shape[:-1] + (1,))] if self.to_outlet else []
+        return np.concatenate(ends, axis=-1)
 
     def times(self, x):
         """The computed and measured moving times of the path ``x`` (:func:`path_times`)."""
         geometry, field, z = self.geometry, self.field, self.z
         return path_times(
-            geometry, field, x[0], self.nodes(x), z, self.T_s, self.discharge, self.to_outlet
+            geometry, field, x[..., 0], self.nodes(x), z, self.T_s, self.discharge, self.to_outlet
         )
 
     def resid(self, x):
+        """(n,) or a batch (P, n) of unknowns -> the residuals of Eq. (7.13)."""
         c, m = self.times(x)
         return c - m
 
@@ -299,6 +312,7 @@ class _PathProblem:
             ftol=1e-10,
             gtol=1e-10,
             max_nfev=3000,
+            workers=BatchedSteps(self.resid),  # the Jacobian's columns in one call of resid
         )
 
 

@@ -58,6 +58,7 @@ import numpy as np
 from scipy import stats
 from scipy.optimize import OptimizeResult, least_squares
 
+from analysis.core.batched import BatchedSteps
 from analysis.inverse.residence_field import ResidenceField
 from analysis.methods.intervals import FcbInterval
 
@@ -80,8 +81,8 @@ class StreamTubeFit:
     mid_m : (K, J) tube middles (planar: mean offset; axisymmetric: the radius halving the area)
     transit_s, measured_s : (K, J) model and measured (flux-mean) times of the tubes [s]
     result : scipy OptimizeResult
-    residuals : the fit's residual function of its parameters, from which
-        :meth:`edge_interval` takes its Jacobian
+    residuals : the fit's residual function of its parameters, ``(n,) -> (m,)`` or a batch
+        ``(P, n) -> (P, m)``, from which :meth:`edge_interval` takes its Jacobian
     start_costs : start factor (of ``B0_m``) -> the cost that start's least squares ended
         at (:func:`fit_stream_tubes` keeps the lowest)
     """
@@ -136,7 +137,7 @@ class StreamTubeFit:
         res = self.result
         K = len(self.z_m)
         x = np.asarray(res.x, float).reshape(K, -1)
-        jac = one_sided_jacobian(self.residuals, res.x)
+        jac = one_sided_jacobian(self.residuals, res.x, batched=True)
         m, n = jac.shape
         dof = max(m - n, 1)
         cov = (2 * float(res.cost) / dof) * np.linalg.pinv(jac.T @ jac)
@@ -165,7 +166,9 @@ class StreamTubeFit:
 JACOBIAN_STEP = 1e-6
 
 
-def one_sided_jacobian(fun: Callable, x, rel_step: float = JACOBIAN_STEP) -> np.ndarray:
+def one_sided_jacobian(
+    fun: Callable, x, rel_step: float = JACOBIAN_STEP, batched: bool = False
+) -> np.ndarray:
     """The Jacobian of ``fun`` at ``x`` from forward and backward differences, taking entry by
     entry the one of smaller magnitude.
 
@@ -182,6 +185,7 @@ def one_sided_jacobian(fun: Callable, x, rel_step: float = JACOBIAN_STEP) -> np.
     fun : residuals, ``(n,) -> (m,)``
     x : (n,) the point
     rel_step : step per parameter, relative to ``max(1, |x_i|)``
+    batched : ``fun`` takes a batch ``(P, n) -> (P, m)`` (all the steps in two calls)
 
     Returns
     -------
@@ -190,16 +194,17 @@ def one_sided_jacobian(fun: Callable, x, rel_step: float = JACOBIAN_STEP) -> np.
     """
     x = np.asarray(x, float)
     f0 = np.asarray(fun(x), float)
-    jac = np.empty((len(f0), len(x)))
-    for i in range(len(x)):
-        h = rel_step * max(1.0, abs(x[i]))
-        up, down = x.copy(), x.copy()
-        up[i] += h
-        down[i] -= h
-        fwd = (np.asarray(fun(up), float) - f0) / (up[i] - x[i])
-        bwd = (f0 - np.asarray(fun(down), float)) / (x[i] - down[i])
-        jac[:, i] = np.where(np.abs(fwd) <= np.abs(bwd), fwd, bwd)
-    return jac
+    h = rel_step * np.maximum(1.0, np.abs(x))
+    up, down = x + np.diag(h), x - np.diag(h)  # row i: parameter i stepped
+    if batched:
+        f_up, f_down = (np.asarray(fun(p), float) for p in (up, down))
+    else:
+        f_up = np.array([fun(p) for p in up], float)
+        f_down = np.array([fun(p) for p in down], float)
+    idx = np.arange(len(x))
+    fwd = (f_up - f0).T / (up[idx, idx] - x)
+    bwd = (f0 - f_down).T / (x - down[idx, idx])
+    return np.where(np.abs(fwd) <= np.abs(bwd), fwd, bwd)
 
 
 def _areas(geometry, lines: np.ndarray) -> np.ndarray:
@@ -219,19 +224,20 @@ def tube_volumes(geometry, z: np.ndarray, lines: np.ndarray, psi_frac: np.ndarra
     ----------
     geometry : the silo
     z : (K,) level heights [m]
-    lines : (K, J + 1) the streamlines' offsets at each level [m]
+    lines : (..., K, J + 1) the streamlines' offsets at each level [m] (any leading axes: a
+        batch of fans)
     psi_frac : (J + 1,) the streamlines' cumulative shares of the flux [-]
 
     Returns
     -------
     numpy.ndarray
-        (K, J) [m^3; planar m^2 x depth]
+        (..., K, J) [m^3; planar m^2 x depth]
     """
     A = _areas(geometry, lines)
     A0 = _areas(geometry, _outlet_lines(geometry, psi_frac)[None, :])[0]
     if geometry.coordinates == "cartesian":
         # A^2 linear in z (a Gaussian widening over the outlet's width): int_0^z1 A dz
-        a0, a1 = np.minimum(A0, A[0]), A[0]
+        a0, a1 = np.minimum(A0, A[..., 0, :]), A[..., 0, :]
         den = a1**2 - a0**2
         with np.errstate(invalid="ignore", divide="ignore"):
             ratio = np.where(
@@ -241,9 +247,10 @@ def tube_volumes(geometry, z: np.ndarray, lines: np.ndarray, psi_frac: np.ndarra
             )
         bottom = z[0] * ratio  # -> a1 as a0 -> a1 (a tube as wide as its outlet share)
     else:
-        bottom = z[0] * (A0 + A[0]) / 2
-    steps = (z[1:] - z[:-1])[:, None] * (A[1:] + A[:-1]) / 2
-    return np.vstack([bottom[None, :], bottom[None, :] + np.cumsum(steps, axis=0)])
+        bottom = z[0] * (A0 + A[..., 0, :]) / 2
+    steps = (z[1:] - z[:-1])[:, None] * (A[..., 1:, :] + A[..., :-1, :]) / 2
+    bottom = bottom[..., None, :]
+    return np.concatenate([bottom, bottom + np.cumsum(steps, axis=-2)], axis=-2)
 
 
 def _interp_to_lines(tau_mid: np.ndarray, psi_mid: np.ndarray, psi_q: np.ndarray) -> np.ndarray:
@@ -360,11 +367,12 @@ def fit_stream_tubes(
     tube_means = partial(fan.tube_means, field, z, tube_mean=tube_mean, stationary_s=stationary_s)
 
     def resid(x):
+        """(n,) or a batch (P, n) of parameters -> (m,) or (P, m) residuals."""
         lines = fan.lines(x)
         T = tube_means(lines)
         # relative residuals: the long times of the outer tubes would otherwise dominate
-        r = [((model(lines) - T) / np.maximum(np.abs(T), 1e-9)).ravel()]
-        return np.concatenate(r + fan.penalties(lines, smoothing))
+        r = [(model(lines) - T) / np.maximum(np.abs(T), 1e-9)] + fan.penalties(lines, smoothing)
+        return np.concatenate([p.reshape(np.shape(x)[:-1] + (-1,)) for p in r], axis=-1)
 
     x0s = {
         float(k): fan.parameters(_initial_lines(geometry, z, psi_frac, k * B0_m, flux_share))
@@ -388,7 +396,15 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
     the lower cost) and key -> the cost each start ended at (NaN if it failed)."""
     res, costs = None, {}
     for k, x0 in x0s.items():
-        r = least_squares(resid, x0, x_scale="jac", xtol=1e-8, ftol=1e-10, max_nfev=max_nfev)
+        r = least_squares(
+            resid,
+            x0,
+            x_scale="jac",
+            xtol=1e-8,
+            ftol=1e-10,
+            max_nfev=max_nfev,
+            workers=BatchedSteps(resid),  # the Jacobian's columns in one call of resid
+        )
         costs[k] = float(r.cost) if r.status >= 0 else math.nan
         if r.status >= 0 and (res is None or (r.success, -r.cost) > (res.success, -res.cost)):
             res = r
@@ -408,8 +424,9 @@ START_FACTORS = (1.0,)
 
 
 def _sample_means(values: np.ndarray, J: int) -> np.ndarray:
-    """(K, J * samples) values at :data:`_TUBE_SAMPLES` -> (K, J) their means per tube."""
-    return values.reshape(len(values), J, len(_TUBE_SAMPLES)).mean(axis=2)
+    """(..., K, J * samples) values at :data:`_TUBE_SAMPLES` -> (..., K, J) their means per
+    tube."""
+    return values.reshape(values.shape[:-1] + (J, len(_TUBE_SAMPLES))).mean(axis=-1)
 
 
 #: How :func:`fit_stream_tubes` can average a tube's measured time. ``"exact"`` was measured
@@ -452,13 +469,14 @@ class _Fan:
         return np.log(np.maximum(np.diff(lines**2, axis=1), 1e-12)).ravel()
 
     def lines(self, x: np.ndarray) -> np.ndarray:
-        x = x.reshape(self.K, -1)
+        """(..., n) parameters -> (..., K, J + 1) streamline offsets (leading axes: a batch)."""
+        x = x.reshape(x.shape[:-1] + (self.K, -1))
         if self.planar:
             return np.concatenate(
-                [x[:, :1], x[:, :1] + np.cumsum(np.exp(x[:, 1:]), axis=1)], axis=1
+                [x[..., :1], x[..., :1] + np.cumsum(np.exp(x[..., 1:]), axis=-1)], axis=-1
             )
-        zeros = np.zeros((self.K, 1))
-        return np.sqrt(np.concatenate([zeros, np.cumsum(np.exp(x), axis=1)], axis=1))
+        zeros = np.zeros(x.shape[:-1] + (1,))
+        return np.sqrt(np.concatenate([zeros, np.cumsum(np.exp(x), axis=-1)], axis=-1))
 
     def middles(self, lines: np.ndarray) -> np.ndarray:
         if self.planar:
@@ -466,42 +484,48 @@ class _Fan:
         return np.sqrt((lines[:, :-1] ** 2 + lines[:, 1:] ** 2) / 2)
 
     def samples(self, lines: np.ndarray) -> np.ndarray:
-        a, b = lines[:, :-1, None], lines[:, 1:, None]
+        a, b = lines[..., :-1, None], lines[..., 1:, None]
         f = _TUBE_SAMPLES[None, None, :]
         pts = a + f * (b - a) if self.planar else np.sqrt(a**2 + f * (b**2 - a**2))
-        return pts.reshape(self.K, -1)
+        return pts.reshape(lines.shape[:-1] + (-1,))
 
     def tube_means(
         self, field: ResidenceField, z, lines: np.ndarray, tube_mean: str, stationary_s=None
     ) -> np.ndarray:
-        """(K, J) each tube's measured flux-mean time [s] (:func:`fit_stream_tubes`'s
+        """(..., K, J) each tube's measured flux-mean time [s] (:func:`fit_stream_tubes`'s
         ``tube_mean``), less the time a particle stood still Eq. (7.15), at the samples either
-        way."""
-        J = lines.shape[1] - 1
+        way (leading axes: a batch of fans)."""
+        J = lines.shape[-1] - 1
         pts = self.samples(lines)
         still = None if stationary_s is None else stationary_s(pts, z[:, None] * np.ones_like(pts))
         if tube_mean == "exact":
-            T = np.array(
-                [field.level_mean(k, r[:-1], r[1:], not self.planar) for k, r in enumerate(lines)]
+            T = np.stack(
+                [
+                    field.level_mean(k, lines[..., k, :-1], lines[..., k, 1:], not self.planar)
+                    for k in range(self.K)
+                ],
+                axis=-2,
             )
             return T if still is None else T - _sample_means(still, J)
-        T = np.array([field.level_profile(k, p) for k, p in enumerate(pts)])
+        T = np.stack([field.level_profile(k, pts[..., k, :]) for k in range(self.K)], axis=-2)
         return _sample_means(T if still is None else T - still, J)
 
     def penalties(self, lines: np.ndarray, smoothing: float) -> list[np.ndarray]:
-        """Curvature penalties and the stiff wall penalty of the residual vector."""
+        """Curvature penalties and the stiff wall penalty of the residual vector (arrays with
+        the batch's leading axes, flattened by the caller)."""
         r = []
         if self.K > 2 and smoothing > 0:
             # a weak curvature penalty, level to level, on every streamline (in silo widths)
             # and on every tube's log-width (so on its log-speed): it settles the one
             # direction per level the times leave free, and keeps speeds from zig-zagging
-            r.append(smoothing * (np.diff(lines, 2, axis=0) / self.half_m).ravel())
+            r.append(smoothing * (np.diff(lines, 2, axis=-2) / self.half_m))
             logA = np.log(np.maximum(_areas(self.geometry, lines), 1e-300))
-            r.append(smoothing * 0.1 * np.diff(logA, 2, axis=0).ravel())
+            r.append(smoothing * 0.1 * np.diff(logA, 2, axis=-2))
         over = np.concatenate(
             [
-                np.maximum(lines[:, -1] - self.hi_wall, 0.0),
-                np.maximum(self.lo_wall - lines[:, 0], 0.0),
-            ]
+                np.maximum(lines[..., -1] - self.hi_wall, 0.0),
+                np.maximum(self.lo_wall - lines[..., 0], 0.0),
+            ],
+            axis=-1,
         )
         return r + [1e4 * over]

@@ -37,145 +37,15 @@ from __future__ import annotations
 import collections
 import functools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, solve_ivp
-from scipy.interpolate import BPoly
-from scipy.optimize import nnls
 from scipy.optimize.elementwise import find_root
-from scipy.special import comb
 
 from analysis.models.dense_output import StackedDense
+from analysis.models.discharge import Discharge
 from analysis.models.kinematic import velocity
-
-
-@dataclass(frozen=True)
-class Discharge:
-    """Discharged volume against time, for a constant rate or a rate function.
-
-    ``rate`` [m^3/s; planar m^2/s per unit depth] is a number or a callable of t [s];
-    ``t_end_s`` the end of discharge [s]."""
-
-    rate: float | Callable
-    t_end_s: float
-
-    @functools.cached_property  # built once: fits ask for volumes thousands of times
-    def _grid(self):
-        t = np.linspace(0.0, self.t_end_s, 4001)
-        q = (
-            np.asarray(self.rate(t), float)
-            if callable(self.rate)
-            else np.full_like(t, float(self.rate))
-        )
-        if np.any(q < 0):
-            raise ValueError("rate: expected a discharge rate >= 0 at every time")
-        return t, cumulative_trapezoid(q, t, initial=0.0)
-
-    @property
-    def volume_end(self) -> float:
-        """Volume discharged by ``t_end_s``."""
-        if not callable(self.rate):
-            return float(self.rate) * self.t_end_s
-        return float(self._grid[1][-1])
-
-    def time_of(self, volume) -> np.ndarray:
-        """The time at which a volume had left.
-
-        Parameters
-        ----------
-        volume : discharged volume(s) [m^3; planar m^2 per unit depth]
-
-        Returns
-        -------
-        numpy.ndarray
-            [s]; ``inf`` beyond the end of discharge
-        """
-        v = np.asarray(volume, float)
-        if not callable(self.rate):
-            t = v / float(self.rate)
-        else:
-            tg, vg = self._grid
-            t = np.interp(v, vg, tg)
-        return np.where(v > self.volume_end * (1 + 1e-12), np.inf, t)
-
-    def volume_at(self, t_s) -> np.ndarray:
-        """The volume discharged by a time.
-
-        Parameters
-        ----------
-        t_s : time(s) since opening [s]
-
-        Returns
-        -------
-        numpy.ndarray
-            [m^3; planar m^2 per unit depth]
-        """
-        if not callable(self.rate):
-            return float(self.rate) * np.asarray(t_s, float)
-        tg, vg = self._grid
-        return np.interp(t_s, tg, vg)
-
-    def rate_at(self, t_s) -> np.ndarray:
-        """The discharge rate at a time.
-
-        Parameters
-        ----------
-        t_s : time(s) since opening [s]
-
-        Returns
-        -------
-        numpy.ndarray
-            [m^3/s; planar m^2/s per unit depth]; 0 after the end
-        """
-        return (
-            np.asarray(self.rate(t_s), float)
-            if callable(self.rate)
-            else np.full(np.shape(t_s), float(self.rate))
-        )
-
-    @classmethod
-    def from_record(cls, t_s, volume_m3, t_end_s: float, degree: int = 4) -> Discharge:
-        """The discharge from a measured record of discharged volume against time.
-
-        The record (a load cell's, or the simulator's) is a staircase of single exits, so it is
-        smoothed, not interpolated: ``V(t)`` is fitted by least squares with a polynomial of
-        ``degree`` (default 4: the rate is a cubic in ``t``, the form of the thesis's Eq. (6.4)) in
-        Bernstein form on ``[0, t_end_s]`` with ``V(0) = 0`` and non-decreasing coefficients
-        (``scipy.optimize.nnls`` on their increments), so the rate is >= 0 everywhere by
-        construction. Samples after ``t_end_s`` are ignored.
-
-        Parameters
-        ----------
-        t_s : (n,) times since opening [s]
-        volume_m3 : (n,) bulk volume discharged by then [m^3; planar m^2 per metre]
-        t_end_s : end of discharge [s]
-        degree : the polynomial's degree
-
-        Returns
-        -------
-        Discharge
-            its rate the smoothed record's derivative
-        """
-        t = np.asarray(t_s, float)
-        v = np.asarray(volume_m3, float)
-        keep = (t >= 0) & (t <= t_end_s * (1 + 1e-12)) & np.isfinite(v)
-        t, v = t[keep], v[keep]
-        if len(t) < degree or t_end_s <= 0:
-            raise ValueError(
-                f"discharge record: expected at least {degree} samples in "
-                f"[0, {t_end_s}] s, got {len(t)}"
-            )
-        x = t / t_end_s
-        k = np.arange(degree + 1)
-        bern = comb(degree, k)[None, :] * x[:, None] ** k * (1 - x[:, None]) ** (degree - k)
-        # V = sum_j d_j S_j with S_j the tail sums of the Bernstein basis, d_j >= 0
-        tails = np.cumsum(bern[:, ::-1], axis=1)[:, ::-1][:, 1:]
-        d, _ = nnls(tails, v)
-        coef = np.concatenate([[0.0], np.cumsum(d)])
-        rate = BPoly(coef[:, None], [0.0, float(t_end_s)]).derivative()
-        return cls(lambda tt: np.maximum(rate(np.clip(tt, 0.0, t_end_s)), 0.0), float(t_end_s))
 
 
 class Crater:
@@ -316,6 +186,43 @@ def predict(
     Prediction
         each particle's residence time [s], whether the top layer caught it, and its path
     """
+    kw = dict(B_m=B_m, fill_height_m=fill_height_m, repose_deg=repose_deg, discharge=discharge)
+    kw |= dict(rtol=rtol, tol=tol, paths=paths, surface=surface, B_height_m=B_height_m)
+    return predict_top_layers(geometry, s0_m, z0_m, top_layers_m=[top_layer_m], **kw)[0]
+
+
+def predict_top_layers(
+    geometry,
+    s0_m,
+    z0_m,
+    *,
+    B_m: float,
+    top_layers_m,
+    fill_height_m: float,
+    repose_deg: float,
+    discharge: Discharge,
+    rtol: float = 1e-5,
+    tol: float = 1e-6,
+    paths: bool = False,
+    surface: bool = True,
+    B_height_m: float = math.inf,
+) -> list[Prediction]:
+    """:func:`predict` for several top-layer thicknesses at one field: the kinematic paths do
+    not depend on ``h_t``, so they are integrated once, and every layer's captures are found
+    in one root search (a fit's profile scan over ``h_t``, issue 14 item 6). Each prediction
+    is :func:`predict`'s for its ``h_t``, which calls this with one layer.
+
+    Parameters
+    ----------
+    geometry, s0_m, z0_m, B_m, fill_height_m, repose_deg, discharge, rtol, tol, paths,
+    surface, B_height_m : as :func:`predict`
+    top_layers_m : (L,) thicknesses of the top flow layer h_t [m]
+
+    Returns
+    -------
+    list of Prediction
+        one per thickness, in order
+    """
     s_all, z_all = np.broadcast_arrays(
         np.atleast_1d(np.asarray(s0_m, float)), np.atleast_1d(np.asarray(z0_m, float))
     )
@@ -324,37 +231,40 @@ def predict(
     # tracers at one position (rings of a circle, repeated tests) are one path
     pairs, back = np.unique(np.column_stack([s_all, z_all]), axis=0, return_inverse=True)
     if len(pairs) < len(s_all):
-        kw = dict(B_m=B_m, top_layer_m=top_layer_m, fill_height_m=fill_height_m)
+        kw = dict(B_m=B_m, top_layers_m=top_layers_m, fill_height_m=fill_height_m)
         kw |= dict(repose_deg=repose_deg, discharge=discharge, rtol=rtol, tol=tol)
         kw |= dict(paths=paths, surface=surface, B_height_m=B_height_m)
-        return _expanded(predict(geometry, pairs[:, 0], pairs[:, 1], **kw), back.ravel())
+        each = predict_top_layers(geometry, pairs[:, 0], pairs[:, 1], **kw)
+        return [_expanded(p, back.ravel()) for p in each]
     s0, z0 = s_all.copy(), z_all.copy()
-    _check_model_inputs(z0, fill_height_m, B_m, top_layer_m)
+    layers = np.atleast_1d(np.asarray(top_layers_m, float))
+    for h in layers:
+        _check_model_inputs(z0, fill_height_m, B_m, h)
     n, H, crater = len(s0), fill_height_m, _crater(geometry, repose_deg, fill_height_m)
     tanb, eps = crater.tan, 1e-6 * fill_height_m
 
-    def capture(s, z, V):
+    def capture(s, z, V, h):
         if not surface:
-            return np.full(np.shape(z), -1.0)
-        return z - (H - crater.depth(V) + tanb * np.abs(s) - top_layer_m)
+            return np.full(np.broadcast_shapes(np.shape(z), np.shape(h)), -1.0)
+        return z - (H - crater.depth(V) + tanb * np.abs(s) - h)
 
     field = functools.partial(_unit_field, geometry, B_m=B_m, tol=tol, B_height_m=B_height_m)
     exit_V_max = discharge.volume_end
     dense, sig_end, grid, Y, y_end = _shared_paths(
         geometry, field, s0, z0, eps, rtol, exit_V_max, (B_m, tol, B_height_m)
     )
-    caught, cap_s, cap_z, cap_V = _captures(dense, grid, Y, capture, z0, eps)
-    exit_V = _exit_volumes(field, y_end, sig_end**2 * z0, eps, caught)
-    if caught.any():  # caught particles: roll to the axis, then down it
-        axis = _axis_descent(geometry, (B_m, tol, B_height_m), repose_deg, H, eps, exit_V_max)
-        exit_V[caught] = axis.exit_volumes(
-            cap_z[caught] - tanb * np.abs(cap_s[caught]), cap_V[caught]
-        )
-    out = Prediction.of_exits(discharge, exit_V, caught, cap_V)
-    if paths:
-        out.paths = _assemble_paths(
-            Y.T, grid, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n
-        )
+    caught, cap_s, cap_z, cap_V = _captures(dense, grid, Y, capture, z0, eps, layers)
+    kinematic_V = _exit_volumes(field, y_end, sig_end**2 * z0, eps)
+    out = []
+    for c, c_s, c_z, c_V in zip(caught, cap_s, cap_z, cap_V, strict=True):
+        exit_V = np.where(c, np.nan, kinematic_V)
+        if c.any():  # caught particles: roll to the axis, then down it
+            axis = _axis_descent(geometry, (B_m, tol, B_height_m), repose_deg, H, eps, exit_V_max)
+            exit_V[c] = axis.exit_volumes(c_z[c] - tanb * np.abs(c_s[c]), c_V[c])
+        one = Prediction.of_exits(discharge, exit_V, c, c_V)
+        if paths:
+            one.paths = _assemble_paths(Y.T, grid, z0, c, c_s, c_z, c_V, exit_V, tanb, discharge, n)
+        out.append(one)
     return out
 
 
@@ -381,15 +291,15 @@ def _check_model_inputs(z0: np.ndarray, fill_height_m: float, B_m: float, top_m:
         raise ValueError(f"B_m > 0 and top_layer_m >= 0 expected, got {B_m}, {top_m}")
 
 
-def _exit_volumes(field, y_end: np.ndarray, z_end, eps: float, caught) -> np.ndarray:
-    """Discharged volume at each kinematic exit (NaN for a caught particle): the paths end
-    at height ``z_end`` (state ``y_end`` = offsets, then volumes) and go the rest of the way
-    to the floor at the local speed."""
-    n = len(caught)
+def _exit_volumes(field, y_end: np.ndarray, z_end, eps: float) -> np.ndarray:
+    """Discharged volume at each kinematic exit, caught or not: the paths end at height
+    ``z_end`` (state ``y_end`` = offsets, then volumes) and go the rest of the way to the
+    floor at the local speed."""
+    n = len(z_end)
     s_end, V_end = y_end[:n], y_end[n:]
     z_end = np.maximum(z_end, eps)
     _, w_end = field(s_end, z_end)
-    return np.where(caught, np.nan, V_end + z_end / np.maximum(w_end, 1e-300))
+    return V_end + z_end / np.maximum(w_end, 1e-300)
 
 
 #: The last few path solves (:func:`_shared_paths`): a fit's scan and its Jacobian ask for the
@@ -464,38 +374,40 @@ def _expanded(one: Prediction, back: np.ndarray) -> Prediction:
     )
 
 
-def _captures(dense, grid, Y, capture, z0, eps):
-    """Which paths the top flow layer catches, and where: the first sigma along each path at
-    which ``capture`` turns >= 0 (on the grid, then Chandrupatla's bracketing root search,
-    ``scipy.optimize.elementwise.find_root``, on the dense output, every caught path at once);
-    returns ``caught`` and the capture's offset, height and discharged volume (NaN if not
-    caught)."""
-    n = len(z0)
-    G = capture(Y[:n], np.maximum(grid[None, :] ** 2 * z0[:, None], eps), Y[n:])
-    caught = (G >= 0).any(axis=1)
-    cap_s, cap_z, cap_V = (np.full(n, np.nan) for _ in range(3))
-    idx = np.nonzero(caught)[0]
+def _captures(dense, grid, Y, capture, z0, eps, layers):
+    """Which paths the top flow layer catches, and where, for each layer thickness: the first
+    sigma along each path at which ``capture`` turns >= 0 (on the grid, then Chandrupatla's
+    bracketing root search, ``scipy.optimize.elementwise.find_root``, on the dense output,
+    every caught path of every layer at once); returns ``caught`` and the capture's offset,
+    height and discharged volume (NaN if not caught), each (L, n)."""
+    n, L = len(z0), len(layers)
+    h = np.asarray(layers, float)[:, None, None]
+    G = capture(Y[:n], np.maximum(grid[None, :] ** 2 * z0[:, None], eps), Y[n:], h)
+    caught = (G >= 0).any(axis=-1)
+    cap_s, cap_z, cap_V = (np.full((L, n), np.nan) for _ in range(3))
+    lay, idx = np.nonzero(caught)
     if len(idx) == 0:
         return caught, cap_s, cap_z, cap_V
-    k = np.argmax(G[idx] >= 0, axis=1)
+    k = np.argmax(G[lay, idx] >= 0, axis=1)
     sc = np.ones(len(idx))
     # a bracket [grid[k], grid[k - 1]] (grid descends) with G >= 0 at its lower end, < 0 above
-    open_ = (k > 0) & (G[idx, k] > 0)
+    open_ = (k > 0) & (G[lay, idx, k] > 0)
     sc[(k > 0) & ~open_] = grid[k[(k > 0) & ~open_]]
     if open_.any():
 
-        def g(x, i):
-            return capture(dense.at(x, i), np.maximum(x * x * z0[i], eps), dense.at(x, n + i))
+        def g(x, i, hi):
+            z = np.maximum(x * x * z0[i], eps)
+            return capture(dense.at(x, i), z, dense.at(x, n + i), hi)
 
-        kk, ii = k[open_], idx[open_]
+        kk, ii, hh = k[open_], idx[open_], h.ravel()[lay[open_]]
         root = find_root(
-            g, (grid[kk], grid[kk - 1]), args=(ii,), tolerances=dict(xatol=1e-12, xrtol=4e-16)
+            g, (grid[kk], grid[kk - 1]), args=(ii, hh), tolerances=dict(xatol=1e-12, xrtol=4e-16)
         )
         if not np.all(root.success):
             raise RuntimeError("engineering model: a top-layer capture was not bracketed")
         sc[open_] = root.x
-    cap_s[idx], cap_V[idx] = dense.at(sc, idx), dense.at(sc, n + idx)
-    cap_z[idx] = np.maximum(sc * sc * z0[idx], eps)
+    cap_s[lay, idx], cap_V[lay, idx] = dense.at(sc, idx), dense.at(sc, n + idx)
+    cap_z[lay, idx] = np.maximum(sc * sc * z0[idx], eps)
     return caught, cap_s, cap_z, cap_V
 
 

@@ -34,7 +34,8 @@ from scipy.stats import t as student_t
 
 from analysis.core.geometry import geometry_of
 from analysis.core.tracer_groups import check_usable, distances
-from analysis.models.engineering_model import Discharge, predict
+from analysis.models.discharge import Discharge
+from analysis.models.engineering_model import predict, predict_top_layers
 from analysis.models.kinematic import semi_infinite_velocity
 from silo_io.experiment import Experiment
 from silo_io.residence_table import ResidenceTable
@@ -54,7 +55,7 @@ class ModelInputs:
     ----------
     fill_height_m : the level fill height H [m]
     repose_deg : the top surface's angle of repose [deg]
-    discharge : the discharge (:class:`~analysis.models.engineering_model.Discharge`)
+    discharge : the discharge (:class:`~analysis.models.discharge.Discharge`)
     """
 
     fill_height_m: float
@@ -213,9 +214,23 @@ def fit_engineering_model(
             return times(x[0] * B0_m, h0, rtol) - data.residence_s
 
         bounds = ([1e-3], [100.0])
-    res, search = _scan_and_refine(
-        fun, fit_top_layer, bounds, starts, len(data), scan_fun=lambda x: fun(x, SCAN_RTOL)
-    )
+
+    def scan_costs(grid):
+        """The scan's costs at :data:`SCAN_RTOL`, each B's top layers predicted together
+        (:func:`predict_top_layers`: the same numbers as one at a time, at a fifth of the
+        path integrations and root searches)."""
+        costs = np.empty(len(grid))
+        for b in dict.fromkeys(grid[:, 0]):
+            rows = np.nonzero(grid[:, 0] == b)[0]
+            hs = grid[rows, 1] * h0 if fit_top_layer else [h0]
+            kw = dict(B_m=b * B0_m, top_layers_m=hs, rtol=SCAN_RTOL) | vars(inputs)
+            each = predict_top_layers(geometry, data.offset_m, data.z_m, **kw)
+            for row, p in zip(rows, each, strict=True):
+                r = np.where(np.isfinite(p.residence_s), p.residence_s, t_end) - data.residence_s
+                costs[row] = 0.5 * float(r @ r)
+        return costs
+
+    res, search = _scan_and_refine(fun, fit_top_layer, bounds, starts, len(data), scan_costs)
     if res is None:
         raise FitError("engineering-model fit did not converge from any start of the scan")
     return _fit_params(res, search, names, scale, B0_m, h0, fit_top_layer, data), res
@@ -255,11 +270,12 @@ SCAN_RTOL = 1e-4
 
 
 def _scan_and_refine(
-    fun, two_d: bool, bounds, starts: int, n_residuals: int, scan_fun=None
+    fun, two_d: bool, bounds, starts: int, n_residuals: int, scan_costs=None
 ) -> tuple[OptimizeResult | None, dict]:
     """Minimise ``0.5 |fun(x)|^2`` over scaled parameters ``x`` (1 = the start) so that the
-    start does not decide the answer (issue 14 item 1). ``scan_fun``: a cheaper residual for
-    the grid scan alone (default ``fun``).
+    start does not decide the answer (issue 14 item 1). ``scan_costs``: the costs of the grid
+    scan's points, ``(N, p) -> (N,)``, a cheaper evaluation for the scan alone (default:
+    ``fun`` at each point).
 
     The capture events of the engineering model (a tracer caught by the top flow layer or the
     crater) make the residence times jump as B moves: the objective is piecewise smooth with
@@ -278,11 +294,11 @@ def _scan_and_refine(
         grid = SCAN_B_FACTORS[:, None]
     grid = np.clip(grid, lo, hi * 0.999)
 
-    def cost(x, f=fun) -> float:
-        r = f(np.asarray(x, float))
+    def cost(x) -> float:
+        r = fun(np.asarray(x, float))
         return 0.5 * float(r @ r)
 
-    costs = np.array([cost(x, scan_fun or fun) for x in grid])
+    costs = scan_costs(grid) if scan_costs else np.array([cost(x) for x in grid])
     order = np.argsort(costs, kind="stable")
     if two_d:
         picks = [grid[k] for k in order[: max(starts, 1)]]

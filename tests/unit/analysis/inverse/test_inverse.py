@@ -29,7 +29,8 @@ from analysis.core.geometry import HalfCylinderGeometry, PlanarGeometry
 from analysis.inverse.residence_field import ResidenceField
 from analysis.inverse.single_path import fit_path, velocity_profile
 from analysis.inverse.stream_tubes import fit_stream_tubes
-from analysis.models.engineering_model import Discharge, predict
+from analysis.models.discharge import Discharge
+from analysis.models.engineering_model import predict
 from analysis.models.kinematic import velocity
 
 B = 0.0066

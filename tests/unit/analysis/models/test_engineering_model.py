@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from analysis.core.geometry import AxisymmetricGeometry, HalfCylinderGeometry, PlanarGeometry
-from analysis.models.engineering_model import Crater, Discharge, predict
+from analysis.models.discharge import Discharge
+from analysis.models.engineering_model import Crater, predict
 from analysis.models.kinematic import semi_infinite_velocity
 
 B = 0.005
@@ -213,6 +214,31 @@ def test_paths_shared_between_top_layers_give_the_same_times():
         np.testing.assert_array_equal(p.caught, alone.caught)
     other = predict(g, s0, z0, B_m=0.0132, top_layer_m=0.1, **kw)
     assert len(em._PATHS) == 2 and not np.allclose(other.residence_s, shared[2].residence_s)
+
+
+@pytest.mark.parametrize("surface", [True, False])
+def test_top_layers_predicted_together_equal_each_alone(surface):
+    """predict_top_layers (a fit's scan: several h_t at one B, one root search for all their
+    captures) gives, for each h_t, predict's prediction bit for bit: times, captures and
+    paths; with some particles caught under one layer and not another, repeated start points
+    and, with ``surface`` False, none caught at all."""
+    from analysis.models import engineering_model as em
+
+    g = HalfCylinderGeometry(0.325, 0.065)
+    kw = dict(B_m=0.0066, fill_height_m=0.87, repose_deg=34.0, surface=surface, paths=True)
+    kw |= dict(discharge=Discharge(lambda t: 4.97e-4 * (1 + t / 500), 246.0))
+    s0 = np.array([0.0, 0.06, 0.18, 0.3, 0.3, 0.12, 0.06])
+    z0 = np.array([0.3, 0.5, 0.7, 0.8, 0.3, 0.85, 0.5])
+    layers = (0.0, 0.02, 0.1, 0.3)
+    together = em.predict_top_layers(g, s0, z0, top_layers_m=layers, **kw)
+    caught = [p.caught.sum() for p in together]
+    assert (caught == [0] * 4) if not surface else (len(set(caught)) > 1)
+    for h, p in zip(layers, together, strict=True):
+        alone = predict(g, s0, z0, top_layer_m=h, **kw)
+        for name in ("residence_s", "caught", "caught_at_s", "exit_volume"):
+            np.testing.assert_array_equal(getattr(p, name), getattr(alone, name))
+        for a, b in zip(p.paths, alone.paths, strict=True):
+            np.testing.assert_array_equal(a, b)
 
 
 @pytest.mark.parametrize("span", [(0.0, 5.0), (1.0, 0.01)])

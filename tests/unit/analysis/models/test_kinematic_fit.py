@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from analysis.core.geometry import HalfCylinderGeometry, PlanarGeometry
-from analysis.models.engineering_model import Discharge, predict
+from analysis.models.discharge import Discharge
+from analysis.models.engineering_model import predict
 from analysis.models.kinematic_fcb import (
     fcb_centre_line_fraction,
     fcb_flux_streamline,
