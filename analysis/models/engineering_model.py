@@ -429,35 +429,44 @@ class _AxisDescent:
         self.apex_speed = crater.depth_rate(self.V)
 
     def exit_volumes(self, z_start, V_start) -> np.ndarray:
-        """:meth:`exit_volume` of each particle ((m,) each)."""
-        return np.array([self.exit_volume(z, v) for z, v in zip(z_start, V_start, strict=True)])
+        """Discharged volume when each particle put on the axis at ``z_start`` (when
+        ``V_start`` had left) reaches the outlet; inf if not by the end ((m,) each, every
+        particle at once).
 
-    def exit_volume(self, z_start: float, V_start: float) -> float:
-        """Discharged volume when a particle put on the axis at ``z_start`` (when ``V_start``
-        had left) reaches the outlet; inf if not by the end."""
-        apex0 = self.H - float(self.crater.depth(V_start))
-        z_start = min(z_start, apex0)
-        if z_start <= self.eps:
-            return V_start
-        F0 = float(np.interp(z_start, self.z, self.F))
+        A free descent takes ``F(z_start)``. The apex can overtake the particle only on the
+        volume grid's points from ``V_start`` up to that free exit, so those points of every
+        particle are checked in one flat array; an overtaken particle rides the apex to the
+        first grid point from there on where the axis is faster (:attr:`_next_leave`)."""
+        V_start = np.asarray(V_start, float)
+        apex0 = self.H - self.crater.depth(V_start)
+        z_s = np.minimum(np.asarray(z_start, float), apex0)
+        F0 = np.interp(z_s, self.z, self.F)
         V_free = V_start + F0
+        out = np.where(V_free <= self.V_limit, V_free, math.inf)
         j = np.searchsorted(self.V, V_start)
-        V = self.V[j:]
-        if len(V) == 0:
-            return V_free if V_free <= self.V_limit else math.inf
-        z_free = np.interp(F0 - (V - V_start), self.F, self.z, left=0.0)
-        meet = np.nonzero((self.apex[j:] <= z_free) & (V_free > V))[0]
-        if len(meet) == 0:
-            return V_free if V_free <= self.V_limit else math.inf
-        k = j + meet[0]
-        # ride the apex until the axis outruns it
-        w_at_apex = np.interp(np.maximum(self.apex[k:], self.eps), self.z, self.w0)
-        leave = np.nonzero(w_at_apex >= self.apex_speed[k:])[0]
-        if len(leave) == 0:
-            return math.inf
-        m = k + leave[0]
-        V_exit = self.V[m] + float(np.interp(max(self.apex[m], self.eps), self.z, self.F))
-        return V_exit if V_exit <= self.V_limit else math.inf
+        n_pts = np.maximum(np.searchsorted(self.V, V_free, side="left") - j, 0)
+        who = np.repeat(np.arange(len(j)), n_pts)  # particle of each (particle, grid point)
+        first = np.cumsum(n_pts) - n_pts
+        at = j[who] + np.arange(len(who)) - first[who]
+        z_free = np.interp(F0[who] - (self.V[at] - V_start[who]), self.F, self.z, left=0.0)
+        hit = np.flatnonzero(self.apex[at] <= z_free)
+        met, i = np.unique(who[hit], return_index=True)  # each particle's first meeting
+        m = self._next_leave[at[hit[i]]]
+        rides = m < len(self.V)
+        mm = m[rides]
+        V_exit = self.V[mm] + np.interp(np.maximum(self.apex[mm], self.eps), self.z, self.F)
+        out[met] = math.inf
+        out[met[rides]] = np.where(V_exit <= self.V_limit, V_exit, math.inf)
+        return np.where(z_s <= self.eps, V_start, out)
+
+    @functools.cached_property
+    def _next_leave(self) -> np.ndarray:
+        """For each volume grid point, the first from there on where the axis's speed at
+        the apex reaches the apex's own (the particle riding it then leaves it); the grid's
+        length where there is none."""
+        faster = np.interp(np.maximum(self.apex, self.eps), self.z, self.w0) >= self.apex_speed
+        idx = np.where(faster, np.arange(len(self.V)), len(self.V))
+        return np.minimum.accumulate(idx[::-1])[::-1]
 
 
 def _assemble_paths(hist, sig, z0, caught, cap_s, cap_z, cap_V, exit_V, tanb, discharge, n):

@@ -67,8 +67,10 @@ _INV_J0SQ = 1.0 / j0(_ZEROS) ** 2
 
 
 def _arrays(s, z):
-    s, z = np.broadcast_arrays(np.asarray(s, float), np.asarray(z, float))
-    if np.any(z <= 0):
+    s, z = np.asarray(s, float), np.asarray(z, float)
+    if s.shape != z.shape:  # a path solve calls this ~10^4 times with equal shapes
+        s, z = np.broadcast_arrays(s, z)
+    if (z <= 0).any():
         raise ValueError(
             "z_m: expected heights > 0 above the outlet (the field is singular at z = 0)"
         )
@@ -144,23 +146,27 @@ def _planar_series(x, z, Q, B, W, a, D, n):
 
 
 def _planar_images(x, z, Q, B, W, a, D):
+    # (array methods, not np.max / np.sum: a path solve calls this ~10^4 times, and the
+    # functions' dispatch cost more than the reductions; the same numbers)
     sig = np.sqrt(4 * B * z)
-    K = int(np.ceil(np.max(5 * sig) / (2 * W))) + 1
-    c = np.array([[a + 2 * k * W, -a + 2 * k * W] for k in range(-K, K + 2)]).ravel()
+    sig_max = float(sig.max())
+    K = int(np.ceil(5 * sig_max / (2 * W))) + 1  # 5 max(sig) is max(5 sig), to the bit
+    k2W = 2 * np.arange(-K, K + 2) * W
+    c = np.column_stack([a + k2W, -a + k2W]).ravel()
     # images more than 7 sigma (plus half the outlet) from every point add < 1e-21 of the
     # main term: dropped, and the rest summed in one broadcast (a fit calls this ~10^4 times)
-    reach = 7 * float(np.max(sig)) + D / 2
-    c = c[(c >= float(np.min(x)) - reach) & (c <= float(np.max(x)) + reach)]
+    reach = 7 * sig_max + D / 2
+    c = c[(c >= float(x.min()) - reach) & (c <= float(x.max()) + reach)]
     xi = x[..., None] - c
     sg = sig[..., None]
     if D > 0:
         hi, lo = (xi + D / 2) / sg, (xi - D / 2) / sg
-        w = np.sum(erf(hi) - erf(lo), axis=-1) / (2 * D)
-        dw = np.sum(np.exp(-(hi**2)) - np.exp(-(lo**2)), axis=-1) / (D * np.sqrt(np.pi) * sig)
+        w = (erf(hi) - erf(lo)).sum(axis=-1) / (2 * D)
+        dw = (np.exp(-(hi**2)) - np.exp(-(lo**2))).sum(axis=-1) / (D * np.sqrt(np.pi) * sig)
     else:
         g = np.exp(-((xi / sg) ** 2)) / (np.sqrt(np.pi) * sg)
-        w = np.sum(g, axis=-1)
-        dw = np.sum(-2 * xi / sg**2 * g, axis=-1)
+        w = g.sum(axis=-1)
+        dw = (-2 * xi / sg**2 * g).sum(axis=-1)
     return Q * B * dw, Q * w
 
 
@@ -187,8 +193,10 @@ def planar_velocity(
     W, a, D = geometry.width_m, geometry.outlet_centre_m, geometry.outlet_width_m
     Q = rate_m2_s / geometry.depth_m
     x = s + a
-    u, w = np.empty_like(s), np.empty_like(s)
     near = np.sqrt(2 * B_m * z) < W / 4
+    if s.ndim and near.all():  # low in the silo, every point: the images alone, unmasked
+        return _planar_images(x, z, Q, B_m, W, a, D)
+    u, w = np.empty_like(s), np.empty_like(s)
     if near.any():
         u[near], w[near] = _planar_images(x[near], z[near], Q, B_m, W, a, D)
     if (~near).any():

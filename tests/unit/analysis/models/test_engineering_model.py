@@ -241,6 +241,54 @@ def test_top_layers_predicted_together_equal_each_alone(surface):
             np.testing.assert_array_equal(a, b)
 
 
+def _descent_one(axis, z_start, V_start):
+    """The descent along the axis of one particle, step by step (the rule of
+    engineering_model._AxisDescent, as it was written particle by particle)."""
+    z_start = min(z_start, axis.H - float(axis.crater.depth(V_start)))
+    if z_start <= axis.eps:
+        return V_start
+    F0 = float(np.interp(z_start, axis.z, axis.F))
+    V_free = V_start + F0
+    j = np.searchsorted(axis.V, V_start)
+    V = axis.V[j:]
+    z_free = np.interp(F0 - (V - V_start), axis.F, axis.z, left=0.0)
+    meet = np.nonzero((axis.apex[j:] <= z_free) & (V_free > V))[0]
+    if len(meet) == 0:
+        return V_free if V_free <= axis.V_limit else math.inf
+    k = j + meet[0]  # the apex overtakes it: ride the apex until the axis outruns it
+    w_at_apex = np.interp(np.maximum(axis.apex[k:], axis.eps), axis.z, axis.w0)
+    leave = np.nonzero(w_at_apex >= axis.apex_speed[k:])[0]
+    if len(leave) == 0:
+        return math.inf
+    m = k + leave[0]
+    V_exit = axis.V[m] + float(np.interp(max(axis.apex[m], axis.eps), axis.z, axis.F))
+    return V_exit if V_exit <= axis.V_limit else math.inf
+
+
+@pytest.mark.parametrize(
+    "geometry,emptied",
+    [(HalfCylinderGeometry(0.325, 0.065), 0.14), (PlanarGeometry(0.4, 0.2), 0.6)],
+)
+def test_axis_descents_at_once_equal_each_particle_s(geometry, emptied):
+    """The descents of caught particles along the axis, all at once, equal the rule applied
+    particle by particle, bit for bit: at the outlet already, free to the outlet, overtaken
+    by the apex and riding it, and not out by the end of discharge (each case present)."""
+    from analysis.models import engineering_model as em
+
+    H, eps = 0.87, 0.87e-6
+    V_end = emptied * geometry.plan_area_m2() * H  # the share emptied when discharge stops
+    axis = em._axis_descent(geometry, (0.0066, 1e-6, math.inf), 34.0, H, eps, V_end)
+    rng = np.random.default_rng(5)
+    z = np.concatenate([rng.uniform(0.0, H, 3000), [eps / 2, 0.5 * H, H]])
+    V = np.concatenate([rng.uniform(0.0, 1.0, 3000), [0.1, 0.999, 0.5]]) * V_end
+    got = axis.exit_volumes(z, V)
+    want = np.array([_descent_one(axis, a, b) for a, b in zip(z, V)])
+    np.testing.assert_array_equal(got, want)
+    free = V + np.interp(np.minimum(z, H - axis.crater.depth(V)), axis.z, axis.F)
+    rode = np.isfinite(want) & (want != V) & (want != free)
+    assert (want == V).any() and np.isinf(want).any() and rode.any() and (want == free).any()
+
+
 @pytest.mark.parametrize("span", [(0.0, 5.0), (1.0, 0.01)])
 def test_stacked_dense_output_equals_scipy_s(span):
     """The captures' vectorised dense output (dense_output.StackedDense) is scipy's
