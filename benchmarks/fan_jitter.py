@@ -10,7 +10,9 @@ collapses ends elsewhere. Prints, per copy, the fan's final cost, whether it con
 edge RMS error against the displacement truth [d], the mean width of its linearised 90 %
 interval [d] (:meth:`~analysis.inverse.stream_tubes.StreamTubeFit.edge_interval`) and the
 early FCB's RMS [d]. ``--tube-mean exact`` fits the fan with the exact flux mean across each
-tube instead of five samples (:data:`~analysis.inverse.stream_tubes.TUBE_MEANS`).
+tube instead of five samples (:data:`~analysis.inverse.stream_tubes.TUBE_MEANS`);
+``--planar-shares cosine`` with the thinner edge tubes of the fan before session 16
+(:data:`~analysis.inverse.stream_tubes.PLANAR_SHARES`).
 
     python benchmarks/fan_jitter.py out/validation/tall-silo/runs/tall-silo-*-seed{1,2,3}
 """
@@ -22,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.inverse.stream_tubes import TUBE_MEANS
+from analysis.inverse.stream_tubes import PLANAR_SHARES, TUBE_MEANS
 from analysis.validation.scorecard import (
     score_dilation,
     score_inverse,
@@ -36,7 +38,11 @@ EPS = (1e-15, -1e-15, 1e-13, 1e-11)
 
 
 def jitter(
-    run_dir: Path, eps=EPS, seed: int | None = None, tube_mean: str = "sampled"
+    run_dir: Path,
+    eps=EPS,
+    seed: int | None = None,
+    tube_mean: str = "sampled",
+    planar_shares: str = "equal",
 ) -> list[tuple]:
     """(eps, cost, converged, edge RMS [d], interval width [d], early-time RMS [d] by time)
     for the run as given (eps 0) and each perturbed copy; ``seed`` (the measurement model's)
@@ -48,7 +54,7 @@ def jitter(
     for e in (0.0, *eps):
         t = table.select(np.ones(len(table), bool))  # a copy
         t.residence_s[:] = table.residence_s * (1 + e)
-        inv = score_inverse(t, log, tube_mean=tube_mean)
+        inv = score_inverse(t, log, tube_mean=tube_mean, planar_shares=planar_shares)
         dil = score_dilation(t, log)
         psi = dil.for_early_fcb  # what score_run gives it
         early = score_inverse_early(t, log, psi)
@@ -70,6 +76,12 @@ def main(argv=None) -> int:
         default="sampled",
         help="the fan's average across a tube (fit_stream_tubes; default sampled)",
     )
+    ap.add_argument(
+        "--planar-shares",
+        choices=PLANAR_SHARES,
+        default="equal",
+        help="a planar fan's flux shares (fit_stream_tubes; default equal)",
+    )
     a = ap.parse_args(argv)
     print(
         "| run | eps | fan cost | converged | fan edge RMS [d] | interval width [d] "
@@ -77,7 +89,8 @@ def main(argv=None) -> int:
     )
     print("|---|---|---|---|---|---|---|")
     for d in a.runs:
-        for e, cost, ok, rms, width, at in jitter(d, a.eps, tube_mean=a.tube_mean):
+        kw = dict(tube_mean=a.tube_mean, planar_shares=a.planar_shares)
+        for e, cost, ok, rms, width, at in jitter(d, a.eps, **kw):
             early = ", ".join(f"{k} {v:.2f}" for k, v in at.items())
             print(
                 f"| {d.name} | {e:+.0e} | {cost:.4f} | {ok} | {rms:.2f} | {width:.2f} | {early} |"

@@ -320,8 +320,9 @@ def fit_stream_tubes(
     max_nfev: int = 2000,
     starts=None,
     tube_mean: str = "sampled",
+    planar_shares: str = "equal",
 ) -> StreamTubeFit:
-    """Fit a fan of equal-flux stream tubes to a residence-time field.
+    """Fit a fan of stream tubes to a residence-time field.
 
     Parameters
     ----------
@@ -346,6 +347,11 @@ def fit_stream_tubes(
         point crosses the jump-mode field's jump; ``"exact"``, the exact flux mean
         (:meth:`ResidenceField.level_mean`), continuous there. Exact is not the default: it
         made the fan no less dependent on the last bits of its input (:data:`TUBE_MEANS`)
+    planar_shares : how a planar fan shares its flux between its tubes: ``"equal"`` (the
+        default), or ``"cosine"``, thinner tubes at both edges (the default before session 16,
+        whose thin outer tubes left the fan's end at the mercy of the last bits of its
+        input: :data:`PLANAR_SHARES`). An axisymmetric fan's tubes are always finer at its
+        outer edge (:meth:`_Fan.flux_fractions`)
 
     Returns
     -------
@@ -353,10 +359,12 @@ def fit_stream_tubes(
     """
     if tube_mean not in TUBE_MEANS:
         raise ValueError(f"tube_mean: expected one of {TUBE_MEANS}, got {tube_mean!r}")
+    if planar_shares not in PLANAR_SHARES:
+        raise ValueError(f"planar_shares: expected one of {PLANAR_SHARES}, got {planar_shares!r}")
     z = np.asarray(field.z_m, float)
     J = int(n_tubes)
     fan = _Fan(geometry, len(z))
-    psi_frac = fan.flux_fractions(J)
+    psi_frac = fan.flux_fractions(J, planar_shares)
     dpsi = flux_total * np.diff(psi_frac)
     if B0_m is None:
         B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
@@ -439,6 +447,16 @@ def _sample_means(values: np.ndarray, J: int) -> np.ndarray:
 #: their last bits (``docs/uncertainty.md``, item 1).
 TUBE_MEANS = ("sampled", "exact")
 
+#: How :func:`fit_stream_tubes` can share a planar fan's flux between its tubes. Session 16
+#: fitted every cached validation run (31 runs of 11 scenarios) with both, each run's times
+#: also x (1 + 1e-15) and x (1 + 1e-13): with ``"cosine"`` (4 tubes, the outer two 15 % of
+#: the flux each) the copies' edge errors spread by up to 4.3 d (model-silo-shallow, 4.2 d
+#: model-silo-concentric); with ``"equal"`` by at most 0.01 d on 9 of the 11 scenarios (0.38
+#: d model-silo-eccentric, 0.22 d mass-flow-hopper). The edge errors are within about 15 %
+#: of the cosine fan's either way, better on some scenarios and worse on others, and fewer
+#: tubes collapse (``docs/uncertainty.md``, item 1). The start still matters, with either.
+PLANAR_SHARES = ("equal", "cosine")
+
 #: where a tube's flux-mean measured time is sampled: five equal-flux points across it
 #: (inside a tube the speed is uniform, so a flux maps linearly to an offset, or to r^2)
 _TUBE_SAMPLES = (np.arange(5) + 0.5) / 5
@@ -455,12 +473,15 @@ class _Fan:
         self.lo_wall, self.hi_wall = (lo, hi) if self.planar else (0.0, geometry.outer_wall_m)
         self.half_m = hi - lo if self.planar else geometry.radius_m
 
-    def flux_fractions(self, J: int) -> np.ndarray:
-        """The ``J + 1`` tube boundaries as shares of the fan's flux: finer tubes where the
-        transit time changes fastest across the flow, at both edges of a planar fan and at the
-        outer edge of an axisymmetric one."""
+    def flux_fractions(self, J: int, planar_shares: str = "equal") -> np.ndarray:
+        """The ``J + 1`` tube boundaries as shares of the fan's flux: a planar fan's equal
+        (``planar_shares`` ``"equal"``) or finer at both edges (``"cosine"``); an
+        axisymmetric fan's finer at its outer edge, where the transit time changes fastest
+        across the flow (the thesis's half cylinder; equal shares there are not measured)."""
         j = np.arange(J + 1) / J
-        return (1 - np.cos(np.pi * j)) / 2 if self.planar else np.sin(np.pi * j / 2)
+        if not self.planar:
+            return np.sin(np.pi * j / 2)
+        return j if planar_shares == "equal" else (1 - np.cos(np.pi * j)) / 2
 
     def parameters(self, lines: np.ndarray) -> np.ndarray:
         if self.planar:

@@ -396,6 +396,7 @@ def score_inverse(
     n_tubes: int = 4,
     fan_bootstrap: int = 0,
     tube_mean: str = "sampled",
+    planar_shares: str = "equal",
 ) -> InverseScore:
     """The stream-tube fan against the truth FCB and speed profile (module docstring).
 
@@ -412,7 +413,8 @@ def score_inverse(
     log : its run's log, the truth
     n_tubes : the tubes in the fan
     fan_bootstrap : bootstrap resamples for the fan's interval (0: the linearised interval)
-    tube_mean : the fan's average across a tube (:func:`fit_stream_tubes`)
+    tube_mean, planar_shares : the fan's average across a tube and its tubes' flux shares
+        (:func:`fit_stream_tubes`)
 
     Returns
     -------
@@ -426,7 +428,8 @@ def score_inverse(
     def fan_of(t: ResidenceTable):
         field = ResidenceField.from_table(t, e.discharge_time_s, mode="jump")
         field = field.steady_equivalent(discharge, rate)
-        return fit_stream_tubes(geom, field, rate, n_tubes=n_tubes, tube_mean=tube_mean)
+        kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares)
+        return fit_stream_tubes(geom, field, rate, **kw)
 
     try:
         fan = fan_of(table)

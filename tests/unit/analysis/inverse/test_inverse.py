@@ -7,10 +7,11 @@ velocities are known exactly (:mod:`analysis.models.kinematic`).
 
 Tolerances and why:
 
-- stream tubes (8 tubes, cosine flux partition, the fan holding 90 % of the flow): the inner
-  streamlines within 0.05 of the silo's width (planar) or radius; the speed at the tube's
-  middle within 12 % of the field in the planar tubes carrying the central 70 % of the fan's
-  flux (measured: at most 10.4 %), and within 15 % in the four innermost axisymmetric tubes
+- stream tubes (8 tubes, planar equal flux shares, the fan holding 90 % of the flow): the
+  inner streamlines within 0.05 of the silo's width (planar) or radius; the speed at the
+  tube's middle within 12 % of the field in the four planar tubes carrying the central half
+  of the fan's flux (measured: at most 6.5 % concentric, 9.4 % eccentric; with the cosine
+  shares before session 16, in the central 70 %, 10.4 %), and within 15 % in the four innermost axisymmetric tubes
   (38 % of the flux) at z = 0.2-0.6 m (measured: at most 9.4 %; 13-24 % at 0.7-0.8 m). Evaluated at the *true*
   streamlines the discretised model itself is off by 2-8 % in those tubes (trapezoidal tube
   volumes between levels 100 mm apart, linear interpolation of the times between markers, the
@@ -107,7 +108,7 @@ def _recover(case, starts=None, tube_mean="sampled"):
     )
     planar = isinstance(g, PlanarGeometry)
     j = np.arange(J + 1) / J
-    psi = (1 - np.cos(np.pi * j)) / 2 if planar else np.sin(np.pi * j / 2)
+    psi = j if planar else np.sin(np.pi * j / 2)  # planar: equal shares (PLANAR_SHARES)
     true = _true_streamlines(g, Q, psi, share)
     width = g.width_m if planar else g.radius_m
     lines_in = slice(2, 7) if planar else slice(0, 7)
@@ -164,14 +165,11 @@ def test_an_unknown_tube_mean_is_named():
 WIDE_STARTS = (0.1, 0.2, 0.3, 0.5, 1.0, 2.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the eccentric fan's lowest-cost start (0.1 x B0, cost 0.0024 against 0.0040 from "
-    "the centre-line start) puts the speeds 21 % off where the centre-line start's are 8.7 % "
-    "off: the objective, with its weak curvature penalty, has minima the exact times do not "
-    "rule out, so a multi-start is not the default (docs/inverse.md)",
-)
 def test_the_lowest_cost_eccentric_fan_recovers_the_speeds():
+    """With equal flux shares (PLANAR_SHARES) the lowest-cost fan of the wide starts
+    recovers the manufactured eccentric field (with the cosine shares before session 16 it
+    put the speeds 21 % off); on the DEM runs the lowest cost is still not the nearest the
+    truth, so a multi-start is still not the default (START_FACTORS)."""
     _recover("planar-eccentric", starts=WIDE_STARTS)
 
 
@@ -384,8 +382,10 @@ def test_stream_tube_edge_interval_matches_a_finite_difference_through_the_fan()
     """The interval's half width is t_0.95 x sqrt(g^T C g): with the gradient g of the right
     edge taken by finite differences through the fan's parametrisation (not the analytic one
     edge_interval uses) and C = s^2 (J^T J)^+ from the fit's residuals, the half widths agree
-    to 1e-5. On these smooth manufactured times the one-sided Jacobian the interval uses is
-    the optimiser's own to 1e-4 (both are the same derivative)."""
+    to 1e-5. On these manufactured times (linear between the marker columns) the one-sided
+    Jacobian the interval uses is the optimiser's own to 1e-4 (both are the same
+    derivative), but for at most one residual, whose tube-mean sample sits within the
+    optimiser's step of a marker column, where the field's slope changes."""
     from scipy import stats
 
     from analysis.inverse.stream_tubes import _Fan, one_sided_jacobian
@@ -395,7 +395,8 @@ def test_stream_tube_edge_interval_matches_a_finite_difference_through_the_fan()
     iv = fit.edge_interval()
     res = fit.result
     J = one_sided_jacobian(fit.residuals, res.x)
-    assert np.abs(J - res.jac).max() <= 1e-4 * np.abs(res.jac).max()
+    off = np.abs(J - res.jac) > 1e-4 * np.abs(res.jac).max()
+    assert len(np.unique(np.nonzero(off)[0])) <= 1
     m, n = J.shape
     C = 2 * res.cost / (m - n) * np.linalg.pinv(J.T @ J)
     fan, x, h = _Fan(g, len(fit.z_m)), np.asarray(res.x, float), 1e-7
