@@ -333,38 +333,29 @@ def fit_stream_tubes(
     n_tubes : the tubes in the fan
     B0_m : kinematic constant for the starting fans [m] (default: :func:`centre_line_B0`)
     starts : factors of ``B0_m``, one starting fan each (default :data:`START_FACTORS`, the
-        centre-line fan); least squares runs from each and the lowest cost is kept. The
-        relative-time objective has several local minima in the fan's outer tubes, whose
-        lateral spread the times pin only weakly, and the lowest is not the nearest the truth
-        (:data:`START_FACTORS`), so the answer depends on the start: issue 14 item 1, not met
+        centre-line fan); least squares runs from each and the lowest cost is kept (the
+        answer depends on the start, and the lowest is not the nearest the truth: issue 14
+        item 1, not met, :data:`START_FACTORS`)
     flux_share : the share of the flow the fan holds, used only to shape the starting fan [-]
     stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still Eq. (7.15)
     smoothing : weight of the streamlines' curvature penalty (0: none)
-    max_nfev : evaluation budget; a fit that runs out of it is returned with ``converged``
-        False (noisy synthetic data can leave a flat valley the optimiser crawls along)
-    tube_mean : how a tube's measured time is averaged across it: ``"sampled"`` (the
-        default), the mean at five equal-flux points, which steps by a fifth of the jump as a
-        point crosses the jump-mode field's jump; ``"exact"``, the exact flux mean
-        (:meth:`ResidenceField.level_mean`), continuous there. Exact is not the default: it
-        made the fan no less dependent on the last bits of its input (:data:`TUBE_MEANS`)
-    planar_shares : how a planar fan shares its flux between its tubes: ``"equal"`` (the
-        default), or ``"cosine"``, thinner tubes at both edges (the default before session 16,
-        whose thin outer tubes left the fan's end at the mercy of the last bits of its
-        input: :data:`PLANAR_SHARES`). An axisymmetric fan's tubes are always finer at its
-        outer edge (:meth:`_Fan.flux_fractions`)
+    max_nfev : evaluation budget; a fit that runs out of it has ``converged`` False
+    tube_mean : how a tube's measured time is averaged across it, one of :data:`TUBE_MEANS`:
+        ``"sampled"`` (the default), the mean at five equal-flux points; ``"exact"``, the
+        exact flux mean (:meth:`ResidenceField.level_mean`)
+    planar_shares : a planar fan's flux shares, one of :data:`PLANAR_SHARES`: ``"equal"``
+        (the default) or ``"cosine"``, thinner tubes at both edges (an axisymmetric fan's are
+        always finer at its outer edge, :meth:`_Fan.flux_fractions`)
 
     Returns
     -------
     StreamTubeFit
     """
-    if tube_mean not in TUBE_MEANS:
-        raise ValueError(f"tube_mean: expected one of {TUBE_MEANS}, got {tube_mean!r}")
-    if planar_shares not in PLANAR_SHARES:
-        raise ValueError(f"planar_shares: expected one of {PLANAR_SHARES}, got {planar_shares!r}")
+    _check_choice("tube_mean", tube_mean, TUBE_MEANS)
+    _check_choice("planar_shares", planar_shares, PLANAR_SHARES)
     z = np.asarray(field.z_m, float)
-    J = int(n_tubes)
     fan = _Fan(geometry, len(z))
-    psi_frac = fan.flux_fractions(J, planar_shares)
+    psi_frac = fan.flux_fractions(int(n_tubes), planar_shares)
     dpsi = flux_total * np.diff(psi_frac)
     if B0_m is None:
         B0_m = centre_line_B0(geometry, field, flux_total / max(flux_share, 1e-9))
@@ -398,6 +389,11 @@ def fit_stream_tubes(
     )
 
 
+def _check_choice(key: str, value: str, choices: tuple) -> None:
+    if value not in choices:
+        raise ValueError(f"{key}: expected one of {choices}, got {value!r}")
+
+
 def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]:
     """Least squares of ``resid`` from each start of ``x0s`` (key -> parameters); returns the
     best result (a start that met its tolerances beats one that ran out of evaluations, then
@@ -425,9 +421,13 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
 #: centre-line fan alone. A multi-start was measured and is not the default: over 0.1-2 x B0
 #: on seed 1 of the tiny, shallow, concentric and eccentric scenarios the starts end at costs
 #: 2-7 x apart, and the lowest is no nearer the truth FCB (tiny 5.3 d against 4.5 d from
-#: B0, shallow 14.7 against 13.0, eccentric 28.3 against 32.0); on exact kinematic times of an
-#: eccentric outlet the lowest-cost fan has speeds 21 % off where B0's has 8.7 %. The
-#: objective, not the search, is what leaves the outer tubes loose (``docs/inverse.md``).
+#: B0, shallow 14.7 against 13.0, eccentric 28.3 against 32.0; cosine shares). With equal
+#: shares (session 16) the lowest-cost fan recovers exact kinematic times of an eccentric
+#: outlet, but over the 31 cached DEM runs it is nearer the truth on some scenarios and
+#: farther on others (model-silo-concentric 12.4 d against B0's 8.9, disk-bed-eccentric 19.1
+#: against 24.9). The objective, not the search, leaves the outer tubes loose
+#: (``docs/inverse.md``). A noisy record can also leave a flat valley the optimiser crawls
+#: along until ``max_nfev``.
 START_FACTORS = (1.0,)
 
 
@@ -437,7 +437,9 @@ def _sample_means(values: np.ndarray, J: int) -> np.ndarray:
     return values.reshape(values.shape[:-1] + (J, len(_TUBE_SAMPLES))).mean(axis=-1)
 
 
-#: How :func:`fit_stream_tubes` can average a tube's measured time. ``"exact"`` was measured
+#: How :func:`fit_stream_tubes` can average a tube's measured time: ``"sampled"``, the mean at
+#: five equal-flux points, steps by a fifth of the jump as a point crosses the jump-mode
+#: field's jump; ``"exact"``, the exact flux mean, is continuous there. ``"exact"`` was measured
 #: against ``"sampled"`` in session 15 (``benchmarks/fan_jitter.py --tube-mean``, every time x
 #: 1 +- 1e-15, 1 + 1e-13, 1 + 1e-11): on tall-silo seed 3 the edge error was 2.01 d for every
 #: copy (sampled: 0.27-2.01 d), on seed 1 it spread over 1.48-2.10 d at costs 0.11-0.26

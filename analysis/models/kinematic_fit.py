@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 from scipy.optimize import OptimizeResult, least_squares, minimize_scalar
@@ -215,25 +216,29 @@ def fit_engineering_model(
 
         bounds = ([1e-3], [100.0])
 
-    def scan_costs(grid):
-        """The scan's costs at :data:`SCAN_RTOL`, each B's top layers predicted together
-        (:func:`predict_top_layers`: the same numbers as one at a time, at a fifth of the
-        path integrations and root searches)."""
-        costs = np.empty(len(grid))
-        for b in dict.fromkeys(grid[:, 0]):
-            rows = np.nonzero(grid[:, 0] == b)[0]
-            hs = grid[rows, 1] * h0 if fit_top_layer else [h0]
-            kw = dict(B_m=b * B0_m, top_layers_m=hs, rtol=SCAN_RTOL) | vars(inputs)
-            each = predict_top_layers(geometry, data.offset_m, data.z_m, **kw)
-            for row, p in zip(rows, each, strict=True):
-                r = np.where(np.isfinite(p.residence_s), p.residence_s, t_end) - data.residence_s
-                costs[row] = 0.5 * float(r @ r)
-        return costs
-
-    res, search = _scan_and_refine(fun, fit_top_layer, bounds, starts, len(data), scan_costs)
+    scan = partial(_scan_costs, geometry, data, inputs, B0_m, h0, fit_top_layer)
+    res, search = _scan_and_refine(fun, fit_top_layer, bounds, starts, len(data), scan)
     if res is None:
         raise FitError("engineering-model fit did not converge from any start of the scan")
     return _fit_params(res, search, names, scale, B0_m, h0, fit_top_layer, data), res
+
+
+def _scan_costs(geometry, data, inputs, B0_m, h0, two_d: bool, grid) -> np.ndarray:
+    """The profile scan's costs at :data:`SCAN_RTOL` over the ``grid`` points (B in units of
+    ``B0_m``; with ``two_d`` h_t in units of ``h0``, else h_t = ``h0``), each B's top layers
+    predicted together (:func:`predict_top_layers`: the same numbers as one at a time, at a
+    fifth of the path integrations and root searches)."""
+    costs = np.empty(len(grid))
+    t_end = inputs.discharge.t_end_s
+    for b in dict.fromkeys(grid[:, 0]):
+        rows = np.nonzero(grid[:, 0] == b)[0]
+        hs = grid[rows, 1] * h0 if two_d else [h0]
+        kw = dict(B_m=b * B0_m, top_layers_m=hs, rtol=SCAN_RTOL) | vars(inputs)
+        each = predict_top_layers(geometry, data.offset_m, data.z_m, **kw)
+        for row, p in zip(rows, each, strict=True):
+            r = np.where(np.isfinite(p.residence_s), p.residence_s, t_end) - data.residence_s
+            costs[row] = 0.5 * float(r @ r)
+    return costs
 
 
 def _fit_params(res, search, names, scale, B0_m, h0, fit_top_layer, data) -> dict:
