@@ -161,6 +161,24 @@ def test_an_unknown_tube_mean_is_named():
         fit_stream_tubes(g, _field(g, Q, offsets), Q, tube_mean="midpoint")
 
 
+def test_unknown_planar_shares_are_named():
+    g, Q, offsets, *_ = CASES["planar-concentric"]
+    with pytest.raises(ValueError, match=r"planar_shares: expected one of \('equal', 'cosine'\)"):
+        fit_stream_tubes(g, _field(g, Q, offsets), Q, planar_shares="sine")
+
+
+def test_the_planar_fan_shares_its_flux_equally_and_the_cosine_option_does_not():
+    """PLANAR_SHARES: the default fan's tube fluxes are equal (to 1e-15 of the total); with
+    "cosine" the edge tubes carry (1 - cos(pi / J)) / 2 of it each, 15 % for 4 tubes."""
+    g, Q, offsets, *_ = CASES["planar-concentric"]
+    field = _field(g, Q, offsets)
+    equal = fit_stream_tubes(g, field, Q, n_tubes=4)
+    np.testing.assert_allclose(equal.flux, Q / 4, rtol=1e-15)
+    cosine = fit_stream_tubes(g, field, Q, n_tubes=4, planar_shares="cosine")
+    edge = (1 - np.cos(np.pi / 4)) / 2
+    np.testing.assert_allclose(cosine.flux, Q * np.array([edge, 0.5 - edge, 0.5 - edge, edge]))
+
+
 #: the starts over which the stream-tube fit's start dependence was measured (docs/inverse.md)
 WIDE_STARTS = (0.1, 0.2, 0.3, 0.5, 1.0, 2.0)
 
