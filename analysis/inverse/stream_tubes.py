@@ -59,6 +59,7 @@ from scipy import stats
 from scipy.optimize import OptimizeResult, least_squares
 
 from analysis.core.batched import BatchedSteps
+from analysis.core.stall import STALLED, StallStop
 from analysis.inverse.residence_field import ResidenceField
 from analysis.methods.intervals import FcbInterval
 
@@ -101,7 +102,8 @@ class StreamTubeFit:
 
     @property
     def converged(self) -> bool:
-        """True when the optimiser met its tolerances (not merely ran out of evaluations)."""
+        """True when the optimiser met its tolerances (not when it ran out of evaluations or
+        stalled, :data:`STALL`)."""
         return bool(self.result.success)
 
     @property
@@ -339,7 +341,8 @@ def fit_stream_tubes(
     flux_share : the share of the flow the fan holds, used only to shape the starting fan [-]
     stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still Eq. (7.15)
     smoothing : weight of the streamlines' curvature penalty (0: none)
-    max_nfev : evaluation budget; a fit that runs out of it has ``converged`` False
+    max_nfev : evaluation budget; a fit that runs out of it, or stalls (:data:`STALL`), has
+        ``converged`` False
     tube_mean : how a tube's measured time is averaged across it, one of :data:`TUBE_MEANS`:
         ``"sampled"`` (the default), the mean at five equal-flux points; ``"exact"``, the
         exact flux mean (:meth:`ResidenceField.level_mean`)
@@ -396,10 +399,12 @@ def _check_choice(key: str, value: str, choices: tuple) -> None:
 
 def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]:
     """Least squares of ``resid`` from each start of ``x0s`` (key -> parameters); returns the
-    best result (a start that met its tolerances beats one that ran out of evaluations, then
-    the lower cost) and key -> the cost each start ended at (NaN if it failed)."""
+    best result (a start that met its tolerances beats one that stalled or ran out of
+    evaluations, then the lower cost) and key -> the cost each start ended at (NaN if it
+    failed). A fit crawling along a flat valley is stopped (:data:`STALL`)."""
     res, costs = None, {}
     for k, x0 in x0s.items():
+        stall = StallStop(*STALL)
         r = least_squares(
             resid,
             x0,
@@ -408,9 +413,13 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
             ftol=1e-10,
             max_nfev=max_nfev,
             workers=BatchedSteps(resid),  # the Jacobian's columns in one call of resid
+            callback=stall,
         )
-        costs[k] = float(r.cost) if r.status >= 0 else math.nan
-        if r.status >= 0 and (res is None or (r.success, -r.cost) > (res.success, -res.cost)):
+        if r.status == STALLED:
+            r.message = stall.message
+        ended = r.status >= 0 or r.status == STALLED
+        costs[k] = float(r.cost) if ended else math.nan
+        if ended and (res is None or (r.success, -r.cost) > (res.success, -res.cost)):
             res = r
     if res is None:
         raise StreamTubeError(f"stream-tube fit failed from every start: {r.message}")
@@ -429,6 +438,13 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
 #: (``docs/inverse.md``). A noisy record can also leave a flat valley the optimiser crawls
 #: along until ``max_nfev``.
 START_FACTORS = (1.0,)
+
+#: The fan's stall stop (:class:`~analysis.core.stall.StallStop`): ``(window, rtol)``, the
+#: fit ends once 20 iterations lowered its cost by less than 1e-6 of it. A crawl lowers it
+#: by about 1e-8 of it an iteration (default scenario, seed 1); a fit on its way down, by
+#: 1e-4 or more (the slowest stretch seen before a fan's fall, 7.78 to 7.74 over 30
+#: iterations).
+STALL = (20, 1e-6)
 
 
 def _sample_means(values: np.ndarray, J: int) -> np.ndarray:
