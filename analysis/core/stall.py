@@ -4,9 +4,9 @@
 it. A fit whose objective has a nearly flat valley (the stream-tube fan on a noisy record:
 outer tubes the data barely constrain) can take thousands of steps that each lower the cost
 by slightly more than that, moving nothing a researcher reads. On the default scenario's seed
-1 the fan's cost fell from 1.289183 to 1.289146 (3e-5 of it) over iterations 84-1959, its
-evaluation budget, while no edge moved by 0.01 particle diameters; the fit took 7.7 s of
-which 7.5 s were the crawl (``docs/performance.md``, session 17).
+1 the fan's cost fell from 1.289183 to 1.289146 (3e-5 of it) between iteration 84 and the
+end of its evaluation budget (2000), while no edge moved by 0.01 particle diameters: 6.5 s
+of fitting, 0.3 s when stopped at the stall (``docs/uncertainty.md``, session 17).
 
 :class:`StallStop` is a ``least_squares`` callback that ends such a fit when the cost has
 fallen by less than ``rtol`` of it over the last ``window`` iterations; the result then has

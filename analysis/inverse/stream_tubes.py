@@ -436,7 +436,7 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
 #: farther on others (model-silo-concentric 12.4 d against B0's 8.9, disk-bed-eccentric 19.1
 #: against 24.9). The objective, not the search, leaves the outer tubes loose
 #: (``docs/inverse.md``). A noisy record can also leave a flat valley the optimiser crawls
-#: along until ``max_nfev``.
+#: along; :data:`STALL` ends that.
 START_FACTORS = (1.0,)
 
 #: The fan's stall stop (:class:`~analysis.core.stall.StallStop`): ``(window, rtol)``, the
