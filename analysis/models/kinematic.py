@@ -145,14 +145,23 @@ def _planar_series(x, z, Q, B, W, a, D, n):
     return u, w
 
 
+@lru_cache(maxsize=64)
+def _image_centres(K: int, a: float, W: float) -> np.ndarray:
+    """The outlet's images in the walls at ``x = 0`` and ``W``: ``+-a + 2 k W`` for ``k`` in
+    ``-K .. K + 1``, interleaved (built once per ``K``: a path solve asks ~10^4 times)."""
+    k2W = 2 * np.arange(-K, K + 2) * W
+    c = np.column_stack([a + k2W, -a + k2W]).ravel()
+    c.flags.writeable = False
+    return c
+
+
 def _planar_images(x, z, Q, B, W, a, D):
     # (array methods, not np.max / np.sum: a path solve calls this ~10^4 times, and the
     # functions' dispatch cost more than the reductions; the same numbers)
     sig = np.sqrt(4 * B * z)
     sig_max = float(sig.max())
     K = int(np.ceil(5 * sig_max / (2 * W))) + 1  # 5 max(sig) is max(5 sig), to the bit
-    k2W = 2 * np.arange(-K, K + 2) * W
-    c = np.column_stack([a + k2W, -a + k2W]).ravel()
+    c = _image_centres(K, a, W)
     # images more than 7 sigma (plus half the outlet) from every point add < 1e-21 of the
     # main term: dropped, and the rest summed in one broadcast (a fit calls this ~10^4 times)
     reach = 7 * sig_max + D / 2
