@@ -71,6 +71,36 @@ def band_from_peak(r: np.ndarray, c: np.ndarray, spacing: float) -> tuple[float,
     return float(centre), float(r[p]), spacing / 2
 
 
+def ring_covs(distance_m: np.ndarray, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The CoV of the recorded times at each distance (ring) of one level and branch.
+
+    Every ring at once: the sums by ``np.bincount``, which adds in the markers' order as
+    ``ndarray.mean`` and ``ndarray.std`` do on a ring of up to eight markers (numpy sums
+    longer arrays pairwise), so up to eight a ring (three repeats of a planar template) each
+    CoV is theirs to the bit; a bootstrap calls this ~10^4 times (issue 14 item 6).
+
+    Parameters
+    ----------
+    distance_m : (n,) each marker's distance from the outlet axis [m]
+    times_s : (n,) its residence time [s], finite
+
+    Returns
+    -------
+    r : (k,) the rings' distances, increasing [m]
+    c : (k,) ``100 std(ddof=1) / mean`` of each ring's times [%]; NaN where a ring has
+        fewer than two markers or a mean not above zero
+    """
+    r, ring = np.unique(distance_m, return_inverse=True)
+    ring = ring.ravel()
+    n = np.bincount(ring, minlength=len(r))
+    mean = np.bincount(ring, weights=times_s, minlength=len(r)) / np.maximum(n, 1)
+    dev = times_s - mean[ring]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        var = np.bincount(ring, weights=dev * dev, minlength=len(r)) / (n - 1)
+        c = 100 * np.sqrt(var) / mean
+    return r, np.where((n >= 2) & (mean > 0), c, np.nan)
+
+
 def cov_peak(table: ResidenceTable) -> CovPeakResult:
     """The CoV-peak FCB of a residence-time table pooled over its tests (any geometry).
 
@@ -93,13 +123,7 @@ def cov_peak(table: ResidenceTable) -> CovPeakResult:
         covs, missing = [], []
         for i, lv in enumerate(levels):
             m = (table.level == lv) & side & np.isfinite(table.residence_s)
-            dist = dist_all[m]
-            r = np.unique(dist)
-            c = np.full(len(r), np.nan)
-            for j, d in enumerate(r):
-                v = table.residence_s[m][dist == d]
-                if len(v) >= 2 and v.mean() > 0:
-                    c[j] = 100 * v.std(ddof=1) / v.mean()
+            r, c = ring_covs(dist_all[m], table.residence_s[m])
             covs.append((r, c))
             if len(r) < 2 or not np.isfinite(c).any() or np.nanmax(c) <= 0:
                 missing.append(int(lv))

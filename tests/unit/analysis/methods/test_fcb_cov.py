@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from analysis.methods.fcb_cov import band_from_peak, cov_peak
+from analysis.methods.fcb_cov import band_from_peak, cov_peak, ring_covs
 from analysis.thesis.loaders import load_table_3_3, load_table_3_6
 from silo_io.residence_table import ResidenceTable, geometry_dict
 
@@ -80,3 +80,37 @@ def test_pooled_cov_result_is_aligned_to_a_run_missing_a_level():
     np.testing.assert_array_equal(a.band_hi_m["left"], [1.5, 3.5])
     b = _on_levels(r, np.array([0.1, 0.25]))
     assert b.fcb_m["left"][0] == 1.0 and np.isnan(b.fcb_m["left"][1])
+
+
+def _ring_covs_one_at_a_time(dist, times):
+    """The rings' CoVs one ring at a time with numpy's own mean and std (the reference)."""
+    r = np.unique(dist)
+    c = np.full(len(r), np.nan)
+    for j, d in enumerate(r):
+        v = times[dist == d]
+        if len(v) >= 2 and v.mean() > 0:
+            c[j] = 100 * v.std(ddof=1) / v.mean()
+    return r, c
+
+
+def test_ring_covs_all_at_once_equal_numpy_one_ring_at_a_time():
+    rng = np.random.default_rng(7)
+    # rings of 1-8 markers in shuffled order (a pooled planar template has 1-6): bit for bit
+    dist = rng.permutation(np.repeat(np.arange(12) * 0.025, rng.integers(1, 9, 12)))
+    times = rng.uniform(5.0, 80.0, len(dist))
+    r, c = ring_covs(dist, times)
+    r_ref, c_ref = _ring_covs_one_at_a_time(dist, times)
+    np.testing.assert_array_equal(r, r_ref)
+    np.testing.assert_array_equal(c, c_ref)  # NaN where a ring has one marker, as numpy's
+    assert np.isnan(c[np.bincount(np.unique(dist, return_inverse=True)[1]) == 1]).all()
+    # longer rings, which numpy sums pairwise: equal to 1e-13 relative
+    dist = np.repeat([0.0, 0.05, 0.1], [40, 17, 9])
+    times = rng.uniform(5.0, 80.0, len(dist))
+    np.testing.assert_allclose(
+        ring_covs(dist, times)[1], _ring_covs_one_at_a_time(dist, times)[1], rtol=1e-13
+    )
+
+
+def test_ring_covs_leave_out_a_ring_whose_mean_is_not_positive():
+    r, c = ring_covs(np.array([0.0, 0.0, 0.1, 0.1]), np.array([0.0, 0.0, 2.0, 4.0]))
+    assert np.isnan(c[0]) and c[1] == pytest.approx(100 * np.std([2.0, 4.0], ddof=1) / 3.0)
