@@ -341,8 +341,7 @@ def fit_stream_tubes(
     flux_share : the share of the flow the fan holds, used only to shape the starting fan [-]
     stationary_s : optional ``f(s, z) -> T_s`` [s], the time a particle stood still Eq. (7.15)
     smoothing : weight of the streamlines' curvature penalty (0: none)
-    max_nfev : evaluation budget; a fit that runs out of it, or stalls (:data:`STALL`), has
-        ``converged`` False
+    max_nfev : evaluation budget; a fit that runs out of it or stalls has ``converged`` False
     tube_mean : how a tube's measured time is averaged across it, one of :data:`TUBE_MEANS`:
         ``"sampled"`` (the default), the mean at five equal-flux points; ``"exact"``, the
         exact flux mean (:meth:`ResidenceField.level_mean`)
