@@ -27,9 +27,9 @@ def test_a_crawl_stops_after_its_window():
 
 
 def test_a_slow_descent_is_not_a_stall():
-    # the slowest stretch seen before a fan's fall, 7.78 to 7.74 over 30 iterations (1.7e-4
-    # of the cost an iteration), and a geometric convergence to a floor of 1.0 that still
-    # gains 1e-5 of the cost every 20 iterations
+    # slower than the slowest stretch seen before a fan's fall (7.78 to 7.74 over 30
+    # iterations, 2e-4 of the cost an iteration), and a geometric convergence to a floor of
+    # 1.0 that still gains 1e-5 of the cost every 20 iterations
     slow = 7.784961 * (1 - 1.7e-4) ** np.arange(500)
     assert _feed(StallStop(20, 1e-6), slow) is None
     to_floor = 1.0 + 1e-3 * 0.9 ** (np.arange(60) / 2)
