@@ -91,9 +91,8 @@ def ring_covs(distance_m: np.ndarray, times_s: np.ndarray) -> tuple[np.ndarray, 
         fewer than two markers or a mean not above zero
     """
     r, ring = np.unique(distance_m, return_inverse=True)
-    ring = ring.ravel()
-    n = np.bincount(ring, minlength=len(r))
-    mean = np.bincount(ring, weights=times_s, minlength=len(r)) / np.maximum(n, 1)
+    n = np.bincount(ring, minlength=len(r))  # >= 1: every ring is some marker's distance
+    mean = np.bincount(ring, weights=times_s, minlength=len(r)) / n
     dev = times_s - mean[ring]
     with np.errstate(invalid="ignore", divide="ignore"):
         var = np.bincount(ring, weights=dev * dev, minlength=len(r)) / (n - 1)
