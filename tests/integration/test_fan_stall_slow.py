@@ -11,11 +11,8 @@ to 0.01 d, the costs 1.289183 and 1.289146.
 import numpy as np
 import pytest
 
-from analysis.core.geometry import geometry_of
 from analysis.core.stall import STALLED
 from analysis.inverse import stream_tubes
-from analysis.inverse.residence_field import ResidenceField
-from analysis.models.kinematic_fit import discharge_of
 from analysis.validation import scorecard
 from analysis.validation.synthetic import MeasurementModel
 from silo.validation_runs import build_table, simulate
@@ -23,14 +20,18 @@ from silo_io.run_log import read_run
 from silo_io.scenario_toml import builtin_text, default_scenario
 
 
-def _fan(table, log, diameter_m):
-    """The fan as the scorecard fits it (:func:`analysis.validation.scorecard.score_inverse`)."""
-    e = table.experiment
-    discharge = discharge_of(e)
-    field = ResidenceField.from_table(table, e.discharge_time_s, mode="jump")
-    rate = scorecard._window_rate(log, discharge, float(e.discharge_rate_m3_s))
-    field = field.steady_equivalent(discharge, rate)
-    fan = stream_tubes.fit_stream_tubes(geometry_of(table), field, rate, n_tubes=4)
+def _fan(table, log, diameter_m, monkeypatch):
+    """The fan the scorecard fits (:func:`analysis.validation.scorecard.score_inverse`, its own
+    set-up), caught on its way out, and its edges [d]."""
+    fits = []
+
+    def keep(*args, **kw):
+        fits.append(stream_tubes.fit_stream_tubes(*args, **kw))
+        return fits[-1]
+
+    monkeypatch.setattr(scorecard, "fit_stream_tubes", keep)
+    scorecard.score_inverse(table, log)
+    (fan,) = fits
     return fan, np.concatenate(list(fan.fcb_m.values())) / diameter_m
 
 
@@ -42,9 +43,9 @@ def test_the_fan_stops_its_crawl_where_the_crawl_would_end(tmp_path, monkeypatch
     table = build_table(str(run_dir), MeasurementModel(), 1)
     log = read_run(run_dir / "run.mcap", particles="first", fields=True)
     d = s.material.diameter_m
-    stopped, edges = _fan(table, log, d)
+    stopped, edges = _fan(table, log, d, monkeypatch)
     monkeypatch.setattr(stream_tubes, "STALL", (10**6, 1e-300))  # no stall stop
-    crawled, edges_crawled = _fan(table, log, d)
+    crawled, edges_crawled = _fan(table, log, d, monkeypatch)
     assert crawled.result.status == 0 and crawled.result.nfev >= 2000  # the crawl is there
     assert stopped.result.status == STALLED and stopped.result.nfev < 300
     assert not stopped.converged
