@@ -21,7 +21,9 @@
    interval place, at each level, as many markers as the standard template has, spread over
    the interval; the other runs are read again at those points and the FCB methods rescored
    (:func:`adaptive_points`). The same runs read on uniform templates 2 and 4 times as dense
-   (:func:`dense_points`) bound what any placement could gain.
+   (:func:`dense_points`) bound what any placement could gain. Every other run is then the
+   pilot in turn, so the gain is stated over every (pilot, other run) pair with its spread
+   over the pilots, not for run 1's pilot alone.
 5. :mod:`analysis.report.validation` writes the scorecard (markdown, PNG, JSON).
 """
 
@@ -50,7 +52,7 @@ from .validation_runs import (  # noqa: F401  (re-exported: the workers' tasks)
 )
 
 
-def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
+def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None, template=None):
     """Template points spread over the pilot's FCB interval (issue 14 item 5).
 
     The pilot is the inverted V with its 90 % bootstrap interval over markers
@@ -63,9 +65,12 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
 
     Parameters
     ----------
-    pilot_table : the pilot run's experiment
+    pilot_table : the pilot run's experiment (or several runs' experiments pooled, a
+        sequential pilot: ``benchmarks/sequential_pilot.py``)
     geometry : its geometry header (``width_m``, ``outlet_centre_m``)
     per_level : markers a level (None: the standard template's)
+    template : the standard template's experiment, whose points a level give the marker count
+        and spacing (None: ``pilot_table``, which then has to be read at the standard template)
 
     Returns
     -------
@@ -82,10 +87,11 @@ def adaptive_points(pilot_table, geometry: dict, per_level: int | None = None):
     lo_wall = -geometry["outlet_centre_m"]
     hi_wall = geometry["width_m"] - geometry["outlet_centre_m"]
     zs, offs = [], []
+    template = pilot_table if template is None else template
     for i, lv in enumerate(levels):
         m = pilot_table.level == lv
         z = float(pilot_table.z_m[m][0])
-        std = np.sort(np.unique(pilot_table.offset_m[m]))
+        std = np.sort(np.unique(template.offset_m[template.level == lv]))
         n = per_level or len(std)
         fine = float(np.median(np.diff(std))) / 3 if len(std) > 1 else 0.01
         k = (n - 1) // 2
@@ -393,20 +399,23 @@ def _submit_pooled(client, dirs: list, tables: list):
     ]
 
 
-def _submit_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_table):
+def _submit_adaptive(client, run_dirs: dict, seeds: list, measurement, tables: list):
     """The adaptive template (its points from the first run's experiment, the pilot) on the
-    other runs, the CoV peak on their pooled experiments, and the uniform templates
-    :data:`DENSE_FACTORS` times as dense (:func:`dense_points`): the points, and futures of
-    the scores, their CoV entries and factor -> the dense templates' FCB scores."""
+    other runs, the CoV peak on their pooled experiments, the uniform templates
+    :data:`DENSE_FACTORS` times as dense (:func:`dense_points`), and every other run as the
+    pilot in turn (:func:`_submit_rotated`): the points, and futures of the scores, their CoV
+    entries, factor -> the dense templates' FCB scores, and pilot -> its templates' scores.
+    ``tables``: futures of each run's standard experiment."""
+    pilot_table = tables[0].result()
     pts = adaptive_points(pilot_table, pilot_table.geometry)
     dirs, later = list(run_dirs.values())[1:], seeds[1:]
-    tables = [
+    adaptive_tables = [
         client.submit(build_table, d, measurement, s, pts, pure=False) for d, s in zip(dirs, later)
     ]
     scores = [
         client.submit(score, d, measurement, s, pts, None, pure=False) for d, s in zip(dirs, later)
     ]
-    covs = _submit_pooled(client, dirs, tables)
+    covs = _submit_pooled(client, dirs, adaptive_tables)
     dense = {
         int(f): [
             client.submit(score, d, measurement, s, dense_points(pilot_table, f), None, pure=False)
@@ -414,19 +423,41 @@ def _submit_adaptive(client, run_dirs: dict, seeds: list, measurement, pilot_tab
         ]
         for f in DENSE_FACTORS
     }
-    return pts, scores, covs, dense
+    return pts, scores, covs, dense, _submit_rotated(client, run_dirs, seeds, measurement, tables)
 
 
-def _gather_adaptive(client, points, scores, covs, dense):
+def _pilot_points(pilot_table):
+    """:func:`adaptive_points` of a pilot's experiment (on a worker)."""
+    return adaptive_points(pilot_table, pilot_table.geometry)
+
+
+def _submit_rotated(client, run_dirs: dict, seeds: list, measurement, tables: list) -> dict:
+    """Runs 2.. each the pilot in turn (issue 14 item 5: the gain with its spread over the
+    repeats, not over one pilot's luck): pilot run number -> futures of the other runs'
+    scores on its adaptive template, in run order (FCB methods without the pooled CoV peak)."""
+    dirs = list(run_dirs.values())
+    out = {}
+    for p in range(1, len(dirs)):
+        pts = client.submit(_pilot_points, tables[p], pure=False)
+        out[p + 1] = [
+            client.submit(score, d, measurement, s, pts, None, pure=False)
+            for i, (d, s) in enumerate(zip(dirs, seeds))
+            if i != p
+        ]
+    return out
+
+
+def _gather_adaptive(client, points, scores, covs, dense, rotated):
     """:func:`_submit_adaptive`'s futures gathered into an
     :class:`~analysis.validation.records.AdaptiveScores`."""
     from analysis.validation.records import AdaptiveScores
 
-    scores, covs, dense = client.gather([scores, covs, dense])
+    scores, covs, dense, rotated = client.gather([scores, covs, dense, rotated])
     return AdaptiveScores(
         points=points,
         scores=[_with_cov(r, c) for r, c in zip(scores, covs, strict=True)],
         dense=dense,
+        rotated=rotated,
     )
 
 
@@ -482,7 +513,7 @@ def _validate(
         t_sim = time.perf_counter() - t0
         covs = _submit_pooled(client, list(run_dirs.values()), per_run[0])
         adaptive = (
-            _submit_adaptive(client, run_dirs, seeds, measurement, per_run[0][0].result())
+            _submit_adaptive(client, run_dirs, seeds, measurement, per_run[0])
             if adaptive and repeats >= 2
             else None
         )

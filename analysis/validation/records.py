@@ -244,8 +244,13 @@ class AdaptiveScores:
     scores : each run's :class:`RunScore` (FCB only) on the adaptive template
     dense : density factor -> each run's :class:`RunScore` on the uniform template that many
         times as dense as the standard one (empty if none was read)
+    rotated : every other run as the pilot in turn: its run number (1-based, in run order)
+        -> the other runs' :class:`RunScore` on its adaptive template, in run order (run 1's
+        are ``scores``; empty if not read). A gain that holds for one pilot only is the
+        pilot's luck, not the design's
     """
 
     points: tuple
     scores: list
     dense: dict = field(default_factory=dict)
+    rotated: dict = field(default_factory=dict)

@@ -24,7 +24,7 @@ then over fewer levels, and such a template gives it no bound.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from analysis.validation.ensemble import Stats, stats
 from analysis.validation.records import AdaptiveScores, FcbScores, RunScore
@@ -43,8 +43,9 @@ class TemplateScore:
     answered: Stats
 
 
-def _template_stats(fcb_scores: list[FcbScores]) -> dict:
-    """method -> truth definition -> :class:`TemplateScore` over the runs' FCB scores."""
+def _template_stats(fcb_scores: list[FcbScores], methods=None) -> dict:
+    """method -> truth definition -> :class:`TemplateScore` over the runs' FCB scores (the
+    first run's methods, or ``methods``)."""
     return {
         m: {
             defn: TemplateScore(
@@ -53,7 +54,7 @@ def _template_stats(fcb_scores: list[FcbScores]) -> dict:
             )
             for defn in DEFINITIONS
         }
-        for m in fcb_scores[0].methods
+        for m in (fcb_scores[0].methods if methods is None else methods)
     }
 
 
@@ -96,6 +97,11 @@ class SeedingComparison:
         level-sides as the standard one (at least :data:`ANSWERED_SHARE` of them), so its
         gain means what it says
     runs : how many runs the comparison is over (all but the pilot)
+    pilot_gain : ``"method / truth"`` -> the gain with each run the pilot in turn (run 1
+        first: ``gain``), each against the standard template on the runs it was read on
+    gain_all : ``"method / truth"`` -> the gain from the means over every (pilot, other run)
+        pair (``gain`` when only run 1 was a pilot)
+    comparable_all : ``"method / truth"`` -> ``comparable`` over those pairs
     """
 
     points_z_m: list
@@ -107,6 +113,9 @@ class SeedingComparison:
     bound: dict
     comparable: dict
     runs: int
+    pilot_gain: dict = field(default_factory=dict)
+    gain_all: dict = field(default_factory=dict)
+    comparable_all: dict = field(default_factory=dict)
 
 
 def compare_seeding(standard_scores: list[RunScore], adaptive: AdaptiveScores) -> SeedingComparison:
@@ -117,7 +126,8 @@ def compare_seeding(standard_scores: list[RunScore], adaptive: AdaptiveScores) -
     standard_scores : every run's scores on the standard template (the pilot first); the
         comparison uses the runs after the pilot, the ones the adaptive template was read on
         (the pilot's own if it is the only run)
-    adaptive : the runs after the pilot on the adaptive and dense templates
+    adaptive : the runs after the pilot on the adaptive and dense templates (and, in its
+        ``rotated``, the other pilots' templates)
 
     Returns
     -------
@@ -141,6 +151,7 @@ def compare_seeding(standard_scores: list[RunScore], adaptive: AdaptiveScores) -
             ]
             g = [x for x in g if math.isfinite(x)]
             bound[key] = max(g) if g else math.nan
+    pilot_gain, gain_all, comparable_all = _every_pilot(standard_scores, adaptive, gain, comparable)
     return SeedingComparison(
         points_z_m=[float(v) for v in adaptive.points[0]],
         points_offset_m=[float(v) for v in adaptive.points[1]],
@@ -151,4 +162,42 @@ def compare_seeding(standard_scores: list[RunScore], adaptive: AdaptiveScores) -
         bound=bound,
         comparable=comparable,
         runs=len(adaptive.scores),
+        pilot_gain=pilot_gain,
+        gain_all=gain_all,
+        comparable_all=comparable_all,
     )
+
+
+def _every_pilot(standard_scores, adaptive: AdaptiveScores, gain: dict, comparable: dict):
+    """Each pilot's gain (run 1's first: ``gain``), and the gain and comparability over every
+    (pilot, other run) pair, each adaptive score against the same run's standard one."""
+    if not adaptive.rotated:
+        return {k: [v] for k, v in gain.items()}, dict(gain), dict(comparable)
+    n = len(standard_scores)
+    per_pilot = {1: adaptive.scores} | {int(p): v for p, v in adaptive.rotated.items()}
+    # the methods every pilot's template was scored with (the CoV peak needs the pooled
+    # repeats of one template: run 1's only)
+    methods = [
+        m
+        for m in adaptive.scores[0].fcb.methods
+        if all(m in a.fcb.methods for runs in per_pilot.values() for a in runs)
+    ]
+    keys = [k for k in gain if k.split(" / ")[0] in methods]
+    pairs_std, pairs_ad, pilot_gain = [], [], {k: [] for k in keys}
+    for p, runs in sorted(per_pilot.items()):
+        others = [standard_scores[i].fcb for i in range(n) if i != p - 1]
+        std = _template_stats(others, methods)
+        ad = _template_stats([a.fcb for a in runs], methods)
+        pairs_std += others
+        pairs_ad += [a.fcb for a in runs]
+        for key in pilot_gain:
+            m, defn = key.split(" / ")
+            pilot_gain[key].append(_gain(ad[m][defn], std.get(m, {}).get(defn)))
+    std, ad = _template_stats(pairs_std, methods), _template_stats(pairs_ad, methods)
+    gain_all, comparable_all = {}, {}
+    for key in keys:
+        m, defn = key.split(" / ")
+        ref = std.get(m, {}).get(defn)
+        gain_all[key] = _gain(ad[m][defn], ref)
+        comparable_all[key] = _answers_as_often(ad[m][defn], ref)
+    return pilot_gain, gain_all, comparable_all

@@ -45,6 +45,10 @@ def test_outputs_and_dask(scorecard):
     # the bound on adaptive seeding: the run after the pilot read on 2x and 4x templates
     assert set(card["adaptive"]["dense"]) == {"2", "4"} and card["adaptive"]["runs"] == 1
     assert "4x markers [d] (answered)" in md.read_text()
+    # run 2 the pilot in turn, read on run 1: two pilots' gains, the pairs' gain beside them
+    gains = card["adaptive"]["pilot_gain"]["inverted V / displacement"]
+    assert len(gains) == 2 and gains[0] == card["adaptive"]["gain"]["inverted V / displacement"]
+    assert "gain, each run the pilot" in md.read_text()
 
 
 def test_synthetic_experiment_files(scorecard):

@@ -4,6 +4,7 @@ gains and the bound computed from the scores, and the section rendered from the 
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -127,3 +128,34 @@ def test_a_template_that_answers_less_is_not_compared(tmp_path):
     text = _rendered(c, tmp_path)
     assert "| +50 % (fewer answers) |" in text
     assert "in 0 of the 6 jump-rule and inverted-V cases (6 answer fewer" in text
+
+
+def test_every_run_the_pilot_in_turn(tmp_path):
+    """Each pilot's gain against the standard template on the runs it was read on, and the
+    gain over every (pilot, other run) pair from the means (issue 14 item 5: the spread over
+    the repeats, not one pilot's luck). Standard RMS 10, 10, 20 d on runs 1-3; adaptive (jump
+    rule): pilot 1 on runs 2, 3: 8, 16; pilot 2 on runs 1, 3: 12, 20; pilot 3 on runs 1, 2:
+    10, 10. So the gains are 1 - 24/30, 1 - 32/30, 0, and over the six pairs 1 - 76/80."""
+
+    def run(v, cov=True):
+        return _fcb({"jump rule": v, "inverted V": 10.0} | ({"CoV peak": 10.0} if cov else {}))
+
+    standard = [run(10.0), run(10.0), run(20.0)]
+    adaptive = AdaptiveScores(
+        points=([0.1], [0.0]),
+        scores=[run(8.0), run(16.0)],
+        rotated={2: [run(12.0, False), run(20.0, False)], 3: [run(10.0, False)] * 2},
+    )
+    c = compare_seeding(standard, adaptive)
+    assert c.gain["jump rule / displacement"] == pytest.approx(0.2)
+    assert c.pilot_gain["jump rule / displacement"] == pytest.approx([0.2, -1 / 15, 0.0])
+    assert c.gain_all["jump rule / displacement"] == pytest.approx(0.05)
+    assert c.gain_all["inverted V / absolute_speed"] == pytest.approx(0.0)
+    assert "CoV peak / displacement" not in c.gain_all  # run 1's template only: not rotated
+    text = _rendered(c, tmp_path)
+    assert "| +5 % (+20, -7, +0) |" in text
+    assert "With each of the 3 runs the pilot in turn" in text
+    assert "reaches 25 % in 0 of the 6 cases; one pilot's gain ranges from -7 to +20 %" in text
+    # one pilot only: no column, no sentence, and the pairs' gain is run 1's
+    one = compare_seeding(standard, replace(adaptive, rotated={}))
+    assert one.gain_all == one.gain and "each run the pilot" not in _rendered(one, tmp_path)
