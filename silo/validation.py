@@ -384,15 +384,16 @@ def _submit_per_run(client, sims: list, run_dirs: dict, seeds: list, measurement
     return tables, scores, regimes
 
 
-def _submit_pooled(client, dirs: list, tables: list):
+def _submit_pooled(client, dirs: list, tables: list, interval: bool = True):
     """The CoV peak of the pooled ``tables`` (futures of each run's experiment), computed once
-    on a worker, and its scoring against each run of ``dirs`` on that run's experiment
-    (futures, one a run)."""
-    from analysis.validation.scorecard import pooled_cov_peak
+    on a worker (with its bootstrap ``interval``, or not: a template compared by its errors),
+    and its scoring against each run of ``dirs`` on that run's experiment (futures, one a
+    run)."""
+    from analysis.validation.fcb_scores import pooled_cov_peak
     from silo_io.residence_table import ResidenceTable
 
     pooled = client.submit(ResidenceTable.concat, tables, pure=False)  # futures, on a worker
-    cov = client.submit(pooled_cov_peak, pooled, pure=False)
+    cov = client.submit(pooled_cov_peak, pooled, interval, pure=False)
     return [
         client.submit(score_pooled, d, t, cov, pure=False)
         for d, t in zip(dirs, tables, strict=True)
@@ -415,7 +416,7 @@ def _submit_adaptive(client, run_dirs: dict, seeds: list, measurement, tables: l
     scores = [
         client.submit(score, d, measurement, s, pts, None, pure=False) for d, s in zip(dirs, later)
     ]
-    covs = _submit_pooled(client, dirs, adaptive_tables)
+    covs = _submit_pooled(client, dirs, adaptive_tables, interval=False)
     dense = {
         int(f): [
             client.submit(score, d, measurement, s, dense_points(pilot_table, f), None, pure=False)

@@ -242,7 +242,8 @@ def score(
     fan_bootstrap: int = 0,
 ):
     """Read one run, build its synthetic experiment, score every method (on a worker); with
-    ``points`` (an adaptive template) only the FCB methods; with ``posterior`` also the
+    ``points`` (an adaptive template) only the FCB methods' errors, without intervals (the
+    seeding compares errors alone); with ``posterior`` also the
     Bayesian inversion (:mod:`analysis.validation.posterior_score`, minutes a run); with
     ``fan_bootstrap`` the stream-tube fan's interval by that many bootstrap refits.
 
@@ -268,8 +269,8 @@ def score(
 
     log = read_run(Path(run_dir) / "run.mcap", particles="first", fields=True)
     table = build_table(run_dir, measurement, seed, points, log)
-    if points is not None:
-        return RunScore(fcb=score_fcb_methods(table, log, pooled_table), table=table)
+    if points is not None:  # a template compared by its errors alone: no intervals
+        return RunScore(fcb=score_fcb_methods(table, log, pooled_table, False), table=table)
     out = score_run(table, log, pooled_table, fan_bootstrap)
     if posterior:
         from analysis.validation.posterior_score import score_posterior
@@ -300,7 +301,7 @@ def regime_of(run_dir: str):
 
 
 def score_pooled(run_dir: str, table, cov):
-    """The pooled CoV peak ``cov`` (:func:`~analysis.validation.scorecard.pooled_cov_peak`)
+    """The pooled CoV peak ``cov`` (:func:`~analysis.validation.fcb_scores.pooled_cov_peak`)
     scored against one run's truth (on a worker): that run's ``"CoV peak"`` FCB entry.
 
     Parameters
@@ -314,7 +315,7 @@ def score_pooled(run_dir: str, table, cov):
     dict
         truth definition -> FcbError
     """
-    from analysis.validation.scorecard import score_cov_peak
+    from analysis.validation.fcb_scores import score_cov_peak
     from silo_io.run_log import read_run
 
     log = read_run(Path(run_dir) / "run.mcap", particles="first", fields=False)

@@ -41,26 +41,19 @@ thesis handled Test PCB's Eq. (6.4); tables without a record use the mean rate.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 
 from analysis.core.geometry import geometry_of
-from analysis.core.tracer_groups import level_heights, on_heights
+from analysis.core.tracer_groups import level_heights
 from analysis.inverse.residence_field import ResidenceField
 from analysis.inverse.stream_tubes import StreamTubeError, fit_stream_tubes
 from analysis.methods.dilation import dilation_from_profiles
-from analysis.methods.fcb_cov import CovPeakResult, cov_peak
 from analysis.methods.fcb_inverted_v import inverted_v
 from analysis.methods.fcb_jump import jump_rule
 from analysis.methods.intervals import (
-    NO_COVERAGE,
-    FcbInterval,
     bootstrap_interval,
-    coverage,
-    fcb_interval,
-    on_levels,
 )
 from analysis.models.kinematic_fit import (
     FitError,
@@ -68,11 +61,18 @@ from analysis.models.kinematic_fit import (
     discharge_of,
     fit_engineering_model,
 )
+from analysis.validation.fcb_scores import (
+    BranchEstimates,
+    PooledCovPeak,
+    _cov_errors,
+    _diameter,
+    fcb_errors,
+    pooled_cov_peak,
+)
 from analysis.validation.records import (
     DilationScore,
     EarlyScore,
     EarlyScores,
-    FcbError,
     FcbScores,
     InverseScore,
     KinematicScore,
@@ -92,136 +92,11 @@ from silo_io.run_log import RunLog
 DEGENERATE_SPEED = 10.0
 
 
-class BranchEstimates:
-    """Per-branch FCB estimates (``fcb_m``: branch -> offsets [m]) for :func:`fcb_errors`, for
-    results that are not one of the FCB methods' own (the stream-tube fan, a fitted path)."""
-
-    def __init__(self, fcb_m: dict):
-        self.fcb_m = fcb_m
-
-
-def _diameter(log: RunLog) -> float:
-    """The scenario's particle diameter [m], the unit of the FCB errors."""
-    return log.resolved_scenario.material.diameter_m
-
-
-def _branch_side(name: str) -> str:
-    return {"left": "left", "right": "right"}.get(name, "right")
-
-
-def fcb_errors(
-    result, truth: dict, z: np.ndarray, d: float, half_width: float, interval=None
-) -> dict[str, FcbError]:
-    """Errors of one method's result against every truth definition (module docstring), and the
-    coverage of its interval.
-
-    Parameters
-    ----------
-    result : an FCB method's result (``fcb_m``: branch -> (n,) offsets [m])
-    truth : truth definition -> branch -> (n,) truth offsets [m] at the heights ``z``
-    z : the heights [m]
-    d, half_width : the particle diameter and the half width, the errors' units [m]
-    interval : the interval to score (default: the one the result states,
-        :func:`~analysis.methods.intervals.fcb_interval`)
-
-    Returns
-    -------
-    dict
-        truth definition -> :class:`~analysis.validation.records.FcbError`
-    """
-    interval = fcb_interval(result) if interval is None else interval
-    out = {}
-    for defn, sides in truth.items():
-        errs, ests, zs, side = [], [], [], []
-        for branch, est in result.fcb_m.items():
-            tr = sides[_branch_side(branch)]
-            errs.append(np.abs(est) - np.abs(tr))
-            ests.append(np.abs(est))
-            zs.append(np.asarray(z, float))
-            side += [_branch_side(branch)] * len(est)
-        e = np.concatenate(errs)
-        ok = np.isfinite(e)
-        rms = float(np.sqrt(np.mean(e[ok] ** 2))) if ok.any() else math.nan
-        cov = (
-            coverage(interval, {b: sides[_branch_side(b)] for b in result.fcb_m})
-            if interval is not None
-            else NO_COVERAGE
-        )
-        out[defn] = FcbError(
-            error_m=e,
-            estimate_m=np.concatenate(ests),
-            z_m=np.concatenate(zs),
-            side=side,
-            rms_d=rms / d,
-            rms_half_width=rms / half_width,
-            bias_d=float(np.mean(e[ok])) / d if ok.any() else math.nan,
-            answered=float(
-                np.mean(np.isfinite(np.concatenate([v for v in result.fcb_m.values()])))
-            ),
-            interval=interval.how if interval is not None else None,
-            covered=cov.covered,
-            covered_n=cov.n,
-            coverage=cov.coverage,
-            interval_width_d=cov.width_m / d,
-        )
-    return out
-
-
-def _on_levels(result, z: np.ndarray):
-    """A pooled result's FCB on this run's level heights (NaN where the pooled tables have
-    no level at that height; a run may lack a level the others have, e.g. an upper level
-    that lies above its settled surface). ``fcb_m`` and the band ends are aligned; ``peak_m``
-    and ``cov`` stay on the pooled levels."""
-
-    def pick(v):
-        return on_heights(v, result.z_m, z)
-
-    return dataclasses.replace(
-        result,
-        z_m=np.asarray(z, float),
-        fcb_m={b: pick(v) for b, v in result.fcb_m.items()},
-        band_lo_m={b: pick(v) for b, v in result.band_lo_m.items()},
-        band_hi_m={b: pick(v) for b, v in result.band_hi_m.items()},
-    )
-
-
-@dataclasses.dataclass(frozen=True)
-class PooledCovPeak:
-    """The CoV peak of the pooled repeats and its bootstrap interval: one estimate for every
-    run it is scored against (:func:`pooled_cov_peak`).
-
-    Attributes
-    ----------
-    estimate : the CoV peak's result on the pooled tables' levels
-    interval : its 90 % bootstrap interval over markers
-    """
-
-    estimate: CovPeakResult
-    interval: FcbInterval
-
-
-def pooled_cov_peak(pooled: ResidenceTable) -> PooledCovPeak:
-    """The CoV peak of all repeats' experiments with its bootstrap interval, computed once:
-    the same for each run it is scored on, so a validation need not redo it per run (3.5-5.3 s
-    on the tiny scenario in session 12's task stream, about a quarter of a run's whole
-    scoring: issue 14 item 6).
-
-    Parameters
-    ----------
-    pooled : all repeats' experiments, concatenated
-
-    Returns
-    -------
-    PooledCovPeak
-    """
-    cov = cov_peak(pooled)
-    return PooledCovPeak(cov, bootstrap_interval(cov_peak, pooled, estimate=cov))
-
-
 def score_fcb_methods(
     table: ResidenceTable,
     log: RunLog,
     pooled: ResidenceTable | PooledCovPeak | None = None,
+    intervals: bool = True,
 ) -> FcbScores:
     """FCB errors of the three methods, with their intervals.
 
@@ -231,6 +106,9 @@ def score_fcb_methods(
     log : its run's log, the truth
     pooled : all repeats' experiments, or their :func:`pooled_cov_peak` already computed, for
         the CoV peak (None: no CoV peak)
+    intervals : False: the errors alone, no interval computed or scored (a template the
+        adaptive seeding compares by its errors: the inverted V's 200 bootstrap refits were
+        most of such a scoring)
 
     Returns
     -------
@@ -245,44 +123,18 @@ def score_fcb_methods(
     # intervals (issue 14 item 2): the jump rule's bracketing rings; a bootstrap over markers
     # for the inverted V and (on the pooled repeats) the CoV peak
     iv = inverted_v(table, T)
-    iv_interval = bootstrap_interval(lambda t: inverted_v(t, T), table, estimate=iv)
+    iv_interval = (
+        bootstrap_interval(lambda t: inverted_v(t, T), table, estimate=iv) if intervals else None
+    )
     methods = {
-        "jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half),
-        "inverted V": fcb_errors(iv, truth, z, d, half, iv_interval),
+        "jump rule": fcb_errors(jump_rule(table, T), truth, z, d, half, None, intervals),
+        "inverted V": fcb_errors(iv, truth, z, d, half, iv_interval, intervals),
     }
     if pooled is not None:
+        if not intervals and not isinstance(pooled, PooledCovPeak):
+            pooled = pooled_cov_peak(pooled, interval=False)
         methods["CoV peak"] = _cov_errors(pooled, truth, z, d, half)
     return FcbScores(methods=methods, truth=truth, z_m=z, diameter_m=d, half_width_m=half)
-
-
-def score_cov_peak(
-    table: ResidenceTable, log: RunLog, pooled: ResidenceTable | PooledCovPeak
-) -> dict[str, FcbError]:
-    """The pooled CoV peak's FCB errors against one run's truth, on that run's levels: the
-    ``"CoV peak"`` entry of :func:`score_fcb_methods`, alone (a validation scores the other
-    methods as each run finishes and this once every run's experiment exists).
-
-    Parameters
-    ----------
-    table : the run's synthetic experiment (its levels)
-    log : its run's log, the truth
-    pooled : all repeats' experiments, or their :func:`pooled_cov_peak`
-
-    Returns
-    -------
-    dict
-        truth definition -> :class:`~analysis.validation.records.FcbError`
-    """
-    _, z = level_heights(table)
-    d, half = _diameter(log), log.geometry["width_m"] / 2
-    return _cov_errors(pooled, fcb_truth_at_levels(log, z), z, d, half)
-
-
-def _cov_errors(pooled, truth, z, d: float, half: float) -> dict[str, FcbError]:
-    if not isinstance(pooled, PooledCovPeak):
-        pooled = pooled_cov_peak(pooled)
-    cov, cov_interval = _on_levels(pooled.estimate, z), on_levels(pooled.interval, z)
-    return fcb_errors(cov, truth, z, d, half, cov_interval)
 
 
 def score_dilation(table: ResidenceTable, log: RunLog) -> DilationScore:

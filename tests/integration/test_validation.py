@@ -112,7 +112,8 @@ def test_the_pooled_cov_peak_computed_once_scores_as_per_run(scorecard):
     that run exactly the errors and coverage it got when each run recomputed them."""
     import dataclasses
 
-    from analysis.validation.scorecard import pooled_cov_peak, score_cov_peak, score_fcb_methods
+    from analysis.validation.fcb_scores import pooled_cov_peak, score_cov_peak
+    from analysis.validation.scorecard import score_fcb_methods
     from silo.validation import build_table
     from silo_io.residence_table import ResidenceTable
     from silo_io.run_log import read_run

@@ -67,7 +67,7 @@ def test_pooled_cov_result_is_aligned_to_a_run_missing_a_level():
     import numpy as np
 
     from analysis.methods.fcb_cov import CovPeakResult
-    from analysis.validation.scorecard import _on_levels
+    from analysis.validation.fcb_scores import _on_levels
 
     r = CovPeakResult(
         z_m=np.array([0.1, 0.2, 0.3]),
