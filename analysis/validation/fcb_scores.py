@@ -35,7 +35,7 @@ class BranchEstimates:
         self.fcb_m = fcb_m
 
 
-def _diameter(log: RunLog) -> float:
+def particle_diameter(log: RunLog) -> float:
     """The scenario's particle diameter [m], the unit of the FCB errors."""
     return log.resolved_scenario.material.diameter_m
 
@@ -188,11 +188,28 @@ def score_cov_peak(
         truth definition -> :class:`~analysis.validation.records.FcbError`
     """
     _, z = level_heights(table)
-    d, half = _diameter(log), log.geometry["width_m"] / 2
-    return _cov_errors(pooled, fcb_truth_at_levels(log, z), z, d, half)
+    d, half = particle_diameter(log), log.geometry["width_m"] / 2
+    return cov_peak_errors(pooled, fcb_truth_at_levels(log, z), z, d, half)
 
 
-def _cov_errors(pooled, truth, z, d: float, half: float) -> dict[str, FcbError]:
+def cov_peak_errors(pooled, truth, z, d: float, half: float) -> dict[str, FcbError]:
+    """The CoV peak's errors against one run's truth (:func:`fcb_errors`; its interval scored
+    only where ``pooled`` carries one).
+
+    Parameters
+    ----------
+    pooled : all repeats' experiments (the peak is then computed here) or their
+        :func:`pooled_cov_peak`
+    truth : the run's truth FCB at the levels (``fcb_truth_at_levels``)
+    z : (k,) the levels' heights [m]
+    d : particle diameter [m]
+    half : the silo's half width [m]
+
+    Returns
+    -------
+    dict
+        truth definition -> :class:`~analysis.validation.records.FcbError`
+    """
     if not isinstance(pooled, PooledCovPeak):
         pooled = pooled_cov_peak(pooled)
     cov = _on_levels(pooled.estimate, z)

@@ -64,9 +64,9 @@ from analysis.models.kinematic_fit import (
 from analysis.validation.fcb_scores import (
     BranchEstimates,
     PooledCovPeak,
-    _cov_errors,
-    _diameter,
+    cov_peak_errors,
     fcb_errors,
+    particle_diameter,
     pooled_cov_peak,
 )
 from analysis.validation.records import (
@@ -115,7 +115,7 @@ def score_fcb_methods(
     FcbScores
     """
     g = log.geometry
-    d = _diameter(log)
+    d = particle_diameter(log)
     half = g["width_m"] / 2
     T = table.experiment.discharge_time_s or float(np.nanmax(table.residence_s))
     _, z = level_heights(table)
@@ -133,7 +133,7 @@ def score_fcb_methods(
     if pooled is not None:
         if not intervals and not isinstance(pooled, PooledCovPeak):
             pooled = pooled_cov_peak(pooled, interval=False)
-        methods["CoV peak"] = _cov_errors(pooled, truth, z, d, half)
+        methods["CoV peak"] = cov_peak_errors(pooled, truth, z, d, half)
     return FcbScores(methods=methods, truth=truth, z_m=z, diameter_m=d, half_width_m=half)
 
 
@@ -297,7 +297,7 @@ def score_inverse(
         )
     else:
         interval = fan.edge_interval()
-    d = _diameter(log)
+    d = particle_diameter(log)
     truth = fcb_truth_at_levels(log, fan.z_m)
     edges = fcb_errors(
         BranchEstimates(fan.fcb_m), truth, fan.z_m, d, log.geometry["width_m"] / 2, interval
@@ -374,7 +374,7 @@ def score_inverse_early(
     T = e.discharge_time_s
     discharge = discharge_of(e)
     field = ResidenceField.from_table(table, T)
-    d = _diameter(log)
+    d = particle_diameter(log)
     axis = log.geometry["outlet_centre_m"]
     out = {}
     for share in shares:
