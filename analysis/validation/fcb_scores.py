@@ -36,7 +36,17 @@ class BranchEstimates:
 
 
 def particle_diameter(log: RunLog) -> float:
-    """The scenario's particle diameter [m], the unit of the FCB errors."""
+    """The scenario's particle diameter, the unit of the FCB errors.
+
+    Parameters
+    ----------
+    log : a run's log (its resolved scenario's material)
+
+    Returns
+    -------
+    float
+        [m]
+    """
     return log.resolved_scenario.material.diameter_m
 
 
