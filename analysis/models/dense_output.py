@@ -29,7 +29,10 @@ class StackedDense:
         self.Q = np.stack([p.Q for p in parts])  # (segments, states, order + 1)
 
     def _segments(self, x: np.ndarray) -> np.ndarray:
-        seg = np.clip(np.searchsorted(self.ts_sorted, x, side=self.side) - 1, 0, self.n - 1)
+        # np.clip's, without its wrapper (a root search asks ~7 times a prediction)
+        seg = np.minimum(
+            np.maximum(np.searchsorted(self.ts_sorted, x, side=self.side) - 1, 0), self.n - 1
+        )
         return seg if self.ascending else self.n - 1 - seg
 
     def _powers(self, x: np.ndarray, seg: np.ndarray) -> np.ndarray:
@@ -49,7 +52,9 @@ class StackedDense:
         numpy.ndarray
             (m,) the states' values
         """
-        x, rows = np.broadcast_arrays(np.asarray(x, float), np.asarray(rows))
+        x, rows = np.asarray(x, float), np.asarray(rows)
+        if x.shape != rows.shape:
+            x, rows = np.broadcast_arrays(x, rows)
         seg = self._segments(x)
         p = self._powers(x, seg)
         return self.h[seg] * np.einsum("mk,mk->m", self.Q[seg, rows], p) + self.y_old[seg, rows]

@@ -343,8 +343,13 @@ def _kinematic_paths(geometry, field, s0, z0, eps: float, rtol: float, V_end: fl
         z = np.maximum(sig * sig * z0, eps)
         u, w = field(y[:n], z)
         w = np.maximum(w, w_floor)
-        dz = 2 * sig * z0
-        return np.concatenate([-(u / w) * dz, -dz / w])
+        # [-(u / w) dz, -dz / w] with dz = 2 sig z0, written in place (~10^4 calls a fit):
+        # (-2 sig) z0 is -(2 sig z0) to the bit, and (u / w)(-dz) is -(u / w) dz
+        minus_dz = (-2 * sig) * z0
+        out = np.empty(2 * n)
+        np.multiply(np.divide(u, w, out=out[:n]), minus_dz, out=out[:n])
+        np.divide(minus_dz, w, out=out[n:])
+        return out
 
     sig_end = math.sqrt(eps / z0.min())
     scale = max(abs(w) for w in _wall_offsets(geometry))
@@ -397,7 +402,8 @@ def _captures(dense, grid, Y, capture, z0, eps, layers):
 
         def g(x, i, hi):
             z = np.maximum(x * x * z0[i], eps)
-            return capture(dense.at(x, i), z, dense.at(x, n + i), hi)
+            s, V = _offset_and_volume(dense, x, i, n)
+            return capture(s, z, V, hi)
 
         kk, ii, hh = k[open_], idx[open_], h.ravel()[lay[open_]]
         root = find_root(
@@ -406,9 +412,17 @@ def _captures(dense, grid, Y, capture, z0, eps, layers):
         if not np.all(root.success):
             raise RuntimeError("engineering model: a top-layer capture was not bracketed")
         sc[open_] = root.x
-    cap_s[lay, idx], cap_V[lay, idx] = dense.at(sc, idx), dense.at(sc, n + idx)
+    cap_s[lay, idx], cap_V[lay, idx] = _offset_and_volume(dense, sc, idx, n)
     cap_z[lay, idx] = np.maximum(sc * sc * z0[idx], eps)
     return caught, cap_s, cap_z, cap_V
+
+
+def _offset_and_volume(dense, x, i, n: int):
+    """Path ``i``'s offset and discharged volume at ``x`` (the states ``i`` and ``n + i`` of
+    the dense output), in one evaluation of both."""
+    m = len(i)
+    both = dense.at(np.concatenate([x, x]), np.concatenate([i, n + i]))
+    return both[:m], both[m:]
 
 
 class _AxisDescent:

@@ -155,28 +155,54 @@ def _image_centres(K: int, a: float, W: float) -> np.ndarray:
     return c
 
 
-def _planar_images(x, z, Q, B, W, a, D):
-    # (array methods, not np.max / np.sum: a path solve calls this ~10^4 times, and the
-    # functions' dispatch cost more than the reductions; the same numbers)
+@lru_cache(maxsize=64)
+def _image_list(K: int, a: float, W: float) -> tuple[float, ...]:
+    """:func:`_image_centres` as Python floats: choosing the few in reach of a ~70-point
+    path state is quicker on a tuple than with array masks."""
+    return tuple(_image_centres(K, a, W).tolist())
+
+
+@lru_cache(maxsize=64)
+def _outlet_edges(D: float) -> np.ndarray:
+    """``+D/2`` and ``-D/2`` as a column, to add to an (n,) array: both outlet edges in one
+    ufunc call (``xi + (-D/2)`` is ``xi - D/2`` to the bit)."""
+    e = np.array([[D / 2], [-D / 2]])
+    e.flags.writeable = False
+    return e
+
+
+def _planar_images(x, z, Q, B, W, a, D, z_max: float | None = None):
+    # a path solve calls this ~10^4 times on ~70 points, where each numpy call's dispatch
+    # costs more than its arithmetic: few calls, array methods, the images in reach chosen
+    # in Python, one image (the usual case low in the silo) without the broadcast and sum;
+    # the same numbers to the bit (issue 14 item 6)
     sig = np.sqrt(4 * B * z)
-    sig_max = float(sig.max())
-    K = int(np.ceil(5 * sig_max / (2 * W))) + 1  # 5 max(sig) is max(5 sig), to the bit
-    c = _image_centres(K, a, W)
+    # sqrt and a product by B > 0 are monotonic: max(sig) = sqrt(4 B max z), to the bit
+    sig_max = math.sqrt(4 * B * (float(z.max()) if z_max is None else z_max))
+    K = math.ceil(5 * sig_max / (2 * W)) + 1  # 5 max(sig) is max(5 sig), to the bit
     # images more than 7 sigma (plus half the outlet) from every point add < 1e-21 of the
-    # main term: dropped, and the rest summed in one broadcast (a fit calls this ~10^4 times)
+    # main term: dropped, and the rest summed in one broadcast
     reach = 7 * sig_max + D / 2
-    c = c[(c >= float(x.min()) - reach) & (c <= float(x.max()) + reach)]
-    xi = x[..., None] - c
+    x_lo, x_hi = float(x.min()) - reach, float(x.max()) + reach
+    c = [v for v in _image_list(K, a, W) if x_lo <= v <= x_hi]
+    if D > 0 and len(c) == 1:
+        edges = (x - c[0] + _outlet_edges(D)) / sig  # (2, n): (xi + D/2) / sig, (xi - D/2) / sig
+        e, g = erf(edges), np.exp(-(edges * edges))
+        return Q * B * ((g[0] - g[1]) / (D * _SQRT_PI * sig)), Q * ((e[0] - e[1]) / (2 * D))
+    xi = x[..., None] - np.array(c)
     sg = sig[..., None]
     if D > 0:
         hi, lo = (xi + D / 2) / sg, (xi - D / 2) / sg
         w = (erf(hi) - erf(lo)).sum(axis=-1) / (2 * D)
-        dw = (np.exp(-(hi**2)) - np.exp(-(lo**2))).sum(axis=-1) / (D * np.sqrt(np.pi) * sig)
+        dw = (np.exp(-(hi**2)) - np.exp(-(lo**2))).sum(axis=-1) / (D * _SQRT_PI * sig)
     else:
-        g = np.exp(-((xi / sg) ** 2)) / (np.sqrt(np.pi) * sg)
+        g = np.exp(-((xi / sg) ** 2)) / (_SQRT_PI * sg)
         w = g.sum(axis=-1)
         dw = (-2 * xi / sg**2 * g).sum(axis=-1)
     return Q * B * dw, Q * w
+
+
+_SQRT_PI = math.sqrt(math.pi)  # np.sqrt(np.pi), to the bit (both correctly rounded)
 
 
 def planar_velocity(
@@ -202,9 +228,13 @@ def planar_velocity(
     W, a, D = geometry.width_m, geometry.outlet_centre_m, geometry.outlet_width_m
     Q = rate_m2_s / geometry.depth_m
     x = s + a
+    if s.size:
+        # low in the silo, every point: the images alone, unmasked (max sqrt(2 B z) is
+        # sqrt(2 B max z) to the bit, one reduction instead of a mask of every point)
+        z_max = float(z.max())
+        if s.ndim and math.sqrt(2 * B_m * z_max) < W / 4:
+            return _planar_images(x, z, Q, B_m, W, a, D, z_max)
     near = np.sqrt(2 * B_m * z) < W / 4
-    if s.ndim and near.all():  # low in the silo, every point: the images alone, unmasked
-        return _planar_images(x, z, Q, B_m, W, a, D)
     u, w = np.empty_like(s), np.empty_like(s)
     if near.any():
         u[near], w[near] = _planar_images(x[near], z[near], Q, B_m, W, a, D)

@@ -193,26 +193,22 @@ def fit_engineering_model(
         B0_m = centre_line_B(data, geometry, inputs)[0]["B_m"]
     h0 = inputs.fill_height_m / 8 if top_layer0_m is None else top_layer0_m
 
-    def times(B, h, rtol=1e-5):
-        p = predict(
-            geometry, data.offset_m, data.z_m, B_m=B, top_layer_m=h, rtol=rtol, **vars(inputs)
-        )
-        return np.where(np.isfinite(p.residence_s), p.residence_s, t_end)
+    def times(B, layers, rtol=1e-5):
+        kw = dict(B_m=B, top_layers_m=layers, rtol=rtol) | vars(inputs)
+        each = predict_top_layers(geometry, data.offset_m, data.z_m, **kw)
+        return [np.where(np.isfinite(p.residence_s), p.residence_s, t_end) for p in each]
 
     # parameters in units of their starting values keep the problem well scaled
     H = inputs.fill_height_m
     if fit_top_layer:
         names, scale = ["B_m", "top_layer_m"], np.array([B0_m, h0])
-
-        def fun(x, rtol=1e-5):
-            return times(x[0] * B0_m, x[1] * h0, rtol) - data.residence_s
-
         bounds = ([1e-3, 0.0], [100.0, H / h0])
+        fun = _ResidualsAhead(times, scale, data.residence_s, bounds, DIFF_STEP)
     else:
         names, scale = ["B_m"], np.array([B0_m])
 
         def fun(x, rtol=1e-5):
-            return times(x[0] * B0_m, h0, rtol) - data.residence_s
+            return times(x[0] * B0_m, [h0], rtol)[0] - data.residence_s
 
         bounds = ([1e-3], [100.0])
 
@@ -221,6 +217,75 @@ def fit_engineering_model(
     if res is None:
         raise FitError("engineering-model fit did not converge from any start of the scan")
     return _fit_params(res, search, names, scale, B0_m, h0, fit_top_layer, data), res
+
+
+#: Relative step of the fits' forward-difference Jacobian (``least_squares(diff_step=)``): the
+#: capture events make the times jump at small scales, so a step of 1 % of each parameter.
+DIFF_STEP = 1e-2
+
+
+def _jacobian_point(x: np.ndarray, i: int, rel_step: float, lb, ub) -> float:
+    """Coordinate ``i`` of the point at which ``least_squares`` (``diff_step=rel_step``, the
+    default '2-point' Jacobian, ``bounds=(lb, ub)``) evaluates column ``i`` of its Jacobian at
+    ``x``: scipy's step rule (``scipy.optimize._numdiff``, 1.15-1.17), ``rel_step |x_i|`` in
+    the direction of ``x_i``'s sign, reversed or cut to the farther bound where it would leave
+    the bounds. At ``x_i = 0``, where scipy takes a step of the machine epsilon, it returns
+    ``x_i`` (not foreseen). ``test_kinematic_fit`` checks the rule against scipy's."""
+    xi = float(x[i])
+    step = rel_step * (1.0 if xi >= 0 else -1.0) * abs(xi)
+    if (xi + step) - xi == 0:
+        return xi
+    lower, upper = xi - lb[i], ub[i] - xi
+    if not lb[i] <= xi + step <= ub[i]:
+        if abs(step) <= max(lower, upper):
+            step = -step
+        else:
+            step = upper if upper >= lower else -lower
+    return xi + step
+
+
+class _ResidualsAhead:
+    """The residuals of the two-parameter fit, ``times(B, [h]) - measured`` at ``(B, h) = x *
+    scale``, each point's times predicted together with those at the point where least
+    squares' Jacobian will ask next for its h_t column (:func:`_jacobian_point`), which then
+    costs nothing: both layers share the path solve and one root search
+    (:func:`~analysis.models.engineering_model.predict_top_layers`, the same numbers as
+    alone; issue 14 item 6). The point of the B column is predicted without a look-ahead
+    (no Jacobian is taken there); any other point with one.
+
+    Parameters
+    ----------
+    times : ``(B [m], layers [m], rtol) -> list of (n,) times [s]``
+    scale : (2,) B and h_t of x = 1 [m]
+    measured : (n,) the measured residence times [s]
+    bounds : the fit's bounds on x, ``(lower, upper)``
+    rel_step : least squares' ``diff_step``
+    """
+
+    def __init__(self, times, scale, measured, bounds, rel_step: float):
+        self._times, self._scale, self._measured = times, scale, measured
+        self._lb, self._ub, self._rel_step = bounds[0], bounds[1], rel_step
+        self._ahead: dict = {}
+        self._no_look = None
+
+    def __call__(self, x, rtol: float = 1e-5) -> np.ndarray:
+        x = np.asarray(x, float)
+        key = (x.tobytes(), rtol)
+        if key in self._ahead:
+            return self._ahead.pop(key)
+        B, h = x[0] * self._scale[0], x[1] * self._scale[1]
+        if key == self._no_look:
+            return self._times(B, [h], rtol)[0] - self._measured
+        x_h, x_B = x.copy(), x.copy()
+        x_h[1] = _jacobian_point(x, 1, self._rel_step, self._lb, self._ub)
+        x_B[0] = _jacobian_point(x, 0, self._rel_step, self._lb, self._ub)
+        self._no_look = (x_B.tobytes(), rtol)
+        if x_h[1] == x[1]:
+            self._ahead = {}
+            return self._times(B, [h], rtol)[0] - self._measured
+        now, ahead = self._times(B, [h, x_h[1] * self._scale[1]], rtol)
+        self._ahead = {(x_h.tobytes(), rtol): ahead - self._measured}
+        return now - self._measured
 
 
 def _scan_costs(geometry, data, inputs, B0_m, h0, two_d: bool, grid) -> np.ndarray:
@@ -323,7 +388,7 @@ def _scan_and_refine(
         method = "profile scan of B, bounded scalar search around its three lowest minima"
     best = None
     for x0 in picks:
-        r = least_squares(fun, x0, bounds=bounds, diff_step=1e-2, xtol=1e-6, ftol=1e-8)
+        r = least_squares(fun, x0, bounds=bounds, diff_step=DIFF_STEP, xtol=1e-6, ftol=1e-8)
         if r.success and (best is None or r.cost < best.cost):
             best = r
     search = {"x": grid, "rms_s": np.sqrt(2 * costs / max(n_residuals, 1)), "method": method}

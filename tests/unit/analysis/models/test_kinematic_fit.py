@@ -221,3 +221,67 @@ def test_semi_infinite_fcb_halfwidth_and_the_B_table_3_6_asks_for():
     t = load_table_3_6()
     need = B_for_fcb_halfwidth(t["concentric_m"], t["z_m"])
     np.testing.assert_allclose(need, [4.22e-3, 5.41e-3, 5.08e-3, 4.23e-3, 3.49e-3], rtol=2e-3)
+
+
+@pytest.mark.parametrize(
+    "x, column",
+    [
+        ([1.3, 0.8], 1),  # interior: a forward step
+        ([1.3, 7.95], 1),  # by the upper bound (8): the step reversed
+        ([1.3, 0.8], 0),
+        ([99.5, 0.8], 0),  # by B's upper bound
+        ([0.0011, 0.8], 0),  # by B's lower bound (1e-3): forward, as scipy's rule goes
+    ],
+)
+def test_the_jacobian_points_foreseen_are_scipys(x, column):
+    """kinematic_fit._jacobian_point gives, to the bit, the point at which scipy's '2-point'
+    Jacobian (least_squares' diff_step, with bounds) evaluates the column: recorded from
+    scipy's own approx_derivative, which least_squares calls."""
+    from scipy.optimize._numdiff import approx_derivative
+
+    from analysis.models.kinematic_fit import DIFF_STEP, _jacobian_point
+
+    lb, ub = np.array([1e-3, 0.0]), np.array([100.0, 8.0])
+    x0, seen = np.array(x), []
+
+    def f(v):
+        seen.append(np.array(v))
+        return np.array([v[0] ** 2 + v[1], v[1] ** 3])
+
+    approx_derivative(f, x0, rel_step=DIFF_STEP, method="2-point", f0=f(x0), bounds=(lb, ub))
+    asked = seen[1 + column]
+    assert asked[1 - column] == x0[1 - column]
+    assert _jacobian_point(x0, column, DIFF_STEP, lb, ub) == asked[column]
+
+
+def test_the_h_t_column_of_the_fits_jacobian_costs_no_prediction(planar_case, monkeypatch):
+    """The two-parameter fit predicts each point's times with those where its Jacobian's h_t
+    column is asked next (kinematic_fit._ResidualsAhead): every such column is then served
+    without a prediction, and the fit is the same, bit for bit, as with every point
+    predicted alone."""
+    from analysis.models import kinematic_fit as kf
+
+    g, table, _ = planar_case
+    calls = []
+    real = kf.predict_top_layers
+
+    def counted(*a, **kw):
+        calls.append(len(kw["top_layers_m"]))
+        return real(*a, **kw)
+
+    monkeypatch.setattr(kf, "predict_top_layers", counted)
+    ahead, res = fit_engineering_model(table, g, B0_m=0.009, top_layer0_m=0.03)
+    n_ahead, n_two = len(calls), sum(c == 2 for c in calls)
+    refits = res.njev  # the last least squares' Jacobians, each with an h_t column
+    calls.clear()
+
+    class Alone(kf._ResidualsAhead):
+        def __call__(self, x, rtol=1e-5):
+            B, h = x[0] * self._scale[0], x[1] * self._scale[1]
+            return self._times(B, [h], rtol)[0] - self._measured
+
+    monkeypatch.setattr(kf, "_ResidualsAhead", Alone)
+    alone, res_alone = fit_engineering_model(table, g, B0_m=0.009, top_layer0_m=0.03)
+    assert n_two > 0 and len(calls) - n_ahead >= refits  # at least one saved per Jacobian
+    np.testing.assert_array_equal(res.x, res_alone.x)
+    np.testing.assert_array_equal(ahead["predicted_s"], alone["predicted_s"])
