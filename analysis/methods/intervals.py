@@ -182,7 +182,11 @@ def bootstrap_interval(
     z = np.asarray(base.z_m, float)
     draws = {b: np.full((n_boot, len(z)), np.nan) for b in base.fcb_m}
     for k in range(n_boot):
-        idx = np.concatenate([rng.choice(g, size=len(g), replace=True) for g in groups])
+        # rng.choice(g, len(g), replace=True) without its checks, the same draws (numpy's
+        # Generator.choice takes integers(0, len(g), size, dtype=int64) and indexes) at half
+        # the cost: 200 resamples of ~50 strata are ~10^4 draws a scoring (issue 14 item 6)
+        draw = [g[rng.integers(0, len(g), size=len(g), dtype=np.int64)] for g in groups]
+        idx = np.concatenate(draw)
         try:
             res = method(table.select(np.sort(idx)))
         except errors:  # a resample the method cannot answer from (too few distances)

@@ -66,11 +66,16 @@ _ZEROS = np.concatenate([[0.0], jn_zeros(1, N_MAX - 1)])  # l_n R: J1 = 0, l_1 =
 _INV_J0SQ = 1.0 / j0(_ZEROS) ** 2
 
 
+# the ufuncs' reductions called directly: ndarray.max / .min / .any are these behind a Python
+# wrapper, and a path solve reduces ~3 arrays in each of ~10^4 field evaluations
+_max, _min, _any = np.maximum.reduce, np.minimum.reduce, np.logical_or.reduce
+
+
 def _arrays(s, z):
     s, z = np.asarray(s, float), np.asarray(z, float)
     if s.shape != z.shape:  # a path solve calls this ~10^4 times with equal shapes
         s, z = np.broadcast_arrays(s, z)
-    if (z <= 0).any():
+    if _any(z <= 0):
         raise ValueError(
             "z_m: expected heights > 0 above the outlet (the field is singular at z = 0)"
         )
@@ -178,12 +183,12 @@ def _planar_images(x, z, Q, B, W, a, D, z_max: float | None = None):
     # the same numbers to the bit (issue 14 item 6)
     sig = np.sqrt(4 * B * z)
     # sqrt and a product by B > 0 are monotonic: max(sig) = sqrt(4 B max z), to the bit
-    sig_max = math.sqrt(4 * B * (float(z.max()) if z_max is None else z_max))
+    sig_max = math.sqrt(4 * B * (float(_max(z)) if z_max is None else z_max))
     K = math.ceil(5 * sig_max / (2 * W)) + 1  # 5 max(sig) is max(5 sig), to the bit
     # images more than 7 sigma (plus half the outlet) from every point add < 1e-21 of the
     # main term: dropped, and the rest summed in one broadcast
     reach = 7 * sig_max + D / 2
-    x_lo, x_hi = float(x.min()) - reach, float(x.max()) + reach
+    x_lo, x_hi = float(_min(x)) - reach, float(_max(x)) + reach
     c = [v for v in _image_list(K, a, W) if x_lo <= v <= x_hi]
     if D > 0 and len(c) == 1:
         edges = (x - c[0] + _outlet_edges(D)) / sig  # (2, n): (xi + D/2) / sig, (xi - D/2) / sig
@@ -231,7 +236,7 @@ def planar_velocity(
     if s.size:
         # low in the silo, every point: the images alone, unmasked (max sqrt(2 B z) is
         # sqrt(2 B max z) to the bit, one reduction instead of a mask of every point)
-        z_max = float(z.max())
+        z_max = float(_max(z))
         if s.ndim and math.sqrt(2 * B_m * z_max) < W / 4:
             return _planar_images(x, z, Q, B_m, W, a, D, z_max)
     near = np.sqrt(2 * B_m * z) < W / 4
