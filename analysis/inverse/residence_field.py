@@ -273,14 +273,28 @@ class ResidenceField:
             (n,) (or (P, n)) [s]
         """
         s, z = np.asarray(s, float), np.asarray(z, float)
-        hit = np.abs(z[:, None] - self.z_m[None, :]) <= 1e-9
-        on = hit.any(axis=1)
+        on_level, on, all_on = self._node_levels(z)
         out = np.empty(s.shape)
-        for i in np.nonzero(on)[0]:
-            out[..., i] = np.interp(s[..., i], *self._profile(int(np.argmax(hit[i]))))
-        if not on.all():
+        for i, k in on_level:
+            out[..., i] = np.interp(s[..., i], *self._profile(k))
+        if not all_on:
             out[..., ~on] = self(s[..., ~on], np.broadcast_to(z[~on], s[..., ~on].shape))
         return out
+
+    def _node_levels(self, z: np.ndarray):
+        """Which nodes at heights ``z`` lie on a marker level (within 1 nm), and which level:
+        ``[(node, level), ..]``, the mask of those nodes, and whether all do. Kept for the last
+        few ``z``: a path fit asks with the same nodes' heights hundreds of times."""
+        cache = self.__dict__.setdefault("_node_levels_cache", {})
+        key = z.tobytes()
+        if key not in cache:
+            hit = np.abs(z[:, None] - self.z_m[None, :]) <= 1e-9
+            on = hit.any(axis=1)
+            pairs = [(int(i), int(np.argmax(hit[i]))) for i in np.nonzero(on)[0]]
+            if len(cache) >= 64:
+                cache.clear()
+            cache[key] = (pairs, on, bool(on.all()))
+        return cache[key]
 
     def at_levels(self, s_by_level: np.ndarray) -> np.ndarray:
         """Times at the levels themselves (fast path of :meth:`__call__` for nodes on the marker

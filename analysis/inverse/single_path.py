@@ -52,6 +52,7 @@ several radii (``v_z0`` of each), the influx ``q = int_0^{r_FCB} pi r v_z dr`` (
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -147,13 +148,18 @@ def _measured(
         T = field.at_levels_z(r, z)
     if discharge is None:
         return (T[..., :1] - T_s) - T[..., 1:]
-    q0 = float(discharge.rate_at(0.0))
-    if not q0 > 0:
-        # a record that starts at rest (an outlet opening): any reference rate scales the
-        # equivalent times alike, so take the mean one
-        q0 = discharge.volume_end / discharge.t_end_s
     V = discharge.volume_at(T)
-    return (V[..., :1] - float(discharge.volume_at(T_s)) - V[..., 1:]) / q0
+    return (V[..., :1] - float(discharge.volume_at(T_s)) - V[..., 1:]) / _reference_rate(discharge)
+
+
+@functools.lru_cache(maxsize=16)
+def _reference_rate(discharge: Discharge) -> float:
+    """The rate that turns volumes into the equivalent times of Eq. (7.21): the rate at
+    opening, or for a record that starts at rest (an outlet opening) the mean rate (any
+    reference rate scales the equivalent times alike). Once per discharge: a path fit asks
+    ~10^3 times, and a fitted record's rate is a polynomial evaluation."""
+    q0 = float(discharge.rate_at(0.0))
+    return q0 if q0 > 0 else discharge.volume_end / discharge.t_end_s
 
 
 #: The other starts of :func:`fit_path`'s multi-start: the first start (speed and radii) scaled.
