@@ -103,8 +103,9 @@ def level_heights(table: ResidenceTable) -> tuple[np.ndarray, np.ndarray]:
     z_m : numpy.ndarray
         each level's height [m]
     """
-    levels = np.unique(table.level)
-    return levels, np.array([table.z_m[table.level == lv][0] for lv in levels])
+    # each level's first row (np.unique's return_index), as a scan of every level would find
+    levels, first = np.unique(table.level, return_index=True)
+    return levels, np.asarray(table.z_m, float)[first]
 
 
 def on_heights(values, z_from_m, z_to_m) -> np.ndarray:

@@ -97,6 +97,20 @@ def classify(
     return core, core_line, feed_line
 
 
+def _rings(level: np.ndarray, dist: np.ndarray, core: np.ndarray):
+    """The rings (level, distance) of some markers, sorted by level then distance: each
+    ring's level, distance [m] and whether most of its markers (pooled over tests) are core.
+    Per level, the same rings and shares as ``np.unique`` of that level's distances and the
+    ``np.bincount`` of its core markers (integer counts: the same numbers in any order)."""
+    order = np.lexsort((dist, level))
+    lv, d, c = level[order], dist[order], core[order]
+    new = np.ones(len(lv), bool)
+    new[1:] = (lv[1:] != lv[:-1]) | (d[1:] != d[:-1])
+    ring = np.cumsum(new) - 1
+    is_core = np.bincount(ring, weights=c) / np.bincount(ring) > 0.5
+    return lv[new], d[new], is_core
+
+
 def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
     """The inverted-V FCB of a residence-time table (tests pooled; any geometry).
 
@@ -117,22 +131,24 @@ def inverted_v(table: ResidenceTable, total_time_s: float) -> InvertedVResult:
     dist = distances(table)
     # the anchor: at each level the tracers nearest the outlet axis (the centre line itself for
     # a concentric outlet; the nearest radial-line tracers above an eccentric one)
-    centre = np.zeros(len(table), bool)
-    for lv in np.unique(table.level):
-        m = table.level == lv
-        centre |= m & (dist == dist[m].min())
+    levels, z = level_heights(table)
+    at_level = np.searchsorted(levels, table.level)
+    nearest = np.full(len(levels), np.inf)  # each level's distance nearest the axis
+    np.minimum.at(nearest, at_level, dist)
+    centre = dist == nearest[at_level]
     outer = dist == dist.max()
     core, cl, fl = classify(table.z_m, t, centre, outer)
-    levels, z = level_heights(table)
     out = InvertedVResult(z_m=z, core=core, core_line=cl, feed_line=fl)
     for name, side in branch_masks(table).items():
         inner, outer_d = np.full(len(levels), np.nan), np.full(len(levels), np.nan)
         missing = []
+        # the share of core markers at each level's distances, every level in one pass (a
+        # bootstrap asks 200 times)
+        ring_level, ring_m, ring_core = _rings(table.level[side], dist[side], core[side])
+        starts = np.searchsorted(ring_level, levels, side="left")
+        ends = np.searchsorted(ring_level, levels, side="right")
         for i, lv in enumerate(levels):
-            m = side & (table.level == lv)
-            # the share of core markers at each distance (one pass; a bootstrap asks 200 times)
-            r, ring = np.unique(dist[m], return_inverse=True)
-            is_core = np.bincount(ring, weights=core[m]) / np.bincount(ring) > 0.5
+            r, is_core = ring_m[starts[i] : ends[i]], ring_core[starts[i] : ends[i]]
             # outermost core distance reached from the centre without a gap
             k = 0
             while k + 1 < len(r) and is_core[k + 1]:
