@@ -285,8 +285,16 @@ def client_for(scheduler: str | None, timeout_s: float | None = None):
     n = max(os.cpu_count() or 1, 1)
     # no root-task queuing: every simulation is on a worker's queue from the start, where its
     # priority puts it before any scoring. With queuing, the scoring of the first runs took
-    # the free workers and a simulation not yet started waited for it (measured on tiny)
-    with dask.config.set({"distributed.scheduler.worker-saturation": float("inf")}):
+    # the free workers and a simulation not yet started waited for it (measured on tiny).
+    # glibc's own trim threshold, not Dask's 64 KiB (MALLOC_TRIM_THRESHOLD_, which returns
+    # freed memory to the system at once): the scoring allocates and frees ~10^5 small
+    # arrays, and a tiny run's took 2.5 s on a worker with it, 1.9-2.0 s without, 1.7-1.9 s
+    # in a plain process (docs/performance.md, session 20)
+    settings = {
+        "distributed.scheduler.worker-saturation": float("inf"),
+        "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    }
+    with dask.config.set(settings):
         cluster = LocalCluster(
             n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
         )  # any free port: no clash with another cluster
