@@ -1,4 +1,4 @@
-"""The bad-input corpus (tests/bad_inputs.py, issue 12 item 8): every case ends in a clear
+"""The bad-input corpus (tests/bad_inputs/, issue 12 item 8): every case ends in a clear
 one-line error naming the file, key, cell or argument; no traceback, no silent acceptance, no
 hang (each case is cut off after bad_inputs.HANG_S seconds)."""
 
