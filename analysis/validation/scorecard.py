@@ -230,6 +230,44 @@ def score_kinematic(table: ResidenceTable, log: RunLog) -> KinematicScore:
     )
 
 
+def fan_fit(
+    table: ResidenceTable,
+    log: RunLog,
+    *,
+    n_tubes: int = 4,
+    tube_mean: str = "sampled",
+    planar_shares: str = "equal",
+    rate_m3_s: float | None = None,
+):
+    """The stream-tube fan of a synthetic experiment as :func:`score_inverse` fits it: the
+    jump-mode residence field made steady at the rate of the window the truth speeds average
+    (:mod:`analysis.inverse.stream_tubes`).
+
+    Parameters
+    ----------
+    table : the synthetic experiment
+    log : its run (for the truth's window)
+    n_tubes, tube_mean, planar_shares : as :func:`~analysis.inverse.stream_tubes.fit_stream_tubes`
+    rate_m3_s : that window's discharge rate [m^3/s; planar m^2/s] when already known
+        (a bootstrap's resamples share it), else from ``log``
+
+    Returns
+    -------
+    analysis.inverse.stream_tubes.StreamTubeFit
+    """
+    e = table.experiment
+    discharge = discharge_of(e)
+    rate = (
+        _window_rate(log, discharge, float(e.discharge_rate_m3_s))
+        if rate_m3_s is None
+        else rate_m3_s
+    )
+    field = ResidenceField.from_table(table, e.discharge_time_s, mode="jump")
+    field = field.steady_equivalent(discharge, rate)
+    kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares)
+    return fit_stream_tubes(geometry_of(table), field, rate, **kw)
+
+
 def _window_rate(log: RunLog, discharge, mean_rate: float) -> float:
     """The discharge rate over the window the truth speeds average [m^3/s; planar m^2/s]:
     ``mean_rate`` when the log has no such window."""
@@ -272,16 +310,12 @@ def score_inverse(
     -------
     InverseScore
     """
-    geom = geometry_of(table)
     e = table.experiment
-    discharge = discharge_of(e)
-    rate = _window_rate(log, discharge, float(e.discharge_rate_m3_s))
+    rate = _window_rate(log, discharge_of(e), float(e.discharge_rate_m3_s))
+    kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares)
 
     def fan_of(t: ResidenceTable):
-        field = ResidenceField.from_table(t, e.discharge_time_s, mode="jump")
-        field = field.steady_equivalent(discharge, rate)
-        kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares)
-        return fit_stream_tubes(geom, field, rate, **kw)
+        return fan_fit(t, log, rate_m3_s=rate, **kw)
 
     try:
         fan = fan_of(table)

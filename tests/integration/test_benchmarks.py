@@ -71,3 +71,31 @@ def test_fan_jitter_refits_the_fan_on_perturbed_copies_of_the_times(tiny_run):
     edge = inv.fcb["displacement"]
     assert rows[0][1] == inv.cost and rows[0][3:5] == (edge.rms_d, edge.interval_width_d)
     assert all(np.isfinite(r[1]) and r[1] > 0 for r in rows)
+
+
+def test_fan_interval_widths_are_the_scorecards_intervals(tiny_run):
+    """benchmarks/fan_interval_widths.py refits the fan as the scorecard does
+    (scorecard.fan_fit): the mean of its widths where a truth exists is the scorecard's mean
+    interval width (in particle diameters, to 1e-12), and its 2 cost is the fan's."""
+    from analysis.validation.fcb_scores import particle_diameter
+    from analysis.validation.scorecard import score_inverse
+    from analysis.validation.synthetic import MeasurementModel
+    from silo.validation import build_table
+    from silo_io.run_log import read_run
+
+    out, status = tiny_run
+    assert status == 0
+    run = out / "run_seed1"
+    run.mkdir(exist_ok=True)
+    for f in out.iterdir():  # the script reads the seed from the run directory's name
+        if f.is_file() and not (run / f.name).exists():
+            (run / f.name).symlink_to(f)
+    rows = _script("fan_interval_widths").widths(run, MeasurementModel())
+    log = read_run(out / "run.mcap")
+    inv = score_inverse(build_table(str(out), MeasurementModel(), 1), log)
+    edge = inv.fcb["displacement"]
+    scored = [width for _, _, _, width, truth, _, _ in rows if np.isfinite(truth)]
+    assert len(scored) == edge.covered_n
+    d = particle_diameter(log)
+    np.testing.assert_allclose(np.mean(scored) / d, edge.interval_width_d, rtol=1e-12)
+    assert rows[0][6] == 2 * inv.cost
