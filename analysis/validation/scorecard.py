@@ -237,6 +237,7 @@ def fan_fit(
     n_tubes: int = 4,
     tube_mean: str = "sampled",
     planar_shares: str = "equal",
+    discharge=None,
     rate_m3_s: float | None = None,
 ):
     """The stream-tube fan of a synthetic experiment as :func:`score_inverse` fits it: the
@@ -248,15 +249,17 @@ def fan_fit(
     table : the synthetic experiment
     log : its run (for the truth's window)
     n_tubes, tube_mean, planar_shares : as :func:`~analysis.inverse.stream_tubes.fit_stream_tubes`
-    rate_m3_s : that window's discharge rate [m^3/s; planar m^2/s] when already known
-        (a bootstrap's resamples share it), else from ``log``
+    discharge : the experiment's :class:`~analysis.models.discharge.Discharge` when already
+        built (a bootstrap's resamples share it: a record's is a fit), else from its header
+    rate_m3_s : that window's discharge rate [m^3/s; planar m^2/s] when already known,
+        else from ``log``
 
     Returns
     -------
     analysis.inverse.stream_tubes.StreamTubeFit
     """
     e = table.experiment
-    discharge = discharge_of(e)
+    discharge = discharge_of(e) if discharge is None else discharge
     rate = (
         _window_rate(log, discharge, float(e.discharge_rate_m3_s))
         if rate_m3_s is None
@@ -311,11 +314,12 @@ def score_inverse(
     InverseScore
     """
     e = table.experiment
-    rate = _window_rate(log, discharge_of(e), float(e.discharge_rate_m3_s))
+    discharge = discharge_of(e)
+    rate = _window_rate(log, discharge, float(e.discharge_rate_m3_s))
     kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares)
 
-    def fan_of(t: ResidenceTable):
-        return fan_fit(t, log, rate_m3_s=rate, **kw)
+    def fan_of(t: ResidenceTable):  # the discharge and rate built once, as before fan_fit
+        return fan_fit(t, log, discharge=discharge, rate_m3_s=rate, **kw)
 
     try:
         fan = fan_of(table)
