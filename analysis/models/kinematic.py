@@ -151,20 +151,13 @@ def _planar_series(x, z, Q, B, W, a, D, n):
 
 
 @lru_cache(maxsize=64)
-def _image_centres(K: int, a: float, W: float) -> np.ndarray:
+def _image_centres(K: int, a: float, W: float) -> tuple[float, ...]:
     """The outlet's images in the walls at ``x = 0`` and ``W``: ``+-a + 2 k W`` for ``k`` in
-    ``-K .. K + 1``, interleaved (built once per ``K``: a path solve asks ~10^4 times)."""
+    ``-K .. K + 1``, interleaved, as Python floats (built once per ``K``: a path solve asks
+    ~10^4 times, and choosing the few in reach of a ~70-point state is quicker on a tuple
+    than with array masks)."""
     k2W = 2 * np.arange(-K, K + 2) * W
-    c = np.column_stack([a + k2W, -a + k2W]).ravel()
-    c.flags.writeable = False
-    return c
-
-
-@lru_cache(maxsize=64)
-def _image_list(K: int, a: float, W: float) -> tuple[float, ...]:
-    """:func:`_image_centres` as Python floats: choosing the few in reach of a ~70-point
-    path state is quicker on a tuple than with array masks."""
-    return tuple(_image_centres(K, a, W).tolist())
+    return tuple(np.column_stack([a + k2W, -a + k2W]).ravel().tolist())
 
 
 @lru_cache(maxsize=64)
@@ -189,7 +182,7 @@ def _planar_images(x, z, Q, B, W, a, D, z_max: float | None = None):
     # main term: dropped, and the rest summed in one broadcast
     reach = 7 * sig_max + D / 2
     x_lo, x_hi = float(_min(x)) - reach, float(_max(x)) + reach
-    c = [v for v in _image_list(K, a, W) if x_lo <= v <= x_hi]
+    c = [v for v in _image_centres(K, a, W) if x_lo <= v <= x_hi]
     if D > 0 and len(c) == 1:
         edges = (x - c[0] + _outlet_edges(D)) / sig  # (2, n): (xi + D/2) / sig, (xi - D/2) / sig
         e, g = erf(edges), np.exp(-(edges * edges))
