@@ -34,9 +34,8 @@ from silo_io.run_log import read_run
 
 def widths(run_dir: Path, measurement: MeasurementModel) -> list[tuple]:
     """Rows (level, side, edge [m], width [m], truth [m], |J column|, 2 cost) of one run."""
-    seed = int(run_dir.name.rsplit("seed", 1)[1])
     log = read_run(run_dir / "run.mcap", particles="first", fields=True)
-    fan = fan_fit(build_table(str(run_dir), measurement, seed), log)
+    fan = fan_fit(build_table(str(run_dir), measurement, log.seed), log)
     interval = fan.edge_interval()
     truth = fcb_truth_at_levels(log, fan.z_m)["displacement"]
     x = np.asarray(fan.result.x, float)
@@ -63,7 +62,7 @@ def main(argv=None) -> int:
         models.append(
             (f"{a.timing_sd:g} s, {a.lost:.0%} lost", MeasurementModel(a.timing_sd, a.lost))
         )
-    runs = sorted(a.runs, key=lambda p: int(p.name.rsplit("seed", 1)[1]))
+    runs = sorted(a.runs)
     for label, model in models:
         all_w, scored = [], []
         print(f"## {label}")

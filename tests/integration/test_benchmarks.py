@@ -85,14 +85,9 @@ def test_fan_interval_widths_are_the_scorecards_intervals(tiny_run):
 
     out, status = tiny_run
     assert status == 0
-    run = out / "run_seed1"
-    run.mkdir(exist_ok=True)
-    for f in out.iterdir():  # the script reads the seed from the run directory's name
-        if f.is_file() and not (run / f.name).exists():
-            (run / f.name).symlink_to(f)
-    rows = _script("fan_interval_widths").widths(run, MeasurementModel())
+    rows = _script("fan_interval_widths").widths(out, MeasurementModel())
     log = read_run(out / "run.mcap")
-    inv = score_inverse(build_table(str(out), MeasurementModel(), 1), log)
+    inv = score_inverse(build_table(str(out), MeasurementModel(), log.seed), log)
     edge = inv.fcb["displacement"]
     scored = [width for _, _, _, width, truth, _, _ in rows if np.isfinite(truth)]
     assert len(scored) == edge.covered_n
