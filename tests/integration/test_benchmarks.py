@@ -94,3 +94,28 @@ def test_fan_interval_widths_are_the_scorecards_intervals(tiny_run):
     d = particle_diameter(log)
     np.testing.assert_allclose(np.mean(scored) / d, edge.interval_width_d, rtol=1e-12)
     assert rows[0][6] == 2 * inv.cost
+
+
+def test_fan_starts_refits_the_scorecards_fan_from_each_start(tiny_run):
+    """benchmarks/fan_starts.py: from factor 1 it is the scorecard's fan (the same cost and
+    edge RMS, to the last digit); its starting cost is the start's own (a fit of one
+    evaluation takes no step); and no start ends above where it began (least squares accepts
+    only steps that lower the cost)."""
+    from analysis.validation.scorecard import fan_fit, score_inverse
+    from analysis.validation.synthetic import MeasurementModel
+    from silo.validation import build_table
+    from silo_io.run_log import read_run
+
+    out, status = tiny_run
+    assert status == 0
+    script = _script("fan_starts")
+    rows = script.starts(out, factors=(1.0, 0.3))
+    log = read_run(out / "run.mcap")
+    table = build_table(str(out), MeasurementModel(), log.seed)
+    inv = score_inverse(table, log)
+    assert rows[0][2] == inv.cost and rows[0][5] == inv.fcb["displacement"].rms_d
+    assert fan_fit(table, log, starts=(1.0,), max_nfev=1).result.nfev == 1
+    assert all(r[2] <= r[1] for r in rows)
+    scan, best, rms_best, rms_centre = script.summary(rows)
+    assert rms_centre == rows[0][5]
+    assert best == min((r for r in rows if r[3]), key=lambda r: r[2])[0]
