@@ -18,6 +18,7 @@ edge error beside the lowest end's.
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 import numpy as np
@@ -35,18 +36,22 @@ TRUTHS = ("displacement", "relative_speed", "absolute_speed")
 
 def starts(run_dir: Path, factors=FACTORS) -> list[tuple]:
     """Rows (factor, start cost, end cost, converged, evaluations, edge RMS [d] per truth of
-    :data:`TRUTHS`) of one run, one per starting factor of ``B0``."""
+    :data:`TRUTHS`, the fit's wall time [s]) of one run, one per starting factor of ``B0``."""
     log = read_run(run_dir / "run.mcap", particles="first", fields=True)
     table = build_table(str(run_dir), MeasurementModel(), log.seed)
     d, half = particle_diameter(log), log.geometry["width_m"] / 2
     rows = []
     for k in factors:
         start = fan_fit(table, log, starts=(k,), max_nfev=1).result.cost
+        t0 = time.perf_counter()
         fan = fan_fit(table, log, starts=(k,))
+        wall = time.perf_counter() - t0
         truth = fcb_truth_at_levels(log, fan.z_m)
         err = fcb_errors(BranchEstimates(fan.fcb_m), truth, fan.z_m, d, half, score_interval=False)
         rms = tuple(err[t].rms_d for t in TRUTHS)
-        rows.append((k, float(start), float(fan.result.cost), fan.converged, fan.result.nfev, *rms))
+        rows.append(
+            (k, float(start), float(fan.result.cost), fan.converged, fan.result.nfev, *rms, wall)
+        )
     return rows
 
 
@@ -61,6 +66,13 @@ def summary(rows: list[tuple]) -> tuple:
     return scan, best[0], best[5], (centre[5] if centre else np.nan)
 
 
+def distinct_ends(rows: list[tuple], rtol: float = 1e-3) -> int:
+    """How many different costs the starts end at (costs within ``rtol`` of the next lower
+    one counted as one)."""
+    ends = sorted(r[2] for r in rows)
+    return 1 + sum(b > a * (1 + rtol) for a, b in zip(ends, ends[1:]))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path, help="finished run directories")
@@ -71,13 +83,19 @@ def main(argv=None) -> int:
     )
     a = ap.parse_args(argv)
     factors = tuple(float(k) for k in a.factors.split(","))
-    print("run | factor | start cost | end cost | converged | nfev | RMS disp / rel / abs [d]")
+    print(
+        "run | factor | start cost | end cost | converged | nfev | RMS disp / rel / abs [d] "
+        "| fit [s]"
+    )
+    tally = dict(runs=0, all_apart=0, centre_lowest=0, scan_finds=0, nearer=0, farther=0)
+    wall_centre = wall_all = 0.0
     for run in sorted(a.runs):
         rows = starts(run, factors)
-        for k, c0, c1, ok, n, *rms in rows:
+        for k, c0, c1, ok, n, *rms, wall in rows:
             print(
                 f"{run.name} | {k:g} | {c0:.4g} | {c1:.4g} | {ok} | {n} | "
-                + " / ".join(f"{x:.1f}" for x in rms),
+                + " / ".join(f"{x:.1f}" for x in rms)
+                + f" | {wall:.2f}",
                 flush=True,
             )
         scan, best, rms_best, rms_centre = summary(rows)
@@ -87,6 +105,23 @@ def main(argv=None) -> int:
             f"start's end: {rms_centre:.1f} d)\n",
             flush=True,
         )
+        wall_centre += sum(r[-1] for r in rows if r[0] == 1.0)
+        wall_all += sum(r[-1] for r in rows)
+        tally["runs"] += 1
+        tally["all_apart"] += distinct_ends(rows) == len(rows)
+        tally["centre_lowest"] += best == 1.0
+        tally["scan_finds"] += scan == best
+        tally["nearer"] += rms_best < rms_centre - 0.05
+        tally["farther"] += rms_best > rms_centre + 0.05
+    t = tally
+    print(
+        f"{t['runs']} runs: every start ends at its own cost in {t['all_apart']}; the "
+        f"centre-line start ends lowest in {t['centre_lowest']}; the lowest starting cost "
+        f"picks the lowest end in {t['scan_finds']}; the lowest end is nearer the displacement "
+        f"truth than the centre-line start's in {t['nearer']}, farther in {t['farther']} "
+        f"(by more than 0.05 d); fitting took {wall_all:.1f} s from every start, "
+        f"{wall_centre:.1f} s from the centre-line one"
+    )
     return 0
 
 

@@ -119,3 +119,5 @@ def test_fan_starts_refits_the_scorecards_fan_from_each_start(tiny_run):
     scan, best, rms_best, rms_centre = script.summary(rows)
     assert rms_centre == rows[0][5]
     assert best == min((r for r in rows if r[3]), key=lambda r: r[2])[0]
+    costs = [(1.0, 9.0, c) for c in (1.0, 1.0005, 2.0)]  # (factor, start, end): 2 ends
+    assert script.distinct_ends(costs) == 2
