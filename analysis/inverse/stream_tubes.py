@@ -435,7 +435,10 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
 #: farther on others (model-silo-concentric 12.4 d against B0's 8.9, disk-bed-eccentric 19.1
 #: against 24.9). The objective, not the search, leaves the outer tubes loose
 #: (``docs/inverse.md``). A noisy record can also leave a flat valley the optimiser crawls
-#: along; :data:`STALL` ends that.
+#: along; :data:`STALL` ends that. Session 21 (``benchmarks/fan_starts.py``): from 0.2, 0.3,
+#: 0.5, 0.7, 1, 1.4, 2 and 3 x B0 the fan ends at eight different costs on each of the 29
+#: cached runs, this start lowest on 2; the lowest end is nearer the truth on 11 runs and
+#: farther on 11, at 14 x the fitting time.
 START_FACTORS = (1.0,)
 
 #: The fan's stall stop (:class:`~analysis.core.stall.StallStop`): ``(window, rtol)``, the
