@@ -34,7 +34,7 @@ FACTORS = (0.2, 0.3, 0.5, 0.7, 1.0, 1.4, 2.0, 3.0)
 TRUTHS = ("displacement", "relative_speed", "absolute_speed")
 
 
-def starts(run_dir: Path, factors=FACTORS) -> list[tuple]:
+def starts(run_dir: Path, factors=FACTORS, degree: int | None = None) -> list[tuple]:
     """Rows (factor, start cost, end cost, converged, evaluations, edge RMS [d] per truth of
     :data:`TRUTHS`, the fit's wall time [s]) of one run, one per starting factor of ``B0``."""
     log = read_run(run_dir / "run.mcap", particles="first", fields=True)
@@ -42,9 +42,9 @@ def starts(run_dir: Path, factors=FACTORS) -> list[tuple]:
     d, half = particle_diameter(log), log.geometry["width_m"] / 2
     rows = []
     for k in factors:
-        start = fan_fit(table, log, starts=(k,), max_nfev=1).result.cost
+        start = fan_fit(table, log, starts=(k,), max_nfev=1, degree=degree).result.cost
         t0 = time.perf_counter()
-        fan = fan_fit(table, log, starts=(k,))
+        fan = fan_fit(table, log, starts=(k,), degree=degree)
         wall = time.perf_counter() - t0
         truth = fcb_truth_at_levels(log, fan.z_m)
         err = fcb_errors(BranchEstimates(fan.fcb_m), truth, fan.z_m, d, half, score_interval=False)
@@ -81,6 +81,9 @@ def main(argv=None) -> int:
         default=",".join(f"{k:g}" for k in FACTORS),
         help="starting factors of the centre-line B0, comma-separated",
     )
+    ap.add_argument(
+        "--degree", type=int, default=None, help="a shaped fan of this degree in height"
+    )
     a = ap.parse_args(argv)
     factors = tuple(float(k) for k in a.factors.split(","))
     print(
@@ -90,7 +93,7 @@ def main(argv=None) -> int:
     tally = dict(runs=0, all_apart=0, centre_lowest=0, scan_finds=0, nearer=0, farther=0)
     wall_centre = wall_all = 0.0
     for run in sorted(a.runs):
-        rows = starts(run, factors)
+        rows = starts(run, factors, a.degree)
         for k, c0, c1, ok, n, *rms, wall in rows:
             print(
                 f"{run.name} | {k:g} | {c0:.4g} | {c1:.4g} | {ok} | {n} | "

@@ -86,6 +86,9 @@ class StreamTubeFit:
         ``(P, n) -> (P, m)``, from which :meth:`edge_interval` takes its Jacobian
     start_costs : start factor (of ``B0_m``) -> the cost that start's least squares ended
         at (:func:`fit_stream_tubes` keeps the lowest)
+    expansion : (n, n_shape) the linear map from a shaped fan's parameters to the fan's
+        (:func:`fit_stream_tubes`'s ``degree``), None for a fan free at every level;
+        ``result.x`` holds the fan's parameters either way
     """
 
     z_m: np.ndarray
@@ -99,6 +102,7 @@ class StreamTubeFit:
     residuals: Callable = field(repr=False, compare=False)
     planar: bool = True
     start_costs: dict | None = None
+    expansion: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def converged(self) -> bool:
@@ -140,9 +144,15 @@ class StreamTubeFit:
         K = len(self.z_m)
         x = np.asarray(res.x, float).reshape(K, -1)
         jac = one_sided_jacobian(self.residuals, res.x, batched=True)
+        E = self.expansion
+        if E is not None:  # a shaped fan: its own parameters' covariance, mapped to the fan's
+            jac = jac @ E
         m, n = jac.shape
         dof = max(m - n, 1)
         cov = (2 * float(res.cost) / dof) * np.linalg.pinv(jac.T @ jac)
+        if E is not None:
+            cov = E @ cov @ E.T
+        n = cov.shape[0]
         q = float(stats.t.ppf(0.5 + level / 2, dof))
         per = x.shape[1]
         lo, hi = {}, {}
@@ -323,6 +333,7 @@ def fit_stream_tubes(
     starts=None,
     tube_mean: str = "sampled",
     planar_shares: str = "equal",
+    degree: int | None = None,
 ) -> StreamTubeFit:
     """Fit a fan of stream tubes to a residence-time field.
 
@@ -348,6 +359,12 @@ def fit_stream_tubes(
     planar_shares : a planar fan's flux shares, one of :data:`PLANAR_SHARES`: ``"equal"``
         (the default) or ``"cosine"``, thinner tubes at both edges (an axisymmetric fan's are
         always finer at its outer edge, :meth:`_Fan.flux_fractions`)
+    degree : None (the default), every level's parameters free; an integer ``D``, a shaped
+        fan: each parameter (a left edge, a log width) a Legendre polynomial of degree ``D``
+        in height across the levels (:func:`shape_expansion`), so the fan has ``D + 1``
+        parameters per streamline instead of one per level. Measured, not the default:
+        from eight starts a shaped fan of degree 0, 1 or 2 still ends at different costs
+        (``benchmarks/fan_starts.py --degree D``, ``docs/uncertainty.md`` session 21)
 
     Returns
     -------
@@ -379,7 +396,15 @@ def fit_stream_tubes(
         float(k): fan.parameters(_initial_lines(geometry, z, psi_frac, k * B0_m, flux_share))
         for k in (START_FACTORS if starts is None else starts)
     }
-    res, start_costs = _lowest_cost(resid, x0s, max_nfev)
+    E = None if degree is None else shape_expansion(z, len(next(iter(x0s.values()))), degree)
+    if E is None:
+        res, start_costs = _lowest_cost(resid, x0s, max_nfev)
+    else:
+        pinv = np.linalg.pinv(E)  # each start projected onto the shapes (least squares)
+        res, start_costs = _lowest_cost(
+            lambda a: resid(a @ E.T), {k: pinv @ x for k, x in x0s.items()}, max_nfev
+        )
+        res.x = E @ res.x  # the fan's parameters (res.jac and res.grad stay the shape's)
     # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
     lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
     with np.errstate(divide="ignore"):  # a tube squeezed to zero width: inf, not a warning;
@@ -387,8 +412,36 @@ def fit_stream_tubes(
     fitted, measured = model(lines), tube_means(lines)
     mids = fan.middles(lines)
     return StreamTubeFit(
-        z, lines, dpsi, speed, mids, fitted, measured, res, resid, fan.planar, start_costs
+        z, lines, dpsi, speed, mids, fitted, measured, res, resid, fan.planar, start_costs, E
     )
+
+
+def shape_expansion(z_m, n_params: int, degree: int) -> np.ndarray:
+    """The linear map from a shaped fan's parameters to a fan's (:func:`fit_stream_tubes`'s
+    ``degree``).
+
+    Parameters
+    ----------
+    z_m : (K,) the fan's levels [m]
+    n_params : the fan's parameters, ``K`` times those of a level
+    degree : the Legendre polynomials' degree in height, ``0 <= degree < K``
+
+    Returns
+    -------
+    (n_params, (degree + 1) * n_params / K) array
+        ``x = E @ a``: a level's parameter ``c`` is ``sum_d P_d(u_k) a[d, c]`` with ``u`` the
+        height mapped onto [-1, 1] (``a`` flattened row by row, as ``x`` is level by level)
+    """
+    z = np.asarray(z_m, float)
+    K = len(z)
+    if not 0 <= int(degree) < K:
+        raise ValueError(
+            f"degree: expected an integer from 0 to {K - 1} (levels - 1), got {degree!r}"
+        )
+    span = float(z.max() - z.min())
+    u = 2 * (z - z.min()) / span - 1 if span > 0 else np.zeros(K)
+    L = np.polynomial.legendre.legvander(u, int(degree))
+    return np.kron(L, np.eye(n_params // K))
 
 
 def _check_choice(key: str, value: str, choices: tuple) -> None:

@@ -241,6 +241,7 @@ def fan_fit(
     rate_m3_s: float | None = None,
     starts=None,
     max_nfev: int = 2000,
+    degree: int | None = None,
 ):
     """The stream-tube fan of a synthetic experiment as :func:`score_inverse` fits it: the
     jump-mode residence field made steady at the rate of the window the truth speeds average
@@ -255,9 +256,9 @@ def fan_fit(
         built (a bootstrap's resamples share it: a record's is a fit), else from its header
     rate_m3_s : that window's discharge rate [m^3/s; planar m^2/s] when already known,
         else from ``log``
-    starts, max_nfev : as :func:`~analysis.inverse.stream_tubes.fit_stream_tubes` (the
-        scorecard's fan: the centre-line start, 2000 evaluations; other values for
-        ``benchmarks/fan_starts.py``)
+    starts, max_nfev, degree : as :func:`~analysis.inverse.stream_tubes.fit_stream_tubes`
+        (the scorecard's fan: the centre-line start, 2000 evaluations, free at every level;
+        other values for ``benchmarks/fan_starts.py``)
 
     Returns
     -------
@@ -273,7 +274,9 @@ def fan_fit(
     field = ResidenceField.from_table(table, e.discharge_time_s, mode="jump")
     field = field.steady_equivalent(discharge, rate)
     kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares)
-    return fit_stream_tubes(geometry_of(table), field, rate, starts=starts, max_nfev=max_nfev, **kw)
+    return fit_stream_tubes(
+        geometry_of(table), field, rate, starts=starts, max_nfev=max_nfev, degree=degree, **kw
+    )
 
 
 def _window_rate(log: RunLog, discharge, mean_rate: float) -> float:

@@ -461,3 +461,51 @@ def test_the_fan_keeps_the_lowest_cost_of_its_starts():
     assert fit.result.cost == pytest.approx(costs[best], rel=1e-12)
     np.testing.assert_allclose(fit.streamlines_m, singles[best].streamlines_m, rtol=1e-12)
     assert max(costs.values()) > 1.2 * min(costs.values())
+
+
+@pytest.mark.parametrize("degree", [0, 1, 2])
+def test_a_shaped_fan_s_parameters_are_polynomials_of_its_degree_in_height(degree):
+    """fit_stream_tubes(degree=D) (benchmarks/fan_starts.py --degree, docs/uncertainty.md
+    session 21): every parameter of the fitted fan (a left edge, a log width) is a polynomial
+    of degree D in height across the levels, to rounding (a least-squares polynomial of that
+    degree leaves a residual below 1e-9 of the parameters' size), and it is fitted at all
+    (its cost below the starting fan's)."""
+    g, Q, offsets, _, _ = CASES["planar-concentric"]
+    field, kw = _field(g, Q, offsets), dict(n_tubes=4, flux_share=0.9, degree=degree)
+    fit = fit_stream_tubes(g, field, 0.9 * Q, **kw)
+    x = np.asarray(fit.result.x).reshape(len(Z), -1)
+    coef = np.polynomial.polynomial.polyfit(Z, x, degree)
+    left = x - np.polynomial.polynomial.polyval(Z, coef).T
+    assert np.max(np.abs(left)) < 1e-9 * np.max(np.abs(x))
+    start = fit_stream_tubes(g, field, 0.9 * Q, max_nfev=1, **kw)
+    assert start.result.nfev == 1 and fit.result.cost < start.result.cost
+
+
+def test_a_shaped_fan_s_interval_maps_its_own_covariance_onto_the_fan():
+    """edge_interval of a shaped fan takes the covariance of the shape's parameters,
+    C_a = s^2 (E^T J^T J E)^+ with E the expansion, and maps it onto the fan's, E C_a E^T
+    (with s^2 over m - n_a degrees of freedom). At full degree (K - 1) E is square and
+    invertible, so the fan's own interval at the same fit comes back, to 1e-8 of its width;
+    at degree 1 the 16 shape parameters are fewer than the fan's 40, and its interval
+    differs."""
+    import dataclasses
+
+    from analysis.inverse.stream_tubes import shape_expansion
+
+    g, Q, offsets, _, _ = CASES["planar-concentric"]
+    fit = fit_stream_tubes(g, _field(g, Q, offsets), 0.9 * Q, n_tubes=4, flux_share=0.9)
+    n = len(fit.result.x)
+    free = fit.edge_interval()
+    for degree, same in ((len(Z) - 1, True), (1, False)):
+        E = shape_expansion(fit.z_m, n, degree)
+        assert E.shape == (n, (degree + 1) * n // len(Z))
+        iv = dataclasses.replace(fit, expansion=E).edge_interval()
+        width = free.hi_m["right"] - free.lo_m["right"]
+        close = np.allclose(iv.hi_m["right"], free.hi_m["right"], rtol=0, atol=1e-8 * width.max())
+        assert close == same, degree
+
+
+def test_a_shaped_fan_s_degree_is_checked():
+    g, Q, offsets, _, _ = CASES["planar-concentric"]
+    with pytest.raises(ValueError, match="degree: expected an integer from 0 to 7"):
+        fit_stream_tubes(g, _field(g, Q, offsets), 0.9 * Q, n_tubes=4, degree=8)
