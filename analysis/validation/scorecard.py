@@ -298,6 +298,7 @@ def score_inverse(
     fan_bootstrap: int = 0,
     tube_mean: str = "sampled",
     planar_shares: str = "equal",
+    degree: int | None = None,
 ) -> InverseScore:
     """The stream-tube fan against the truth FCB and speed profile (module docstring).
 
@@ -316,6 +317,8 @@ def score_inverse(
     fan_bootstrap : bootstrap resamples for the fan's interval (0: the linearised interval)
     tube_mean, planar_shares : the fan's average across a tube and its tubes' flux shares
         (:func:`fit_stream_tubes`)
+    degree : None, the fan free at every level (the scorecard's); ``D``, a shaped fan
+        (:func:`fit_stream_tubes`'s ``degree``; ``benchmarks/fan_shapes.py``)
 
     Returns
     -------
@@ -324,7 +327,7 @@ def score_inverse(
     e = table.experiment
     discharge = discharge_of(e)
     rate = _window_rate(log, discharge, float(e.discharge_rate_m3_s))
-    kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares)
+    kw = dict(n_tubes=n_tubes, tube_mean=tube_mean, planar_shares=planar_shares, degree=degree)
 
     def fan_of(t: ResidenceTable):  # the discharge and rate built once, as before fan_fit
         return fan_fit(t, log, discharge=discharge, rate_m3_s=rate, **kw)

@@ -121,3 +121,29 @@ def test_fan_starts_refits_the_scorecards_fan_from_each_start(tiny_run):
     assert best == min((r for r in rows if r[3]), key=lambda r: r[2])[0]
     costs = [(1.0, 9.0, c) for c in (1.0, 1.0005, 2.0)]  # (factor, start, end): 2 ends
     assert script.distinct_ends(costs) == 2
+
+
+def test_fan_shapes_scores_the_scorecards_fan_and_a_shaped_one(tiny_run):
+    """benchmarks/fan_shapes.py: its free fan is the scorecard's (the same cost and edge RMS,
+    to the last digit); a shaped fan of degree 1 is another fit (another cost); and its table
+    pools the interval's coverage over the runs' level-sides."""
+    from analysis.validation.scorecard import score_inverse
+    from analysis.validation.synthetic import MeasurementModel
+    from silo.validation import build_table
+    from silo_io.run_log import read_run
+
+    out, status = tiny_run
+    assert status == 0
+    script = _script("fan_shapes")
+    rows = script.shapes(out, degrees=(1,))
+    log = read_run(out / "run.mcap")
+    inv = score_inverse(build_table(str(out), MeasurementModel(), log.seed), log)
+    (free, free_score, _), (one, shaped, _) = rows
+    assert free is None and one == 1
+    assert free_score.cost == inv.cost
+    assert free_score.fcb["displacement"].rms_d == inv.fcb["displacement"].rms_d
+    assert shaped.error is None and shaped.cost != inv.cost
+    assert script.scenario_of(Path("tiny-45702412e5-seed12")) == "tiny"
+    line = script.table_rows({"tiny": {None: [(free_score, 0.1)] * 2}})[0]
+    e = free_score.fcb["displacement"]
+    assert f"({2 * e.covered}/{2 * e.covered_n})" in line
