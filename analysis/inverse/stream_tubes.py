@@ -362,7 +362,9 @@ def fit_stream_tubes(
     degree : None (the default), every level's parameters free; an integer ``D``, a shaped
         fan: each parameter (a left edge, a log width) a Legendre polynomial of degree ``D``
         in height across the levels (:func:`shape_expansion`), so the fan has ``D + 1``
-        parameters per streamline instead of one per level. Measured, not the default:
+        parameters per streamline instead of one per level; each start is the kinematic fan's
+        parameters projected onto the shapes (least squares), which can cross a wall, where
+        the wall penalty then dominates its cost. Measured, not the default:
         from eight starts a shaped fan of degree 0, 1 or 2 still ends at different costs
         (``benchmarks/fan_starts.py --degree D``, ``docs/uncertainty.md`` session 21)
 
