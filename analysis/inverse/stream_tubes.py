@@ -436,7 +436,8 @@ def shape_expansion(z_m, n_params: int, degree: int) -> np.ndarray:
     """
     z = np.asarray(z_m, float)
     K = len(z)
-    if not 0 <= int(degree) < K:
+    whole = isinstance(degree, int | np.integer) and not isinstance(degree, bool)
+    if not (whole and 0 <= degree < K):  # 1.5 would otherwise be read as 1
         raise ValueError(
             f"degree: expected an integer from 0 to {K - 1} (levels - 1), got {degree!r}"
         )

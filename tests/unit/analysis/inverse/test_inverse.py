@@ -505,7 +505,9 @@ def test_a_shaped_fan_s_interval_maps_its_own_covariance_onto_the_fan():
         assert close == same, degree
 
 
-def test_a_shaped_fan_s_degree_is_checked():
+@pytest.mark.parametrize("degree", [8, -1, 1.5, True])
+def test_a_shaped_fan_s_degree_is_checked(degree):
+    """A degree outside 0 to levels - 1, or not a whole number, is named in one line."""
     g, Q, offsets, _, _ = CASES["planar-concentric"]
     with pytest.raises(ValueError, match="degree: expected an integer from 0 to 7"):
-        fit_stream_tubes(g, _field(g, Q, offsets), 0.9 * Q, n_tubes=4, degree=8)
+        fit_stream_tubes(g, _field(g, Q, offsets), 0.9 * Q, n_tubes=4, degree=degree)
