@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.models.kinematic_fit import discharge_of
 from analysis.validation.fcb_scores import BranchEstimates, fcb_errors, particle_diameter
 from analysis.validation.scorecard import fan_fit
 from analysis.validation.synthetic import MeasurementModel
@@ -40,11 +41,12 @@ def starts(run_dir: Path, factors=FACTORS, degree: int | None = None) -> list[tu
     log = read_run(run_dir / "run.mcap", particles="first", fields=True)
     table = build_table(str(run_dir), MeasurementModel(), log.seed)
     d, half = particle_diameter(log), log.geometry["width_m"] / 2
+    kw = dict(discharge=discharge_of(table.experiment), degree=degree)  # built once a run
     rows = []
     for k in factors:
-        start = fan_fit(table, log, starts=(k,), max_nfev=1, degree=degree).result.cost
+        start = fan_fit(table, log, starts=(k,), max_nfev=1, **kw).result.cost
         t0 = time.perf_counter()
-        fan = fan_fit(table, log, starts=(k,), degree=degree)
+        fan = fan_fit(table, log, starts=(k,), **kw)
         wall = time.perf_counter() - t0
         truth = fcb_truth_at_levels(log, fan.z_m)
         err = fcb_errors(BranchEstimates(fan.fcb_m), truth, fan.z_m, d, half, score_interval=False)

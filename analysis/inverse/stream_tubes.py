@@ -60,6 +60,7 @@ from scipy.optimize import OptimizeResult, least_squares
 
 from analysis.core.batched import BatchedSteps
 from analysis.core.stall import STALLED, StallStop
+from analysis.inverse.fan_shape import shape_expansion
 from analysis.inverse.residence_field import ResidenceField
 from analysis.methods.intervals import FcbInterval
 
@@ -359,14 +360,10 @@ def fit_stream_tubes(
     planar_shares : a planar fan's flux shares, one of :data:`PLANAR_SHARES`: ``"equal"``
         (the default) or ``"cosine"``, thinner tubes at both edges (an axisymmetric fan's are
         always finer at its outer edge, :meth:`_Fan.flux_fractions`)
-    degree : None (the default), every level's parameters free; an integer ``D``, a shaped
-        fan: each parameter (a left edge, a log width) a Legendre polynomial of degree ``D``
-        in height across the levels (:func:`shape_expansion`), so the fan has ``D + 1``
-        parameters per streamline instead of one per level; each start is the kinematic fan's
-        parameters projected onto the shapes (least squares), which can cross a wall, where
-        the wall penalty then dominates its cost. Measured, not the default:
-        from eight starts a shaped fan of degree 0, 1 or 2 still ends at different costs
-        (``benchmarks/fan_starts.py --degree D``, ``docs/uncertainty.md`` session 21)
+    degree : None (the default), every level's parameters free; ``D``, a shaped fan, each
+        parameter a polynomial of degree ``D`` in height
+        (:func:`~analysis.inverse.fan_shape.shape_expansion`), each start projected onto the
+        shapes (it can cross a wall). Measured, not the default (``docs/uncertainty.md``)
 
     Returns
     -------
@@ -399,14 +396,7 @@ def fit_stream_tubes(
         for k in (START_FACTORS if starts is None else starts)
     }
     E = None if degree is None else shape_expansion(z, len(next(iter(x0s.values()))), degree)
-    if E is None:
-        res, start_costs = _lowest_cost(resid, x0s, max_nfev)
-    else:
-        pinv = np.linalg.pinv(E)  # each start projected onto the shapes (least squares)
-        res, start_costs = _lowest_cost(
-            lambda a: resid(a @ E.T), {k: pinv @ x for k, x in x0s.items()}, max_nfev
-        )
-        res.x = E @ res.x  # the fan's parameters (res.jac and res.grad stay the shape's)
+    res, start_costs = _lowest_cost(resid, x0s, max_nfev, E)
     # the walls hold the fan through a stiff penalty: clip its last micrometres of overshoot
     lines = np.clip(fan.lines(res.x), fan.lo_wall, fan.hi_wall)
     with np.errstate(divide="ignore"):  # a tube squeezed to zero width: inf, not a warning;
@@ -418,45 +408,28 @@ def fit_stream_tubes(
     )
 
 
-def shape_expansion(z_m, n_params: int, degree: int) -> np.ndarray:
-    """The linear map from a shaped fan's parameters to a fan's (:func:`fit_stream_tubes`'s
-    ``degree``).
-
-    Parameters
-    ----------
-    z_m : (K,) the fan's levels [m]
-    n_params : the fan's parameters, ``K`` times those of a level
-    degree : the Legendre polynomials' degree in height, ``0 <= degree < K``
-
-    Returns
-    -------
-    (n_params, (degree + 1) * n_params / K) array
-        ``x = E @ a``: a level's parameter ``c`` is ``sum_d P_d(u_k) a[d, c]`` with ``u`` the
-        height mapped onto [-1, 1] (``a`` flattened row by row, as ``x`` is level by level)
-    """
-    z = np.asarray(z_m, float)
-    K = len(z)
-    whole = isinstance(degree, int | np.integer) and not isinstance(degree, bool)
-    if not (whole and 0 <= degree < K):  # 1.5 would otherwise be read as 1
-        raise ValueError(
-            f"degree: expected an integer from 0 to {K - 1} (levels - 1), got {degree!r}"
-        )
-    span = float(z.max() - z.min())
-    u = 2 * (z - z.min()) / span - 1 if span > 0 else np.zeros(K)
-    L = np.polynomial.legendre.legvander(u, int(degree))
-    return np.kron(L, np.eye(n_params // K))
-
-
 def _check_choice(key: str, value: str, choices: tuple) -> None:
     if value not in choices:
         raise ValueError(f"{key}: expected one of {choices}, got {value!r}")
 
 
-def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]:
+def _lowest_cost(
+    resid, x0s: dict, max_nfev: int, expansion: np.ndarray | None = None
+) -> tuple[OptimizeResult, dict]:
     """Least squares of ``resid`` from each start of ``x0s`` (key -> parameters); returns the
     best result (a start that met its tolerances beats one that stalled or ran out of
     evaluations, then the lower cost) and key -> the cost each start ended at (NaN if it
-    failed). A fit crawling along a flat valley is stopped (:data:`STALL`)."""
+    failed). A fit crawling along a flat valley is stopped (:data:`STALL`). With an
+    ``expansion`` (:func:`~analysis.inverse.fan_shape.shape_expansion`) the fit runs in the
+    shape's parameters, each start projected onto them, and the result's ``x`` is the fan's
+    (its ``jac`` and ``grad`` stay the shape's)."""
+    if expansion is not None:
+        E, fan_resid = expansion, resid
+        x0s = {k: np.linalg.pinv(E) @ x for k, x in x0s.items()}  # least-squares projection
+
+        def resid(a):
+            return fan_resid(a @ E.T)
+
     res, costs = None, {}
     for k, x0 in x0s.items():
         stall = StallStop(*STALL)
@@ -478,6 +451,8 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
             res = r
     if res is None:
         raise StreamTubeError(f"stream-tube fit failed from every start: {r.message}")
+    if expansion is not None:
+        res.x = expansion @ res.x
     return res, costs
 
 
@@ -491,10 +466,7 @@ def _lowest_cost(resid, x0s: dict, max_nfev: int) -> tuple[OptimizeResult, dict]
 #: farther on others (model-silo-concentric 12.4 d against B0's 8.9, disk-bed-eccentric 19.1
 #: against 24.9). The objective, not the search, leaves the outer tubes loose
 #: (``docs/inverse.md``). A noisy record can also leave a flat valley the optimiser crawls
-#: along; :data:`STALL` ends that. Session 21 (``benchmarks/fan_starts.py``): from 0.2, 0.3,
-#: 0.5, 0.7, 1, 1.4, 2 and 3 x B0 the fan ends at eight different costs on each of the 29
-#: cached runs, this start lowest on 2; the lowest end is nearer the truth on 11 runs and
-#: farther on 11, at 14 x the fitting time.
+#: along; :data:`STALL` ends that. Eight starts on 29 runs: ``benchmarks/fan_starts.py``.
 START_FACTORS = (1.0,)
 
 #: The fan's stall stop (:class:`~analysis.core.stall.StallStop`): ``(window, rtol)``, the

@@ -490,7 +490,7 @@ def test_a_shaped_fan_s_interval_maps_its_own_covariance_onto_the_fan():
     differs."""
     import dataclasses
 
-    from analysis.inverse.stream_tubes import shape_expansion
+    from analysis.inverse.fan_shape import shape_expansion
 
     g, Q, offsets, _, _ = CASES["planar-concentric"]
     fit = fit_stream_tubes(g, _field(g, Q, offsets), 0.9 * Q, n_tubes=4, flux_share=0.9)
