@@ -25,6 +25,7 @@ import numpy as np
 import pymunk
 from scipy.spatial import cKDTree
 
+from silo_io import fcb_definitions
 from silo_io import mcap_contract as C
 from silo_io.experiment import experiment_from_run_summary
 from silo_io.residence_table import ResidenceTable, geometry_dict
@@ -32,7 +33,7 @@ from silo_io.run_log import RunLogWriter
 from silo_io.scenario import PACKING_FRACTION_ESTIMATE, Scenario
 from silo_io.summary import KinematicB, RunSummary
 
-from . import truth
+from . import truth, truth_sweep
 from .bodies import Bodies, damp_spin
 from .cohesion import Cohesion
 from .fill import fill_and_settle
@@ -91,6 +92,7 @@ class _DischargeState:
     def __post_init__(self):
         self.exit_t_s = np.full(len(self.x0_m), np.nan)
         self.r_eq_m = np.sqrt(self.areas_m2 / np.pi)  # area-equivalent radii [m]
+        self.moved = truth_sweep.MovedWindows(self.x0_m, self.z0_m, fcb_definitions.WINDOWS_S)
 
     @property
     def n(self) -> int:
@@ -410,8 +412,17 @@ class Simulation:
         if s.logging.fields:
             log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields.grids()))
         fcb = truth.fcb_truth(grid, fields, g.outlet_centre_m, m.diameter_m)
+        moved = st.moved.share(grid, t, p, x, z, m.diameter_m)
+        sweep = truth_sweep.fcb_sweep(grid, fields, g.outlet_centre_m, m.diameter_m, moved)
         log.write_json(
-            C.TOPIC_FCB, t, {"t_s": t, "z_m": grid.z_centres, "definitions": fcb.to_dict()}
+            C.TOPIC_FCB,
+            t,
+            {
+                "t_s": t,
+                "z_m": grid.z_centres,
+                "definitions": fcb.to_dict(),
+                "sweep": {k: dataclasses.asdict(b) for k, b in sweep.items()},
+            },
         )
         xs, zs = truth.surface_profile(x, z, r_eq[p], g.width_m, m.diameter_m)
         log.write_json(C.TOPIC_SURFACE, t, {"t_s": t, "x_m": xs, "z_m": zs})

@@ -19,6 +19,8 @@ Flow channel boundary, three definitions, one per row of cells
     to the first cell that is not flowing; the boundary is the edge between the last flowing
     and the first non-flowing cell (the wall when the whole row flows), so its resolution is
     half a cell. A row whose axis cell is empty or not flowing has no boundary (NaN).
+    The same rule at a sweep of thresholds (shares of the axis speed, absolute speeds,
+    displacement within a window) is :mod:`dem.truth_sweep`.
 Dilation
     ``psi = 1 - phi_flowing / phi_initial``, the thesis's (3.12) ``rho_flow = rho_b (1 - psi)``
     with packing fractions in place of densities: ``phi_initial`` is the mean packing fraction

@@ -19,6 +19,7 @@ topic                    schema                content
 ``/truth/discharge``     json                  per frame: filled, discharged, remaining, area
 ``/truth/surface``       json                  per frame: top-surface profile z(x)
 ``/truth/fcb``           json                  per frame: FCB left/right x per row, 3 definitions
+                                               and the threshold sweep (silo_io.fcb_definitions)
 ``/truth/dilation``      json                  per frame: packing fractions, dilation psi
 ``/truth/fields``        foxglove.Grid         per frame: coarse-grained vx, vz, packing fraction,
                                                displaced fraction, one cell per grid cell
@@ -139,6 +140,7 @@ JSON_SCHEMAS: dict[str, dict] = {
             "t_s": {"type": "number"},
             "z_m": _NUM_ARRAY,
             "definitions": {"type": "object"},
+            "sweep": {"type": "object"},
         },
     },
     TOPIC_DILATION: {

@@ -64,17 +64,56 @@ def fcb_truth_at_levels(log: RunLog, z_levels_m, frames=None) -> dict[str, dict[
     dict
         definition -> ``{"left": offsets, "right": offsets}`` [m from the outlet axis]
     """
+    return _boundaries_at_levels(log, z_levels_m, frames, "definitions")
+
+
+def has_sweep(log: RunLog) -> bool:
+    """Whether the log's /truth/fcb carries the threshold sweep (:mod:`silo_io.fcb_definitions`).
+
+    Parameters
+    ----------
+    log : the run's log
+
+    Returns
+    -------
+    bool
+    """
+    return bool(log.fcb) and bool(log.fcb[0].get("sweep"))
+
+
+def fcb_sweep_at_levels(log: RunLog, z_levels_m, frames=None) -> dict[str, dict[str, np.ndarray]]:
+    """The truth FCB of every threshold of the sweep at the levels, averaged over frames as
+    :func:`fcb_truth_at_levels` averages the headline definitions.
+
+    Parameters
+    ----------
+    log : the run's log
+    z_levels_m : heights [m]
+    frames : the /truth frames to average (default: the fully developed window)
+
+    Returns
+    -------
+    dict
+        sweep definition name (``kind@value``) -> ``{"left": offsets, "right": offsets}``
+        [m from the outlet axis]; empty for a log without the sweep (:func:`has_sweep`)
+    """
+    if not has_sweep(log):
+        return {}
+    return _boundaries_at_levels(log, z_levels_m, frames, "sweep")
+
+
+def _boundaries_at_levels(log: RunLog, z_levels_m, frames, key: str):
     frames = window_frames(log) if frames is None else np.atleast_1d(frames)
     axis = log.geometry["outlet_centre_m"]
     z_levels = np.asarray(z_levels_m, float)
     out = {}
-    for name in log.fcb[0]["definitions"]:
+    for name in log.fcb[0][key]:
         acc = {"left": [], "right": []}
         for i in frames:
             f = log.fcb[i]
             z = np.asarray(f["z_m"], float)
-            for side, key in (("left", "left_m"), ("right", "right_m")):
-                v = np.asarray(f["definitions"][name][key], float) - axis
+            for side, side_key in (("left", "left_m"), ("right", "right_m")):
+                v = np.asarray(f[key][name][side_key], float) - axis
                 ok = np.isfinite(v)
                 acc[side].append(
                     np.interp(z_levels, z[ok], v[ok], left=np.nan, right=np.nan)
