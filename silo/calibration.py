@@ -131,7 +131,15 @@ def _err(target: Target, reg: Regime, companions: dict[str, Regime]) -> float:
         rel = (got[: len(want)] - want) / want / target.tolerance
         rel = np.where(np.isfinite(rel), rel, 3.0)
         return float(np.sqrt(np.mean(rel**2)))
-    if k == "B_over_d":
+    if k == "channel_profile":
+        got = np.asarray(reg.channel_fraction(target.definition), float)
+        want = np.asarray(target.value, float)[: len(got)]
+        err = (got[: len(want)] - want) / target.tolerance
+        err = np.where(np.isfinite(err), err, 3.0)
+        return float(np.sqrt(np.mean(err**2)))
+    if k == "regime_number":
+        v = reg.regime_number_by(target.definition)
+    elif k == "B_over_d":
         v = reg.B_eff_converging_m / reg.diameter_m
     elif k == "repose_deg":
         v = reg.repose_deg

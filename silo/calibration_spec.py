@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from silo_io.fcb_definitions import SWEEP
 from silo_io.toml_section import ScenarioError, Section, parse_top
 
 #: Regime targets a calibration may name, with their defaults: (value, tolerance, weight).
@@ -52,7 +53,16 @@ TARGET_KINDS = {
     "stagnant_fraction": "share of the bed that does not flow [-]",
     "wall_over_axis": "wall/axis downward speed at the heights [-] (funnel flow: 0)",
     "rate_ratio": "companion/base discharge rate (§3.10: eccentric/concentric 1.07)",
+    "regime_number": "FCB half-width over the half width at the middle standard height "
+    "(0.345 of the fill) [-] (the thesis's fitted field at 1 % of the axis speed: 0.63-0.71)",
+    "channel_profile": "FCB half-width over the half width at the standard heights [-] "
+    "(Table 3.6 over R = 325 mm: the channel's shape against z / fill)",
 }
+
+#: The truth definitions a target may name: the headline three and the threshold sweep's.
+TARGET_DEFINITIONS = ("displacement", "relative_speed", "absolute_speed") + tuple(
+    d.name for d in SWEEP
+)
 
 
 @dataclass(frozen=True)
@@ -72,7 +82,8 @@ class Target:
     value: Any  #: a number, or a tuple per height (fcb_halfwidth)
     tolerance: float  #: the score's unit: |error| = tolerance costs 1 (relative for fcb_halfwidth)
     weight: float
-    definition: str = "displacement"  #: truth FCB definition (fcb_halfwidth)
+    #: truth FCB definition (fcb_halfwidth, regime_number, channel_profile)
+    definition: str = "displacement"
     companion: str = ""  #: rate_ratio: the companion run's name
 
 
@@ -183,7 +194,9 @@ def _target(kind: str, sec: Section) -> Target:
         THESIS_B_OVER_D,
         THESIS_FCB_RADIUS_M,
         THESIS_RATE_RATIO_ECC_CONC,
+        THESIS_REGIME_NUMBER,
         THESIS_REPOSE_DEG,
+        THESIS_SILO_RADIUS_M,
     )
 
     if kind not in TARGET_KINDS:
@@ -195,10 +208,17 @@ def _target(kind: str, sec: Section) -> Target:
         "stagnant_fraction": (0.5, 0.2),
         "wall_over_axis": (0.0, 0.05),
         "rate_ratio": (THESIS_RATE_RATIO_ECC_CONC, 0.15),
+        "regime_number": (THESIS_REGIME_NUMBER, 0.05),
+        "channel_profile": (
+            tuple(r / THESIS_SILO_RADIUS_M for r in THESIS_FCB_RADIUS_M),
+            0.05,
+        ),
     }
     value0, tol0 = defaults[kind]
     if kind == "fcb_halfwidth":
         value = sec.numbers("value_m", tuple(value0), nonneg=True)
+    elif kind == "channel_profile":
+        value = sec.numbers("value", tuple(value0), nonneg=True)
     else:
         value = sec.get("value", float, float(value0))
     t = Target(
@@ -210,7 +230,7 @@ def _target(kind: str, sec: Section) -> Target:
             "definition",
             str,
             "displacement",
-            choices=("displacement", "relative_speed", "absolute_speed"),
+            choices=TARGET_DEFINITIONS,
         ),
         sec.get("companion", str, "eccentric" if kind == "rate_ratio" else ""),
     )

@@ -106,9 +106,17 @@ def parse(name: str) -> FcbDefinition:
 #: Shares of the axis speed [-] (the headline is 0.01).
 SPEED_FRACTIONS = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2)
 #: Absolute speeds [d/s] (the headline is 1).
-SPEEDS_D_PER_S = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
+SPEEDS_D_PER_S = (0.1, 0.2, 0.4, 1.0, 2.0, 5.0)
 #: Displacement windows [s]: one diameter in W seconds, 1 to 0.1 d/s on average.
-WINDOWS_S = (1.0, 2.0, 5.0, 10.0)
+WINDOWS_S = (1.0, 2.5, 5.0, 10.0)
+
+#: The truth that matches how the thesis's FCB (Table 3.6) was obtained: solid seen moving by
+#: eye through the front wall during discharge and traced at each stoppage (§3.4.2, §3.5.4).
+#: Moving by one diameter in 2.5 s (0.4 d/s) is the absolute speed that fits Table 3.6 best
+#: through the thesis's own fitted kinematic field (B = 7.03 mm; 0.33-0.53 d/s over
+#: B = 6.6-8.4 mm), better than any share of the axis speed (docs/thesis_data.md, "What
+#: Table 3.6 traced").
+TRACED_EQUIVALENT = FcbDefinition("moved", 2.5)
 
 #: Every definition of the sweep, in the order logged.
 SWEEP = (

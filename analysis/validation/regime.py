@@ -54,7 +54,11 @@ from typing import Any
 import numpy as np
 from scipy.optimize import curve_fit
 
-from analysis.validation.truth_extract import fcb_truth_at_levels, window_frames
+from analysis.validation.truth_extract import (
+    fcb_sweep_at_levels,
+    fcb_truth_at_levels,
+    window_frames,
+)
 from silo_io.run_log import RunLog
 
 #: The thesis's model-silo marker levels 1-5 [m] (§3.2.3) and its fill height [m].
@@ -73,6 +77,11 @@ THESIS_REPOSE_DEG = 34.0
 THESIS_RATE_RATIO_ECC_CONC = 5.32 / 4.97
 #: The kinematic constant the thesis fitted to its model silo [m] (§6.3), constant in height.
 THESIS_B_M = 0.0066
+#: The thesis's regime number by the scorecard's definition (1 % of the axis speed at the
+#: middle standard height, 300 mm: :attr:`Regime.regime_number`) through its fitted field:
+#: 0.59 / 0.61 / 0.67 for B = 6.6 / 7.03 / 8.4 mm; the project's fit, 7.03 mm
+#: (:func:`analysis.thesis.regime.thesis_regime_numbers`).
+THESIS_REGIME_NUMBER = 0.61
 
 
 @dataclass(frozen=True)
@@ -177,10 +186,18 @@ class Regime:
 
     @property
     def regime_number(self) -> float:
-        """Channel width over silo width at mid height (the middle standard height, relative
-        speed definition): about 0.5 in the thesis's silo (179/325 mm at 500 mm is 0.55;
-        168/325 at 300 mm is 0.52), 1 for a channel that fills the silo [-]."""
-        return float(self.channel_fraction()[len(self.z_m) // 2])
+        """Channel width over silo width at the middle standard height (300 of 870 mm, 0.345 of
+        the fill), by the 1 %-speed definition: 1 for a channel that fills the silo [-]. The
+        thesis's own fitted field gives 0.59-0.67 by the same definition
+        (:func:`analysis.thesis.regime.thesis_regime_numbers`)."""
+        return self.regime_number_by()
+
+    def regime_number_by(self, definition: str = "relative_speed") -> float:
+        """:attr:`regime_number` by another truth definition (a headline one or a sweep name,
+        :mod:`silo_io.fcb_definitions`) [-]; NaN where the log has no such definition."""
+        if definition not in self.fcb_halfwidth_m:
+            return float("nan")
+        return float(self.channel_fraction(definition)[len(self.z_m) // 2])
 
     def to_dict(self) -> dict[str, Any]:
         """The regime as JSON (a calibration run's cached ``regime.json``, the scorecard's ``regime``).
@@ -488,7 +505,7 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     occ = mf["packing_fraction"] >= 0.25
     j0 = int(np.argmin(abs(xc - axis)))
 
-    fcb = fcb_truth_at_levels(log, z, frames)
+    fcb = {**fcb_truth_at_levels(log, z, frames), **fcb_sweep_at_levels(log, z, frames)}
     dist = wall_distances(g.get("segments_m", []), axis, width, z)
     half, walls = _half_widths(fcb, dist, cell)
 
@@ -496,7 +513,8 @@ def measure_regime(log: RunLog, heights_m=None) -> Regime:
     a_m, w_a, B = _speed_ratios(w, occ, xc, rows, z, axis, width, d, cell)
 
     zr = (np.arange(nz) + 0.5) * cell
-    rows_fcb = fcb_truth_at_levels(log, zr, frames)  # every row: the figure and B's zone
+    # every row: the figure and B's zone
+    rows_fcb = {**fcb_truth_at_levels(log, zr, frames), **fcb_sweep_at_levels(log, zr, frames)}
     zc, Bc = _converging_B(w, occ, xc, zr, rows_fcb["relative_speed"], axis, width, d, fill, cell)
 
     stagnant = _stagnant_fraction(np.hypot(np.nan_to_num(mf["vx"]), w), occ, zr, fill, j0)
