@@ -413,7 +413,13 @@ class Simulation:
             log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields.grids()))
         fcb = truth.fcb_truth(grid, fields, g.outlet_centre_m, m.diameter_m)
         moved = st.moved.share(grid, t, p, x, z, m.diameter_m)
-        sweep = truth_sweep.fcb_sweep(grid, fields, g.outlet_centre_m, m.diameter_m, moved)
+        mean_w = truth_sweep.mean_downward_speed(
+            [f["t_s"] for f in st.frame_discharged],
+            [f["discharged_area_m2"] for f in st.frame_discharged],
+            phi0,
+            g.width_m,
+        )
+        sweep = truth_sweep.fcb_sweep(grid, fields, g.outlet_centre_m, m.diameter_m, moved, mean_w)
         log.write_json(
             C.TOPIC_FCB,
             t,

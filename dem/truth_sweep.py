@@ -97,6 +97,7 @@ def fcb_sweep(
     axis_x: float,
     diameter_m: float,
     moved_share: dict[float, np.ndarray],
+    mean_speed_m_s: float,
     definitions=SWEEP,
 ) -> dict[str, Boundary]:
     """The FCB per row at every threshold of the sweep (:mod:`silo_io.fcb_definitions`), by
@@ -110,6 +111,8 @@ def fcb_sweep(
     diameter_m : the particle diameter [m]
     moved_share : window [s] -> (nz, nx) share of each cell's particles that moved more than
         one diameter in that window (:func:`cell_share`), for the ``moved`` definitions
+    mean_speed_m_s : the silo's mean downward speed, the bulk rate over the plan area [m/s],
+        for the ``mean_speed`` definitions (NaN: none yet, those boundaries are NaN)
     definitions : the definitions to compute
 
     Returns
@@ -127,8 +130,45 @@ def fcb_sweep(
             vals, thr = speed, defn.value * centre_speed
         elif defn.kind == "absolute_speed":
             vals, thr = speed, defn.value * diameter_m
+        elif defn.kind == "mean_speed":
+            thr = defn.value * mean_speed_m_s if np.isfinite(mean_speed_m_s) else np.inf
+            vals = speed
         else:
             vals, thr = np.nan_to_num(moved_share[defn.value]), DISPLACED_FRACTION
         left, right = boundary_by_threshold(vals, thr, occ, grid.x_centres, axis_x, grid.width_m)
         out[defn.name] = Boundary(left, right)
     return out
+
+
+def mean_downward_speed(
+    t_s: np.ndarray,
+    discharged_area_m2: np.ndarray,
+    packing_fraction: float,
+    width_m: float,
+    span_s: float = 1.0,
+) -> float:
+    """The silo's mean downward speed at the last frame: the bulk rate over the last ``span_s``
+    (the solid area discharged over the settled packing fraction, per unit depth) over the
+    width [m/s]; NaN at the first frame.
+
+    Parameters
+    ----------
+    t_s : the frames' times [s], the last one now
+    discharged_area_m2 : the solid area discharged by each frame [m^2 per unit depth]
+    packing_fraction : the settled bed's packing fraction [-]
+    width_m : the silo's width [m]
+    span_s : the span the rate is measured over [s]
+
+    Returns
+    -------
+    float
+        [m/s]
+    """
+    t = np.asarray(t_s, float)
+    a = np.asarray(discharged_area_m2, float)
+    if len(t) < 2 or t[-1] <= t[0] or not packing_fraction > 0:
+        return float("nan")
+    k = int(np.searchsorted(t, t[-1] - span_s - 1e-9, side="right")) - 1
+    k = min(max(k, 0), len(t) - 2)
+    rate = (a[-1] - a[k]) / (t[-1] - t[k]) / packing_fraction
+    return float(rate / width_m)

@@ -11,6 +11,12 @@ tracks, so the simulator also logs the boundary at a sweep of thresholds of thre
 ``absolute_speed@v``
     speed above ``v`` mean diameters per second [d/s]; ``absolute_speed@1`` is the headline
     ``absolute_speed``.
+``mean_speed@c``
+    speed above a share ``c`` of the silo's mean downward speed, the bulk discharge rate over
+    the plan area (planar: the rate per unit depth over the width), the rate measured over the
+    last second [-]. Under the kinematic model's similarity a field scales with that speed, so
+    this is the absolute threshold that carries from one silo to another: the thesis's traced
+    FCB is such a contour (:data:`TRACED_EQUIVALENT`).
 ``moved@W``
     more than half of the cell's particles moved more than one mean diameter in the last
     ``W`` seconds [s] (since the outlet opened, while the discharge is younger than ``W``).
@@ -28,8 +34,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-KINDS = ("relative_speed", "absolute_speed", "moved")
-_UNITS = {"relative_speed": "of the axis speed", "absolute_speed": "d/s", "moved": "s"}
+KINDS = ("relative_speed", "absolute_speed", "mean_speed", "moved")
 
 
 @dataclass(frozen=True)
@@ -65,11 +70,13 @@ class FcbDefinition:
             return f"{100 * self.value:g} % of the axis speed"
         if self.kind == "absolute_speed":
             return f"{self.value:g} d/s"
+        if self.kind == "mean_speed":
+            return f"{self.value:g} x the mean downward speed"
         return f"moved 1 d in {self.value:g} s"
 
     def speed_d_per_s(self) -> float:
         """The absolute speed this definition stands for [d/s] (``moved@W``: ``1 / W``; a
-        relative definition has none: NaN)."""
+        share of the axis or the mean speed has none: NaN)."""
         if self.kind == "absolute_speed":
             return self.value
         if self.kind == "moved":
@@ -107,21 +114,25 @@ def parse(name: str) -> FcbDefinition:
 SPEED_FRACTIONS = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2)
 #: Absolute speeds [d/s] (the headline is 1).
 SPEEDS_D_PER_S = (0.1, 0.2, 0.4, 1.0, 2.0, 5.0)
+#: Shares of the mean downward speed [-].
+MEAN_SPEED_FRACTIONS = (0.1, 0.25, 0.5, 0.7, 1.0, 2.0)
 #: Displacement windows [s]: one diameter in W seconds, 1 to 0.1 d/s on average.
 WINDOWS_S = (1.0, 2.5, 5.0, 10.0)
 
 #: The truth that matches how the thesis's FCB (Table 3.6) was obtained: solid seen moving by
-#: eye through the front wall during discharge and traced at each stoppage (§3.4.2, §3.5.4).
-#: Moving by one diameter in 2.5 s (0.4 d/s) is the absolute speed that fits Table 3.6 best
-#: through the thesis's own fitted kinematic field (B = 7.03 mm; 0.33-0.53 d/s over
-#: B = 6.6-8.4 mm), better than any share of the axis speed (docs/thesis_data.md, "What
-#: Table 3.6 traced").
-TRACED_EQUIVALENT = FcbDefinition("moved", 2.5)
+#: eye through the front wall and traced at each stoppage (§3.4.2, §3.5.4), a fixed speed
+#: rather than a share of the axis speed. Through the thesis's own fitted kinematic field, the
+#: absolute speed that fits Table 3.6 best is 2.0 mm/s (B = 7.03 mm; 1.8-2.7 mm/s over
+#: B = 6.6-8.4 mm), 0.68 (0.60-0.89) of the half cylinder's mean downward speed of 3.0 mm/s,
+#: and it fits better than any share of the axis speed (docs/thesis_data.md, "What Table 3.6
+#: traced"). As a share of the mean speed it carries to a silo that drains 40 times faster.
+TRACED_EQUIVALENT = FcbDefinition("mean_speed", 0.7)
 
 #: Every definition of the sweep, in the order logged.
 SWEEP = (
     tuple(FcbDefinition("relative_speed", f) for f in SPEED_FRACTIONS)
     + tuple(FcbDefinition("absolute_speed", v) for v in SPEEDS_D_PER_S)
+    + tuple(FcbDefinition("mean_speed", c) for c in MEAN_SPEED_FRACTIONS)
     + tuple(FcbDefinition("moved", w) for w in WINDOWS_S)
 )
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from analysis.report.combined import degenerate_note
 from analysis.report.seeding import render_seeding
+from analysis.report.thresholds import threshold_section
 from analysis.report.tools import Report, fmt, mean_sd
 from analysis.report.validation_figures import (
     compute_run_figures,
@@ -34,6 +35,7 @@ from analysis.validation.ensemble import (
 )
 from analysis.validation.records import AdaptiveScores, RunScore
 from analysis.validation.seeding import SeedingComparison, compare_seeding
+from analysis.validation.thresholds import scenario_thresholds
 from analysis.validation.truth_extract import WINDOW
 from silo_io.mcap_contract import FCB_DEFINITIONS
 
@@ -118,6 +120,8 @@ def write_report(
     ]
     if regimes:
         regime_section(rep, regimes)
+    thresholds = scenario_thresholds(scores)
+    threshold_section(rep, thresholds)
     render_fcb_scores(rep, agg, scenario.geometry.width_m / 2 / d)
     render_model_scores(rep, agg, len(scores))
     adaptive_json = _adaptive_section(rep, adaptive, scores)
@@ -132,6 +136,7 @@ def write_report(
         "adaptive": adaptive_json,
         "regime": [r.to_dict() for r in regimes or []],
         "regime_number": stats([r.regime_number for r in regimes or []]),
+        "thresholds": thresholds,
     }
     return rep.write("scorecard")  # scorecard.md and scorecard.json
 

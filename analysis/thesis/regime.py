@@ -8,9 +8,9 @@ Each definition's contour in that field is the FCB the thesis's silo would have 
 definition, so the thesis can be placed on the map by the same definitions as every scenario:
 
 - :func:`field_contour`: the offset at each height where the field's speed first falls below
-  the definition's threshold (a share of the axis speed; an absolute speed in pellet
-  diameters per second; ``moved@W``: one pellet diameter in ``W`` seconds, in a steady field
-  the speed ``d / W``).
+  the definition's threshold (a share of the axis speed; a share of the mean downward speed,
+  3.0 mm/s; an absolute speed in pellet diameters per second; ``moved@W``: one pellet diameter
+  in ``W`` seconds, in a steady field the speed ``d / W``).
 - :func:`traced_fit`: which threshold of each kind reproduces Table 3.6 best, the traced FCB.
 - :func:`thesis_regime_numbers`: the regime number (half-width over R at the middle standard
   height, 300 mm) by each definition, for each B.
@@ -58,9 +58,17 @@ def _speed_profile(B_m: float, z_m: float, n: int = 3251) -> tuple[np.ndarray, n
     return s, np.hypot(u, w)
 
 
+def mean_downward_speed_m_s() -> float:
+    """The half cylinder's mean downward speed, the concentric rate over the plan area:
+    4.97e-4 / (pi 0.325^2 / 2) = 3.0 mm/s [m/s]."""
+    return CONCENTRIC_RATE_M3_S / thesis_geometry().plan_area_m2()
+
+
 def _threshold(defn: FcbDefinition, axis_speed: float) -> float:
     if defn.kind == "relative_speed":
         return defn.value * axis_speed
+    if defn.kind == "mean_speed":
+        return defn.value * mean_downward_speed_m_s()
     return defn.speed_d_per_s() * PELLET_DIAMETER_M
 
 
@@ -100,10 +108,11 @@ class TracedFit:
 
     Attributes
     ----------
-    kind : ``relative_speed`` or ``absolute_speed``
+    kind : ``relative_speed``, ``mean_speed`` or ``absolute_speed``
     B_m : the kinematic constant of the field [m]
-    value : the best threshold: a share of the axis speed [-] or a speed [d/s]
-    speed_mm_per_s : the absolute threshold in mm/s (NaN for a share)
+    value : the best threshold: a share of the axis speed [-], of the mean downward speed
+        [-], or a speed [d/s]
+    speed_mm_per_s : the threshold as a speed [mm/s] (NaN for a share of the axis speed)
     contour_m : the contour at Table 3.6's heights [m]
     rms_m : RMS against Table 3.6 over the heights fitted [m]
     heights_m : the heights fitted [m]
@@ -124,7 +133,8 @@ def traced_fit(kind: str, B_m: float, z_min_m: float = 0.0) -> TracedFit:
 
     Parameters
     ----------
-    kind : ``relative_speed`` or ``absolute_speed`` (``moved@W`` is ``absolute_speed@1/W``)
+    kind : ``relative_speed``, ``mean_speed`` or ``absolute_speed`` (``moved@W`` is
+        ``absolute_speed@1/W``)
     B_m : the kinematic constant [m]
     z_min_m : the lowest level fitted [m]
 
@@ -135,7 +145,11 @@ def traced_fit(kind: str, B_m: float, z_min_m: float = 0.0) -> TracedFit:
     z = np.array(THESIS_LEVELS_M)
     traced = np.array(THESIS_FCB_RADIUS_M)
     use = z >= z_min_m - 1e-9
-    bounds = {"relative_speed": (np.log(1e-3), np.log(0.5)), "absolute_speed": (-5.0, 2.0)}[kind]
+    bounds = {
+        "relative_speed": (np.log(1e-3), np.log(0.5)),
+        "absolute_speed": (-5.0, 2.0),
+        "mean_speed": (np.log(0.02), np.log(5.0)),
+    }[kind]
 
     def rms(log_v: float) -> float:
         c = field_contour(FcbDefinition(kind, float(np.exp(log_v))), B_m, z[use])
@@ -152,7 +166,7 @@ def traced_fit(kind: str, B_m: float, z_min_m: float = 0.0) -> TracedFit:
         kind=kind,
         B_m=B_m,
         value=value,
-        speed_mm_per_s=1000 * value * PELLET_DIAMETER_M if kind == "absolute_speed" else np.nan,
+        speed_mm_per_s=1000 * _threshold(defn, np.nan) if kind != "relative_speed" else np.nan,
         contour_m=field_contour(defn, B_m, z),
         rms_m=float(best.fun),
         heights_m=tuple(float(v) for v in z[use]),

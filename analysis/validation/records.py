@@ -72,6 +72,9 @@ class FcbScores:
     z_m : (n_levels,) the run's level heights [m]
     diameter_m : the particle diameter, the unit of the errors [m]
     half_width_m : the silo's half width [m]
+    sweep_truth : the truth at every threshold of the sweep (:mod:`silo_io.fcb_definitions`):
+        definition name -> branch -> (n_levels,) offsets [m]; empty for a log without it.
+        :mod:`analysis.validation.thresholds` scores every method against it.
     """
 
     methods: dict
@@ -79,6 +82,7 @@ class FcbScores:
     z_m: np.ndarray
     diameter_m: float
     half_width_m: float
+    sweep_truth: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -81,6 +81,7 @@ from analysis.validation.records import (
 from analysis.validation.truth_extract import (
     B_truth,
     dilation_truth,
+    fcb_sweep_at_levels,
     fcb_truth_at_levels,
     speed_profile_truth,
     window_frames,
@@ -134,7 +135,14 @@ def score_fcb_methods(
         if not intervals and not isinstance(pooled, PooledCovPeak):
             pooled = pooled_cov_peak(pooled, interval=False)
         methods["CoV peak"] = cov_peak_errors(pooled, truth, z, d, half)
-    return FcbScores(methods=methods, truth=truth, z_m=z, diameter_m=d, half_width_m=half)
+    return FcbScores(
+        methods=methods,
+        truth=truth,
+        z_m=z,
+        diameter_m=d,
+        half_width_m=half,
+        sweep_truth=fcb_sweep_at_levels(log, z),
+    )
 
 
 def score_dilation(table: ResidenceTable, log: RunLog) -> DilationScore:

@@ -26,14 +26,15 @@ def test_sweep_contours_match_the_analytic_field():
     sigma, w0 = 0.05, 0.2
     grid, f, _ = _gaussian_field(sigma, w0)
     moved = {w: np.zeros_like(f.vx) for w in fd.WINDOWS_S}
-    sweep = truth_sweep.fcb_sweep(grid, f, AXIS, D, moved)
+    mean_w = 0.05  # [m/s]
+    sweep = truth_sweep.fcb_sweep(grid, f, AXIS, D, moved, mean_w)
     rows = (grid.z_centres > 0.03) & (grid.z_centres < 0.25)
     for defn in fd.SWEEP:
         if defn.kind == "relative_speed":
             want = sigma * math.sqrt(2 * math.log(1 / defn.value))
-        elif defn.kind == "absolute_speed":
-            ratio = w0 / (defn.value * D)
-            want = sigma * math.sqrt(2 * math.log(ratio)) if ratio > 1 else math.nan
+        elif defn.kind in ("absolute_speed", "mean_speed"):
+            thr = defn.value * (D if defn.kind == "absolute_speed" else mean_w)
+            want = sigma * math.sqrt(2 * math.log(w0 / thr)) if w0 > thr else math.nan
         else:
             want = math.nan  # nothing moved: no boundary
         b = sweep[defn.name]
@@ -52,8 +53,9 @@ def test_sweep_headline_thresholds_agree_with_fcb_truth():
     """``relative_speed@0.01`` and ``absolute_speed@1`` are the headline definitions."""
     grid, f, _ = _gaussian_field()
     moved = {w: np.zeros_like(f.vx) for w in fd.WINDOWS_S}
-    sweep = truth_sweep.fcb_sweep(grid, f, AXIS, D, moved)
+    sweep = truth_sweep.fcb_sweep(grid, f, AXIS, D, moved, math.nan)
     head = truth.fcb_truth(grid, f, AXIS, D)
+    assert np.isnan(sweep["mean_speed@0.7"].right_m).all()  # no rate yet: no boundary
     for name, defn in (
         ("relative_speed", "relative_speed@0.01"),
         ("absolute_speed", "absolute_speed@1"),
@@ -80,6 +82,14 @@ def test_moved_windows_count_one_diameter_in_the_window():
         outside = np.abs(grid.x_centres - AXIS) > 0.11
         assert np.nanmin(share[w][rows][:, inside]) == 1.0, w
         assert np.nanmax(share[w][rows][:, outside]) == 0.0, w
+
+
+def test_mean_downward_speed_is_the_bulk_rate_of_the_last_second_over_the_width():
+    t = np.arange(0.0, 3.01, 0.1)
+    area = np.where(t < 1.0, 0.0, 0.02 * (t - 1.0))  # 0.02 m^2/s of solid from t = 1 s
+    w = truth_sweep.mean_downward_speed(t, area, 0.8, 0.5)
+    assert w == pytest.approx(0.02 / 0.8 / 0.5)
+    assert math.isnan(truth_sweep.mean_downward_speed(t[:1], area[:1], 0.8, 0.5))
 
 
 def test_moved_windows_keep_only_what_the_longest_window_needs():
