@@ -80,7 +80,8 @@ def _dispatch(args) -> int:
         if args.command == "thesis":
             from analysis.report.thesis import run_thesis_report
 
-            print(f"wrote {run_thesis_report(args.out)}")
+            progress = sys.stderr.isatty() or "log"
+            print(f"wrote {run_thesis_report(args.out, args.posterior, args.closure, progress)}")
             if args.posterior:
                 from analysis.report.posterior import write_posterior_report
 

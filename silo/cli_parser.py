@@ -157,7 +157,17 @@ def _add_thesis_command(sub) -> None:
         "--posterior",
         action="store_true",
         help="also the Bayesian kinematic inversion of BDC1-3 and Test PCB "
-        "(emcee, 10-30 min a chain; chains cached in DIR/posterior): DIR/posterior.md",
+        "(emcee, 10-30 min a chain; chains cached in DIR/posterior): DIR/posterior.md, "
+        "and the thesis's regime number over the B posterior",
+    )
+    th.add_argument(
+        "--closure",
+        nargs="+",
+        default=(),
+        metavar="VALIDATION_DIR",
+        help="the closure test: each method's FCB from BDC1-3 corrected by its error in the "
+        "DEM scenarios around the thesis (their `silo validate --out` folders), against "
+        "Table 3.6",
     )
 
 

@@ -21,6 +21,7 @@ from analysis.report.full_scale import compute_full_scale, render_full_scale
 from analysis.report.inverse import inverse_section
 from analysis.report.kinematic import kinematic_section
 from analysis.report.residence import dataset_section
+from analysis.report.thesis_regime import closure_section, map_section, traced_section
 from analysis.report.tools import Report
 from analysis.thesis.loaders import (
     front_wall_position,
@@ -184,12 +185,20 @@ def _engineering_model_sections(rep: Report, bdc) -> None:
     ]
 
 
-def run_thesis_report(out_dir: str | Path) -> Path:
+def run_thesis_report(
+    out_dir: str | Path, posterior: bool = False, closure_dirs=(), progress: bool | str = False
+) -> Path:
     """Write ``report.md``, figures and ``report.json`` into ``out_dir``.
 
     Parameters
     ----------
     out_dir : the output folder
+    posterior : also the regime number's interval over the constant-B posterior of BDC1-3
+        (sampled once, cached in ``out_dir/posterior``)
+    closure_dirs : validation output folders (``scorecard.json``) of the DEM scenarios around
+        the thesis, for the closure test (none: no closure section)
+    progress : the posterior's progress (as
+        :func:`~analysis.models.posterior.sample_kinematic_posterior`)
 
     Returns
     -------
@@ -206,4 +215,18 @@ def run_thesis_report(out_dir: str | Path) -> Path:
     _engineering_model_sections(rep, bdc)
     B = rep.numbers["kinematic"]["model_silo"]["fits"]["B and h_t fitted"]["B_m"]
     inverse_section(rep, B_kinematic_m=B)
+    rep.numbers["traced_fit"] = traced_section(rep)
+    rep.numbers["regime_map"] = map_section(rep, _B_draws(out_dir, progress) if posterior else None)
+    rep.numbers["closure"] = closure_section(rep, bdc, BDC_TOTAL_TIME_S, closure_dirs)
     return rep.write()
+
+
+def _B_draws(out_dir, progress) -> np.ndarray:
+    """The constant-B posterior's draws of B for BDC1-3 [m] (cached with the posterior report's
+    chains)."""
+    from analysis.report.posterior import compute_posteriors, thesis_cases
+
+    case = [c for c in thesis_cases() if c.key == "model_silo"]
+    return compute_posteriors(Path(out_dir) / "posterior", case, progress)["model_silo"].values(
+        "B0_m"
+    )

@@ -231,10 +231,15 @@ class MethodThresholds:
     ----------
     errors : definition name -> :class:`DefinitionError`
     implied : kind -> :class:`ImpliedThreshold`
+    traced_by_level : level number (1-based, by height within the run: the thesis template's
+        level numbers) -> every error against the traced-equivalent truth at that level, sides
+        and repeats pooled [half widths], for the correction of the thesis's estimates
+        (:mod:`analysis.thesis.closure`)
     """
 
     errors: dict = field(default_factory=dict)
     implied: dict = field(default_factory=dict)
+    traced_by_level: dict = field(default_factory=dict)
 
 
 def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
@@ -252,10 +257,12 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
     """
     errs: dict = {}
     implied: dict = {}
+    by_level: dict = {}
     for run in runs:
         sweep = getattr(run.fcb, "sweep_truth", None)
         if not sweep:
             continue
+        levels = np.unique(np.asarray(run.fcb.z_m, float))
         for name, pts in method_points(run).items():
             r = run_thresholds(pts, sweep, run.fcb.z_m)
             d = run.fcb.diameter_m
@@ -263,6 +270,13 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
                 errs.setdefault(name, {}).setdefault(defn, []).append(e / d)
             for kind, v in r.implied.items():
                 implied.setdefault(name, {}).setdefault(kind, []).append(v)
+            traced = r.error_m.get(TRACED_EQUIVALENT.name)
+            if traced is None:
+                continue
+            for z, e in zip(pts.z_m, traced / run.fcb.half_width_m):
+                k = int(np.searchsorted(levels, z - 1e-9)) + 1
+                if np.isfinite(e):
+                    by_level.setdefault(name, {}).setdefault(k, []).append(float(e))
     out = {}
     for name in errs:
         errors = {}
@@ -279,6 +293,7 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
         out[name] = MethodThresholds(
             errors,
             {k: implied_summary(k, np.concatenate(v)) for k, v in implied.get(name, {}).items()},
+            dict(sorted(by_level.get(name, {}).items())),
         )
     return out
 

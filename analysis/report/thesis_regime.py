@@ -1,0 +1,264 @@
+"""`silo thesis`'s sections on the thesis's own terms: what Table 3.6 traced (which truth
+definition its fitted field reproduces), the thesis on the regime map by each definition, and
+the closure test against the testbed's DEM scorecards (:mod:`analysis.thesis.regime`,
+:mod:`analysis.thesis.closure`)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from analysis.report.residence import compute_dataset
+from analysis.report.tools import Report, fmt
+from analysis.thesis.closure import closure_test
+from analysis.thesis.regime import (
+    B_CANDIDATES_M,
+    mean_downward_speed_m_s,
+    thesis_regime_numbers,
+    traced_fit,
+)
+from analysis.validation.regime import (
+    THESIS_FCB_RADIUS_M,
+    THESIS_LEVELS_M,
+    THESIS_REGIME_NUMBER,
+    THESIS_SILO_RADIUS_M,
+)
+from silo_io.fcb_definitions import TRACED_EQUIVALENT, FcbDefinition
+
+#: The definitions the thesis is placed by: the scorecard's three and the traced-equivalent.
+MAP_DEFINITIONS = (
+    FcbDefinition("relative_speed", 0.01),
+    FcbDefinition("relative_speed", 0.05),
+    FcbDefinition("absolute_speed", 1.0),
+    TRACED_EQUIVALENT,
+)
+_KINDS = ("relative_speed", "mean_speed")
+
+
+def _mm(v) -> str:
+    return " / ".join(fmt(x, ".0f", 1000) for x in np.atleast_1d(v))
+
+
+def traced_section(rep: Report) -> dict:
+    """Which threshold's contour in the fitted field reproduces Table 3.6, per kind and B.
+
+    Parameters
+    ----------
+    rep : the report
+
+    Returns
+    -------
+    dict
+        the numbers (``report.json``'s ``traced_fit``)
+    """
+    rep.section(
+        "What Table 3.6 traced: the truth definition it matches",
+        "Table 3.6 is the boundary of moving solid traced by eye through the front wall "
+        "during stoppages (§3.4.2, §3.5.4). Through the thesis's fitted kinematic field (half "
+        "cylinder, Eq. (5.6), q = 4.97e-4 m^3/s), the threshold of each kind whose contour "
+        "fits Table 3.6 best (least RMS over z = 100-500 mm, and over 200-500 mm): a share of "
+        "the axis speed, or a share of the mean downward speed "
+        f"({1000 * mean_downward_speed_m_s():.2f} mm/s), a fixed speed.",
+    )
+    rows, numbers = [], []
+    for B in B_CANDIDATES_M:
+        for kind in _KINDS:
+            for z_min in (0.0, 0.2):
+                f = traced_fit(kind, B, z_min)
+                numbers.append(
+                    {
+                        "B_m": B,
+                        "kind": kind,
+                        "z_min_m": z_min,
+                        "value": f.value,
+                        "speed_mm_per_s": f.speed_mm_per_s,
+                        "rms_m": f.rms_m,
+                        "contour_m": f.contour_m,
+                    }
+                )
+                rows.append(
+                    [
+                        fmt(B, ".2f", 1000),
+                        kind.replace("_", " "),
+                        f"{z_min * 1000:.0f}",
+                        f"{f.value:.3g}",
+                        fmt(f.speed_mm_per_s, ".2f"),
+                        fmt(f.rms_m, ".1f", 1000),
+                        _mm(f.contour_m),
+                    ]
+                )
+    rep.table(
+        [
+            "B [mm]",
+            "kind",
+            "from z [mm]",
+            "best threshold",
+            "as a speed [mm/s]",
+            "RMS [mm]",
+            f"contour at z = 100-500 mm [mm] (Table 3.6: {_mm(THESIS_FCB_RADIUS_M)})",
+        ],
+        rows,
+    )
+    rep.md += [
+        f"The scorecard's traced-equivalent truth is `{TRACED_EQUIVALENT.name}` "
+        f"({TRACED_EQUIVALENT.label}).",
+        "",
+    ]
+    return {"fits": numbers, "traced_equivalent": TRACED_EQUIVALENT.name}
+
+
+def map_section(rep: Report, B_samples_m=None) -> dict:
+    """The thesis's regime number (half-width over R at 300 mm) by each definition, per B, and
+    over the B posterior's draws when given.
+
+    Parameters
+    ----------
+    rep : the report
+    B_samples_m : draws of the constant-B posterior [m] (None: the interval is not given)
+
+    Returns
+    -------
+    dict
+        the numbers (``report.json``'s ``regime_map``)
+    """
+    rep.section(
+        "The thesis on the regime map, by the scorecard's definitions",
+        "The regime number is the FCB half-width over the axis-to-wall distance at the middle "
+        "standard height (300 of 870 mm), by the truth definition named; here through the "
+        "thesis's fitted field, as every DEM scenario's is through its measured one. "
+        "B = 6.6 mm (§6.3), 7.03 mm (the engineering model fitted here), 8.4 mm (the pooled "
+        "centre line).",
+    )
+    by_B = thesis_regime_numbers(MAP_DEFINITIONS, B_CANDIDATES_M)
+    interval = {}
+    if B_samples_m is not None and len(B_samples_m):
+        qB = np.quantile(np.asarray(B_samples_m, float), [0.05, 0.5, 0.95])
+        interval = {k: v.tolist() for k, v in thesis_regime_numbers(MAP_DEFINITIONS, qB).items()}
+    rows = []
+    for d in MAP_DEFINITIONS:
+        iv = interval.get(d.name)
+        rows.append(
+            [
+                d.label,
+                " / ".join(f"{v:.2f}" for v in by_B[d.name]),
+                f"{iv[1]:.2f} [{iv[0]:.2f}, {iv[2]:.2f}]" if iv else "-",
+            ]
+        )
+    rep.table(["definition", "B = 6.6 / 7.03 / 8.4 mm", "B posterior: median [90 %]"], rows)
+    rep.md += [
+        f"The calibration's regime-number target is {THESIS_REGIME_NUMBER} (1 %, B = 7.03 mm). "
+        "Table 3.6 itself gives 167.6 / 325 = 0.52 at 300 mm.",
+        "",
+    ]
+    return {
+        "by_B": {k: v.tolist() for k, v in by_B.items()},
+        "B_m": B_CANDIDATES_M,
+        "posterior_quantiles": interval,
+    }
+
+
+def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> dict | None:
+    """The closure test against the DEM scorecards in ``scorecard_dirs`` (nothing without them).
+
+    Parameters
+    ----------
+    rep : the report
+    bdc : Table 3.3 (BDC1-3)
+    total_time_s : BDC's total discharge time [s]
+    scorecard_dirs : folders holding ``scorecard.json`` (the scenarios around the thesis)
+
+    Returns
+    -------
+    dict or None
+        the numbers (``report.json``'s ``closure``)
+    """
+    cards = []
+    for d in scorecard_dirs or ():
+        p = Path(d) / "scorecard.json"
+        if not p.is_file():
+            raise ValueError(f"--closure {d}: no scorecard.json there (run silo validate first)")
+        cards.append(json.loads(p.read_text()))
+    if not cards:
+        return None
+    data = compute_dataset(bdc, total_time_s)
+    levels = np.asarray(THESIS_LEVELS_M)
+    est = {}
+    for m, col in data.columns.items():
+        at = [np.nonzero(np.isclose(data.z_m, z))[0] for z in levels]
+        est[m] = np.array([col.fcb_m[i[0]] if len(i) else np.nan for i in at])
+    res = closure_test(
+        est, levels, THESIS_FCB_RADIUS_M, THESIS_SILO_RADIUS_M, cards, THESIS_REGIME_NUMBER
+    )
+    rep.section(
+        "The closure test: the residence-time FCB corrected by the testbed, against Table 3.6",
+        f"Each method's FCB from BDC1-3, less its mean error against the traced-equivalent "
+        f"truth (`{TRACED_EQUIVALENT.name}`) in the DEM scenarios at the thesis's regime number "
+        f"{res.regime_number} ("
+        + ", ".join(f"{s} x {w:.2f}" for s, w in res.sources)
+        + "), per level, in half widths times R; the 90 % interval from the DEM errors' 5-95 % "
+        "range (`analysis/thesis/closure.py`).",
+    )
+    rows = []
+    for m, c in res.methods.items():
+        for k in range(len(c.z_m)):
+            rows.append(
+                [
+                    m,
+                    f"{c.z_m[k] * 1000:.0f}",
+                    fmt(c.traced_m[k], ".0f", 1000),
+                    fmt(c.raw_m[k], ".0f", 1000),
+                    fmt(c.corrected_m[k], ".0f", 1000),
+                    f"{fmt(c.lo_m[k], '.0f', 1000)}-{fmt(c.hi_m[k], '.0f', 1000)}",
+                    "yes" if c.covered[k] else "no",
+                ]
+            )
+    rep.table(
+        [
+            "method",
+            "z [mm]",
+            "Table 3.6 [mm]",
+            "raw [mm]",
+            "corrected [mm]",
+            "90 % interval [mm]",
+            "holds Table 3.6",
+        ],
+        rows,
+    )
+    rep.table(
+        ["method", "RMS raw [mm]", "RMS corrected [mm]", "intervals holding Table 3.6"],
+        [
+            [
+                m,
+                fmt(c.rms_raw_m, ".1f", 1000),
+                fmt(c.rms_corrected_m, ".1f", 1000),
+                f"{int(c.covered.sum())} of {len(c.covered)}",
+            ]
+            for m, c in res.methods.items()
+        ],
+    )
+    with rep.figure(
+        "closure.png",
+        "Each method's FCB from BDC1-3, raw and corrected by the "
+        "testbed (90 % interval), against Table 3.6",
+        size=(10, 4),
+        ncols=max(1, len(res.methods)),
+    ) as (_, axes):
+        for ax, (m, c) in zip(np.atleast_1d(axes), res.methods.items()):
+            ax.plot(1000 * c.traced_m, 1000 * c.z_m, "ks-", label="Table 3.6")
+            ax.plot(1000 * c.raw_m, 1000 * c.z_m, "o--", color="tab:gray", label="raw")
+            ax.errorbar(
+                1000 * c.corrected_m,
+                1000 * c.z_m,
+                xerr=[1000 * (c.corrected_m - c.lo_m), 1000 * (c.hi_m - c.corrected_m)],
+                fmt="o",
+                color="tab:blue",
+                capsize=3,
+                label="corrected",
+            )
+            ax.set_title(m)
+            ax.set_xlabel("FCB radius [mm]")
+            ax.set_ylabel("z [mm]")
+        np.atleast_1d(axes)[0].legend(fontsize=8)
+    return {"regime_number": res.regime_number, "sources": res.sources, "methods": res.methods}
