@@ -245,7 +245,7 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
         size=(10, 4),
         ncols=max(1, len(res.methods)),
     ) as (_, axes):
-        for ax, (m, c) in zip(np.atleast_1d(axes), res.methods.items()):
+        for ax, (m, c) in zip(np.ravel(axes), res.methods.items()):
             ax.plot(1000 * c.traced_m, 1000 * c.z_m, "ks-", label="Table 3.6")
             ax.plot(1000 * c.raw_m, 1000 * c.z_m, "o--", color="tab:gray", label="raw")
             ax.errorbar(
@@ -260,5 +260,109 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
             ax.set_title(m)
             ax.set_xlabel("FCB radius [mm]")
             ax.set_ylabel("z [mm]")
-        np.atleast_1d(axes)[0].legend(fontsize=8)
+        np.ravel(axes)[0].legend(fontsize=8)
     return {"regime_number": res.regime_number, "sources": res.sources, "methods": res.methods}
+
+
+#: The thesis's regime number over B = 6.6-8.4 mm (:func:`map_section`'s 1 % row).
+_THESIS_RANGE = (0.59, 0.67)
+_TRUTHS = ("traced-equivalent", "displacement", "relative_speed")
+
+
+def _method_stat(card: dict, method: str, truth: str) -> tuple[float, float, float, float]:
+    """(RMS mean, RMS sd, bias mean, bias sd) [d] of one method against one truth."""
+    if truth == "traced-equivalent":
+        runs = ((card.get("thresholds") or {}).get(method) or {}).get("traced_by_run") or []
+        if not runs:
+            return (np.nan,) * 4
+        b, r = np.array(runs, float).T
+        sd = lambda v: float(np.std(v, ddof=1)) if len(v) > 1 else np.nan  # noqa: E731
+        return float(np.mean(r)), sd(r), float(np.mean(b)), sd(b)
+    agg = ((card.get("aggregate") or {}).get("fcb") or {}).get(method, {}).get(truth)
+    if not agg:
+        return (np.nan,) * 4
+    g = lambda k, f: (agg.get(k) or {}).get(f)  # noqa: E731
+    vals = (g("rms_d", "mean"), g("rms_d", "sd"), g("bias_d", "mean"), g("bias_d", "sd"))
+    return tuple(np.nan if v is None else float(v) for v in vals)
+
+
+def regime_map_section(rep: Report, cards: list[dict]) -> dict:
+    """Each method's error against the regime number around the thesis (traced-equivalent and
+    the other truths), each scenario a point with its spread, the thesis's position marked;
+    and each method's bias and RMS at the thesis's position, interpolated between the
+    scenarios that bracket it.
+
+    Parameters
+    ----------
+    rep : the report
+    cards : the scenarios' ``scorecard.json`` contents
+
+    Returns
+    -------
+    dict
+        the interpolated numbers
+    """
+    cards = [c for c in cards if (c.get("regime_number") or {}).get("mean") is not None]
+    if not cards:
+        return {}
+    x = np.array([c["regime_number"]["mean"] for c in cards], float)
+    xs = np.array([c["regime_number"].get("sd") or 0.0 for c in cards], float)
+    methods = sorted({m for c in cards for m in (c.get("thresholds") or {})})
+    order = np.argsort(x)
+    target = THESIS_REGIME_NUMBER
+    k = int(np.searchsorted(x[order], target))
+    if 0 < k < len(x):
+        i0, i1 = order[k - 1], order[k]
+        w = (target - x[i0]) / (x[i1] - x[i0])
+        picks = [(i0, 1 - w), (i1, w)]
+    else:
+        picks = [(int(order[0 if k == 0 else -1]), 1.0)]
+    rows, numbers = [], {}
+    for m in methods:
+        for truth in _TRUTHS:
+            st = [np.array(_method_stat(cards[i], m, truth)) for i, _ in picks]
+            v = sum(wt * s for (_, wt), s in zip(picks, st))
+            numbers.setdefault(m, {})[truth] = {
+                "rms_d": v[0],
+                "rms_sd_d": v[1],
+                "bias_d": v[2],
+                "bias_sd_d": v[3],
+            }
+            rows.append(
+                [
+                    m,
+                    truth,
+                    f"{fmt(v[2], '+.1f')} ± {fmt(v[3], '.1f')}",
+                    f"{fmt(v[0], '.1f')} ± {fmt(v[1], '.1f')}",
+                ]
+            )
+    src = ", ".join(f"{cards[i]['scenario']} ({x[i]:.2f}) x {wt:.2f}" for i, wt in picks)
+    rep.section(
+        "Each method at the thesis's position on the regime map",
+        f"Bias and RMS [particle diameters] at the thesis's regime number {target} (1 %-speed "
+        f"definition; {_THESIS_RANGE[0]}-{_THESIS_RANGE[1]} over B), interpolated linearly in "
+        f"the regime number between {src}; ± the repeats' standard deviation, interpolated "
+        "alike.",
+    )
+    rep.table(["method", "truth", "bias [d]", "RMS [d]"], rows)
+    caption = (
+        "Each FCB method's RMS error [d] against the regime number (1 %-speed half-width over the "
+        "half width at 0.345 of the fill), one point a scenario (± sd over repeats), by truth; "
+        "the thesis's position shaded"
+    )
+    with rep.figure(
+        "thesis_regime_map.png", caption, size=(4.5 * len(_TRUTHS), 4), ncols=len(_TRUTHS)
+    ) as (_, axes):
+        for ax, truth in zip(np.ravel(axes), _TRUTHS):
+            for m in methods:
+                st = np.array([_method_stat(c, m, truth) for c in cards])
+                ax.errorbar(
+                    x, st[:, 0], xerr=xs, yerr=np.nan_to_num(st[:, 1]), fmt="o", capsize=2, label=m
+                )
+            ax.axvspan(*_THESIS_RANGE, color="0.85", zorder=0)
+            ax.axvline(target, color="0.5", lw=0.8)
+            ax.set_title(truth.replace("_", " "))
+            ax.set_xlabel("regime number")
+            ax.set_ylabel("RMS error [d]")
+        np.ravel(axes)[0].legend(fontsize=7)
+    return {"regime_number": target, "sources": src, "methods": numbers}

@@ -97,6 +97,7 @@ def _bias_figure(rep: Report, thresholds: dict[str, MethodThresholds]) -> None:
     )
     n = len(IMPLIED_KINDS)
     with rep.figure("fcb_thresholds.png", caption, size=(4.5 * n, 4), ncols=n) as (_, axes):
+        axes = np.ravel(axes)
         for ax, kind in zip(axes, IMPLIED_KINDS):
             defs = of_kind(kind)
             x = np.array([d.value for d in defs])

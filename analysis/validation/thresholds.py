@@ -235,11 +235,14 @@ class MethodThresholds:
         level numbers) -> every error against the traced-equivalent truth at that level, sides
         and repeats pooled [half widths], for the correction of the thesis's estimates
         (:mod:`analysis.thesis.closure`)
+    traced_by_run : per repeat, ``(bias, RMS)`` against the traced-equivalent truth
+        [particle diameters], for the spread over repeats
     """
 
     errors: dict = field(default_factory=dict)
     implied: dict = field(default_factory=dict)
     traced_by_level: dict = field(default_factory=dict)
+    traced_by_run: list = field(default_factory=list)
 
 
 def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
@@ -258,6 +261,7 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
     errs: dict = {}
     implied: dict = {}
     by_level: dict = {}
+    by_run: dict = {}
     for run in runs:
         sweep = getattr(run.fcb, "sweep_truth", None)
         if not sweep:
@@ -273,6 +277,11 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
             traced = r.error_m.get(TRACED_EQUIVALENT.name)
             if traced is None:
                 continue
+            fin = traced[np.isfinite(traced)] / d
+            if len(fin):
+                by_run.setdefault(name, []).append(
+                    (float(np.mean(fin)), float(np.sqrt(np.mean(fin**2))))
+                )
             for z, e in zip(pts.z_m, traced / run.fcb.half_width_m):
                 k = int(np.searchsorted(levels, z - 1e-9)) + 1
                 if np.isfinite(e):
@@ -294,6 +303,7 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
             errors,
             {k: implied_summary(k, np.concatenate(v)) for k, v in implied.get(name, {}).items()},
             dict(sorted(by_level.get(name, {}).items())),
+            by_run.get(name, []),
         )
     return out
 
