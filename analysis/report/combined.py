@@ -89,8 +89,10 @@ def headline_table(reports: list[Path]) -> list[str]:
         "half against the true profile (RMS / peak). Means ± sd over the repeats; each "
         "scenario's section below has every truth definition and the adaptive seeding.",
         "",
-        "Regime number: the channel's half-width over the axis-to-wall distance at mid "
-        "height (about 0.5 in the thesis's silo; 1: the channel fills the silo).",
+        "Regime number: the channel's half-width (1 % of the axis speed) over the "
+        "axis-to-wall distance at the middle standard height, 0.345 of the fill (the "
+        "thesis's silo: 0.59-0.67 by the same definition through its fitted field, "
+        "`docs/thesis_data.md`; 1: the channel fills the silo).",
         "",
         "| scenario | regime number | jump rule [d] | inverted V [d] | CoV peak [d] | "
         "fan edge [d] | B fit / centre / measured [mm] | dilation error | model RMS [%] | "
@@ -166,8 +168,10 @@ def regime_map(reports: list[Path], png: Path, link: str) -> list[str]:
         "",
         "Each FCB method's RMS error against the displacement truth (particle diameters / "
         "half widths) by the scenario's regime number (the channel's half-width over the "
-        "axis-to-wall distance at mid height, 1 %-speed truth; mean over the repeats): "
-        "about 0.5 is the thesis's internal funnel flow, 1 a channel that fills the silo.",
+        "axis-to-wall distance at 0.345 of the fill, 1 %-speed truth; mean over the "
+        "repeats): the thesis's internal funnel flow is at 0.59-0.67 by the same definition "
+        "(through its fitted field; Table 3.6's traced boundary gives 0.52, a narrower "
+        "definition), 1 a channel that fills the silo.",
         "",
         "| scenario | regime number | jump rule | inverted V | CoV peak | fan edge [d] |",
         "|---|---|---|---|---|---|",
