@@ -229,7 +229,7 @@ def _target(kind: str, sec: Section) -> Target:
         sec.get(
             "definition",
             str,
-            "displacement",
+            "relative_speed" if kind == "regime_number" else "displacement",
             choices=TARGET_DEFINITIONS,
         ),
         sec.get("companion", str, "eccentric" if kind == "rate_ratio" else ""),

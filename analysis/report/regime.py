@@ -299,6 +299,10 @@ def _calibration_record(cal, proxy: list, full: list, best, wall_s: float, missi
 
 
 def _target_value(t) -> str:
+    if t.kind == "channel_profile":
+        return " / ".join(f"{v:.2f}" for v in t.value) + f" of the half width ({t.definition})"
+    if t.kind == "regime_number":
+        return f"{t.value:.3g} ({t.definition})"
     if t.kind != "fcb_halfwidth":
         return f"{t.value:.3g}"
     mm = " / ".join(f"{1000 * v:.0f}" for v in t.value)

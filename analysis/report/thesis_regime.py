@@ -286,6 +286,18 @@ def _method_stat(card: dict, method: str, truth: str) -> tuple[float, float, flo
     return tuple(np.nan if v is None else float(v) for v in vals)
 
 
+def _implied_cell(it: dict | None) -> str:
+    if not it or not it.get("n"):
+        return "-"
+
+    def v(x):
+        if x is None:  # inf in the JSON
+            return "above"
+        return "below" if x == 0 else f"{x:.3g}"
+
+    return f"{v(it.get('median'))} [{v(it.get('lo'))}, {v(it.get('hi'))}]"
+
+
 def regime_map_section(rep: Report, cards: list[dict]) -> dict:
     """Each method's error against the regime number around the thesis (traced-equivalent and
     the other truths), each scenario a point with its spread, the thesis's position marked;
@@ -345,6 +357,31 @@ def regime_map_section(rep: Report, cards: list[dict]) -> dict:
         "alike.",
     )
     rep.table(["method", "truth", "bias [d]", "RMS [d]"], rows)
+    implied_rows = []
+    for i in order:
+        th = cards[i].get("thresholds") or {}
+        for m in methods:
+            imp = (th.get(m) or {}).get("implied") or {}
+            implied_rows.append(
+                [cards[i]["scenario"], f"{x[i]:.2f}", m]
+                + [_implied_cell(imp.get(k)) for k in ("relative_speed", "mean_speed")]
+            )
+    rep.md += [
+        "Each method's implied threshold by scenario (median [5-95 %] over levels, sides and "
+        "repeats; `analysis/validation/thresholds.py`): how what it estimates moves with the "
+        "regime number.",
+        "",
+    ]
+    rep.table(
+        [
+            "scenario",
+            "regime number",
+            "method",
+            "share of the axis speed",
+            "share of the mean speed",
+        ],
+        implied_rows,
+    )
     caption = (
         "Each FCB method's RMS error [d] against the regime number (1 %-speed half-width over the "
         "half width at 0.345 of the fill), one point a scenario (± sd over repeats), by truth; "

@@ -6,6 +6,7 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from silo.calibration import apply_overrides, loss
@@ -93,6 +94,67 @@ def test_loss_is_the_weighted_sum_of_squared_tolerance_errors():
     assert total == pytest.approx(2.0 * 1 + 1.0 * 4 + 1.0 * 1)
     total_jam, _ = loss(cal, SimpleNamespace(**{**vars(reg), "jammed": True}), comp)
     assert total_jam == pytest.approx(total + cal.jam_penalty)
+
+
+DIMENSIONLESS = """
+[calibration]
+name = "dimless"
+base_scenario = "tiny"
+[parameters."material.friction"]
+low = 0.2
+high = 0.6
+[targets.regime_number]
+tolerance = 0.05
+[targets.channel_profile]
+definition = "mean_speed@0.7"
+value = [0.3, 0.5]
+tolerance = 0.1
+"""
+
+
+def test_dimensionless_targets_read_the_regime_number_and_the_profile():
+    """regime_number: the 1 % half-width over the half width at the middle height, against the
+    thesis's 0.61 (analysis.validation.regime.THESIS_REGIME_NUMBER); channel_profile: the
+    named definition's half-width over the half width at each height, RMS in tolerances."""
+    from analysis.report.regime import _target_value
+    from analysis.validation.regime import THESIS_REGIME_NUMBER, Regime
+
+    cal = parse_calibration(DIMENSIONLESS)
+    hw = 0.2
+    fcb = {
+        "relative_speed": np.array([0.1, (THESIS_REGIME_NUMBER + 0.1) * hw, 0.15]),
+        "mean_speed@0.7": np.array([(0.3 + 0.1) * hw, (0.5 - 0.2) * hw, 0.1]),
+    }
+    reg = Regime.from_dict(
+        {
+            "name": "x",
+            "diameter_m": 0.01,
+            "fill_height_m": 0.3,
+            "z_m": [0.05, 0.1, 0.15],
+            "half_width_m": hw,
+            "fcb_halfwidth_m": {k: v.tolist() for k, v in fcb.items()},
+            "reaches_wall": {},
+            "axis_over_mean": [],
+            "wall_over_axis": [],
+            "B_eff_m": [],
+            "B_eff_converging_m": None,
+            "stagnant_fraction": None,
+            "rate_m2_per_s": None,
+            "rate_cov": None,
+            "repose_deg": None,
+            "jammed": False,
+            "discharged_fraction": None,
+            "profile_z_m": [],
+            "fcb_profile_m": {},
+        }
+    )
+    _, parts = loss(cal, reg)
+    assert parts["regime_number"] == pytest.approx(2.0)  # 0.1 over a 0.05 tolerance
+    # +1 and -2 tolerances at the two heights the target gives: RMS sqrt(5/2)
+    assert parts["channel_profile"] == pytest.approx(np.sqrt(2.5))
+    assert "mean_speed@0.7" in _target_value(cal.targets[1])
+    with pytest.raises(ScenarioError, match="definition"):
+        parse_calibration(DIMENSIONLESS.replace("mean_speed@0.7", "mean_speed@seven"))
 
 
 def test_tiny_calibration_end_to_end_and_replayed_from_the_cache(tmp_path):
