@@ -210,8 +210,12 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
                     fmt(c.traced_m[k], ".0f", 1000),
                     fmt(c.raw_m[k], ".0f", 1000),
                     fmt(c.corrected_m[k], ".0f", 1000),
-                    f"{fmt(c.lo_m[k], '.0f', 1000)}-{fmt(c.hi_m[k], '.0f', 1000)}",
-                    "yes" if c.covered[k] else "no",
+                    f"{fmt(c.lo_m[k], '.0f', 1000)}-{fmt(c.hi_m[k], '.0f', 1000)}"
+                    if np.isfinite(c.corrected_m[k])
+                    else "-",
+                    ("yes" if c.covered[k] else "no")
+                    if np.isfinite(c.corrected_m[k])
+                    else "no answer",
                 ]
             )
     rep.table(
@@ -233,7 +237,7 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
                 m,
                 fmt(c.rms_raw_m, ".1f", 1000),
                 fmt(c.rms_corrected_m, ".1f", 1000),
-                f"{int(c.covered.sum())} of {len(c.covered)}",
+                f"{int(c.covered.sum())} of {int(np.isfinite(c.corrected_m).sum())} answered",
             ]
             for m, c in res.methods.items()
         ],

@@ -59,6 +59,13 @@ def test_shipped_scenarios_all_load():
         "full-scale-concentric",
         "tall-silo",
         "mass-flow-hopper",
+        "thesis-near-w650",
+        "thesis-near-w750",
+        "thesis-near-w870",
+        "thesis-near-w1000",
+        "thesis-near-w870-eccentric",
+        "thesis-near-w870-half-eccentric",
+        "thesis-fill-w870",
     ):
         assert required in names
     for n in names:
