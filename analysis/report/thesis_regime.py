@@ -26,6 +26,7 @@ from analysis.validation.regime import (
     THESIS_SILO_RADIUS_M,
 )
 from silo_io.fcb_definitions import TRACED_EQUIVALENT, FcbDefinition
+from silo_io.fcb_definitions import parse as _parse_definition
 
 #: The definitions the thesis is placed by: the scorecard's three and the traced-equivalent.
 MAP_DEFINITIONS = (
@@ -35,6 +36,11 @@ MAP_DEFINITIONS = (
     TRACED_EQUIVALENT,
 )
 _KINDS = ("relative_speed", "mean_speed")
+
+
+def label_of(name: str) -> str:
+    """A sweep definition's reader's label."""
+    return _parse_definition(name).label
 
 
 def _mm(v) -> str:
@@ -265,7 +271,57 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
             ax.set_xlabel("FCB radius [mm]")
             ax.set_ylabel("z [mm]")
         np.ravel(axes)[0].legend(fontsize=8)
-    return {"regime_number": res.regime_number, "sources": res.sources, "methods": res.methods}
+    out = {"regime_number": res.regime_number, "sources": res.sources, "methods": res.methods}
+    out["other_definitions"] = _closure_by_definition(rep, est, levels, cards)
+    out["regime_map"] = regime_map_section(rep, cards)
+    out["observables"] = observables_section(rep, bdc, total_time_s, scorecard_dirs)
+    return out
+
+
+#: The truths the correction is also learnt against, to see which one carries to the thesis.
+CLOSURE_ALTERNATIVES = (
+    "relative_speed@0.01",
+    "relative_speed@0.05",
+    "absolute_speed@0.4",
+    "absolute_speed@1",
+    "mean_speed@0.25",
+)
+
+
+def _closure_by_definition(rep: Report, est: dict, levels, cards: list[dict]) -> dict:
+    """The closure test's RMS with the correction learnt against other truths of the sweep."""
+    rows, numbers = [], {}
+    for defn in (TRACED_EQUIVALENT.name, *CLOSURE_ALTERNATIVES):
+        res = closure_test(
+            est,
+            levels,
+            THESIS_FCB_RADIUS_M,
+            THESIS_SILO_RADIUS_M,
+            cards,
+            THESIS_REGIME_NUMBER,
+            definition=defn,
+        )
+        numbers[defn] = {m: (c.rms_raw_m, c.rms_corrected_m) for m, c in res.methods.items()}
+        rows.append(
+            [f"{label_of(defn)} (`{defn}`)"]
+            + [
+                f"{fmt(c.rms_corrected_m, '.0f', 1000)} ({int(c.covered.sum())}/"
+                f"{int(np.isfinite(c.corrected_m).sum())})"
+                for c in res.methods.values()
+            ]
+        )
+    methods = list(next(iter(numbers.values())))
+    rep.md += [
+        "The same correction learnt against other truths of the sweep: RMS against Table 3.6 "
+        "after the correction [mm] (intervals holding it / levels answered); raw: "
+        + ", ".join(
+            f"{m} {fmt(v[0], '.0f', 1000)} mm" for m, v in numbers[TRACED_EQUIVALENT.name].items()
+        )
+        + ".",
+        "",
+    ]
+    rep.table(["DEM truth the correction is learnt against"] + methods, rows)
+    return numbers
 
 
 #: The thesis's regime number over B = 6.6-8.4 mm (:func:`map_section`'s 1 % row).
@@ -407,3 +463,60 @@ def regime_map_section(rep: Report, cards: list[dict]) -> dict:
             ax.set_ylabel("RMS error [d]")
         np.ravel(axes)[0].legend(fontsize=7)
     return {"regime_number": target, "sources": src, "methods": numbers}
+
+
+def observables_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> dict:
+    """The thesis beside each concentric DEM scenario by the observables of
+    :mod:`analysis.thesis.observables` (level means), and the scenarios nearest it.
+
+    Parameters
+    ----------
+    rep : the report
+    bdc : Table 3.3 (BDC1-3)
+    total_time_s : BDC's total discharge time [s]
+    scorecard_dirs : validation output folders (their ``experiments/*/residence_times.csv``)
+
+    Returns
+    -------
+    dict
+        scenario -> {"distance", "observables"}
+    """
+    from analysis.thesis.observables import LEVELS, distances, observables
+    from silo_io.residence_table import read_table
+
+    thesis = observables(bdc, total_time_s)
+    scen = {}
+    for d in scorecard_dirs or ():
+        tabs = [read_table(p) for p in sorted(Path(d).glob("experiments/*/residence_times.csv"))]
+        tabs = [
+            t for t in tabs if t.geometry.get("outlet_centre_m") == t.geometry.get("width_m", 0) / 2
+        ]
+        if not tabs:
+            continue  # an eccentric outlet: BDC is concentric
+        obs = [
+            observables(t, t.experiment.discharge_time_s or float(np.nanmax(t.residence_s)))
+            for t in tabs
+        ]
+        with np.errstate(all="ignore"):
+            scen[Path(d).name] = {k: float(np.nanmean([o[k] for o in obs])) for k in obs[0]}
+    if not scen:
+        return {}
+    dist = distances(thesis, scen)
+    kinds = ("fcb/jump rule", "fcb/inverted V", "fcb/CoV peak", "core_share", "spread", "centre_T")
+
+    def row(name, o):
+        cells = [" / ".join(fmt(o.get(f"{k}@{lv}"), ".2f") for lv in LEVELS) for k in kinds]
+        return [name, fmt(dist.get(name), ".2f") if name in dist else "-"] + cells
+
+    rep.section(
+        "The thesis and the scenarios by what the residence times show",
+        "Observables computed the same way from BDC1-3 and from each concentric scenario's "
+        "synthetic experiments (`analysis/thesis/observables.py`), per level 1-5: each "
+        "method's FCB over the axis-to-wall distance, the inverted V's core share (rings "
+        "weighted alike), the rings' mean CoV, the centre marker's time over the discharge "
+        "time; the distance is the RMS difference, each observable scaled by its spread over "
+        "the scenarios. Nearest first.",
+    )
+    rows = [row("thesis BDC1-3", thesis)] + [row(n, scen[n]) for n in sorted(scen, key=dist.get)]
+    rep.table(["", "distance"] + [k.replace("fcb/", "FCB / R, ") for k in kinds], rows)
+    return {n: {"distance": dist[n], "observables": scen[n]} for n in scen} | {"thesis": thesis}

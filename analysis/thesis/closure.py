@@ -9,7 +9,9 @@ testbed's one test against real ground truth. The chain:
 2. In DEM, the scenarios around the thesis on the regime map, scored against the
    traced-equivalent truth (:data:`silo_io.fcb_definitions.TRACED_EQUIVALENT`): each
    method's errors ``|estimate| - |truth|`` per level, sides and repeats pooled, in half
-   widths (``thresholds[method].traced_by_level`` of their scorecards). Half widths, because
+   widths (``thresholds[method].by_level[definition]`` of their scorecards; any definition of
+   the sweep can stand in for the traced-equivalent, to see which one the correction
+   transfers with). Half widths, because
    the tracer template scales with the half width (rings at 0.18-0.92 R) and a method's
    resolution is its ring spacing; levels by number, because the template's levels scale
    with the fill.
@@ -28,6 +30,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from silo_io.fcb_definitions import TRACED_EQUIVALENT
 
 #: The interval's probability [-].
 LEVEL = 0.9
@@ -70,7 +74,7 @@ def _bracket(regimes: list[float], target: float) -> list[tuple[int, float]]:
 
 
 def level_errors(
-    scorecards: list[dict], regime_number: float
+    scorecards: list[dict], regime_number: float, definition: str = TRACED_EQUIVALENT.name
 ) -> tuple[dict[str, dict[int, LevelError]], list[tuple[str, float]]]:
     """Each method's error per level at a regime number, from scorecards around it (step 3 of
     the module docstring).
@@ -79,6 +83,7 @@ def level_errors(
     ----------
     scorecards : ``scorecard.json`` contents (``scenario``, ``regime_number``, ``thresholds``)
     regime_number : where to read them [-]
+    definition : the truth the errors are against (a sweep name)
 
     Returns
     -------
@@ -93,7 +98,10 @@ def level_errors(
     out: dict = {}
     methods = set.intersection(*(set(usable[i]["thresholds"]) for i, _ in picks))
     for m in sorted(methods):
-        per = [usable[i]["thresholds"][m].get("traced_by_level") or {} for i, _ in picks]
+        per = [
+            (usable[i]["thresholds"][m].get("by_level") or {}).get(definition) or {}
+            for i, _ in picks
+        ]
         levels = set.intersection(*(set(p) for p in per))
         for lv in sorted(levels, key=int):
             qs = [(_quantiles(p[lv]), len(p[lv])) for p in per]
@@ -156,6 +164,7 @@ def closure_test(
     half_width_m: float,
     scorecards: list[dict],
     regime_number: float,
+    definition: str = TRACED_EQUIVALENT.name,
 ) -> Closure:
     """The closure test (module docstring).
 
@@ -167,12 +176,13 @@ def closure_test(
     half_width_m : the thesis silo's axis-to-wall distance, R [m]
     scorecards : the DEM scorecards around the thesis (:func:`level_errors`)
     regime_number : the thesis's regime number [-]
+    definition : the DEM truth the correction is learnt against
 
     Returns
     -------
     Closure
     """
-    errors, sources = level_errors(scorecards, regime_number)
+    errors, sources = level_errors(scorecards, regime_number, definition)
     z = np.asarray(z_m, float)
     traced = np.asarray(traced_m, float)
     out = {}

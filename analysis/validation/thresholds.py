@@ -231,9 +231,9 @@ class MethodThresholds:
     ----------
     errors : definition name -> :class:`DefinitionError`
     implied : kind -> :class:`ImpliedThreshold`
-    traced_by_level : level number (1-based, by height within the run: the thesis template's
-        level numbers) -> every error against the traced-equivalent truth at that level, sides
-        and repeats pooled [half widths], for the correction of the thesis's estimates
+    by_level : definition name -> level number (1-based, by height within the run: the thesis
+        template's level numbers) -> every error against that truth at that level, sides and
+        repeats pooled [half widths], for the correction of the thesis's estimates
         (:mod:`analysis.thesis.closure`)
     traced_by_run : per repeat, ``(bias, RMS)`` against the traced-equivalent truth
         [particle diameters], for the spread over repeats
@@ -241,7 +241,7 @@ class MethodThresholds:
 
     errors: dict = field(default_factory=dict)
     implied: dict = field(default_factory=dict)
-    traced_by_level: dict = field(default_factory=dict)
+    by_level: dict = field(default_factory=dict)
     traced_by_run: list = field(default_factory=list)
 
 
@@ -274,18 +274,18 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
                 errs.setdefault(name, {}).setdefault(defn, []).append(e / d)
             for kind, v in r.implied.items():
                 implied.setdefault(name, {}).setdefault(kind, []).append(v)
+            level_of = np.searchsorted(levels, np.asarray(pts.z_m, float) - 1e-9) + 1
+            for defn, e in r.error_m.items():
+                per = by_level.setdefault(name, {}).setdefault(defn, {})
+                for k, ek in zip(level_of, e / run.fcb.half_width_m):
+                    if np.isfinite(ek):
+                        per.setdefault(int(k), []).append(float(ek))
             traced = r.error_m.get(TRACED_EQUIVALENT.name)
-            if traced is None:
-                continue
-            fin = traced[np.isfinite(traced)] / d
+            fin = traced[np.isfinite(traced)] / d if traced is not None else []
             if len(fin):
                 by_run.setdefault(name, []).append(
                     (float(np.mean(fin)), float(np.sqrt(np.mean(fin**2))))
                 )
-            for z, e in zip(pts.z_m, traced / run.fcb.half_width_m):
-                k = int(np.searchsorted(levels, z - 1e-9)) + 1
-                if np.isfinite(e):
-                    by_level.setdefault(name, {}).setdefault(k, []).append(float(e))
     out = {}
     for name in errs:
         errors = {}
@@ -302,7 +302,7 @@ def scenario_thresholds(runs) -> dict[str, MethodThresholds]:
         out[name] = MethodThresholds(
             errors,
             {k: implied_summary(k, np.concatenate(v)) for k, v in implied.get(name, {}).items()},
-            dict(sorted(by_level.get(name, {}).items())),
+            {k: dict(sorted(v.items())) for k, v in by_level.get(name, {}).items()},
             by_run.get(name, []),
         )
     return out

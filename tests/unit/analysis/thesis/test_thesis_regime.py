@@ -62,7 +62,9 @@ def _card(name, regime, by_level):
     return {
         "scenario": name,
         "regime_number": {"mean": regime},
-        "thresholds": {"m": {"traced_by_level": {str(k): v for k, v in by_level.items()}}},
+        "thresholds": {
+            "m": {"by_level": {"mean_speed@0.7": {str(k): v for k, v in by_level.items()}}}
+        },
     }
 
 
