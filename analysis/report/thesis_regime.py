@@ -338,7 +338,13 @@ def _method_stat(card: dict, method: str, truth: str) -> tuple[float, float, flo
         b, r = np.array(runs, float).T
         sd = lambda v: float(np.std(v, ddof=1)) if len(v) > 1 else np.nan  # noqa: E731
         return float(np.mean(r)), sd(r), float(np.mean(b)), sd(b)
-    agg = ((card.get("aggregate") or {}).get("fcb") or {}).get(method, {}).get(truth)
+    agg = card.get("aggregate") or {}
+    agg = (
+        (agg.get("inverse_fcb") or {})
+        if method == "fan edge"
+        else (agg.get("fcb") or {}).get(method, {})
+    )
+    agg = agg.get(truth)
     if not agg:
         return (np.nan,) * 4
     g = lambda k, f: (agg.get(k) or {}).get(f)  # noqa: E731
@@ -482,7 +488,7 @@ def observables_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -
         scenario -> {"distance", "observables"}
     """
     from analysis.thesis.observables import LEVELS, distances, observables
-    from silo_io.residence_table import read_table
+    from silo_io.residence_table import ResidenceTable, read_table
 
     thesis = observables(bdc, total_time_s)
     scen = {}
@@ -493,12 +499,11 @@ def observables_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -
         ]
         if not tabs:
             continue  # an eccentric outlet: BDC is concentric
-        obs = [
-            observables(t, t.experiment.discharge_time_s or float(np.nanmax(t.residence_s)))
-            for t in tabs
-        ]
-        with np.errstate(all="ignore"):
-            scen[Path(d).name] = {k: float(np.nanmean([o[k] for o in obs])) for k in obs[0]}
+        # the repeats pooled, as the thesis pooled BDC1-3, at their mean discharge time
+        T = float(
+            np.mean([t.experiment.discharge_time_s or np.nanmax(t.residence_s) for t in tabs])
+        )
+        scen[Path(d).name] = observables(ResidenceTable.concat(tabs), T)
     if not scen:
         return {}
     dist = distances(thesis, scen)
