@@ -75,8 +75,14 @@ class FcbDefinition:
         return f"moved 1 d in {self.value:g} s"
 
     def speed_d_per_s(self) -> float:
-        """The absolute speed this definition stands for [d/s] (``moved@W``: ``1 / W``; a
-        share of the axis or the mean speed has none: NaN)."""
+        """The absolute speed this definition stands for.
+
+        Returns
+        -------
+        float
+            [d/s]: ``moved@W`` stands for ``1 / W``; a share of the axis or the mean speed
+            for none (NaN)
+        """
         if self.kind == "absolute_speed":
             return self.value
         if self.kind == "moved":

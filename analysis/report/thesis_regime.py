@@ -25,8 +25,8 @@ from analysis.validation.regime import (
     THESIS_REGIME_NUMBER,
     THESIS_SILO_RADIUS_M,
 )
+from analysis.validation.thresholds import label as threshold_label
 from silo_io.fcb_definitions import TRACED_EQUIVALENT, FcbDefinition
-from silo_io.fcb_definitions import parse as _parse_definition
 
 #: The definitions the thesis is placed by: the scorecard's three and the traced-equivalent.
 MAP_DEFINITIONS = (
@@ -36,11 +36,6 @@ MAP_DEFINITIONS = (
     TRACED_EQUIVALENT,
 )
 _KINDS = ("relative_speed", "mean_speed")
-
-
-def label_of(name: str) -> str:
-    """A sweep definition's reader's label."""
-    return _parse_definition(name).label
 
 
 def _mm(v) -> str:
@@ -303,7 +298,7 @@ def _closure_by_definition(rep: Report, est: dict, levels, cards: list[dict]) ->
         )
         numbers[defn] = {m: (c.rms_raw_m, c.rms_corrected_m) for m, c in res.methods.items()}
         rows.append(
-            [f"{label_of(defn)} (`{defn}`)"]
+            [f"{threshold_label(defn)} (`{defn}`)"]
             + [
                 f"{fmt(c.rms_corrected_m, '.0f', 1000)} ({int(c.covered.sum())}/"
                 f"{int(np.isfinite(c.corrected_m).sum())})"

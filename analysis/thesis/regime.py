@@ -48,7 +48,12 @@ _OUTLET_DIAMETER_M = 0.065
 
 
 def thesis_geometry() -> HalfCylinderGeometry:
-    """The model silo: a half cylinder of R = 325 mm, 65 mm outlet (§3.2.1)."""
+    """The model silo: a half cylinder of R = 325 mm, 65 mm outlet (§3.2.1).
+
+    Returns
+    -------
+    HalfCylinderGeometry
+    """
     return HalfCylinderGeometry(THESIS_SILO_RADIUS_M, _OUTLET_DIAMETER_M)
 
 
@@ -60,7 +65,13 @@ def _speed_profile(B_m: float, z_m: float, n: int = 3251) -> tuple[np.ndarray, n
 
 def mean_downward_speed_m_s() -> float:
     """The half cylinder's mean downward speed, the concentric rate over the plan area:
-    4.97e-4 / (pi 0.325^2 / 2) = 3.0 mm/s [m/s]."""
+    4.97e-4 / (pi 0.325^2 / 2) = 3.0 mm/s.
+
+    Returns
+    -------
+    float
+        [m/s]
+    """
     return CONCENTRIC_RATE_M3_S / thesis_geometry().plan_area_m2()
 
 

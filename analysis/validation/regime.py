@@ -193,8 +193,17 @@ class Regime:
         return self.regime_number_by()
 
     def regime_number_by(self, definition: str = "relative_speed") -> float:
-        """:attr:`regime_number` by another truth definition (a headline one or a sweep name,
-        :mod:`silo_io.fcb_definitions`) [-]; NaN where the log has no such definition."""
+        """:attr:`regime_number` by another truth definition.
+
+        Parameters
+        ----------
+        definition : a headline definition or a sweep name (:mod:`silo_io.fcb_definitions`)
+
+        Returns
+        -------
+        float
+            [-]; NaN where the log has no such definition
+        """
         if definition not in self.fcb_halfwidth_m:
             return float("nan")
         return float(self.channel_fraction(definition)[len(self.z_m) // 2])
