@@ -1,6 +1,7 @@
 # Two commands do all set-up on a fresh machine:
 #   make run   - create .venv, install the project, run the main job on the default scenario
-#                (model-silo-shallow: the calibrated model silo's lower half, funnel flow):
+#                (thesis-near-w870: the calibrated hexagons, 12 d outlet, at the thesis's
+#                regime number, docs/thesis_question.md):
 #                two fills simulated on Dask, the synthetic experiments analysed by every
 #                method and scored against the truth; the scorecard is out/default/scorecard.md
 #   make test  - create .venv, install the project with its test extra, run the test suite

@@ -2,8 +2,8 @@
 
 Subcommands
 -----------
-run        simulate a scenario (default: model-silo-shallow, the calibrated model silo's
-           lower half) and write run.mcap,
+run        simulate a scenario (default: thesis-near-w870, the calibrated material at the
+           thesis's place on the regime map) and write run.mcap,
            residence_times.csv and summary.json
 thesis     the analyses on the thesis's own data: report.md, figures, report.json
 validate   repeated synthetic experiments on Dask, every method scored against the truth

@@ -102,7 +102,7 @@ def _add_run_command(sub) -> None:
         nargs="?",
         default=None,
         help="a scenario TOML file, or the name of a shipped scenario "
-        "(see 'silo scenarios'); default: model-silo-shallow",
+        "(see 'silo scenarios'); default: thesis-near-w870",
     )
     r.add_argument(
         "--out",
@@ -186,7 +186,7 @@ def _add_validate_command(sub) -> None:
         "scenario",
         nargs="?",
         default=None,
-        help="built-in scenario name or TOML file (default: model-silo-shallow)",
+        help="built-in scenario name or TOML file (default: thesis-near-w870)",
     )
     v.add_argument(
         "--repeats",

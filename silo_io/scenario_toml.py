@@ -117,11 +117,13 @@ def load_builtin(name: str) -> Scenario:
     return parse_scenario(builtin_text(name), where=f"{name}.toml")
 
 
-#: The default of ``silo run`` and ``make run``: the lower half of the calibrated model silo
-#: (0.42 m fill, funnel flow, about 4,600 hexagons, a few minutes a run). The full-height
-#: ``model-silo-concentric`` takes 20-25 minutes a run on one core, so two repeats and their
-#: scoring would not fit ``make run``'s 15 minutes (docs/calibration.md).
-DEFAULT_SCENARIO = "model-silo-shallow"
+#: The default of ``silo run`` and ``make run``: the calibrated hexagons with a 12 d outlet in
+#: an 870 mm silo at 0.42 m fill (6,100 hexagons, 50 s a run here), the scenario nearest the
+#: thesis on the regime map (0.61-0.64 against the thesis's 0.61) at the cost of the model
+#: silo's lower half (53 s), and without its 7.2 d outlet's arching
+#: (docs/thesis_question.md). The full-height ``model-silo-concentric`` takes 20-25 minutes a
+#: run on one core, so two repeats and their scoring would not fit ``make run``'s 15 minutes.
+DEFAULT_SCENARIO = "thesis-near-w870"
 
 
 def default_scenario() -> Scenario:

@@ -3,10 +3,10 @@
 ``scipy.optimize.least_squares`` stops when one step lowers the cost by less than ``ftol`` of
 it. A fit whose objective has a nearly flat valley (the stream-tube fan on a noisy record:
 outer tubes the data barely constrain) can take thousands of steps that each lower the cost
-by slightly more than that, moving nothing a researcher reads. On the default scenario's seed
+by slightly more than that, moving nothing a researcher reads. On model-silo-shallow's seed
 1 the fan's cost fell from 1.289183 to 1.289146 (3e-5 of it) between iteration 84 and the
 end of its evaluation budget (2000), while no edge moved by 0.01 particle diameters: 6.5 s
-of fitting, 0.3 s when stopped at the stall (``docs/uncertainty.md``, session 17).
+of fitting, 0.3 s when stopped at the stall (``docs/uncertainty.md``).
 
 :class:`StallStop` is a ``least_squares`` callback that ends such a fit when the cost has
 fallen by less than ``rtol`` of it over the last ``window`` iterations; the result then has

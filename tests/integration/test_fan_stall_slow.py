@@ -17,7 +17,7 @@ from analysis.validation import scorecard
 from analysis.validation.synthetic import MeasurementModel
 from silo.validation_runs import build_table, simulate
 from silo_io.run_log import read_run
-from silo_io.scenario_toml import builtin_text, default_scenario
+from silo_io.scenario_toml import builtin_text, load_scenario
 
 
 def _fan(table, log, diameter_m, monkeypatch):
@@ -37,7 +37,7 @@ def _fan(table, log, diameter_m, monkeypatch):
 
 @pytest.mark.slow
 def test_the_fan_stops_its_crawl_where_the_crawl_would_end(tmp_path, monkeypatch):
-    s = default_scenario()
+    s = load_scenario("model-silo-shallow")  # the run the stall stop was measured on
     run_dir = tmp_path / "run"
     simulate(builtin_text(s.name), 1, str(run_dir))
     table = build_table(str(run_dir), MeasurementModel(), 1)

@@ -20,7 +20,7 @@ def _feed(stop: StallStop, costs) -> int | None:
 
 
 def test_a_crawl_stops_after_its_window():
-    # 1e-8 of the cost an iteration, as the default scenario's fan crawls (seed 1): 20
+    # 1e-8 of the cost an iteration, as model-silo-shallow's fan crawls (seed 1): 20
     # iterations lower it by 2e-7 < 1e-6, so the stop comes at the 21st cost recorded
     crawl = 1.2891831 * (1 - 1e-8) ** np.arange(2000)
     assert _feed(StallStop(20, 1e-6), crawl) == 20
