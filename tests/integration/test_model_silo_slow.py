@@ -28,10 +28,8 @@ def test_default_scenario_discharges_to_its_dead_zone():
     # angle, as a share of the fill (within 25 %: the heaps' surfaces are not straight lines)
     g = s.geometry
     runs = (g.outlet_left_m, g.width_m - g.outlet_right_m)
-    tri = sum(0.5 * L * L * math.tan(math.radians(S["angle_of_repose_deg"])) for L in runs)
-    assert S["remaining_area_fraction"] == pytest.approx(
-        tri / (g.width_m * S["fill_height_m"]), rel=0.25
-    )
+    tri = sum(0.5 * L * L * math.tan(math.radians(S.angle_of_repose_deg)) for L in runs)
+    assert S.remaining_area_fraction == pytest.approx(tri / (g.width_m * S.fill_height_m), rel=0.25)
     # the measured kinematic constant exists in the flowing rows and is positive there
-    B = np.array([np.nan if b is None else b for b in S["kinematic_B"]["B_m"]], float)
+    B = np.array([np.nan if b is None else b for b in S.kinematic_B.B_m], float)
     assert np.nanmedian(B) > 0
