@@ -328,6 +328,28 @@ def boundary_by_threshold(
     return left, right
 
 
+def speeds(grid: CellGrid, fields: CellFields, axis_x: float):
+    """What the speed definitions of the FCB read: the occupied cells, each cell's speed, and
+    each row's speed on the outlet axis (inf where that cell is empty: no boundary there).
+
+    Parameters
+    ----------
+    grid : the grid
+    fields : the coarse-grained fields
+    axis_x : the outlet axis [m]
+
+    Returns
+    -------
+    occupied : (nz, nx) bool
+    speed : (nz, nx) [m/s]
+    axis_speed : (nz, 1) [m/s]
+    """
+    occ = fields.packing_fraction >= OCCUPIED_FRACTION
+    speed = np.hypot(np.nan_to_num(fields.vx), np.nan_to_num(fields.vz))
+    j0 = int(np.argmin(np.abs(grid.x_centres - axis_x)))
+    return occ, speed, np.where(occ[:, j0], speed[:, j0], np.inf)
+
+
 def fcb_truth(grid: CellGrid, fields: CellFields, axis_x: float, diameter_m: float) -> FcbTruth:
     """The FCB by the three definitions, per row (the absolute-speed threshold is one diameter per
     second).
@@ -343,10 +365,7 @@ def fcb_truth(grid: CellGrid, fields: CellFields, axis_x: float, diameter_m: flo
     -------
     FcbTruth
     """
-    occ = fields.packing_fraction >= OCCUPIED_FRACTION
-    speed = np.hypot(np.nan_to_num(fields.vx), np.nan_to_num(fields.vz))
-    j0 = int(np.argmin(np.abs(grid.x_centres - axis_x)))
-    centre_speed = np.where(occ[:, j0], speed[:, j0], np.inf)
+    occ, speed, centre_speed = speeds(grid, fields, axis_x)
     out = {}
     for name, vals, thr in (
         ("displacement", np.nan_to_num(fields.displaced_fraction), DISPLACED_FRACTION),

@@ -11,11 +11,11 @@ from silo_io.fcb_definitions import SWEEP
 
 from .truth import (
     DISPLACED_FRACTION,
-    OCCUPIED_FRACTION,
     Boundary,
     CellFields,
     CellGrid,
     boundary_by_threshold,
+    speeds,
 )
 
 
@@ -120,10 +120,7 @@ def fcb_sweep(
     dict of str to Boundary
         definition name -> its boundary
     """
-    occ = fields.packing_fraction >= OCCUPIED_FRACTION
-    speed = np.hypot(np.nan_to_num(fields.vx), np.nan_to_num(fields.vz))
-    j0 = int(np.argmin(np.abs(grid.x_centres - axis_x)))
-    centre_speed = np.where(occ[:, j0], speed[:, j0], np.inf)
+    occ, speed, centre_speed = speeds(grid, fields, axis_x)
     out = {}
     for defn in definitions:
         if defn.kind == "relative_speed":
