@@ -98,3 +98,40 @@ def test_closure_corrects_by_the_mean_error_and_scores_the_interval():
 def test_closure_without_usable_scorecards_says_so():
     with pytest.raises(ValueError, match="no scorecard with threshold scores"):
         level_errors([{"scenario": "x"}], 0.6)
+
+
+def test_observables_of_bdc_match_the_fcb_table():
+    """BDC1-3's jump-rule FCB is 90 mm at 100 mm and 150 mm at 200-400 mm
+    (docs/thesis_data.md, the FCB table): over R = 325 mm, 0.277 and 0.462."""
+    from analysis.thesis.loaders import load_table_3_3
+    from analysis.thesis.observables import distances, observables
+
+    obs = observables(load_table_3_3(), 246.0)
+    assert obs["fcb/jump rule@1"] == pytest.approx(0.090 / 0.325, abs=1e-3)
+    for k in (2, 3, 4):
+        assert obs["fcb/jump rule@" + str(k)] == pytest.approx(0.150 / 0.325, abs=1e-3)
+    assert math.isnan(obs["fcb/jump rule@5"])  # no jump at 500 mm
+    # the centre markers leave first: a few per cent of the discharge at the lower levels
+    assert 0 < obs["centre_T@1"] < obs["centre_T@5"] < 0.1
+    assert 0 < obs["core_share@3"] < 1
+    # a scenario identical to the thesis is at distance 0, one shifted by a spread at 1
+    shifted = {k: v + (0.1 if k.startswith("spread") else 0.0) for k, v in obs.items()}
+    d = distances(obs, {"same": obs, "shifted": shifted})
+    assert d["same"] == 0.0 and d["shifted"] > 0
+
+
+def test_rings_of_a_planar_template_rank_the_distance_from_the_axis():
+    from analysis.thesis.observables import rings
+    from silo_io.residence_table import ResidenceTable
+
+    off = np.array([-0.2, -0.1, 0.0, 0.1, 0.2])
+    t = ResidenceTable(
+        test=np.array(["a"] * 5),
+        level=np.ones(5, int),
+        z_m=np.full(5, 0.1),
+        offset_m=off,
+        tracer=np.arange(1, 6),
+        residence_s=np.ones(5),
+        ring=np.full(5, -1),
+    )
+    np.testing.assert_array_equal(rings(t), [2, 1, 0, 1, 2])
