@@ -79,7 +79,12 @@ def _dispatch(args) -> int:
             return cmd_scenarios(args.keys)
         if args.command == "thesis":
             from analysis.report.thesis import run_thesis_report
+            from analysis.report.thesis_regime import load_scorecards
 
+            try:
+                load_scorecards(args.closure)  # named in one line before the work starts
+            except ValueError as exc:
+                raise CliError(str(exc)) from None
             progress = sys.stderr.isatty() or "log"
             print(f"wrote {run_thesis_report(args.out, args.posterior, args.closure, progress)}")
             if args.posterior:

@@ -21,7 +21,12 @@ from analysis.report.full_scale import compute_full_scale, render_full_scale
 from analysis.report.inverse import inverse_section
 from analysis.report.kinematic import kinematic_section
 from analysis.report.residence import dataset_section
-from analysis.report.thesis_regime import closure_section, map_section, traced_section
+from analysis.report.thesis_regime import (
+    closure_section,
+    load_scorecards,
+    map_section,
+    traced_section,
+)
 from analysis.report.tools import Report
 from analysis.thesis.loaders import (
     front_wall_position,
@@ -205,6 +210,7 @@ def run_thesis_report(
     pathlib.Path
         ``report.md``
     """
+    load_scorecards(closure_dirs)  # a bad folder is named before the work starts
     rep = Report(out_dir, "Thesis data: every analysis beside the thesis's numbers")
     rep.md += ["Sources, transcription choices and corrections: `docs/thesis_data.md`.", ""]
     bdc = load_table_3_3()

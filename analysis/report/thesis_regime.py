@@ -160,6 +160,42 @@ def map_section(rep: Report, B_samples_m=None) -> dict:
     }
 
 
+def load_scorecards(scorecard_dirs) -> list[dict]:
+    """The ``scorecard.json`` of each validation folder, checked before any work is done.
+
+    Parameters
+    ----------
+    scorecard_dirs : ``silo validate --out`` folders
+
+    Returns
+    -------
+    list of dict
+
+    Raises
+    ------
+    ValueError
+        one line naming a folder without a readable scorecard, or one without threshold scores
+    """
+    cards = []
+    for d in scorecard_dirs or ():
+        p = Path(d) / "scorecard.json"
+        if not p.is_file():
+            raise ValueError(f"--closure {d}: no scorecard.json there (run silo validate first)")
+        try:
+            card = json.loads(p.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(
+                f"--closure {p}: not a scorecard ({exc.msg}, line {exc.lineno})"
+            ) from None
+        if not isinstance(card, dict) or not card.get("thresholds"):
+            raise ValueError(
+                f"--closure {p}: no threshold scores (a scorecard of logs without the truth "
+                "sweep; validate it again)"
+            )
+        cards.append(card)
+    return cards
+
+
 def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> dict | None:
     """The closure test against the DEM scorecards in ``scorecard_dirs`` (nothing without them).
 
@@ -175,12 +211,7 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
     dict or None
         the numbers (``report.json``'s ``closure``)
     """
-    cards = []
-    for d in scorecard_dirs or ():
-        p = Path(d) / "scorecard.json"
-        if not p.is_file():
-            raise ValueError(f"--closure {d}: no scorecard.json there (run silo validate first)")
-        cards.append(json.loads(p.read_text()))
+    cards = load_scorecards(scorecard_dirs)
     if not cards:
         return None
     data = compute_dataset(bdc, total_time_s)

@@ -1,5 +1,6 @@
 """CLI arguments: bad values get a one-line error naming the option; --help explains all."""
 
+import numpy as np
 import pytest
 
 from silo.cli import build_parser, main
@@ -44,6 +45,13 @@ def test_thesis_report(tmp_path):
     numbers = json.loads((tmp_path / "report.json").read_text())
     assert len(numbers["table_3_4"]) == 114 and len(numbers["fcb"]) == 5
     assert numbers["fcb"][0]["jump_rule_m"] == 0.09  # between Circles 1 and 2 (3.5.3)
+    # the thesis on the regime map by the scorecard's 1 % definition, B = 6.6 / 7.03 / 8.4 mm
+    # (docs/thesis_data.md), and the traced-equivalent truth it names
+    np.testing.assert_allclose(
+        numbers["regime_map"]["by_B"]["relative_speed@0.01"], [0.59, 0.61, 0.67], atol=0.006
+    )
+    assert numbers["traced_fit"]["traced_equivalent"] == "mean_speed@0.7"
+    assert numbers["closure"] is None  # no --closure folders
     # every dataset's figures (Figs 3.9-3.15, 3.22-3.28, 3.35-3.41, 4.9-4.11), each linked
     for ds in ("bdc", "bde", "bdh", "pcb"):
         for kind in ("radial", "inverted_v", "zones", "cov", "fcb"):
@@ -89,6 +97,25 @@ def test_thesis_report(tmp_path):
         "inverse_stream_tubes",
     ):
         assert f"({png}.png)" in report
+
+
+@pytest.mark.parametrize(
+    "content, expect",
+    [
+        (None, "no scorecard.json there"),
+        ("{not json", "not a scorecard"),
+        ('{"scenario": "x"}', "no threshold scores"),
+    ],
+)
+def test_a_bad_closure_folder_is_one_line_before_any_work(tmp_path, capsys, content, expect):
+    d = tmp_path / "v"
+    d.mkdir()
+    if content is not None:
+        (d / "scorecard.json").write_text(content)
+    assert main(["thesis", "--out", str(tmp_path / "th"), "--closure", str(d)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert expect in err and "\n" not in err and str(d) in err
+    assert not (tmp_path / "th").exists()  # refused before the report began
 
 
 def test_combined_scorecard_keeps_an_excluded_scenarios_last_one(tmp_path):
