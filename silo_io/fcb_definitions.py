@@ -3,7 +3,7 @@ that writes it (``/truth/fcb``'s ``sweep``) and the scorer that reads it.
 
 The three headline definitions of :data:`silo_io.mcap_contract.FCB_DEFINITIONS` each fix one
 threshold. What a method's FCB estimates is better said as the threshold whose contour it
-tracks, so the simulator also logs the boundary at a sweep of thresholds of three kinds:
+tracks, so the simulator also logs the boundary at a sweep of thresholds of four kinds:
 
 ``relative_speed@f``
     speed above a share ``f`` of the speed of the outlet-axis cell in the same row [-];
@@ -15,8 +15,11 @@ tracks, so the simulator also logs the boundary at a sweep of thresholds of thre
     speed above a share ``c`` of the silo's mean downward speed, the bulk discharge rate over
     the plan area (planar: the rate per unit depth over the width), the rate measured over the
     last second [-]. Under the kinematic model's similarity a field scales with that speed, so
-    this is the absolute threshold that carries from one silo to another: the thesis's traced
-    FCB is such a contour (:data:`TRACED_EQUIVALENT`).
+    this is the fixed-speed threshold that carries between silos of one geometry that drain at
+    different rates; the thesis's traced FCB is such a contour (:data:`TRACED_EQUIVALENT`).
+    Between a planar bed and a half cylinder it does not carry: the half cylinder's axis runs
+    at 12.5 times its mean speed at mid height, a planar bed's at 4-5 times
+    (docs/thesis_question.md).
 ``moved@W``
     more than half of the cell's particles moved more than one mean diameter in the last
     ``W`` seconds [s] (since the outlet opened, while the discharge is younger than ``W``).
@@ -131,7 +134,8 @@ WINDOWS_S = (1.0, 2.5, 5.0, 10.0)
 #: absolute speed that fits Table 3.6 best is 2.0 mm/s (B = 7.03 mm; 1.8-2.7 mm/s over
 #: B = 6.6-8.4 mm), 0.68 (0.60-0.89) of the half cylinder's mean downward speed of 3.0 mm/s,
 #: and it fits better than any share of the axis speed (docs/thesis_data.md, "What Table 3.6
-#: traced"). As a share of the mean speed it carries to a silo that drains 40 times faster.
+#: traced"). As a share of the mean speed it carries to a silo of the same geometry that
+#: drains 40 times faster, where a speed in mm/s would not.
 TRACED_EQUIVALENT = FcbDefinition("mean_speed", 0.7)
 
 #: Every definition of the sweep, in the order logged.
