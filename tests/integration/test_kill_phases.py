@@ -96,14 +96,14 @@ def _sigint_default():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _start(out, *extra):
+def _start(out, *extra, scenario="tiny"):
     return subprocess.Popen(
         [
             sys.executable,
             "-m",
             "silo",
             "run",
-            "tiny",
+            scenario,
             "--out",
             str(out),
             "--quiet",
@@ -218,13 +218,20 @@ def test_sigkill_in_the_fill_leaves_out_as_it_was_and_a_log_that_says_it_is_trun
     """Killed before a single frame: --out untouched, the hidden staging log holds the
     scenario and reads as truncated (or, killed before the header was flushed, as empty),
     never as a finished run; the next run into --out works."""
+    from silo.calibration import apply_overrides
+    from silo_io.scenario_toml import builtin_text
+
     out, before = _copy(earlier, tmp_path)
-    proc = _start(out)
+    # settling that never meets its speed runs to its 6 s limit: the kill lands inside the
+    # fill however late a loaded machine lets this process see the log appear
+    slow = tmp_path / "slow-fill.toml"
+    slow.write_text(apply_overrides(builtin_text("tiny"), [("filling.settle_speed_m_per_s", 1e-9)]))
+    proc = _start(out, scenario=str(slow))
     stage = tmp_path / f".r.partial-{proc.pid}" / "run.mcap"
     deadline = time.time() + 60
     while time.time() < deadline and not stage.exists():
         time.sleep(0.01)
-    time.sleep(0.3)  # inside the fill (it takes about 2 s)
+    time.sleep(0.3)  # inside the fill (at least 6 s)
     proc.kill()
     proc.wait(timeout=30)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
