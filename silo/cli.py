@@ -78,8 +78,8 @@ def _dispatch(args) -> int:
         if args.command == "scenarios":
             return cmd_scenarios(args.keys)
         if args.command == "thesis":
+            from analysis.report.closure import load_scorecards
             from analysis.report.thesis import run_thesis_report
-            from analysis.report.thesis_regime import load_scorecards
 
             try:
                 load_scorecards(args.closure)  # named in one line before the work starts

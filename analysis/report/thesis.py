@@ -16,17 +16,13 @@ import numpy as np
 
 from analysis.core.geometry import geometry_of
 from analysis.report.checks import compute_checks, render_checks
+from analysis.report.closure import closure_section, load_scorecards
 from analysis.report.dilation_rates import compute_dilation_and_rates, render_dilation_and_rates
 from analysis.report.full_scale import compute_full_scale, render_full_scale
 from analysis.report.inverse import inverse_section
 from analysis.report.kinematic import kinematic_section
 from analysis.report.residence import dataset_section
-from analysis.report.thesis_regime import (
-    closure_section,
-    load_scorecards,
-    map_section,
-    traced_section,
-)
+from analysis.report.thesis_regime import map_section, traced_section
 from analysis.report.tools import Report
 from analysis.thesis.loaders import (
     front_wall_position,

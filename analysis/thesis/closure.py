@@ -60,8 +60,20 @@ def _quantiles(errors) -> tuple[float, float, float]:
     )
 
 
-def _bracket(regimes: list[float], target: float) -> list[tuple[int, float]]:
-    """Indices and weights of the scenarios interpolated at ``target`` (sorted by regime)."""
+def bracket(regimes, target: float) -> list[tuple[int, float]]:
+    """The scenarios interpolated at ``target``: the two whose regime numbers bracket it, with
+    linear weights, or the nearest alone outside their range.
+
+    Parameters
+    ----------
+    regimes : each scenario's regime number [-]
+    target : the regime number to read at [-]
+
+    Returns
+    -------
+    list of (int, float)
+        (index into ``regimes``, weight); the weights sum to 1
+    """
     order = np.argsort(regimes)
     r = np.asarray(regimes, float)[order]
     if target <= r[0] or len(r) == 1:
@@ -94,7 +106,7 @@ def level_errors(
     if not usable:
         raise ValueError("closure: no scorecard with threshold scores and a regime number")
     regimes = [float(s["regime_number"]["mean"]) for s in usable]
-    picks = _bracket(regimes, regime_number)
+    picks = bracket(regimes, regime_number)
     out: dict = {}
     methods = set.intersection(*(set(usable[i]["thresholds"]) for i, _ in picks))
     for m in sorted(methods):
