@@ -26,6 +26,7 @@ from analysis.validation.regime import (
     THESIS_REPOSE_DEG,
     Regime,
 )
+from silo_io.fcb_definitions import TRACED_EQUIVALENT
 from silo_io.mcap_contract import FCB_DEFINITIONS
 
 DEFINITIONS = FCB_DEFINITIONS  # the truth definitions of the MCAP contract
@@ -100,7 +101,12 @@ def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = 
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(14, 5), sharey=True)
-    styles = {"displacement": "-", "relative_speed": "--", "absolute_speed": ":"}
+    styles = {
+        "displacement": "-",
+        "relative_speed": "--",
+        "absolute_speed": ":",
+        TRACED_EQUIVALENT.name: "-.",
+    }
     for k, r in enumerate(regimes):
         c = f"C{k % 10}"
         lab = labels[k] if labels else r.name
@@ -135,7 +141,10 @@ def regime_figure(regimes: list[Regime], path: Path, labels: list[str] | None = 
     axes[0].set_ylabel("z [mm]")
     axes[1].axvline(1.0, color="0.5", lw=0.8)
     axes[0].legend(fontsize=7, loc="upper left")
-    axes[1].set_title("solid: displacement, dashed: 1 % speed, dotted: d/s", fontsize=8)
+    axes[1].set_title(
+        "solid: displacement, dashed: 1 % speed, dotted: d/s, dash-dot: traced-equivalent",
+        fontsize=8,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
