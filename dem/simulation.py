@@ -413,11 +413,9 @@ class Simulation:
             log.write(C.TOPIC_FIELDS, t, C.encode_fields(t, 0.0, 0.0, grid.cell_x, fields.grids()))
         fcb = truth.fcb_truth(grid, fields, g.outlet_centre_m, m.diameter_m)
         moved = st.moved.share(grid, t, p, x, z, m.diameter_m)
+        recent = st.frame_discharged[-(int(s.logging.frame_rate_hz) + 2) :]  # the last second
         mean_w = truth_sweep.mean_downward_speed(
-            [f["t_s"] for f in st.frame_discharged],
-            [f["discharged_area_m2"] for f in st.frame_discharged],
-            phi0,
-            g.width_m,
+            [f["t_s"] for f in recent], [f["discharged_area_m2"] for f in recent], phi0, g.width_m
         )
         sweep = truth_sweep.fcb_sweep(grid, fields, g.outlet_centre_m, m.diameter_m, moved, mean_w)
         log.write_json(
