@@ -73,12 +73,12 @@ def load_scorecards(scorecard_dirs) -> list[dict]:
 
 
 def bdc_estimates(bdc, total_time_s: float) -> dict[str, np.ndarray]:
-    """Each FCB method's estimate from BDC1-3 at Table 3.6's levels.
+    """Each FCB method's estimate from a model-silo data set at Table 3.6's levels.
 
     Parameters
     ----------
-    bdc : Table 3.3 (BDC1-3)
-    total_time_s : BDC's total discharge time [s]
+    bdc : the markers (Table 3.3's BDC1-3, or Table 3.5's BDE1-2)
+    total_time_s : the data set's total discharge time [s]
 
     Returns
     -------
@@ -109,7 +109,10 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
     dict or None
         the numbers (``report.json``'s ``closure``)
     """
-    cards = load_scorecards(scorecard_dirs)
+    every = load_scorecards(scorecard_dirs)
+    kinds = [outlet_of(d) for d in scorecard_dirs or ()]
+    cards = [c for c, k in zip(every, kinds) if k == "concentric"]
+    eccentric = [c for c, k in zip(every, kinds) if k == "fully-eccentric"]
     if not cards:
         return None
     est = bdc_estimates(bdc, total_time_s)
@@ -130,9 +133,69 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
         "sources": res.sources,
         "methods": res.methods,
         "other_definitions": _closure_by_definition(rep, est, cards),
+        "eccentric": _eccentric_closure(rep, eccentric),
         "regime_map": regime_map_section(rep, cards),
         "observables": observables_section(rep, bdc, total_time_s, scorecard_dirs),
     }
+
+
+def outlet_of(validation_dir) -> str:
+    """The outlet position of a validation's scenario, from its synthetic experiments' geometry
+    header: ``concentric``, ``fully-eccentric`` (against a wall) or ``half-eccentric``.
+
+    Parameters
+    ----------
+    validation_dir : a ``silo validate --out`` folder
+
+    Returns
+    -------
+    str
+        (``unknown`` without an experiment table)
+    """
+    from silo_io.residence_table import read_table
+
+    tables = sorted(Path(validation_dir).glob("experiments/*/residence_times.csv"))
+    if not tables:
+        return "unknown"
+    g = read_table(tables[0]).geometry
+    c, width, ow = g.get("outlet_centre_m"), g.get("width_m"), g.get("outlet_width_m", 0.0)
+    if c is None or width is None:
+        return "unknown"
+    if np.isclose(c, width / 2):
+        return "concentric"
+    if np.isclose(c, ow / 2) or np.isclose(c, width - ow / 2):
+        return "fully-eccentric"
+    return "half-eccentric"
+
+
+def _eccentric_closure(rep: Report, cards: list[dict]) -> dict | None:
+    """BDE1-2 corrected by the fully eccentric DEM scenarios, against Table 3.6's eccentric
+    column (an equivalent radius of the FCB's cross-section, so only indicative)."""
+    if not cards:
+        return None
+    from analysis.thesis.loaders import load_table_3_5, load_table_3_6
+    from analysis.thesis.tables import thesis_facts
+
+    T = float(np.mean(thesis_facts()["model_silo"]["discharge_time_bde_s"]))
+    est = bdc_estimates(load_table_3_5(), T)
+    res = closure_test(
+        est,
+        THESIS_LEVELS_M,
+        load_table_3_6()["eccentric_m"],
+        THESIS_SILO_RADIUS_M,
+        cards,
+        THESIS_REGIME_NUMBER,
+    )
+    rep.section(
+        "The closure test, fully eccentric: BDE1-2 against Table 3.6's eccentric column",
+        "As above, with the fully eccentric DEM scenarios ("
+        + ", ".join(f"{s} x {w:.2f}" for s, w in res.sources)
+        + "). Table 3.6's eccentric FCB is an equivalent radius of the channel's cross-section, "
+        "the methods' a distance from the outlet axis along the template's lines: indicative "
+        "only. BDH1-2 have no measured FCB to compare with.",
+    )
+    _closure_tables(rep, res)
+    return {"sources": res.sources, "methods": res.methods}
 
 
 def _closure(est: dict, cards: list[dict], definition: str) -> Closure:
@@ -160,7 +223,7 @@ def _closure_tables(rep: Report, res: Closure) -> None:
                     mm(c.traced_m[k]),
                     mm(c.raw_m[k]),
                     mm(c.corrected_m[k]),
-                    f"{mm(c.lo_m[k])}-{mm(c.hi_m[k])}" if answered else "-",
+                    f"{mm(c.lo_m[k])} to {mm(c.hi_m[k])}" if answered else "-",
                     ("yes" if c.covered[k] else "no") if answered else "no answer",
                 ]
             )

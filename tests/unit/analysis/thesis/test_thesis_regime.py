@@ -135,3 +135,32 @@ def test_rings_of_a_planar_template_rank_the_distance_from_the_axis():
         ring=np.full(5, -1),
     )
     np.testing.assert_array_equal(rings(t), [2, 1, 0, 1, 2])
+
+
+@pytest.mark.parametrize(
+    "centre, kind", [(0.435, "concentric"), (0.054, "fully-eccentric"), (0.2445, "half-eccentric")]
+)
+def test_a_validations_outlet_is_read_from_its_experiments(tmp_path, centre, kind):
+    """The closure keeps concentric scenarios for BDC1-3 and fully eccentric ones for BDE1-2:
+    each validation folder's outlet from its synthetic experiments' geometry header."""
+    from analysis.report.closure import outlet_of
+    from silo_io.residence_table import ResidenceTable, geometry_dict, write_table
+
+    geom = geometry_dict(
+        "planar", width_m=0.87, height_m=0.6, outlet_centre_m=centre, outlet_width_m=0.108
+    )
+    t = ResidenceTable(
+        test=np.array(["a"]),
+        level=np.ones(1, int),
+        z_m=np.full(1, 0.1),
+        offset_m=np.zeros(1),
+        tracer=np.ones(1, int),
+        residence_s=np.ones(1),
+        ring=np.full(1, -1),
+        geometry=geom,
+    )
+    d = tmp_path / "v" / "experiments" / "run1"
+    d.mkdir(parents=True)
+    write_table(t, d / "residence_times.csv")
+    assert outlet_of(tmp_path / "v") == kind
+    assert outlet_of(tmp_path / "empty") == "unknown"
