@@ -11,6 +11,7 @@ import numpy as np
 
 from analysis.report.residence import compute_dataset
 from analysis.report.thesis_regime import observables_section
+from analysis.report.thresholds import implied_text
 from analysis.report.tools import Report, fmt
 from analysis.thesis.closure import Closure, bracket, closure_test
 from analysis.validation.regime import (
@@ -341,18 +342,6 @@ def method_stat(card: dict, method: str, truth: str) -> tuple[float, float, floa
     return tuple(np.nan if v is None else float(v) for v in vals)
 
 
-def _implied_cell(it: dict | None) -> str:
-    if not it or not it.get("n"):
-        return "-"
-
-    def v(x):
-        if x is None:  # inf in the JSON
-            return "above"
-        return "below" if x == 0 else f"{x:.3g}"
-
-    return f"{v(it.get('median'))} [{v(it.get('lo'))}, {v(it.get('hi'))}]"
-
-
 def regime_map_section(rep: Report, cards: list[dict]) -> dict:
     """Each method's bias and RMS at the thesis's position, interpolated between the scenarios
     that bracket it; each method's implied threshold by scenario; and the figure of each
@@ -418,7 +407,7 @@ def _implied_table(rep: Report, cards, x, methods) -> None:
             imp = (th.get(m) or {}).get("implied") or {}
             rows.append(
                 [cards[i]["scenario"], f"{x[i]:.2f}", m]
-                + [_implied_cell(imp.get(k)) for k in ("relative_speed", "mean_speed")]
+                + [implied_text(imp.get(k), with_n=False) for k in ("relative_speed", "mean_speed")]
             )
     rep.md += [
         "Each method's implied threshold by scenario (median [5-95 %] over levels, sides and "

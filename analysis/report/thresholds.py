@@ -19,18 +19,32 @@ _UNIT = {
 }
 
 
-def _implied_text(it) -> str:
-    if it is None or not it.n:
+def implied_text(it, with_n: bool = True) -> str:
+    """An implied threshold as a table cell: ``median [lo, hi] (n = N)``, ``below`` / ``above``
+    where a quantile lies outside the sweep.
+
+    Parameters
+    ----------
+    it : an :class:`~analysis.validation.thresholds.ImpliedThreshold`, or its scorecard JSON
+        (where an infinite quantile is null)
+    with_n : also the number of points
+
+    Returns
+    -------
+    str
+        ``-`` where there are no points
+    """
+    get = it.get if isinstance(it, dict) else (lambda k: getattr(it, k, None))
+    if it is None or not get("n"):
         return "-"
 
     def v(x):
-        if x == 0:
-            return "below"
-        if math.isinf(x):
+        if x is None or math.isinf(x):  # an infinite quantile is null in the JSON
             return "above"
-        return f"{x:.3g}"
+        return "below" if x == 0 else f"{x:.3g}"
 
-    return f"{v(it.median)} [{v(it.lo)}, {v(it.hi)}] (n = {it.n})"
+    text = f"{v(get('median'))} [{v(get('lo'))}, {v(get('hi'))}]"
+    return f"{text} (n = {get('n')})" if with_n else text
 
 
 def traced_rows(thresholds: dict[str, MethodThresholds]) -> list[list]:
@@ -83,7 +97,7 @@ def threshold_section(rep: Report, thresholds: dict[str, MethodThresholds]) -> N
     rep.table(
         ["method"] + [f"implied {k.replace('_', ' ')} [{_UNIT[k]}]" for k in IMPLIED_KINDS],
         [
-            [m] + [_implied_text(th.implied.get(k)) for k in IMPLIED_KINDS]
+            [m] + [implied_text(th.implied.get(k)) for k in IMPLIED_KINDS]
             for m, th in thresholds.items()
         ],
     )
