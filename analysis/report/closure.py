@@ -136,7 +136,9 @@ def closure_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -> di
         "other_definitions": _closure_by_definition(rep, est, cards),
         "eccentric": _eccentric_closure(rep, eccentric),
         "regime_map": regime_map_section(rep, cards),
-        "observables": observables_section(rep, bdc, total_time_s, scorecard_dirs),
+        "observables": observables_section(
+            rep, bdc, total_time_s, [d for d, k in zip(scorecard_dirs, kinds) if k == "concentric"]
+        ),
     }
 
 
@@ -179,14 +181,7 @@ def _eccentric_closure(rep: Report, cards: list[dict]) -> dict | None:
 
     T = float(np.mean(thesis_facts()["model_silo"]["discharge_time_bde_s"]))
     est = bdc_estimates(load_table_3_5(), T)
-    res = closure_test(
-        est,
-        THESIS_LEVELS_M,
-        load_table_3_6()["eccentric_m"],
-        THESIS_SILO_RADIUS_M,
-        cards,
-        THESIS_REGIME_NUMBER,
-    )
+    res = _closure(est, cards, TRACED_EQUIVALENT.name, load_table_3_6()["eccentric_m"])
     rep.section(
         "The closure test, fully eccentric: BDE1-2 against Table 3.6's eccentric column",
         "As above, with the fully eccentric DEM scenarios ("
@@ -199,11 +194,13 @@ def _eccentric_closure(rep: Report, cards: list[dict]) -> dict | None:
     return {"sources": res.sources, "methods": res.methods}
 
 
-def _closure(est: dict, cards: list[dict], definition: str) -> Closure:
+def _closure(
+    est: dict, cards: list[dict], definition: str, traced_m=THESIS_FCB_RADIUS_M
+) -> Closure:
     return closure_test(
         est,
         THESIS_LEVELS_M,
-        THESIS_FCB_RADIUS_M,
+        traced_m,
         THESIS_SILO_RADIUS_M,
         cards,
         THESIS_REGIME_NUMBER,

@@ -164,7 +164,9 @@ def observables_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -
     rep : the report
     bdc : Table 3.3 (BDC1-3)
     total_time_s : BDC's total discharge time [s]
-    scorecard_dirs : validation output folders (their ``experiments/*/residence_times.csv``)
+    scorecard_dirs : validation output folders of concentric scenarios (BDC is concentric;
+        :func:`analysis.report.closure.outlet_of` tells them), their
+        ``experiments/*/residence_times.csv`` read
 
     Returns
     -------
@@ -178,11 +180,8 @@ def observables_section(rep: Report, bdc, total_time_s: float, scorecard_dirs) -
     scen = {}
     for d in scorecard_dirs or ():
         tabs = [read_table(p) for p in sorted(Path(d).glob("experiments/*/residence_times.csv"))]
-        tabs = [
-            t for t in tabs if t.geometry.get("outlet_centre_m") == t.geometry.get("width_m", 0) / 2
-        ]
         if not tabs:
-            continue  # an eccentric outlet: BDC is concentric
+            continue
         # the repeats pooled, as the thesis pooled BDC1-3, at their mean discharge time
         T = float(
             np.mean([t.experiment.discharge_time_s or np.nanmax(t.residence_s) for t in tabs])
